@@ -1,0 +1,18 @@
+# primscene_perception: the sensor-agnostic library. Never links MuJoCo or sim/.
+add_library(primscene_perception
+  src/core/config.cpp
+  src/core/intrinsics.cpp
+  src/core/rgbd_frame.cpp
+  src/io/tum_reader.cpp
+)
+add_library(primscene::perception ALIAS primscene_perception)
+target_include_directories(primscene_perception PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(primscene_perception
+  PUBLIC Eigen3::Eigen ${PCL_LIBRARIES} opencv_core opencv_imgproc opencv_imgcodecs yaml-cpp nlohmann_json::nlohmann_json)
+target_compile_options(primscene_perception PRIVATE ${PRIMSCENE_WARNINGS})
+target_include_directories(primscene_perception SYSTEM PUBLIC ${PCL_INCLUDE_DIRS})
+target_compile_definitions(primscene_perception PUBLIC ${PCL_DEFINITIONS})
+install(TARGETS primscene_perception EXPORT primsceneTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

@@ -1,0 +1,96 @@
+// YAML configuration with strict checking: every key a stage reads is recorded, so a key that no
+// stage read ("set but not used", e.g. a misspelling) is an error naming the key and the file; and
+// every value read (defaults included) is written into a resolved tree that goes next to results.
+#pragma once
+
+#include <yaml-cpp/yaml.h>
+
+#include <limits>
+#include <memory>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace primscene {
+
+// A setup problem in a configuration: the message names the dotted key and the file.
+class ConfigError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Loads a YAML file; throws ConfigError naming the file when it is missing or malformed.
+YAML::Node LoadYamlFile(const std::string& path);
+
+// Applies "--set a.b.c=VALUE" style overrides in place. VALUE is parsed as YAML (so "[1, 2]" is a
+// list and "true" a bool). Throws ConfigError for an override without '=' or with an empty key.
+void ApplyOverride(YAML::Node& root, const std::string& assignment);
+
+class ConfigReader {
+ public:
+  // `root` is the whole document; `file` only appears in messages.
+  ConfigReader(YAML::Node root, std::string file);
+
+  // Reads an optional scalar: `*value` holds the default on entry and the resolved value on exit.
+  // A value of the wrong type is an error naming the key and file.
+  void Read(const std::string& key, bool* value);
+  void Read(const std::string& key, std::string* value);
+  void Read(const std::string& key, int* value, int min = std::numeric_limits<int>::min(),
+            int max = std::numeric_limits<int>::max());
+  void Read(const std::string& key, double* value,
+            double min = -std::numeric_limits<double>::infinity(),
+            double max = std::numeric_limits<double>::infinity());
+  // A fixed-length list of numbers (e.g. a position). `expected_size` < 0 accepts any length.
+  void Read(const std::string& key, std::vector<double>* value, int expected_size = -1);
+  // Reads a string that must be one of `choices`.
+  void ReadChoice(const std::string& key, std::string* value, const std::vector<std::string>& choices);
+
+  // The keys of the mapping at `key` (empty when absent), in file order.
+  std::vector<std::string> Keys(const std::string& key) const;
+
+  // True when the key is present in the input (useful for optional sections).
+  bool Has(const std::string& key) const;
+
+  // A reader for the sub-mapping at `key` (an empty mapping when absent). Keys are dotted paths.
+  ConfigReader Child(const std::string& key);
+  // Number of items in the sequence at `key` (0 when absent); an error if it is not a sequence.
+  size_t SequenceSize(const std::string& key);
+  // A reader for item `index` of the sequence at `key`; the item must be a mapping.
+  ConfigReader Item(const std::string& key, size_t index);
+  // The raw node at `key` of a sequence of scalars or lists; marks the whole subtree as read.
+  YAML::Node Raw(const std::string& key);
+
+  // Throws ConfigError listing every key of the input that nothing read. Call once on the root.
+  void Finish() const;
+
+  // The resolved configuration: the input with every default that was read filled in.
+  YAML::Node Resolved() const { return state_->resolved; }
+  const std::string& file() const { return state_->file; }
+  // Dotted path of this reader's mapping ("" for the root).
+  const std::string& prefix() const { return prefix_; }
+
+  // Formats "<key>: <what> (<file>)" for errors found after reading (cross-field checks).
+  std::string Where(const std::string& key, const std::string& what) const;
+
+ private:
+  struct State {
+    YAML::Node input;
+    YAML::Node resolved;
+    std::string file;
+    std::set<std::string> used;  // dotted paths read (a path also covers its subtree when whole)
+  };
+  ConfigReader(std::shared_ptr<State> state, std::string prefix);
+  std::string Full(const std::string& key) const;
+  YAML::Node Lookup(const std::string& key) const;  // null node when absent
+  void Store(const std::string& key, const YAML::Node& value);
+  void MarkUsed(const std::string& key);
+
+  std::shared_ptr<State> state_;
+  std::string prefix_;
+};
+
+// Writes `node` to `path` atomically (temp file + rename).
+void WriteYamlFile(const YAML::Node& node, const std::string& path);
+
+}  // namespace primscene

@@ -1,0 +1,326 @@
+#include "primscene/perception/core/config.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+namespace primscene {
+namespace {
+
+std::string Join(const std::string& prefix, const std::string& key) {
+  return prefix.empty() ? key : prefix + "." + key;
+}
+
+std::string Show(const YAML::Node& node) {
+  if (node.IsScalar()) return "'" + node.Scalar() + "'";
+  YAML::Emitter out;
+  out << YAML::Flow << node;
+  return out.c_str();
+}
+
+}  // namespace
+
+YAML::Node LoadYamlFile(const std::string& path) {
+  if (!std::filesystem::exists(path)) throw ConfigError("config file not found: " + path);
+  try {
+    YAML::Node node = YAML::LoadFile(path);
+    if (node.IsNull()) return YAML::Node(YAML::NodeType::Map);
+    if (!node.IsMap()) throw ConfigError(path + ": the top level must be a mapping of keys to values");
+    return node;
+  } catch (const YAML::Exception& e) {
+    throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+void ApplyOverride(YAML::Node& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ConfigError("--set '" + assignment + "': expected KEY=VALUE with a dotted KEY");
+  const std::string key = assignment.substr(0, eq);
+  const std::string text = assignment.substr(eq + 1);
+  YAML::Node value;
+  try {
+    value = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw ConfigError("--set " + key + ": malformed value '" + text + "': " + e.msg);
+  }
+  std::vector<std::string> parts;
+  std::stringstream ss(key);
+  for (std::string part; std::getline(ss, part, '.');) {
+    if (part.empty()) throw ConfigError("--set '" + assignment + "': empty component in key");
+    parts.push_back(part);
+  }
+  // yaml-cpp nodes are handles; walk down creating mappings as needed.
+  std::vector<YAML::Node> chain{root};
+  for (size_t i = 0; i + 1 < parts.size(); ++i) {
+    YAML::Node next = chain.back()[parts[i]];
+    if (next && !next.IsMap())
+      throw ConfigError("--set " + key + ": '" + parts[i] + "' is not a mapping");
+    if (!next) chain.back()[parts[i]] = YAML::Node(YAML::NodeType::Map);
+    chain.push_back(chain.back()[parts[i]]);
+  }
+  chain.back()[parts.back()] = value;
+}
+
+ConfigReader::ConfigReader(YAML::Node root, std::string file) : state_(std::make_shared<State>()) {
+  state_->input = root.IsNull() ? YAML::Node(YAML::NodeType::Map) : root;
+  state_->resolved = YAML::Node(YAML::NodeType::Map);
+  state_->file = std::move(file);
+  if (!state_->input.IsMap()) throw ConfigError(state_->file + ": the top level must be a mapping");
+}
+
+ConfigReader::ConfigReader(std::shared_ptr<State> state, std::string prefix)
+    : state_(std::move(state)), prefix_(std::move(prefix)) {}
+
+std::string ConfigReader::Full(const std::string& key) const { return Join(prefix_, key); }
+
+std::string ConfigReader::Where(const std::string& key, const std::string& what) const {
+  return (key.empty() ? prefix_ : Full(key)) + ": " + what + " (" + state_->file + ")";
+}
+
+// Paths use '.' between mapping keys and "[i]" for sequence items, e.g. "trajectory.keyframes[3].base".
+static YAML::Node Walk(YAML::Node node, const std::string& path) {
+  if (path.empty()) return node;
+  size_t pos = 0;
+  while (pos < path.size()) {
+    if (!node) return YAML::Node(YAML::NodeType::Undefined);
+    if (path[pos] == '[') {
+      const size_t close = path.find(']', pos);
+      const size_t index = std::stoul(path.substr(pos + 1, close - pos - 1));
+      if (!node.IsSequence() || index >= node.size()) return YAML::Node(YAML::NodeType::Undefined);
+      { YAML::Node child = node[index]; node.reset(child); }
+      pos = close + 1;
+      if (pos < path.size() && path[pos] == '.') ++pos;
+      continue;
+    }
+    size_t end = path.find_first_of(".[", pos);
+    if (end == std::string::npos) end = path.size();
+    const std::string part = path.substr(pos, end - pos);
+    if (!node.IsMap()) return YAML::Node(YAML::NodeType::Undefined);
+    const YAML::Node& const_node = node;  // const access never inserts
+    YAML::Node child = const_node[part];
+    if (!child) return YAML::Node(YAML::NodeType::Undefined);
+    node.reset(child);  // rebind the handle; operator= would overwrite the tree
+    pos = end;
+    if (pos < path.size() && path[pos] == '.') ++pos;
+  }
+  return node;
+}
+
+static YAML::Node WalkCreate(YAML::Node node, const std::string& path) {
+  size_t pos = 0;
+  while (pos < path.size()) {
+    if (path[pos] == '[') {
+      const size_t close = path.find(']', pos);
+      const size_t index = std::stoul(path.substr(pos + 1, close - pos - 1));
+      while (node.size() <= index) node.push_back(YAML::Node(YAML::NodeType::Map));
+      YAML::Node child = node[index];
+      node.reset(child);
+      pos = close + 1;
+      if (pos < path.size() && path[pos] == '.') ++pos;
+      continue;
+    }
+    size_t end = path.find_first_of(".[", pos);
+    if (end == std::string::npos) end = path.size();
+    const std::string part = path.substr(pos, end - pos);
+    const bool next_is_seq = end < path.size() && path[end] == '[';
+    if (!node[part]) node[part] = YAML::Node(next_is_seq ? YAML::NodeType::Sequence : YAML::NodeType::Map);
+    YAML::Node child = node[part];
+    node.reset(child);
+    pos = end;
+    if (pos < path.size() && path[pos] == '.') ++pos;
+  }
+  return node;
+}
+
+YAML::Node ConfigReader::Lookup(const std::string& key) const { return Walk(state_->input, Full(key)); }
+
+void ConfigReader::Store(const std::string& key, const YAML::Node& value) {
+  const std::string full = Full(key);
+  const auto split = full.find_last_of('.');
+  const std::string parent = split == std::string::npos ? "" : full.substr(0, split);
+  const std::string leaf = split == std::string::npos ? full : full.substr(split + 1);
+  YAML::Node node = WalkCreate(state_->resolved, parent);
+  node[leaf] = value;
+}
+
+void ConfigReader::MarkUsed(const std::string& key) { state_->used.insert(Full(key)); }
+
+std::vector<std::string> ConfigReader::Keys(const std::string& key) const {
+  std::vector<std::string> keys;
+  const YAML::Node n = Lookup(key);
+  if (n && n.IsMap())
+    for (const auto& kv : n) keys.push_back(kv.first.Scalar());
+  return keys;
+}
+
+bool ConfigReader::Has(const std::string& key) const { return static_cast<bool>(Lookup(key)); }
+
+void ConfigReader::Read(const std::string& key, bool* value) {
+  MarkUsed(key);
+  if (YAML::Node n = Lookup(key)) {
+    try {
+      if (!n.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
+      *value = n.as<bool>();
+    } catch (const YAML::Exception&) {
+      throw ConfigError(Where(key, "expected true or false, got " + Show(n)));
+    }
+  }
+  Store(key, YAML::Node(*value));
+}
+
+void ConfigReader::Read(const std::string& key, std::string* value) {
+  MarkUsed(key);
+  if (YAML::Node n = Lookup(key)) {
+    if (!n.IsScalar()) throw ConfigError(Where(key, "expected a string, got " + Show(n)));
+    *value = n.Scalar();
+  }
+  Store(key, YAML::Node(*value));
+}
+
+void ConfigReader::ReadChoice(const std::string& key, std::string* value,
+                              const std::vector<std::string>& choices) {
+  Read(key, value);
+  for (const auto& c : choices)
+    if (c == *value) return;
+  std::string list;
+  for (const auto& c : choices) list += (list.empty() ? "" : ", ") + c;
+  throw ConfigError(Where(key, "'" + *value + "' is not one of {" + list + "}"));
+}
+
+void ConfigReader::Read(const std::string& key, int* value, int min, int max) {
+  MarkUsed(key);
+  if (YAML::Node n = Lookup(key)) {
+    try {
+      if (!n.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
+      *value = n.as<int>();
+    } catch (const YAML::Exception&) {
+      throw ConfigError(Where(key, "expected an integer, got " + Show(n)));
+    }
+  }
+  if (*value < min || *value > max)
+    throw ConfigError(Where(key, std::to_string(*value) + " is out of range [" + std::to_string(min) + ", " +
+                                     std::to_string(max) + "]"));
+  Store(key, YAML::Node(*value));
+}
+
+static std::string Num(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+void ConfigReader::Read(const std::string& key, double* value, double min, double max) {
+  MarkUsed(key);
+  if (YAML::Node n = Lookup(key)) {
+    try {
+      if (!n.IsScalar()) throw YAML::Exception(YAML::Mark(), "");
+      *value = n.as<double>();
+    } catch (const YAML::Exception&) {
+      throw ConfigError(Where(key, "expected a number, got " + Show(n)));
+    }
+  }
+  if (!std::isfinite(*value)) throw ConfigError(Where(key, "must be a finite number, got " + Num(*value)));
+  if (*value < min || *value > max)
+    throw ConfigError(Where(key, Num(*value) + " is out of range [" + Num(min) + ", " + Num(max) + "]"));
+  Store(key, YAML::Node(*value));
+}
+
+void ConfigReader::Read(const std::string& key, std::vector<double>* value, int expected_size) {
+  MarkUsed(key);
+  if (YAML::Node n = Lookup(key)) {
+    if (!n.IsSequence()) throw ConfigError(Where(key, "expected a list of numbers, got " + Show(n)));
+    std::vector<double> out;
+    for (const auto& item : n) {
+      try {
+        out.push_back(item.as<double>());
+      } catch (const YAML::Exception&) {
+        throw ConfigError(Where(key, "expected a list of numbers, got " + Show(n)));
+      }
+      if (!std::isfinite(out.back())) throw ConfigError(Where(key, "contains a non-finite number"));
+    }
+    *value = out;
+  }
+  if (expected_size >= 0 && static_cast<int>(value->size()) != expected_size)
+    throw ConfigError(Where(key, "expected " + std::to_string(expected_size) + " numbers, got " +
+                                     std::to_string(value->size())));
+  YAML::Node list(YAML::NodeType::Sequence);
+  for (double v : *value) list.push_back(v);
+  list.SetStyle(YAML::EmitterStyle::Flow);
+  Store(key, list);
+}
+
+ConfigReader ConfigReader::Child(const std::string& key) {
+  MarkUsed(key);
+  YAML::Node n = Lookup(key);
+  if (n && !n.IsMap() && !n.IsNull()) throw ConfigError(Where(key, "expected a mapping, got " + Show(n)));
+  WalkCreate(state_->resolved, Full(key));
+  return ConfigReader(state_, Full(key));
+}
+
+size_t ConfigReader::SequenceSize(const std::string& key) {
+  MarkUsed(key);
+  YAML::Node n = Lookup(key);
+  if (!n) return 0;
+  if (!n.IsSequence()) throw ConfigError(Where(key, "expected a list, got " + Show(n)));
+  return n.size();
+}
+
+ConfigReader ConfigReader::Item(const std::string& key, size_t index) {
+  const std::string item = key + "[" + std::to_string(index) + "]";
+  YAML::Node n = Lookup(item);
+  if (!n || !n.IsMap()) throw ConfigError(Where(item, "expected a mapping, got " + (n ? Show(n) : "nothing")));
+  MarkUsed(item);
+  WalkCreate(state_->resolved, Full(item));
+  return ConfigReader(state_, Full(item));
+}
+
+YAML::Node ConfigReader::Raw(const std::string& key) {
+  MarkUsed(key);
+  YAML::Node n = Lookup(key);
+  state_->used.insert(Full(key) + ".*");
+  if (n) Store(key, YAML::Clone(n));
+  return n;
+}
+
+void ConfigReader::Finish() const {
+  std::vector<std::string> unknown;
+  // Recursive walk over the input; a path read as a whole ("x.*") covers its subtree.
+  std::function<void(const YAML::Node&, const std::string&)> walk = [&](const YAML::Node& n,
+                                                                         const std::string& path) {
+    if (!path.empty() && state_->used.count(path + ".*")) return;
+    if (!path.empty() && !state_->used.count(path)) {
+      unknown.push_back(path);
+      return;
+    }
+    if (n.IsMap()) {
+      for (const auto& kv : n) walk(kv.second, Join(path, kv.first.Scalar()));
+    } else if (n.IsSequence()) {
+      for (size_t i = 0; i < n.size(); ++i)
+        if (n[i].IsMap()) walk(n[i], path + "[" + std::to_string(i) + "]");
+    }
+  };
+  walk(state_->input, "");
+  if (unknown.empty()) return;
+  std::string msg;
+  for (const auto& key : unknown)
+    msg += (msg.empty() ? "" : "\n") + std::string("unknown key '") + key + "' (" + state_->file + ")";
+  throw ConfigError(msg);
+}
+
+void WriteYamlFile(const YAML::Node& node, const std::string& path) {
+  YAML::Emitter out;
+  out << node;
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error("cannot write " + tmp);
+    f << "# resolved configuration written by primscene (every default filled in)\n" << out.c_str() << "\n";
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+}  // namespace primscene

@@ -1,0 +1,177 @@
+#include "primscene/perception/io/tum_reader.h"
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace fs = std::filesystem;
+
+namespace primscene::perception {
+
+void Read(ConfigReader& r, TumReaderConfig* c) {
+  r.Read("camera_file", &c->camera_file);
+  r.Read("depth_scale", &c->depth_scale, 1e-6, 1e9);
+  r.Read("pose_file", &c->pose_file);
+  r.Read("max_time_difference_s", &c->max_time_difference_s, 0, 10);
+}
+
+Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale) {
+  YAML::Node root;
+  try {
+    root = LoadYamlFile(path);
+  } catch (const ConfigError& e) {
+    throw std::runtime_error(e.what());
+  }
+  auto num = [&](const char* key) {
+    if (!root[key]) throw std::runtime_error(path + ": missing '" + key + "'");
+    try {
+      return root[key].as<double>();
+    } catch (const YAML::Exception&) {
+      throw std::runtime_error(path + ": '" + key + "' is not a number");
+    }
+  };
+  Intrinsics K;
+  K.fx_px = num("fx");
+  K.fy_px = num("fy");
+  K.cx_px = num("cx");
+  K.cy_px = num("cy");
+  K.width_px = static_cast<int>(num("width"));
+  K.height_px = static_cast<int>(num("height"));
+  if (!K.Valid()) throw std::runtime_error(path + ": fx, fy, width and height must be > 0");
+  if (depth_scale && root["depth_scale"]) {
+    *depth_scale = num("depth_scale");
+    if (!(*depth_scale > 0)) throw std::runtime_error(path + ": depth_scale must be > 0");
+  }
+  return K;
+}
+
+namespace {
+
+struct Line {
+  double stamp = 0;
+  std::vector<std::string> fields;
+};
+
+std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error("cannot open " + path);
+  std::vector<Line> lines;
+  std::string text;
+  for (int n = 1; std::getline(f, text); ++n) {
+    if (text.empty() || text[0] == '#') continue;
+    std::istringstream ss(text);
+    Line line;
+    if (!(ss >> line.stamp)) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected a timestamp");
+    for (std::string field; ss >> field;) line.fields.push_back(field);
+    if (line.fields.size() < min_fields)
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": expected " + std::to_string(min_fields + 1) +
+                               " fields");
+    lines.push_back(line);
+  }
+  std::sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.stamp < b.stamp; });
+  return lines;
+}
+
+// Index of the entry nearest to `t` within `tol`, or -1.
+int Nearest(const std::vector<Line>& lines, double t, double tol) {
+  auto it = std::lower_bound(lines.begin(), lines.end(), t, [](const Line& l, double s) { return l.stamp < s; });
+  int best = -1;
+  double best_dt = tol;
+  for (auto cand : {it, it == lines.begin() ? it : it - 1}) {
+    if (cand == lines.end()) continue;
+    const double dt = std::abs(cand->stamp - t);
+    if (dt <= best_dt) {
+      best_dt = dt;
+      best = static_cast<int>(cand - lines.begin());
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& config) {
+  if (!fs::is_directory(folder)) throw std::runtime_error("TUM folder not found: " + folder);
+  TumSequence seq;
+  seq.folder_ = folder;
+  seq.depth_scale_ = config.depth_scale;
+  const std::string camera = config.camera_file.empty() ? (fs::path(folder) / "camera.yaml").string() : config.camera_file;
+  seq.K_ = ReadCameraYaml(camera, &seq.depth_scale_);
+
+  const auto depth = ReadIndex((fs::path(folder) / "depth.txt").string(), 1);
+  std::vector<Line> rgb, labels;
+  if (fs::exists(fs::path(folder) / "rgb.txt")) rgb = ReadIndex((fs::path(folder) / "rgb.txt").string(), 1);
+  if (fs::exists(fs::path(folder) / "labels.txt")) labels = ReadIndex((fs::path(folder) / "labels.txt").string(), 1);
+  const std::string pose_path = (fs::path(folder) / config.pose_file).string();
+  const auto poses = ReadIndex(pose_path, 7);
+  seq.has_labels_ = !labels.empty();
+  for (const auto& line : depth) {
+    Entry e;
+    e.stamp_s = line.stamp;
+    e.depth = (fs::path(folder) / line.fields[0]).string();
+    const int p = Nearest(poses, line.stamp, config.max_time_difference_s);
+    if (p < 0) {
+      std::ostringstream msg;
+      msg.precision(6);
+      msg << std::fixed << pose_path << ": no pose within " << config.max_time_difference_s << " s of depth frame "
+          << line.stamp;
+      throw std::runtime_error(msg.str());
+    }
+    const auto& f = poses[p].fields;
+    TumPose pose;
+    pose.t = {std::stod(f[0]), std::stod(f[1]), std::stod(f[2])};
+    pose.q = Eigen::Quaterniond(std::stod(f[6]), std::stod(f[3]), std::stod(f[4]), std::stod(f[5]));
+    if (!(pose.q.norm() > 0.5)) throw std::runtime_error(pose_path + ": invalid quaternion at " + std::to_string(poses[p].stamp));
+    e.T_world_camera = pose.ToIsometry();
+    const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
+    if (c >= 0) e.rgb = (fs::path(folder) / rgb[c].fields[0]).string();
+    if (seq.has_labels_) {
+      const int l = Nearest(labels, line.stamp, config.max_time_difference_s);
+      if (l < 0) throw std::runtime_error(folder + "/labels.txt: no label image for depth frame " + line.fields[0]);
+      e.labels = (fs::path(folder) / labels[l].fields[0]).string();
+    }
+    seq.entries_.push_back(e);
+  }
+  if (seq.entries_.empty()) throw std::runtime_error(folder + "/depth.txt: no frames");
+  return seq;
+}
+
+RgbdFrame TumSequence::Load(size_t i, cv::Mat* labels) const {
+  const Entry& e = entries_.at(i);
+  const cv::Mat raw = cv::imread(e.depth, cv::IMREAD_UNCHANGED);
+  if (raw.empty()) throw std::runtime_error("cannot read depth image " + e.depth);
+  if (raw.type() != CV_16UC1) throw std::runtime_error(e.depth + ": expected a 16-bit single-channel PNG");
+  if (raw.cols != K_.width_px || raw.rows != K_.height_px)
+    throw std::runtime_error(e.depth + ": size " + std::to_string(raw.cols) + "x" + std::to_string(raw.rows) +
+                             " differs from the camera's");
+  RgbdFrame frame;
+  frame.K = K_;
+  frame.stamp_s = e.stamp_s;
+  frame.index = static_cast<int>(i);
+  frame.T_world_camera = e.T_world_camera;
+  frame.depth_m.create(raw.rows, raw.cols, CV_32FC1);
+  const float inv = static_cast<float>(1.0 / depth_scale_);
+  for (int v = 0; v < raw.rows; ++v) {
+    const uint16_t* src = raw.ptr<uint16_t>(v);
+    float* dst = frame.depth_m.ptr<float>(v);
+    for (int u = 0; u < raw.cols; ++u)
+      dst[u] = src[u] == 0 ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(src[u]) * inv;
+  }
+  if (!e.rgb.empty()) {
+    frame.bgr = cv::imread(e.rgb, cv::IMREAD_COLOR);
+    if (frame.bgr.empty()) throw std::runtime_error("cannot read colour image " + e.rgb);
+  }
+  if (labels && !e.labels.empty()) {
+    *labels = cv::imread(e.labels, cv::IMREAD_UNCHANGED);
+    if (labels->empty() || labels->type() != CV_16UC1)
+      throw std::runtime_error("cannot read 16-bit label image " + e.labels);
+  }
+  return frame;
+}
+
+}  // namespace primscene::perception

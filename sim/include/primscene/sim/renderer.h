@@ -1,0 +1,52 @@
+// Offscreen rendering of a Scene through MuJoCo's OpenGL renderer on an EGL context. One label
+// pass (segmentation colours, no multisampling, no shadows) gives metric depth, the geom of every
+// pixel and, from the hit point in that geom's frame, its ground-truth surface and normal.
+#pragma once
+
+#include <opencv2/core.hpp>
+
+#include <memory>
+#include <string>
+
+#include "primscene/sim/egl_context.h"
+#include "primscene/sim/scene.h"
+
+namespace primscene::sim {
+
+struct RenderConfig {
+  std::string egl_platform = "auto";  // auto | device | surfaceless | default (see EglContext)
+  bool rgb = true;                    // also render the colour image
+};
+void Read(ConfigReader& reader, RenderConfig* config);
+
+// What the label pass produces for one view (all images height x width, row 0 at the top).
+struct LabelledDepth {
+  cv::Mat depth_m;     // CV_32FC1 ideal metric depth along the optical axis, NaN = nothing hit
+  cv::Mat labels;      // CV_16UC1 surface labels (kNoLabel, kRobotLabel or a surface)
+  cv::Mat normals;     // CV_32FC3 unit surface normals in the optical frame (only if requested)
+  cv::Mat geom_ids;    // CV_32SC1 MuJoCo geom id, -1 = none (only if requested)
+};
+
+class Renderer {
+ public:
+  // Creates the EGL context and MuJoCo's GL resources for `scene`. Throws SimError.
+  Renderer(Scene* scene, const RenderConfig& config);
+  ~Renderer();
+  Renderer(const Renderer&) = delete;
+  Renderer& operator=(const Renderer&) = delete;
+
+  // Renders the current state of the scene (call Scene::Forward first).
+  void RenderLabelledDepth(LabelledDepth* out, bool with_normals = true, bool with_geom_ids = false);
+  void RenderRgb(cv::Mat* bgr);
+
+  const EglContext& gl() const { return *egl_; }
+
+ private:
+  struct Impl;
+  Scene* scene_;
+  RenderConfig config_;
+  std::unique_ptr<EglContext> egl_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace primscene::sim

@@ -1,0 +1,60 @@
+#include "primscene/sim/ground_truth_cloud.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "primscene/sim/surfaces.h"
+
+namespace primscene::sim {
+namespace {
+// 21 bits per axis, offset so that +-10 km at 1 cm fit.
+inline uint64_t Key(int64_t x, int64_t y, int64_t z) {
+  constexpr int64_t kOffset = 1 << 20;
+  return (static_cast<uint64_t>(x + kOffset) & 0x1FFFFF) | ((static_cast<uint64_t>(y + kOffset) & 0x1FFFFF) << 21) |
+         ((static_cast<uint64_t>(z + kOffset) & 0x1FFFFF) << 42);
+}
+}  // namespace
+
+GroundTruthCloud::GroundTruthCloud(double voxel_m) : voxel_m_(voxel_m) {}
+
+void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const perception::Intrinsics& K,
+                           const Eigen::Isometry3d& T) {
+  const double inv = 1.0 / voxel_m_;
+  for (int v = 0; v < depth.rows; ++v) {
+    const float* z_row = depth.ptr<float>(v);
+    const uint16_t* l_row = labels.ptr<uint16_t>(v);
+    for (int u = 0; u < depth.cols; ++u) {
+      if (l_row[u] < kFirstSurfaceLabel || !std::isfinite(z_row[u])) continue;
+      const Eigen::Vector3d p = T * K.Backproject(u, v, z_row[u]);
+      const uint64_t key = Key(static_cast<int64_t>(std::floor(p.x() * inv)), static_cast<int64_t>(std::floor(p.y() * inv)),
+                               static_cast<int64_t>(std::floor(p.z() * inv)));
+      Voxel& vox = voxels_[key];
+      if (vox.n == 0) vox.label = l_row[u];
+      vox.sx += p.x();
+      vox.sy += p.y();
+      vox.sz += p.z();
+      ++vox.n;
+    }
+  }
+  history_.push_back(voxels_.size());
+}
+
+pcl::PointCloud<pcl::PointXYZL> GroundTruthCloud::ToCloud() const {
+  std::vector<std::pair<uint64_t, const Voxel*>> sorted;
+  sorted.reserve(voxels_.size());
+  for (const auto& kv : voxels_) sorted.emplace_back(kv.first, &kv.second);
+  std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  pcl::PointCloud<pcl::PointXYZL> cloud;
+  cloud.reserve(sorted.size());
+  for (const auto& kv : sorted) {
+    pcl::PointXYZL p;
+    p.x = static_cast<float>(kv.second->sx / kv.second->n);
+    p.y = static_cast<float>(kv.second->sy / kv.second->n);
+    p.z = static_cast<float>(kv.second->sz / kv.second->n);
+    p.label = kv.second->label;
+    cloud.push_back(p);
+  }
+  return cloud;
+}
+
+}  // namespace primscene::sim

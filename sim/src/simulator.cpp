@@ -1,0 +1,72 @@
+#include "primscene/sim/simulator.h"
+
+#include <filesystem>
+
+#include "primscene/sim/sim_error.h"
+
+namespace primscene::sim {
+
+void Read(ConfigReader& r, ExportConfig* c) {
+  r.Read("frame_pcds", &c->frame_pcds);
+  r.Read("gt_voxel_m", &c->gt_voxel_m, 1e-4, 1.0);
+}
+
+void Read(ConfigReader& r, SimConfig* c) {
+  int seed = static_cast<int>(c->seed);
+  r.Read("seed", &seed, 0);
+  c->seed = static_cast<uint64_t>(seed);
+  const std::string base_dir = std::filesystem::path(r.file()).parent_path().string();
+  {
+    ConfigReader s = r.Child("scene");
+    Read(s, base_dir, &c->scene);
+  }
+  {
+    ConfigReader s = r.Child("render");
+    Read(s, &c->render);
+  }
+  {
+    ConfigReader s = r.Child("sensor").Child("noise");
+    Read(s, &c->noise);
+  }
+  {
+    ConfigReader s = r.Child("trajectory");
+    Read(s, &c->trajectory);
+  }
+  {
+    ConfigReader s = r.Child("export");
+    Read(s, &c->export_config);
+  }
+}
+
+Simulator::Simulator(const SimConfig& config) : config_(config) {
+  scene_ = Scene::Load(config_.scene);
+  views_ = Expand(config_.trajectory);
+  for (const auto& view : views_)
+    for (const auto& kv : view.joints)
+      if (!scene_->HasJoint(kv.first))
+        throw SimError(config_.scene.model_file + ": the trajectory sets joint '" + kv.first +
+                       "', which the model does not have");
+  renderer_ = std::make_unique<Renderer>(scene_.get(), config_.render);
+  sensor_ = std::make_unique<SensorModel>(config_.noise, scene_->intrinsics(), config_.seed);
+}
+
+void Simulator::Render(size_t i, SimFrame* out) {
+  const View& view = views_.at(i);
+  Apply(view, scene_.get());
+  renderer_->RenderLabelledDepth(&out->ideal, /*with_normals=*/true);
+  out->frame.K = scene_->intrinsics();
+  out->frame.stamp_s = view.stamp_s;
+  out->frame.index = view.index;
+  out->T_world_camera_true = scene_->CameraPose();
+  out->frame.T_world_camera = sensor_->ApplyPose(out->T_world_camera_true);
+  out->labels = out->ideal.labels.clone();
+  sensor_->ApplyDepth(out->ideal.depth_m, out->ideal.normals, &out->frame.depth_m, &out->labels);
+  if (config_.render.rgb) {
+    renderer_->RenderRgb(&out->frame.bgr);
+  } else {
+    out->frame.bgr.release();
+  }
+  out->arm_boxes = scene_->ArmLinkBoxes();
+}
+
+}  // namespace primscene::sim

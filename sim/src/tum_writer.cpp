@@ -1,0 +1,161 @@
+#include "primscene/sim/tum_writer.h"
+
+#include <pcl/io/pcd_io.h>
+#include <unistd.h>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/sim/sim_error.h"
+
+namespace fs = std::filesystem;
+
+namespace primscene::sim {
+
+uint16_t EncodeDepth(float z_m, double depth_scale) {
+  if (!std::isfinite(z_m) || z_m <= 0) return 0;
+  const double v = std::round(z_m * depth_scale);
+  return v >= 65535.0 ? 0 : static_cast<uint16_t>(v);
+}
+
+std::string StampName(double stamp_s) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.6f", stamp_s);
+  return buf;
+}
+
+static std::string PoseLine(double stamp, const Eigen::Isometry3d& T) {
+  const auto p = perception::TumPose::FromIsometry(stamp, T);
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", stamp, p.t.x(), p.t.y(), p.t.z(),
+                p.q.x(), p.q.y(), p.q.z(), p.q.w());
+  return buf;
+}
+
+TumWriter::TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_poses)
+    : out_dir_(std::move(out_dir)), frame_pcds_(frame_pcds), reported_(write_reported_poses) {
+  fs::path out(out_dir_);
+  if (out.filename().empty()) out = out.parent_path();
+  out_dir_ = out.string();
+  staging_ = (out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))).string();
+  std::error_code ec;
+  fs::remove_all(staging_, ec);
+  for (const char* sub : {"rgb", "depth", "labels"}) fs::create_directories(fs::path(staging_) / sub, ec);
+  if (frame_pcds_) fs::create_directories(fs::path(staging_) / "clouds", ec);
+  if (ec) throw SimError("cannot create output folder " + staging_ + ": " + ec.message());
+  auto open = [&](std::ofstream& f, const char* name, const char* header) {
+    f.open(fs::path(staging_) / name);
+    if (!f) throw SimError("cannot write " + (fs::path(staging_) / name).string());
+    f << header;
+  };
+  open(rgb_txt_, "rgb.txt", "# color images\n# file: 'primscene'\n# timestamp filename\n");
+  open(depth_txt_, "depth.txt", "# depth maps\n# file: 'primscene'\n# timestamp filename\n");
+  open(labels_txt_, "labels.txt", "# surface label images (16-bit, see surfaces.json)\n# file: 'primscene'\n# timestamp filename\n");
+  open(gt_txt_, "groundtruth.txt", "# ground truth trajectory (camera optical frame in the world)\n# file: 'primscene'\n# timestamp tx ty tz qx qy qz qw\n");
+  if (reported_)
+    open(reported_txt_, "reported_poses.txt", "# camera poses as reported to perception (with registration drift)\n# file: 'primscene'\n# timestamp tx ty tz qx qy qz qw\n");
+}
+
+TumWriter::~TumWriter() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove_all(staging_, ec);
+  }
+}
+
+void TumWriter::Add(const SimFrame& f) {
+  const std::string stamp = StampName(f.frame.stamp_s);
+  const fs::path dir(staging_);
+  cv::Mat depth16(f.frame.depth_m.rows, f.frame.depth_m.cols, CV_16UC1);
+  for (int v = 0; v < depth16.rows; ++v) {
+    const float* src = f.frame.depth_m.ptr<float>(v);
+    uint16_t* dst = depth16.ptr<uint16_t>(v);
+    for (int u = 0; u < depth16.cols; ++u) dst[u] = EncodeDepth(src[u]);
+  }
+  // PNG compression level 1: 3-4x faster than the default for a few percent more bytes.
+  const std::vector<int> png{cv::IMWRITE_PNG_COMPRESSION, 1};
+  auto write = [&](const std::string& rel, const cv::Mat& img) {
+    if (!cv::imwrite((dir / rel).string(), img, png)) throw SimError("cannot write " + (dir / rel).string());
+  };
+  write("depth/" + stamp + ".png", depth16);
+  write("labels/" + stamp + ".png", f.labels);
+  depth_txt_ << stamp << " depth/" << stamp << ".png\n";
+  labels_txt_ << stamp << " labels/" << stamp << ".png\n";
+  if (!f.frame.bgr.empty()) {
+    write("rgb/" + stamp + ".png", f.frame.bgr);
+    rgb_txt_ << stamp << " rgb/" << stamp << ".png\n";
+    has_rgb_ = true;
+  }
+  gt_txt_ << PoseLine(f.frame.stamp_s, f.T_world_camera_true);
+  if (reported_) reported_txt_ << PoseLine(f.frame.stamp_s, f.frame.T_world_camera);
+  if (frame_pcds_) {
+    // The cloud of exactly what the files hold: quantised depth as the PNG stores it.
+    perception::RgbdFrame q = f.frame;
+    q.depth_m = f.frame.depth_m.clone();
+    for (int v = 0; v < q.depth_m.rows; ++v)
+      for (int u = 0; u < q.depth_m.cols; ++u) {
+        const uint16_t d = depth16.at<uint16_t>(v, u);
+        q.depth_m.at<float>(v, u) = d == 0 ? NAN : static_cast<float>(d) * static_cast<float>(1.0 / kTumDepthScale);
+      }
+    const auto cloud = perception::MakeOrganizedCloud(q, &f.labels);
+    if (pcl::io::savePCDFileBinary((dir / "clouds" / (stamp + ".pcd")).string(), *cloud) != 0)
+      throw SimError("cannot write " + (dir / "clouds" / (stamp + ".pcd")).string());
+  }
+}
+
+void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAML::Node& resolved_config) {
+  const fs::path dir(staging_);
+  for (auto* f : {&rgb_txt_, &depth_txt_, &labels_txt_, &gt_txt_, &reported_txt_})
+    if (f->is_open()) f->close();
+  if (!has_rgb_) fs::remove(dir / "rgb.txt");
+  const perception::Intrinsics K = scene.intrinsics();
+  {
+    std::ofstream cam(dir / "camera.yaml");
+    char buf[512];
+    std::snprintf(buf, sizeof buf,
+                  "# pinhole intrinsics of the depth/colour images (registered, no distortion)\n"
+                  "fx: %.9g\nfy: %.9g\ncx: %.9g\ncy: %.9g\nwidth: %d\nheight: %d\ndepth_scale: %g\n",
+                  K.fx_px, K.fy_px, K.cx_px, K.cy_px, K.width_px, K.height_px, kTumDepthScale);
+    cam << buf;
+  }
+  {
+    nlohmann::json j;
+    j["robot_label"] = kRobotLabel;
+    j["no_label"] = kNoLabel;
+    j["surfaces"] = nlohmann::json::array();
+    for (const auto& s : scene.surfaces()) j["surfaces"].push_back(ToJson(s));
+    std::ofstream(dir / "surfaces.json") << j.dump(1) << "\n";
+  }
+  {
+    const auto cloud = gt.ToCloud();
+    if (cloud.empty()) throw SimError("the ground-truth cloud is empty: no scene surface was seen by any view");
+    if (pcl::io::savePCDFileBinary((dir / "gt_cloud.pcd").string(), cloud) != 0)
+      throw SimError("cannot write " + (dir / "gt_cloud.pcd").string());
+  }
+  {
+    std::ofstream cov(dir / "coverage.csv");
+    cov << "view,gt_voxels_seen,fraction_of_final\n";
+    const auto& h = gt.history();
+    for (size_t i = 0; i < h.size(); ++i) {
+      char buf[96];
+      std::snprintf(buf, sizeof buf, "%zu,%zu,%.6f\n", i, h[i], h.back() ? double(h[i]) / h.back() : 0.0);
+      cov << buf;
+    }
+  }
+  WriteYamlFile(resolved_config, (dir / "config.yaml").string());
+  std::error_code ec;
+  if (fs::exists(out_dir_)) {
+    fs::remove_all(out_dir_, ec);
+    if (ec) throw SimError("cannot replace " + out_dir_ + ": " + ec.message());
+  }
+  fs::rename(staging_, out_dir_, ec);
+  if (ec) throw SimError("cannot move " + staging_ + " to " + out_dir_ + ": " + ec.message());
+  committed_ = true;
+}
+
+}  // namespace primscene::sim

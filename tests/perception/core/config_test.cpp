@@ -1,0 +1,107 @@
+#include "primscene/perception/core/config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+namespace primscene {
+namespace {
+
+TEST(ConfigReader, ReadsValuesAndKeepsDefaults) {
+  ConfigReader r(YAML::Load("{a: 2.5, n: 3, flag: true, sub: {name: x}}"), "t.yaml");
+  double a = 1, b = 7;
+  int n = 0;
+  bool flag = false;
+  std::string name;
+  r.Read("a", &a);
+  r.Read("b", &b);
+  r.Read("n", &n, 0, 10);
+  r.Read("flag", &flag);
+  ConfigReader sub = r.Child("sub");
+  sub.Read("name", &name);
+  r.Finish();
+  EXPECT_EQ(a, 2.5);
+  EXPECT_EQ(b, 7);  // absent: default kept
+  EXPECT_EQ(n, 3);
+  EXPECT_TRUE(flag);
+  EXPECT_EQ(name, "x");
+  // The resolved tree holds the defaults too.
+  EXPECT_EQ(r.Resolved()["b"].as<double>(), 7);
+  EXPECT_EQ(r.Resolved()["sub"]["name"].as<std::string>(), "x");
+}
+
+TEST(ConfigReader, UnknownKeyNamesKeyAndFile) {
+  ConfigReader r(YAML::Load("{sensor: {noise: {enabled: true, sigma_scael: 2}}}"), "cfg/x.yaml");
+  bool enabled = false;
+  ConfigReader noise = r.Child("sensor").Child("noise");
+  noise.Read("enabled", &enabled);
+  try {
+    r.Finish();
+    FAIL() << "expected ConfigError";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("sensor.noise.sigma_scael"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("cfg/x.yaml"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigReader, OutOfRangeAndWrongTypeAreErrors) {
+  ConfigReader r(YAML::Load("{a: -1, b: abc, c: .nan, d: [1, 2]}"), "t.yaml");
+  double a = 0, b = 0, c = 0;
+  std::vector<double> d;
+  EXPECT_THROW(r.Read("a", &a, 0.0, 1.0), ConfigError);
+  EXPECT_THROW(r.Read("b", &b), ConfigError);
+  EXPECT_THROW(r.Read("c", &c), ConfigError);
+  EXPECT_THROW(r.Read("d", &d, 3), ConfigError);
+  try {
+    r.Read("a", &a, 0.0, 1.0);
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("a: -1 is out of range [0, 1]"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigReader, SequencesOfMappings) {
+  ConfigReader r(YAML::Load("{items: [{v: 1}, {v: 2, typo: 3}]}"), "t.yaml");
+  ASSERT_EQ(r.SequenceSize("items"), 2u);
+  for (size_t i = 0; i < 2; ++i) {
+    ConfigReader item = r.Item("items", i);
+    int v = 0;
+    item.Read("v", &v);
+    EXPECT_EQ(v, static_cast<int>(i) + 1);
+  }
+  try {
+    r.Finish();
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("items[1].typo"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ConfigOverride, DottedKeysCreateAndReplace) {
+  YAML::Node doc = YAML::Load("{sensor: {noise: {enabled: true}}}");
+  ApplyOverride(doc, "sensor.noise.enabled=false");
+  ApplyOverride(doc, "trajectory.period_s=0.5");
+  ApplyOverride(doc, "scene.pos=[1, 2, 3]");
+  EXPECT_FALSE(doc["sensor"]["noise"]["enabled"].as<bool>());
+  EXPECT_EQ(doc["trajectory"]["period_s"].as<double>(), 0.5);
+  EXPECT_EQ(doc["scene"]["pos"].size(), 3u);
+  EXPECT_THROW(ApplyOverride(doc, "novalue"), ConfigError);
+  EXPECT_THROW(ApplyOverride(doc, "a..b=1"), ConfigError);
+  EXPECT_THROW(ApplyOverride(doc, "sensor.noise.enabled.x=1"), ConfigError);  // enabled is a scalar
+}
+
+TEST(ConfigFile, MissingAndMalformedFilesNameTheFile) {
+  EXPECT_THROW(LoadYamlFile("/nonexistent/x.yaml"), ConfigError);
+  const auto path = std::filesystem::temp_directory_path() / "primscene_malformed.yaml";
+  std::ofstream(path) << "a: [1, 2\nb: {";
+  try {
+    LoadYamlFile(path.string());
+    FAIL();
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace primscene
