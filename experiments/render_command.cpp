@@ -37,7 +37,11 @@ int RunRender(const RenderOptions& options) {
   try {
     const auto& cfg = simulator->config();
     sim::TumWriter writer(out_dir, cfg.export_config.frame_pcds, cfg.noise.enabled && cfg.noise.pose_noise_enabled);
-    sim::GroundTruthCloud gt(cfg.export_config.gt_voxel_m);
+    // The ground truth holds what the sensor could measure: with noise on, within its range.
+    sim::GroundTruthCloud gt = cfg.noise.enabled
+                                   ? sim::GroundTruthCloud(cfg.export_config.gt_voxel_m, cfg.noise.min_range_m,
+                                                           cfg.noise.max_range_m)
+                                   : sim::GroundTruthCloud(cfg.export_config.gt_voxel_m);
     sim::SimFrame frame;
     const size_t n = simulator->num_views();
     std::printf("primscene render: %zu views of %s (GL: %s / %s) -> %s\n", n, cfg.scene.model_file.c_str(),

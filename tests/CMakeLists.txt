@@ -20,3 +20,7 @@ primscene_add_test(config_test perception/core/config_test.cpp LIBS primscene::p
 if(PRIMSCENE_BUILD_SIM)
   primscene_add_test(sensor_model_test sim/sensor_model_test.cpp LIBS primscene_sim_sensor LABELS unit)
 endif()
+if(PRIMSCENE_BUILD_SIM)
+  find_package(mujoco REQUIRED)
+  primscene_add_test(renderer_test sim/renderer_test.cpp LIBS primscene::sim mujoco::mujoco LABELS render)
+endif()

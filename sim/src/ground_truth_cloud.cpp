@@ -15,7 +15,8 @@ inline uint64_t Key(int64_t x, int64_t y, int64_t z) {
 }
 }  // namespace
 
-GroundTruthCloud::GroundTruthCloud(double voxel_m) : voxel_m_(voxel_m) {}
+GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double max_range_m)
+    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m) {}
 
 void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const perception::Intrinsics& K,
                            const Eigen::Isometry3d& T) {
@@ -24,7 +25,7 @@ void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const pe
     const float* z_row = depth.ptr<float>(v);
     const uint16_t* l_row = labels.ptr<uint16_t>(v);
     for (int u = 0; u < depth.cols; ++u) {
-      if (l_row[u] < kFirstSurfaceLabel || !std::isfinite(z_row[u])) continue;
+      if (l_row[u] < kFirstSurfaceLabel || !(z_row[u] >= min_range_m_ && z_row[u] <= max_range_m_)) continue;
       const Eigen::Vector3d p = T * K.Backproject(u, v, z_row[u]);
       const uint64_t key = Key(static_cast<int64_t>(std::floor(p.x() * inv)), static_cast<int64_t>(std::floor(p.y() * inv)),
                                static_cast<int64_t>(std::floor(p.z() * inv)));

@@ -183,6 +183,8 @@ void Read(ConfigReader& r, const std::string& base_dir, SceneConfig* c) {
   r.Read("height_px", &c->height_px, 16, 4096);
   r.Read("znear_m", &c->znear_m, 1e-3, 10);
   r.Read("zfar_m", &c->zfar_m, 0.1, 1000);
+  r.Read("slices", &c->slices, 8, 512);
+  r.Read("stacks", &c->stacks, 4, 256);
   if (c->zfar_m <= c->znear_m) throw ConfigError(r.Where("zfar_m", "must be larger than znear_m"));
   const size_t n = r.SequenceSize("objects");
   std::set<std::string> names;
@@ -254,6 +256,8 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   // Metric clip planes, whatever the scene's statistic.extent.
   m->vis.map.znear = static_cast<float>(c.znear_m / m->stat.extent);
   m->vis.map.zfar = static_cast<float>(c.zfar_m / m->stat.extent);
+  m->vis.quality.numslices = c.slices;
+  m->vis.quality.numstacks = c.stacks;
   m->vis.global.offwidth = std::max(m->vis.global.offwidth, c.width_px);
   m->vis.global.offheight = std::max(m->vis.global.offheight, c.height_px);
 

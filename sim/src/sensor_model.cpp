@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
@@ -74,8 +75,8 @@ std::string Num(double v) {
 std::string RangeMessage() { return "min_range_m must be less than max_range_m"; }
 
 // --- a deterministic standard normal: Marsaglia-Tsang ziggurat (Doornik's ZIGNOR layout) -------
-// One 64-bit engine draw per sample in ~99 % of cases; std::normal_distribution is both slower
-// and implementation-defined (libstdc++ and libc++ give different streams).
+// ~99 % of samples take only the rectangle test; std::normal_distribution is both slower and
+// implementation-defined (libstdc++ and libc++ give different streams).
 class Ziggurat {
  public:
   static const Ziggurat& Get() {
@@ -88,13 +89,10 @@ class Ziggurat {
     const uint64_t r = rng();
     return FromBits(static_cast<double>(r >> 11) * 0x1.0p-52 - 1.0, static_cast<int>(r & (kBlocks - 1)), rng);
   }
-  // Two N(0, 1) samples from one draw, 25-bit abscissae: plenty for values that are rounded to
-  // whole pixels, and half the engine calls.
-  void SamplePair(std::mt19937_64& rng, double* a, double* b) const {
-    const uint64_t r = rng();
-    const uint32_t lo = static_cast<uint32_t>(r), hi = static_cast<uint32_t>(r >> 32);
-    *a = FromBits(static_cast<double>(lo >> 7) * 0x1.0p-24 - 1.0, static_cast<int>(lo & (kBlocks - 1)), rng);
-    *b = FromBits(static_cast<double>(hi >> 7) * 0x1.0p-24 - 1.0, static_cast<int>(hi & (kBlocks - 1)), rng);
+  // One N(0, 1) sample from 32 random bits (25-bit abscissa, ~3e-8 resolution): lets one engine
+  // draw feed two samples, which halves the engine's share of the frame time.
+  double Sample32(uint32_t bits, std::mt19937_64& rng) const {
+    return FromBits(static_cast<double>(bits >> 7) * 0x1.0p-24 - 1.0, static_cast<int>(bits & (kBlocks - 1)), rng);
   }
 
  private:
@@ -144,16 +142,68 @@ class Ziggurat {
   double ratio_[kBlocks];
 };
 
-// acos on [0, 1], Abramowitz & Stegun 4.4.46: |error| <= 2e-8 rad (plus float rounding);
-// branch-free so the incidence pass vectorises. NaN in, NaN out.
+// 1/sqrt(x) for x > 0 by the bit-level first guess and three Newton steps (relative error at
+// float rounding level). Plain arithmetic, so the per-pixel passes vectorise: std::sqrt does not
+// without -fno-math-errno.
+inline float InvSqrt(float x) {
+  uint32_t i;
+  std::memcpy(&i, &x, sizeof i);
+  i = 0x5f375a86u - (i >> 1);
+  float y;
+  std::memcpy(&y, &i, sizeof y);
+  const float h = 0.5f * x;
+  y = y * (1.5f - h * y * y);
+  y = y * (1.5f - h * y * y);
+  y = y * (1.5f - h * y * y);
+  return y;
+}
+
+// acos on [0, 1], Abramowitz & Stegun 4.4.46 (|error| <= 2e-8 rad, plus float rounding).
 inline float AcosUnit(float x) {
   const float p = 1.5707963050f +
                   x * (-0.2145988016f +
                        x * (0.0889789874f +
                             x * (-0.0501743046f +
                                  x * (0.0308918810f + x * (-0.0170881256f + x * (0.0066700901f + x * -0.0012624911f))))));
-  return std::sqrt(1.0f - x) * p;
+  // sqrt(1 - x) as y / sqrt(y). abs() instead of a clamp (which blocks vectorisation): x a few
+  // ulps above 1 gives ~3e-4 rad instead of 0, an effect far below the model's resolution; the
+  // 1e-30 keeps x = 1 finite.
+  const float y = std::abs(1.0f - x) + 1e-30f;
+  return y * InvSqrt(y) * p;
 }
+
+// floor(x + 0.5) for |x| < 2^30 - 2^20, by truncation (one instruction; std::floor is a longer
+// sequence on baseline x86-64).
+inline int RoundPx(double x) {
+  return static_cast<int>(std::clamp(x, -1.0e6, 1.0e6) + (0.5 + (1 << 20))) - (1 << 20);
+}
+
+// ok ? x : NaN, as bit operations.
+inline float SelectOrNan(bool ok, float x) {
+  uint32_t bits;
+  std::memcpy(&bits, &x, sizeof bits);
+  const uint32_t mask = 0u - static_cast<uint32_t>(ok);
+  bits = (bits & mask) | (0x7fc00000u & ~mask);
+  float out;
+  std::memcpy(&out, &bits, sizeof out);
+  return out;
+}
+
+// Next 32 random bits: each 64-bit engine draw is used as two halves, low half first.
+struct Bits32 {
+  std::mt19937_64* rng;
+  uint64_t spare = 0;
+  bool have_spare = false;
+  uint32_t operator()() {
+    if (have_spare) {
+      have_spare = false;
+      return static_cast<uint32_t>(spare >> 32);
+    }
+    spare = (*rng)();
+    have_spare = true;
+    return static_cast<uint32_t>(spare);
+  }
+};
 
 uint64_t SplitMix64(uint64_t x) {
   x += 0x9e3779b97f4a7c15ULL;
@@ -211,6 +261,12 @@ SensorModel::SensorModel(const SensorNoiseConfig& config, const perception::Intr
     ray_x_[u] = static_cast<float>((u - intrinsics.cx_px) / intrinsics.fx_px);
   for (int v = 0; v < intrinsics.height_px; ++v)
     ray_y_[v] = static_cast<float>((v - intrinsics.cy_px) / intrinsics.fy_px);
+  // Depth of each quantised disparity n / steps, down to half the minimum range (beyond the
+  // table ApplyDepth divides).
+  const double fb_steps = intrinsics.fx_px * config.baseline_m * config.subpixel_steps;
+  const double n_max = fb_steps / std::max(0.5 * config.min_range_m, 1e-3) + 2;
+  quantised_depth_m_.resize(static_cast<size_t>(std::min(n_max, double{1 << 16})));
+  for (size_t n = 1; n < quantised_depth_m_.size(); ++n) quantised_depth_m_[n] = fb_steps / static_cast<double>(n);
 }
 
 double SensorModel::AxialSigma(double z_m, double theta_rad) const {
@@ -227,92 +283,106 @@ double SensorModel::QuantisationStep(double z_m) const {
   return z_m * z_m / (intrinsics_.fx_px * config_.baseline_m * config_.subpixel_steps);
 }
 
-void SensorModel::ComputeIncidenceAndShadow(const cv::Mat& ideal, const cv::Mat& normals) {
+void SensorModel::ComputeMaps(const cv::Mat& ideal, const cv::Mat& normals) {
   const int W = ideal.cols, H = ideal.rows;
-  theta_rad_.create(H, W, CV_32FC1);
-  shadow_.create(H, W, CV_8UC1);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
+  sigma_axial_m_.create(H, W, CV_32FC1);
   const bool lateral = config_.lateral_enabled;
   if (lateral) sigma_lateral_px_.create(H, W, CV_32FC1);
-  const float lat_a = static_cast<float>(config_.lateral_a_px), lat_b = static_cast<float>(config_.lateral_b_px);
   const float half_pi = static_cast<float>(0.5 * kPi);
+  const float lat_a = static_cast<float>(config_.lateral_a_px), lat_b = static_cast<float>(config_.lateral_b_px);
+  const float lat_r_max = kMaxLateralThetaRad / (half_pi - kMaxLateralThetaRad);
+  const float ax_a = static_cast<float>(config_.axial_a_m), ax_b = static_cast<float>(config_.axial_b);
+  const float ax_c = static_cast<float>(config_.axial_c_m), ax_d = static_cast<float>(config_.axial_d);
+  const float min_z = static_cast<float>(config_.min_range_m), max_z = static_cast<float>(config_.max_range_m);
+  const float max_theta = static_cast<float>(config_.max_incidence_deg * kDegToRad);
+  row_r_.resize(W);
+  float* row_r = row_r_.data();
+
+  // Pass 1, per pixel of the ideal image (branch-free, vectorisable): incidence, sigma_L, and
+  // sigma_z, which is NaN where the pixel is invalid by range or incidence.
   for (int v = 0; v < H; ++v) {
     const float* n = normals.ptr<float>(v);  // interleaved x, y, z
-    float* theta = theta_rad_.ptr<float>(v);
+    const float* z = ideal.ptr<float>(v);
+    float* sigma_z = sigma_axial_m_.ptr<float>(v);
     const float ry = ray_y_[v];
     const float* rx = ray_x_.data();
     for (int u = 0; u < W; ++u) {
       const float nx = n[3 * u], ny = n[3 * u + 1], nz = n[3 * u + 2];
       const float dot = nx * rx[u] + ny * ry + nz;
       const float nn = nx * nx + ny * ny + nz * nz;
-      // NaN for a zero or NaN normal (0/0); min() keeps rounding above 1 out of acos.
-      const float c = std::min(std::abs(dot) / std::sqrt(nn * (rx[u] * rx[u] + ry * ry + 1.0f)), 1.0f);
-      theta[u] = AcosUnit(c);
+      // |cos theta|; a zero normal gives 0 (theta = 90 deg, invalid), a NaN normal NaN.
+      const float c = std::abs(dot) * InvSqrt(nn * (rx[u] * rx[u] + ry * ry + 1.0f));
+      const float theta = AcosUnit(c);
+      const float r = theta / (half_pi - theta);  // theta / (pi/2 - theta)
+      row_r[u] = r;
+      const float dz = z[u] - ax_c;
+      const float sz = ax_a + ax_b * dz * dz + ax_d * InvSqrt(z[u]) * r * r;
+      // Comparisons are false for NaN. '&' and the bit select (not '&&', not '?:') keep the loop
+      // branch-free for the vectoriser.
+      const bool ok = (z[u] >= min_z) & (z[u] <= max_z) & (theta <= max_theta);
+      sigma_z[u] = SelectOrNan(ok, sz);
     }
     if (lateral) {
-      float* sigma = sigma_lateral_px_.ptr<float>(v);
+      float* sigma_l = sigma_lateral_px_.ptr<float>(v);
       for (int u = 0; u < W; ++u) {
-        float th = std::min(theta[u], kMaxLateralThetaRad);  // NaN stays NaN
-        th = th == th ? th : 0.0f;
-        sigma[u] = lat_a + lat_b * th / (half_pi - th);
+        const float rl = std::min(row_r[u], lat_r_max);  // NaN stays NaN
+        sigma_l[u] = lat_a + lat_b * (rl == rl ? rl : 0.0f);
       }
     }
   }
-  if (!config_.enabled || !config_.shadow_enabled) {
-    shadow_.setTo(0);
-    return;
-  }
+  if (config_.shadow_enabled) MarkShadow(ideal);
+}
 
-  // Per row, rectified: pixel u at depth z is lit by projector column u_p = u - fx b / z.
+void SensorModel::MarkShadow(const cv::Mat& ideal) {
+  // Per row, rectified: pixel u at depth z is lit by projector column u_p = u - fx b / z. Every
+  // finite depth occludes, valid or not.
+  const int W = ideal.cols, H = ideal.rows;
   const float fb = static_cast<float>(intrinsics_.fx_px * config_.baseline_m);
   const float tol = static_cast<float>(config_.shadow_tolerance);
-  const float inf = std::numeric_limits<float>::infinity();
+  const float inf = std::numeric_limits<float>::infinity(), nan = std::numeric_limits<float>::quiet_NaN();
   row_up_.resize(W);
+  float* up = row_up_.data();
   for (int v = 0; v < H; ++v) {
     const float* z = ideal.ptr<float>(v);
-    uint8_t* shadow = shadow_.ptr<uint8_t>(v);
+    float* sigma_z = sigma_axial_m_.ptr<float>(v);
     float up_min = inf;
     for (int u = 0; u < W; ++u) {
-      if (z[u] > 0 && z[u] < inf) {  // false for NaN
-        row_up_[u] = static_cast<float>(u) - fb / z[u];
-        up_min = std::min(up_min, row_up_[u]);
-      } else {
-        row_up_[u] = nan;
-      }
+      const bool hit = (z[u] > 0) & (z[u] < inf);  // false for NaN
+      up[u] = hit ? static_cast<float>(u) - fb / z[u] : nan;
+      up_min = std::min(up_min, hit ? up[u] : inf);
     }
-    std::fill(shadow, shadow + W, uint8_t{0});
     if (up_min == inf) continue;
-    // Bins k in [k0, W]: bin index k - k0. u_p <= u < W always.
+    // Bins k in [k0, W - 1] (u_p <= u): index k - k0 >= 0, so truncation is floor below.
     const int k0 = std::max(static_cast<int>(std::floor(up_min)) - 1, -kMaxProjectorMarginPx);
-    const int bins = W + 1 - k0;
+    const int bins = W - k0;
     if (static_cast<int>(zbuffer_.size()) < bins) zbuffer_.resize(bins);
-    std::fill(zbuffer_.begin(), zbuffer_.begin() + bins, inf);
     float* zb = zbuffer_.data();
-    auto bin_of = [&](float up) { return static_cast<int>(std::floor(up + 0.5f)) - k0; };
+    std::fill(zb, zb + bins, inf);
+    const float off = static_cast<float>(-k0);
+    auto bin_of = [&](float p) { return static_cast<int>(p + off + 0.5f); };  // round(p) - k0
 
     for (int u = 0; u < W; ++u) {
-      if (!(row_up_[u] == row_up_[u])) continue;
-      const int k = bin_of(row_up_[u]);
-      if (k >= 0) zb[k] = std::min(zb[k], z[u]);
+      if (!(up[u] >= static_cast<float>(k0))) continue;  // no hit, or beyond the tracked margin
+      const int k = bin_of(up[u]);
+      zb[k] = std::min(zb[k], z[u]);
       // Fill the span to the right neighbour when both lie on one surface.
-      if (u + 1 < W && row_up_[u + 1] == row_up_[u + 1] &&
+      if (u + 1 < W && up[u + 1] >= static_cast<float>(k0) &&
           std::abs(z[u + 1] - z[u]) <= kSameSurfaceRelative * std::min(z[u], z[u + 1])) {
-        const float a = row_up_[u], b = row_up_[u + 1];
-        const float lo = std::min(a, b), hi = std::max(a, b);
-        if (hi - lo <= 0) continue;
-        const int k_lo = std::max(static_cast<int>(std::ceil(lo)), k0);
-        const int k_hi = static_cast<int>(std::floor(hi));
+        const float a = up[u], b = up[u + 1];
+        if (!(b != a)) continue;
+        const float lo = std::min(a, b) + off, hi = std::max(a, b) + off;  // bin coordinates, >= 0
+        const int k_lo = static_cast<int>(lo) + (static_cast<float>(static_cast<int>(lo)) < lo ? 1 : 0);  // ceil
+        const int k_hi = static_cast<int>(hi);                                                          // floor
+        const float slope = (z[u + 1] - z[u]) / (b - a);
         for (int kk = k_lo; kk <= k_hi; ++kk) {
-          const float t = (static_cast<float>(kk) - a) / (b - a);
-          const float zi = z[u] + t * (z[u + 1] - z[u]);
-          zb[kk - k0] = std::min(zb[kk - k0], zi);
+          const float zi = z[u] + (static_cast<float>(kk) - off - a) * slope;
+          zb[kk] = std::min(zb[kk], zi);
         }
       }
     }
     for (int u = 0; u < W; ++u) {
-      if (!(row_up_[u] == row_up_[u])) continue;
-      const int k = bin_of(row_up_[u]);
-      if (k >= 0 && z[u] - zb[k] > tol * z[u]) shadow[u] = 1;
+      if (!(up[u] >= static_cast<float>(k0))) continue;
+      if (z[u] - zb[bin_of(up[u])] > tol * z[u]) sigma_z[u] = nan;  // shadowed: invalid
     }
   }
 }
@@ -341,64 +411,61 @@ void SensorModel::ApplyDepth(const cv::Mat& ideal_depth_m, const cv::Mat& normal
     ideal_depth_m.copyTo(depth_in_);
     ideal = &depth_in_;
   }
-  if (have_labels && !labels->empty())
+  if (have_labels && !labels->empty()) {
     labels->copyTo(labels_in_);
-  else
-    labels_in_.create(H, W, CV_16UC1), labels_in_.setTo(0);
+  } else {
+    labels_in_.create(H, W, CV_16UC1);
+    labels_in_.setTo(0);
+  }
 
-  ComputeIncidenceAndShadow(*ideal, normals_cam);
+  ComputeMaps(*ideal, normals_cam);
 
   depth_m->create(H, W, CV_32FC1);
   if (have_labels) labels->create(H, W, CV_16UC1);
 
   const Ziggurat& gauss = Ziggurat::Get();
+  Bits32 bits{&depth_rng_};
   const float nan = std::numeric_limits<float>::quiet_NaN();
-  const double fb = intrinsics_.fx_px * config_.baseline_m;
-  const double steps = config_.subpixel_steps;
-  const float min_z = static_cast<float>(config_.min_range_m), max_z = static_cast<float>(config_.max_range_m);
-  const float max_theta = static_cast<float>(config_.max_incidence_deg * kDegToRad);
-  const double a = config_.axial_a_m, b = config_.axial_b, c = config_.axial_c_m, d = config_.axial_d;
+  const double fb_steps = intrinsics_.fx_px * config_.baseline_m * config_.subpixel_steps;
   const bool lateral = config_.lateral_enabled, quantise = config_.quantisation_enabled;
-  const double half_pi = 0.5 * kPi;
-  const double fb_steps = fb * steps;
+  const float fb_steps_f = static_cast<float>(fb_steps);
+  const double* quantised_depth = quantised_depth_m_.data();
+  const int64_t n_table = static_cast<int64_t>(quantised_depth_m_.size());
   // Gathers read arbitrary (clamped) rows: raw row strides instead of Mat::ptr per pixel.
   const auto* z_base = reinterpret_cast<const float*>(ideal->data);
-  const auto* theta_base = reinterpret_cast<const float*>(theta_rad_.data);
-  const auto* shadow_base = shadow_.data;
+  const auto* sigma_base = reinterpret_cast<const float*>(sigma_axial_m_.data);
   const auto* label_base = reinterpret_cast<const uint16_t*>(labels_in_.data);
-  const size_t z_step = ideal->step1(), theta_step = theta_rad_.step1(), shadow_step = shadow_.step1(),
-               label_step = labels_in_.step1();
+  const size_t z_step = ideal->step1(), sigma_step = sigma_axial_m_.step1(), label_step = labels_in_.step1();
 
   for (int v = 0; v < H; ++v) {
     float* out = depth_m->ptr<float>(v);
     uint16_t* out_label = have_labels ? labels->ptr<uint16_t>(v) : nullptr;
     const float* sigma_lateral = lateral ? sigma_lateral_px_.ptr<float>(v) : nullptr;
     for (int u = 0; u < W; ++u) {
-      int su = u, sv = v;
+      // (1) Lateral: the source pixel, round(N(0, sigma_L)) away in u and v, clamped.
+      size_t su = u, sv = v;
       if (lateral) {
         const double sigma = sigma_lateral[u];
-        double gu, gv;
-        gauss.SamplePair(depth_rng_, &gu, &gv);
-        su = static_cast<int>(std::clamp(u + std::floor(sigma * gu + 0.5), 0.0, W - 1.0));
-        sv = static_cast<int>(std::clamp(v + std::floor(sigma * gv + 0.5), 0.0, H - 1.0));
+        const double du = sigma * gauss.Sample32(bits(), depth_rng_);
+        const double dv = sigma * gauss.Sample32(bits(), depth_rng_);
+        su = static_cast<size_t>(std::clamp(RoundPx(u + du), 0, W - 1));
+        sv = static_cast<size_t>(std::clamp(RoundPx(v + dv), 0, H - 1));
       }
-      const float z_ideal = z_base[sv * z_step + su];
-      const float theta = theta_base[sv * theta_step + su];
-      // Comparisons are false for NaN, so a NaN depth or normal is invalid.
-      bool valid = z_ideal >= min_z && z_ideal <= max_z && theta <= max_theta && !shadow_base[sv * shadow_step + su];
-      double z = z_ideal;
-      if (valid) {
-        const double dz = z - c;
-        const double r = theta / (half_pi - theta);
-        const double sigma = a + b * dz * dz + d / std::sqrt(z) * r * r;
-        z += sigma * gauss.Sample(depth_rng_);
-        if (quantise && z > 0) {
-          // d_q = round(d * steps) / steps with d = fb / z; z = fb / d_q.
-          const double steps_q = std::floor(fb_steps / z + 0.5);
-          z = steps_q > 0 ? fb_steps / steps_q : -1.0;
+      // (2) Validity (range, incidence, shadow) is folded into the source's sigma_z: NaN = invalid.
+      const float sigma = sigma_base[sv * sigma_step + su];
+      double z = -1.0;
+      if (sigma == sigma) {
+        // (3) Axial noise, (4) quantisation: d_q = round(d * steps) / steps, d = fb / z, z = fb / d_q.
+        z = z_base[sv * z_step + su] + sigma * gauss.Sample32(bits(), depth_rng_);
+        if (quantise) {
+          // round() of a positive value by truncation; float division is ample for a value of at
+          // most a few thousand steps, and the table holds fb_steps / n.
+          const float q = static_cast<float>(fb_steps_f / static_cast<float>(z) + 0.5f);
+          const int64_t n = z > 0 && q < 9.0e18f ? static_cast<int64_t>(q) : 0;
+          z = n <= 0 ? -1.0 : n < n_table ? quantised_depth[n] : fb_steps / static_cast<double>(n);
         }
-        valid = z > 0;
       }
+      const bool valid = z > 0;
       out[u] = valid ? static_cast<float>(z) : nan;
       if (out_label) out_label[u] = valid ? label_base[sv * label_step + su] : uint16_t{0};
     }

@@ -495,7 +495,7 @@ TEST(SensorModelValidityTest, ProjectorShadowBandLeftOfBox) {
   EXPECT_EQ(CountNan(depth), 0);
 }
 
-TEST(SensorModelValidityTest, ReceedingTiltedSurfaceDoesNotShadowItself) {
+TEST(SensorModelValidityTest, RecedingTiltedSurfaceDoesNotShadowItself) {
   // A plane receding to the right at 70 deg: adjacent projector columns are more than 1 px
   // apart, so without span filling the z-buffer would have holes (and with too coarse a
   // criterion the plane would shadow itself).

@@ -10,6 +10,7 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 #include <vector>
 
@@ -19,7 +20,9 @@ namespace primscene::sim {
 
 class GroundTruthCloud {
  public:
-  explicit GroundTruthCloud(double voxel_m = 0.01);
+  // Only points with min_range_m <= z <= max_range_m count: what the sensor can measure at all.
+  explicit GroundTruthCloud(double voxel_m = 0.01, double min_range_m = 0,
+                            double max_range_m = std::numeric_limits<double>::infinity());
 
   // Adds the scene-surface pixels (labels >= kFirstSurfaceLabel) of one ideal view.
   void Add(const cv::Mat& ideal_depth_m, const cv::Mat& labels, const perception::Intrinsics& K,
@@ -39,7 +42,7 @@ class GroundTruthCloud {
     uint32_t n = 0;
     uint16_t label = 0;  // the first label seen in the voxel (views are added in order)
   };
-  double voxel_m_;
+  double voxel_m_, min_range_m_, max_range_m_;
   std::unordered_map<uint64_t, Voxel> voxels_;
   std::vector<size_t> history_;
 };

@@ -39,6 +39,11 @@ struct SceneConfig {
   int width_px = 640, height_px = 480;         // Xtion Pro: 640 x 480
   double znear_m = 0.1;   // GL near plane [m]; depth precision falls with z^2 / znear
   double zfar_m = 12.0;   // GL far plane [m]
+  // Tessellation of spheres and cylinders in the renderer (MuJoCo's quality.numslices/numstacks).
+  // MuJoCo's defaults (28, 16) put a 15 cm sphere's facets up to 3 mm inside the true surface; 64
+  // and 32 keep it below 0.4 mm, so rendered depth matches the analytic ground truth.
+  int slices = 80;  // [8, 512]
+  int stacks = 40;  // [4, 256]
   std::vector<PlacedObject> objects;
 };
 

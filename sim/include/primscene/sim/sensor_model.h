@@ -95,7 +95,11 @@ class SensorModel {
   // incidence, projector shadow; (3) axial noise; (4) disparity quantisation. Every invalid pixel
   // gets label 0, so an output NaN depth always has label 0. The shadow is a property of the true
   // geometry: it is evaluated on the ideal depth (every finite depth, in range or not, occludes)
-  // and travels with the lateral shift.
+  // and travels with the lateral shift. The sigmas are evaluated per pixel in float (polynomial
+  // acos, Newton 1/sqrt) and agree with AxialSigma / LateralSigmaPx to float precision.
+  // Random numbers: 32 bits per normal sample (two per engine draw); lateral u, lateral v, then
+  // axial for each pixel that is valid. Labels of a pixel that stays valid but whose source had
+  // label 0 stay 0 (an unlabelled surface).
   void ApplyDepth(const cv::Mat& ideal_depth_m, const cv::Mat& normals_cam, cv::Mat* depth_m, cv::Mat* labels);
 
   // Returns the reported pose T_world_camera_reported = T_drift * T_world_camera_true, where the
@@ -118,9 +122,10 @@ class SensorModel {
   const perception::Intrinsics& intrinsics() const { return intrinsics_; }
 
  private:
-  // Incidence angle per pixel [rad] (NaN for an unusable normal) and, when shadows are on, the
-  // projector-shadow mask of the ideal depth; both into the reused member buffers.
-  void ComputeIncidenceAndShadow(const cv::Mat& ideal_depth_m, const cv::Mat& normals_cam);
+  // Per-pixel maps of the ideal image into the member buffers: sigma_L and sigma_z of each pixel,
+  // with sigma_z NaN where the pixel is invalid (range, incidence, projector shadow).
+  void ComputeMaps(const cv::Mat& ideal_depth_m, const cv::Mat& normals_cam);
+  void MarkShadow(const cv::Mat& ideal_depth_m);
 
   SensorNoiseConfig config_;
   perception::Intrinsics intrinsics_;
@@ -131,11 +136,12 @@ class SensorModel {
   // Per-frame scratch, reused between calls (no per-pixel or steady-state per-frame allocation).
   std::vector<float> ray_x_;   // (u - cx) / fx per column
   std::vector<float> ray_y_;   // (v - cy) / fy per row
-  cv::Mat theta_rad_;          // CV_32FC1 incidence angle of the ideal image
-  cv::Mat sigma_lateral_px_;   // CV_32FC1 lateral sigma of each pixel's own incidence [px]
-  cv::Mat shadow_;             // CV_8UC1, 1 = in the projector's shadow
+  std::vector<double> quantised_depth_m_;  // [n] = fx b steps / n: depth of disparity n / steps
+  cv::Mat sigma_axial_m_;      // CV_32FC1 sigma_z of each ideal pixel [m], NaN = invalid
+  cv::Mat sigma_lateral_px_;   // CV_32FC1 sigma_L of each ideal pixel's incidence [px]
   cv::Mat depth_in_;           // copy of the ideal depth when the output aliases it
   cv::Mat labels_in_;          // copy of the input labels (the output overwrites them)
+  std::vector<float> row_r_;   // theta / (pi/2 - theta) of each pixel of a row
   std::vector<float> row_up_;  // projector column u_p of each pixel of a row
   std::vector<float> zbuffer_; // per-row projector z-buffer
 };
