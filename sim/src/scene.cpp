@@ -224,10 +224,6 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
     fs::path p(c.model_file);
     c.annotations_file = (p.parent_path() / (p.stem().string() + ".annotations.yaml")).string();
   }
-  if (!fs::exists(c.annotations_file))
-    throw SimError("annotation sidecar not found: " + c.annotations_file + " (for " + c.model_file + ")");
-  auto classes = LoadAnnotations(c.annotations_file);
-  for (const auto& o : c.objects) classes[o.name] = o.object_class;
 
   {
     std::lock_guard<std::mutex> lock(g_warning_mutex);
@@ -245,6 +241,10 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   }
   mjModel* m = scene->model_;
   scene->data_ = mj_makeData(m);
+  if (!fs::exists(c.annotations_file))
+    throw SimError("annotation sidecar not found: " + c.annotations_file + " (for " + c.model_file + ")");
+  auto classes = LoadAnnotations(c.annotations_file);
+  for (const auto& o : c.objects) classes[o.name] = o.object_class;
 
   scene->camera_id_ = mj_name2id(m, mjOBJ_CAMERA, c.camera.c_str());
   if (scene->camera_id_ < 0) throw SimError(c.model_file + ": unknown camera '" + c.camera + "' (scene.camera)");

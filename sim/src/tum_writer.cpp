@@ -119,7 +119,7 @@ void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAM
     char buf[512];
     std::snprintf(buf, sizeof buf,
                   "# pinhole intrinsics of the depth/colour images (registered, no distortion)\n"
-                  "fx: %.9g\nfy: %.9g\ncx: %.9g\ncy: %.9g\nwidth: %d\nheight: %d\ndepth_scale: %g\n",
+                  "fx: %.17g\nfy: %.17g\ncx: %.17g\ncy: %.17g\nwidth: %d\nheight: %d\ndepth_scale: %g\n",
                   K.fx_px, K.fy_px, K.cx_px, K.cy_px, K.width_px, K.height_px, kTumDepthScale);
     cam << buf;
   }

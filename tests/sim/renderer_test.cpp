@@ -103,14 +103,17 @@ TEST_F(RendererTest, DepthAndGeomMatchMjRay) {
             ++grazing;
           } else if (z_ray <= kMaxTestDepth_m) {
             const double err = std::abs(ld.depth_m.at<float>(v, u) - z_ray);
-            if (err > kDepthTol_m)
+            if (err > kDepthTol_m) {
               ADD_FAILURE() << "depth error " << 1000 * err << " mm at (" << u << ", " << v << ") on geom "
                             << mj_id2name(scene_->model(), mjOBJ_GEOM, geom);
+            }
             max_err = std::max(max_err, err);
             ++depth_checked;
           }
         } else if (geom < 0) {
           EXPECT_TRUE(std::isnan(ld.depth_m.at<float>(v, u))) << "no hit but depth at " << u << "," << v;
+        } else {
+          // mj_ray and the renderer disagree on the geom: counted above, nothing more to check.
         }
       }
     ASSERT_GT(compared, 10000);

@@ -288,6 +288,36 @@ TEST(SensorModelNoiseTest, FrontoParallelStdMatchesAxialSigma) {
   }
 }
 
+TEST(SensorModelNoiseTest, AxialNoiseIsGaussian) {
+  // Normalised errors e = (z - z_true) / sigma must follow N(0, 1): the central fractions and the
+  // kurtosis catch a wrong normal sampler (e.g. a ziggurat that skips its wedge test).
+  const auto K = Camera();
+  const double z = 1.5;
+  SensorModel model(AxialOnly(), K, kSeed + 4);
+  Scene s = PlaneAtIncidence(z, 0.0);  // theta = 0 everywhere: one sigma
+  cv::Mat depth;
+  model.ApplyDepth(s.depth, s.normals, &depth, &s.labels);
+  const double sigma = model.AxialSigma(z, 0);
+  int n = 0, within[3] = {0, 0, 0};
+  double m4 = 0, m2 = 0;
+  for (int v = 0; v < kHeight; ++v)
+    for (int u = 0; u < kWidth; ++u) {
+      const double e = (depth.at<float>(v, u) - z) / sigma;
+      for (int k = 0; k < 3; ++k) within[k] += std::abs(e) < k + 1 ? 1 : 0;
+      m2 += e * e, m4 += e * e * e * e, ++n;
+    }
+  const double expected[3] = {0.682689, 0.954500, 0.997300};
+  for (int k = 0; k < 3; ++k) {
+    const double p = static_cast<double>(within[k]) / n;
+    const double se = std::sqrt(expected[k] * (1 - expected[k]) / n);
+    std::printf("  P(|e| < %d) = %.5f (N(0,1): %.5f, 4 s.e. %.5f)\n", k + 1, p, expected[k], 4 * se);
+    EXPECT_NEAR(p, expected[k], 4 * se) << k + 1;
+  }
+  const double kurtosis = (m4 / n) / std::pow(m2 / n, 2);
+  std::printf("  kurtosis %.4f (N(0,1): 3)\n", kurtosis);
+  EXPECT_NEAR(kurtosis, 3.0, 0.05);  // s.e. of the sample kurtosis ~ sqrt(24 / n) = 0.009
+}
+
 TEST(SensorModelNoiseTest, IncidenceTermAt60Deg) {
   const auto K = Camera();
   const double theta = 60 * kDeg;
@@ -493,6 +523,72 @@ TEST(SensorModelValidityTest, ProjectorShadowBandLeftOfBox) {
   s2.depth(box).setTo(kNear);
   no_shadow.ApplyDepth(s2.depth, s2.normals, &depth, &s2.labels);
   EXPECT_EQ(CountNan(depth), 0);
+}
+
+TEST(SensorModelValidityTest, ThinPoleCastsDetachedShadow) {
+  // A pole narrower than the shadow offset: its shadow on the wall is a band as wide as the pole,
+  // fx b (1/z_near - 1/z_far) px left of it, with lit wall in between. (Filling the z-buffer
+  // across the pole's depth edge would shadow that gap too.)
+  const auto K = Camera();
+  constexpr double kNear = 1.0, kFar = 2.5;
+  constexpr int kPoleU = 320, kPoleWidth = 8;
+  Scene s = Plane(kFar);
+  s.depth.colRange(kPoleU, kPoleU + kPoleWidth).setTo(kNear);
+  s.labels.colRange(kPoleU, kPoleU + kPoleWidth).setTo(2);
+  SensorNoiseConfig c;
+  c.lateral_enabled = false;
+  SensorModel model(c, K, kSeed);
+  cv::Mat depth;
+  model.ApplyDepth(s.depth, s.normals, &depth, &s.labels);
+  const double fb = K.fx_px * c.baseline_m;
+  // Wall pixel u is shadowed when round(u - fb / z_far) is a projector bin of the pole:
+  // round(u' - fb / z_near) for u' in the pole.
+  for (int v = 0; v < kHeight; ++v) {
+    for (int u = 0; u < kWidth; ++u) {
+      if (u >= kPoleU && u < kPoleU + kPoleWidth) continue;
+      const long bin = std::lround(u - fb / kFar);
+      const bool expected = bin >= std::lround(kPoleU - fb / kNear) &&
+                            bin <= std::lround(kPoleU + kPoleWidth - 1 - fb / kNear);
+      ASSERT_EQ(std::isnan(depth.at<float>(v, u)), expected) << u << "," << v;
+    }
+  }
+  int band = 0;
+  for (int u = 0; u < kWidth; ++u) band += std::isnan(depth.at<float>(kHeight / 2, u)) ? 1 : 0;
+  std::printf("  thin pole (%d px): shadow band %d px, starting %.1f px left of the pole\n", kPoleWidth, band,
+              fb * (1 / kNear - 1 / kFar));
+  EXPECT_EQ(band, kPoleWidth);
+}
+
+TEST(SensorModelValidityTest, StretchedOccluderShadowHasNoHoles) {
+  // An occluder receding to the right (0.6 m + 3 mm per column) lands in the projector with gaps
+  // of ~1.4 columns between its pixels; the span fill must close them, or wall pixels behind
+  // leak through its shadow.
+  const auto K = Camera();
+  constexpr double kFar = 2.5, kNear0 = 0.6, kSlope = 0.003;
+  constexpr int kU0 = 300, kU1 = 400;
+  Scene s = Plane(kFar);
+  for (int v = 0; v < kHeight; ++v)
+    for (int u = kU0; u < kU1; ++u) s.depth.at<float>(v, u) = static_cast<float>(kNear0 + kSlope * (u - kU0));
+  SensorNoiseConfig c;
+  c.lateral_enabled = false;
+  SensorModel model(c, K, kSeed);
+  cv::Mat depth;
+  model.ApplyDepth(s.depth, s.normals, &depth, &s.labels);
+  const double fb = K.fx_px * c.baseline_m;
+  // The occluder's leftmost projector column kU0 - fb / kNear0 hides the wall from there on.
+  const double band_start = kU0 - fb / kNear0 + fb / kFar;
+  for (int v = 0; v < kHeight; ++v) {
+    for (int u = 0; u < kWidth; ++u) {
+      const bool nan = std::isnan(depth.at<float>(v, u));
+      if (u >= kU0) {
+        ASSERT_FALSE(nan) << "occluder or wall right of it, " << u << "," << v;
+      } else if (u > band_start + 1) {
+        ASSERT_TRUE(nan) << "hole in the shadow band at " << u << "," << v;
+      } else if (u < band_start - 1) {
+        ASSERT_FALSE(nan) << "shadow beyond the band at " << u << "," << v;
+      }
+    }
+  }
 }
 
 TEST(SensorModelValidityTest, RecedingTiltedSurfaceDoesNotShadowItself) {

@@ -1,0 +1,78 @@
+// Preprocessing (the second paper, section 2): organized subsampling, semi-sphere crop around the
+// sensor, removal of points inside the robot's arm-link boxes, voxel-grid downsampling, normals.
+// Every step is optional. Removed points become NaN while the cloud stays organized, so the
+// organized (kd-tree free) segmenter still sees an image; the voxel grid makes it unorganized.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <string>
+#include <vector>
+
+#include "primscene/perception/core/labelled_cloud.h"
+
+namespace primscene::perception {
+
+// One robot link as a box: points inside (extended by the filter's margin) are removed.
+struct ArmBox {
+  Eigen::Isometry3d T_world_box = Eigen::Isometry3d::Identity();  // box centre and axes in the world
+  Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();       // >= 0 [m]
+};
+
+// preprocess.subsample: keep every step-th pixel of an organized cloud in each direction.
+struct SubsampleConfig {
+  int step_px = 2;                     // 1 = off, >= 1
+  double map_back_distance_m = 0.02;   // an input pixel inherits its block's result only within this
+};
+// preprocess.crop_sphere: keep points within radius_m of the sensor (and in front of it).
+struct CropSphereConfig {
+  bool enabled = false;
+  double radius_m = 3.0;        // > 0 [m]
+  bool front_half_only = true;  // the semi-sphere: keep only z_sensor > 0
+};
+// preprocess.arm_boxes: point-in-parallelepiped removal of the robot's own links.
+struct ArmFilterConfig {
+  bool enabled = true;   // no effect when no boxes are given
+  double margin_m = 0.01;  // boxes are grown by this much [m], >= 0
+};
+// preprocess.voxel_grid: centroid-per-voxel downsampling (makes the cloud unorganized).
+struct VoxelGridConfig {
+  bool enabled = false;
+  double leaf_size_m = 0.01;  // > 0 [m]
+};
+// preprocess.normals: integral-image normals on organized clouds, kd-tree normals otherwise.
+struct NormalsConfig {
+  bool enabled = true;
+  std::string method = "auto";          // auto | integral_image | kdtree
+  double max_depth_change_factor = 0.02;  // integral image: depth jump that breaks smoothing [m]
+  double smoothing_size_px = 10.0;        // integral image: smoothing window [px]
+  double search_radius_m = 0.03;          // kd-tree: neighbourhood radius [m]
+};
+
+struct PreprocessConfig {
+  SubsampleConfig subsample;
+  CropSphereConfig crop_sphere;
+  ArmFilterConfig arm_boxes;
+  VoxelGridConfig voxel_grid;
+  NormalsConfig normals;
+};
+std::vector<std::string> Validate(const PreprocessConfig& config);
+
+struct PreprocessedCloud {
+  LabelledCloud::Ptr cloud;                     // world frame; NaN where invalid or removed
+  pcl::PointCloud<pcl::Normal>::Ptr normals;    // same size, world frame, towards the sensor; NaN
+                                                // where unknown; null when normals are off
+  std::vector<int> valid;                       // indices of finite points (finite normals too when on)
+  std::vector<int> from_input;                  // per input point: index in `cloud`, or -1
+  bool organized = false;
+  int removed_by_crop = 0;
+  int removed_by_arm = 0;
+};
+
+// Runs the enabled steps in the order subsample, crop, arm boxes, voxel grid, normals.
+PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d& T_world_sensor,
+                             const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config);
+
+}  // namespace primscene::perception

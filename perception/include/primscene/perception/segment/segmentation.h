@@ -1,0 +1,103 @@
+// Part segmentation backends. Each takes a preprocessed cloud (world frame) and returns segments as
+// index lists into that cloud. Data problems (too few points, no normals) give ok = false and a
+// reason, never an exception.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "primscene/perception/core/primitive_type.h"
+#include "primscene/perception/preprocess/preprocess.h"
+
+namespace primscene::perception {
+
+struct Segment {
+  std::vector<int> indices;                  // into PreprocessedCloud::cloud
+  PrimitiveType hint = PrimitiveType::kNone;  // kPlane when the backend already found a plane
+  Eigen::Vector4d plane = Eigen::Vector4d::Zero();  // n, d (n.x + d = 0) when hint == kPlane
+  int support = -1;                          // segment.supports: index of the supporting segment
+};
+
+struct Segmentation {
+  std::vector<Segment> segments;
+  bool ok = true;
+  std::string reason;  // why ok is false
+};
+
+// segment.lccp: supervoxels + locally convex connected patches (Stein et al. 2014); defaults of
+// PCL's example_lccp_segmentation.
+struct LccpConfig {
+  double voxel_resolution_m = 0.0075;   // supervoxel voxel size [m], > 0
+  double seed_resolution_m = 0.03;      // supervoxel seed spacing [m], > voxel_resolution_m
+  double color_importance = 0.0;        // >= 0
+  double spatial_importance = 1.0;      // >= 0
+  double normal_importance = 4.0;       // >= 0
+  bool use_supervoxel_refinement = false;
+  double concavity_tolerance_deg = 10.0;  // [deg], [0, 90]
+  double smoothness_threshold = 0.1;      // smoothness check, relative to seed size, (0, 1]
+  bool use_smoothness_check = true;
+  bool use_extended_convexity = false;    // k = 1 neighbours when on
+  bool use_sanity_criterion = false;
+  int min_segment_size = 0;   // LCCP merges segments smaller than this many supervoxels, >= 0
+  int min_points = 30;        // segments with fewer points are dropped, >= 1
+};
+
+// segment.region_growing: normal-based region growing (PCL RegionGrowing, tutorial values).
+struct RegionGrowingConfig {
+  int neighbours = 30;                 // k of the kNN graph, >= 3
+  double smoothness_threshold_deg = 3.0;  // max normal angle between neighbours [deg]
+  double curvature_threshold = 1.0;    // seeds must have lower curvature, >= 0
+  int min_cluster_points = 50;         // >= 1
+  int max_cluster_points = 1000000;    // >= min_cluster_points
+};
+
+// segment.euclidean: Euclidean cluster extraction on a kd-tree.
+struct EuclideanConfig {
+  double tolerance_m = 0.02;        // neighbour distance [m], > 0
+  int min_cluster_points = 100;     // >= 1
+  int max_cluster_points = 1000000; // >= min_cluster_points
+};
+
+// segment.organized: integral-image normals (from preprocessing) + OrganizedMultiPlaneSegmentation
+// for planes + OrganizedConnectedComponentSegmentation (Euclidean comparator) for the rest.
+// kd-tree free; needs an organized cloud with normals.
+struct OrganizedConfig {
+  int min_plane_points = 800;             // >= 3 (in the preprocessed, possibly subsampled, cloud)
+  double angular_threshold_deg = 3.0;     // normal agreement within a plane [deg]
+  double distance_threshold_m = 0.02;     // point-to-plane agreement [m]
+  double maximum_curvature = 0.001;       // points with higher curvature cannot seed planes
+  double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
+  int min_cluster_points = 50;            // non-planar components smaller than this are dropped
+};
+
+// segment.supports: recursive RANSAC for horizontal support planes (normal within a tolerance of
+// world up = +z of the cloud's frame), then Euclidean clusters of the points above each support.
+struct SupportsConfig {
+  double distance_threshold_m = 0.01;   // plane inlier band [m]
+  double up_tolerance_deg = 10.0;       // support normal vs +z [deg]
+  int max_iterations = 500;             // RANSAC iterations per support, >= 1
+  int min_support_points = 500;         // smaller planes stop the recursion, >= 3
+  int max_supports = 5;                 // >= 1
+  double min_height_m = 0.01;           // points closer to the support belong to it [m]
+  double max_height_m = 0.6;            // points higher above it are ignored [m]
+  double footprint_margin_m = 0.02;     // points must lie over the support's xy box grown by this
+  double cluster_tolerance_m = 0.02;    // Euclidean clustering of the objects [m]
+  int min_cluster_points = 50;          // >= 1
+};
+
+std::vector<std::string> Validate(const LccpConfig&);
+std::vector<std::string> Validate(const RegionGrowingConfig&);
+std::vector<std::string> Validate(const EuclideanConfig&);
+std::vector<std::string> Validate(const OrganizedConfig&);
+std::vector<std::string> Validate(const SupportsConfig&);
+
+Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config);
+Segmentation SegmentRegionGrowing(const PreprocessedCloud& in, const RegionGrowingConfig& config);
+Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config);
+Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig& config);
+Segmentation SegmentSupports(const PreprocessedCloud& in, const SupportsConfig& config, uint64_t seed);
+
+}  // namespace primscene::perception

@@ -1,0 +1,150 @@
+#include "primscene/perception/core/primitive.h"
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace primscene::perception {
+
+bool Obb::Contains(const Eigen::Vector3d& p, double eps_m) const {
+  const Eigen::Vector3d local = rotation.transpose() * (p - centre);
+  return (local.cwiseAbs().array() <= (half_extents_m.array() + eps_m)).all();
+}
+
+bool Obb::Intersects(const Obb& other, double eps_m) const {
+  // Ericson, Real-Time Collision Detection, 4.4.1, with the axes normalised so that near-parallel
+  // edge pairs (tiny cross products) are skipped instead of giving false separations.
+  const Eigen::Vector3d ea = half_extents_m.array() + eps_m;
+  const Eigen::Vector3d eb = other.half_extents_m.array() + eps_m;
+  const Eigen::Matrix3d& A = rotation;
+  const Eigen::Matrix3d& B = other.rotation;
+  const Eigen::Vector3d t = other.centre - centre;
+  auto separated = [&](Eigen::Vector3d axis) {
+    const double n = axis.norm();
+    if (n < 1e-9) return false;  // degenerate axis: covered by the face axes
+    axis /= n;
+    const double ra = ea.x() * std::abs(A.col(0).dot(axis)) + ea.y() * std::abs(A.col(1).dot(axis)) +
+                      ea.z() * std::abs(A.col(2).dot(axis));
+    const double rb = eb.x() * std::abs(B.col(0).dot(axis)) + eb.y() * std::abs(B.col(1).dot(axis)) +
+                      eb.z() * std::abs(B.col(2).dot(axis));
+    return std::abs(t.dot(axis)) > ra + rb;
+  };
+  for (int i = 0; i < 3; ++i) {
+    if (separated(A.col(i))) return false;
+    if (separated(B.col(i))) return false;
+  }
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j)
+      if (separated(A.col(i).cross(B.col(j)))) return false;
+  return true;
+}
+
+Obb Obb::FromPoints(const Eigen::Matrix3Xf& points) {
+  Obb box;
+  const Eigen::Index n = points.cols();
+  if (n == 0) return box;
+  const Eigen::Matrix3Xd p = points.cast<double>();
+  const Eigen::Vector3d mean = p.rowwise().mean();
+  const Eigen::Matrix3Xd c = p.colwise() - mean;
+  const Eigen::Matrix3d cov = c * c.transpose() / static_cast<double>(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  Eigen::Matrix3d R;
+  // Eigen sorts ascending; put the largest first, and make the frame right-handed.
+  R.col(0) = eig.eigenvectors().col(2);
+  R.col(1) = eig.eigenvectors().col(1);
+  R.col(2) = R.col(0).cross(R.col(1)).normalized();
+  const Eigen::Matrix3Xd local = R.transpose() * c;
+  const Eigen::Vector3d lo = local.rowwise().minCoeff();
+  const Eigen::Vector3d hi = local.rowwise().maxCoeff();
+  box.rotation = R;
+  box.centre = mean + R * (0.5 * (lo + hi));
+  box.half_extents_m = 0.5 * (hi - lo);
+  return box;
+}
+
+int CoefficientCount(PrimitiveType type) {
+  switch (type) {
+    case PrimitiveType::kPlane: return 4;
+    case PrimitiveType::kCylinder: return 7;
+    case PrimitiveType::kSphere: return 4;
+    case PrimitiveType::kCone: return 7;
+    default: return 0;
+  }
+}
+
+double Primitive::Radius() const {
+  if (type == PrimitiveType::kCylinder && coefficients.size() == 7) return coefficients[6];
+  if (type == PrimitiveType::kSphere && coefficients.size() == 4) return coefficients[3];
+  return 0;
+}
+
+Eigen::Vector3d Primitive::Axis() const {
+  if ((type == PrimitiveType::kCylinder || type == PrimitiveType::kCone) && coefficients.size() == 7)
+    return coefficients.segment<3>(3);
+  if (type == PrimitiveType::kPlane && coefficients.size() == 4) return coefficients.head<3>();
+  return Eigen::Vector3d::Zero();
+}
+
+double DistanceToModel(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) {
+  if (k.size() != CoefficientCount(type) || k.size() == 0) return std::numeric_limits<double>::infinity();
+  switch (type) {
+    case PrimitiveType::kPlane: return std::abs(k.head<3>().dot(p) + k[3]);
+    case PrimitiveType::kSphere: return std::abs((p - k.head<3>()).norm() - k[3]);
+    case PrimitiveType::kCylinder: {
+      const Eigen::Vector3d a = k.segment<3>(3), v = p - k.head<3>();
+      return std::abs((v - v.dot(a) * a).norm() - k[6]);
+    }
+    case PrimitiveType::kCone: {
+      const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
+      const double t = v.dot(d), r = (v - t * d).norm(), h = k[6];
+      // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
+      const double along = t * std::cos(h) + r * std::sin(h);
+      if (along < 0) return v.norm();
+      return std::abs(r * std::cos(h) - t * std::sin(h));
+    }
+    default: return std::numeric_limits<double>::infinity();
+  }
+}
+
+Eigen::Vector3d GeometricCentroid(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& inliers) {
+  const Eigen::Vector3d mean =
+      inliers.cols() > 0 ? Eigen::Vector3d(inliers.cast<double>().rowwise().mean()) : Eigen::Vector3d::Zero();
+  if (k.size() != CoefficientCount(type) || k.size() == 0) return mean;
+  switch (type) {
+    case PrimitiveType::kSphere: return k.head<3>();
+    case PrimitiveType::kPlane: {
+      const Eigen::Vector3d n = k.head<3>();
+      return mean - (n.dot(mean) + k[3]) * n;
+    }
+    case PrimitiveType::kCylinder:
+    case PrimitiveType::kCone: {
+      const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3);
+      if (inliers.cols() == 0) return o;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (Eigen::Index i = 0; i < inliers.cols(); ++i) {
+        const double t = (inliers.col(i).cast<double>() - o).dot(a);
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+      return o + 0.5 * (lo + hi) * a;
+    }
+    default: return mean;
+  }
+}
+
+void FinalizeGeometry(Primitive* p) {
+  p->obb = Obb::FromPoints(p->inliers_world);
+  p->visual_centroid =
+      p->inliers_world.cols() > 0 ? Eigen::Vector3d(p->inliers_world.cast<double>().rowwise().mean()) : Eigen::Vector3d::Zero();
+  p->geometric_centroid = GeometricCentroid(p->type, p->coefficients, p->inliers_world);
+  double sq = 0;
+  for (Eigen::Index i = 0; i < p->inliers_world.cols(); ++i) {
+    const double d = DistanceToModel(p->type, p->coefficients, p->inliers_world.col(i).cast<double>());
+    sq += d * d;
+  }
+  p->rms_error_m = p->inliers_world.cols() > 0 ? std::sqrt(sq / static_cast<double>(p->inliers_world.cols())) : 0;
+}
+
+}  // namespace primscene::perception

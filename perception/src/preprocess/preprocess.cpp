@@ -1,0 +1,200 @@
+#include "primscene/perception/preprocess/preprocess.h"
+
+#include <pcl/features/integral_image_normal.h>
+#include <pcl/features/normal_3d.h>
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/search/kdtree.h>
+
+#include <cmath>
+#include <limits>
+
+namespace primscene::perception {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+bool Finite(const LabelledPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+void Invalidate(LabelledPoint* p) { p->x = p->y = p->z = kNaN; }
+
+}  // namespace
+
+std::vector<std::string> Validate(const PreprocessConfig& c) {
+  std::vector<std::string> errors;
+  if (c.subsample.step_px < 1) errors.push_back("preprocess.subsample: step_px must be >= 1");
+  if (c.crop_sphere.radius_m <= 0) errors.push_back("preprocess.crop_sphere: radius_m must be > 0");
+  if (c.voxel_grid.leaf_size_m <= 0) errors.push_back("preprocess.voxel_grid: leaf_size_m must be > 0");
+  if (c.normals.method != "auto" && c.normals.method != "integral_image" && c.normals.method != "kdtree")
+    errors.push_back("preprocess.normals: method must be auto, integral_image or kdtree");
+  return errors;
+}
+
+PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d& T_world_sensor,
+                             const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config) {
+  PreprocessedCloud out;
+  const bool organized_in = input.height > 1 && input.width * input.height == input.size();
+  out.cloud.reset(new LabelledCloud);
+  out.from_input.assign(input.size(), -1);
+
+  // 1. Organized subsampling (or a plain copy).
+  const int s = organized_in ? config.subsample.step_px : 1;
+  if (s > 1) {
+    const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
+    const int ws = (w + s - 1) / s, hs = (h + s - 1) / s;
+    out.cloud->resize(static_cast<size_t>(ws) * hs);
+    out.cloud->width = ws;
+    out.cloud->height = hs;
+    for (int v = 0; v < hs; ++v)
+      for (int u = 0; u < ws; ++u) (*out.cloud)[v * ws + u] = input[(v * s) * w + u * s];
+    const float max_d2 = static_cast<float>(config.subsample.map_back_distance_m * config.subsample.map_back_distance_m);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const int j = (v / s) * ws + u / s;
+        const auto& a = input[v * w + u];
+        const auto& b = (*out.cloud)[j];
+        if (Finite(a) && Finite(b) && (a.getVector3fMap() - b.getVector3fMap()).squaredNorm() <= max_d2)
+          out.from_input[v * w + u] = j;
+      }
+  } else {
+    *out.cloud = input;
+    for (size_t i = 0; i < input.size(); ++i)
+      if (Finite(input[i])) out.from_input[i] = static_cast<int>(i);
+  }
+  out.cloud->is_dense = false;
+  out.organized = organized_in;
+
+  // 2. Semi-sphere crop and 3. arm boxes: invalidate in place.
+  const Eigen::Vector3f c = T_world_sensor.translation().cast<float>();
+  const Eigen::Vector3f z = T_world_sensor.rotation().col(2).cast<float>();
+  const float r2 = static_cast<float>(config.crop_sphere.radius_m * config.crop_sphere.radius_m);
+  std::vector<Eigen::Isometry3f> box_from_world;
+  std::vector<Eigen::Array3f> box_half;
+  if (config.arm_boxes.enabled)
+    for (const auto& b : arm_boxes) {
+      box_from_world.push_back(b.T_world_box.inverse().cast<float>());
+      box_half.push_back((b.half_extents_m.array() + config.arm_boxes.margin_m).cast<float>());
+    }
+  for (auto& p : out.cloud->points) {
+    if (!Finite(p)) continue;
+    const Eigen::Vector3f q = p.getVector3fMap();
+    if (config.crop_sphere.enabled) {
+      const Eigen::Vector3f d = q - c;
+      if (d.squaredNorm() > r2 || (config.crop_sphere.front_half_only && d.dot(z) <= 0)) {
+        Invalidate(&p);
+        ++out.removed_by_crop;
+        continue;
+      }
+    }
+    for (size_t b = 0; b < box_from_world.size(); ++b)
+      if (((box_from_world[b] * q).array().abs() <= box_half[b]).all()) {
+        Invalidate(&p);
+        ++out.removed_by_arm;
+        break;
+      }
+  }
+
+  // 4. Voxel grid on the finite points.
+  if (config.voxel_grid.enabled) {
+    LabelledCloud::Ptr dense(new LabelledCloud);
+    std::vector<int> dense_of(out.cloud->size(), -1);
+    dense->reserve(out.cloud->size());
+    for (size_t i = 0; i < out.cloud->size(); ++i)
+      if (Finite((*out.cloud)[i])) {
+        dense_of[i] = static_cast<int>(dense->size());
+        dense->push_back((*out.cloud)[i]);
+      }
+    LabelledCloud::Ptr grid_out(new LabelledCloud);
+    if (!dense->empty()) {
+      pcl::VoxelGrid<LabelledPoint> grid;
+      const float leaf = static_cast<float>(config.voxel_grid.leaf_size_m);
+      grid.setLeafSize(leaf, leaf, leaf);
+      grid.setSaveLeafLayout(true);
+      grid.setInputCloud(dense);
+      grid.filter(*grid_out);
+      for (auto& j : out.from_input) {
+        if (j < 0 || dense_of[j] < 0) {
+          j = -1;
+          continue;
+        }
+        j = grid.getCentroidIndex((*dense)[dense_of[j]]);
+      }
+    } else {
+      for (auto& j : out.from_input) j = -1;
+    }
+    out.cloud = grid_out;
+    out.organized = false;
+  }
+
+  // 5. Normals, oriented towards the sensor.
+  const size_t n = out.cloud->size();
+  if (config.normals.enabled && n > 0) {
+    out.normals.reset(new pcl::PointCloud<pcl::Normal>);
+    const bool integral = out.organized && config.normals.method != "kdtree";
+    if (integral) {
+      // Integral-image normals use depth (z) for their smoothing: compute in the sensor frame.
+      pcl::PointCloud<pcl::PointXYZ>::Ptr sensor(new pcl::PointCloud<pcl::PointXYZ>);
+      sensor->resize(n);
+      sensor->width = out.cloud->width;
+      sensor->height = out.cloud->height;
+      sensor->is_dense = false;
+      const Eigen::Isometry3f T_sw = T_world_sensor.inverse().cast<float>();
+      for (size_t i = 0; i < n; ++i) {
+        const auto& p = (*out.cloud)[i];
+        if (Finite(p)) (*sensor)[i].getVector3fMap() = T_sw * p.getVector3fMap();
+        else (*sensor)[i].x = (*sensor)[i].y = (*sensor)[i].z = kNaN;
+      }
+      pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+      ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT);
+      ne.setMaxDepthChangeFactor(static_cast<float>(config.normals.max_depth_change_factor));
+      ne.setNormalSmoothingSize(static_cast<float>(config.normals.smoothing_size_px));
+      ne.setInputCloud(sensor);
+      ne.compute(*out.normals);
+      const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
+      for (auto& nn : out.normals->points) {
+        if (!std::isfinite(nn.normal_x)) continue;
+        nn.getNormalVector3fMap() = R * nn.getNormalVector3fMap();
+      }
+    } else {
+      pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+      pcl::IndicesPtr finite(new pcl::Indices);
+      xyz->resize(n);
+      for (size_t i = 0; i < n; ++i) {
+        const auto& p = (*out.cloud)[i];
+        (*xyz)[i].getVector3fMap() = p.getVector3fMap();
+        if (Finite(p)) finite->push_back(static_cast<int>(i));
+      }
+      out.normals->resize(n);
+      for (auto& nn : out.normals->points) nn.normal_x = nn.normal_y = nn.normal_z = nn.curvature = kNaN;
+      if (finite->size() >= 3) {
+        // Only finite points go into the kd-tree.
+        pcl::PointCloud<pcl::PointXYZ>::Ptr dense(new pcl::PointCloud<pcl::PointXYZ>);
+        dense->reserve(finite->size());
+        for (int i : *finite) dense->push_back((*xyz)[i]);
+        pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+        pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+        ne.setSearchMethod(tree);
+        ne.setRadiusSearch(config.normals.search_radius_m);
+        ne.setInputCloud(dense);
+        pcl::PointCloud<pcl::Normal> dense_normals;
+        ne.compute(dense_normals);
+        for (size_t k = 0; k < finite->size(); ++k) (*out.normals)[(*finite)[k]] = dense_normals[k];
+      }
+    }
+    out.normals->width = out.cloud->width;
+    out.normals->height = out.cloud->height;
+    for (size_t i = 0; i < n; ++i) {
+      auto& nn = (*out.normals)[i];
+      if (!std::isfinite(nn.normal_x) || !Finite((*out.cloud)[i])) continue;
+      if (nn.getNormalVector3fMap().dot(c - (*out.cloud)[i].getVector3fMap()) < 0)
+        nn.getNormalVector3fMap() *= -1.f;
+    }
+  }
+  out.valid.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    if (!Finite((*out.cloud)[i])) continue;
+    if (out.normals && !std::isfinite((*out.normals)[i].normal_x)) continue;
+    out.valid.push_back(static_cast<int>(i));
+  }
+  return out;
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,217 @@
+// segment.euclidean, segment.region_growing and segment.supports: the kd-tree backends.
+#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/region_growing.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+#include "primscene/perception/segment/segmentation.h"
+
+namespace primscene::perception {
+namespace {
+
+using XyzCloud = pcl::PointCloud<pcl::PointXYZ>;
+
+// The finite points as a dense cloud (kd-trees must never see a NaN).
+XyzCloud::Ptr DenseXyz(const PreprocessedCloud& in, const std::vector<int>& indices) {
+  XyzCloud::Ptr dense(new XyzCloud);
+  dense->resize(indices.size());
+  for (size_t k = 0; k < indices.size(); ++k) (*dense)[k].getVector3fMap() = (*in.cloud)[indices[k]].getVector3fMap();
+  dense->is_dense = true;
+  return dense;
+}
+
+std::vector<std::vector<int>> Euclidean(const XyzCloud::Ptr& dense, double tolerance_m, int min_points,
+                                        int max_points) {
+  std::vector<std::vector<int>> out;
+  if (dense->empty()) return out;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  tree->setInputCloud(dense);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(tolerance_m);
+  ec.setMinClusterSize(min_points);
+  ec.setMaxClusterSize(max_points);
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(dense);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  for (const auto& c : clusters) out.emplace_back(c.indices.begin(), c.indices.end());
+  return out;
+}
+
+Segmentation TooFew(const std::string& stage) {
+  Segmentation s;
+  s.ok = false;
+  s.reason = stage + ": fewer than 3 valid points";
+  return s;
+}
+
+}  // namespace
+
+Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config) {
+  if (!in.cloud || in.valid.size() < 3) return TooFew("segment.euclidean");
+  Segmentation out;
+  const auto dense = DenseXyz(in, in.valid);
+  for (auto& c : Euclidean(dense, config.tolerance_m, config.min_cluster_points, config.max_cluster_points)) {
+    Segment seg;
+    for (int k : c) seg.indices.push_back(in.valid[k]);
+    out.segments.push_back(std::move(seg));
+  }
+  return out;
+}
+
+Segmentation SegmentRegionGrowing(const PreprocessedCloud& in, const RegionGrowingConfig& config) {
+  if (!in.cloud || in.valid.size() < 3) return TooFew("segment.region_growing");
+  Segmentation out;
+  if (!in.normals) {
+    out.ok = false;
+    out.reason = "segment.region_growing: needs normals (preprocess.normals.enabled)";
+    return out;
+  }
+  const auto dense = DenseXyz(in, in.valid);
+  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+  normals->resize(in.valid.size());
+  for (size_t k = 0; k < in.valid.size(); ++k) (*normals)[k] = (*in.normals)[in.valid[k]];
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> rg;
+  rg.setMinClusterSize(config.min_cluster_points);
+  rg.setMaxClusterSize(config.max_cluster_points);
+  rg.setSearchMethod(tree);
+  rg.setNumberOfNeighbours(static_cast<unsigned>(std::min<size_t>(config.neighbours, dense->size())));
+  rg.setInputCloud(dense);
+  rg.setInputNormals(normals);
+  rg.setSmoothnessThreshold(static_cast<float>(config.smoothness_threshold_deg * M_PI / 180.0));
+  rg.setCurvatureThreshold(static_cast<float>(config.curvature_threshold));
+  std::vector<pcl::PointIndices> clusters;
+  rg.extract(clusters);
+  for (const auto& c : clusters) {
+    Segment seg;
+    for (int k : c.indices) seg.indices.push_back(in.valid[k]);
+    out.segments.push_back(std::move(seg));
+  }
+  return out;
+}
+
+Segmentation SegmentSupports(const PreprocessedCloud& in, const SupportsConfig& config, uint64_t seed) {
+  if (!in.cloud || in.valid.size() < 3) return TooFew("segment.supports");
+  Segmentation out;
+  const auto dense = DenseXyz(in, in.valid);
+  std::mt19937_64 rng(seed);
+  // Seeded RANSAC over PCL's perpendicular-plane model (plane normal within tolerance of +z).
+  auto model = std::make_shared<pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>>(dense);
+  model->setAxis(Eigen::Vector3f::UnitZ());
+  model->setEpsAngle(config.up_tolerance_deg * M_PI / 180.0);
+  std::vector<int> remaining(dense->size());
+  for (size_t k = 0; k < remaining.size(); ++k) remaining[k] = static_cast<int>(k);
+  struct Support {
+    Eigen::Vector4f plane;
+    Eigen::Vector2f lo, hi;
+    std::vector<int> members;  // dense indices
+  };
+  std::vector<Support> supports;
+  std::vector<char> is_support(dense->size(), 0);
+  while (static_cast<int>(supports.size()) < config.max_supports &&
+         static_cast<int>(remaining.size()) >= config.min_support_points) {
+    model->setIndices(remaining);
+    Eigen::VectorXf best;
+    size_t best_count = 0;
+    std::uniform_int_distribution<size_t> pick(0, remaining.size() - 1);
+    for (int it = 0; it < config.max_iterations; ++it) {
+      pcl::Indices sample{remaining[pick(rng)], remaining[pick(rng)], remaining[pick(rng)]};
+      Eigen::VectorXf coeff;
+      if (!model->computeModelCoefficients(sample, coeff)) continue;
+      if (std::abs(coeff.head<3>().normalized().z()) < std::cos(config.up_tolerance_deg * M_PI / 180.0)) continue;
+      const size_t count = model->countWithinDistance(coeff, config.distance_threshold_m);
+      if (count > best_count) {
+        best_count = count;
+        best = coeff;
+      }
+    }
+    if (best_count < static_cast<size_t>(config.min_support_points)) break;
+    pcl::Indices inl;
+    model->selectWithinDistance(best, config.distance_threshold_m, inl);
+    Eigen::VectorXf refined;
+    model->optimizeModelCoefficients(inl, best, refined);
+    if (refined.size() == 4 && std::abs(refined.head<3>().normalized().z()) >= std::cos(config.up_tolerance_deg * M_PI / 180.0)) {
+      best = refined;
+      model->selectWithinDistance(best, config.distance_threshold_m, inl);
+    }
+    // The largest connected piece is the support; a horizontal band through separate objects
+    // (box tops at one height) should not become one table.
+    auto piece_cloud = std::make_shared<XyzCloud>();
+    for (int k : inl) piece_cloud->push_back((*dense)[k]);
+    auto pieces = Euclidean(piece_cloud, config.cluster_tolerance_m, 1, static_cast<int>(inl.size()));
+    if (pieces.empty()) break;
+    const auto& biggest = *std::max_element(pieces.begin(), pieces.end(),
+                                            [](const auto& a, const auto& b) { return a.size() < b.size(); });
+    if (static_cast<int>(biggest.size()) < config.min_support_points) break;
+    Support s;
+    Eigen::Vector4f plane = best.head<4>();
+    plane /= plane.head<3>().norm();
+    if (plane.z() < 0) plane = -plane;  // normal up
+    s.plane = plane;
+    s.lo = Eigen::Vector2f::Constant(INFINITY);
+    s.hi = -s.lo;
+    for (int k : biggest) {
+      const int d = inl[k];
+      s.members.push_back(d);
+      is_support[d] = 1;
+      s.lo = s.lo.cwiseMin((*dense)[d].getVector3fMap().head<2>());
+      s.hi = s.hi.cwiseMax((*dense)[d].getVector3fMap().head<2>());
+    }
+    supports.push_back(std::move(s));
+    std::vector<int> rest;
+    for (int k : remaining)
+      if (!is_support[k]) rest.push_back(k);
+    remaining.swap(rest);
+  }
+  if (supports.empty()) {
+    out.ok = false;
+    out.reason = "segment.supports: no horizontal support plane";
+    return out;
+  }
+  // Each remaining point goes to the highest support below it whose footprint covers it.
+  std::vector<std::vector<int>> above(supports.size());
+  const float margin = static_cast<float>(config.footprint_margin_m);
+  for (int k : remaining) {
+    const Eigen::Vector3f p = (*dense)[k].getVector3fMap();
+    int best = -1;
+    float best_h = INFINITY;
+    for (size_t s = 0; s < supports.size(); ++s) {
+      const auto& sp = supports[s];
+      const float h = sp.plane.head<3>().dot(p) + sp.plane[3];
+      if (h < config.min_height_m || h > config.max_height_m) continue;
+      if ((p.head<2>().array() < sp.lo.array() - margin).any() || (p.head<2>().array() > sp.hi.array() + margin).any())
+        continue;
+      if (h < best_h) {
+        best_h = h;
+        best = static_cast<int>(s);
+      }
+    }
+    if (best >= 0) above[best].push_back(k);
+  }
+  for (size_t s = 0; s < supports.size(); ++s) {
+    Segment seg;
+    for (int k : supports[s].members) seg.indices.push_back(in.valid[k]);
+    seg.hint = PrimitiveType::kPlane;
+    seg.plane = supports[s].plane.cast<double>();
+    out.segments.push_back(std::move(seg));
+  }
+  for (size_t s = 0; s < supports.size(); ++s) {
+    auto cloud = std::make_shared<XyzCloud>();
+    for (int k : above[s]) cloud->push_back((*dense)[k]);
+    for (auto& c : Euclidean(cloud, config.cluster_tolerance_m, config.min_cluster_points,
+                             std::max<int>(config.min_cluster_points, static_cast<int>(cloud->size())))) {
+      Segment seg;
+      for (int j : c) seg.indices.push_back(in.valid[above[s][j]]);
+      seg.support = static_cast<int>(s);
+      out.segments.push_back(std::move(seg));
+    }
+  }
+  return out;
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,278 @@
+// The primscene CLI end to end: bad input gives a clear message, exit code 2 and no output
+// folder; the same config and seed give identical bytes; the TUM output reads back unchanged.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/io/tum_reader.h"
+#include "primscene/sim/ground_truth_cloud.h"
+#include "primscene/sim/simulator.h"
+#include "primscene/sim/tum_writer.h"
+#include "sim_test_util.h"
+
+#include <pcl/io/pcd_io.h>
+#include <opencv2/imgcodecs.hpp>
+
+namespace primscene::sim {
+namespace {
+namespace fs = std::filesystem;
+using testing::ReadFile;
+using testing::RunCli;
+
+// A 3-view noisy render config of the test scene; `extra` is appended to the top level.
+std::string Config(const std::string& extra = "", const std::string& scene_extra = "") {
+  return "seed: 11\nscene:\n  model: " + std::string(PRIMSCENE_MODELS_DIR) + "/test_scene.xml\n" + scene_extra +
+         "sensor:\n  noise:\n    enabled: true\n"
+         "trajectory:\n  keyframes:\n    - {view: 0, neck: [0, 20, 0]}\n    - {view: 2, base: [0.2, 0.1, 10], neck: [5, 25, 0]}\n" +
+         extra;
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  void SetUp() override { dir_ = testing::TempDir(::testing::UnitTest::GetInstance()->current_test_info()->name()); }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path WriteConfig(const std::string& text, const std::string& name = "c.yaml") {
+    std::ofstream(dir_ / name) << text;
+    return dir_ / name;
+  }
+  // Runs render and expects a setup failure naming `needle`, with no output left behind.
+  void ExpectSetupError(const fs::path& config, const std::string& needle, const std::string& env = "",
+                        const std::string& extra_args = "") {
+    std::string out;
+    const fs::path result = dir_ / "out";
+    const int rc = RunCli("render " + config.string() + " --out " + result.string() + " " + extra_args, &out, env);
+    EXPECT_EQ(rc, 2) << out;
+    EXPECT_NE(out.find(needle), std::string::npos) << "message should name '" << needle << "':\n" << out;
+    EXPECT_FALSE(fs::exists(result)) << "partial output left behind";
+    for (const auto& e : fs::directory_iterator(dir_))
+      EXPECT_EQ(e.path().filename().string().find(".partial"), std::string::npos) << e.path();
+  }
+  fs::path dir_;
+};
+
+TEST_F(Cli, MissingConfigFile) { ExpectSetupError(dir_ / "nope.yaml", "nope.yaml"); }
+
+TEST_F(Cli, MalformedYaml) { ExpectSetupError(WriteConfig("scene: {model: [\n"), "c.yaml"); }
+
+TEST_F(Cli, UnknownKeyNamesKeyAndFile) {
+  const auto c = WriteConfig(Config("render:\n  rgbb: true\n"));
+  ExpectSetupError(c, "render.rgbb");
+  ExpectSetupError(c, "c.yaml");
+}
+
+TEST_F(Cli, BadValues) {
+  ExpectSetupError(WriteConfig(Config("", "  width_px: -5\n")), "scene.width_px");
+  ExpectSetupError(WriteConfig(Config("", "  znear_m: abc\n")), "scene.znear_m");
+  ExpectSetupError(WriteConfig(Config()), "sensor.noise.max_range_m", "", "--set sensor.noise.max_range_m=-1");
+  ExpectSetupError(WriteConfig(Config()), "--set", "", "--set novalue");
+}
+
+TEST_F(Cli, MissingModelFile) {
+  ExpectSetupError(WriteConfig("scene: {model: " + (dir_ / "gone.xml").string() + "}\ntrajectory: {keyframes: [{view: 0}]}\n"),
+                   "gone.xml");
+}
+
+TEST_F(Cli, MalformedMjcf) {
+  std::ofstream(dir_ / "bad.xml") << "<mujoco><worldbody><body name=\"x\"></worldbody></mujoco>";
+  ExpectSetupError(WriteConfig("scene: {model: bad.xml}\ntrajectory: {keyframes: [{view: 0}]}\n"), "bad.xml");
+}
+
+TEST_F(Cli, UnknownCameraBodyAndJoint) {
+  ExpectSetupError(WriteConfig(Config("", "  camera: eye\n")), "unknown camera 'eye'");
+  ExpectSetupError(WriteConfig(Config("", "  robot_base_body: robbie\n")), "unknown body 'robbie'");
+}
+
+TEST_F(Cli, UnknownJointInTrajectory) {
+  const std::string text = "scene: {model: " + std::string(PRIMSCENE_MODELS_DIR) +
+                           "/test_scene.xml}\ntrajectory: {keyframes: [{view: 0, joints_deg: {knee: 10}}]}\n";
+  ExpectSetupError(WriteConfig(text), "joint 'knee'");
+}
+
+TEST_F(Cli, NoEglIsOneClearError) {
+  // glvnd finds no EGL vendor at all: what a machine without any EGL looks like.
+  ExpectSetupError(WriteConfig(Config()), "no usable EGL display", "__EGL_VENDOR_LIBRARY_FILENAMES=/nonexistent.json");
+}
+
+TEST_F(Cli, SameConfigSameBytesOtherSeedOtherNoise) {
+  const auto c = WriteConfig(Config());
+  std::string out;
+  ASSERT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "a").string(), &out), 0) << out;
+  ASSERT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "b").string(), &out), 0) << out;
+  ASSERT_EQ(RunCli("render " + c.string() + " --quiet --set seed=12 --out " + (dir_ / "c").string(), &out), 0) << out;
+  int files = 0, differ_other_seed = 0;
+  for (const auto& e : fs::recursive_directory_iterator(dir_ / "a")) {
+    if (!e.is_regular_file()) continue;
+    const fs::path rel = fs::relative(e.path(), dir_ / "a");
+    const std::string bytes = ReadFile(e.path());
+    ASSERT_FALSE(bytes.empty()) << rel;
+    EXPECT_EQ(bytes, ReadFile(dir_ / "b" / rel)) << rel << " differs between two runs of one config";
+    if (rel.parent_path() == "depth" && bytes != ReadFile(dir_ / "c" / rel)) ++differ_other_seed;
+    ++files;
+  }
+  EXPECT_GT(files, 12);
+  EXPECT_EQ(differ_other_seed, 3) << "another seed must give other noise";
+  EXPECT_NE(out.find("coverage of the final ground-truth cloud"), std::string::npos) << out;
+  // The resolved config is written next to the result, with defaults filled in.
+  const YAML::Node resolved = YAML::LoadFile((dir_ / "c" / "config.yaml").string());
+  EXPECT_EQ(resolved["seed"].as<int>(), 12);
+  EXPECT_DOUBLE_EQ(resolved["sensor"]["noise"]["max_range_m"].as<double>(), 4.5);
+}
+
+TEST_F(Cli, TumLayoutIsWhatTumToolsRead) {
+  const auto c = WriteConfig(Config());
+  std::string out;
+  ASSERT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "t").string(), &out), 0) << out;
+  const fs::path t = dir_ / "t";
+  for (const char* f : {"rgb.txt", "depth.txt", "labels.txt", "groundtruth.txt", "camera.yaml", "surfaces.json",
+                        "gt_cloud.pcd", "config.yaml", "coverage.csv"})
+    EXPECT_TRUE(fs::exists(t / f)) << f;
+  // Index files: '#' comment lines, then "timestamp path" with the path present.
+  for (const char* index : {"rgb.txt", "depth.txt", "labels.txt"}) {
+    std::ifstream f(t / index);
+    std::string line;
+    int headers = 0, entries = 0;
+    while (std::getline(f, line)) {
+      if (line[0] == '#') {
+        ++headers;
+        continue;
+      }
+      std::istringstream ss(line);
+      double stamp;
+      std::string path;
+      ASSERT_TRUE(ss >> stamp >> path) << line;
+      EXPECT_TRUE(fs::exists(t / path)) << path;
+      ++entries;
+    }
+    EXPECT_EQ(headers, 3) << index;
+    EXPECT_EQ(entries, 3) << index;
+  }
+  std::ifstream gt(t / "groundtruth.txt");
+  std::string line;
+  int poses = 0;
+  while (std::getline(gt, line)) {
+    if (line[0] == '#') continue;
+    std::istringstream ss(line);
+    double v[8];
+    for (double& x : v) ASSERT_TRUE(ss >> x) << line;
+    EXPECT_NEAR(v[4] * v[4] + v[5] * v[5] + v[6] * v[6] + v[7] * v[7], 1, 1e-6);
+    ++poses;
+  }
+  EXPECT_EQ(poses, 3);
+  const cv::Mat depth = cv::imread((t / "depth" / "0.000000.png").string(), cv::IMREAD_UNCHANGED);
+  EXPECT_EQ(depth.type(), CV_16UC1);
+  EXPECT_EQ(depth.cols, 640);
+}
+
+// In process: the clouds rebuilt from the files equal the clouds of the frames that were written.
+TEST(Export, RoundTripRebuildsTheSameCloud) {
+  const fs::path dir = testing::TempDir("roundtrip");
+  YAML::Node doc = YAML::Load(Config("export: {frame_pcds: true}\n"));
+  ConfigReader reader(doc, "inline.yaml");
+  SimConfig config;
+  Read(reader, &config);
+  reader.Finish();
+  Simulator sim(config);
+  std::vector<perception::LabelledCloud::Ptr> expected;
+  std::vector<cv::Mat> depths;
+  std::vector<Eigen::Isometry3d> poses;
+  {
+    TumWriter writer((dir / "seq").string(), true, false);
+    GroundTruthCloud gt;
+    SimFrame f;
+    for (size_t i = 0; i < sim.num_views(); ++i) {
+      sim.Render(i, &f);
+      gt.Add(f.ideal.depth_m, f.ideal.labels, f.frame.K, f.T_world_camera_true);
+      writer.Add(f);
+      depths.push_back(f.frame.depth_m.clone());
+      poses.push_back(f.frame.T_world_camera);
+      // What the PNG holds: depth quantised to 1 / 5000 m.
+      perception::RgbdFrame q = f.frame;
+      q.depth_m = f.frame.depth_m.clone();
+      for (int v = 0; v < q.depth_m.rows; ++v)
+        for (int u = 0; u < q.depth_m.cols; ++u) {
+          const uint16_t d = EncodeDepth(f.frame.depth_m.at<float>(v, u));
+          q.depth_m.at<float>(v, u) = d == 0 ? NAN : d * static_cast<float>(1.0 / kTumDepthScale);
+        }
+      expected.push_back(perception::MakeOrganizedCloud(q, &f.labels));
+    }
+    writer.Commit(sim.scene(), gt, reader.Resolved());
+  }
+  const auto seq = perception::TumSequence::Open((dir / "seq").string());
+  ASSERT_EQ(seq.size(), 3u);
+  ASSERT_TRUE(seq.has_labels());
+  EXPECT_NEAR(seq.intrinsics().fx_px, sim.scene().intrinsics().fx_px, 1e-6);
+  for (size_t i = 0; i < seq.size(); ++i) {
+    cv::Mat labels;
+    const perception::RgbdFrame frame = seq.Load(i, &labels);
+    EXPECT_LT((frame.T_world_camera.matrix() - poses[i].matrix()).cwiseAbs().maxCoeff(), 2e-6);
+    frame.T_world_camera.matrix();
+    perception::RgbdFrame same_pose = frame;
+    same_pose.T_world_camera = poses[i];  // the text file rounds the pose to 1e-6
+    const auto cloud = perception::MakeOrganizedCloud(same_pose, &labels);
+    ASSERT_EQ(cloud->size(), expected[i]->size());
+    size_t valid = 0, mismatched = 0;
+    double max_dz = 0;
+    for (size_t k = 0; k < cloud->size(); ++k) {
+      const auto& a = cloud->points[k];
+      const auto& b = expected[i]->points[k];
+      const bool va = std::isfinite(a.z), vb = std::isfinite(b.z);
+      if (va != vb || a.label != b.label || (va && (a.x != b.x || a.y != b.y || a.z != b.z))) {
+        if (mismatched++ == 0)
+          ADD_FAILURE() << "first mismatch at " << k << ": file (" << a.x << ", " << a.y << ", " << a.z << ", "
+                        << a.label << ") vs written (" << b.x << ", " << b.y << ", " << b.z << ", " << b.label << ")";
+      }
+      if (va) {
+        ++valid;
+        const float z = depths[i].at<float>(k / 640, k % 640);
+        max_dz = std::max(max_dz, static_cast<double>(std::abs(frame.depth_m.at<float>(k / 640, k % 640) - z)));
+      }
+    }
+    EXPECT_EQ(mismatched, 0u) << "frame " << i;
+    EXPECT_GT(valid, 100000u);
+    EXPECT_LE(max_dz, 0.5 / kTumDepthScale + 1e-6) << "quantisation of the PNG is 0.2 mm";
+    // The optional per-frame PCD holds the same points.
+    pcl::PointCloud<pcl::PointXYZRGBL> pcd;
+    ASSERT_EQ(pcl::io::loadPCDFile((dir / "seq" / "clouds" / (StampName(frame.stamp_s) + ".pcd")).string(), pcd), 0);
+    ASSERT_EQ(pcd.size(), expected[i]->size());
+    size_t pcd_mismatch = 0;
+    for (size_t k = 0; k < pcd.size(); ++k) {
+      const auto& a = pcd.points[k];
+      const auto& b = expected[i]->points[k];
+      if (std::isfinite(b.z) != std::isfinite(a.z) || (std::isfinite(b.z) && (a.x != b.x || a.label != b.label))) ++pcd_mismatch;
+    }
+    EXPECT_EQ(pcd_mismatch, 0u);
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Export, NoiseOffGivesIdealDepthAndLabelsAgreeWithDepth) {
+  for (bool noise : {false, true}) {
+    YAML::Node doc = YAML::Load(Config());
+    ApplyOverride(doc, std::string("sensor.noise.enabled=") + (noise ? "true" : "false"));
+    ConfigReader reader(doc, "inline.yaml");
+    SimConfig config;
+    Read(reader, &config);
+    reader.Finish();
+    Simulator sim(config);
+    SimFrame f;
+    sim.Render(0, &f);
+    int disagree = 0, differ = 0;
+    for (int v = 0; v < f.labels.rows; ++v)
+      for (int u = 0; u < f.labels.cols; ++u) {
+        const float z = f.frame.depth_m.at<float>(v, u), zi = f.ideal.depth_m.at<float>(v, u);
+        if (std::isnan(z) != (f.labels.at<uint16_t>(v, u) == 0)) ++disagree;
+        if (!(z == zi || (std::isnan(z) && std::isnan(zi)))) ++differ;
+      }
+    EXPECT_EQ(disagree, 0) << "depth and labels disagree, noise " << noise;
+    if (noise) {
+      EXPECT_GT(differ, 100000);
+    } else {
+      EXPECT_EQ(differ, 0);
+    }
+  }
+}
+
+}  // namespace
+}  // namespace primscene::sim
