@@ -45,6 +45,7 @@ int RunBenchRender(const BenchRenderOptions& options) {
   sim::LabelledDepth ld;
   cv::Mat bgr;
   double label_pass_median = 0;
+  sim::RenderTimings split;  // summed over the label-pass mode
   for (const Mode& mode : modes) {
     std::vector<double> ms;
     for (int i = 0; i < options.warmup + options.frames; ++i) {
@@ -53,7 +54,14 @@ int RunBenchRender(const BenchRenderOptions& options) {
       sim.renderer().RenderLabelledDepth(&ld, mode.normals);
       if (mode.rgb) sim.renderer().RenderRgb(&bgr);
       const auto t1 = Clock::now();
-      if (i >= options.warmup) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      if (i >= options.warmup) {
+        ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+        if (&mode == &modes[0]) {
+          split.render_ms += sim.renderer().last_timings().render_ms / options.frames;
+          split.readback_ms += sim.renderer().last_timings().readback_ms / options.frames;
+          split.decode_ms += sim.renderer().last_timings().decode_ms / options.frames;
+        }
+      }
     }
     std::vector<double> sorted = ms;
     std::sort(sorted.begin(), sorted.end());
@@ -62,6 +70,8 @@ int RunBenchRender(const BenchRenderOptions& options) {
     if (&mode == &modes[0]) label_pass_median = median;
     std::printf("%-34s %10.2f %10.2f %10.2f %12.1f\n", mode.name, mean, median, sorted.front(), 1000.0 / mean);
   }
+  std::printf("label pass split (mean ms): GL draw %.2f, readback %.2f, decode ids->surfaces %.2f\n",
+              split.render_ms, split.readback_ms, split.decode_ms);
   std::printf("target: <= 15 ms per labelled depth frame on the 2-core CPU (llvmpipe): median %.2f ms = %.2fx the target\n",
               label_pass_median, label_pass_median / 15.0);
   return kExitOk;

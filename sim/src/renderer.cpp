@@ -1,8 +1,13 @@
 #include "primscene/sim/renderer.h"
 
+#include <EGL/egl.h>
+#include <GL/gl.h>
+#include <GL/glext.h>
 #include <mujoco/mujoco.h>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <vector>
 
 #include "primscene/sim/sim_error.h"
@@ -12,6 +17,7 @@ namespace primscene::sim {
 void Read(ConfigReader& r, RenderConfig* c) {
   r.ReadChoice("egl_platform", &c->egl_platform, {"auto", "device", "surfaceless", "default"});
   r.Read("rgb", &c->rgb);
+  r.Read("decode_threads", &c->decode_threads, 1, 64);
 }
 
 struct Renderer::Impl {
@@ -23,11 +29,12 @@ struct Renderer::Impl {
   mjrRect viewport{0, 0, 0, 0};
   std::vector<unsigned char> rgb;
   std::vector<float> depth;
+  std::vector<uint32_t> bgra;      // label pass colour ids, GL's native 8-bit BGRA
+  std::vector<uint32_t> depth24s8;  // label pass depth as stored (24-bit depth, 8-bit stencil)
+  PFNGLBINDFRAMEBUFFERPROC bind_framebuffer = nullptr;
   // Per-geom transform from the optical frame into the geom's frame, for the current view.
   std::vector<Eigen::Matrix3f> A;
   std::vector<Eigen::Vector3f> b;
-  std::vector<int> stamp;
-  int frame = 0;
 };
 
 Renderer::Renderer(Scene* scene, const RenderConfig& config)
@@ -52,10 +59,14 @@ Renderer::Renderer(Scene* scene, const RenderConfig& config)
   I.cam.type = mjCAMERA_FIXED;
   I.cam.fixedcamid = scene_->camera_id();
   I.rgb.resize(static_cast<size_t>(W) * H * 3);
+  I.bgra.resize(static_cast<size_t>(W) * H);
+  I.depth24s8.resize(static_cast<size_t>(W) * H);
+  // Reading the label pass in the framebuffer's own formats avoids llvmpipe's per-pixel format
+  // conversion in glReadPixels (GL_RGB + GL_FLOAT cost about 5 ms per 640x480 frame).
+  I.bind_framebuffer = reinterpret_cast<PFNGLBINDFRAMEBUFFERPROC>(eglGetProcAddress("glBindFramebuffer"));
   I.depth.resize(static_cast<size_t>(W) * H);
   I.A.resize(m->ngeom);
   I.b.resize(m->ngeom);
-  I.stamp.assign(m->ngeom, -1);
   // Neither pass needs these; shadows and reflections would also cost time.
   I.scn.flags[mjRND_SHADOW] = 0;
   I.scn.flags[mjRND_REFLECTION] = 0;
@@ -144,11 +155,25 @@ void Renderer::RenderLabelledDepth(LabelledDepth* out, bool with_normals, bool w
   const mjModel* m = scene_->model();
   mjData* d = scene_->data();
   const int W = I.viewport.width, H = I.viewport.height;
+  using Clock = std::chrono::steady_clock;
+  const auto t0 = Clock::now();
   mjv_updateScene(m, d, &I.opt, &I.pert, &I.cam, mjCAT_ALL, &I.scn);
   I.scn.flags[mjRND_SEGMENT] = 1;
   I.scn.flags[mjRND_IDCOLOR] = 1;
   mjr_render(I.viewport, &I.scn, &I.con);
-  mjr_readPixels(I.rgb.data(), I.depth.data(), I.viewport, &I.con);
+  glFinish();  // llvmpipe rasterises asynchronously: without this the draw would be timed as readback
+  const auto t1 = Clock::now();
+  const bool raw = I.bind_framebuffer != nullptr && I.con.offFBO != 0;
+  if (raw) {
+    I.bind_framebuffer(GL_READ_FRAMEBUFFER, I.con.offFBO);
+    glReadBuffer(GL_COLOR_ATTACHMENT0);
+    glReadPixels(0, 0, W, H, GL_BGRA, GL_UNSIGNED_BYTE, I.bgra.data());
+    glReadPixels(0, 0, W, H, GL_DEPTH_STENCIL, GL_UNSIGNED_INT_24_8, I.depth24s8.data());
+    mjr_restoreBuffer(&I.con);
+  } else {
+    mjr_readPixels(I.rgb.data(), I.depth.data(), I.viewport, &I.con);
+  }
+  const auto t2 = Clock::now();
   I.scn.flags[mjRND_SEGMENT] = 0;
   I.scn.flags[mjRND_IDCOLOR] = 0;
 
@@ -166,19 +191,39 @@ void Renderer::RenderLabelledDepth(LabelledDepth* out, bool with_normals, bool w
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const auto& face_labels = scene_->geom_face_labels();
   const auto& cones = scene_->cones();
-  ++I.frame;
+  // Optical frame -> geom frame of every geom in view, computed before the (parallel) pixel loop.
+  for (int k = 0; k < I.scn.ngeom; ++k) {
+    if (I.scn.geoms[k].objtype != mjOBJ_GEOM) continue;
+    const int geom = I.scn.geoms[k].objid;
+    Eigen::Matrix3d R;
+    for (int r = 0; r < 3; ++r)
+      for (int j = 0; j < 3; ++j) R(r, j) = d->geom_xmat[9 * geom + 3 * r + j];
+    const Eigen::Vector3d x(d->geom_xpos + 3 * geom);
+    I.A[geom] = (R.transpose() * T_wc.linear()).cast<float>();
+    I.b[geom] = (R.transpose() * (T_wc.translation() - x)).cast<float>();
+  }
 
-  for (int v = 0; v < H; ++v) {
+  // Each pixel depends only on its own buffers: rows are split between threads.
+  auto decode_rows = [&](int v_begin, int v_end) {
+  for (int v = v_begin; v < v_end; ++v) {
     const int src_row = H - 1 - v;  // GL reads bottom-up
     const unsigned char* rgb_row = I.rgb.data() + static_cast<size_t>(src_row) * W * 3;
     const float* depth_row = I.depth.data() + static_cast<size_t>(src_row) * W;
+    const uint32_t* bgra_row = I.bgra.data() + static_cast<size_t>(src_row) * W;
+    const uint32_t* d24_row = I.depth24s8.data() + static_cast<size_t>(src_row) * W;
     float* z_out = out->depth_m.ptr<float>(v);
     uint16_t* label_out = out->labels.ptr<uint16_t>(v);
     cv::Vec3f* n_out = with_normals ? out->normals.ptr<cv::Vec3f>(v) : nullptr;
     int* g_out = with_geom_ids ? out->geom_ids.ptr<int>(v) : nullptr;
     for (int u = 0; u < W; ++u) {
-      const unsigned char* px = rgb_row + 3 * u;
-      const int id = px[0] + 256 * px[1] + 65536 * px[2];
+      int id;
+      if (raw) {
+        id = static_cast<int>(bgra_row[u] & 0xFFFFFFu);  // little-endian BGRA word: 0xAARRGGBB
+        id = ((id >> 16) & 0xFF) + 256 * ((id >> 8) & 0xFF) + 65536 * (id & 0xFF);
+      } else {
+        const unsigned char* px = rgb_row + 3 * u;
+        id = px[0] + 256 * px[1] + 65536 * px[2];
+      }
       int geom = -1;
       if (id > 0 && id <= I.scn.ngeom && I.scn.geoms[id - 1].objtype == mjOBJ_GEOM) geom = I.scn.geoms[id - 1].objid;
       if (g_out) g_out[u] = geom;
@@ -188,21 +233,14 @@ void Renderer::RenderLabelledDepth(LabelledDepth* out, bool with_normals, bool w
         if (n_out) n_out[u] = cv::Vec3f(nan, nan, nan);
         continue;
       }
-      const float z = a / (1.f - depth_row[u] * c);
+      // The depth buffer holds round(d * (2^24 - 1)) in the upper 24 bits.
+      const float d_buf = raw ? static_cast<float>(static_cast<double>(d24_row[u] >> 8) * (1.0 / 16777215.0)) : depth_row[u];
+      const float z = a / (1.f - d_buf * c);
       z_out[u] = z;
       if (scene_->IsRobotGeom(geom)) {
         label_out[u] = kRobotLabel;
         if (n_out) n_out[u] = cv::Vec3f(0, 0, -1);  // no surface model: treat as facing the camera
         continue;
-      }
-      if (I.stamp[geom] != I.frame) {
-        Eigen::Matrix3d R;
-        for (int r = 0; r < 3; ++r)
-          for (int k = 0; k < 3; ++k) R(r, k) = d->geom_xmat[9 * geom + 3 * r + k];
-        const Eigen::Vector3d x(d->geom_xpos + 3 * geom);
-        I.A[geom] = (R.transpose() * T_wc.linear()).cast<float>();
-        I.b[geom] = (R.transpose() * (T_wc.translation() - x)).cast<float>();
-        I.stamp[geom] = I.frame;
       }
       const Eigen::Vector3f p((u - cx) * inv_fx * z, (v - cy) * inv_fy * z, z);
       const Eigen::Vector3f q = I.A[geom] * p + I.b[geom];
@@ -217,6 +255,16 @@ void Renderer::RenderLabelledDepth(LabelledDepth* out, bool with_normals, bool w
       }
     }
   }
+  };
+  const int threads = std::max(1, std::min(config_.decode_threads, H));
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(decode_rows, H * t / threads, H * (t + 1) / threads);
+  decode_rows(0, H / threads);
+  for (auto& th : pool) th.join();
+  const auto t3 = Clock::now();
+  timings_.render_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  timings_.readback_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  timings_.decode_ms = std::chrono::duration<double, std::milli>(t3 - t2).count();
 }
 
 void Renderer::RenderRgb(cv::Mat* bgr) {

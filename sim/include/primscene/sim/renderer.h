@@ -16,6 +16,7 @@ namespace primscene::sim {
 struct RenderConfig {
   std::string egl_platform = "auto";  // auto | device | surfaceless | default (see EglContext)
   bool rgb = true;                    // also render the colour image
+  int decode_threads = 2;             // threads turning colour ids into labels (results identical)
 };
 void Read(ConfigReader& reader, RenderConfig* config);
 
@@ -25,6 +26,13 @@ struct LabelledDepth {
   cv::Mat labels;      // CV_16UC1 surface labels (kNoLabel, kRobotLabel or a surface)
   cv::Mat normals;     // CV_32FC3 unit surface normals in the optical frame (only if requested)
   cv::Mat geom_ids;    // CV_32SC1 MuJoCo geom id, -1 = none (only if requested)
+};
+
+// Where the time of the last RenderLabelledDepth call went [ms].
+struct RenderTimings {
+  double render_ms = 0;    // mjv_updateScene + mjr_render (GL draw)
+  double readback_ms = 0;  // mjr_readPixels (colour ids + depth)
+  double decode_ms = 0;    // ids -> geoms -> surfaces, depth linearisation, normals
 };
 
 class Renderer {
@@ -40,6 +48,7 @@ class Renderer {
   void RenderRgb(cv::Mat* bgr);
 
   const EglContext& gl() const { return *egl_; }
+  const RenderTimings& last_timings() const { return timings_; }
 
  private:
   struct Impl;
@@ -47,6 +56,7 @@ class Renderer {
   RenderConfig config_;
   std::unique_ptr<EglContext> egl_;
   std::unique_ptr<Impl> impl_;
+  RenderTimings timings_;
 };
 
 }  // namespace primscene::sim
