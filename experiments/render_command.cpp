@@ -1,5 +1,7 @@
 // primscene render CONFIG [--out DIR]: renders a trajectory into a TUM RGB-D folder with labels,
 // the surface table and the ground-truth scene cloud; prints per-view coverage of that cloud.
+#include <unistd.h>
+
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -44,6 +46,7 @@ int RunRender(const RenderOptions& options) {
                                    : sim::GroundTruthCloud(cfg.export_config.gt_voxel_m);
     sim::SimFrame frame;
     const size_t n = simulator->num_views();
+    const bool tty = isatty(fileno(stdout));
     std::printf("primscene render: %zu views of %s (GL: %s / %s) -> %s\n", n, cfg.scene.model_file.c_str(),
                 simulator->renderer().gl().vendor().c_str(), simulator->renderer().gl().renderer().c_str(),
                 out_dir.c_str());
@@ -51,13 +54,14 @@ int RunRender(const RenderOptions& options) {
       simulator->Render(i, &frame);
       gt.Add(frame.ideal.depth_m, frame.ideal.labels, frame.frame.K, frame.T_world_camera_true);
       writer.Add(frame);
-      if (!options.quiet) {
-        std::printf("\r  view %3zu/%zu  valid depth %5.1f%%  gt voxels %zu", i + 1, n,
-                    100.0 * frame.frame.ValidDepthCount() / (frame.frame.depth_m.total()), gt.size());
+      // Progress: one updating line on a terminal, a line every 10 views in a log.
+      if (!options.quiet && (tty || (i + 1) % 10 == 0 || i + 1 == n)) {
+        std::printf("%s  view %3zu/%zu  valid depth %5.1f%%  gt voxels %zu%s", tty ? "\r" : "", i + 1, n,
+                    100.0 * frame.frame.ValidDepthCount() / (frame.frame.depth_m.total()), gt.size(), tty ? "" : "\n");
         std::fflush(stdout);
       }
     }
-    if (!options.quiet) std::printf("\n");
+    if (!options.quiet && tty) std::printf("\n");
     writer.Commit(simulator->scene(), gt, resolved);
     // Coverage of the final ground-truth cloud, per view.
     const auto& h = gt.history();
