@@ -4,8 +4,18 @@ add_library(primscene_perception
   src/core/intrinsics.cpp
   src/core/rgbd_frame.cpp
   src/io/tum_reader.cpp
+  src/core/primitive.cpp
+  src/io/cloud_io.cpp
+  src/preprocess/preprocess.cpp
+  src/segment/organized.cpp
+  src/segment/lccp.cpp
+  src/segment/clustering.cpp
+  src/segment/registry.cpp
+  src/fit/ransac_fit.cpp
+  src/fit/extraction.cpp
 )
 add_library(primscene::perception ALIAS primscene_perception)
+set_target_properties(primscene_perception PROPERTIES EXPORT_NAME perception)
 target_include_directories(primscene_perception PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(primscene_perception

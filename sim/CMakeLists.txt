@@ -20,6 +20,8 @@ add_library(primscene_sim
   src/tum_writer.cpp
 )
 add_library(primscene::sim ALIAS primscene_sim)
+set_target_properties(primscene_sim PROPERTIES EXPORT_NAME sim)
+set_target_properties(primscene_sim_sensor PROPERTIES EXPORT_NAME sim_sensor)
 target_include_directories(primscene_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(primscene_sim
