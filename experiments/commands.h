@@ -27,4 +27,37 @@ struct BenchRenderOptions {
 };
 int RunBenchRender(const BenchRenderOptions& options);
 
+struct RunOptions {
+  std::string config;
+  std::string out_dir;  // default results/<config stem>
+  std::vector<std::string> overrides;
+};
+int RunExperiment(const RunOptions& options);
+
+struct ExtractOptions {
+  std::string input;   // PCD/PLY file, TUM folder or render config
+  std::string config;  // perception settings for file/TUM inputs
+  std::string out_dir;
+  std::vector<std::string> overrides;
+};
+int RunExtract(const ExtractOptions& options);
+
+struct FuseOptions {
+  std::string input;   // TUM RGB-D folder
+  std::string config;
+  std::string out_dir;
+  std::vector<std::string> overrides;
+};
+int RunFuse(const FuseOptions& options);
+
+int RunStages();
+int RunBenchFusion(int frames);
+
+struct BenchPerceptionOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  int frames = 58;  // views of the trajectory used (from the start)
+};
+int RunBenchPerception(const BenchPerceptionOptions& options);
+
 }  // namespace primscene::cli

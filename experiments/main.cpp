@@ -1,5 +1,6 @@
 // primscene: simulation-driven testbed for primitive-based semantic scene perception.
 #include <CLI/CLI.hpp>
+#include <pcl/console/print.h>
 
 #include "commands.h"
 
@@ -19,6 +20,12 @@ int main(int argc, char** argv) {
   render_cmd->add_option("--set", render.overrides, "override a config value: KEY=VALUE with a dotted KEY");
   render_cmd->add_flag("--quiet", render.quiet, "no per-view progress");
 
+  RunOptions run;
+  auto* run_cmd = app.add_subcommand("run", "Run an experiment: render -> perceive -> fuse -> score, with figures");
+  run_cmd->add_option("config", run.config, "experiment YAML (e.g. experiments/configs/kitchen58.yaml)")->required();
+  run_cmd->add_option("--out", run.out_dir, "output folder (default results/<config name>)");
+  run_cmd->add_option("--set", run.overrides, "override a config value: KEY=VALUE with a dotted KEY");
+
   auto* bench_cmd = app.add_subcommand("bench", "Benchmarks that print figures");
   bench_cmd->require_subcommand(1);
   BenchRenderOptions bench_render;
@@ -28,8 +35,41 @@ int main(int argc, char** argv) {
   bench_render_cmd->add_option("--set", bench_render.overrides, "override a config value");
   bench_render_cmd->add_option("--frames", bench_render.frames, "timed frames per mode")->capture_default_str()->check(CLI::PositiveNumber);
 
+  ExtractOptions extract;
+  auto* extract_cmd = app.add_subcommand("extract", "Primitive extraction on a PCD/PLY file, a TUM folder or a render config");
+  extract_cmd->add_option("input", extract.input, "input")->required();
+  extract_cmd->add_option("--config", extract.config, "perception settings (YAML) for file and TUM inputs");
+  extract_cmd->add_option("--out", extract.out_dir, "output folder (default results/extract_<input name>)");
+  extract_cmd->add_option("--set", extract.overrides, "override a config value: KEY=VALUE");
+
+  FuseOptions fuse;
+  auto* fuse_cmd = app.add_subcommand("fuse", "Perceive and fuse a recorded TUM RGB-D sequence (no simulator)");
+  fuse_cmd->add_option("input", fuse.input, "TUM RGB-D folder")->required();
+  fuse_cmd->add_option("--config", fuse.config, "settings (YAML): perception, fusion, graph, eval, frustum, tum");
+  fuse_cmd->add_option("--out", fuse.out_dir, "output folder (default results/fuse_<folder name>)");
+  fuse_cmd->add_option("--set", fuse.overrides, "override a config value: KEY=VALUE");
+
+  auto* stages_cmd = app.add_subcommand("stages", "List every stage with its parameters, units and defaults");
+
+  BenchPerceptionOptions bench_perception;
+  bench_perception.config = PRIMSCENE_DEFAULT_CONFIG;
+  auto* bench_perception_cmd = bench_cmd->add_subcommand("perception", "Every segmentation backend on the kitchen frames");
+  bench_perception_cmd->add_option("--config", bench_perception.config, "experiment config")->capture_default_str();
+  bench_perception_cmd->add_option("--set", bench_perception.overrides, "override a config value");
+  bench_perception_cmd->add_option("--frames", bench_perception.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
+  int fusion_frames = 60;
+  auto* bench_fusion_cmd = bench_cmd->add_subcommand("fusion", "Fusion time per frame with 10^3, 10^4, 10^5 stored primitives");
+  bench_fusion_cmd->add_option("--frames", fusion_frames, "timed frames")->capture_default_str()->check(CLI::PositiveNumber);
+
   CLI11_PARSE(app, argc, argv);
+  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);  // PCL's per-sample RANSAC chatter
+  if (extract_cmd->parsed()) return RunExtract(extract);
+  if (fuse_cmd->parsed()) return RunFuse(fuse);
+  if (stages_cmd->parsed()) return RunStages();
+  if (bench_perception_cmd->parsed()) return RunBenchPerception(bench_perception);
+  if (bench_fusion_cmd->parsed()) return RunBenchFusion(fusion_frames);
   if (render_cmd->parsed()) return RunRender(render);
+  if (run_cmd->parsed()) return RunExperiment(run);
   if (bench_render_cmd->parsed()) return RunBenchRender(bench_render);
   return kExitSetup;
 }

@@ -3,6 +3,7 @@ add_library(primscene_perception
   src/core/config.cpp
   src/core/intrinsics.cpp
   src/core/rgbd_frame.cpp
+  src/core/staging_dir.cpp
   src/io/tum_reader.cpp
   src/core/primitive.cpp
   src/io/cloud_io.cpp
@@ -13,6 +14,16 @@ add_library(primscene_perception
   src/segment/registry.cpp
   src/fit/ransac_fit.cpp
   src/fit/extraction.cpp
+  src/graph/frustum.cpp
+  src/graph/scene_graph.cpp
+  src/fusion/aabb_grid.cpp
+  src/fusion/primitive_memory.cpp
+  src/fusion/fusion.cpp
+  src/fusion/primitive_json.cpp
+  src/fusion/bench_fusion.cpp
+  src/eval/surface_match.cpp
+  src/eval/point_grid.cpp
+  src/eval/metrics.cpp
 )
 add_library(primscene::perception ALIAS primscene_perception)
 set_target_properties(primscene_perception PROPERTIES EXPORT_NAME perception)

@@ -20,6 +20,10 @@ void Read(ConfigReader& r, RenderConfig* c) {
   r.Read("decode_threads", &c->decode_threads, 1, 64);
 }
 
+namespace {
+constexpr int kMaxOverlays = 4096;  // overlay shapes beyond this are not drawn
+}  // namespace
+
 struct Renderer::Impl {
   mjvScene scn;
   mjvOption opt;
@@ -47,7 +51,7 @@ Renderer::Renderer(Scene* scene, const RenderConfig& config)
   mjv_defaultCamera(&I.cam);
   mjv_defaultPerturb(&I.pert);
   mjr_defaultContext(&I.con);
-  mjv_makeScene(m, &I.scn, m->ngeom + 64);
+  mjv_makeScene(m, &I.scn, m->ngeom + kMaxOverlays + 64);
   mjr_makeContext(m, &I.con, mjFONTSCALE_100);
   mjr_setBuffer(mjFB_OFFSCREEN, &I.con);
   if (I.con.currentBuffer != mjFB_OFFSCREEN) throw SimError("MuJoCo: offscreen framebuffer not supported by this GL");
@@ -267,11 +271,28 @@ void Renderer::RenderLabelledDepth(LabelledDepth* out, bool with_normals, bool w
   timings_.decode_ms = std::chrono::duration<double, std::milli>(t3 - t2).count();
 }
 
-void Renderer::RenderRgb(cv::Mat* bgr) {
+void Renderer::RenderRgb(cv::Mat* bgr, const std::vector<OverlayShape>* overlays) {
   egl_->MakeCurrent();
   Impl& I = *impl_;
   const int W = I.viewport.width, H = I.viewport.height;
   mjv_updateScene(scene_->model(), scene_->data(), &I.opt, &I.pert, &I.cam, mjCAT_ALL, &I.scn);
+  if (overlays) {
+    for (const auto& o : *overlays) {
+      if (I.scn.ngeom >= I.scn.maxgeom) break;
+      mjtNum size[3] = {o.size.x(), o.size.y(), o.size.z()}, pos[3] = {o.centre.x(), o.centre.y(), o.centre.z()};
+      mjtNum mat[9];
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c < 3; ++c) mat[3 * r + c] = o.rotation(r, c);
+      const float rgba[4] = {o.rgba[0], o.rgba[1], o.rgba[2], o.rgba[3]};
+      const int type = o.kind == OverlayShape::Kind::kBox        ? mjGEOM_BOX
+                       : o.kind == OverlayShape::Kind::kCylinder ? mjGEOM_CYLINDER
+                                                                  : mjGEOM_SPHERE;
+      mjvGeom* g = I.scn.geoms + I.scn.ngeom;
+      mjv_initGeom(g, type, size, pos, mat, rgba);
+      g->category = mjCAT_DECOR;
+      ++I.scn.ngeom;
+    }
+  }
   mjr_render(I.viewport, &I.scn, &I.con);
   mjr_readPixels(I.rgb.data(), nullptr, I.viewport, &I.con);
   bgr->create(H, W, CV_8UC3);

@@ -1,7 +1,6 @@
 #include "primscene/sim/tum_writer.h"
 
 #include <pcl/io/pcd_io.h>
-#include <unistd.h>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -38,19 +37,15 @@ static std::string PoseLine(double stamp, const Eigen::Isometry3d& T) {
 }
 
 TumWriter::TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_poses)
-    : out_dir_(std::move(out_dir)), frame_pcds_(frame_pcds), reported_(write_reported_poses) {
-  fs::path out(out_dir_);
-  if (out.filename().empty()) out = out.parent_path();
-  out_dir_ = out.string();
-  staging_ = (out.parent_path() / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))).string();
+    : dir_(out_dir), frame_pcds_(frame_pcds), reported_(write_reported_poses) {
+  const std::string staging = dir_.path();
   std::error_code ec;
-  fs::remove_all(staging_, ec);
-  for (const char* sub : {"rgb", "depth", "labels"}) fs::create_directories(fs::path(staging_) / sub, ec);
-  if (frame_pcds_) fs::create_directories(fs::path(staging_) / "clouds", ec);
-  if (ec) throw SimError("cannot create output folder " + staging_ + ": " + ec.message());
+  for (const char* sub : {"rgb", "depth", "labels"}) fs::create_directories(fs::path(staging) / sub, ec);
+  if (frame_pcds_) fs::create_directories(fs::path(staging) / "clouds", ec);
+  if (ec) throw SimError("cannot create output folder " + staging + ": " + ec.message());
   auto open = [&](std::ofstream& f, const char* name, const char* header) {
-    f.open(fs::path(staging_) / name);
-    if (!f) throw SimError("cannot write " + (fs::path(staging_) / name).string());
+    f.open(fs::path(staging) / name);
+    if (!f) throw SimError("cannot write " + (fs::path(staging) / name).string());
     f << header;
   };
   open(rgb_txt_, "rgb.txt", "# color images\n# file: 'primscene'\n# timestamp filename\n");
@@ -61,16 +56,9 @@ TumWriter::TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_p
     open(reported_txt_, "reported_poses.txt", "# camera poses as reported to perception (with registration drift)\n# file: 'primscene'\n# timestamp tx ty tz qx qy qz qw\n");
 }
 
-TumWriter::~TumWriter() {
-  if (!committed_) {
-    std::error_code ec;
-    fs::remove_all(staging_, ec);
-  }
-}
-
 void TumWriter::Add(const SimFrame& f) {
   const std::string stamp = StampName(f.frame.stamp_s);
-  const fs::path dir(staging_);
+  const fs::path dir(dir_.path());
   cv::Mat depth16(f.frame.depth_m.rows, f.frame.depth_m.cols, CV_16UC1);
   for (int v = 0; v < depth16.rows; ++v) {
     const float* src = f.frame.depth_m.ptr<float>(v);
@@ -109,7 +97,7 @@ void TumWriter::Add(const SimFrame& f) {
 }
 
 void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAML::Node& resolved_config) {
-  const fs::path dir(staging_);
+  const fs::path dir(dir_.path());
   for (auto* f : {&rgb_txt_, &depth_txt_, &labels_txt_, &gt_txt_, &reported_txt_})
     if (f->is_open()) f->close();
   if (!has_rgb_) fs::remove(dir / "rgb.txt");
@@ -148,14 +136,11 @@ void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAM
     }
   }
   WriteYamlFile(resolved_config, (dir / "config.yaml").string());
-  std::error_code ec;
-  if (fs::exists(out_dir_)) {
-    fs::remove_all(out_dir_, ec);
-    if (ec) throw SimError("cannot replace " + out_dir_ + ": " + ec.message());
+  try {
+    dir_.Commit();
+  } catch (const std::runtime_error& e) {
+    throw SimError(e.what());
   }
-  fs::rename(staging_, out_dir_, ec);
-  if (ec) throw SimError("cannot move " + staging_ + " to " + out_dir_ + ": " + ec.message());
-  committed_ = true;
 }
 
 }  // namespace primscene::sim

@@ -182,7 +182,10 @@ TEST(Scene, ObjectsPlacedByConfig) {
 
 class BadScene : public ::testing::Test {
  protected:
-  void SetUp() override { dir_ = testing::TempDir("bad_scene"); }
+  void SetUp() override {
+    // One folder per test: ctest -j runs the tests of this fixture in parallel processes.
+    dir_ = testing::TempDir(std::string("bad_scene_") + ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  }
   void TearDown() override { std::filesystem::remove_all(dir_); }
   SceneConfig Write(const std::string& xml, const std::string& annotations) {
     std::ofstream(dir_ / "m.xml") << xml;

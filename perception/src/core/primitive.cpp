@@ -13,6 +13,9 @@ bool Obb::Contains(const Eigen::Vector3d& p, double eps_m) const {
   return (local.cwiseAbs().array() <= (half_extents_m.array() + eps_m)).all();
 }
 
+// Boxes closer than this count as touching (rounding in the projections).
+constexpr double kTouchTolM = 1e-9;
+
 bool Obb::Intersects(const Obb& other, double eps_m) const {
   // Ericson, Real-Time Collision Detection, 4.4.1, with the axes normalised so that near-parallel
   // edge pairs (tiny cross products) are skipped instead of giving false separations.
@@ -29,7 +32,7 @@ bool Obb::Intersects(const Obb& other, double eps_m) const {
                       ea.z() * std::abs(A.col(2).dot(axis));
     const double rb = eb.x() * std::abs(B.col(0).dot(axis)) + eb.y() * std::abs(B.col(1).dot(axis)) +
                       eb.z() * std::abs(B.col(2).dot(axis));
-    return std::abs(t.dot(axis)) > ra + rb;
+    return std::abs(t.dot(axis)) > ra + rb + kTouchTolM;
   };
   for (int i = 0; i < 3; ++i) {
     if (separated(A.col(i))) return false;

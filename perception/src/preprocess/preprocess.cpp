@@ -25,6 +25,9 @@ std::vector<std::string> Validate(const PreprocessConfig& c) {
   if (c.voxel_grid.leaf_size_m <= 0) errors.push_back("preprocess.voxel_grid: leaf_size_m must be > 0");
   if (c.normals.method != "auto" && c.normals.method != "integral_image" && c.normals.method != "kdtree")
     errors.push_back("preprocess.normals: method must be auto, integral_image or kdtree");
+  if (c.normals.integral_method != "covariance_matrix" && c.normals.integral_method != "average_3d_gradient" &&
+      c.normals.integral_method != "average_depth_change")
+    errors.push_back("preprocess.normals: integral_method must be covariance_matrix, average_3d_gradient or average_depth_change");
   return errors;
 }
 
@@ -45,14 +48,17 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     out.cloud->height = hs;
     for (int v = 0; v < hs; ++v)
       for (int u = 0; u < ws; ++u) (*out.cloud)[v * ws + u] = input[(v * s) * w + u * s];
-    const float max_d2 = static_cast<float>(config.subsample.map_back_distance_m * config.subsample.map_back_distance_m);
+    const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
+    const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
+    const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
     for (int v = 0; v < h; ++v)
       for (int u = 0; u < w; ++u) {
         const int j = (v / s) * ws + u / s;
         const auto& a = input[v * w + u];
         const auto& b = (*out.cloud)[j];
-        if (Finite(a) && Finite(b) && (a.getVector3fMap() - b.getVector3fMap()).squaredNorm() <= max_d2)
-          out.from_input[v * w + u] = j;
+        if (!Finite(a) || !Finite(b)) continue;
+        const float max_d = d0 + k2 * (b.getVector3fMap() - eye).squaredNorm();
+        if ((a.getVector3fMap() - b.getVector3fMap()).squaredNorm() <= max_d * max_d) out.from_input[v * w + u] = j;
       }
   } else {
     *out.cloud = input;
@@ -61,6 +67,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   }
   out.cloud->is_dense = false;
   out.organized = organized_in;
+  out.T_world_sensor = T_world_sensor;
 
   // 2. Semi-sphere crop and 3. arm boxes: invalidate in place.
   const Eigen::Vector3f c = T_world_sensor.translation().cast<float>();
@@ -143,9 +150,12 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         else (*sensor)[i].x = (*sensor)[i].y = (*sensor)[i].z = kNaN;
       }
       pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-      ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT);
+      if (config.normals.integral_method == "average_3d_gradient") ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT);
+      else if (config.normals.integral_method == "average_depth_change") ne.setNormalEstimationMethod(ne.AVERAGE_DEPTH_CHANGE);
+      else ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
       ne.setMaxDepthChangeFactor(static_cast<float>(config.normals.max_depth_change_factor));
       ne.setNormalSmoothingSize(static_cast<float>(config.normals.smoothing_size_px));
+      ne.setBorderPolicy(config.normals.mirror_border ? ne.BORDER_POLICY_MIRROR : ne.BORDER_POLICY_IGNORE);
       ne.setInputCloud(sensor);
       ne.compute(*out.normals);
       const Eigen::Matrix3f R = T_world_sensor.rotation().cast<float>();
@@ -184,10 +194,14 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     for (size_t i = 0; i < n; ++i) {
       auto& nn = (*out.normals)[i];
       if (!std::isfinite(nn.normal_x) || !Finite((*out.cloud)[i])) continue;
+      if (!std::isfinite(nn.curvature)) nn.curvature = 0;
       if (nn.getNormalVector3fMap().dot(c - (*out.cloud)[i].getVector3fMap()) < 0)
         nn.getNormalVector3fMap() *= -1.f;
     }
   }
+  // Input points whose processed point was removed (crop, arm boxes) map to nothing.
+  for (auto& j : out.from_input)
+    if (j >= 0 && !Finite((*out.cloud)[j])) j = -1;
   out.valid.reserve(n);
   for (size_t i = 0; i < n; ++i) {
     if (!Finite((*out.cloud)[i])) continue;

@@ -1,5 +1,5 @@
 // segment.euclidean, segment.region_growing and segment.supports: the kd-tree backends.
-#include <pcl/sample_consensus/sac_model_perpendicular_plane.h>
+#include <pcl/sample_consensus/sac_model_plane.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/region_growing.h>
@@ -42,6 +42,44 @@ std::vector<std::vector<int>> Euclidean(const XyzCloud::Ptr& dense, double toler
   return out;
 }
 
+// Seeded RANSAC for one plane among `remaining` (dense indices); `min_abs_nz` >= 0 demands a
+// horizontal normal (|n.z| >= min_abs_nz). Refits by least squares and reselects the inliers.
+bool RansacPlane(pcl::SampleConsensusModelPlane<pcl::PointXYZ>& model, const XyzCloud& dense,
+                 const std::vector<int>& remaining, double threshold_m, int iterations, double min_abs_nz,
+                 std::mt19937_64* rng, Eigen::VectorXf* plane, pcl::Indices* inliers) {
+  if (remaining.size() < 3) return false;
+  model.setIndices(remaining);
+  std::uniform_int_distribution<size_t> pick(0, remaining.size() - 1);
+  size_t best_count = 0;
+  Eigen::VectorXf best;
+  for (int it = 0; it < iterations; ++it) {
+    pcl::Indices sample{remaining[pick(*rng)], remaining[pick(*rng)], remaining[pick(*rng)]};
+    if (sample[0] == sample[1] || sample[1] == sample[2] || sample[0] == sample[2]) continue;
+    const Eigen::Vector3f a = dense[sample[0]].getVector3fMap(), b = dense[sample[1]].getVector3fMap(),
+                          c = dense[sample[2]].getVector3fMap();
+    if ((b - a).cross(c - a).norm() < 1e-8f) continue;  // collinear
+    Eigen::VectorXf coeff;
+    if (!model.computeModelCoefficients(sample, coeff)) continue;
+    if (min_abs_nz >= 0 && std::abs(coeff.head<3>().normalized().z()) < min_abs_nz) continue;
+    const size_t count = model.countWithinDistance(coeff, threshold_m);
+    if (count > best_count) {
+      best_count = count;
+      best = coeff;
+    }
+  }
+  if (best_count < 3) return false;
+  model.selectWithinDistance(best, threshold_m, *inliers);
+  Eigen::VectorXf refined;
+  model.optimizeModelCoefficients(*inliers, best, refined);
+  if (refined.size() == 4 && refined.allFinite() &&
+      (min_abs_nz < 0 || std::abs(refined.head<3>().normalized().z()) >= min_abs_nz)) {
+    best = refined;
+    model.selectWithinDistance(best, threshold_m, *inliers);
+  }
+  *plane = best;
+  return true;
+}
+
 Segmentation TooFew(const std::string& stage) {
   Segmentation s;
   s.ok = false;
@@ -51,13 +89,40 @@ Segmentation TooFew(const std::string& stage) {
 
 }  // namespace
 
-Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config) {
+Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config, uint64_t seed) {
   if (!in.cloud || in.valid.size() < 3) return TooFew("segment.euclidean");
   Segmentation out;
   const auto dense = DenseXyz(in, in.valid);
-  for (auto& c : Euclidean(dense, config.tolerance_m, config.min_cluster_points, config.max_cluster_points)) {
+  std::vector<int> remaining(dense->size());
+  for (size_t k = 0; k < remaining.size(); ++k) remaining[k] = static_cast<int>(k);
+  std::mt19937_64 rng(seed);
+  auto model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(dense);
+  for (int n = 0; n < config.remove_planes && static_cast<int>(remaining.size()) >= config.min_plane_points; ++n) {
+    Eigen::VectorXf plane;
+    pcl::Indices inl;
+    if (!RansacPlane(*model, *dense, remaining, config.plane_distance_threshold_m, config.plane_iterations, -1, &rng,
+                     &plane, &inl) ||
+        static_cast<int>(inl.size()) < config.min_plane_points)
+      break;
     Segment seg;
-    for (int k : c) seg.indices.push_back(in.valid[k]);
+    seg.hint = PrimitiveType::kPlane;
+    seg.plane = plane.head<4>().cast<double>() / plane.head<3>().norm();
+    std::vector<char> gone(dense->size(), 0);
+    for (int k : inl) {
+      seg.indices.push_back(in.valid[k]);
+      gone[k] = 1;
+    }
+    out.segments.push_back(std::move(seg));
+    std::vector<int> rest;
+    for (int k : remaining)
+      if (!gone[k]) rest.push_back(k);
+    remaining.swap(rest);
+  }
+  auto rest_cloud = std::make_shared<XyzCloud>();
+  for (int k : remaining) rest_cloud->push_back((*dense)[k]);
+  for (auto& c : Euclidean(rest_cloud, config.tolerance_m, config.min_cluster_points, config.max_cluster_points)) {
+    Segment seg;
+    for (int k : c) seg.indices.push_back(in.valid[remaining[k]]);
     out.segments.push_back(std::move(seg));
   }
   return out;
@@ -100,10 +165,8 @@ Segmentation SegmentSupports(const PreprocessedCloud& in, const SupportsConfig& 
   Segmentation out;
   const auto dense = DenseXyz(in, in.valid);
   std::mt19937_64 rng(seed);
-  // Seeded RANSAC over PCL's perpendicular-plane model (plane normal within tolerance of +z).
-  auto model = std::make_shared<pcl::SampleConsensusModelPerpendicularPlane<pcl::PointXYZ>>(dense);
-  model->setAxis(Eigen::Vector3f::UnitZ());
-  model->setEpsAngle(config.up_tolerance_deg * M_PI / 180.0);
+  auto model = std::make_shared<pcl::SampleConsensusModelPlane<pcl::PointXYZ>>(dense);
+  const double min_nz = std::cos(config.up_tolerance_deg * M_PI / 180.0);
   std::vector<int> remaining(dense->size());
   for (size_t k = 0; k < remaining.size(); ++k) remaining[k] = static_cast<int>(k);
   struct Support {
@@ -113,32 +176,15 @@ Segmentation SegmentSupports(const PreprocessedCloud& in, const SupportsConfig& 
   };
   std::vector<Support> supports;
   std::vector<char> is_support(dense->size(), 0);
-  while (static_cast<int>(supports.size()) < config.max_supports &&
+  int attempts = 0;
+  while (static_cast<int>(supports.size()) < config.max_supports && attempts++ < 2 * config.max_supports &&
          static_cast<int>(remaining.size()) >= config.min_support_points) {
-    model->setIndices(remaining);
     Eigen::VectorXf best;
-    size_t best_count = 0;
-    std::uniform_int_distribution<size_t> pick(0, remaining.size() - 1);
-    for (int it = 0; it < config.max_iterations; ++it) {
-      pcl::Indices sample{remaining[pick(rng)], remaining[pick(rng)], remaining[pick(rng)]};
-      Eigen::VectorXf coeff;
-      if (!model->computeModelCoefficients(sample, coeff)) continue;
-      if (std::abs(coeff.head<3>().normalized().z()) < std::cos(config.up_tolerance_deg * M_PI / 180.0)) continue;
-      const size_t count = model->countWithinDistance(coeff, config.distance_threshold_m);
-      if (count > best_count) {
-        best_count = count;
-        best = coeff;
-      }
-    }
-    if (best_count < static_cast<size_t>(config.min_support_points)) break;
     pcl::Indices inl;
-    model->selectWithinDistance(best, config.distance_threshold_m, inl);
-    Eigen::VectorXf refined;
-    model->optimizeModelCoefficients(inl, best, refined);
-    if (refined.size() == 4 && std::abs(refined.head<3>().normalized().z()) >= std::cos(config.up_tolerance_deg * M_PI / 180.0)) {
-      best = refined;
-      model->selectWithinDistance(best, config.distance_threshold_m, inl);
-    }
+    if (!RansacPlane(*model, *dense, remaining, config.distance_threshold_m, config.max_iterations, min_nz, &rng,
+                     &best, &inl) ||
+        static_cast<int>(inl.size()) < config.min_support_points)
+      break;
     // The largest connected piece is the support; a horizontal band through separate objects
     // (box tops at one height) should not become one table.
     auto piece_cloud = std::make_shared<XyzCloud>();

@@ -28,14 +28,31 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
     out.reason = "segment.organized: fewer than 3 valid points";
     return out;
   }
+  // OrganizedMultiPlaneSegmentation scales its distance threshold by z^2 of the point, taking z as
+  // the depth: run it in the sensor frame (in the world frame a floor at z = 0 gets a zero threshold
+  // and falls apart into fragments), and bring the planes back to the world afterwards.
+  const Eigen::Isometry3f T_sw = in.T_world_sensor.inverse().cast<float>();
+  const Eigen::Matrix3f R_sw = T_sw.linear();
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
+  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
   xyz->resize(in.cloud->size());
   xyz->width = in.cloud->width;
   xyz->height = in.cloud->height;
   xyz->is_dense = false;
+  normals->resize(in.cloud->size());
+  normals->width = in.cloud->width;
+  normals->height = in.cloud->height;
   for (size_t i = 0; i < in.cloud->size(); ++i) {
-    (*xyz)[i].getVector3fMap() = (*in.cloud)[i].getVector3fMap();
-    if (!std::isfinite((*in.normals)[i].normal_x)) (*xyz)[i].x = (*xyz)[i].y = (*xyz)[i].z = NAN;
+    const auto& n = (*in.normals)[i];
+    auto& q = (*normals)[i];
+    q.curvature = n.curvature;
+    if (!std::isfinite(n.normal_x) || !std::isfinite((*in.cloud)[i].x)) {
+      (*xyz)[i].x = (*xyz)[i].y = (*xyz)[i].z = NAN;
+      q.normal_x = q.normal_y = q.normal_z = NAN;
+      continue;
+    }
+    (*xyz)[i].getVector3fMap() = T_sw * (*in.cloud)[i].getVector3fMap();
+    q.getNormalVector3fMap() = R_sw * n.getNormalVector3fMap();
   }
 
   pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
@@ -43,7 +60,7 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   mps.setAngularThreshold(static_cast<float>(config.angular_threshold_deg * M_PI / 180.0));
   mps.setDistanceThreshold(static_cast<float>(config.distance_threshold_m));
   mps.setMaximumCurvature(config.maximum_curvature);
-  mps.setInputNormals(in.normals);
+  mps.setInputNormals(normals);
   mps.setInputCloud(xyz);
   std::vector<pcl::ModelCoefficients> coefficients;
   std::vector<pcl::PointIndices> inliers, label_indices;
@@ -58,17 +75,23 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   plane_labels->width = xyz->width;
   plane_labels->height = xyz->height;
   for (auto& l : plane_labels->points) l.label = 0;
+  // PCL's EuclideanClusterComparator joins two pixels only when both labels ARE in its
+  // "exclude" set (the name is inverted in PCL 1.13): pass the non-plane label 0.
   auto exclude = std::make_shared<std::set<std::uint32_t>>();
+  exclude->insert(0);
   for (size_t k = 0; k < inliers.size(); ++k) {
     Segment seg;
     seg.indices.assign(inliers[k].indices.begin(), inliers[k].indices.end());
     seg.hint = PrimitiveType::kPlane;
     const auto& v = coefficients[k].values;
-    Eigen::Vector4d plane(v[0], v[1], v[2], v[3]);
-    plane /= plane.head<3>().norm();
+    Eigen::Vector4d plane_s(v[0], v[1], v[2], v[3]);
+    plane_s /= plane_s.head<3>().norm();
+    // n_s.x_s + d = 0 with x_s = T_sw x_w: n_w = R_ws n_s, d_w = d + n_s.t_sw.
+    Eigen::Vector4d plane;
+    plane.head<3>() = in.T_world_sensor.linear() * plane_s.head<3>();
+    plane[3] = plane_s[3] + plane_s.head<3>().dot(T_sw.translation().cast<double>());
     seg.plane = plane;
     for (int i : seg.indices) (*plane_labels)[i].label = static_cast<std::uint32_t>(k + 1);
-    exclude->insert(static_cast<std::uint32_t>(k + 1));
     out.segments.push_back(std::move(seg));
   }
 

@@ -3,10 +3,12 @@
 // pixel and, from the hit point in that geom's frame, its ground-truth surface and normal.
 #pragma once
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "primscene/sim/egl_context.h"
 #include "primscene/sim/scene.h"
@@ -28,6 +30,15 @@ struct LabelledDepth {
   cv::Mat geom_ids;    // CV_32SC1 MuJoCo geom id, -1 = none (only if requested)
 };
 
+// A shape drawn over the scene in the colour pass (e.g. fitted primitives in snapshots).
+struct OverlayShape {
+  enum class Kind { kBox, kCylinder, kSphere } kind = Kind::kBox;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();          // world frame [m]
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();    // columns: shape axes (cylinder axis = z)
+  Eigen::Vector3d size = Eigen::Vector3d::Zero();  // box: half extents; cylinder: radius, half length; sphere: radius
+  Eigen::Vector4f rgba{1, 1, 1, 0.6f};
+};
+
 // Where the time of the last RenderLabelledDepth call went [ms].
 struct RenderTimings {
   double render_ms = 0;    // mjv_updateScene + mjr_render (GL draw)
@@ -45,7 +56,8 @@ class Renderer {
 
   // Renders the current state of the scene (call Scene::Forward first).
   void RenderLabelledDepth(LabelledDepth* out, bool with_normals = true, bool with_geom_ids = false);
-  void RenderRgb(cv::Mat* bgr);
+  // Colour image; `overlays` (optional) are drawn into the scene first.
+  void RenderRgb(cv::Mat* bgr, const std::vector<OverlayShape>* overlays = nullptr);
 
   const EglContext& gl() const { return *egl_; }
   const RenderTimings& last_timings() const { return timings_; }

@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "primscene/perception/core/staging_dir.h"
 #include "primscene/sim/ground_truth_cloud.h"
 #include "primscene/sim/simulator.h"
 
@@ -28,19 +29,17 @@ class TumWriter {
  public:
   // Creates the staging folder. Throws SimError if it cannot.
   TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_poses);
-  ~TumWriter();  // removes the staging folder unless committed
 
   void Add(const SimFrame& frame);
   // Writes the sequence-level files and renames the staging folder to out_dir (replacing an
   // existing result folder).
   void Commit(const Scene& scene, const GroundTruthCloud& gt, const YAML::Node& resolved_config);
 
-  const std::string& staging_dir() const { return staging_; }
+  const std::string& staging_dir() const { return dir_.path(); }
 
  private:
-  std::string out_dir_, staging_;
+  StagingDir dir_;  // removed unless committed
   bool frame_pcds_, reported_;
-  bool committed_ = false;
   std::ofstream rgb_txt_, depth_txt_, labels_txt_, gt_txt_, reported_txt_;
   bool has_rgb_ = false;
 };

@@ -25,6 +25,8 @@ struct ArmBox {
 struct SubsampleConfig {
   int step_px = 2;                     // 1 = off, >= 1
   double map_back_distance_m = 0.02;   // an input pixel inherits its block's result only within this
+                                       // [m], >= 0 ...
+  double map_back_per_m2 = 0.005;      // ... plus this times the squared range [1/m], >= 0 (depth noise)
 };
 // preprocess.crop_sphere: keep points within radius_m of the sensor (and in front of it).
 struct CropSphereConfig {
@@ -46,8 +48,14 @@ struct VoxelGridConfig {
 struct NormalsConfig {
   bool enabled = true;
   std::string method = "auto";          // auto | integral_image | kdtree
+  // integral image estimator: covariance_matrix | average_3d_gradient | average_depth_change. Only
+  // covariance_matrix gives a curvature; the others get curvature 0 (PCL's normal-weighted SAC
+  // distances and plane segmentation read it).
+  std::string integral_method = "average_3d_gradient";
   double max_depth_change_factor = 0.02;  // integral image: depth jump that breaks smoothing [m]
   double smoothing_size_px = 10.0;        // integral image: smoothing window [px]
+  bool mirror_border = true;              // integral image: mirror the image at its border; off, the
+                                          // pixels within the window of the border get no normal
   double search_radius_m = 0.03;          // kd-tree: neighbourhood radius [m]
 };
 
@@ -67,6 +75,7 @@ struct PreprocessedCloud {
   std::vector<int> valid;                       // indices of finite points (finite normals too when on)
   std::vector<int> from_input;                  // per input point: index in `cloud`, or -1
   bool organized = false;
+  Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();  // the sensor pose it was made with
   int removed_by_crop = 0;
   int removed_by_arm = 0;
 };

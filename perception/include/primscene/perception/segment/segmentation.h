@@ -54,9 +54,14 @@ struct RegionGrowingConfig {
   int max_cluster_points = 1000000;    // >= min_cluster_points
 };
 
-// segment.euclidean: Euclidean cluster extraction on a kd-tree.
+// segment.euclidean: Euclidean cluster extraction on a kd-tree. Objects standing on a floor touch
+// it, so the largest planes are first removed by seeded RANSAC (each becomes its own segment).
 struct EuclideanConfig {
   double tolerance_m = 0.02;        // neighbour distance [m], > 0
+  int remove_planes = 1;            // dominant planes removed before clustering, >= 0
+  double plane_distance_threshold_m = 0.01;  // their inlier band [m]
+  int plane_iterations = 300;       // RANSAC iterations per plane, >= 1
+  int min_plane_points = 1000;      // smaller planes are not removed, >= 3
   int min_cluster_points = 100;     // >= 1
   int max_cluster_points = 1000000; // >= min_cluster_points
 };
@@ -68,7 +73,7 @@ struct OrganizedConfig {
   int min_plane_points = 800;             // >= 3 (in the preprocessed, possibly subsampled, cloud)
   double angular_threshold_deg = 3.0;     // normal agreement within a plane [deg]
   double distance_threshold_m = 0.02;     // point-to-plane agreement [m]
-  double maximum_curvature = 0.001;       // points with higher curvature cannot seed planes
+  double maximum_curvature = 0.01;        // points with higher curvature cannot seed planes
   double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
   int min_cluster_points = 50;            // non-planar components smaller than this are dropped
 };
@@ -96,7 +101,7 @@ std::vector<std::string> Validate(const SupportsConfig&);
 
 Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config);
 Segmentation SegmentRegionGrowing(const PreprocessedCloud& in, const RegionGrowingConfig& config);
-Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config);
+Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config, uint64_t seed);
 Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig& config);
 Segmentation SegmentSupports(const PreprocessedCloud& in, const SupportsConfig& config, uint64_t seed);
 

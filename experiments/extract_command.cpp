@@ -1,0 +1,161 @@
+// primscene extract INPUT: the perception front end on one input, frame by frame. INPUT is a
+// PCD/PLY file, a TUM RGB-D folder, or a render config (the frames are simulated). Writes
+// primitives.json (per frame: status and primitives) and segments.pcd / segments/<stamp>.pcd
+// (every input point with its segment and primitive id), and prints one line per frame.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "commands.h"
+#include "perception_loop.h"
+#include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/core/staging_dir.h"
+#include "primscene/perception/fusion/primitive_json.h"
+#include "primscene/perception/io/cloud_io.h"
+#include "primscene/perception/io/tum_reader.h"
+#include "primscene/sim/sim_error.h"
+#include "primscene/sim/simulator.h"
+
+namespace primscene::cli {
+namespace fs = std::filesystem;
+namespace {
+
+// Binary PCD with x y z (float) and segment primitive (int32), one row per input point (NaN
+// points keep their place, so an organized input stays organized).
+void WriteSegmentsPcd(const std::string& path, const perception::LabelledCloud& cloud,
+                      const perception::ExtractionResult& r) {
+  const std::string tmp = path + ".tmp";
+  std::ofstream f(tmp, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot write " + path);
+  f << "# .PCD v0.7 - primscene segments\nVERSION 0.7\nFIELDS x y z segment primitive\nSIZE 4 4 4 4 4\n"
+    << "TYPE F F F I I\nCOUNT 1 1 1 1 1\nWIDTH " << cloud.width << "\nHEIGHT " << cloud.height
+    << "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << cloud.size() << "\nDATA binary\n";
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud.points[i];
+    const int32_t seg = i < r.point_segment.size() ? r.point_segment[i] : -1;
+    const int32_t prim = i < r.point_primitive.size() ? r.point_primitive[i] : -1;
+    f.write(reinterpret_cast<const char*>(&p.x), 4);
+    f.write(reinterpret_cast<const char*>(&p.y), 4);
+    f.write(reinterpret_cast<const char*>(&p.z), 4);
+    f.write(reinterpret_cast<const char*>(&seg), 4);
+    f.write(reinterpret_cast<const char*>(&prim), 4);
+  }
+  f.close();
+  fs::rename(tmp, path);
+}
+
+std::string Summary(const perception::ExtractionResult& r) {
+  int counts[5] = {0, 0, 0, 0, 0};
+  for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%3d segments, %3zu primitives (%d planes, %d cylinders, %d spheres, %d cones), %6.1f ms "
+                "[preprocess %.1f, segment %.1f, fit %.1f] %s%s%s",
+                r.segment_count, r.primitives.size(), counts[1], counts[2], counts[3], counts[4],
+                r.preprocess_ms + r.segment_ms + r.fit_ms, r.preprocess_ms, r.segment_ms, r.fit_ms,
+                perception::ToString(r.status), r.reason.empty() ? "" : ": ", r.reason.c_str());
+  return buf;
+}
+
+}  // namespace
+
+int RunExtract(const ExtractOptions& options) {
+  const fs::path input(options.input);
+  const bool is_config = input.extension() == ".yaml" || input.extension() == ".yml";
+  const bool is_tum = fs::is_directory(input);
+  const bool is_cloud = input.extension() == ".pcd" || input.extension() == ".ply";
+  perception::ExtractionConfig config;
+  perception::TumReaderConfig tum_config;
+  std::unique_ptr<sim::Simulator> simulator;
+  YAML::Node resolved;
+  try {
+    if (!fs::exists(input)) throw ConfigError("input not found: " + options.input);
+    if (!is_config && !is_tum && !is_cloud)
+      throw ConfigError(options.input + ": expected a .pcd/.ply file, a TUM RGB-D folder or a .yaml render config");
+    if (is_config && !options.config.empty())
+      throw ConfigError("--config: the render config " + options.input + " is the config; put perception settings there");
+    const std::string config_file = is_config ? options.input : options.config;
+    YAML::Node doc = config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_file);
+    for (const auto& o : options.overrides) ApplyOverride(doc, o);
+    ConfigReader reader(doc, config_file.empty() ? "(defaults)" : config_file);
+    sim::SimConfig sim_config;
+    if (is_config) Read(reader, &sim_config);
+    config.seed = sim_config.seed;
+    Read(reader, &config);
+    if (is_tum) {
+      ConfigReader t = reader.Child("tum");
+      Read(t, &tum_config);
+    }
+    reader.Finish();
+    resolved = reader.Resolved();
+    for (const auto& p : perception::Validate(config)) throw ConfigError(p + " (" + reader.file() + ")");
+    if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "primscene extract: %s\n", e.what());
+    return kExitSetup;
+  } catch (const sim::SimError& e) {
+    std::fprintf(stderr, "primscene extract: %s\n", e.what());
+    return kExitSetup;
+  }
+  const std::string out_dir = options.out_dir.empty() ? "results/extract_" + input.stem().string() : options.out_dir;
+  try {
+    // Open the input before anything is written, so a bad file leaves no output.
+    std::unique_ptr<perception::TumSequence> tum;
+    perception::LabelledCloud::Ptr single;
+    if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
+    if (is_cloud) single = perception::ReadCloud(options.input);
+    StagingDir dir(out_dir);
+    nlohmann::json frames = nlohmann::json::array();
+    const size_t n = is_cloud ? 1 : is_tum ? tum->size() : simulator->num_views();
+    if (n > 1) fs::create_directories(dir.File("segments"));
+    sim::SimFrame sim_frame;
+    for (size_t i = 0; i < n; ++i) {
+      perception::LabelledCloud::Ptr cloud;
+      Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+      std::vector<perception::ArmBox> arms;
+      double stamp = 0;
+      if (is_cloud) {
+        cloud = single;  // real clouds are taken as given in the sensor = world frame
+      } else if (is_tum) {
+        const auto frame = tum->Load(i);
+        cloud = perception::MakeOrganizedCloud(frame);
+        T = frame.T_world_camera;
+        stamp = frame.stamp_s;
+      } else {
+        simulator->Render(i, &sim_frame);
+        cloud = perception::MakeOrganizedCloud(sim_frame.frame);
+        T = sim_frame.frame.T_world_camera;
+        stamp = sim_frame.frame.stamp_s;
+        for (const auto& l : sim_frame.arm_boxes) arms.push_back({l.T_world_box, l.half_extents_m});
+      }
+      const auto result = perception::Extract(*cloud, T, arms, config, stamp);
+      nlohmann::json f;
+      f["index"] = i;
+      f["stamp_s"] = stamp;
+      f["status"] = perception::ToString(result.status);
+      f["reason"] = result.reason;
+      f["segments"] = result.segment_count;
+      f["primitives"] = perception::PrimitivesToJson(result.primitives, /*with_inliers=*/false);
+      frames.push_back(f);
+      char stamp_name[64];
+      std::snprintf(stamp_name, sizeof stamp_name, "%.6f", stamp);
+      WriteSegmentsPcd(n > 1 ? dir.File(std::string("segments/") + stamp_name + ".pcd") : dir.File("segments.pcd"),
+                       *cloud, result);
+      std::printf("frame %3zu (%s s): %s\n", i, stamp_name, Summary(result).c_str());
+    }
+    nlohmann::json out;
+    out["input"] = options.input;
+    out["segmenter"] = config.segmenter;
+    out["frames"] = frames;
+    std::ofstream(dir.File("primitives.json")) << out.dump(1) << "\n";
+    WriteYamlFile(resolved, dir.File("config.yaml"));
+    dir.Commit();
+    std::printf("wrote %s\n", out_dir.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "primscene extract: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace primscene::cli

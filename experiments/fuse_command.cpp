@@ -1,0 +1,91 @@
+// primscene fuse INPUT: the perceive -> fuse loop over a recorded RGB-D sequence (TUM RGB-D folder,
+// poses from its groundtruth.txt, intrinsics and depth scale from camera.yaml or the config) with
+// no simulator in the loop. Writes the final model (primitives, scene graph, .glb), counts.csv
+// (added / removed / modified per frame) and, when `ground_truth` names a labelled PCD/PLY, the
+// InlierIndex and OverlappingIndex per frame.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "commands.h"
+#include "perception_loop.h"
+#include "primscene/perception/core/staging_dir.h"
+#include "primscene/perception/eval/ground_truth.h"
+#include "primscene/perception/io/cloud_io.h"
+#include "primscene/perception/io/tum_reader.h"
+
+namespace primscene::cli {
+
+int RunFuse(const FuseOptions& options) {
+  PerceptionSettings settings;
+  perception::TumReaderConfig tum_config;
+  std::string ground_truth;
+  YAML::Node resolved;
+  try {
+    if (!std::filesystem::is_directory(options.input)) throw ConfigError("TUM folder not found: " + options.input);
+    YAML::Node doc = options.config.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(options.config);
+    for (const auto& o : options.overrides) ApplyOverride(doc, o);
+    ConfigReader reader(doc, options.config.empty() ? "(defaults)" : options.config);
+    int seed = 1;
+    reader.Read("seed", &seed, 0);
+    Read(reader, static_cast<uint64_t>(seed), &settings);
+    {
+      ConfigReader t = reader.Child("tum");
+      Read(t, &tum_config);
+    }
+    reader.Read("ground_truth", &ground_truth);
+    reader.Finish();
+    resolved = reader.Resolved();
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "primscene fuse: %s\n", e.what());
+    return kExitSetup;
+  }
+  const std::string out_dir =
+      options.out_dir.empty() ? "results/fuse_" + std::filesystem::path(options.input).filename().string()
+                              : options.out_dir;
+  try {
+    perception::TumSequence seq;
+    perception::GroundTruthCloud G;
+    try {
+      seq = perception::TumSequence::Open(options.input, tum_config);
+      if (!ground_truth.empty()) G = perception::ToGroundTruth(*perception::ReadCloud(ground_truth));
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "primscene fuse: %s\n", e.what());
+      return kExitSetup;
+    }
+    StagingDir dir(out_dir);
+    PerceptionLoop loop(settings);
+    std::ofstream csv(dir.File("counts.csv"));
+    csv << "frame,stamp_s,added,removed,modified,primitives,extracted,inlier_index,overlapping_index,"
+           "preprocess_ms,segment_ms,fit_ms,fuse_ms,status\n";
+    perception::MetricsResult metrics;
+    for (size_t i = 0; i < seq.size(); ++i) {
+      const perception::RgbdFrame frame = seq.Load(i);
+      const auto step = loop.Process(frame, {});
+      if (!ground_truth.empty()) metrics = perception::ComputeMetrics(G, loop.memory().Snapshot(), settings.metrics);
+      const auto& fs = step.fusion.stats;
+      char line[512];
+      std::snprintf(line, sizeof line, "%zu,%.6f,%d,%d,%d,%zu,%zu,%.6f,%.6f,%.3f,%.3f,%.3f,%.3f,%s\n", i, frame.stamp_s,
+                    fs.added, fs.removed, fs.modified, loop.memory().size(), step.extraction.primitives.size(),
+                    ground_truth.empty() ? NAN : metrics.inlier_index,
+                    ground_truth.empty() ? NAN : metrics.overlapping_index, step.extraction.preprocess_ms,
+                    step.extraction.segment_ms, step.extraction.fit_ms, step.fuse_ms,
+                    perception::ToString(step.extraction.status));
+      csv << line;
+      std::printf("frame %3zu/%zu: %3zu extracted, +%d -%d ~%d, %zu fused%s\n", i + 1, seq.size(),
+                  step.extraction.primitives.size(), fs.added, fs.removed, fs.modified, loop.memory().size(),
+                  ground_truth.empty() ? "" : (", inlier " + std::to_string(metrics.inlier_index)).c_str());
+    }
+    csv.close();
+    loop.WriteModel(dir);
+    WriteYamlFile(resolved, dir.File("config.yaml"));
+    dir.Commit();
+    std::printf("fused %zu frames into %zu primitives -> %s\n", seq.size(), loop.memory().size(), out_dir.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "primscene fuse: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace primscene::cli

@@ -1,0 +1,66 @@
+#!/usr/bin/env python3
+"""Draws the first paper's Fig. 6 (InlierIndex and OverlappingIndex over views) and Fig. 7
+(primitives added, removed and modified over views) from a primscene metrics.csv.
+
+usage: plot_kitchen.py METRICS_CSV OUT_DIR
+Writes OUT_DIR/fig6.png and OUT_DIR/fig7.png. Exit code 2 for a missing or malformed CSV.
+"""
+import csv
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")  # headless
+import matplotlib.pyplot as plt  # noqa: E402
+
+REQUIRED = ["view", "inlier_index", "overlapping_index", "added", "removed", "modified"]
+
+
+def main(argv):
+    if len(argv) != 3:
+        print(__doc__, file=sys.stderr)
+        return 2
+    path, out_dir = argv[1], argv[2]
+    try:
+        with open(path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except OSError as e:
+        print(f"plot_kitchen.py: cannot read {path}: {e}", file=sys.stderr)
+        return 2
+    if not rows or any(k not in rows[0] for k in REQUIRED):
+        print(f"plot_kitchen.py: {path}: expected columns {REQUIRED}", file=sys.stderr)
+        return 2
+    view = [int(r["view"]) for r in rows]
+    col = lambda k: [float(r[k]) for r in rows]
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.plot(view, col("inlier_index"), "-o", ms=3, label="InlierIndex (eq. 8)")
+    ax.plot(view, col("overlapping_index"), "-s", ms=3, label="OverlappingIndex (eq. 9)")
+    ax.set_xlabel("view")
+    ax.set_ylabel("index")
+    ax.set_ylim(0, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right")
+    ax.set_title("Fused primitives vs. ground truth over the kitchen sequence")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "fig6.png"), dpi=120)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(6.4, 3.6))
+    ax.plot(view, col("added"), "-o", ms=3, label="added")
+    ax.plot(view, col("removed"), "-^", ms=3, label="removed")
+    ax.plot(view, col("modified"), "-s", ms=3, label="modified")
+    ax.set_xlabel("view")
+    ax.set_ylabel("primitives")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right")
+    ax.set_title("Primitives added, removed and modified per view")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, "fig7.png"), dpi=120)
+    plt.close(fig)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,283 @@
+// primscene run CONFIG: the first paper's experiment IV-A end to end. Per view: render -> perceive
+// -> fuse -> score against the ground truth of the WHOLE trajectory (so the curves rise as the
+// scene is covered, like Fig. 6). Writes results/<name>/ (metrics.csv, fig6.png, fig7.png, the
+// final model, snapshots, config.yaml) and prints a summary table.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <unistd.h>
+
+#include "commands.h"
+#include "perception_loop.h"
+#include "primitive_mesh.h"
+#include "primscene/perception/core/staging_dir.h"
+#include "primscene/sim/ground_truth_cloud.h"
+#include "primscene/sim/sim_error.h"
+#include "primscene/sim/simulator.h"
+
+#ifndef PRIMSCENE_PLOT_SCRIPT
+#define PRIMSCENE_PLOT_SCRIPT "experiments/plot_kitchen.py"
+#endif
+
+namespace primscene::cli {
+namespace {
+using Clock = std::chrono::steady_clock;
+double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
+
+struct ExperimentSettings {
+  std::vector<int> snapshot_views{9, 29, 57};  // 0-based views drawn with the fused primitives
+  bool plots = true;       // fig6.png / fig7.png through matplotlib
+  int repeat = 1;          // run the trajectory this many times (memory-growth studies), >= 1
+  int score_every = 1;     // score every k-th view (and always the last), >= 1
+};
+
+void Read(ConfigReader& root, ExperimentSettings* s) {
+  ConfigReader r = root.Child("experiment");
+  std::vector<double> views(s->snapshot_views.begin(), s->snapshot_views.end());
+  r.Read("snapshot_views", &views);
+  s->snapshot_views.assign(views.begin(), views.end());
+  r.Read("plots", &s->plots);
+  r.Read("repeat", &s->repeat, 1, 1000);
+  r.Read("score_every", &s->score_every, 1, 100000);
+}
+
+const char* kPython = "/usr/bin/python3";  // Debian's python3-matplotlib lives here
+
+std::vector<sim::OverlayShape> Overlays(const std::vector<perception::Primitive>& primitives) {
+  std::vector<sim::OverlayShape> out;
+  for (const auto& p : primitives) {
+    sim::OverlayShape o;
+    const Eigen::VectorXd& c = p.coefficients;
+    const Eigen::Vector3f colour = TypeColour(p.type);
+    o.rgba = Eigen::Vector4f(colour.x(), colour.y(), colour.z(), 0.55f);
+    switch (p.type) {
+      case perception::PrimitiveType::kPlane: {
+        o.kind = sim::OverlayShape::Kind::kBox;
+        o.centre = p.obb.centre;
+        o.rotation = p.obb.rotation;
+        o.size = p.obb.half_extents_m.cwiseMax(0.004);  // a plane drawn as a 8 mm slab
+        int thin = 0;
+        p.obb.half_extents_m.minCoeff(&thin);
+        o.size(thin) = 0.004;
+        break;
+      }
+      case perception::PrimitiveType::kCylinder:
+      case perception::PrimitiveType::kCone: {  // a cone is drawn as the cylinder of its mean radius
+        o.kind = sim::OverlayShape::Kind::kCylinder;
+        const Eigen::Vector3d axis = c.segment<3>(3).normalized();
+        const Eigen::Vector3d origin = c.head<3>();
+        double lo = 1e9, hi = -1e9;
+        for (int i = 0; i < p.inliers_world.cols(); ++i) {
+          const double t = (p.inliers_world.col(i).cast<double>() - origin).dot(axis);
+          lo = std::min(lo, t);
+          hi = std::max(hi, t);
+        }
+        if (hi < lo) continue;
+        o.centre = origin + 0.5 * (lo + hi) * axis;
+        const Eigen::Vector3d helper = std::abs(axis.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+        const Eigen::Vector3d x = axis.cross(helper).normalized();
+        o.rotation.col(0) = x;
+        o.rotation.col(1) = axis.cross(x);
+        o.rotation.col(2) = axis;
+        const double radius = p.type == perception::PrimitiveType::kCylinder ? c(6) : 0.5 * (lo + hi) * std::tan(c(6));
+        o.size = Eigen::Vector3d(radius, 0.5 * (hi - lo), 0);
+        break;
+      }
+      case perception::PrimitiveType::kSphere:
+        o.kind = sim::OverlayShape::Kind::kSphere;
+        o.centre = c.head<3>();
+        o.size = Eigen::Vector3d(c(3), 0, 0);
+        break;
+      default:
+        continue;
+    }
+    out.push_back(o);
+  }
+  return out;
+}
+
+std::vector<perception::ArmBox> ToArmBoxes(const std::vector<sim::LinkBox>& links) {
+  std::vector<perception::ArmBox> boxes;
+  for (const auto& l : links) boxes.push_back({l.T_world_box, l.half_extents_m});
+  return boxes;
+}
+
+}  // namespace
+
+int RunExperiment(const RunOptions& options) {
+  sim::SimConfig sim_config;
+  PerceptionSettings perception_settings;
+  ExperimentSettings settings;
+  YAML::Node resolved;
+  std::unique_ptr<sim::Simulator> simulator;
+  try {
+    YAML::Node doc = LoadYamlFile(options.config);
+    for (const auto& o : options.overrides) ApplyOverride(doc, o);
+    ConfigReader reader(doc, options.config);
+    Read(reader, &sim_config);
+    Read(reader, sim_config.seed, &perception_settings);
+    Read(reader, &settings);
+    reader.Finish();
+    resolved = reader.Resolved();
+    if (settings.plots && std::system((std::string(kPython) + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0)
+      throw ConfigError("experiment.plots: " + std::string(kPython) +
+                        " with matplotlib is needed for fig6/fig7 (scripts/setup.sh installs python3-matplotlib), "
+                        "or set experiment.plots: false");
+    simulator = std::make_unique<sim::Simulator>(sim_config);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "primscene run: %s\n", e.what());
+    return kExitSetup;
+  } catch (const sim::SimError& e) {
+    std::fprintf(stderr, "primscene run: %s\n", e.what());
+    return kExitSetup;
+  }
+  const std::string name = std::filesystem::path(options.config).stem().string();
+  const std::string out_dir = options.out_dir.empty() ? "results/" + name : options.out_dir;
+  const bool tty = isatty(fileno(stdout));
+  try {
+    sim::Simulator& sim = *simulator;
+    const size_t n = sim.num_views();
+    const auto run_start = Clock::now();
+    std::printf("primscene run: %s, %zu views x %d (GL: %s), segmenter %s -> %s\n", name.c_str(), n, settings.repeat,
+                sim.renderer().gl().renderer().c_str(), perception_settings.extraction.segmenter.c_str(),
+                out_dir.c_str());
+
+    // Pass 1: the ground truth G of the whole trajectory (noise-free label passes).
+    const auto gt_start = Clock::now();
+    const auto& noise = sim_config.noise;
+    sim::GroundTruthCloud gt_voxels = noise.enabled
+                                          ? sim::GroundTruthCloud(sim_config.export_config.gt_voxel_m,
+                                                                  noise.min_range_m, noise.max_range_m)
+                                          : sim::GroundTruthCloud(sim_config.export_config.gt_voxel_m);
+    {
+      sim::LabelledDepth ld;
+      for (size_t i = 0; i < n; ++i) {
+        Apply(sim.views()[i], &sim.scene());
+        sim.renderer().RenderLabelledDepth(&ld, false);
+        gt_voxels.Add(ld.depth_m, ld.labels, sim.scene().intrinsics(), sim.scene().CameraPose());
+      }
+    }
+    const auto gt_cloud = gt_voxels.ToCloud();
+    perception::GroundTruthCloud G;
+    G.points.resize(3, static_cast<Eigen::Index>(gt_cloud.size()));
+    G.labels.resize(gt_cloud.size());
+    for (size_t k = 0; k < gt_cloud.size(); ++k) {
+      G.points.col(static_cast<Eigen::Index>(k)) = gt_cloud.points[k].getVector3fMap();
+      G.labels[k] = gt_cloud.points[k].label;
+    }
+    std::printf("ground truth: %zu points (%.0f mm voxels) on %zu surfaces, %.1f s\n", gt_cloud.size(),
+                1000 * sim_config.export_config.gt_voxel_m, sim.scene().surfaces().size(),
+                Ms(gt_start, Clock::now()) / 1000);
+
+    // Pass 2: render -> perceive -> fuse -> score. Perception uses depth only, so the colour pass is
+    // skipped per view (snapshots render their own colour image).
+    // A fresh simulator: the same seed gives the same noise whether or not pass 1 ran.
+    sim_config.render.rgb = false;
+    simulator.reset();
+    simulator = std::make_unique<sim::Simulator>(sim_config);
+    StagingDir dir(out_dir);
+    std::filesystem::create_directories(dir.File("snapshots"));
+    PerceptionLoop loop(perception_settings);
+    perception::MetricsTracker scorer(G, perception_settings.metrics);
+    std::ofstream csv(dir.File("metrics.csv"));
+    csv << "view,stamp_s,inlier_index,overlapping_index,added,removed,modified,merged,primitives,"
+           "extracted,render_ms,cloud_ms,preprocess_ms,segment_ms,fit_ms,fuse_ms,score_ms,status\n";
+    sim::SimFrame frame;
+    double sum_render = 0, sum_pre = 0, sum_seg = 0, sum_fit = 0, sum_fuse = 0, sum_score = 0, sum_cloud = 0;
+    std::map<std::string, int> statuses;
+    perception::MetricsResult last_metrics;
+    const size_t total = n * settings.repeat;
+    std::vector<std::array<double, 4>> table;  // view, inlier, overlap, primitives for the summary
+    for (size_t t = 0; t < total; ++t) {
+      const size_t i = t % n;
+      if (i == 0 && t > 0) {  // the next loop of the trajectory: restart the simulator's clock
+        simulator = std::make_unique<sim::Simulator>(sim_config);
+      }
+      sim::Simulator& s = *simulator;
+      const auto t0 = Clock::now();
+      s.Render(i, &frame);
+      frame.frame.stamp_s += static_cast<double>(t / n) * n * sim_config.trajectory.period_s;
+      frame.frame.index = static_cast<int>(t);
+      const auto t1 = Clock::now();
+      const auto step = loop.Process(frame.frame, ToArmBoxes(frame.arm_boxes));
+      statuses[perception::ToString(step.extraction.status)]++;
+      const bool score = (t % settings.score_every == 0) || t + 1 == total;
+      double score_ms = 0;
+      if (score) {
+        const auto s0 = Clock::now();
+        last_metrics = scorer.Score(loop.memory().Snapshot());
+        score_ms = Ms(s0, Clock::now());
+      }
+      const double render_ms = Ms(t0, t1);
+      sum_render += render_ms;
+      sum_cloud += step.cloud_ms;
+      sum_pre += step.extraction.preprocess_ms;
+      sum_seg += step.extraction.segment_ms;
+      sum_fit += step.extraction.fit_ms;
+      sum_fuse += step.fuse_ms;
+      sum_score += score_ms;
+      const auto& fs = step.fusion.stats;
+      char line[512];
+      std::snprintf(line, sizeof line, "%zu,%.6f,%.6f,%.6f,%d,%d,%d,%d,%zu,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", t,
+                    frame.frame.stamp_s, score ? last_metrics.inlier_index : NAN,
+                    score ? last_metrics.overlapping_index : NAN, fs.added, fs.removed, fs.modified, fs.merged,
+                    loop.memory().size(), step.extraction.primitives.size(), render_ms, step.cloud_ms,
+                    step.extraction.preprocess_ms, step.extraction.segment_ms, step.extraction.fit_ms, step.fuse_ms,
+                    score_ms, perception::ToString(step.extraction.status));
+      csv << line;
+      if (score) table.push_back({double(t), last_metrics.inlier_index, last_metrics.overlapping_index,
+                                  double(loop.memory().size())});
+      if (tty || (t + 1) % 10 == 0 || t + 1 == total) {
+        std::printf("%s  view %3zu/%zu  inlier %.3f  overlap %.3f  primitives %4zu  +%d -%d ~%d%s", tty ? "\r" : "",
+                    t + 1, total, last_metrics.inlier_index, last_metrics.overlapping_index, loop.memory().size(),
+                    fs.added, fs.removed, fs.modified, tty ? "   " : "\n");
+        std::fflush(stdout);
+      }
+      if (t < n && std::find(settings.snapshot_views.begin(), settings.snapshot_views.end(), static_cast<int>(t)) !=
+                       settings.snapshot_views.end()) {
+        cv::Mat bgr;
+        const auto overlays = Overlays(loop.memory().Snapshot());
+        s.renderer().RenderRgb(&bgr, &overlays);
+        char file[64];
+        std::snprintf(file, sizeof file, "snapshots/view_%03zu.png", t);
+        cv::imwrite(dir.File(file), bgr);
+      }
+    }
+    if (tty) std::printf("\n");
+    csv.close();
+    loop.WriteModel(dir);
+    WriteYamlFile(resolved, dir.File("config.yaml"));
+    if (settings.plots) {
+      const std::string cmd = std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " '" + dir.File("metrics.csv") +
+                              "' '" + dir.path() + "'";
+      if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plotting failed: " + cmd);
+    }
+    dir.Commit();
+    const double wall_s = Ms(run_start, Clock::now()) / 1000;
+
+    // Summary.
+    std::printf("\n%6s %12s %17s %11s\n", "view", "InlierIndex", "OverlappingIndex", "primitives");
+    for (size_t k = 0; k < table.size(); ++k) {
+      const bool show = table.size() <= 12 || k % std::max<size_t>(1, table.size() / 10) == 0 || k + 1 == table.size();
+      if (show) std::printf("%6.0f %12.3f %17.3f %11.0f\n", table[k][0] + 1, table[k][1], table[k][2], table[k][3]);
+    }
+    const double v = static_cast<double>(total);
+    std::printf("final: InlierIndex %.3f, OverlappingIndex %.3f over %d ground-truth segments; %zu fused primitives\n",
+                last_metrics.inlier_index, last_metrics.overlapping_index, last_metrics.segments, loop.memory().size());
+    std::printf("ms per view: render %.1f, cloud %.1f, preprocess %.1f, segment %.1f, fit %.1f, fuse %.1f, score %.1f\n",
+                sum_render / v, sum_cloud / v, sum_pre / v, sum_seg / v, sum_fit / v, sum_fuse / v, sum_score / v);
+    std::string status_line;
+    for (const auto& kv : statuses) status_line += " " + kv.first + "=" + std::to_string(kv.second);
+    std::printf("frames by extraction status:%s\n", status_line.c_str());
+    std::printf("wall time %.1f s, peak RSS %.0f MiB, output %s\n", wall_s, PeakRssMiB(), out_dir.c_str());
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "primscene run: %s\n", e.what());
+    return kExitFailure;
+  }
+  return kExitOk;
+}
+
+}  // namespace primscene::cli

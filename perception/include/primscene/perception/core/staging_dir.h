@@ -1,0 +1,28 @@
+// An output folder that appears whole or not at all: everything is written into a hidden staging
+// folder beside the target, which Commit() renames into place (replacing an older result). If the
+// run fails before Commit(), the destructor removes the staging folder.
+#pragma once
+
+#include <string>
+
+namespace primscene {
+
+class StagingDir {
+ public:
+  // Creates <parent>/.<name>.partial-<pid>/. Throws std::runtime_error if it cannot.
+  explicit StagingDir(const std::string& target);
+  ~StagingDir();
+  StagingDir(const StagingDir&) = delete;
+  StagingDir& operator=(const StagingDir&) = delete;
+
+  const std::string& path() const { return staging_; }    // where to write now
+  const std::string& target() const { return target_; }   // where the result ends up
+  std::string File(const std::string& relative) const;    // path() + "/" + relative
+  void Commit();  // throws std::runtime_error if the rename fails
+
+ private:
+  std::string target_, staging_;
+  bool committed_ = false;
+};
+
+}  // namespace primscene

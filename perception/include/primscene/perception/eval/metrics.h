@@ -1,0 +1,91 @@
+// Fusion accuracy against a labelled ground-truth cloud: the first paper's section IV-A.
+//
+// Ground truth G = {G_1 .. G_m}: the points of a labelled cloud grouped by label, label 0 (no
+// surface) ignored, so the segments are disjoint (eq. 6) and m = number of distinct labels > 0.
+// Prediction Psi = {psi_1 .. psi_n}: primitives with their OBBs and inlier clouds P_psi.
+//
+// Inlier(X, psi) (eq. 5, first argument a point set): the fraction of X's points inside psi's OBB
+// extended by eps. For each ground-truth segment, eq. (7) picks the primitive whose box holds most
+// of it, psi(G_i) = argmax_j Inlier(G_i, psi_j), and eq. (8) averages that best coverage:
+//     InlierIndex(G, Psi) = 1/m * sum_i Inlier(G_i, psi(G_i)).
+// A segment split over several primitives lowers it; one primitive swallowing several segments
+// does not (the paper: "this metric only captures over-segmentation").
+//
+// OverlappingIndex (eq. 9) is the mean over segments of the best intersection-over-union with a
+// primitive's inlier cloud,   1/m * sum_i max_j |G_i ∩ P_j| / |G_i ∪ P_j|,
+// where the intersection of two clouds is the eps-intersection of eqs. (10)-(11): the points of
+// either cloud that have a point of the other within eps,
+//     X ∩ Y = M(X, Y) ∪ M(Y, X),   M(X, Y) = {x in X | exists y in Y: ||x - y|| <= eps}.
+// The two clouds are different samplings, so their points are kept apart (tagged by origin):
+// |X ∩ Y| = |M(X, Y)| + |M(Y, X)| and |X ∪ Y| = |X| + |Y|. Then the ratio lies in [0, 1] and is
+// 1 exactly when every point of both clouds has a partner within eps (for identical clouds too).
+// Both indices are 0 for a segment no primitive touches; ties pick the lowest primitive index.
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <string>
+#include <memory>
+#include <vector>
+
+#include "primscene/perception/core/primitive.h"
+
+namespace primscene::perception {
+
+// A labelled cloud, Eigen only (see ground_truth.h for PCL's LabelledCloud).
+struct GroundTruthCloud {
+  Eigen::Matrix3Xf points;      // 3 x N [m], world frame; non-finite points are ignored
+  std::vector<uint32_t> labels; // N surface labels, 0 = none
+};
+
+// eval: metric parameters.
+struct MetricsConfig {
+  double eps_m = 0.05;   // OBB extension (eq. 5) and neighbour radius (eq. 11) [m], >= 0 (paper: 5 cm)
+  double grid_cell_m = 0;  // hash-grid cell [m], >= 0; 0 = max(eps_m, 0.01)
+};
+std::vector<std::string> Validate(const MetricsConfig& config);
+
+struct SegmentScore {
+  uint32_t label = 0;
+  int points = 0;                 // |G_i|
+  int inlier_primitive = -1;      // eq. (7): index into the primitives, -1 when none covers any point
+  double inlier = 0;              // Inlier(G_i, psi(G_i))
+  int overlap_primitive = -1;     // argmax of eq. (9), -1 when every IoU is 0
+  double overlap = 0;             // that IoU
+  int64_t overlap_intersection = 0;  // |G_i ∩ P_j| for that j
+  int64_t overlap_union = 0;         // |G_i| + |P_j|
+};
+
+struct MetricsResult {
+  double inlier_index = 0;       // eq. (8), 0 when m = 0
+  double overlapping_index = 0;  // eq. (9), 0 when m = 0
+  int segments = 0;              // m
+  std::vector<SegmentScore> per_segment;  // ascending label
+};
+
+// Hash-grid implementation: cost ~ points x neighbours, not |G| x |P|.
+MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primitive>& primitives,
+                             const MetricsConfig& config);
+// Quadratic reference implementation of the same definitions, for tests on small inputs.
+MetricsResult ComputeMetricsBruteForce(const GroundTruthCloud& gt, const std::vector<Primitive>& primitives,
+                                       const MetricsConfig& config);
+
+// The same metrics over a sequence of memory states (one call per view), incremental: the ground
+// truth is grouped and indexed once, and each primitive's contribution (its per-segment counts
+// for eqs. 7 and 11) is cached by id and a content hash, so a view only pays for the primitives
+// that were added or changed since the last call. Score() equals ComputeMetrics() exactly.
+class MetricsTracker {
+ public:
+  MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& config);
+  ~MetricsTracker();
+  MetricsResult Score(const std::vector<Primitive>& primitives);
+  int recomputed_last() const { return recomputed_last_; }  // primitives recomputed by the last Score()
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  int recomputed_last_ = 0;
+};
+
+}  // namespace primscene::perception

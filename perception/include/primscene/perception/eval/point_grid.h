@@ -1,0 +1,87 @@
+// Spatial hash grid over a fixed point set for radius and box queries (no kd-tree, no PCL).
+// Points are bucketed by cell, each bucket in ascending point order, so queries are deterministic.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include <array>
+#include <cstdint>
+#include <unordered_map>
+#include <vector>
+
+namespace primscene::perception {
+
+class PointGrid {
+ public:
+  // cell_m > 0 [m]; non-finite points are left out. `points` must outlive the grid.
+  PointGrid(const Eigen::Matrix3Xf& points, double cell_m);
+
+  // Calls f(index) for every point with squared distance (in double) <= radius_m^2.
+  template <typename F>
+  void ForEachWithin(const Eigen::Vector3d& q, double radius_m, F&& f) const;
+  // Calls f(index) for every point in the axis-aligned box (the caller refines).
+  template <typename F>
+  void ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const;
+
+  double cell_m() const { return cell_m_; }
+
+ private:
+  static uint64_t Key(int64_t x, int64_t y, int64_t z);
+  int64_t Cell(double v) const;
+
+  const Eigen::Matrix3Xf& points_;
+  double cell_m_;
+  std::vector<int> order_;                                    // point indices grouped by cell
+  std::unordered_map<uint64_t, std::pair<int, int>> cells_;   // key -> [begin, end) in order_
+  std::vector<std::pair<uint64_t, std::array<int64_t, 3>>> occupied_;  // for huge box queries
+};
+
+// Squared Euclidean distance of two float points, computed in double (shared by fast and brute
+// force paths so that both make the same decision at the eps boundary).
+inline double SquaredDistance(const Eigen::Matrix3Xf& a, Eigen::Index i, const Eigen::Matrix3Xf& b, Eigen::Index j) {
+  const double dx = static_cast<double>(a(0, i)) - b(0, j), dy = static_cast<double>(a(1, i)) - b(1, j),
+               dz = static_cast<double>(a(2, i)) - b(2, j);
+  return dx * dx + dy * dy + dz * dz;
+}
+
+template <typename F>
+void PointGrid::ForEachWithin(const Eigen::Vector3d& q, double r, F&& f) const {
+  const double r2 = r * r;
+  const int64_t x0 = Cell(q.x() - r), x1 = Cell(q.x() + r), y0 = Cell(q.y() - r), y1 = Cell(q.y() + r),
+                z0 = Cell(q.z() - r), z1 = Cell(q.z() + r);
+  for (int64_t x = x0; x <= x1; ++x)
+    for (int64_t y = y0; y <= y1; ++y)
+      for (int64_t z = z0; z <= z1; ++z) {
+        auto it = cells_.find(Key(x, y, z));
+        if (it == cells_.end()) continue;
+        for (int k = it->second.first; k < it->second.second; ++k) {
+          const int i = order_[k];
+          const double dx = q.x() - points_(0, i), dy = q.y() - points_(1, i), dz = q.z() - points_(2, i);
+          if (dx * dx + dy * dy + dz * dz <= r2) f(i);
+        }
+      }
+}
+
+template <typename F>
+void PointGrid::ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const {
+  const int64_t x0 = Cell(box.min().x()), x1 = Cell(box.max().x()), y0 = Cell(box.min().y()),
+                y1 = Cell(box.max().y()), z0 = Cell(box.min().z()), z1 = Cell(box.max().z());
+  const double span = double(x1 - x0 + 1) * double(y1 - y0 + 1) * double(z1 - z0 + 1);
+  auto visit = [&](const std::pair<int, int>& range) {
+    for (int k = range.first; k < range.second; ++k) f(order_[k]);
+  };
+  if (span > static_cast<double>(occupied_.size())) {
+    for (const auto& [key, c] : occupied_)
+      if (c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1 && c[2] >= z0 && c[2] <= z1) visit(cells_.at(key));
+    return;
+  }
+  for (int64_t x = x0; x <= x1; ++x)
+    for (int64_t y = y0; y <= y1; ++y)
+      for (int64_t z = z0; z <= z1; ++z) {
+        auto it = cells_.find(Key(x, y, z));
+        if (it != cells_.end()) visit(it->second);
+      }
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,56 @@
+// Per-frame check of primitive extraction against labelled ground truth (the perception issue's
+// acceptance rule): a ground-truth surface with at least `min_points` visible points is matched
+// when at least `min_fraction` of its points are inliers of ONE primitive of the right type, whose
+// parameters are close to the truth (plane normals within max_normal_deg, radii within
+// max_radius_m, cone half-angles within max_half_angle_deg).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <map>
+#include <vector>
+
+#include "primscene/perception/core/primitive.h"
+
+namespace primscene::perception {
+
+struct SurfaceTruth {
+  PrimitiveType type = PrimitiveType::kNone;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // plane normal (either sign)
+  double radius_m = 0;                               // cylinder / sphere radius
+  double half_angle_rad = 0;                         // cone
+};
+
+struct SurfaceMatchConfig {
+  int min_points = 500;             // surfaces with fewer visible points are not judged
+  double min_fraction = 0.5;        // share of the surface's points among one primitive's inliers
+  double max_normal_deg = 2.0;      // plane normal tolerance [deg]
+  double max_radius_m = 0.005;      // cylinder / sphere radius tolerance [m]
+  double max_half_angle_deg = 2.0;  // cone half-angle tolerance [deg]
+};
+
+struct SurfaceMatch {
+  uint32_t label = 0;
+  int points = 0;          // visible points of the surface in the frame
+  int best_primitive = -1;  // index into the primitives holding most of its points, -1 none
+  int best_count = 0;
+  bool right_type = false;
+  bool parameters_ok = false;
+  bool matched = false;
+};
+
+struct SurfaceMatchResult {
+  int judged = 0;   // surfaces with >= min_points
+  int matched = 0;
+  std::vector<SurfaceMatch> surfaces;  // ascending label
+  double Rate() const { return judged > 0 ? static_cast<double>(matched) / judged : 0.0; }
+};
+
+// point_labels[i]: ground-truth surface of input point i (0 = none; labels missing from `truth`
+// are ignored); point_primitive[i]: index into `primitives` of the primitive owning point i, -1 none.
+SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, const std::vector<int>& point_primitive,
+                                 const std::vector<Primitive>& primitives,
+                                 const std::map<uint32_t, SurfaceTruth>& truth, const SurfaceMatchConfig& config = {});
+
+}  // namespace primscene::perception

@@ -1,0 +1,57 @@
+// The per-frame entry point of the perception front end: preprocess -> segment -> fit.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "primscene/perception/core/config.h"
+#include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/core/primitive.h"
+#include "primscene/perception/fit/ransac_fit.h"
+#include "primscene/perception/preprocess/preprocess.h"
+#include "primscene/perception/segment/segmentation.h"
+
+namespace primscene::perception {
+
+struct ExtractionConfig {
+  PreprocessConfig preprocess;
+  // segment.organized | segment.lccp | segment.region_growing | segment.euclidean | segment.supports
+  std::string segmenter = "segment.organized";
+  OrganizedConfig organized;
+  LccpConfig lccp;
+  RegionGrowingConfig region_growing;
+  EuclideanConfig euclidean;
+  SupportsConfig supports;
+  FitConfig fit;
+  uint64_t seed = 1;  // drives every random choice (fit sampling, support RANSAC)
+};
+// One message per problem (cross-field checks; ranges are checked when reading).
+std::vector<std::string> Validate(const ExtractionConfig& config);
+// Reads the section "perception" (see registry.h for the layout); throws ConfigError.
+void Read(ConfigReader& reader, ExtractionConfig* config);
+
+enum class ExtractionStatus { kOk = 0, kEmptyCloud, kAllInvalid, kTooFewPoints, kSegmentationFailed, kNoPrimitives };
+const char* ToString(ExtractionStatus status);
+
+struct ExtractionResult {
+  std::vector<Primitive> primitives;      // ids 0..n-1, in segment order
+  std::vector<int> point_segment;         // per input point: segment id, -1 for none
+  std::vector<int> point_primitive;       // per input point: primitive id, -1 for none
+  int segment_count = 0;
+  int valid_points = 0;                   // after preprocessing
+  double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
+  ExtractionStatus status = ExtractionStatus::kOk;
+  std::string reason;                     // why status != kOk; empty otherwise
+};
+
+// One frame. `cloud_world` is organized (width x height, NaN = invalid) or not; `T_world_sensor`
+// places the sensor (crop centre, normal orientation, plane orientation); `arm_boxes` are the
+// robot's links at this frame's time. Data problems give a status, never an exception.
+ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry3d& T_world_sensor,
+                         const std::vector<ArmBox>& arm_boxes, const ExtractionConfig& config,
+                         double stamp_s = 0);
+
+}  // namespace primscene::perception

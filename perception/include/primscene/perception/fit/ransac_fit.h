@@ -1,0 +1,87 @@
+// fit.ransac: iterative RANSAC with normals per segment (PCL's sample-consensus models for plane,
+// cylinder, sphere and cone, driven by our own seeded sampling loop), model selection by inlier
+// support with a complexity margin, least-squares refit, rejection of degenerate or small fits.
+#pragma once
+
+#include <Eigen/Geometry>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "primscene/perception/core/primitive.h"
+#include "primscene/perception/preprocess/preprocess.h"
+#include "primscene/perception/segment/segmentation.h"
+
+namespace primscene::perception {
+
+struct FitConfig {
+  bool fit_planes = true;
+  bool fit_cylinders = true;
+  bool fit_spheres = true;
+  bool fit_cones = true;
+  double distance_threshold_m = 0.01;   // inlier band [m], > 0: hypotheses are scored with PCL's
+                                        // normal-weighted distance, final inliers geometrically
+  double distance_threshold_per_m2 = 0.003;  // final inliers: the band grows by this times the squared
+                                        // range to the sensor [1/m], >= 0 (depth noise grows with z^2)
+  double normal_distance_weight = 0.1;  // weight of the normal angle [rad] in that distance, [0, 1]
+  double max_normal_angle_deg = 45.0;   // final inliers: point normal vs surface normal [deg]
+  int max_iterations = 100;             // RANSAC hypotheses per model type and round, >= 1
+  double probability = 0.99;            // adaptive stop: P(at least one all-inlier sample), (0, 1)
+  int max_sample_points = 300;          // hypotheses are scored on a seeded subset of this size, >= 10
+  int min_inliers = 50;                 // smaller fits are rejected, >= 3
+  double min_inlier_ratio = 0.1;        // ... as are fits covering less of the remaining points, [0, 1]
+  double min_radius_m = 0.01;           // cylinder / sphere radius limits [m]
+  double max_radius_m = 0.5;
+  double min_cone_half_angle_deg = 5.0;   // cone half-angle limits [deg]
+  double max_cone_half_angle_deg = 60.0;
+  double complexity_margin = 0.05;      // per extra degree of freedom, a model must beat a simpler
+                                        // one by this fraction of inlier support, >= 0
+  int max_primitives_per_segment = 4;   // >= 1
+  bool refit = true;                    // least-squares refit on the inliers: planes by PCA, curved
+                                        // models by Levenberg-Marquardt on geometric point-to-surface
+                                        // distances (no normals), each followed by re-selecting inliers
+  int max_refit_points = 400;           // the curved refit uses an even stride of at most this many, >= 10
+  int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
+  // Cheap paths and guards against fitting curved models to fragments:
+  bool hinted_planes_final = true;      // a plane the segmenter found is refined by least squares and
+                                        // ends the segment (no RANSAC over curved models on it)
+  double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring
+                                        // subset is taken without trying curved models, (0, 1]
+  int min_curved_points = 100;          // curved models are tried only on parts this large, >= 3
+  double min_leftover_ratio = 0.1;      // after a first primitive, the rest must keep this fraction of
+                                        // the segment (and min_inliers points) to be fitted again, [0, 1]
+  double min_arc_deg = 60.0;            // cylinder / cone inliers must cover this arc around the axis
+                                        // [deg], [0, 360]; and their radius must not exceed the
+                                        // inliers' largest extent (thin strips of planes are rejected)
+};
+std::vector<std::string> Validate(const FitConfig& config);
+
+// A fitted primitive and its inliers as indices into the preprocessed cloud.
+struct FitResult {
+  Primitive primitive;
+  std::vector<int> indices;
+};
+
+// Fits primitives to segments of one preprocessed cloud (world frame, with normals). Builds the
+// sample-consensus models once per cloud. Deterministic: a segment's sampling depends only on the
+// seed and the segment's position, so segments could be fitted in parallel.
+class PrimitiveFitter {
+ public:
+  PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Vector3d& sensor_position_world,
+                  const FitConfig& config);
+  ~PrimitiveFitter();
+  PrimitiveFitter(const PrimitiveFitter&) = delete;
+  PrimitiveFitter& operator=(const PrimitiveFitter&) = delete;
+
+  // Iterative fitting: accept the best primitive, remove its inliers, repeat on the rest while
+  // enough points remain. `segment_id` seeds the sampling (with `seed`) and tags the primitives.
+  std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace primscene::perception

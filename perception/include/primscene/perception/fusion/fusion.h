@@ -1,0 +1,147 @@
+// Spatio-temporal fusion of geometric primitives: the first paper's Algorithm 1 (section III-C).
+//
+// Inlier ratio, eq. (5): Inlier(a, b) = |P_a ∩ OBB_eps(b)| / |P_a| — the fraction of a's inlier
+// points that lie in b's oriented bounding box extended by eps ("the degree of coverage": a is
+// covered by b). 0 when a has no inliers.
+//
+// Algorithm 1, as implemented by Fuse() (psi = stored, phi = new; r_new = Inlier(phi, psi),
+// r_old = Inlier(psi, phi)):
+//   1  Psi <- ReadPrimitivesFromMemory()
+//   2  Psi <- FrustumCulling(Psi)                 PrimitiveMemory::InView, margin eps_m
+//   3  foreach psi in Psi (ascending id), foreach phi in Psi^{t+1} still present (input order):
+//   5    OBB(phi) ∩ OBB(psi) = ∅ (both extended by eps_m)            -> continue
+//   7    not compareModelParameters(phi, psi)                          -> continue
+//   9    "phi ⊂ Psi": phi is already in memory, read as r_new >= contained_ratio (default 1: every
+//        inlier of phi inside OBB_eps(psi))   -> phi is removed from Psi^{t+1}; psi is re-observed
+//  11    r_new > lambda_o and r_old < lambda_p: phi is a small part of psi -> "remove phi" (same)
+//  13    r_old > lambda_o and r_new < lambda_p: psi is a small part of phi -> "remove psi" from
+//        memory; phi stays in Psi^{t+1} and inherits psi's history (earliest first_seen_s, summed
+//        observation_count); the inner loop ends (psi is gone)
+//      (extension, merge_covering) otherwise, if max(r_new, r_old) > merge_min_coverage: the two
+//        cover each other — the paper leaves this open (neither line 11 nor 13 applies because
+//        the covering one is itself >= lambda_p covered). They are merged into psi: the union of
+//        their inliers, voxel-downsampled to merge_voxel_m (centroid per voxel, so memory stays
+//        bounded by surface area), refitted (RefitModel), FinalizeGeometry; phi is removed from
+//        Psi^{t+1}. With merge_covering = false (the literal algorithm) both are kept.
+//      otherwise (partial overlap, both ratios moderate): both kept, nothing happens.
+//  16  foreach phi left in Psi^{t+1}: addToMemory(phi) under a fresh id.
+// "Re-observed" psi: last_seen_s = max(last_seen_s, phi's), first_seen_s = min(...),
+// observation_count += phi's observation_count; its geometry is unchanged.
+//
+// Per-frame counts (the paper's Fig. 7): added (line 16), removed (line 13), modified (stored
+// primitives that absorbed a new one: re-observed by lines 9/11, or merged; each counted once per
+// frame; a primitive removed later in the same frame counts as removed only).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "primscene/perception/core/primitive.h"
+#include "primscene/perception/fusion/primitive_memory.h"
+#include "primscene/perception/graph/frustum.h"
+
+namespace primscene {
+class ConfigReader;
+}
+
+namespace primscene::perception {
+
+// compareModelParameters: "we further check the model parameters (e.g. plane normals, position)
+// to test if both primitives belong to the same real world segment". Different types never match.
+// Axis and normal angles are unsigned (a plane seen from its back has the opposite normal), except
+// the cone axis (apex -> opening), which is signed.
+struct ModelTolerances {
+  double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg)
+  double plane_offset_m = 0.05;      // max distance of each one's inlier centroid to the other's plane [m], >= 0
+  double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
+  double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
+  double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0
+  double sphere_centre_m = 0.05;     // sphere centre distance [m], >= 0
+  double cone_half_angle_rad = 0.0873;  // cone half-angle difference [rad], >= 0 (5 deg)
+  double cone_apex_m = 0.05;         // cone apex distance [m], >= 0
+};
+
+// fusion: Algorithm 1 and its configuration (keys under `fusion.`; tolerances under `fusion.tolerances.`).
+struct FusionConfig {
+  double lambda_o = 0.7;            // coverage above which the covered primitive goes, (0, 1] (paper: 0.7)
+  double lambda_p = 0.3;            // the covering one's own coverage must stay below this, [0, lambda_o) (paper: 0.3)
+  double eps_m = 0.05;              // OBB extension for the intersection test, eq. (5) and culling [m], >= 0 (paper: 5 cm)
+  double contained_ratio = 1.0;     // line 9 ("phi ⊂ Psi"): r_new >= this, (0, 1]
+  bool merge_covering = true;       // merge mutually covering primitives (false = the paper's literal algorithm)
+  double merge_min_coverage = 0.7;  // merge when max(r_new, r_old) > this, [lambda_p, 1)
+  double merge_voxel_m = 0.02;      // voxel edge for the merged inliers [m], > 0
+  double stored_voxel_m = 0.02;     // inliers of new primitives are thinned to this voxel edge before
+                                    // they enter the memory [m], >= 0 (0 keeps every inlier)
+  double grid_cell_m = 1.0;         // PrimitiveMemory grid cell edge [m], > 0 (used when the memory is made)
+  ModelTolerances tolerances;
+};
+// Reads the keys above from `reader` (the fusion section: reader = root.Child("fusion"));
+// range errors throw ConfigError naming the key and the file.
+void Read(ConfigReader& reader, FusionConfig* config);
+std::vector<std::string> Validate(const FusionConfig& config);  // one message per problem
+
+// Eq. (5) on eps-extended boxes: fraction of a's inliers inside b's OBB grown by eps_m.
+double InlierRatio(const Primitive& a, const Primitive& b, double eps_m);
+// compareModelParameters(a, b) with the tolerances above.
+bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& tolerances);
+
+// Least-squares refit of `p`'s coefficients to its inliers, starting from its current model:
+// plane: PCA normal (sign kept), offset through the mean; sphere: algebraic fit then 3
+// Gauss-Newton steps on the geometric distance; cylinder: axis kept, circle fitted in the plane
+// normal to it (algebraic, then Gauss-Newton), axis point moved to the middle of the inliers'
+// extent; cone: apex and axis kept, half-angle = mean angle of the inliers. A refit that is
+// degenerate (too few points, not finite) or has a larger RMS than the old model keeps the old one.
+// Then FinalizeGeometry. Returns true when the coefficients changed.
+bool RefitModel(Primitive* p);
+// Voxel-grid centroids (edge voxel_m, world-aligned), ordered by voxel index: deterministic.
+Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& points, double voxel_m);
+// The merge rule: `into` receives the union of both inlier sets (voxel-downsampled), the model of
+// the one with more inliers as a start, RefitModel, and the combined history.
+void MergeInto(Primitive* into, const Primitive& other, double voxel_m);
+
+enum class FusionCase {
+  kContained,    // line 9
+  kNewCovered,   // line 11: remove phi
+  kOldCovered,   // line 13: remove psi
+  kMerged,       // extension
+  kKeptBoth,     // passed the OBB and model tests but no rule applied
+};
+const char* ToString(FusionCase c);
+
+// One pair that passed the OBB and model tests.
+struct FusionEvent {
+  int memory_id = -1;   // psi
+  int new_index = -1;   // phi: index into the new primitives
+  double r_new = 0;     // Inlier(phi, psi)
+  double r_old = 0;     // Inlier(psi, phi)
+  FusionCase action = FusionCase::kKeptBoth;
+};
+
+struct FusionStats {
+  int stored_before = 0;
+  int in_view = 0;        // after frustum culling
+  int obb_pairs = 0;      // pairs whose eps-extended OBBs intersect
+  int model_matches = 0;  // of those, passing compareModelParameters
+  int added = 0;
+  int removed = 0;
+  int modified = 0;
+  int merged = 0;         // of the modified, how many changed geometry by merging
+  int stored_after = 0;
+};
+
+struct FusionResult {
+  FusionStats stats;
+  std::vector<FusionEvent> events;      // in processing order
+  std::vector<int> memory_id_of_new;    // per new primitive: the stored id that now holds it
+  std::vector<int> added_ids;           // ascending
+  std::vector<int> removed_ids;         // in removal order
+  std::vector<int> modified_ids;        // ascending
+};
+
+// One frame of Algorithm 1. new_primitives must have their OBBs filled (FinalizeGeometry);
+// their first_seen_s / last_seen_s / observation_count are taken as given (extraction sets
+// first = last = stamp, count = 1). Deterministic: same memory + same input = same result.
+FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
+                  const FusionConfig& config);
+
+}  // namespace primscene::perception

@@ -1,0 +1,42 @@
+#include "primscene/perception/eval/point_grid.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace primscene::perception {
+
+uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) {
+  // Hash-style mix; distinct cells may share a key only beyond +-2^20 cells, which the caller's
+  // exact distance / containment test then filters.
+  const uint64_t m = (uint64_t{1} << 21) - 1;
+  return ((static_cast<uint64_t>(x) & m) << 42) | ((static_cast<uint64_t>(y) & m) << 21) | (static_cast<uint64_t>(z) & m);
+}
+
+int64_t PointGrid::Cell(double v) const {
+  const double c = std::floor(v / cell_m_);
+  return static_cast<int64_t>(std::max(-1e15, std::min(1e15, c)));
+}
+
+PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m) : points_(points), cell_m_(cell_m > 0 ? cell_m : 1.0) {
+  std::vector<std::pair<uint64_t, int>> keyed;
+  keyed.reserve(points.cols());
+  std::unordered_map<uint64_t, std::array<int64_t, 3>> coords;
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    if (!points.col(i).allFinite()) continue;
+    const std::array<int64_t, 3> c{Cell(points(0, i)), Cell(points(1, i)), Cell(points(2, i))};
+    const uint64_t k = Key(c[0], c[1], c[2]);
+    keyed.emplace_back(k, static_cast<int>(i));
+    coords.emplace(k, c);
+  }
+  std::sort(keyed.begin(), keyed.end());
+  order_.reserve(keyed.size());
+  for (size_t s = 0; s < keyed.size();) {
+    size_t e = s;
+    while (e < keyed.size() && keyed[e].first == keyed[s].first) order_.push_back(keyed[e++].second);
+    cells_.emplace(keyed[s].first, std::make_pair(static_cast<int>(s), static_cast<int>(e)));
+    occupied_.emplace_back(keyed[s].first, coords.at(keyed[s].first));
+    s = e;
+  }
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,106 @@
+#include "primscene/perception/fit/extraction.h"
+
+#include <chrono>
+#include <cmath>
+
+namespace primscene::perception {
+namespace {
+
+double MsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+const char* ToString(ExtractionStatus s) {
+  switch (s) {
+    case ExtractionStatus::kOk: return "ok";
+    case ExtractionStatus::kEmptyCloud: return "empty_cloud";
+    case ExtractionStatus::kAllInvalid: return "all_invalid";
+    case ExtractionStatus::kTooFewPoints: return "too_few_points";
+    case ExtractionStatus::kSegmentationFailed: return "segmentation_failed";
+    case ExtractionStatus::kNoPrimitives: return "no_primitives";
+  }
+  return "unknown";
+}
+
+ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry3d& T_world_sensor,
+                         const std::vector<ArmBox>& arm_boxes, const ExtractionConfig& config, double stamp_s) {
+  ExtractionResult r;
+  r.point_segment.assign(cloud_world.size(), -1);
+  r.point_primitive.assign(cloud_world.size(), -1);
+  if (cloud_world.empty()) {
+    r.status = ExtractionStatus::kEmptyCloud;
+    r.reason = "the input cloud has no points";
+    return r;
+  }
+  size_t finite = 0;
+  for (const auto& p : cloud_world) finite += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  if (finite == 0) {
+    r.status = ExtractionStatus::kAllInvalid;
+    r.reason = "every input point is NaN or infinite";
+    return r;
+  }
+
+  auto t0 = std::chrono::steady_clock::now();
+  const PreprocessedCloud pre = Preprocess(cloud_world, T_world_sensor, arm_boxes, config.preprocess);
+  r.preprocess_ms = MsSince(t0);
+  r.valid_points = static_cast<int>(pre.valid.size());
+  const int min_points = std::max(3, config.fit.min_inliers);
+  if (r.valid_points < min_points) {
+    r.status = ExtractionStatus::kTooFewPoints;
+    r.reason = std::to_string(r.valid_points) + " valid points after preprocessing (fit.ransac.min_inliers = " +
+               std::to_string(config.fit.min_inliers) + ")";
+    return r;
+  }
+
+  t0 = std::chrono::steady_clock::now();
+  Segmentation seg;
+  const std::string& s = config.segmenter;
+  if (s == "segment.organized") seg = SegmentOrganized(pre, config.organized);
+  else if (s == "segment.lccp") seg = SegmentLccp(pre, config.lccp);
+  else if (s == "segment.region_growing") seg = SegmentRegionGrowing(pre, config.region_growing);
+  else if (s == "segment.euclidean") seg = SegmentEuclidean(pre, config.euclidean, config.seed);
+  else if (s == "segment.supports") seg = SegmentSupports(pre, config.supports, config.seed);
+  else {
+    seg.ok = false;
+    seg.reason = "unknown segmenter '" + s + "'";
+  }
+  r.segment_ms = MsSince(t0);
+  if (!seg.ok) {
+    r.status = ExtractionStatus::kSegmentationFailed;
+    r.reason = seg.reason;
+    return r;
+  }
+  r.segment_count = static_cast<int>(seg.segments.size());
+
+  t0 = std::chrono::steady_clock::now();
+  std::vector<int> pre_segment(pre.cloud->size(), -1), pre_primitive(pre.cloud->size(), -1);
+  {
+    PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
+    for (size_t k = 0; k < seg.segments.size(); ++k) {
+      for (int i : seg.segments[k].indices) pre_segment[i] = static_cast<int>(k);
+      for (auto& fr : fitter.Fit(seg.segments[k], static_cast<int>(k), config.seed)) {
+        fr.primitive.id = static_cast<int>(r.primitives.size());
+        fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
+        fr.primitive.observation_count = 1;
+        for (int i : fr.indices) pre_primitive[i] = fr.primitive.id;
+        r.primitives.push_back(std::move(fr.primitive));
+      }
+    }
+  }
+  for (size_t i = 0; i < pre.from_input.size(); ++i) {
+    const int j = pre.from_input[i];
+    if (j < 0) continue;
+    r.point_segment[i] = pre_segment[j];
+    r.point_primitive[i] = pre_primitive[j];
+  }
+  r.fit_ms = MsSince(t0);
+  if (r.primitives.empty()) {
+    r.status = ExtractionStatus::kNoPrimitives;
+    r.reason = std::to_string(r.segment_count) + " segments, none gave an acceptable primitive";
+  }
+  return r;
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,548 @@
+#include "primscene/perception/fit/ransac_fit.h"
+
+#include <Eigen/Eigenvalues>
+#include <pcl/sample_consensus/sac_model_cone.h>
+#include <pcl/sample_consensus/sac_model_cylinder.h>
+#include <pcl/sample_consensus/sac_model_normal_plane.h>
+#include <pcl/sample_consensus/sac_model_normal_sphere.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace primscene::perception {
+namespace {
+
+using Model = pcl::SampleConsensusModel<pcl::PointXYZ>;
+constexpr double kDegToRad = M_PI / 180.0;
+constexpr int kRefitRounds = 2;  // refit -> re-select inliers, twice: the band moves with the model
+
+uint64_t SplitMix64(uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+// Degrees of freedom above a plane's 3, for the complexity margin.
+int ExtraDof(PrimitiveType t) {
+  switch (t) {
+    case PrimitiveType::kSphere: return 1;
+    case PrimitiveType::kCylinder: return 2;
+    case PrimitiveType::kCone: return 3;
+    default: return 0;
+  }
+}
+
+struct Candidate {
+  PrimitiveType type = PrimitiveType::kNone;
+  Eigen::VectorXf coefficients;
+  double support = 0;  // inlier fraction of the scoring subset
+};
+
+}  // namespace
+
+std::vector<std::string> Validate(const FitConfig& c) {
+  std::vector<std::string> e;
+  if (c.distance_threshold_m <= 0) e.push_back("fit.ransac: distance_threshold_m must be > 0");
+  if (c.min_radius_m >= c.max_radius_m) e.push_back("fit.ransac: min_radius_m must be < max_radius_m");
+  if (c.min_cone_half_angle_deg >= c.max_cone_half_angle_deg)
+    e.push_back("fit.ransac: min_cone_half_angle_deg must be < max_cone_half_angle_deg");
+  if (c.plane_accept_support <= 0 || c.plane_accept_support > 1)
+    e.push_back("fit.ransac: plane_accept_support must be in (0, 1]");
+  if (!c.fit_planes && !c.fit_cylinders && !c.fit_spheres && !c.fit_cones)
+    e.push_back("fit.ransac: every model type is disabled");
+  return e;
+}
+
+struct PrimitiveFitter::Impl {
+  FitConfig config;
+  Eigen::Vector3d sensor;
+  const PreprocessedCloud* in = nullptr;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
+  // Models hold per-call index state: one fitter must not be used from two threads at once.
+  std::vector<std::pair<PrimitiveType, std::shared_ptr<Model>>> models;
+
+  bool Valid(PrimitiveType type, const Eigen::VectorXf& k) const {
+    if (!k.allFinite()) return false;
+    switch (type) {
+      case PrimitiveType::kPlane: return k.size() == 4 && k.head<3>().norm() > 0.5f;
+      case PrimitiveType::kCylinder:
+        return k.size() == 7 && k[6] >= config.min_radius_m && k[6] <= config.max_radius_m &&
+               k.segment<3>(3).norm() > 1e-6f;
+      case PrimitiveType::kSphere: return k.size() == 4 && k[3] >= config.min_radius_m && k[3] <= config.max_radius_m;
+      case PrimitiveType::kCone: {
+        if (k.size() != 7 || k.segment<3>(3).norm() < 1e-6f) return false;
+        const double h = std::min<double>(k[6], M_PI - k[6]);
+        return h >= config.min_cone_half_angle_deg * kDegToRad && h <= config.max_cone_half_angle_deg * kDegToRad;
+      }
+      default: return false;
+    }
+  }
+
+  // Our canonical layout (see primitive.h) from PCL's coefficients.
+  Eigen::VectorXd Canonical(PrimitiveType type, const Eigen::VectorXf& kf, const std::vector<int>& inliers) const {
+    Eigen::VectorXd k = kf.cast<double>();
+    if (type == PrimitiveType::kPlane) {
+      k /= k.head<3>().norm();
+      if (k.head<3>().dot(sensor) + k[3] < 0) k = -k;
+    } else if (type == PrimitiveType::kCylinder) {
+      Eigen::Vector3d a = k.segment<3>(3).normalized();
+      int big;
+      a.cwiseAbs().maxCoeff(&big);
+      if (a[big] < 0) a = -a;
+      const Eigen::Vector3d o = k.head<3>();
+      double lo = INFINITY, hi = -INFINITY;
+      for (int i : inliers) {
+        const double t = ((*xyz)[i].getVector3fMap().cast<double>() - o).dot(a);
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+      k.head<3>() = o + 0.5 * (lo + hi) * a;
+      k.segment<3>(3) = a;
+    } else if (type == PrimitiveType::kCone) {
+      Eigen::Vector3d d = k.segment<3>(3).normalized();
+      double h = k[6];
+      if (h > M_PI / 2) {  // PCL may return the axis pointing away from the cone
+        h = M_PI - h;
+        d = -d;
+      }
+      double mean_t = 0;
+      for (int i : inliers) mean_t += ((*xyz)[i].getVector3fMap().cast<double>() - k.head<3>()).dot(d);
+      if (mean_t < 0) d = -d;
+      k.segment<3>(3) = d;
+      k[6] = h;
+    }
+    return k;
+  }
+
+  // Seeded RANSAC with adaptive stopping over `subset`.
+  Candidate Ransac(PrimitiveType type, Model& model, const std::vector<int>& subset, std::mt19937_64& rng) const {
+    Candidate best;
+    best.type = type;
+    model.setIndices(subset);
+    const unsigned s = model.getSampleSize();
+    if (subset.size() < s) return best;
+    std::uniform_int_distribution<size_t> pick(0, subset.size() - 1);
+    double needed = config.max_iterations;
+    size_t best_count = 0;
+    pcl::Indices sample(s);
+    for (int it = 0; it < config.max_iterations && it < needed; ++it) {
+      // Distinct, well-separated sample points (PCL logs an error on coincident ones).
+      bool ok = true;
+      for (unsigned j = 0; j < s && ok; ++j) {
+        sample[j] = subset[pick(rng)];
+        for (unsigned m = 0; m < j; ++m)
+          if (((*xyz)[sample[j]].getVector3fMap() - (*xyz)[sample[m]].getVector3fMap()).squaredNorm() < 1e-6f) ok = false;
+      }
+      if (!ok) continue;
+      Eigen::VectorXf k;
+      if (!model.computeModelCoefficients(sample, k) || !Valid(type, k)) continue;
+      const size_t count = model.countWithinDistance(k, config.distance_threshold_m);
+      if (count > best_count) {
+        best_count = count;
+        best.coefficients = k;
+        const double w = static_cast<double>(count) / static_cast<double>(subset.size());
+        const double p_good = std::pow(w, s);
+        if (p_good >= 1.0) needed = 0;
+        else if (p_good > 0) needed = std::log(1 - config.probability) / std::log(1 - p_good);
+      }
+    }
+    best.support = subset.empty() ? 0 : static_cast<double>(best_count) / static_cast<double>(subset.size());
+    return best;
+  }
+
+  // Degrees of freedom of the local update in GeometricRefit.
+  static int LocalDof(PrimitiveType type) {
+    switch (type) {
+      case PrimitiveType::kSphere: return 4;     // centre, radius
+      case PrimitiveType::kCylinder: return 5;   // axis point (2, across the axis), axis (2), radius
+      case PrimitiveType::kCone: return 6;       // apex (3), axis (2), half-angle
+      default: return 0;
+    }
+  }
+
+  // Canonical coefficients moved by a local step `d` (tangent-space update of the axis, so it
+  // stays a unit vector; the cylinder's point moves across the axis only, its one gauge freedom).
+  static Eigen::VectorXd Step(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::VectorXd& d) {
+    Eigen::VectorXd out = k;
+    if (type == PrimitiveType::kSphere) return k + d;
+    const Eigen::Vector3d a = k.segment<3>(3), u = a.unitOrthogonal(), v = a.cross(u);
+    if (type == PrimitiveType::kCylinder) {
+      out.head<3>() += d[0] * u + d[1] * v;
+      out.segment<3>(3) = (a + d[2] * u + d[3] * v).normalized();
+      out[6] += d[4];
+    } else {
+      out.head<3>() += d.head<3>();
+      out.segment<3>(3) = (a + d[3] * u + d[4] * v).normalized();
+      out[6] += d[5];
+    }
+    return out;
+  }
+
+  // Signed point-to-surface distance, smooth near the surface (cone: as if infinite both ways).
+  static double SignedDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) {
+    switch (type) {
+      case PrimitiveType::kSphere: return (p - k.head<3>()).norm() - k[3];
+      case PrimitiveType::kCylinder: {
+        const Eigen::Vector3d a = k.segment<3>(3), q = p - k.head<3>();
+        return (q - q.dot(a) * a).norm() - k[6];
+      }
+      case PrimitiveType::kCone: {
+        const Eigen::Vector3d d = k.segment<3>(3), q = p - k.head<3>();
+        const double t = q.dot(d), r = (q - t * d).norm();
+        return r * std::cos(k[6]) - t * std::sin(k[6]);
+      }
+      default: return 0;
+    }
+  }
+
+  // Purely geometric least squares (Levenberg-Marquardt on point-to-surface distances, no normals)
+  // of a curved model on `indices`, starting from `k` (canonical). Smoothed normals are biased on
+  // small curved parts, so the final parameters must not depend on them. Uses at most
+  // config.max_refit_points points (an even stride, deterministic). False when it does not converge
+  // to a valid model; `k` is then unchanged.
+  bool GeometricRefit(PrimitiveType type, const std::vector<int>& indices, Eigen::VectorXd* k) const {
+    const int dof = LocalDof(type);
+    if (dof == 0 || static_cast<int>(indices.size()) < 2 * dof) return false;
+    const size_t stride = std::max<size_t>(1, indices.size() / static_cast<size_t>(config.max_refit_points));
+    std::vector<Eigen::Vector3d> pts;
+    for (size_t j = 0; j < indices.size(); j += stride) pts.push_back((*xyz)[indices[j]].getVector3fMap().cast<double>());
+    const Eigen::Index n = static_cast<Eigen::Index>(pts.size());
+    auto residuals = [&](const Eigen::VectorXd& c, Eigen::VectorXd* r) {
+      r->resize(n);
+      for (Eigen::Index i = 0; i < n; ++i) (*r)[i] = SignedDistance(type, c, pts[static_cast<size_t>(i)]);
+    };
+    Eigen::VectorXd cur = *k, r, r2;
+    residuals(cur, &r);
+    double cost = r.squaredNorm(), lambda = 1e-3;
+    Eigen::MatrixXd J(n, dof);
+    constexpr double kEps = 1e-6;
+    for (int it = 0; it < config.refit_iterations; ++it) {
+      for (int j = 0; j < dof; ++j) {
+        Eigen::VectorXd d = Eigen::VectorXd::Zero(dof);
+        d[j] = kEps;
+        residuals(Step(type, cur, d), &r2);
+        J.col(j) = (r2 - r) / kEps;
+      }
+      const Eigen::MatrixXd JtJ = J.transpose() * J;
+      const Eigen::VectorXd Jtr = J.transpose() * r;
+      bool improved = false;
+      for (int tries = 0; tries < 8 && !improved; ++tries) {
+        Eigen::MatrixXd A = JtJ;
+        A.diagonal() += lambda * (JtJ.diagonal().array() + 1e-12).matrix();
+        const Eigen::VectorXd delta = A.ldlt().solve(-Jtr);
+        if (!delta.allFinite()) break;
+        const Eigen::VectorXd next = Step(type, cur, delta);
+        residuals(next, &r2);
+        const double c2 = r2.squaredNorm();
+        if (c2 < cost) {
+          const bool small = cost - c2 < 1e-10 * cost || delta.norm() < 1e-8;
+          cur = next;
+          r = r2;
+          cost = c2;
+          lambda = std::max(1e-9, lambda * 0.3);
+          improved = true;
+          if (small) it = config.refit_iterations;
+        } else {
+          lambda *= 10;
+        }
+      }
+      if (!improved) break;
+    }
+    if (type == PrimitiveType::kCone && cur[6] < 0) return false;
+    if (!Valid(type, cur.cast<float>())) return false;
+    *k = cur;
+    return true;
+  }
+
+  // Unit surface normal of the canonical model at p (orientation ignored by the caller).
+  static Eigen::Vector3d SurfaceNormal(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) {
+    switch (type) {
+      case PrimitiveType::kPlane: return k.head<3>();
+      case PrimitiveType::kSphere: return (p - k.head<3>()).normalized();
+      case PrimitiveType::kCylinder: {
+        const Eigen::Vector3d a = k.segment<3>(3), v = p - k.head<3>();
+        return (v - v.dot(a) * a).normalized();
+      }
+      case PrimitiveType::kCone: {
+        const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
+        const Eigen::Vector3d radial = (v - v.dot(d) * d).normalized();
+        return (std::cos(k[6]) * radial - std::sin(k[6]) * d).normalized();
+      }
+      default: return Eigen::Vector3d::Zero();
+    }
+  }
+
+  // Geometric inliers: distance to the surface within the band and a loose normal check. PCL's
+  // weighted distance, used for scoring hypotheses, drops points whose estimated normals are poor
+  // (thin parts, borders) although they lie on the surface; these would bias the centroids.
+  std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates) const {
+    std::vector<int> inliers;
+    const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
+    for (int i : candidates) {
+      const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
+      const double band = config.distance_threshold_m + config.distance_threshold_per_m2 * (p - sensor).squaredNorm();
+      if (DistanceToModel(type, k, p) > band) continue;
+      const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
+      if (std::abs(n.dot(SurfaceNormal(type, k, p))) < min_cos) continue;
+      inliers.push_back(i);
+    }
+    return inliers;
+  }
+
+  // Thin strips of planes (box edges, leftovers) admit cylinders and cones of any radius: demand
+  // that the inliers go some way round the axis and that the radius is not larger than they are.
+  bool PlausibleShape(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
+    if (type != PrimitiveType::kCylinder && type != PrimitiveType::kCone && type != PrimitiveType::kSphere) return true;
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
+    for (int i : inliers) {
+      const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+    const double extent = (hi - lo).norm();  // diagonal of the axis-aligned box
+    if (type == PrimitiveType::kSphere) return k[3] <= extent;
+    const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3).normalized();
+    Eigen::Vector3d u = a.unitOrthogonal(), v = a.cross(u);
+    constexpr int kBins = 72;
+    std::vector<int> hist(kBins, 0);
+    double max_radius = 0;
+    for (int i : inliers) {
+      const Eigen::Vector3d q = (*xyz)[i].getVector3fMap().cast<double>() - o;
+      const Eigen::Vector3d radial = q - q.dot(a) * a;
+      max_radius = std::max(max_radius, radial.norm());
+      const double ang = std::atan2(radial.dot(v), radial.dot(u));
+      const int b = std::min(kBins - 1, static_cast<int>((ang + M_PI) / (2 * M_PI) * kBins));
+      hist[b]++;
+    }
+    // A bin counts when it holds a fair share of the points (a few stray inliers do not make an arc).
+    const int min_count = std::max(1, static_cast<int>(0.1 * static_cast<double>(inliers.size()) / kBins));
+    int occupied = 0;
+    for (int h : hist) occupied += h >= min_count;
+    const double arc_deg = 360.0 * occupied / kBins;
+    const double radius = type == PrimitiveType::kCylinder ? k[6] : max_radius;
+    return arc_deg >= config.min_arc_deg && radius <= extent;
+  }
+
+  // Least-squares plane (centroid + smallest eigenvector) of `indices`; false when degenerate.
+  bool LeastSquaresPlane(const std::vector<int>& indices, Eigen::Vector4d* plane) const {
+    if (indices.size() < 3) return false;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int i : indices) mean += (*xyz)[i].getVector3fMap().cast<double>();
+    mean /= static_cast<double>(indices.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int i : indices) {
+      const Eigen::Vector3d d = (*xyz)[i].getVector3fMap().cast<double>() - mean;
+      cov += d * d.transpose();
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    if (es.info() != Eigen::Success || es.eigenvalues()[1] <= 0) return false;
+    const Eigen::Vector3d n = es.eigenvectors().col(0);
+    plane->head<3>() = n;
+    (*plane)[3] = -n.dot(mean);
+    return plane->allFinite();
+  }
+
+  // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
+  bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, FitResult* out) const {
+    Eigen::Vector4d plane;
+    if (!LeastSquaresPlane(remaining, &plane)) plane = hint;
+    Eigen::VectorXd kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), remaining);
+    std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, remaining);
+    if (config.refit && LeastSquaresPlane(inliers, &plane)) {
+      kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
+      inliers = GeometricInliers(PrimitiveType::kPlane, kc, remaining);
+    }
+    if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
+    if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
+    Store(PrimitiveType::kPlane, kc, std::move(inliers), remaining.size(), out);
+    return true;
+  }
+
+  void Store(PrimitiveType type, const Eigen::VectorXd& kc, std::vector<int> inliers, size_t part_size,
+             FitResult* out) const {
+    out->indices = std::move(inliers);
+    Primitive& p = out->primitive;
+    p.type = type;
+    p.coefficients = kc;
+    p.inliers_world.resize(3, static_cast<Eigen::Index>(out->indices.size()));
+    for (size_t j = 0; j < out->indices.size(); ++j)
+      p.inliers_world.col(static_cast<Eigen::Index>(j)) = (*xyz)[out->indices[j]].getVector3fMap();
+    p.inlier_ratio = static_cast<double>(out->indices.size()) / static_cast<double>(part_size);
+    FinalizeGeometry(&p);
+  }
+
+  // Full inliers among `remaining`, geometric refit, re-select; false when the fit is rejected.
+  bool Finish(PrimitiveType type, Model& model, const Eigen::VectorXf& k, const std::vector<int>& remaining,
+              FitResult* out) const {
+    if (!Valid(type, k)) return false;
+    model.setIndices(remaining);
+    pcl::Indices weighted;
+    model.selectWithinDistance(k, config.distance_threshold_m, weighted);
+    const std::vector<int> first(weighted.begin(), weighted.end());
+    Eigen::VectorXd kc = Canonical(type, k, first);
+    std::vector<int> inliers = GeometricInliers(type, kc, remaining);
+    if (config.refit)
+      for (int round = 0; round < kRefitRounds; ++round) {
+        if (type == PrimitiveType::kPlane) {
+          Eigen::Vector4d plane;
+          if (!LeastSquaresPlane(inliers, &plane)) break;
+          kc = Canonical(type, plane.cast<float>(), inliers);
+        } else if (!GeometricRefit(type, inliers, &kc)) {
+          break;
+        }
+        inliers = GeometricInliers(type, kc, remaining);
+      }
+    if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
+    if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
+    kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
+    if (!PlausibleShape(type, kc, inliers)) return false;
+    Store(type, kc, std::move(inliers), remaining.size(), out);
+    return true;
+  }
+};
+
+PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Vector3d& sensor_position_world,
+                                 const FitConfig& config)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& m = *impl_;
+  m.config = config;
+  m.sensor = sensor_position_world;
+  m.in = &cloud;
+  m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
+  if (!cloud.cloud || !cloud.normals) return;
+  m.xyz->resize(cloud.cloud->size());
+  for (size_t i = 0; i < cloud.cloud->size(); ++i) (*m.xyz)[i].getVector3fMap() = (*cloud.cloud)[i].getVector3fMap();
+  const double w = config.normal_distance_weight;
+  // `false`: construct without setInputCloud's full index list; indices are set per segment.
+  if (config.fit_planes) {
+    auto plane = std::make_shared<pcl::SampleConsensusModelNormalPlane<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
+    plane->setInputNormals(cloud.normals);
+    plane->setNormalDistanceWeight(w);
+    m.models.emplace_back(PrimitiveType::kPlane, plane);
+  }
+  if (config.fit_spheres) {
+    auto sphere = std::make_shared<pcl::SampleConsensusModelNormalSphere<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
+    sphere->setInputNormals(cloud.normals);
+    sphere->setNormalDistanceWeight(w);
+    sphere->setRadiusLimits(config.min_radius_m, config.max_radius_m);
+    m.models.emplace_back(PrimitiveType::kSphere, sphere);
+  }
+  if (config.fit_cylinders) {
+    auto cylinder = std::make_shared<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
+    cylinder->setInputNormals(cloud.normals);
+    cylinder->setNormalDistanceWeight(w);
+    cylinder->setRadiusLimits(config.min_radius_m, config.max_radius_m);
+    m.models.emplace_back(PrimitiveType::kCylinder, cylinder);
+  }
+  if (config.fit_cones) {
+    auto cone = std::make_shared<pcl::SampleConsensusModelCone<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
+    cone->setInputNormals(cloud.normals);
+    cone->setNormalDistanceWeight(w);
+    cone->setMinMaxOpeningAngle(config.min_cone_half_angle_deg * kDegToRad, config.max_cone_half_angle_deg * kDegToRad);
+    m.models.emplace_back(PrimitiveType::kCone, cone);
+  }
+}
+
+PrimitiveFitter::~PrimitiveFitter() = default;
+
+std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed) const {
+  const Impl& m = *impl_;
+  std::vector<FitResult> results;
+  if (m.models.empty()) return results;
+  // Only points with finite coordinates and normals take part.
+  std::vector<int> remaining;
+  remaining.reserve(segment.indices.size());
+  for (int i : segment.indices) {
+    if (i < 0 || i >= static_cast<int>(m.xyz->size())) continue;
+    const auto& n = (*m.in->normals)[i];
+    const auto& p = (*m.xyz)[i];
+    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(n.normal_x)) remaining.push_back(i);
+  }
+  std::mt19937_64 rng(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(segment_id) + 1)));
+
+  auto model_of = [&](PrimitiveType t) -> Model* {
+    for (const auto& [type, model] : m.models)
+      if (type == t) return model.get();
+    return nullptr;
+  };
+  auto remove = [&](const std::vector<int>& inliers) {
+    std::vector<char> gone(m.xyz->size(), 0);
+    for (int i : inliers) gone[i] = 1;
+    std::vector<int> rest;
+    for (int i : remaining)
+      if (!gone[i]) rest.push_back(i);
+    remaining.swap(rest);
+  };
+
+  // A plane the segmenter already found: refine it instead of searching.
+  if (segment.hint == PrimitiveType::kPlane && model_of(PrimitiveType::kPlane) &&
+      static_cast<int>(remaining.size()) >= m.config.min_inliers) {
+    FitResult r;
+    const bool ok = m.config.hinted_planes_final
+                        ? m.FinishHintedPlane(segment.plane, remaining, &r)
+                        : m.Finish(PrimitiveType::kPlane, *model_of(PrimitiveType::kPlane), segment.plane.cast<float>(),
+                                   remaining, &r);
+    if (ok) {
+      remove(r.indices);
+      results.push_back(std::move(r));
+      if (m.config.hinted_planes_final) {
+        for (auto& fr : results) fr.primitive.segment_id = segment_id;
+        return results;
+      }
+    }
+  }
+
+  const double part_size = static_cast<double>(remaining.size());
+  auto enough_left = [&]() {
+    const int n = static_cast<int>(remaining.size());
+    if (n < m.config.min_inliers) return false;
+    return results.empty() || static_cast<double>(n) >= m.config.min_leftover_ratio * part_size;
+  };
+  while (static_cast<int>(results.size()) < m.config.max_primitives_per_segment && enough_left()) {
+    // Scoring subset: a seeded partial shuffle, sorted so model evaluation walks memory in order.
+    std::vector<int> subset = remaining;
+    if (static_cast<int>(subset.size()) > m.config.max_sample_points) {
+      for (int j = 0; j < m.config.max_sample_points; ++j) {
+        std::uniform_int_distribution<size_t> pick(static_cast<size_t>(j), subset.size() - 1);
+        std::swap(subset[static_cast<size_t>(j)], subset[pick(rng)]);
+      }
+      subset.resize(static_cast<size_t>(m.config.max_sample_points));
+      std::sort(subset.begin(), subset.end());
+    }
+    std::vector<Candidate> candidates;
+    bool plane_explains = false;
+    for (const auto& [type, model] : m.models) {
+      if (type != PrimitiveType::kPlane) continue;
+      Candidate c = m.Ransac(type, *model, subset, rng);
+      plane_explains = c.support >= m.config.plane_accept_support;
+      if (c.support > 0) candidates.push_back(std::move(c));
+    }
+    const bool try_curved = !plane_explains && static_cast<int>(remaining.size()) >= m.config.min_curved_points;
+    if (try_curved)
+      for (const auto& [type, model] : m.models) {
+        if (type == PrimitiveType::kPlane) continue;
+        Candidate c = m.Ransac(type, *model, subset, rng);
+        if (c.support > 0) candidates.push_back(std::move(c));
+      }
+    // Simpler models win unless a complex one has clearly more support.
+    auto score = [&](const Candidate& c) { return c.support / (1.0 + m.config.complexity_margin * ExtraDof(c.type)); };
+    std::stable_sort(candidates.begin(), candidates.end(),
+                     [&](const Candidate& a, const Candidate& b) { return score(a) > score(b); });
+    bool accepted = false;
+    for (const auto& c : candidates) {
+      FitResult r;
+      if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, &r)) continue;
+      remove(r.indices);
+      results.push_back(std::move(r));
+      accepted = true;
+      break;
+    }
+    if (!accepted) break;
+  }
+  for (auto& r : results) r.primitive.segment_id = segment_id;
+  return results;
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,428 @@
+#include "primscene/perception/fusion/fusion.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <set>
+#include <tuple>
+
+#include "primscene/perception/core/config.h"
+
+namespace primscene::perception {
+namespace {
+
+double Clamp1(double x) { return std::max(-1.0, std::min(1.0, x)); }
+
+double AngleUnsigned(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  const double na = a.norm(), nb = b.norm();
+  if (na < 1e-12 || nb < 1e-12) return M_PI;
+  return std::acos(std::abs(Clamp1(a.dot(b) / (na * nb))));
+}
+
+double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& o, const Eigen::Vector3d& a) {
+  const Eigen::Vector3d v = p - o;
+  return (v - v.dot(a) * a).norm();
+}
+
+double Rms(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& pts) {
+  if (pts.cols() == 0) return 0;
+  double sq = 0;
+  for (Eigen::Index i = 0; i < pts.cols(); ++i) {
+    const double d = DistanceToModel(type, k, pts.col(i).cast<double>());
+    sq += d * d;
+  }
+  return std::sqrt(sq / static_cast<double>(pts.cols()));
+}
+
+void OrthoBasis(const Eigen::Vector3d& a, Eigen::Vector3d* u, Eigen::Vector3d* v) {
+  const Eigen::Vector3d t = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  *u = a.cross(t).normalized();
+  *v = a.cross(*u);
+}
+
+// Kasa algebraic circle/sphere fit then Gauss-Newton on |q - c| - r. D = 2 or 3.
+template <int D>
+bool FitRound(const std::vector<Eigen::Matrix<double, D, 1>>& q, Eigen::Matrix<double, D, 1>* c, double* r) {
+  using Vec = Eigen::Matrix<double, D, 1>;
+  const int n = static_cast<int>(q.size());
+  if (n < D + 1) return false;
+  Vec mean = Vec::Zero();
+  for (const auto& p : q) mean += p;
+  mean /= n;
+  Eigen::MatrixXd A(n, D + 1);
+  Eigen::VectorXd b(n);
+  for (int i = 0; i < n; ++i) {
+    const Vec p = q[i] - mean;  // centred for conditioning
+    A.row(i).head<D>() = 2.0 * p.transpose();
+    A(i, D) = 1.0;
+    b[i] = p.squaredNorm();
+  }
+  const Eigen::VectorXd x = A.colPivHouseholderQr().solve(b);
+  Vec cc = x.template head<D>();
+  const double rr = x[D] + cc.squaredNorm();
+  if (!(rr > 0) || !x.allFinite()) return false;
+  double rad = std::sqrt(rr);
+  for (int it = 0; it < 3; ++it) {
+    Eigen::MatrixXd J(n, D + 1);
+    Eigen::VectorXd f(n);
+    for (int i = 0; i < n; ++i) {
+      const Vec d = (q[i] - mean) - cc;
+      const double len = std::max(d.norm(), 1e-12);
+      f[i] = len - rad;
+      J.row(i).head<D>() = -(d / len).transpose();
+      J(i, D) = -1.0;
+    }
+    const Eigen::VectorXd step = (J.transpose() * J).ldlt().solve(-J.transpose() * f);
+    if (!step.allFinite()) break;
+    cc += step.template head<D>();
+    rad += step[D];
+  }
+  if (!(rad > 0) || !cc.allFinite()) return false;
+  *c = cc + mean;
+  *r = rad;
+  return true;
+}
+
+bool RefitCoefficients(const Primitive& p, Eigen::VectorXd* out) {
+  const Eigen::Index n = p.inliers_world.cols();
+  const Eigen::Matrix3Xd pts = p.inliers_world.cast<double>();
+  Eigen::VectorXd k = p.coefficients;
+  switch (p.type) {
+    case PrimitiveType::kPlane: {
+      if (n < 3) return false;
+      const Eigen::Vector3d mean = pts.rowwise().mean();
+      const Eigen::Matrix3Xd c = pts.colwise() - mean;
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(c * c.transpose());
+      if (eig.info() != Eigen::Success) return false;
+      Eigen::Vector3d nrm = eig.eigenvectors().col(0).normalized();
+      if (nrm.dot(p.coefficients.head<3>()) < 0) nrm = -nrm;
+      k.head<3>() = nrm;
+      k[3] = -nrm.dot(mean);
+      break;
+    }
+    case PrimitiveType::kSphere: {
+      std::vector<Eigen::Vector3d> q(n);
+      for (Eigen::Index i = 0; i < n; ++i) q[i] = pts.col(i);
+      Eigen::Vector3d c;
+      double r;
+      if (!FitRound<3>(q, &c, &r)) return false;
+      k.head<3>() = c;
+      k[3] = r;
+      break;
+    }
+    case PrimitiveType::kCylinder: {
+      const Eigen::Vector3d o = p.coefficients.head<3>(), a = p.coefficients.segment<3>(3).normalized();
+      Eigen::Vector3d u, v;
+      OrthoBasis(a, &u, &v);
+      std::vector<Eigen::Vector2d> q(n);
+      for (Eigen::Index i = 0; i < n; ++i) q[i] = {u.dot(pts.col(i) - o), v.dot(pts.col(i) - o)};
+      Eigen::Vector2d c;
+      double r;
+      if (!FitRound<2>(q, &c, &r)) return false;
+      Eigen::Vector3d axis_point = o + c.x() * u + c.y() * v;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const double t = (pts.col(i) - axis_point).dot(a);
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+      axis_point += 0.5 * (lo + hi) * a;
+      k.head<3>() = axis_point;
+      k.segment<3>(3) = a;
+      k[6] = r;
+      break;
+    }
+    case PrimitiveType::kCone: {
+      const Eigen::Vector3d apex = p.coefficients.head<3>(), d = p.coefficients.segment<3>(3).normalized();
+      double sum = 0;
+      int m = 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Vector3d w = pts.col(i) - apex;
+        const double t = w.dot(d);
+        if (t <= 0) continue;
+        sum += std::atan2((w - t * d).norm(), t);
+        ++m;
+      }
+      if (m < 1) return false;
+      k[6] = sum / m;
+      break;
+    }
+    default: return false;
+  }
+  if (!k.allFinite()) return false;
+  *out = k;
+  return true;
+}
+
+Eigen::Matrix3Xf HCat(const Eigen::Matrix3Xf& a, const Eigen::Matrix3Xf& b) {
+  Eigen::Matrix3Xf out(3, a.cols() + b.cols());
+  out << a, b;
+  return out;
+}
+
+void Absorb(Primitive* into, const Primitive& other) {
+  into->first_seen_s = std::min(into->first_seen_s, other.first_seen_s);
+  into->last_seen_s = std::max(into->last_seen_s, other.last_seen_s);
+  into->stamp_s = std::max(into->stamp_s, other.stamp_s);
+  into->observation_count += other.observation_count;
+}
+
+}  // namespace
+
+void Read(ConfigReader& r, FusionConfig* c) {
+  r.Read("lambda_o", &c->lambda_o, 0.0, 1.0);
+  r.Read("lambda_p", &c->lambda_p, 0.0, 1.0);
+  r.Read("eps_m", &c->eps_m, 0.0);
+  r.Read("contained_ratio", &c->contained_ratio, 0.0, 1.0);
+  r.Read("merge_covering", &c->merge_covering);
+  r.Read("merge_min_coverage", &c->merge_min_coverage, 0.0, 1.0);
+  r.Read("merge_voxel_m", &c->merge_voxel_m, 0.0);
+  r.Read("stored_voxel_m", &c->stored_voxel_m, 0.0, 1.0);
+  r.Read("grid_cell_m", &c->grid_cell_m, 0.0);
+  ConfigReader t = r.Child("tolerances");
+  ModelTolerances& m = c->tolerances;
+  t.Read("plane_angle_rad", &m.plane_angle_rad, 0.0, M_PI / 2);
+  t.Read("plane_offset_m", &m.plane_offset_m, 0.0);
+  t.Read("axis_angle_rad", &m.axis_angle_rad, 0.0, M_PI / 2);
+  t.Read("axis_distance_m", &m.axis_distance_m, 0.0);
+  t.Read("radius_m", &m.radius_m, 0.0);
+  t.Read("sphere_centre_m", &m.sphere_centre_m, 0.0);
+  t.Read("cone_half_angle_rad", &m.cone_half_angle_rad, 0.0, M_PI / 2);
+  t.Read("cone_apex_m", &m.cone_apex_m, 0.0);
+  for (const std::string& e : Validate(*c)) throw ConfigError(e + " (" + r.file() + ")");
+}
+
+std::vector<std::string> Validate(const FusionConfig& c) {
+  std::vector<std::string> e;
+  if (!(c.lambda_o > 0 && c.lambda_o <= 1)) e.push_back("fusion.lambda_o must be in (0, 1]");
+  if (!(c.lambda_p >= 0 && c.lambda_p < c.lambda_o)) e.push_back("fusion.lambda_p must be in [0, lambda_o)");
+  if (!(c.eps_m >= 0)) e.push_back("fusion.eps_m must be >= 0");
+  if (!(c.contained_ratio > 0 && c.contained_ratio <= 1)) e.push_back("fusion.contained_ratio must be in (0, 1]");
+  if (!(c.merge_min_coverage >= c.lambda_p && c.merge_min_coverage < 1))
+    e.push_back("fusion.merge_min_coverage must be in [lambda_p, 1)");
+  if (!(c.merge_voxel_m > 0)) e.push_back("fusion.merge_voxel_m must be > 0");
+  if (!(c.grid_cell_m > 0)) e.push_back("fusion.grid_cell_m must be > 0");
+  const ModelTolerances& t = c.tolerances;
+  for (auto [name, v, hi] : {std::tuple<const char*, double, double>{"plane_angle_rad", t.plane_angle_rad, M_PI / 2},
+                             {"plane_offset_m", t.plane_offset_m, INFINITY},
+                             {"axis_angle_rad", t.axis_angle_rad, M_PI / 2},
+                             {"axis_distance_m", t.axis_distance_m, INFINITY},
+                             {"radius_m", t.radius_m, INFINITY},
+                             {"sphere_centre_m", t.sphere_centre_m, INFINITY},
+                             {"cone_half_angle_rad", t.cone_half_angle_rad, M_PI / 2},
+                             {"cone_apex_m", t.cone_apex_m, INFINITY}})
+    if (!(v >= 0 && v <= hi)) e.push_back(std::string("fusion.tolerances.") + name + " out of range");
+  return e;
+}
+
+double InlierRatio(const Primitive& a, const Primitive& b, double eps_m) {
+  const Eigen::Index n = a.inliers_world.cols();
+  if (n == 0) return 0;
+  const Eigen::Matrix3d Rt = b.obb.rotation.transpose();
+  const Eigen::Vector3d lim = b.obb.half_extents_m.array() + eps_m;
+  Eigen::Index inside = 0;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3d l = Rt * (a.inliers_world.col(i).cast<double>() - b.obb.centre);
+    inside += (l.cwiseAbs().array() <= lim.array()).all() ? 1 : 0;
+  }
+  return static_cast<double>(inside) / static_cast<double>(n);
+}
+
+bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& t) {
+  if (a.type != b.type) return false;
+  const int nc = CoefficientCount(a.type);
+  if (nc == 0 || a.coefficients.size() != nc || b.coefficients.size() != nc) return false;
+  const Eigen::VectorXd &ka = a.coefficients, &kb = b.coefficients;
+  switch (a.type) {
+    case PrimitiveType::kPlane: {
+      if (AngleUnsigned(ka.head<3>(), kb.head<3>()) > t.plane_angle_rad) return false;
+      const double da = std::abs(kb.head<3>().dot(a.visual_centroid) + kb[3]);
+      const double db = std::abs(ka.head<3>().dot(b.visual_centroid) + ka[3]);
+      return std::max(da, db) <= t.plane_offset_m;
+    }
+    case PrimitiveType::kCylinder: {
+      const Eigen::Vector3d aa = ka.segment<3>(3).normalized(), ab = kb.segment<3>(3).normalized();
+      if (AngleUnsigned(aa, ab) > t.axis_angle_rad) return false;
+      if (std::abs(ka[6] - kb[6]) > t.radius_m) return false;
+      const double d = std::max(DistanceToLine(ka.head<3>(), kb.head<3>(), ab), DistanceToLine(kb.head<3>(), ka.head<3>(), aa));
+      return d <= t.axis_distance_m;
+    }
+    case PrimitiveType::kSphere:
+      return (ka.head<3>() - kb.head<3>()).norm() <= t.sphere_centre_m && std::abs(ka[3] - kb[3]) <= t.radius_m;
+    case PrimitiveType::kCone: {
+      const Eigen::Vector3d aa = ka.segment<3>(3).normalized(), ab = kb.segment<3>(3).normalized();
+      if (std::acos(Clamp1(aa.dot(ab))) > t.axis_angle_rad) return false;  // signed: apex -> opening
+      if (std::abs(ka[6] - kb[6]) > t.cone_half_angle_rad) return false;
+      return (ka.head<3>() - kb.head<3>()).norm() <= t.cone_apex_m;
+    }
+    default: return false;
+  }
+}
+
+bool RefitModel(Primitive* p) {
+  Eigen::VectorXd k;
+  bool changed = false;
+  if (RefitCoefficients(*p, &k) && Rms(p->type, k, p->inliers_world) <= Rms(p->type, p->coefficients, p->inliers_world)) {
+    changed = !(k.array() == p->coefficients.array()).all();
+    p->coefficients = k;
+  }
+  FinalizeGeometry(p);
+  return changed;
+}
+
+Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& pts, double voxel_m) {
+  struct Item {
+    std::array<int64_t, 3> key;
+    Eigen::Index index;
+  };
+  std::vector<Item> items;
+  items.reserve(pts.cols());
+  for (Eigen::Index i = 0; i < pts.cols(); ++i) {
+    if (!pts.col(i).allFinite()) continue;
+    Item it;
+    for (int a = 0; a < 3; ++a) it.key[a] = static_cast<int64_t>(std::floor(pts(a, i) / voxel_m));
+    it.index = i;
+    items.push_back(it);
+  }
+  std::sort(items.begin(), items.end(),
+            [](const Item& a, const Item& b) { return a.key < b.key || (a.key == b.key && a.index < b.index); });
+  std::vector<Eigen::Vector3f> out;
+  for (size_t s = 0; s < items.size();) {
+    size_t e = s;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    while (e < items.size() && items[e].key == items[s].key) sum += pts.col(items[e++].index).cast<double>();
+    out.push_back((sum / static_cast<double>(e - s)).cast<float>());
+    s = e;
+  }
+  Eigen::Matrix3Xf m(3, out.size());
+  for (size_t i = 0; i < out.size(); ++i) m.col(i) = out[i];
+  return m;
+}
+
+void MergeInto(Primitive* into, const Primitive& other, double voxel_m) {
+  const Eigen::Vector3d old_axis = into->Axis();
+  if (other.inliers_world.cols() > into->inliers_world.cols()) into->coefficients = other.coefficients;
+  // Keep the stored primitive's normal / axis orientation (cones have a meaningful sign anyway).
+  if ((into->type == PrimitiveType::kPlane || into->type == PrimitiveType::kCylinder) && into->Axis().dot(old_axis) < 0) {
+    if (into->type == PrimitiveType::kPlane) into->coefficients = -into->coefficients;
+    else into->coefficients.segment<3>(3) = -into->coefficients.segment<3>(3);
+  }
+  into->inliers_world = VoxelDownsample(HCat(into->inliers_world, other.inliers_world), voxel_m);
+  RefitModel(into);
+  Absorb(into, other);
+}
+
+const char* ToString(FusionCase c) {
+  switch (c) {
+    case FusionCase::kContained: return "contained";
+    case FusionCase::kNewCovered: return "new_covered";
+    case FusionCase::kOldCovered: return "old_covered";
+    case FusionCase::kMerged: return "merged";
+    default: return "kept_both";
+  }
+}
+
+FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
+                  const FusionConfig& config) {
+  FusionResult res;
+  FusionStats& st = res.stats;
+  st.stored_before = static_cast<int>(memory->size());
+  const double eps = config.eps_m;
+  // Lines 1-2: read the memory, cull to the frustum.
+  const std::vector<int> in_view = memory->InView(Frustum(view), eps);
+  st.in_view = static_cast<int>(in_view.size());
+
+  std::vector<Primitive> news = new_primitives;  // phi may inherit history (line 13)
+  const int n = static_cast<int>(news.size());
+  // What the memory stores of each new primitive: its inliers thinned to one per voxel, so a
+  // primitive's size in memory is bounded by its area, not by how many frames saw it. The model,
+  // OBB and centroids stay those fitted to all inliers.
+  if (config.stored_voxel_m > 0)
+    for (auto& p : news) p.inliers_world = VoxelDownsample(p.inliers_world, config.stored_voxel_m);
+  std::vector<char> alive(n, 1);
+  std::vector<int> holder(n, -1);      // stored id that absorbed phi
+  std::map<int, int> replaced_by;      // removed stored id -> index of the phi that replaced it
+  std::set<int> modified, merged;
+
+  for (int id : in_view) {  // line 3
+    const Primitive* stored = memory->Find(id);
+    Primitive work;
+    bool changed = false, removed = false;
+    auto psi = [&]() -> const Primitive& { return changed ? work : *stored; };
+    auto edit = [&]() -> Primitive& {
+      if (!changed) work = *stored, changed = true;
+      return work;
+    };
+    for (int k = 0; k < n && !removed; ++k) {  // line 4
+      if (!alive[k]) continue;
+      const Primitive& phi = news[k];
+      if (!phi.obb.Intersects(psi().obb, eps)) continue;  // line 5
+      ++st.obb_pairs;
+      if (!CompareModelParameters(phi, psi(), config.tolerances)) continue;  // line 7
+      ++st.model_matches;
+      FusionEvent ev;
+      ev.memory_id = id;
+      ev.new_index = k;
+      ev.r_new = InlierRatio(phi, psi(), eps);
+      ev.r_old = InlierRatio(psi(), phi, eps);
+      if (ev.r_new >= config.contained_ratio || (ev.r_new > config.lambda_o && ev.r_old < config.lambda_p)) {
+        // Lines 9 and 11: phi is already represented by psi.
+        ev.action = ev.r_new >= config.contained_ratio ? FusionCase::kContained : FusionCase::kNewCovered;
+        Absorb(&edit(), phi);
+        alive[k] = 0;
+        holder[k] = id;
+        modified.insert(id);
+      } else if (ev.r_old > config.lambda_o && ev.r_new < config.lambda_p) {
+        // Line 13: psi is covered by phi; phi carries psi's history into memory.
+        ev.action = FusionCase::kOldCovered;
+        Primitive& p = news[k];
+        p.first_seen_s = std::min(p.first_seen_s, psi().first_seen_s);
+        p.observation_count += psi().observation_count;
+        replaced_by[id] = k;
+        removed = true;
+      } else if (config.merge_covering && std::max(ev.r_new, ev.r_old) > config.merge_min_coverage) {
+        ev.action = FusionCase::kMerged;
+        MergeInto(&edit(), phi, config.merge_voxel_m);
+        alive[k] = 0;
+        holder[k] = id;
+        modified.insert(id);
+        merged.insert(id);
+      }
+      res.events.push_back(ev);
+    }
+    if (removed) {
+      memory->Remove(id);
+      res.removed_ids.push_back(id);
+      modified.erase(id);
+      merged.erase(id);
+    } else if (changed) {
+      memory->Update(id, std::move(work));
+    }
+  }
+  // Line 16.
+  for (int k = 0; k < n; ++k) {
+    if (!alive[k]) continue;
+    holder[k] = memory->Add(news[k]);
+    res.added_ids.push_back(holder[k]);
+  }
+  // A phi absorbed by a psi that a later phi replaced now lives in that later phi's holder.
+  for (int k = 0; k < n; ++k) {
+    for (int guard = 0; guard <= n && replaced_by.count(holder[k]); ++guard) holder[k] = holder[replaced_by[holder[k]]];
+  }
+  res.memory_id_of_new = holder;
+  res.modified_ids.assign(modified.begin(), modified.end());
+  st.added = static_cast<int>(res.added_ids.size());
+  st.removed = static_cast<int>(res.removed_ids.size());
+  st.modified = static_cast<int>(modified.size());
+  st.merged = static_cast<int>(merged.size());
+  st.stored_after = static_cast<int>(memory->size());
+  return res;
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,303 @@
+#include "primscene/perception/io/cloud_io.h"
+
+#include <pcl/PCLPointCloud2.h>
+#include <pcl/conversions.h>
+#include <pcl/io/pcd_io.h>
+#include <pcl/io/ply_io.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace primscene::perception {
+namespace {
+
+std::string Extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext;
+}
+
+bool HasField(const pcl::PCLPointCloud2& blob, const std::string& name) {
+  for (const auto& f : blob.fields)
+    if (f.name == name) return true;
+  return false;
+}
+
+[[noreturn]] void Malformed(const std::string& path, const std::string& why) {
+  throw std::runtime_error("cannot read point cloud file " + path + ": " + why);
+}
+
+std::vector<std::string> Tokens(const std::string& line) {
+  std::istringstream is(line);
+  std::vector<std::string> t;
+  for (std::string w; is >> w;) t.push_back(w);
+  return t;
+}
+
+bool ParseU64(const std::string& s, uint64_t* v) {
+  if (s.empty() || s.size() > 19 || !std::all_of(s.begin(), s.end(), [](unsigned char c) { return std::isdigit(c); }))
+    return false;
+  *v = std::stoull(s);
+  return true;
+}
+
+// Non-empty lines from `is` on, up to `cap` (enough to know the body is long enough).
+uint64_t CountDataLines(std::istream& is, uint64_t cap) {
+  uint64_t n = 0;
+  for (std::string line; n < cap && std::getline(is, line);)
+    if (line.find_first_not_of(" \t\r") != std::string::npos) ++n;
+  return n;
+}
+
+// PCL's PCD reader trusts the header (a binary body shorter than WIDTH x HEIGHT points is read past
+// the end of its mapping, inconsistent SIZE / TYPE / COUNT lists index out of range): check the
+// whole header and the body's length ourselves before PCL sees the file.
+void CheckPcd(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) Malformed(path, "cannot open");
+  const uint64_t file_size = std::filesystem::file_size(path);
+  std::vector<std::string> fields, sizes, types, counts;
+  uint64_t width = 0, height = 1, points = 0;
+  bool have_width = false, have_points = false;
+  std::string data;
+  for (std::string line; data.empty() && std::getline(is, line);) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto t = Tokens(line);
+    if (t.empty() || t[0][0] == '#') continue;
+    const std::string& key = t[0];
+    const std::vector<std::string> rest(t.begin() + 1, t.end());
+    auto one = [&](uint64_t* v) {
+      if (rest.size() != 1 || !ParseU64(rest[0], v)) Malformed(path, "bad " + key + " line in the PCD header");
+    };
+    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    else if (key == "FIELDS" || key == "COLUMNS") fields = rest;
+    else if (key == "SIZE") sizes = rest;
+    else if (key == "TYPE") types = rest;
+    else if (key == "COUNT") counts = rest;
+    else if (key == "WIDTH") one(&width), have_width = true;
+    else if (key == "HEIGHT") one(&height);
+    else if (key == "POINTS") one(&points), have_points = true;
+    else if (key == "DATA") {
+      if (rest.size() != 1) Malformed(path, "bad DATA line in the PCD header");
+      data = rest[0];
+    } else Malformed(path, "malformed PCD header (unknown line '" + key + "')");
+  }
+  if (data.empty()) Malformed(path, "malformed PCD header (no DATA line)");
+  if (data != "ascii" && data != "binary" && data != "binary_compressed")
+    Malformed(path, "malformed PCD header (DATA must be ascii, binary or binary_compressed)");
+  if (fields.empty() || !have_width) Malformed(path, "malformed PCD header (no FIELDS or WIDTH)");
+  if (counts.empty()) counts.assign(fields.size(), "1");
+  if (sizes.size() != fields.size() || types.size() != fields.size() || counts.size() != fields.size())
+    Malformed(path, "malformed PCD header (FIELDS, SIZE, TYPE and COUNT differ in length)");
+  uint64_t point_bytes = 0;
+  for (size_t k = 0; k < fields.size(); ++k) {
+    uint64_t sz = 0, n = 0;
+    if (!ParseU64(sizes[k], &sz) || (sz != 1 && sz != 2 && sz != 4 && sz != 8))
+      Malformed(path, "malformed PCD header (SIZE of '" + fields[k] + "' must be 1, 2, 4 or 8)");
+    if (types[k] != "I" && types[k] != "U" && types[k] != "F")
+      Malformed(path, "malformed PCD header (TYPE of '" + fields[k] + "' must be I, U or F)");
+    if (types[k] == "F" && sz != 4 && sz != 8) Malformed(path, "malformed PCD header (float field of size " + sizes[k] + ")");
+    if (!ParseU64(counts[k], &n) || n < 1 || n > 1u << 20)
+      Malformed(path, "malformed PCD header (COUNT of '" + fields[k] + "')");
+    point_bytes += sz * n;
+  }
+  for (const char* f : {"x", "y", "z"})
+    if (std::find(fields.begin(), fields.end(), f) == fields.end()) Malformed(path, "no x, y, z fields");
+  const uint64_t kMaxPoints = 1ull << 32;
+  if (width > kMaxPoints || height > kMaxPoints || width * height > kMaxPoints)
+    Malformed(path, "malformed PCD header (WIDTH x HEIGHT too large)");
+  if (!have_points) points = width * height;
+  if (points != width * height) Malformed(path, "malformed PCD header (POINTS != WIDTH x HEIGHT)");
+  const std::streamoff pos = is.tellg();
+  const uint64_t body = pos < 0 ? 0 : file_size - static_cast<uint64_t>(pos);
+  if (data == "binary") {
+    if (body < points * point_bytes) Malformed(path, "binary body shorter than the header's " + std::to_string(points) + " points");
+  } else if (data == "binary_compressed") {
+    if (points == 0) return;
+    uint32_t sizes_u32[2] = {0, 0};
+    if (body < 8 || !is.read(reinterpret_cast<char*>(sizes_u32), 8)) Malformed(path, "compressed body without its sizes");
+    if (sizes_u32[0] > body - 8) Malformed(path, "compressed body shorter than it claims");
+    if (sizes_u32[1] != points * point_bytes) Malformed(path, "compressed body does not hold the header's points");
+  } else if (CountDataLines(is, points) < points) {
+    Malformed(path, "ASCII body has fewer lines than the header's " + std::to_string(points) + " points");
+  }
+}
+
+// Same for PLY: one header line per element and property, a body long enough for the elements.
+void CheckPly(const std::string& path) {
+  std::ifstream is(path, std::ios::binary);
+  if (!is) Malformed(path, "cannot open");
+  const uint64_t file_size = std::filesystem::file_size(path);
+  static const std::map<std::string, int> kBytes = {
+      {"char", 1},  {"uchar", 1},  {"int8", 1},   {"uint8", 1},   {"short", 2},  {"ushort", 2},
+      {"int16", 2}, {"uint16", 2}, {"int", 4},    {"uint", 4},    {"int32", 4},  {"uint32", 4},
+      {"float", 4}, {"float32", 4}, {"double", 8}, {"float64", 8}};
+  struct Element {
+    std::string name;
+    uint64_t count = 0;
+    uint64_t min_row_bytes = 0;  // lists count with their length field only
+    std::vector<std::string> properties;
+  };
+  std::vector<Element> elements;
+  std::string format, line;
+  bool first = true, end = false;
+  while (!end && std::getline(is, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    const auto t = Tokens(line);
+    if (first) {
+      if (t.size() != 1 || t[0] != "ply") Malformed(path, "not a PLY file (no 'ply' first line)");
+      first = false;
+      continue;
+    }
+    if (t.empty() || t[0] == "comment" || t[0] == "obj_info") continue;
+    if (t[0] == "format") {
+      if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian"))
+        Malformed(path, "malformed PLY header (format line)");
+      format = t[1];
+    } else if (t[0] == "element") {
+      Element e;
+      if (t.size() != 3 || !ParseU64(t[2], &e.count) || e.count > (1ull << 32)) Malformed(path, "malformed PLY header (element line)");
+      e.name = t[1];
+      elements.push_back(e);
+    } else if (t[0] == "property") {
+      if (elements.empty()) Malformed(path, "malformed PLY header (property before any element)");
+      Element& e = elements.back();
+      if (t.size() == 3 && kBytes.count(t[1])) {
+        e.min_row_bytes += kBytes.at(t[1]);
+        e.properties.push_back(t[2]);
+      } else if (t.size() == 5 && t[1] == "list" && kBytes.count(t[2]) && kBytes.count(t[3])) {
+        e.min_row_bytes += kBytes.at(t[2]);
+        e.properties.push_back(t[4]);
+      } else {
+        Malformed(path, "malformed PLY header (property line '" + line + "')");
+      }
+    } else if (t[0] == "end_header") {
+      end = true;
+    } else {
+      Malformed(path, "malformed PLY header (unknown line '" + t[0] + "')");
+    }
+  }
+  if (first) Malformed(path, "not a PLY file (empty)");
+  if (!end) Malformed(path, "malformed PLY header (no end_header)");
+  if (format.empty()) Malformed(path, "malformed PLY header (no format line)");
+  const Element* vertex = nullptr;
+  for (const auto& e : elements)
+    if (e.name == "vertex") vertex = &e;
+  if (!vertex) Malformed(path, "no vertex element");
+  for (const char* f : {"x", "y", "z"})
+    if (std::find(vertex->properties.begin(), vertex->properties.end(), f) == vertex->properties.end())
+      Malformed(path, "no x, y, z fields");
+  const std::streamoff pos = is.tellg();
+  const uint64_t body = pos < 0 ? 0 : file_size - static_cast<uint64_t>(pos);
+  uint64_t need = 0;
+  for (const auto& e : elements) need += format == "ascii" ? e.count : e.count * e.min_row_bytes;
+  if (format != "ascii") {
+    if (body < need) Malformed(path, "binary body shorter than the header's elements");
+  } else if (CountDataLines(is, need) < need) {
+    Malformed(path, "ASCII body has fewer lines than the header's elements");
+  }
+}
+
+void Rename(const std::string& tmp, const std::string& path) {
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) throw std::runtime_error("cannot write point cloud file " + path + ": " + ec.message());
+}
+
+}  // namespace
+
+LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Normal>* normals, CloudFileInfo* info) {
+  if (!std::filesystem::is_regular_file(path))
+    throw std::runtime_error("cannot read point cloud file " + path + ": no such file");
+  const std::string ext = Extension(path);
+  pcl::PCLPointCloud2 blob;
+  int rc = -1;
+  if (ext == ".pcd") {
+    CheckPcd(path);  // throws on anything PCL's reader could crash on
+    pcl::PCDReader reader;
+    Eigen::Vector4f origin;
+    Eigen::Quaternionf orientation;
+    int version = 0, data_type = 0;
+    unsigned int data_idx = 0;
+    if (reader.readHeader(path, blob, origin, orientation, version, data_type, data_idx) < 0 || blob.fields.empty())
+      Malformed(path, "malformed PCD header");
+    if (blob.width * blob.height == 0) return LabelledCloud::Ptr(new LabelledCloud);
+    rc = pcl::io::loadPCDFile(path, blob);
+  } else if (ext == ".ply") {
+    CheckPly(path);
+    rc = pcl::io::loadPLYFile(path, blob);
+  } else throw std::runtime_error("cannot read point cloud file " + path + ": unknown extension '" + ext + "' (.pcd or .ply)");
+  if (rc < 0) throw std::runtime_error("cannot read point cloud file " + path + ": malformed or unreadable");
+  if (!HasField(blob, "x") || !HasField(blob, "y") || !HasField(blob, "z"))
+    throw std::runtime_error("cannot read point cloud file " + path + ": no x, y, z fields");
+
+  CloudFileInfo fi;
+  fi.has_color = HasField(blob, "rgb") || HasField(blob, "rgba");
+  fi.has_label = HasField(blob, "label");
+  fi.has_normals = HasField(blob, "normal_x") && HasField(blob, "normal_y") && HasField(blob, "normal_z");
+
+  // Convert only the fields that exist (PCL warns about every missing one otherwise).
+  pcl::PointCloud<pcl::PointXYZ> xyz;
+  pcl::fromPCLPointCloud2(blob, xyz);
+  LabelledCloud::Ptr out(new LabelledCloud);
+  out->resize(xyz.size());
+  out->width = xyz.width;
+  out->height = xyz.height;
+  out->is_dense = xyz.is_dense;
+  out->sensor_origin_ = xyz.sensor_origin_;
+  out->sensor_orientation_ = xyz.sensor_orientation_;
+  for (size_t i = 0; i < xyz.size(); ++i) {
+    auto& p = (*out)[i];
+    p.x = xyz[i].x;
+    p.y = xyz[i].y;
+    p.z = xyz[i].z;
+    p.r = p.g = p.b = 0;
+    p.a = 255;
+    p.label = 0;
+  }
+  if (fi.has_color) {
+    pcl::PointCloud<pcl::PointXYZRGB> rgb;
+    pcl::fromPCLPointCloud2(blob, rgb);
+    for (size_t i = 0; i < rgb.size(); ++i) {
+      (*out)[i].r = rgb[i].r;
+      (*out)[i].g = rgb[i].g;
+      (*out)[i].b = rgb[i].b;
+    }
+  }
+  if (fi.has_label) {
+    pcl::PointCloud<pcl::PointXYZL> lab;
+    pcl::fromPCLPointCloud2(blob, lab);
+    for (size_t i = 0; i < lab.size(); ++i) (*out)[i].label = lab[i].label;
+  }
+  if (normals) {
+    normals->clear();
+    if (fi.has_normals) pcl::fromPCLPointCloud2(blob, *normals);
+  }
+  fi.organized = out->height > 1;
+  if (info) *info = fi;
+  return out;
+}
+
+void WritePcd(const std::string& path, const LabelledCloud& cloud, bool binary) {
+  const std::string tmp = path + ".tmp";
+  pcl::PCDWriter writer;
+  if (writer.write(tmp, cloud, binary) < 0) throw std::runtime_error("cannot write point cloud file " + path);
+  Rename(tmp, path);
+}
+
+void WritePly(const std::string& path, const LabelledCloud& cloud, bool binary) {
+  const std::string tmp = path + ".tmp";
+  pcl::PLYWriter writer;
+  if (writer.write(tmp, cloud, binary) < 0) throw std::runtime_error("cannot write point cloud file " + path);
+  Rename(tmp, path);
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,322 @@
+// Every perception front-end stage, declared once: name, unit, range, doc. Reading a config and
+// listing the stages both walk these declarations, so they cannot drift apart.
+#include "primscene/perception/segment/registry.h"
+
+#include <cstdio>
+#include <functional>
+#include <limits>
+#include <sstream>
+
+#include "primscene/perception/fit/extraction.h"
+
+namespace primscene::perception {
+namespace {
+
+constexpr int kIntMax = std::numeric_limits<int>::max();
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+class Fields {
+ public:
+  virtual ~Fields() = default;
+  virtual void Bool(bool* v, const char* name, const char* doc) = 0;
+  virtual void Int(int* v, const char* name, const char* unit, int min, int max, const char* doc) = 0;
+  virtual void Double(double* v, const char* name, const char* unit, double min, double max, const char* doc) = 0;
+  virtual void Choice(std::string* v, const char* name, const std::vector<std::string>& choices, const char* doc) = 0;
+};
+
+struct StageDef {
+  const char* key;
+  const char* doc;
+  std::function<void(Fields&, ExtractionConfig&)> visit;
+};
+
+const std::vector<std::string> kSegmenters = {"segment.organized", "segment.lccp", "segment.region_growing",
+                                              "segment.euclidean", "segment.supports"};
+
+const std::vector<StageDef>& Stages() {
+  static const std::vector<StageDef> stages = {
+      {"perception", "top-level keys of the perception section",
+       [](Fields& f, ExtractionConfig& c) {
+         int seed = static_cast<int>(c.seed);
+         f.Int(&seed, "seed", "", 0, kIntMax, "seed of every random choice (fit sampling, support RANSAC)");
+         c.seed = static_cast<uint64_t>(seed);
+         f.Choice(&c.segmenter, "segmenter", kSegmenters, "part segmentation backend");
+       }},
+      {"preprocess.subsample", "keep every step-th pixel of an organized cloud in each direction",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.preprocess.subsample;
+         f.Int(&s.step_px, "step_px", "px", 1, 16, "subsampling step; 1 = off");
+         f.Double(&s.map_back_distance_m, "map_back_distance_m", "m", 0, 1,
+                  "an input pixel takes its block's labels only within this distance");
+         f.Double(&s.map_back_per_m2, "map_back_per_m2", "1/m", 0, 1, "... plus this times the squared range");
+       }},
+      {"preprocess.crop_sphere", "keep points within a (semi-)sphere around the sensor",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.preprocess.crop_sphere;
+         f.Bool(&s.enabled, "enabled", "run this step");
+         f.Double(&s.radius_m, "radius_m", "m", 0.01, 100, "sphere radius around the sensor");
+         f.Bool(&s.front_half_only, "front_half_only", "keep only points in front of the sensor (semi-sphere)");
+       }},
+      {"preprocess.arm_boxes", "remove points inside the robot's arm-link boxes (point in parallelepiped)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.preprocess.arm_boxes;
+         f.Bool(&s.enabled, "enabled", "run this step (no effect without boxes)");
+         f.Double(&s.margin_m, "margin_m", "m", 0, 1, "grow every box by this much");
+       }},
+      {"preprocess.voxel_grid", "voxel-grid downsampling (makes the cloud unorganized)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.preprocess.voxel_grid;
+         f.Bool(&s.enabled, "enabled", "run this step");
+         f.Double(&s.leaf_size_m, "leaf_size_m", "m", 1e-4, 1, "voxel edge length");
+       }},
+      {"preprocess.normals", "normals: integral image on organized clouds, kd-tree otherwise",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.preprocess.normals;
+         f.Bool(&s.enabled, "enabled", "run this step (fit.ransac and most segmenters need normals)");
+         f.Choice(&s.method, "method", {"auto", "integral_image", "kdtree"}, "auto = integral image when organized");
+         f.Choice(&s.integral_method, "integral_method", {"covariance_matrix", "average_3d_gradient", "average_depth_change"},
+                  "integral image estimator (only covariance_matrix gives curvature)");
+         f.Double(&s.max_depth_change_factor, "max_depth_change_factor", "m", 1e-4, 1,
+                  "integral image: depth change that stops smoothing");
+         f.Double(&s.smoothing_size_px, "smoothing_size_px", "px", 1, 100, "integral image: smoothing window");
+         f.Bool(&s.mirror_border, "mirror_border", "integral image: mirror the image at its border (else no normals there)");
+         f.Double(&s.search_radius_m, "search_radius_m", "m", 1e-3, 1, "kd-tree: neighbourhood radius");
+       }},
+      {"segment.organized", "kd-tree free: organized multi-plane segmentation + connected components",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.organized;
+         f.Int(&s.min_plane_points, "min_plane_points", "", 3, kIntMax, "smallest plane (preprocessed points)");
+         f.Double(&s.angular_threshold_deg, "angular_threshold_deg", "deg", 0.01, 90, "normal agreement within a plane");
+         f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1, "point-to-plane agreement");
+         f.Double(&s.maximum_curvature, "maximum_curvature", "", 0, 1, "plane pixels must have lower curvature");
+         f.Double(&s.cluster_distance_threshold_m, "cluster_distance_threshold_m", "m", 1e-4, 1,
+                  "neighbouring pixels closer than this join one component");
+         f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smaller non-planar components are dropped");
+       }},
+      {"segment.lccp", "supervoxels + locally convex connected patches (the first paper)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.lccp;
+         f.Double(&s.voxel_resolution_m, "voxel_resolution_m", "m", 1e-4, 1, "supervoxel voxel size");
+         f.Double(&s.seed_resolution_m, "seed_resolution_m", "m", 1e-4, 10, "supervoxel seed spacing");
+         f.Double(&s.color_importance, "color_importance", "", 0, kInf, "colour weight in supervoxel distance");
+         f.Double(&s.spatial_importance, "spatial_importance", "", 0, kInf, "spatial weight in supervoxel distance");
+         f.Double(&s.normal_importance, "normal_importance", "", 0, kInf, "normal weight in supervoxel distance");
+         f.Bool(&s.use_supervoxel_refinement, "use_supervoxel_refinement", "two refinement passes of the supervoxels");
+         f.Double(&s.concavity_tolerance_deg, "concavity_tolerance_deg", "deg", 0, 90, "concave edges below this are convex");
+         f.Double(&s.smoothness_threshold, "smoothness_threshold", "", 1e-3, 1, "smoothness check threshold");
+         f.Bool(&s.use_smoothness_check, "use_smoothness_check", "invalidate steps between supervoxels");
+         f.Bool(&s.use_extended_convexity, "use_extended_convexity", "extended convexity criterion (k = 1)");
+         f.Bool(&s.use_sanity_criterion, "use_sanity_criterion", "sanity criterion on singular edges");
+         f.Int(&s.min_segment_size, "min_segment_size", "", 0, kIntMax, "LCCP merges smaller segments (supervoxels)");
+         f.Int(&s.min_points, "min_points", "", 1, kIntMax, "segments with fewer points are dropped");
+       }},
+      {"segment.region_growing", "normal-based region growing (kd-tree)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.region_growing;
+         f.Int(&s.neighbours, "neighbours", "", 3, 1000, "k nearest neighbours");
+         f.Double(&s.smoothness_threshold_deg, "smoothness_threshold_deg", "deg", 0.01, 90, "max neighbour normal angle");
+         f.Double(&s.curvature_threshold, "curvature_threshold", "", 0, kInf, "seeds must have lower curvature");
+         f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smallest region");
+         f.Int(&s.max_cluster_points, "max_cluster_points", "", 1, kIntMax, "largest region");
+       }},
+      {"segment.euclidean", "Euclidean cluster extraction (kd-tree)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.euclidean;
+         f.Double(&s.tolerance_m, "tolerance_m", "m", 1e-4, 10, "neighbour distance");
+         f.Int(&s.remove_planes, "remove_planes", "", 0, 100, "dominant planes removed (as segments) before clustering");
+         f.Double(&s.plane_distance_threshold_m, "plane_distance_threshold_m", "m", 1e-4, 1, "their inlier band");
+         f.Int(&s.plane_iterations, "plane_iterations", "", 1, 1000000, "RANSAC iterations per plane");
+         f.Int(&s.min_plane_points, "min_plane_points", "", 3, kIntMax, "smaller planes are kept for clustering");
+         f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smallest cluster");
+         f.Int(&s.max_cluster_points, "max_cluster_points", "", 1, kIntMax, "largest cluster");
+       }},
+      {"segment.supports", "recursive RANSAC for horizontal supports, then Euclidean clusters above them (second paper)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.supports;
+         f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1, "support plane inlier band");
+         f.Double(&s.up_tolerance_deg, "up_tolerance_deg", "deg", 0, 90, "support normal vs world +z");
+         f.Int(&s.max_iterations, "max_iterations", "", 1, 1000000, "RANSAC iterations per support");
+         f.Int(&s.min_support_points, "min_support_points", "", 3, kIntMax, "smaller planes end the recursion");
+         f.Int(&s.max_supports, "max_supports", "", 1, 100, "most supports");
+         f.Double(&s.min_height_m, "min_height_m", "m", 0, 10, "objects start this far above the support");
+         f.Double(&s.max_height_m, "max_height_m", "m", 0, 10, "objects end this far above the support");
+         f.Double(&s.footprint_margin_m, "footprint_margin_m", "m", 0, 10, "grow the support's xy box by this");
+         f.Double(&s.cluster_tolerance_m, "cluster_tolerance_m", "m", 1e-4, 10, "object clustering distance");
+         f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smallest object cluster");
+       }},
+      {"fit.ransac", "iterative RANSAC with normals: plane, cylinder, sphere, cone; selection by support",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.fit;
+         f.Bool(&s.fit_planes, "fit_planes", "try planes");
+         f.Bool(&s.fit_cylinders, "fit_cylinders", "try cylinders");
+         f.Bool(&s.fit_spheres, "fit_spheres", "try spheres");
+         f.Bool(&s.fit_cones, "fit_cones", "try cones");
+         f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-5, 1, "inlier band");
+         f.Double(&s.distance_threshold_per_m2, "distance_threshold_per_m2", "1/m", 0, 1,
+                  "final inlier band grows by this times range^2");
+         f.Double(&s.normal_distance_weight, "normal_distance_weight", "", 0, 1, "weight of the normal angle [rad]");
+         f.Double(&s.max_normal_angle_deg, "max_normal_angle_deg", "deg", 0, 90, "final inliers: normal vs surface normal");
+         f.Int(&s.max_iterations, "max_iterations", "", 1, 1000000, "hypotheses per model type and round");
+         f.Double(&s.probability, "probability", "", 0.5, 0.999999, "adaptive stopping probability");
+         f.Int(&s.max_sample_points, "max_sample_points", "", 10, kIntMax, "hypotheses are scored on this many points");
+         f.Int(&s.min_inliers, "min_inliers", "", 3, kIntMax, "smaller fits are rejected");
+         f.Double(&s.min_inlier_ratio, "min_inlier_ratio", "", 0, 1, "fits covering less of the rest are rejected");
+         f.Double(&s.min_radius_m, "min_radius_m", "m", 0, 100, "smallest cylinder / sphere radius");
+         f.Double(&s.max_radius_m, "max_radius_m", "m", 1e-4, 100, "largest cylinder / sphere radius");
+         f.Double(&s.min_cone_half_angle_deg, "min_cone_half_angle_deg", "deg", 0, 90, "smallest cone half-angle");
+         f.Double(&s.max_cone_half_angle_deg, "max_cone_half_angle_deg", "deg", 0, 90, "largest cone half-angle");
+         f.Double(&s.complexity_margin, "complexity_margin", "", 0, 10, "support margin per extra degree of freedom");
+         f.Int(&s.max_primitives_per_segment, "max_primitives_per_segment", "", 1, 1000, "primitives per segment");
+         f.Bool(&s.refit, "refit", "least-squares refit on the inliers");
+         f.Bool(&s.hinted_planes_final, "hinted_planes_final", "segmenter planes: least-squares refit, no curved models");
+         f.Double(&s.plane_accept_support, "plane_accept_support", "", 1e-3, 1,
+                  "a plane with this subset support skips the curved models");
+         f.Int(&s.min_curved_points, "min_curved_points", "", 3, kIntMax, "curved models only on parts this large");
+         f.Double(&s.min_leftover_ratio, "min_leftover_ratio", "", 0, 1, "rest fitted again only above this fraction");
+         f.Double(&s.min_arc_deg, "min_arc_deg", "deg", 0, 360, "cylinder / cone inliers must cover this arc");
+         f.Int(&s.max_refit_points, "max_refit_points", "", 10, kIntMax, "geometric refit uses at most this many points");
+         f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
+       }},
+  };
+  return stages;
+}
+
+std::string Num(double v) {
+  if (v == kInf) return "";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+class InfoFields : public Fields {
+ public:
+  std::vector<ParamInfo> params;
+  void Bool(bool* v, const char* name, const char* doc) override {
+    params.push_back({name, "bool", "", *v ? "true" : "false", "", "", doc});
+  }
+  void Int(int* v, const char* name, const char* unit, int min, int max, const char* doc) override {
+    params.push_back({name, "int", unit, std::to_string(*v), std::to_string(min), max == kIntMax ? "" : std::to_string(max), doc});
+  }
+  void Double(double* v, const char* name, const char* unit, double min, double max, const char* doc) override {
+    params.push_back({name, "double", unit, Num(*v), Num(min), Num(max), doc});
+  }
+  void Choice(std::string* v, const char* name, const std::vector<std::string>& choices, const char* doc) override {
+    std::string all;
+    for (const auto& c : choices) all += (all.empty() ? "" : "|") + c;
+    params.push_back({name, "string", "", *v, "", "", std::string(doc) + " (" + all + ")"});
+  }
+};
+
+class ReaderFields : public Fields {
+ public:
+  explicit ReaderFields(ConfigReader r) : r_(std::move(r)) {}
+  void Bool(bool* v, const char* name, const char*) override { r_.Read(name, v); }
+  void Int(int* v, const char* name, const char*, int min, int max, const char*) override { r_.Read(name, v, min, max); }
+  void Double(double* v, const char* name, const char*, double min, double max, const char*) override {
+    r_.Read(name, v, min, max);
+  }
+  void Choice(std::string* v, const char* name, const std::vector<std::string>& choices, const char*) override {
+    r_.ReadChoice(name, v, choices);
+  }
+
+ private:
+  ConfigReader r_;
+};
+
+void Append(std::vector<std::string>* all, const std::vector<std::string>& more) {
+  all->insert(all->end(), more.begin(), more.end());
+}
+
+}  // namespace
+
+std::vector<std::string> Validate(const LccpConfig& c) {
+  std::vector<std::string> e;
+  if (c.seed_resolution_m <= c.voxel_resolution_m)
+    e.push_back("segment.lccp: seed_resolution_m must be larger than voxel_resolution_m");
+  return e;
+}
+std::vector<std::string> Validate(const RegionGrowingConfig& c) {
+  std::vector<std::string> e;
+  if (c.max_cluster_points < c.min_cluster_points)
+    e.push_back("segment.region_growing: max_cluster_points < min_cluster_points");
+  return e;
+}
+std::vector<std::string> Validate(const EuclideanConfig& c) {
+  std::vector<std::string> e;
+  if (c.max_cluster_points < c.min_cluster_points) e.push_back("segment.euclidean: max_cluster_points < min_cluster_points");
+  return e;
+}
+std::vector<std::string> Validate(const OrganizedConfig&) { return {}; }
+std::vector<std::string> Validate(const SupportsConfig& c) {
+  std::vector<std::string> e;
+  if (c.max_height_m <= c.min_height_m) e.push_back("segment.supports: max_height_m must be > min_height_m");
+  return e;
+}
+
+std::vector<std::string> Validate(const ExtractionConfig& c) {
+  std::vector<std::string> e;
+  Append(&e, Validate(c.preprocess));
+  Append(&e, Validate(c.organized));
+  Append(&e, Validate(c.lccp));
+  Append(&e, Validate(c.region_growing));
+  Append(&e, Validate(c.euclidean));
+  Append(&e, Validate(c.supports));
+  Append(&e, Validate(c.fit));
+  bool known = false;
+  for (const auto& s : kSegmenters) known |= s == c.segmenter;
+  if (!known) e.push_back("perception.segmenter: unknown segmenter '" + c.segmenter + "'");
+  if (!c.preprocess.normals.enabled) e.push_back("fit.ransac: needs preprocess.normals.enabled = true");
+  if (c.segmenter == "segment.organized" && c.preprocess.voxel_grid.enabled)
+    e.push_back("segment.organized: needs an organized cloud; disable preprocess.voxel_grid");
+  if (c.segmenter == "segment.organized" && c.preprocess.normals.method == "kdtree")
+    e.push_back("segment.organized: is kd-tree free; preprocess.normals.method must not be kdtree");
+  return e;
+}
+
+void Read(ConfigReader& reader, ExtractionConfig* config) {
+  ConfigReader section = reader.Child("perception");
+  for (const auto& stage : Stages()) {
+    const std::string key = stage.key;
+    if (key == "perception") {
+      ReaderFields f(section);
+      stage.visit(f, *config);
+      continue;
+    }
+    const auto dot = key.find('.');
+    ConfigReader group = section.Child(key.substr(0, dot));
+    ReaderFields f(group.Child(key.substr(dot + 1)));
+    stage.visit(f, *config);
+  }
+  const auto errors = Validate(*config);
+  if (!errors.empty()) {
+    std::string msg;
+    for (const auto& e : errors) msg += (msg.empty() ? "" : "\n") + e + " (" + reader.file() + ")";
+    throw ConfigError(msg);
+  }
+}
+
+std::vector<StageInfo> AllStages() {
+  std::vector<StageInfo> out;
+  for (const auto& stage : Stages()) {
+    ExtractionConfig defaults;
+    InfoFields f;
+    stage.visit(f, defaults);
+    out.push_back({stage.key, stage.doc, std::move(f.params)});
+  }
+  return out;
+}
+
+std::string FormatStages() {
+  std::ostringstream os;
+  for (const auto& s : AllStages()) {
+    os << s.key << " — " << s.doc << "\n";
+    for (const auto& p : s.params) {
+      os << "  " << p.name << " (" << p.type << (p.unit.empty() ? "" : ", " + p.unit) << ") = " << p.default_value;
+      if (!p.min.empty() || !p.max.empty()) os << "  [" << p.min << ", " << p.max << "]";
+      os << "  " << p.doc << "\n";
+    }
+  }
+  return os.str();
+}
+
+}  // namespace primscene::perception

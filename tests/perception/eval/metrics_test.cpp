@@ -1,0 +1,235 @@
+#include "primscene/perception/eval/metrics.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <random>
+
+#include "primscene/perception/eval/ground_truth.h"
+
+namespace primscene::perception {
+namespace {
+
+// Points of an nx x ny grid with 10 cm spacing on z = 0 (spacing > eps: only coincident points
+// are eps-neighbours, so the expected values can be counted by hand).
+Eigen::Matrix3Xf Grid(int x0, int nx, int ny) {
+  Eigen::Matrix3Xf p(3, nx * ny);
+  for (int i = 0; i < nx; ++i)
+    for (int j = 0; j < ny; ++j) p.col(i * ny + j) = Eigen::Vector3f(0.1f * (x0 + i), 0.1f * j, 0.0f);
+  return p;
+}
+
+Primitive FromPoints(const Eigen::Matrix3Xf& pts) {
+  Primitive p;
+  p.type = PrimitiveType::kPlane;
+  p.coefficients = Eigen::Vector4d(0, 0, 1, 0);
+  p.inliers_world = pts;
+  FinalizeGeometry(&p);
+  return p;
+}
+
+GroundTruthCloud Cloud(const std::vector<std::pair<Eigen::Matrix3Xf, uint32_t>>& parts) {
+  GroundTruthCloud gt;
+  Eigen::Index n = 0;
+  for (const auto& [p, l] : parts) n += p.cols();
+  gt.points.resize(3, n);
+  n = 0;
+  for (const auto& [p, l] : parts) {
+    gt.points.middleCols(n, p.cols()) = p;
+    n += p.cols();
+    gt.labels.insert(gt.labels.end(), p.cols(), l);
+  }
+  return gt;
+}
+
+void Print(const char* what, const MetricsResult& r) {
+  std::printf("[%s] InlierIndex=%.6f OverlappingIndex=%.6f (m=%d)\n", what, r.inlier_index, r.overlapping_index, r.segments);
+  for (const auto& s : r.per_segment)
+    std::printf("   label %u |G|=%d inlier=%.4f (psi %d) overlap=%.4f (psi %d, %lld/%lld)\n", s.label, s.points, s.inlier,
+                s.inlier_primitive, s.overlap, s.overlap_primitive, static_cast<long long>(s.overlap_intersection),
+                static_cast<long long>(s.overlap_union));
+}
+
+TEST(Metrics, PerfectPredictionScoresOne) {
+  const Eigen::Matrix3Xf a = Grid(0, 10, 4);
+  Eigen::Matrix3Xf b = Grid(0, 6, 3);
+  b.row(2).setConstant(1.0f);  // a second surface 1 m above
+  const Eigen::Matrix3Xf none = Grid(30, 3, 3);
+  const GroundTruthCloud gt = Cloud({{a, 1}, {b, 7}, {none, 0}});
+  const MetricsResult r = ComputeMetrics(gt, {FromPoints(a), FromPoints(b)}, MetricsConfig{});
+  Print("perfect", r);
+  EXPECT_EQ(r.segments, 2);
+  EXPECT_DOUBLE_EQ(r.inlier_index, 1.0);
+  EXPECT_DOUBLE_EQ(r.overlapping_index, 1.0);
+  EXPECT_EQ(r.per_segment[1].label, 7u);
+  EXPECT_EQ(r.per_segment[1].overlap_primitive, 1);
+}
+
+TEST(Metrics, OverSegmentation) {
+  // One surface of 40 points split into two primitives of 20:
+  // Inlier = 20/40 = 0.5 (the other half lies outside each box + eps);
+  // IoU = (|M(G, P)| + |M(P, G)|) / (|G| + |P|) = (20 + 20) / (40 + 20) = 2/3.
+  const Eigen::Matrix3Xf g = Grid(0, 10, 4);
+  const GroundTruthCloud gt = Cloud({{g, 1}});
+  const MetricsResult r = ComputeMetrics(gt, {FromPoints(Grid(0, 5, 4)), FromPoints(Grid(5, 5, 4))}, MetricsConfig{});
+  Print("over-segmentation", r);
+  EXPECT_DOUBLE_EQ(r.inlier_index, 0.5);
+  EXPECT_DOUBLE_EQ(r.overlapping_index, 2.0 / 3.0);
+  EXPECT_EQ(r.per_segment[0].inlier_primitive, 0);  // tie: the lower index
+}
+
+TEST(Metrics, UnderSegmentation) {
+  // Two surfaces of 20 points, one primitive with all 40: Inlier = 1 for both (the index is blind
+  // to under-segmentation); IoU = (20 + 20) / (20 + 40) = 2/3 for each.
+  const GroundTruthCloud gt = Cloud({{Grid(0, 5, 4), 1}, {Grid(5, 5, 4), 2}});
+  const MetricsResult r = ComputeMetrics(gt, {FromPoints(Grid(0, 10, 4))}, MetricsConfig{});
+  Print("under-segmentation", r);
+  EXPECT_DOUBLE_EQ(r.inlier_index, 1.0);
+  EXPECT_DOUBLE_EQ(r.overlapping_index, 2.0 / 3.0);
+}
+
+TEST(Metrics, EmptyInputs) {
+  const GroundTruthCloud gt = Cloud({{Grid(0, 5, 4), 1}});
+  const MetricsResult none = ComputeMetrics(gt, {}, MetricsConfig{});
+  EXPECT_EQ(none.segments, 1);
+  EXPECT_EQ(none.inlier_index, 0.0);
+  EXPECT_EQ(none.overlapping_index, 0.0);
+  EXPECT_EQ(none.per_segment[0].inlier_primitive, -1);
+  const MetricsResult empty = ComputeMetrics(GroundTruthCloud{}, {FromPoints(Grid(0, 5, 4))}, MetricsConfig{});
+  EXPECT_EQ(empty.segments, 0);
+  EXPECT_EQ(empty.inlier_index, 0.0);
+  // Only label 0 and NaN points: no segments.
+  GroundTruthCloud odd = Cloud({{Grid(0, 2, 2), 0}});
+  odd.points(0, 0) = std::numeric_limits<float>::quiet_NaN();
+  odd.labels[0] = 3;
+  EXPECT_EQ(ComputeMetrics(odd, {}, MetricsConfig{}).segments, 0);
+}
+
+TEST(Metrics, GridMatchesBruteForceOnRandomData) {
+  for (unsigned seed : {1u, 2u, 3u}) {
+    for (double eps : {0.02, 0.05, 0.1}) {
+      std::mt19937 rng(seed);
+      std::uniform_real_distribution<double> uni(0, 1);
+      std::normal_distribution<double> noise(0, 0.01);
+      std::vector<std::pair<Eigen::Matrix3Xf, uint32_t>> parts;
+      std::vector<Eigen::Matrix3Xf> surfaces;
+      for (uint32_t l = 1; l <= 6; ++l) {
+        const int n = 100 + static_cast<int>(200 * uni(rng));
+        const Eigen::Vector3d c(2 * uni(rng), 2 * uni(rng), uni(rng)), u = Eigen::Vector3d::Random().normalized();
+        const Eigen::Vector3d v = u.cross(Eigen::Vector3d::Random()).normalized();
+        Eigen::Matrix3Xf p(3, n);
+        for (int i = 0; i < n; ++i) p.col(i) = (c + 0.6 * uni(rng) * u + 0.3 * uni(rng) * v).cast<float>();
+        parts.emplace_back(p, l % 5 == 0 ? 0 : l);  // label 5 is "none"
+        surfaces.push_back(p);
+      }
+      const GroundTruthCloud gt = Cloud(parts);
+      std::vector<Primitive> ps;
+      for (int k = 0; k < 9; ++k) {
+        // Random subsets of one or two surfaces, jittered.
+        const int a = static_cast<int>(6 * uni(rng)) % 6, b = static_cast<int>(6 * uni(rng)) % 6;
+        std::vector<Eigen::Vector3f> pts;
+        for (int s : {a, b})
+          for (Eigen::Index i = 0; i < surfaces[s].cols(); ++i)
+            if (uni(rng) < 0.6)
+              pts.push_back(surfaces[s].col(i) + Eigen::Vector3f(noise(rng), noise(rng), noise(rng)));
+        Eigen::Matrix3Xf m(3, pts.size());
+        for (size_t i = 0; i < pts.size(); ++i) m.col(i) = pts[i];
+        ps.push_back(FromPoints(m));
+      }
+      ps.push_back(ps[0]);
+      ps.back().inliers_world.resize(3, 0);  // a box without inliers (as from JSON)
+      MetricsConfig cfg;
+      cfg.eps_m = eps;
+      const MetricsResult fast = ComputeMetrics(gt, ps, cfg);
+      const MetricsResult slow = ComputeMetricsBruteForce(gt, ps, cfg);
+      std::printf("seed %u eps %.2f: grid (%.12f, %.12f) brute (%.12f, %.12f)\n", seed, eps, fast.inlier_index,
+                  fast.overlapping_index, slow.inlier_index, slow.overlapping_index);
+      EXPECT_NEAR(fast.inlier_index, slow.inlier_index, 1e-12);
+      EXPECT_NEAR(fast.overlapping_index, slow.overlapping_index, 1e-12);
+      EXPECT_GT(fast.overlapping_index, 0.0);
+      ASSERT_EQ(fast.per_segment.size(), slow.per_segment.size());
+      for (size_t i = 0; i < fast.per_segment.size(); ++i) {
+        EXPECT_EQ(fast.per_segment[i].inlier_primitive, slow.per_segment[i].inlier_primitive);
+        EXPECT_EQ(fast.per_segment[i].overlap_primitive, slow.per_segment[i].overlap_primitive);
+        EXPECT_EQ(fast.per_segment[i].overlap_intersection, slow.per_segment[i].overlap_intersection);
+        EXPECT_EQ(fast.per_segment[i].overlap_union, slow.per_segment[i].overlap_union);
+      }
+    }
+  }
+}
+
+TEST(Metrics, FromLabelledCloud) {
+  LabelledCloud cloud;
+  LabelledPoint p;
+  p.x = 1;
+  p.y = 2;
+  p.z = 3;
+  p.label = 4;
+  cloud.push_back(p);
+  p.x = std::numeric_limits<float>::quiet_NaN();
+  cloud.push_back(p);
+  const GroundTruthCloud gt = ToGroundTruth(cloud);
+  ASSERT_EQ(gt.points.cols(), 1);
+  EXPECT_EQ(gt.labels, (std::vector<uint32_t>{4}));
+}
+
+TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> uni(0, 1);
+  std::normal_distribution<double> noise(0, 0.01);
+  std::vector<std::pair<Eigen::Matrix3Xf, uint32_t>> parts;
+  std::vector<Eigen::Matrix3Xf> surfaces;
+  for (uint32_t l = 1; l <= 8; ++l) {
+    const Eigen::Vector3d c(3 * uni(rng), 3 * uni(rng), uni(rng)), u = Eigen::Vector3d::Random().normalized();
+    const Eigen::Vector3d v = u.cross(Eigen::Vector3d::Random()).normalized();
+    Eigen::Matrix3Xf p(3, 300);
+    for (int i = 0; i < 300; ++i) p.col(i) = (c + 0.6 * uni(rng) * u + 0.3 * uni(rng) * v).cast<float>();
+    parts.emplace_back(p, l);
+    surfaces.push_back(p);
+  }
+  const GroundTruthCloud gt = Cloud(parts);
+  auto jittered = [&](int s, double keep) {
+    std::vector<Eigen::Vector3f> pts;
+    for (Eigen::Index i = 0; i < surfaces[s].cols(); ++i)
+      if (uni(rng) < keep) pts.push_back(surfaces[s].col(i) + Eigen::Vector3f(noise(rng), noise(rng), noise(rng)));
+    Eigen::Matrix3Xf m(3, pts.size());
+    for (size_t i = 0; i < pts.size(); ++i) m.col(i) = pts[i];
+    return FromPoints(m);
+  };
+  MetricsConfig cfg;
+  MetricsTracker tracker(gt, cfg);
+  std::vector<Primitive> memory;
+  int next_id = 0;
+  for (int view = 0; view < 8; ++view) {
+    // Each view: add two primitives, change one stored primitive, sometimes remove one.
+    for (int k = 0; k < 2; ++k) {
+      memory.push_back(jittered(static_cast<int>(8 * uni(rng)) % 8, 0.5));
+      memory.back().id = next_id++;
+    }
+    if (memory.size() > 3) {
+      Primitive& changed = memory[static_cast<size_t>(uni(rng) * (memory.size() - 1))];
+      const int id = changed.id;
+      changed = jittered(static_cast<int>(8 * uni(rng)) % 8, 0.8);
+      changed.id = id;
+    }
+    if (view % 3 == 2) memory.erase(memory.begin());
+    const MetricsResult fast = tracker.Score(memory);
+    const MetricsResult full = ComputeMetrics(gt, memory, cfg);
+    EXPECT_EQ(fast.inlier_index, full.inlier_index) << "view " << view;
+    EXPECT_EQ(fast.overlapping_index, full.overlapping_index) << "view " << view;
+    ASSERT_EQ(fast.per_segment.size(), full.per_segment.size());
+    for (size_t i = 0; i < fast.per_segment.size(); ++i) {
+      EXPECT_EQ(fast.per_segment[i].inlier_primitive, full.per_segment[i].inlier_primitive);
+      EXPECT_EQ(fast.per_segment[i].overlap_primitive, full.per_segment[i].overlap_primitive);
+      EXPECT_EQ(fast.per_segment[i].overlap_intersection, full.per_segment[i].overlap_intersection);
+    }
+    if (view > 0) {
+      EXPECT_LE(tracker.recomputed_last(), 3) << "only new and changed primitives are recomputed";
+    }
+  }
+  EXPECT_GT(tracker.Score(memory).overlapping_index, 0.0);
+  EXPECT_EQ(tracker.recomputed_last(), 0);
+}
+
+}  // namespace
+}  // namespace primscene::perception

@@ -1,0 +1,114 @@
+// Extract(): data problems give a status (never a crash), and one seed gives identical output.
+#include <gtest/gtest.h>
+
+#include <limits>
+
+#include "../segment/synthetic_scene.h"
+#include "primscene/perception/fit/extraction.h"
+
+namespace primscene::perception {
+namespace {
+
+const std::vector<std::string> kSegmenters = {"segment.organized", "segment.lccp", "segment.region_growing",
+                                              "segment.euclidean", "segment.supports"};
+
+LabelledCloud Points(const std::vector<Eigen::Vector3f>& pts) {
+  LabelledCloud c;
+  for (const auto& p : pts) {
+    LabelledPoint q;
+    q.getVector3fMap() = p;
+    c.push_back(q);
+  }
+  return c;
+}
+
+ExtractionResult RunOn(const LabelledCloud& c, const std::string& seg) {
+  ExtractionConfig config;
+  config.segmenter = seg;
+  return Extract(c, Eigen::Isometry3d::Identity(), {}, config);
+}
+
+TEST(Extraction, EdgeCasesGiveStatusNotCrash) {
+  LabelledCloud nan_cloud;
+  nan_cloud.resize(64 * 48);
+  nan_cloud.width = 64;
+  nan_cloud.height = 48;
+  for (auto& p : nan_cloud) p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+  std::vector<Eigen::Vector3f> line;
+  for (int i = 0; i < 200; ++i) line.emplace_back(0.01f * i, 0.f, 1.f);
+  for (const auto& seg : kSegmenters) {
+    EXPECT_EQ(RunOn(LabelledCloud(), seg).status, ExtractionStatus::kEmptyCloud) << seg;
+    EXPECT_EQ(RunOn(Points({{0, 0, 1}}), seg).status, ExtractionStatus::kTooFewPoints) << seg;
+    EXPECT_EQ(RunOn(Points({{0, 0, 1}, {0.1f, 0, 1}}), seg).status, ExtractionStatus::kTooFewPoints) << seg;
+    EXPECT_EQ(RunOn(nan_cloud, seg).status, ExtractionStatus::kAllInvalid) << seg;
+    const ExtractionResult r = RunOn(Points(line), seg);  // collinear: no normals, no surface
+    EXPECT_NE(r.status, ExtractionStatus::kOk) << seg;
+    EXPECT_FALSE(r.reason.empty()) << seg;
+    std::printf("[figure] %s on collinear points: %s (%s)\n", seg.c_str(), ToString(r.status), r.reason.c_str());
+  }
+}
+
+TEST(Extraction, SingleHugePlane) {
+  // A 640 x 480 view of nothing but floor.
+  test::SyntheticScene scene;
+  scene.box_a.half.setZero();
+  scene.box_b.half.setZero();
+  scene.cylinder_radius_m = 0;
+  scene.floor_half_m = 100;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 640, 480, 0.001, 1);
+  for (const auto& seg : kSegmenters) {
+    ExtractionConfig config;
+    config.segmenter = seg;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << seg << ": " << r.reason;
+    ASSERT_GE(r.primitives.size(), 1u) << seg;
+    EXPECT_EQ(r.primitives[0].type, PrimitiveType::kPlane) << seg;
+    EXPECT_GT(std::abs(r.primitives[0].PlaneNormal().z()), 0.999) << seg;
+    std::printf("[figure] %s on one huge plane: %zu primitives, %d segments\n", seg.c_str(), r.primitives.size(),
+                r.segment_count);
+  }
+}
+
+TEST(Extraction, DeterministicForOneSeed) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 9);
+  for (const auto& seg : kSegmenters) {
+    ExtractionConfig config;
+    config.segmenter = seg;
+    config.preprocess.subsample.step_px = 1;
+    config.seed = 42;
+    const ExtractionResult a = Extract(*cloud, T, {}, config), b = Extract(*cloud, T, {}, config);
+    ASSERT_EQ(a.primitives.size(), b.primitives.size()) << seg;
+    for (size_t i = 0; i < a.primitives.size(); ++i) {
+      ASSERT_EQ(a.primitives[i].type, b.primitives[i].type) << seg;
+      ASSERT_EQ(a.primitives[i].coefficients.size(), b.primitives[i].coefficients.size());
+      for (Eigen::Index k = 0; k < a.primitives[i].coefficients.size(); ++k)
+        EXPECT_EQ(a.primitives[i].coefficients[k], b.primitives[i].coefficients[k]) << seg << " primitive " << i;
+    }
+    EXPECT_EQ(a.point_primitive, b.point_primitive) << seg;
+    EXPECT_EQ(a.point_segment, b.point_segment) << seg;
+  }
+}
+
+TEST(Extraction, ArmBoxesRemovePoints) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.0, 1);
+  ExtractionConfig config;
+  config.preprocess.subsample.step_px = 1;
+  ArmBox arm;  // a "link" around the cylinder
+  arm.T_world_box.translation() = Eigen::Vector3d(0.3, 0, 0.125);
+  arm.half_extents_m = Eigen::Vector3d(0.07, 0.07, 0.13);
+  const ExtractionResult r = Extract(*cloud, T, {arm}, config);
+  ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+  for (size_t i = 0; i < cloud->size(); ++i)
+    if ((*cloud)[i].label == test::kCylinder) {
+      EXPECT_EQ(r.point_primitive[i], -1);
+    }
+  for (const auto& p : r.primitives) EXPECT_NE(p.type, PrimitiveType::kCylinder);
+}
+
+}  // namespace
+}  // namespace primscene::perception

@@ -1,0 +1,213 @@
+// Known answers: analytic plane, cylinder, sphere and cone with Gaussian noise (sigma 2 mm, seeded),
+// normals estimated by preprocess.normals (kd-tree), fitted by fit.ransac.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "primscene/perception/fit/ransac_fit.h"
+
+namespace primscene::perception {
+namespace {
+
+constexpr double kSigmaM = 0.002;
+constexpr double kNormalTolDeg = 1.0;
+constexpr double kRadiusTolRel = 0.03;
+constexpr double kConeAngleTolDeg = 2.0;
+constexpr double kCentroidTolM = 0.005;
+
+struct Known {
+  LabelledCloud cloud;
+  Eigen::Vector3d sensor;
+};
+
+// Orthonormal (u, v) perpendicular to a.
+void Basis(const Eigen::Vector3d& a, Eigen::Vector3d* u, Eigen::Vector3d* v) {
+  *u = a.unitOrthogonal();
+  *v = a.cross(*u);
+}
+
+void Add(LabelledCloud* c, const Eigen::Vector3d& p, std::mt19937_64& rng) {
+  std::normal_distribution<double> n(0, kSigmaM);
+  LabelledPoint q;
+  q.x = static_cast<float>(p.x() + n(rng));
+  q.y = static_cast<float>(p.y() + n(rng));
+  q.z = static_cast<float>(p.z() + n(rng));
+  q.label = 1;
+  c->push_back(q);
+}
+
+std::vector<FitResult> FitAll(const LabelledCloud& cloud, const Eigen::Vector3d& sensor, FitConfig fit = {},
+                              uint64_t seed = 7) {
+  PreprocessConfig pc;
+  pc.normals.method = "kdtree";
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = sensor;
+  const PreprocessedCloud pre = Preprocess(cloud, T, {}, pc);
+  Segment seg;
+  seg.indices = pre.valid;
+  PrimitiveFitter fitter(pre, sensor, fit);
+  return fitter.Fit(seg, 0, seed);
+}
+
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) * 180.0 / M_PI;
+}
+
+TEST(RansacFit, PlaneKnownAnswer) {
+  std::mt19937_64 rng(1);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.3, -0.2, 0.93).normalized(), c(0.2, 0.1, 0.5);
+  Eigen::Vector3d u, v;
+  Basis(n, &u, &v);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> s(-0.2, 0.2);
+  Eigen::Vector3d mean_ideal = Eigen::Vector3d::Zero();  // the patch's centre: noise-free sample mean
+  for (int i = 0; i < 3000; ++i) {
+    const Eigen::Vector3d q = c + s(rng) * u + s(rng) * v;
+    mean_ideal += q / 3000.0;
+    Add(&cloud, q, rng);
+  }
+  const auto r = FitAll(cloud, c + n);
+  ASSERT_FALSE(r.empty());
+  const Primitive& p = r[0].primitive;
+  ASSERT_EQ(p.type, PrimitiveType::kPlane);
+  const double err = AngleDeg(p.PlaneNormal(), n);
+  const double cerr = (p.geometric_centroid - mean_ideal).norm();
+  std::printf("[figure] plane: normal error %.3f deg, centroid error %.2f mm, inliers %ld / %zu\n", err, cerr * 1e3,
+              static_cast<long>(p.inliers_world.cols()), cloud.size());
+  EXPECT_LT(err, kNormalTolDeg);
+  EXPECT_LT(cerr, kCentroidTolM);
+  EXPECT_GT(p.PlaneNormal().dot(n), 0) << "normal must face the sensor";
+}
+
+TEST(RansacFit, CylinderKnownAnswer) {
+  std::mt19937_64 rng(2);
+  const Eigen::Vector3d a = Eigen::Vector3d(0.2, 0.1, 1.0).normalized(), base(0.1, -0.1, 0.3);
+  const double radius = 0.05, height = 0.2;
+  Eigen::Vector3d u, v;
+  Basis(a, &u, &v);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> th(-2.1, 2.1), h(0, height);  // a 240 degree arc facing u
+  for (int i = 0; i < 3000; ++i) {
+    const double t = th(rng);
+    Add(&cloud, base + h(rng) * a + radius * (std::cos(t) * u + std::sin(t) * v), rng);
+  }
+  const auto r = FitAll(cloud, base + 0.5 * height * a + 1.0 * u);
+  ASSERT_FALSE(r.empty());
+  const Primitive& p = r[0].primitive;
+  ASSERT_EQ(p.type, PrimitiveType::kCylinder) << ToString(p.type);
+  const double rerr = std::abs(p.Radius() - radius) / radius;
+  const double aerr = AngleDeg(p.Axis(), a);
+  const double cerr = (p.geometric_centroid - (base + 0.5 * height * a)).norm();
+  std::printf("[figure] cylinder: radius %.4f m (error %.2f %%), axis error %.3f deg, centroid error %.2f mm\n",
+              p.Radius(), rerr * 100, aerr, cerr * 1e3);
+  EXPECT_LT(rerr, kRadiusTolRel);
+  EXPECT_LT(cerr, kCentroidTolM);
+}
+
+TEST(RansacFit, SphereKnownAnswer) {
+  std::mt19937_64 rng(3);
+  const Eigen::Vector3d c(-0.1, 0.2, 0.4);
+  const double radius = 0.08;
+  const Eigen::Vector3d view = Eigen::Vector3d(0.3, -1, 0.5).normalized();
+  LabelledCloud cloud;
+  std::normal_distribution<double> g(0, 1);
+  while (cloud.size() < 3000) {
+    const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+    if (d.dot(view) < -0.2) continue;  // the side the sensor sees, a bit more than half
+    Add(&cloud, c + radius * d, rng);
+  }
+  const auto r = FitAll(cloud, c + view);
+  ASSERT_FALSE(r.empty());
+  const Primitive& p = r[0].primitive;
+  ASSERT_EQ(p.type, PrimitiveType::kSphere) << ToString(p.type);
+  const double rerr = std::abs(p.Radius() - radius) / radius;
+  const double cerr = (p.geometric_centroid - c).norm();
+  std::printf("[figure] sphere: radius %.4f m (error %.2f %%), centre error %.2f mm, visual-geometric %.1f mm\n",
+              p.Radius(), rerr * 100, cerr * 1e3, (p.visual_centroid - p.geometric_centroid).norm() * 1e3);
+  EXPECT_LT(rerr, kRadiusTolRel);
+  EXPECT_LT(cerr, kCentroidTolM);
+}
+
+TEST(RansacFit, ConeKnownAnswer) {
+  std::mt19937_64 rng(4);
+  const Eigen::Vector3d apex(0.0, 0.0, 0.6), d = Eigen::Vector3d(0.1, -0.2, -1.0).normalized();
+  const double half = 20.0 * M_PI / 180.0, t0 = 0.05, t1 = 0.25;
+  Eigen::Vector3d u, v;
+  Basis(d, &u, &v);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> th(-2.4, 2.4), uu(0, 1);
+  for (int i = 0; i < 4000; ++i) {
+    // Uniform over the lateral surface: t^2 uniform.
+    const double t = std::sqrt(t0 * t0 + uu(rng) * (t1 * t1 - t0 * t0)), a = th(rng);
+    Add(&cloud, apex + t * d + t * std::tan(half) * (std::cos(a) * u + std::sin(a) * v), rng);
+  }
+  const auto r = FitAll(cloud, apex + 0.15 * d + 1.0 * u);
+  ASSERT_FALSE(r.empty());
+  const Primitive& p = r[0].primitive;
+  ASSERT_EQ(p.type, PrimitiveType::kCone) << ToString(p.type);
+  const double herr = std::abs(p.coefficients[6] - half) * 180.0 / M_PI;
+  const double cerr = (p.geometric_centroid - (apex + 0.5 * (t0 + t1) * d)).norm();
+  std::printf("[figure] cone: half-angle %.2f deg (error %.3f deg), apex error %.2f mm, centroid error %.2f mm\n",
+              p.coefficients[6] * 180 / M_PI, herr, (p.coefficients.head<3>() - apex).norm() * 1e3, cerr * 1e3);
+  double lo = 1e9, hi = -1e9;
+  for (Eigen::Index i = 0; i < p.inliers_world.cols(); ++i) {
+    const double t = (p.inliers_world.col(i).cast<double>() - apex).dot(d);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  std::printf("[figure] cone: inliers %ld / %zu cover t in [%.3f, %.3f] m of [%.2f, %.2f]\n",
+              static_cast<long>(p.inliers_world.cols()), cloud.size(), lo, hi, t0, t1);
+  EXPECT_LT(herr, kConeAngleTolDeg);
+  EXPECT_LT(cerr, kCentroidTolM);
+  EXPECT_GT(p.Axis().dot(d), 0.99);
+}
+
+TEST(RansacFit, IterativeFindsTwoPlanes) {
+  // Two perpendicular faces: the first plane is accepted, its inliers removed, the second found.
+  std::mt19937_64 rng(5);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> s(0, 0.3);
+  for (int i = 0; i < 2000; ++i) Add(&cloud, {s(rng), s(rng), 0.0}, rng);
+  for (int i = 0; i < 1200; ++i) Add(&cloud, {s(rng), 0.0, s(rng) + 0.01}, rng);
+  const auto r = FitAll(cloud, {0.5, -0.8, 0.8});
+  ASSERT_GE(r.size(), 2u);
+  EXPECT_EQ(r[0].primitive.type, PrimitiveType::kPlane);
+  EXPECT_EQ(r[1].primitive.type, PrimitiveType::kPlane);
+  std::printf("[figure] two planes: %ld + %ld inliers of %zu\n", static_cast<long>(r[0].primitive.inliers_world.cols()),
+              static_cast<long>(r[1].primitive.inliers_world.cols()), cloud.size());
+  EXPECT_LT(AngleDeg(r[0].primitive.PlaneNormal(), Eigen::Vector3d::UnitZ()), kNormalTolDeg);
+  EXPECT_LT(AngleDeg(r[1].primitive.PlaneNormal(), Eigen::Vector3d::UnitY()), kNormalTolDeg);
+}
+
+TEST(RansacFit, TooFewPointsGiveNothing) {
+  std::mt19937_64 rng(6);
+  LabelledCloud cloud;
+  for (int i = 0; i < 20; ++i) Add(&cloud, {0.01 * i, 0.0, 0.0}, rng);  // collinear, below min_inliers
+  EXPECT_TRUE(FitAll(cloud, {0, 0, 1}).empty());
+}
+
+TEST(RansacFit, DeterministicForOneSeed) {
+  std::mt19937_64 rng(8);
+  const Eigen::Vector3d a = Eigen::Vector3d::UnitZ(), base(0, 0, 0);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> th(-2, 2), h(0, 0.2);
+  for (int i = 0; i < 3000; ++i) {
+    const double t = th(rng);
+    Add(&cloud, base + h(rng) * a + 0.04 * Eigen::Vector3d(std::cos(t), std::sin(t), 0), rng);
+  }
+  const auto r1 = FitAll(cloud, {1, 0, 0.1}, {}, 11);
+  const auto r2 = FitAll(cloud, {1, 0, 0.1}, {}, 11);
+  ASSERT_EQ(r1.size(), r2.size());
+  for (size_t i = 0; i < r1.size(); ++i) {
+    EXPECT_EQ(r1[i].primitive.type, r2[i].primitive.type);
+    ASSERT_EQ(r1[i].primitive.coefficients.size(), r2[i].primitive.coefficients.size());
+    for (Eigen::Index k = 0; k < r1[i].primitive.coefficients.size(); ++k)
+      EXPECT_EQ(r1[i].primitive.coefficients[k], r2[i].primitive.coefficients[k]);  // bit-equal
+    EXPECT_EQ(r1[i].indices, r2[i].indices);
+  }
+}
+
+}  // namespace
+}  // namespace primscene::perception

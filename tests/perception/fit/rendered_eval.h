@@ -1,0 +1,167 @@
+// Matched-surface evaluation of Extract() on rendered TUM folders (depth + surface labels +
+// surfaces.json), shared by rendered_frames_test and the benchmark programs. A ground-truth surface
+// with at least kMinVisiblePoints labelled input points is matched when one primitive of its type
+// holds at least kMinOverlap of those points among its inliers and its parameters agree: plane
+// normal within kPlaneNormalTolDeg, cylinder / sphere radius within kRadiusTolM, cone half-angle
+// within kConeAngleTolDeg (cones have no single radius).
+#pragma once
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/fit/extraction.h"
+#include "primscene/perception/io/tum_reader.h"
+
+namespace primscene::perception::test {
+
+constexpr int kMinVisiblePoints = 500;
+constexpr double kMinOverlap = 0.5;
+constexpr double kPlaneNormalTolDeg = 2.0;
+constexpr double kRadiusTolM = 0.005;
+constexpr double kConeAngleTolDeg = 3.0;
+
+struct GtSurface {
+  PrimitiveType type = PrimitiveType::kNone;
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // plane
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();    // cylinder / cone
+  double radius_m = 0;                               // cylinder / sphere
+  double half_angle_rad = 0;                         // cone
+  std::string name;                                  // object/part
+};
+
+inline std::map<int, GtSurface> ReadSurfaces(const std::string& path) {
+  std::ifstream f(path);
+  if (!f) throw std::runtime_error("cannot read " + path);
+  const nlohmann::json j = nlohmann::json::parse(f);
+  std::map<int, GtSurface> out;
+  for (const auto& s : j.at("surfaces")) {
+    GtSurface g;
+    const std::string t = s.at("type");
+    g.name = s.value("object", std::string()) + "/" + s.value("part", std::string());
+    auto vec = [&](const char* k) {
+      const auto& a = s.at(k);
+      return Eigen::Vector3d(a[0].get<double>(), a[1].get<double>(), a[2].get<double>());
+    };
+    if (t == "plane") {
+      g.type = PrimitiveType::kPlane;
+      g.normal = vec("normal").normalized();
+    } else if (t == "cylinder") {
+      g.type = PrimitiveType::kCylinder;
+      g.axis = vec("axis").normalized();
+      g.radius_m = s.at("radius_m");
+    } else if (t == "sphere") {
+      g.type = PrimitiveType::kSphere;
+      g.radius_m = s.at("radius_m");
+    } else if (t == "cone") {
+      g.type = PrimitiveType::kCone;
+      g.axis = vec("axis").normalized();
+      g.half_angle_rad = s.at("half_angle_rad");
+    }
+    out[s.at("label").get<int>()] = g;
+  }
+  return out;
+}
+
+struct MatchCounts {
+  int surfaces = 0;  // ground-truth surfaces with >= kMinVisiblePoints points
+  int matched = 0;
+  std::map<PrimitiveType, std::pair<int, int>> by_type;  // type -> (matched, surfaces)
+  void Add(const MatchCounts& o) {
+    surfaces += o.surfaces;
+    matched += o.matched;
+    for (const auto& [t, mc] : o.by_type) {
+      by_type[t].first += mc.first;
+      by_type[t].second += mc.second;
+    }
+  }
+  double Rate() const { return surfaces ? static_cast<double>(matched) / surfaces : 1.0; }
+};
+
+inline bool ParametersAgree(const GtSurface& g, const Primitive& p) {
+  switch (g.type) {
+    case PrimitiveType::kPlane:
+      return std::acos(std::min(1.0, std::abs(p.PlaneNormal().normalized().dot(g.normal)))) * 180 / M_PI <=
+             kPlaneNormalTolDeg;
+    case PrimitiveType::kCylinder:
+    case PrimitiveType::kSphere: return std::abs(p.Radius() - g.radius_m) <= kRadiusTolM;
+    case PrimitiveType::kCone: return std::abs(p.coefficients[6] - g.half_angle_rad) * 180 / M_PI <= kConeAngleTolDeg;
+    default: return false;
+  }
+}
+
+// `cloud` carries the ground-truth labels (>= 2: scene surfaces); `misses` (optional) gets a line per miss.
+inline MatchCounts MatchSurfaces(const LabelledCloud& cloud, const ExtractionResult& r,
+                                 const std::map<int, GtSurface>& surfaces, std::vector<std::string>* misses = nullptr) {
+  std::map<int, int> label_points;
+  std::map<int, std::map<int, int>> overlap;  // label -> primitive -> points
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const auto& q = cloud[i];
+    if (q.label < 2 || !std::isfinite(q.z)) continue;
+    const int l = static_cast<int>(q.label);
+    label_points[l]++;
+    if (r.point_primitive[i] >= 0) overlap[l][r.point_primitive[i]]++;
+  }
+  MatchCounts m;
+  for (const auto& [label, n] : label_points) {
+    if (n < kMinVisiblePoints) continue;
+    const auto it = surfaces.find(label);
+    if (it == surfaces.end()) continue;
+    const GtSurface& g = it->second;
+    m.surfaces++;
+    m.by_type[g.type].second++;
+    bool ok = false;
+    int best_pid = -1, best_n = 0;
+    for (const auto& [pid, k] : overlap[label]) {
+      if (k > best_n) {
+        best_n = k;
+        best_pid = pid;
+      }
+      const Primitive& p = r.primitives[static_cast<size_t>(pid)];
+      if (k >= kMinOverlap * n && p.type == g.type && ParametersAgree(g, p)) ok = true;
+    }
+    if (ok) {
+      m.matched++;
+      m.by_type[g.type].first++;
+    } else if (misses) {
+      char buf[256];
+      if (best_pid >= 0) {
+        const Primitive& p = r.primitives[static_cast<size_t>(best_pid)];
+        std::snprintf(buf, sizeof buf, "%s %s (label %d, %d pts): best %s with %d pts (r %.4f vs %.4f)",
+                      ToString(g.type), g.name.c_str(), label, n, ToString(p.type), best_n, p.Radius(), g.radius_m);
+      } else {
+        std::snprintf(buf, sizeof buf, "%s %s (label %d, %d pts): no primitive", ToString(g.type), g.name.c_str(), label, n);
+      }
+      misses->push_back(buf);
+    }
+  }
+  return m;
+}
+
+struct FrameRun {
+  MatchCounts counts;
+  double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;
+};
+
+inline FrameRun RunFrame(const TumSequence& seq, size_t i, const std::map<int, GtSurface>& surfaces,
+                         const ExtractionConfig& config, std::vector<std::string>* misses = nullptr) {
+  cv::Mat labels;
+  const RgbdFrame frame = seq.Load(i, &labels);
+  const LabelledCloud::Ptr cloud = MakeOrganizedCloud(frame, &labels);
+  const ExtractionResult r = Extract(*cloud, frame.T_world_camera, {}, config, frame.stamp_s);
+  FrameRun fr;
+  fr.counts = MatchSurfaces(*cloud, r, surfaces, misses);
+  fr.preprocess_ms = r.preprocess_ms;
+  fr.segment_ms = r.segment_ms;
+  fr.fit_ms = r.fit_ms;
+  return fr;
+}
+
+}  // namespace primscene::perception::test

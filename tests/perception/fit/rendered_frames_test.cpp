@@ -1,0 +1,115 @@
+// Extract() on frames rendered by the simulator at test time (noise on): 3 kitchen views and 3
+// tabletop views are rendered into a temporary folder with the primscene binary, then every
+// ground-truth surface with >= 500 visible points must be matched (rendered_eval.h) by the default
+// backend in >= kMinMatchedRate of cases. Every backend's figures are printed.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <unistd.h>
+
+#include "rendered_eval.h"
+
+namespace primscene::perception {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr double kMinMatchedRate = 0.95;  // the issue's target for the default backend
+
+std::string Binary() {
+  const char* env = std::getenv("PRIMSCENE_BINARY");  // lets a build without sim/ point at one
+  return env ? env : PRIMSCENE_BINARY;
+}
+
+const char* kKitchen = R"(seed: 1
+scene:
+  model: MODELS/kitchen.xml
+  robot_base_body: armar_base
+  camera: head_rgbd
+sensor:
+  noise:
+    enabled: true
+trajectory:
+  keyframes:
+    - {view: 0, base: [1.7, 1.5, 180], neck: [-50, 35, 0]}
+    - {view: 1, base: [1.7, 2.3, 90], neck: [60, 35, 0]}
+    - {view: 2, base: [2.0, 1.0, 30], neck: [-40, 25, 0]}
+)";
+const char* kTabletop = R"(seed: 1
+scene:
+  model: MODELS/tabletop.xml
+sensor:
+  noise:
+    enabled: true
+trajectory:
+  keyframes:
+    - {view: 0, neck: [-25, 40, 0]}
+    - {view: 2, neck: [25, 40, 0]}
+)";
+
+class RenderedFrames : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("primscene_rendered_frames_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    for (const auto& [name, text] : {std::pair{"kitchen", kKitchen}, std::pair{"tabletop", kTabletop}}) {
+      std::string yaml = text;
+      yaml.replace(yaml.find("MODELS"), 6, PRIMSCENE_MODELS_DIR);
+      std::ofstream(dir_ / (std::string(name) + ".yaml")) << yaml;
+      const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + (dir_ / (std::string(name) + ".yaml")).string() +
+                              " --out " + (dir_ / name).string() + " --quiet > " + (dir_ / (std::string(name) + ".log")).string() + " 2>&1";
+      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    }
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+};
+fs::path RenderedFrames::dir_;
+
+test::MatchCounts RunScene(const fs::path& folder, const std::string& segmenter, double* ms) {
+  const TumSequence seq = TumSequence::Open(folder.string());
+  const auto surfaces = test::ReadSurfaces((folder / "surfaces.json").string());
+  ExtractionConfig config;
+  if (!segmenter.empty()) config.segmenter = segmenter;
+  test::MatchCounts total;
+  *ms = 0;
+  for (size_t i = 0; i < seq.size(); ++i) {
+    std::vector<std::string> misses;
+    const test::FrameRun fr = test::RunFrame(seq, i, surfaces, config, &misses);
+    total.Add(fr.counts);
+    *ms += (fr.preprocess_ms + fr.segment_ms + fr.fit_ms) / static_cast<double>(seq.size());
+    if (segmenter.empty())
+      for (const auto& m : misses) std::printf("[miss] %s frame %zu: %s\n", folder.filename().c_str(), i, m.c_str());
+  }
+  return total;
+}
+
+TEST_F(RenderedFrames, DefaultBackendMatchesSurfaces) {
+  test::MatchCounts all;
+  for (const char* scene : {"kitchen", "tabletop"}) {
+    double ms = 0;
+    const test::MatchCounts m = RunScene(dir_ / scene, "", &ms);
+    std::printf("[figure] default backend, %s: %d / %d surfaces matched (%.1f %%), %.1f ms per frame\n", scene,
+                m.matched, m.surfaces, 100 * m.Rate(), ms);
+    all.Add(m);
+  }
+  ASSERT_GT(all.surfaces, 0);
+  EXPECT_GE(all.Rate(), kMinMatchedRate) << all.matched << " / " << all.surfaces;
+}
+
+TEST_F(RenderedFrames, EveryBackendPrintsFigures) {
+  for (const std::string seg : {"segment.organized", "segment.lccp", "segment.region_growing", "segment.euclidean",
+                                "segment.supports"})
+    for (const char* scene : {"kitchen", "tabletop"}) {
+      double ms = 0;
+      const test::MatchCounts m = RunScene(dir_ / scene, seg, &ms);
+      std::printf("[figure] %s, %s: %d / %d surfaces matched (%.1f %%), %.1f ms per frame\n", seg.c_str(), scene,
+                  m.matched, m.surfaces, 100 * m.Rate(), ms);
+      EXPECT_GT(m.surfaces, 0) << seg << " " << scene;
+    }
+}
+
+}  // namespace
+}  // namespace primscene::perception

@@ -1,0 +1,359 @@
+#include "primscene/perception/fusion/fusion.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "fusion_test_util.h"
+#include "primscene/perception/core/config.h"
+
+namespace primscene::perception {
+namespace {
+
+using testing::WallPatch;
+
+// A camera at (0, y, 1.2) looking along +x at the wall x = 2.01 (or along -x when `back`).
+CameraView ViewAt(double y, bool back = false) {
+  CameraView v;
+  v.intrinsics = Intrinsics::FromFovy(60.0 * M_PI / 180.0, 640, 480);
+  v.near_m = 0.1;
+  v.far_m = 5.0;
+  Eigen::Matrix3d R;
+  const double s = back ? -1 : 1;
+  R.col(0) = Eigen::Vector3d(0, -s, 0);  // image x (right)
+  R.col(1) = Eigen::Vector3d(0, 0, -1);  // image y (down)
+  R.col(2) = Eigen::Vector3d(s, 0, 0);   // optical axis
+  v.T_world_camera.linear() = R;
+  v.T_world_camera.translation() = Eigen::Vector3d(0, y, 1.2);
+  return v;
+}
+
+void Print(const char* what, const FusionResult& r) {
+  const FusionStats& s = r.stats;
+  std::printf("[%s] in_view=%d obb_pairs=%d model=%d added=%d removed=%d modified=%d merged=%d stored=%d->%d\n", what,
+              s.in_view, s.obb_pairs, s.model_matches, s.added, s.removed, s.modified, s.merged, s.stored_before,
+              s.stored_after);
+  for (const auto& e : r.events)
+    std::printf("   psi=%d phi=%d r_new=%.3f r_old=%.3f %s\n", e.memory_id, e.new_index, e.r_new, e.r_old, ToString(e.action));
+}
+
+TEST(Fusion, PlaneSeenAgainIsModifiedNotAdded) {
+  PrimitiveMemory mem;
+  const int id = mem.Add(WallPatch(0, 2, 0.4, 2.0, 1, 0.0));
+  const FusionResult r = Fuse(&mem, {WallPatch(0, 2, 0.4, 2.0, 2, 1.0)}, ViewAt(1), FusionConfig{});
+  Print("seen again", r);
+  ASSERT_EQ(r.events.size(), 1u);
+  EXPECT_EQ(r.events[0].action, FusionCase::kContained);  // line 9
+  EXPECT_EQ(r.stats.added, 0);
+  EXPECT_EQ(r.stats.modified, 1);
+  EXPECT_EQ(r.stats.merged, 0);
+  EXPECT_EQ(mem.size(), 1u);
+  EXPECT_EQ(r.memory_id_of_new[0], id);
+  EXPECT_EQ(mem.Find(id)->observation_count, 2);
+  EXPECT_EQ(mem.Find(id)->first_seen_s, 0.0);
+  EXPECT_EQ(mem.Find(id)->last_seen_s, 1.0);
+}
+
+TEST(Fusion, NewDistantPlaneIsAdded) {
+  PrimitiveMemory mem;
+  mem.Add(WallPatch(0, 2));
+  const FusionResult r = Fuse(&mem, {WallPatch(3, 4.5)}, ViewAt(2.0), FusionConfig{});
+  Print("distant", r);
+  EXPECT_EQ(r.stats.obb_pairs, 0);
+  EXPECT_EQ(r.stats.added, 1);
+  EXPECT_EQ(mem.size(), 2u);
+}
+
+TEST(Fusion, DifferentModelIsAddedEvenWhenBoxesOverlap) {
+  PrimitiveMemory mem;
+  mem.Add(WallPatch(0, 2));
+  // Same place, the plane 8 cm behind: boxes (eps-extended) intersect, the offset test fails.
+  const FusionResult r = Fuse(&mem, {WallPatch(0, 2, 0.4, 2.0, 3, 1.0, 2.09)}, ViewAt(1), FusionConfig{});
+  Print("offset", r);
+  EXPECT_EQ(r.stats.obb_pairs, 1);
+  EXPECT_EQ(r.stats.model_matches, 0);
+  EXPECT_EQ(r.stats.added, 1);
+}
+
+TEST(Fusion, SmallPartOfStoredIsDropped_Line11) {
+  PrimitiveMemory mem;
+  const int id = mem.Add(WallPatch(0, 2));
+  // Sticks out 15 cm past the stored patch's end: r_new in (0.7, 1), r_old < 0.3.
+  const FusionResult r = Fuse(&mem, {WallPatch(1.4, 2.2, 0.8, 1.35, 2, 1.0)}, ViewAt(1), FusionConfig{});
+  Print("line 11", r);
+  ASSERT_EQ(r.events.size(), 1u);
+  EXPECT_GT(r.events[0].r_new, 0.7);
+  EXPECT_LT(r.events[0].r_new, 1.0);
+  EXPECT_LT(r.events[0].r_old, 0.3);
+  EXPECT_EQ(r.events[0].action, FusionCase::kNewCovered);
+  EXPECT_EQ(r.stats.added, 0);
+  EXPECT_EQ(r.stats.modified, 1);
+  EXPECT_EQ(mem.size(), 1u);
+  EXPECT_EQ(mem.Find(id)->observation_count, 2);
+}
+
+TEST(Fusion, StoredCoveredByNewIsRemoved_Line13) {
+  PrimitiveMemory mem;
+  const int old_id = mem.Add(WallPatch(0.8, 1.4, 0.8, 1.3, 1, 0.0));
+  const FusionResult r = Fuse(&mem, {WallPatch(0, 2, 0.4, 2.0, 2, 1.0)}, ViewAt(1), FusionConfig{});
+  Print("line 13", r);
+  ASSERT_EQ(r.events.size(), 1u);
+  EXPECT_EQ(r.events[0].action, FusionCase::kOldCovered);
+  EXPECT_GT(r.events[0].r_old, 0.7);
+  EXPECT_LT(r.events[0].r_new, 0.3);
+  EXPECT_EQ(r.stats.removed, 1);
+  EXPECT_EQ(r.stats.added, 1);
+  EXPECT_EQ(r.stats.modified, 0);
+  ASSERT_EQ(mem.size(), 1u);
+  EXPECT_EQ(mem.Find(old_id), nullptr);
+  const Primitive& p = mem.primitives().begin()->second;
+  EXPECT_EQ(p.id, r.memory_id_of_new[0]);
+  EXPECT_EQ(p.observation_count, 2);  // inherits the removed one's history
+  EXPECT_EQ(p.first_seen_s, 0.0);
+}
+
+TEST(Fusion, CulledPrimitivesAreUntouched) {
+  for (bool look_back : {false, true}) {
+    PrimitiveMemory mem;
+    const int front = mem.Add(WallPatch(0, 2));
+    const int behind = mem.Add(WallPatch(0, 2, 0.4, 2.0, 1, 0.0, -2.01));
+    // A re-observation of the primitive behind the camera (while the camera looks at the front).
+    const FusionResult r = Fuse(&mem, {WallPatch(0, 2, 0.4, 2.0, 5, 1.0, -2.01)}, ViewAt(1, look_back), FusionConfig{});
+    Print(look_back ? "looking back" : "looking front", r);
+    EXPECT_EQ(r.stats.in_view, 1);
+    if (!look_back) {
+      EXPECT_EQ(r.stats.added, 1);  // the stored twin was culled, so it could not absorb it
+      EXPECT_EQ(mem.Find(behind)->observation_count, 1);
+      EXPECT_EQ(mem.Find(front)->observation_count, 1);
+      EXPECT_EQ(mem.size(), 3u);
+    } else {
+      EXPECT_EQ(r.stats.added, 0);
+      EXPECT_EQ(mem.Find(behind)->observation_count, 2);
+      EXPECT_EQ(mem.size(), 2u);
+    }
+  }
+}
+
+TEST(Fusion, MutuallyCoveringAreMergedOrKeptLiterally) {
+  for (bool merge : {true, false}) {
+    PrimitiveMemory mem;
+    const int id = mem.Add(WallPatch(0, 2, 0.4, 2.0, 1, 0.0));
+    FusionConfig cfg;
+    cfg.merge_covering = merge;
+    const FusionResult r = Fuse(&mem, {WallPatch(0.4, 2.4, 0.4, 2.0, 2, 1.0)}, ViewAt(1.2), cfg);
+    Print(merge ? "merge on" : "merge off", r);
+    ASSERT_EQ(r.events.size(), 1u);
+    EXPECT_GT(r.events[0].r_new, 0.7);
+    EXPECT_GT(r.events[0].r_old, 0.7);
+    if (merge) {
+      EXPECT_EQ(r.events[0].action, FusionCase::kMerged);
+      EXPECT_EQ(r.stats.modified, 1);
+      EXPECT_EQ(r.stats.merged, 1);
+      EXPECT_EQ(r.stats.added, 0);
+      ASSERT_EQ(mem.size(), 1u);
+      const Primitive& p = *mem.Find(id);
+      std::printf("   merged: inliers=%ld half_extents=(%.3f %.3f %.3f) n=(%.4f %.4f %.4f) d=%.4f rms=%.4f\n",
+                  static_cast<long>(p.inliers_world.cols()), p.obb.half_extents_m.x(), p.obb.half_extents_m.y(),
+                  p.obb.half_extents_m.z(), p.coefficients[0], p.coefficients[1], p.coefficients[2], p.coefficients[3],
+                  p.rms_error_m);
+      EXPECT_NEAR(p.obb.half_extents_m.maxCoeff(), 1.2, 0.03);  // y spans [0, 2.4]
+      EXPECT_NEAR(p.coefficients[0], -1.0, 1e-3);
+      EXPECT_NEAR(p.coefficients[3], 2.01, 2e-3);
+      EXPECT_EQ(p.observation_count, 2);
+    } else {
+      EXPECT_EQ(r.events[0].action, FusionCase::kKeptBoth);
+      EXPECT_EQ(r.stats.added, 1);
+      EXPECT_EQ(r.stats.modified, 0);
+      EXPECT_EQ(mem.size(), 2u);
+    }
+  }
+}
+
+std::vector<std::vector<Primitive>> WallSequence() {
+  // Four overlapping partial views of one wall, y in [0, 3.5], plus a small horizontal patch (a
+  // box top) that is seen in every frame.
+  std::vector<std::vector<Primitive>> frames;
+  for (int f = 0; f < 4; ++f) {
+    std::vector<Primitive> ps{WallPatch(0.5 * f, 0.5 * f + 2.0, 0.4, 2.0, 10 + f, f)};
+    ps.push_back(testing::PlanePatch({1.5, 1.75, 0.8}, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(),
+                                     0.15, 0.1, 0.02, 0.001, 20 + f, f));
+    frames.push_back(std::move(ps));
+  }
+  return frames;
+}
+
+TEST(Fusion, WallFromFourPosesBecomesOnePlane) {
+  for (bool merge : {true, false}) {
+    FusionConfig cfg;
+    cfg.merge_covering = merge;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const auto frames = WallSequence();
+    for (size_t f = 0; f < frames.size(); ++f) {
+      const FusionResult r = Fuse(&mem, frames[f], ViewAt(0.5 * f + 1.0), cfg);
+      Print(merge ? "wall merge" : "wall literal", r);
+    }
+    int walls = 0;
+    for (const auto& [id, p] : mem.primitives())
+      if (std::abs(p.coefficients[0]) > 0.9) {
+        ++walls;
+        std::printf("   wall %d: inliers=%ld extent_y=%.3f d=%.4f obs=%d\n", id, static_cast<long>(p.inliers_world.cols()),
+                    2 * p.obb.half_extents_m.maxCoeff(), p.coefficients[3], p.observation_count);
+        if (merge) {
+          EXPECT_NEAR(2 * p.obb.half_extents_m.maxCoeff(), 3.5, 0.06);
+          EXPECT_NEAR(p.coefficients[3], 2.01, 2e-3);
+          EXPECT_EQ(p.observation_count, 4);
+          // Voxel-downsampled union: no more points than distinct grid positions (71 x 33).
+          EXPECT_LE(p.inliers_world.cols(), 71 * 33);
+        }
+      }
+    std::printf("   %s: %d wall primitive(s), %zu stored\n", merge ? "merge" : "literal", walls, mem.size());
+    if (merge) {
+      EXPECT_EQ(walls, 1);
+      EXPECT_EQ(mem.size(), 2u);  // the wall and the box face
+    } else {
+      EXPECT_GT(walls, 1);
+    }
+  }
+}
+
+TEST(Fusion, DeterministicMemory) {
+  auto run = [] {
+    PrimitiveMemory mem;
+    FusionConfig cfg;
+    const auto frames = WallSequence();
+    std::vector<FusionStats> stats;
+    for (int rep = 0; rep < 2; ++rep)
+      for (size_t f = 0; f < frames.size(); ++f) stats.push_back(Fuse(&mem, frames[f], ViewAt(0.5 * f + 1.0), cfg).stats);
+    return std::make_pair(mem.Snapshot(), stats);
+  };
+  const auto [a, sa] = run();
+  const auto [b, sb] = run();
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].id, b[i].id);
+    EXPECT_TRUE((a[i].coefficients.array() == b[i].coefficients.array()).all());
+    ASSERT_EQ(a[i].inliers_world.cols(), b[i].inliers_world.cols());
+    EXPECT_TRUE((a[i].inliers_world.array() == b[i].inliers_world.array()).all());
+    EXPECT_TRUE((a[i].obb.centre.array() == b[i].obb.centre.array()).all());
+    EXPECT_EQ(a[i].observation_count, b[i].observation_count);
+    EXPECT_EQ(a[i].last_seen_s, b[i].last_seen_s);
+  }
+  for (size_t i = 0; i < sa.size(); ++i) {
+    EXPECT_EQ(sa[i].added, sb[i].added);
+    EXPECT_EQ(sa[i].modified, sb[i].modified);
+    EXPECT_EQ(sa[i].removed, sb[i].removed);
+  }
+}
+
+TEST(Fusion, CompareModelParameters) {
+  const ModelTolerances t;
+  const Primitive a = WallPatch(0, 2);
+  EXPECT_TRUE(CompareModelParameters(a, WallPatch(0.5, 2.5, 0.4, 2.0, 3), t));
+  EXPECT_FALSE(CompareModelParameters(a, WallPatch(0, 2, 0.4, 2.0, 3, 0, 2.09), t));  // 8 cm offset
+  Primitive tilted = a;
+  const double ang = 0.2;  // 11.5 deg > 10 deg
+  tilted.coefficients.head<3>() = Eigen::Vector3d(-std::cos(ang), std::sin(ang), 0);
+  EXPECT_FALSE(CompareModelParameters(a, tilted, t));
+  Primitive flipped = a;  // seen from the back: same plane
+  flipped.coefficients = -a.coefficients;
+  EXPECT_TRUE(CompareModelParameters(a, flipped, t));
+
+  Primitive c1, c2;
+  c1.type = c2.type = PrimitiveType::kCylinder;
+  c1.coefficients.resize(7);
+  c1.coefficients << 0, 0, 0.5, 0, 0, 1, 0.05;
+  c2.coefficients = c1.coefficients;
+  EXPECT_TRUE(CompareModelParameters(c1, c2, t));
+  c2.coefficients[6] = 0.09;  // radius differs by 4 cm
+  EXPECT_FALSE(CompareModelParameters(c1, c2, t));
+  c2.coefficients = c1.coefficients;
+  c2.coefficients[0] = 0.08;  // parallel axis 8 cm away
+  EXPECT_FALSE(CompareModelParameters(c1, c2, t));
+  c2.coefficients = c1.coefficients;
+  c2.coefficients[2] = 3.0;  // same axis line, elsewhere along it: a model match (the OBB test separates)
+  EXPECT_TRUE(CompareModelParameters(c1, c2, t));
+
+  Primitive s1, s2;
+  s1.type = s2.type = PrimitiveType::kSphere;
+  s1.coefficients = Eigen::Vector4d(1, 1, 1, 0.1);
+  s2.coefficients = Eigen::Vector4d(1.03, 1, 1, 0.11);
+  EXPECT_TRUE(CompareModelParameters(s1, s2, t));
+  s2.coefficients[0] = 1.1;
+  EXPECT_FALSE(CompareModelParameters(s1, s2, t));
+  EXPECT_FALSE(CompareModelParameters(s1, c1, t));  // types differ
+}
+
+TEST(Fusion, RefitRecoversSphereAndCylinder) {
+  std::mt19937 rng(7);
+  std::normal_distribution<double> noise(0, 0.001);
+  std::uniform_real_distribution<double> uni(-1, 1);
+  Primitive s;
+  s.type = PrimitiveType::kSphere;
+  s.coefficients = Eigen::Vector4d(0.52, -0.29, 1.03, 0.13);  // off by a few cm
+  s.inliers_world.resize(3, 400);
+  const Eigen::Vector3d c(0.5, -0.3, 1.0);
+  for (int i = 0; i < 400; ++i) {
+    Eigen::Vector3d d(uni(rng), uni(rng), std::abs(uni(rng)));
+    s.inliers_world.col(i) = (c + (0.1 + noise(rng)) * d.normalized()).cast<float>();
+  }
+  EXPECT_TRUE(RefitModel(&s));
+  std::printf("sphere refit: c=(%.4f %.4f %.4f) r=%.4f\n", s.coefficients[0], s.coefficients[1], s.coefficients[2], s.coefficients[3]);
+  EXPECT_NEAR((s.coefficients.head<3>() - c).norm(), 0, 2e-3);
+  EXPECT_NEAR(s.coefficients[3], 0.1, 2e-3);
+
+  Primitive y;
+  y.type = PrimitiveType::kCylinder;
+  y.coefficients.resize(7);
+  y.coefficients << 0.02, 0.01, 0.3, 0, 0, 1, 0.06;  // true: axis through origin, r = 0.04
+  y.inliers_world.resize(3, 300);
+  for (int i = 0; i < 300; ++i) {
+    const double a = 0.5 * M_PI * uni(rng), z = 0.5 + 0.2 * uni(rng);
+    y.inliers_world.col(i) = Eigen::Vector3f(float((0.04 + noise(rng)) * std::cos(a)), float((0.04 + noise(rng)) * std::sin(a)), float(z));
+  }
+  EXPECT_TRUE(RefitModel(&y));
+  std::printf("cylinder refit: p=(%.4f %.4f %.4f) r=%.4f\n", y.coefficients[0], y.coefficients[1], y.coefficients[2], y.coefficients[6]);
+  EXPECT_NEAR(y.coefficients[6], 0.04, 2e-3);
+  EXPECT_NEAR(y.coefficients.head<2>().norm(), 0, 3e-3);
+  EXPECT_NEAR(y.coefficients[2], 0.5, 0.02);
+}
+
+TEST(Fusion, VoxelDownsampleIsBoundedAndOrdered) {
+  const Primitive a = WallPatch(0, 2);
+  Eigen::Matrix3Xf twice(3, 2 * a.inliers_world.cols());
+  twice << a.inliers_world, a.inliers_world;
+  const Eigen::Matrix3Xf d = VoxelDownsample(twice, 0.02);
+  EXPECT_EQ(d.cols(), a.inliers_world.cols());  // grid spacing 5 cm > voxel: one point per voxel
+  EXPECT_TRUE((VoxelDownsample(twice, 0.02).array() == d.array()).all());
+  EXPECT_LT(VoxelDownsample(twice, 0.2).cols(), a.inliers_world.cols() / 10);
+}
+
+TEST(FusionConfig, ReadValidateAndUnknownKeys) {
+  ConfigReader r(YAML::Load("{fusion: {lambda_o: 0.8, merge_covering: false, tolerances: {plane_angle_rad: 0.1}}}"), "f.yaml");
+  FusionConfig c;
+  ConfigReader f = r.Child("fusion");
+  Read(f, &c);
+  r.Finish();
+  EXPECT_EQ(c.lambda_o, 0.8);
+  EXPECT_EQ(c.lambda_p, 0.3);
+  EXPECT_FALSE(c.merge_covering);
+  EXPECT_EQ(c.tolerances.plane_angle_rad, 0.1);
+  EXPECT_EQ(r.Resolved()["fusion"]["eps_m"].as<double>(), 0.05);
+  EXPECT_TRUE(Validate(FusionConfig{}).empty());
+
+  ConfigReader bad(YAML::Load("{fusion: {lambda_p: 0.9}}"), "bad.yaml");
+  ConfigReader fb = bad.Child("fusion");
+  FusionConfig cb;
+  EXPECT_THROW(Read(fb, &cb), ConfigError);  // lambda_p >= lambda_o
+  ConfigReader typo(YAML::Load("{fusion: {lamda_o: 0.5}}"), "typo.yaml");
+  ConfigReader ft = typo.Child("fusion");
+  FusionConfig ct;
+  Read(ft, &ct);
+  EXPECT_THROW(typo.Finish(), ConfigError);
+  FusionConfig neg;
+  neg.eps_m = -1;
+  neg.merge_voxel_m = 0;
+  EXPECT_EQ(Validate(neg).size(), 2u);
+}
+
+}  // namespace
+}  // namespace primscene::perception

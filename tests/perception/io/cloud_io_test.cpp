@@ -1,0 +1,169 @@
+#include <gtest/gtest.h>
+
+#include <pcl/io/pcd_io.h>
+
+#include <cmath>
+#include <cstdio>
+#include <vector>
+#include <filesystem>
+#include <fstream>
+
+#include "primscene/perception/io/cloud_io.h"
+
+namespace primscene::perception {
+namespace {
+
+std::string Temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("primscene_cloud_io_" + name)).string();
+}
+
+LabelledCloud Organized() {
+  LabelledCloud c;
+  c.width = 4;
+  c.height = 3;
+  c.resize(12);
+  for (int i = 0; i < 12; ++i) {
+    auto& p = c[i];
+    p.x = 0.1f * i;
+    p.y = -0.2f * i;
+    p.z = 1.0f + 0.01f * i;
+    p.r = static_cast<std::uint8_t>(10 * i);
+    p.g = 3;
+    p.b = static_cast<std::uint8_t>(200 - i);
+    p.label = static_cast<std::uint32_t>(i % 5);
+  }
+  return c;
+}
+
+void ExpectSame(const LabelledCloud& a, const LabelledCloud& b) {
+  ASSERT_EQ(a.size(), b.size());
+  EXPECT_EQ(a.width, b.width);
+  EXPECT_EQ(a.height, b.height);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_FLOAT_EQ(a[i].x, b[i].x);
+    EXPECT_FLOAT_EQ(a[i].y, b[i].y);
+    EXPECT_FLOAT_EQ(a[i].z, b[i].z);
+    EXPECT_EQ(a[i].r, b[i].r);
+    EXPECT_EQ(a[i].g, b[i].g);
+    EXPECT_EQ(a[i].b, b[i].b);
+    EXPECT_EQ(a[i].label, b[i].label);
+  }
+}
+
+TEST(CloudIo, PcdRoundTrip) {
+  const auto c = Organized();
+  for (bool binary : {true, false}) {
+    const std::string path = Temp(binary ? "b.pcd" : "a.pcd");
+    WritePcd(path, c, binary);
+    CloudFileInfo info;
+    const auto back = ReadCloud(path, nullptr, &info);
+    EXPECT_TRUE(info.has_color && info.has_label && info.organized);
+    ExpectSame(c, *back);
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(CloudIo, PlyRoundTrip) {
+  const auto c = Organized();
+  for (bool binary : {true, false}) {
+    const std::string path = Temp(binary ? "b.ply" : "a.ply");
+    WritePly(path, c, binary);
+    CloudFileInfo info;
+    const auto back = ReadCloud(path, nullptr, &info);
+    EXPECT_TRUE(info.has_color);
+    EXPECT_TRUE(info.has_label);
+    EXPECT_TRUE(info.organized) << "PCL writes width/height into the PLY header";
+    ExpectSame(c, *back);
+    std::filesystem::remove(path);
+  }
+}
+
+TEST(CloudIo, XyzOnlyAndNormals) {
+  pcl::PointCloud<pcl::PointNormal> pn;
+  for (int i = 0; i < 5; ++i) {
+    pcl::PointNormal p;
+    p.x = static_cast<float>(i);
+    p.y = p.z = 0;
+    p.normal_x = p.normal_y = 0;
+    p.normal_z = 1;
+    p.curvature = 0;
+    pn.push_back(p);
+  }
+  const std::string path = Temp("n.pcd");
+  pcl::io::savePCDFileBinary(path, pn);
+  pcl::PointCloud<pcl::Normal> normals;
+  CloudFileInfo info;
+  const auto back = ReadCloud(path, &normals, &info);
+  EXPECT_FALSE(info.has_color);
+  EXPECT_FALSE(info.has_label);
+  EXPECT_TRUE(info.has_normals);
+  ASSERT_EQ(back->size(), 5u);
+  ASSERT_EQ(normals.size(), 5u);
+  EXPECT_FLOAT_EQ(normals[3].normal_z, 1.f);
+  EXPECT_EQ((*back)[2].label, 0u);
+  EXPECT_FLOAT_EQ((*back)[4].x, 4.f);
+  std::filesystem::remove(path);
+}
+
+TEST(CloudIo, MissingOrBadFileNamesIt) {
+  const std::string missing = Temp("does_not_exist.pcd");
+  try {
+    ReadCloud(missing);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(missing), std::string::npos) << e.what();
+  }
+  const std::string bad = Temp("bad.pcd");
+  { std::ofstream(bad) << "this is not a pcd file\n"; }
+  try {
+    ReadCloud(bad);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(bad), std::string::npos) << e.what();
+  }
+  std::filesystem::remove(bad);
+  EXPECT_THROW(ReadCloud(Temp("x.xyz")), std::runtime_error);
+}
+
+// Malformed files of every kind give an exception naming the file, never a crash (PCL's readers
+// trust the header: a binary body shorter than it claims is read past the end of the mapping).
+TEST(CloudIo, MalformedFilesThrowNotCrash) {
+  const std::string head = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"empty.pcd", ""},
+      {"garbage.pcd", std::string("\x01\x02\xff\x00 binary junk", 20)},
+      {"no_data.pcd", head + "WIDTH 10\nHEIGHT 1\nPOINTS 10\n"},
+      {"short_binary.pcd", head + "WIDTH 100000\nHEIGHT 1\nPOINTS 100000\nDATA binary\n" + std::string(12, '\0')},
+      {"short_compressed.pcd", head + "WIDTH 100000\nHEIGHT 1\nPOINTS 100000\nDATA binary_compressed\n" +
+                                   std::string("\x10\x00\x00\x00\x00\x00\x10\x00", 8)},
+      {"field_mismatch.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                             "POINTS 1\nDATA ascii\n1 2 3\n"},
+      {"bad_size.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 3\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                       "POINTS 1\nDATA binary\n" + std::string(11, '\0')},
+      {"points_mismatch.pcd", head + "WIDTH 4\nHEIGHT 3\nPOINTS 5\nDATA ascii\n1 2 3\n"},
+      {"huge.pcd", head + "WIDTH 4294967295\nHEIGHT 4294967295\nPOINTS 1\nDATA binary\n" + std::string(12, '\0')},
+      {"no_xyz.pcd", "VERSION 0.7\nFIELDS a\nSIZE 4\nTYPE F\nCOUNT 1\nWIDTH 1\nHEIGHT 1\nPOINTS 1\nDATA ascii\n1\n"},
+      {"empty.ply", ""},
+      {"garbage.ply", "this is not a ply file\n"},
+      {"no_end.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"},
+      {"short_binary.ply", "ply\nformat binary_little_endian 1.0\nelement vertex 100000\nproperty float x\n"
+                           "property float y\nproperty float z\nend_header\n" + std::string(12, '\0')},
+      {"short_ascii.ply", "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\n"
+                          "property float z\nend_header\n1 2 3\n"},
+  };
+  for (const auto& [name, text] : cases) {
+    const std::string path = Temp("malformed_" + name);
+    { std::ofstream(path, std::ios::binary) << text; }
+    try {
+      ReadCloud(path);
+      ADD_FAILURE() << name << ": no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << name << ": " << e.what();
+      std::printf("[figure] %s: %s\n", name.c_str(), e.what());
+    }
+    std::filesystem::remove(path);
+  }
+}
+
+}  // namespace
+}  // namespace primscene::perception

@@ -1,0 +1,80 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "primscene/perception/preprocess/preprocess.h"
+
+namespace primscene::perception {
+namespace {
+
+// An organized 40 x 30 "wall" at z = 1 in front of a sensor at the origin looking along +z.
+LabelledCloud Wall() {
+  LabelledCloud c;
+  c.width = 40;
+  c.height = 30;
+  c.resize(40 * 30);
+  for (int v = 0; v < 30; ++v)
+    for (int u = 0; u < 40; ++u) {
+      auto& p = c[v * 40 + u];
+      p.x = 0.01f * (u - 20);
+      p.y = 0.01f * (v - 15);
+      p.z = 1.0f;
+    }
+  c.is_dense = false;
+  return c;
+}
+
+TEST(Preprocess, CropArmBoxesSubsampleAndNormals) {
+  LabelledCloud c = Wall();
+  c[0].x = c[0].y = c[0].z = NAN;
+  PreprocessConfig config;
+  config.subsample.step_px = 1;
+  config.crop_sphere.enabled = true;
+  config.crop_sphere.radius_m = 1.01;  // drops the wall's outer corners
+  ArmBox arm;
+  arm.T_world_box.translation() = Eigen::Vector3d(0.1, 0.0, 1.0);
+  arm.half_extents_m = Eigen::Vector3d(0.02, 0.02, 0.02);
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {arm}, config);
+  ASSERT_TRUE(out.organized);
+  EXPECT_GT(out.removed_by_crop, 0);
+  EXPECT_GT(out.removed_by_arm, 0);
+  for (int i : out.valid) {
+    const auto& p = (*out.cloud)[i];
+    EXPECT_LE(p.getVector3fMap().norm(), 1.01f);
+    EXPECT_FALSE(std::abs(p.x - 0.1f) < 0.029f && std::abs(p.y) < 0.029f);
+    EXPECT_LT((*out.normals)[i].normal_z, -0.99f) << "normals face the sensor";
+  }
+  EXPECT_EQ(out.from_input[0], -1);
+  config.subsample.step_px = 2;
+  const auto half = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  EXPECT_EQ(half.cloud->width, 20u);
+  EXPECT_EQ(half.cloud->height, 15u);
+}
+
+TEST(Preprocess, VoxelGridMapsInputPoints) {
+  LabelledCloud c = Wall();
+  PreprocessConfig config;
+  config.voxel_grid.enabled = true;
+  config.voxel_grid.leaf_size_m = 0.05;
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  EXPECT_FALSE(out.organized);
+  EXPECT_LT(out.cloud->size(), c.size() / 10);
+  for (size_t i = 0; i < c.size(); ++i) {
+    ASSERT_GE(out.from_input[i], 0);
+    EXPECT_LT((c[i].getVector3fMap() - (*out.cloud)[out.from_input[i]].getVector3fMap()).norm(), 0.05f);
+  }
+}
+
+TEST(Preprocess, KdTreeNormalsOnUnorganized) {
+  LabelledCloud c = Wall();
+  c.width = static_cast<std::uint32_t>(c.size());
+  c.height = 1;
+  PreprocessConfig config;
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  EXPECT_FALSE(out.organized);
+  EXPECT_GT(out.valid.size(), c.size() * 9 / 10);
+  for (int i : out.valid) EXPECT_LT((*out.normals)[i].normal_z, -0.99f);
+}
+
+}  // namespace
+}  // namespace primscene::perception

@@ -1,0 +1,76 @@
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "primscene/perception/fit/extraction.h"
+#include "primscene/perception/segment/registry.h"
+
+namespace primscene::perception {
+namespace {
+
+TEST(Registry, ListsEveryStageWithDocumentedParams) {
+  std::set<std::string> keys;
+  for (const auto& s : AllStages()) {
+    keys.insert(s.key);
+    EXPECT_FALSE(s.doc.empty()) << s.key;
+    for (const auto& p : s.params) {
+      EXPECT_FALSE(p.doc.empty()) << s.key << "." << p.name;
+      EXPECT_FALSE(p.default_value.empty()) << s.key << "." << p.name;
+    }
+  }
+  for (const char* k : {"perception", "preprocess.subsample", "preprocess.crop_sphere", "preprocess.arm_boxes",
+                        "preprocess.voxel_grid", "preprocess.normals", "segment.organized", "segment.lccp",
+                        "segment.region_growing", "segment.euclidean", "segment.supports", "fit.ransac"})
+    EXPECT_TRUE(keys.count(k)) << k;
+  const std::string table = FormatStages();
+  EXPECT_NE(table.find("seed_resolution_m (double, m) = 0.03"), std::string::npos) << table;
+  std::printf("%s", table.c_str());
+}
+
+TEST(Registry, ReadsValuesAndFillsDefaults) {
+  YAML::Node root = YAML::Load(
+      "perception: {seed: 7, segmenter: segment.lccp, segment: {lccp: {seed_resolution_m: 0.04}},"
+      " preprocess: {crop_sphere: {enabled: true}}}");
+  ConfigReader reader(root, "test.yaml");
+  ExtractionConfig c;
+  Read(reader, &c);
+  reader.Finish();
+  EXPECT_EQ(c.seed, 7u);
+  EXPECT_EQ(c.segmenter, "segment.lccp");
+  EXPECT_DOUBLE_EQ(c.lccp.seed_resolution_m, 0.04);
+  EXPECT_DOUBLE_EQ(c.lccp.voxel_resolution_m, 0.0075);
+  EXPECT_TRUE(c.preprocess.crop_sphere.enabled);
+  EXPECT_DOUBLE_EQ(reader.Resolved()["perception"]["fit"]["ransac"]["distance_threshold_m"].as<double>(), 0.01);
+}
+
+TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
+  {
+    ConfigReader reader(YAML::Load("perception: {segment: {lccp: {seed_resolutoin: 0.04}}}"), "k.yaml");
+    ExtractionConfig c;
+    Read(reader, &c);
+    try {
+      reader.Finish();
+      FAIL() << "no error";
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find("perception.segment.lccp.seed_resolutoin"), std::string::npos) << e.what();
+    }
+  }
+  {
+    ConfigReader reader(YAML::Load("perception: {fit: {ransac: {min_inliers: 1}}}"), "r.yaml");
+    ExtractionConfig c;
+    EXPECT_THROW(Read(reader, &c), ConfigError);
+  }
+  {
+    ConfigReader reader(YAML::Load("perception: {segment: {lccp: {seed_resolution_m: 0.005}}}"), "x.yaml");
+    ExtractionConfig c;
+    EXPECT_THROW(Read(reader, &c), ConfigError);  // seed below voxel resolution
+  }
+  {
+    ConfigReader reader(YAML::Load("perception: {segmenter: segment.nope}"), "s.yaml");
+    ExtractionConfig c;
+    EXPECT_THROW(Read(reader, &c), ConfigError);
+  }
+}
+
+}  // namespace
+}  // namespace primscene::perception
