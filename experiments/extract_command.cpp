@@ -67,6 +67,8 @@ int RunExtract(const ExtractOptions& options) {
   perception::ExtractionConfig config;
   perception::TumReaderConfig tum_config;
   std::unique_ptr<sim::Simulator> simulator;
+  std::unique_ptr<perception::TumSequence> tum;
+  perception::LabelledCloud::Ptr single;
   YAML::Node resolved;
   try {
     if (!fs::exists(input)) throw ConfigError("input not found: " + options.input);
@@ -90,20 +92,21 @@ int RunExtract(const ExtractOptions& options) {
     resolved = reader.Resolved();
     for (const auto& p : perception::Validate(config)) throw ConfigError(p + " (" + reader.file() + ")");
     if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
+    // Open the input before anything is written, so a bad file leaves no output.
+    if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
+    if (is_cloud) single = perception::ReadCloud(options.input);
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "primscene extract: %s\n", e.what());
     return kExitSetup;
   } catch (const sim::SimError& e) {
     std::fprintf(stderr, "primscene extract: %s\n", e.what());
     return kExitSetup;
+  } catch (const std::runtime_error& e) {  // unreadable input file or folder
+    std::fprintf(stderr, "primscene extract: %s\n", e.what());
+    return kExitSetup;
   }
   const std::string out_dir = options.out_dir.empty() ? "results/extract_" + input.stem().string() : options.out_dir;
   try {
-    // Open the input before anything is written, so a bad file leaves no output.
-    std::unique_ptr<perception::TumSequence> tum;
-    perception::LabelledCloud::Ptr single;
-    if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
-    if (is_cloud) single = perception::ReadCloud(options.input);
     StagingDir dir(out_dir);
     nlohmann::json frames = nlohmann::json::array();
     const size_t n = is_cloud ? 1 : is_tum ? tum->size() : simulator->num_views();
@@ -115,7 +118,10 @@ int RunExtract(const ExtractOptions& options) {
       std::vector<perception::ArmBox> arms;
       double stamp = 0;
       if (is_cloud) {
-        cloud = single;  // real clouds are taken as given in the sensor = world frame
+        // The sensor pose comes from the PCD VIEWPOINT (identity for PLY files and clouds without one).
+        cloud = single;
+        T.linear() = single->sensor_orientation_.normalized().toRotationMatrix().cast<double>();
+        T.translation() = single->sensor_origin_.head<3>().cast<double>();
       } else if (is_tum) {
         const auto frame = tum->Load(i);
         cloud = perception::MakeOrganizedCloud(frame);
@@ -135,7 +141,7 @@ int RunExtract(const ExtractOptions& options) {
       f["status"] = perception::ToString(result.status);
       f["reason"] = result.reason;
       f["segments"] = result.segment_count;
-      f["primitives"] = perception::PrimitivesToJson(result.primitives, /*with_inliers=*/false);
+      f["primitives"] = perception::PrimitivesToJson(result.primitives, /*with_inliers=*/false).at("primitives");
       frames.push_back(f);
       char stamp_name[64];
       std::snprintf(stamp_name, sizeof stamp_name, "%.6f", stamp);

@@ -62,7 +62,9 @@ int main(int argc, char** argv) {
   bench_fusion_cmd->add_option("--frames", fusion_frames, "timed frames")->capture_default_str()->check(CLI::PositiveNumber);
 
   CLI11_PARSE(app, argc, argv);
-  pcl::console::setVerbosityLevel(pcl::console::L_ERROR);  // PCL's per-sample RANSAC chatter
+  // PCL reports degenerate RANSAC samples ("collinear") as errors; they are normal outcomes here and
+  // would flood the log, and every real failure reaches us as a status or an exception.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   if (extract_cmd->parsed()) return RunExtract(extract);
   if (fuse_cmd->parsed()) return RunFuse(fuse);
   if (stages_cmd->parsed()) return RunStages();

@@ -91,6 +91,10 @@ void TumWriter::Add(const SimFrame& f) {
         q.depth_m.at<float>(v, u) = d == 0 ? NAN : static_cast<float>(d) * static_cast<float>(1.0 / kTumDepthScale);
       }
     const auto cloud = perception::MakeOrganizedCloud(q, &f.labels);
+    // VIEWPOINT = the camera's pose in the cloud's (world) frame, so readers know the sensor.
+    const Eigen::Isometry3d& T = f.frame.T_world_camera;
+    cloud->sensor_origin_ = Eigen::Vector4f(T.translation().x(), T.translation().y(), T.translation().z(), 0);
+    cloud->sensor_orientation_ = Eigen::Quaternionf(T.linear().cast<float>()).normalized();
     if (pcl::io::savePCDFileBinary((dir / "clouds" / (stamp + ".pcd")).string(), *cloud) != 0)
       throw SimError("cannot write " + (dir / "clouds" / (stamp + ".pcd")).string());
   }

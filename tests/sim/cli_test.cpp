@@ -13,6 +13,7 @@
 #include "sim_test_util.h"
 
 #include <pcl/io/pcd_io.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
 namespace primscene::sim {
@@ -272,6 +273,82 @@ TEST(Export, NoiseOffGivesIdealDepthAndLabelsAgreeWithDepth) {
       EXPECT_EQ(differ, 0);
     }
   }
+}
+
+}  // namespace
+}  // namespace primscene::sim
+
+namespace primscene::sim {
+namespace {
+
+// The perception commands on data the simulator recorded: `fuse` (no simulator in the loop),
+// `extract` on a PCD file and on a TUM folder, and `run`'s config checks.
+class PerceptionCli : public Cli {
+ protected:
+  // Renders the 3-view noisy test-scene sequence into dir_/seq.
+  fs::path Record(bool frame_pcds = false) {
+    std::string out;
+    const auto c = WriteConfig(Config(frame_pcds ? "export: {frame_pcds: true}\n" : ""));
+    EXPECT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "seq").string(), &out), 0) << out;
+    return dir_ / "seq";
+  }
+};
+
+TEST_F(PerceptionCli, FuseTurnsAWallSeenFromSeveralPosesIntoOnePlane) {
+  const fs::path seq = Record();
+  std::string out;
+  ASSERT_EQ(RunCli("fuse " + seq.string() + " --out " + (dir_ / "fused").string(), &out), 0) << out;
+  const auto j = nlohmann::json::parse(ReadFile(dir_ / "fused" / "primitives.json"));
+  int walls = 0;
+  for (const auto& p : j.at("primitives")) {
+    if (p.at("type") != "plane") continue;
+    const std::vector<double> c = p.at("coefficients");
+    // The wall's front face: x = 3 (n.x + d = 0 with n = -x, d = 3, or the opposite signs).
+    if (std::abs(std::abs(c[0]) - 1) < 0.01 && std::abs(std::abs(c[3]) - 3.0) < 0.03) ++walls;
+  }
+  EXPECT_EQ(walls, 1) << "the wall must be one fused plane, not one per view";
+  for (const char* f : {"scene_graph.json", "scene_graph.dot", "primitives.glb", "counts.csv", "config.yaml"})
+    EXPECT_TRUE(fs::exists(dir_ / "fused" / f)) << f;
+  const auto graph = nlohmann::json::parse(ReadFile(dir_ / "fused" / "scene_graph.json"));
+  EXPECT_FALSE(graph.at("root").is_null()) << "the floor is the root";
+  std::ifstream counts(dir_ / "fused" / "counts.csv");
+  int rows = -1;
+  for (std::string line; std::getline(counts, line);) ++rows;
+  EXPECT_EQ(rows, 3);
+}
+
+TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {
+  const fs::path seq = Record(/*frame_pcds=*/true);
+  std::string out;
+  const fs::path pcd = seq / "clouds" / "0.000000.pcd";
+  ASSERT_EQ(RunCli("extract " + pcd.string() + " --out " + (dir_ / "x1").string(), &out), 0) << out;
+  auto j = nlohmann::json::parse(ReadFile(dir_ / "x1" / "primitives.json"));
+  ASSERT_EQ(j.at("frames").size(), 1u);
+  EXPECT_GT(j["frames"][0].at("primitives").size(), 3u) << out;
+  EXPECT_TRUE(fs::exists(dir_ / "x1" / "segments.pcd"));
+  ASSERT_EQ(RunCli("extract " + seq.string() + " --out " + (dir_ / "x2").string(), &out), 0) << out;
+  j = nlohmann::json::parse(ReadFile(dir_ / "x2" / "primitives.json"));
+  EXPECT_EQ(j.at("frames").size(), 3u);
+  EXPECT_NE(out.find("frame   2"), std::string::npos) << "one line per frame:\n" << out;
+}
+
+TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
+  std::string out;
+  EXPECT_EQ(RunCli("extract " + (dir_ / "none.pcd").string() + " --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("none.pcd"), std::string::npos) << out;
+  std::ofstream(dir_ / "bad.pcd") << "VERSION 0.7\nFIELDS x y\nSIZE 4\nDATA ascii\n1 2\n";
+  EXPECT_EQ(RunCli("extract " + (dir_ / "bad.pcd").string() + " --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("bad.pcd"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("fuse " + (dir_ / "nofolder").string() + " --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("nofolder"), std::string::npos) << out;
+  const auto c = WriteConfig(Config());
+  EXPECT_EQ(RunCli("run " + c.string() + " --set fusion.lambda_oo=1 --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("fusion.lambda_oo"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("run " + c.string() + " --set fusion.lambda_o=1.5 --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("fusion.lambda_o"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("run " + c.string() + " --set perception.segmenter=segment.magic --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("segment.magic"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
 }
 
 }  // namespace

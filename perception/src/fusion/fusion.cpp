@@ -184,6 +184,7 @@ void Read(ConfigReader& r, FusionConfig* c) {
   r.Read("merge_min_coverage", &c->merge_min_coverage, 0.0, 1.0);
   r.Read("merge_voxel_m", &c->merge_voxel_m, 0.0);
   r.Read("stored_voxel_m", &c->stored_voxel_m, 0.0, 1.0);
+  r.Read("within_frame", &c->within_frame);
   r.Read("grid_cell_m", &c->grid_cell_m, 0.0);
   ConfigReader t = r.Child("tolerances");
   ModelTolerances& m = c->tolerances;
@@ -328,8 +329,10 @@ const char* ToString(FusionCase c) {
   }
 }
 
-FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
-                  const FusionConfig& config) {
+namespace {
+// Algorithm 1 for one batch of new primitives against the memory.
+FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
+                       const FusionConfig& config) {
   FusionResult res;
   FusionStats& st = res.stats;
   st.stored_before = static_cast<int>(memory->size());
@@ -423,6 +426,52 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
   st.merged = static_cast<int>(merged.size());
   st.stored_after = static_cast<int>(memory->size());
   return res;
+}
+}  // namespace
+
+FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
+                  const FusionConfig& config) {
+  if (!config.within_frame || new_primitives.size() <= 1) return FuseBatch(memory, new_primitives, view, config);
+  // One new primitive at a time, so each also meets the frame's earlier primitives in the memory
+  // (a wall split by an occluder into two segments is then fused in its first frame already).
+  FusionResult total;
+  std::set<int> added, modified, merged;
+  for (size_t k = 0; k < new_primitives.size(); ++k) {
+    FusionResult r = FuseBatch(memory, {new_primitives[k]}, view, config);
+    if (k == 0) {
+      total.stats.stored_before = r.stats.stored_before;
+      total.stats.in_view = r.stats.in_view;
+    }
+    total.stats.obb_pairs += r.stats.obb_pairs;
+    total.stats.model_matches += r.stats.model_matches;
+    for (auto& e : r.events) {
+      e.new_index = static_cast<int>(k);
+      total.events.push_back(e);
+    }
+    total.memory_id_of_new.push_back(r.memory_id_of_new.empty() ? -1 : r.memory_id_of_new[0]);
+    for (int id : r.added_ids) added.insert(id);
+    for (int id : r.modified_ids) modified.insert(id);
+    for (const auto& e : r.events)
+      if (e.action == FusionCase::kMerged) merged.insert(e.memory_id);
+    for (int id : r.removed_ids) {
+      // A primitive added earlier in this frame and now replaced was never there for the frame.
+      if (added.erase(id) == 0) total.removed_ids.push_back(id);
+      modified.erase(id);
+      merged.erase(id);
+    }
+  }
+  // Stored ids that absorbed a later primitive of the same frame may since have been replaced.
+  for (int& id : total.memory_id_of_new)
+    if (id >= 0 && !memory->Find(id)) id = -1;
+  for (int id : added) modified.erase(id);  // new this frame: counted as added only
+  total.added_ids.assign(added.begin(), added.end());
+  total.modified_ids.assign(modified.begin(), modified.end());
+  total.stats.added = static_cast<int>(added.size());
+  total.stats.removed = static_cast<int>(total.removed_ids.size());
+  total.stats.modified = static_cast<int>(modified.size());
+  total.stats.merged = static_cast<int>(merged.size());
+  total.stats.stored_after = static_cast<int>(memory->size());
+  return total;
 }
 
 }  // namespace primscene::perception

@@ -220,6 +220,8 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
   const std::string ext = Extension(path);
   pcl::PCLPointCloud2 blob;
   int rc = -1;
+  Eigen::Vector4f viewpoint_origin = Eigen::Vector4f::Zero();
+  Eigen::Quaternionf viewpoint_orientation = Eigen::Quaternionf::Identity();
   if (ext == ".pcd") {
     CheckPcd(path);  // throws on anything PCL's reader could crash on
     pcl::PCDReader reader;
@@ -230,7 +232,8 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
     if (reader.readHeader(path, blob, origin, orientation, version, data_type, data_idx) < 0 || blob.fields.empty())
       Malformed(path, "malformed PCD header");
     if (blob.width * blob.height == 0) return LabelledCloud::Ptr(new LabelledCloud);
-    rc = pcl::io::loadPCDFile(path, blob);
+    // The PCD VIEWPOINT is the sensor pose in the cloud's frame; keep it for the caller.
+    rc = pcl::io::loadPCDFile(path, blob, viewpoint_origin, viewpoint_orientation);
   } else if (ext == ".ply") {
     CheckPly(path);
     rc = pcl::io::loadPLYFile(path, blob);
@@ -252,8 +255,8 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
   out->width = xyz.width;
   out->height = xyz.height;
   out->is_dense = xyz.is_dense;
-  out->sensor_origin_ = xyz.sensor_origin_;
-  out->sensor_orientation_ = xyz.sensor_orientation_;
+  out->sensor_origin_ = viewpoint_origin;
+  out->sensor_orientation_ = viewpoint_orientation;
   for (size_t i = 0; i < xyz.size(); ++i) {
     auto& p = (*out)[i];
     p.x = xyz[i].x;

@@ -182,6 +182,27 @@ std::vector<std::vector<Primitive>> WallSequence() {
   return frames;
 }
 
+TEST(Fusion, WithinFramePrimitivesMeetEachOther) {
+  // One frame sees the wall as a large patch and a small fragment of it (split by an occluder).
+  // Fused one at a time (the default) the fragment lands in the large patch (line 11); in the
+  // paper's batch form both are new to the memory and both are added.
+  for (bool within : {true, false}) {
+    FusionConfig cfg;
+    cfg.within_frame = within;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const FusionResult r = Fuse(&mem, {WallPatch(0, 2), WallPatch(1.2, 1.5)}, ViewAt(1), cfg);
+    Print(within ? "within frame" : "batch", r);
+    EXPECT_EQ(mem.size(), within ? 1u : 2u);
+    EXPECT_EQ(r.stats.added, within ? 1 : 2);
+    EXPECT_EQ(r.stats.removed, 0);
+    EXPECT_EQ(r.memory_id_of_new.size(), 2u);
+    if (within) {
+      EXPECT_EQ(r.memory_id_of_new[0], r.memory_id_of_new[1]) << "the fragment lives in the large patch";
+      EXPECT_EQ(r.stats.modified, 0) << "a primitive new this frame counts as added only";
+    }
+  }
+}
+
 TEST(Fusion, WallFromFourPosesBecomesOnePlane) {
   for (bool merge : {true, false}) {
     FusionConfig cfg;

@@ -70,6 +70,8 @@ struct FusionConfig {
   bool merge_covering = true;       // merge mutually covering primitives (false = the paper's literal algorithm)
   double merge_min_coverage = 0.7;  // merge when max(r_new, r_old) > this, [lambda_p, 1)
   double merge_voxel_m = 0.02;      // voxel edge for the merged inliers [m], > 0
+  bool within_frame = true;         // fuse a frame's primitives one at a time, so they also meet each
+                                    // other (false = the paper's batch: new ones only meet the memory)
   double stored_voxel_m = 0.02;     // inliers of new primitives are thinned to this voxel edge before
                                     // they enter the memory [m], >= 0 (0 keeps every inlier)
   double grid_cell_m = 1.0;         // PrimitiveMemory grid cell edge [m], > 0 (used when the memory is made)
