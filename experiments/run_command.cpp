@@ -192,10 +192,7 @@ int RunExperiment(const RunOptions& options) {
     const size_t total = n * settings.repeat;
     std::vector<std::array<double, 4>> table;  // view, inlier, overlap, primitives for the summary
     for (size_t t = 0; t < total; ++t) {
-      const size_t i = t % n;
-      if (i == 0 && t > 0) {  // the next loop of the trajectory: restart the simulator's clock
-        simulator = std::make_unique<sim::Simulator>(sim_config);
-      }
+      const size_t i = t % n;  // later loops revisit the same poses with fresh sensor noise
       sim::Simulator& s = *simulator;
       const auto t0 = Clock::now();
       s.Render(i, &frame);

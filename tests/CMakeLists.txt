@@ -1,9 +1,12 @@
 include(GoogleTest)
 
-# primscene_add_test(NAME SOURCE LIBS <libs...> LABELS <labels...>)
+# primscene_add_test(NAME SOURCE LIBS <libs...> LABELS <labels...> [OPEN <gtest filter>])
 # Data paths come in as compile definitions, never the working directory.
+# OPEN names test cases that state a target of an open issue which the code does not meet yet:
+# they are registered with the label `open` (and the prefix "open:"), which the default test run
+# (scripts/test.sh) leaves out and `scripts/test.sh -L open` runs. Every other case keeps LABELS.
 function(primscene_add_test name source)
-  cmake_parse_arguments(ARG "" "" "LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "" "OPEN" "LIBS;LABELS" ${ARGN})
   add_executable(${name} ${source})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
   target_compile_options(${name} PRIVATE ${PRIMSCENE_WARNINGS})
@@ -12,8 +15,15 @@ function(primscene_add_test name source)
     PRIMSCENE_MODELS_DIR="${PROJECT_SOURCE_DIR}/models"
     PRIMSCENE_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
     PRIMSCENE_BINARY="$<TARGET_FILE_DIR:${name}>/primscene")
-  gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}"
-    ENVIRONMENT "EGL_PLATFORM=surfaceless" DISCOVERY_TIMEOUT 60)
+  if(ARG_OPEN)
+    gtest_discover_tests(${name} TEST_FILTER "-${ARG_OPEN}" PROPERTIES LABELS "${ARG_LABELS}"
+      ENVIRONMENT "EGL_PLATFORM=surfaceless" DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} TEST_FILTER "${ARG_OPEN}" TEST_PREFIX "open:" PROPERTIES LABELS "open"
+      ENVIRONMENT "EGL_PLATFORM=surfaceless" DISCOVERY_TIMEOUT 60)
+  else()
+    gtest_discover_tests(${name} PROPERTIES LABELS "${ARG_LABELS}"
+      ENVIRONMENT "EGL_PLATFORM=surfaceless" DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 primscene_add_test(config_test perception/core/config_test.cpp LIBS primscene::perception LABELS unit)
@@ -48,3 +58,8 @@ primscene_add_test(fusion_test perception/fusion/fusion_test.cpp LIBS primscene:
 primscene_add_test(fusion_index_test perception/fusion/fusion_index_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(metrics_test perception/eval/metrics_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(surface_match_test perception/eval/surface_match_test.cpp LIBS primscene::perception LABELS unit)
+# --- metric regression against results/reference/ --------------------------------------------
+if(PRIMSCENE_BUILD_SIM)
+  primscene_add_test(kitchen_regression_test regression/kitchen_regression_test.cpp LIBS nlohmann_json::nlohmann_json LABELS regression)
+  add_dependencies(kitchen_regression_test primscene)
+endif()

@@ -4,6 +4,8 @@
 #include <EGL/eglext.h>
 #include <GL/gl.h>
 
+#include <map>
+#include <mutex>
 #include <vector>
 
 #include "primscene/sim/sim_error.h"
@@ -16,6 +18,28 @@ struct EglContext::Impl {
 };
 
 namespace {
+
+// eglInitialize / eglTerminate act on the process-wide display, not per caller: terminating it
+// while another EglContext still uses it kills that context. Count the users per display.
+std::mutex g_display_mutex;
+std::map<EGLDisplay, int> g_display_users;
+
+void RetainDisplay(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(g_display_mutex);
+  ++g_display_users[d];
+}
+// True when the caller was the last user (and should terminate the display).
+bool ReleaseDisplay(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(g_display_mutex);
+  auto it = g_display_users.find(d);
+  if (it == g_display_users.end() || --it->second > 0) return false;
+  g_display_users.erase(it);
+  return true;
+}
+bool DisplayInUse(EGLDisplay d) {
+  std::lock_guard<std::mutex> lock(g_display_mutex);
+  return g_display_users.count(d) > 0;
+}
 
 std::string EglErrorString(EGLint e) {
   switch (e) {
@@ -46,21 +70,21 @@ std::string TryDisplay(EGLDisplay display, EGLContext* context) {
   EGLConfig config;
   EGLint n = 0;
   if (!eglChooseConfig(display, config_attribs, &config, 1, &n) || n < 1) {
-    eglTerminate(display);
+    if (!DisplayInUse(display)) eglTerminate(display);
     return "no EGL config with desktop OpenGL and pbuffers";
   }
   if (!eglBindAPI(EGL_OPENGL_API)) {
-    eglTerminate(display);
+    if (!DisplayInUse(display)) eglTerminate(display);
     return "eglBindAPI(EGL_OPENGL_API): " + EglErrorString(eglGetError());
   }
   *context = eglCreateContext(display, config, EGL_NO_CONTEXT, nullptr);
   if (*context == EGL_NO_CONTEXT) {
-    eglTerminate(display);
+    if (!DisplayInUse(display)) eglTerminate(display);
     return "eglCreateContext: " + EglErrorString(eglGetError());
   }
   if (!eglMakeCurrent(display, EGL_NO_SURFACE, EGL_NO_SURFACE, *context)) {
     eglDestroyContext(display, *context);
-    eglTerminate(display);
+    if (!DisplayInUse(display)) eglTerminate(display);
     return "eglMakeCurrent: " + EglErrorString(eglGetError());
   }
   return "";
@@ -97,6 +121,7 @@ EglContext::EglContext(const std::string& platform) : impl_(std::make_unique<Imp
     }
     impl_->display = display;
     impl_->context = context;
+    RetainDisplay(display);
     platform_ = name;
     return true;
   };
@@ -151,7 +176,7 @@ EglContext::~EglContext() {
   if (impl_->display != EGL_NO_DISPLAY) {
     eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
     if (impl_->context != EGL_NO_CONTEXT) eglDestroyContext(impl_->display, impl_->context);
-    eglTerminate(impl_->display);
+    if (ReleaseDisplay(impl_->display)) eglTerminate(impl_->display);
   }
 }
 

@@ -80,7 +80,11 @@ Renderer::Renderer(Scene* scene, const RenderConfig& config)
 }
 
 Renderer::~Renderer() {
-  egl_->MakeCurrent();
+  try {
+    egl_->MakeCurrent();  // MuJoCo frees its GL objects in the current context
+  } catch (const SimError&) {
+    // The context is gone already; its GL objects went with it. Destructors must not throw.
+  }
   mjr_freeContext(&impl_->con);
   mjv_freeScene(&impl_->scn);
 }

@@ -249,6 +249,21 @@ TEST(RendererTabletop, ArmsAreLabelledAsTheRobot) {
   std::printf("[ tabletop ] robot pixels %d, arm link boxes %zu\n", robot_pixels, boxes.size());
 }
 
+TEST(EglContext, ARendererSurvivesTheDestructionOfAnother) {
+  // EGL displays are shared by the whole process: destroying one renderer must not terminate the
+  // display under another one (this broke `run` with experiment.repeat > 1).
+  auto scene_a = Scene::Load(testing::ModelConfig("test_scene.xml"));
+  auto scene_b = Scene::Load(testing::ModelConfig("test_scene.xml"));
+  auto first = std::make_unique<Renderer>(scene_a.get(), RenderConfig{});
+  Renderer second(scene_b.get(), RenderConfig{});
+  first.reset();
+  scene_b->SetJoint("neck_pitch", 20 * kDeg);
+  scene_b->Forward();
+  LabelledDepth ld;
+  ASSERT_NO_THROW(second.RenderLabelledDepth(&ld, false));
+  EXPECT_GT(cv::countNonZero(ld.labels >= kFirstSurfaceLabel), 100000);
+}
+
 TEST(EglContext, UnknownPlatformIsASetupError) {
   EXPECT_THROW(EglContext("wayland"), SimError);
 }

@@ -1,0 +1,78 @@
+// Metric regression on a reduced kitchen run (experiments/configs/kitchen_regression.yaml: the
+// kitchen scene, 8 views): the pipeline is deterministic (two runs, identical metrics.csv apart
+// from timings), and its final metrics match the golden values in
+// results/reference/kitchen_regression.json within the tolerances recorded there (each with its
+// reason). Regenerate the reference only for an intended change, and say why in the commit.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+namespace fs = std::filesystem;
+
+int Run(const std::string& args, std::string* output) {
+  const std::string cmd = std::string(PRIMSCENE_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  if (!p) return -1;
+  char buf[4096];
+  output->clear();
+  while (size_t n = fread(buf, 1, sizeof buf, p)) output->append(buf, n);
+  const int status = pclose(p);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// metrics.csv rows as column -> value strings.
+std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& path) {
+  std::ifstream f(path);
+  std::string line;
+  std::getline(f, line);
+  std::vector<std::string> header;
+  std::stringstream hs(line);
+  for (std::string c; std::getline(hs, c, ',');) header.push_back(c);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(f, line)) {
+    std::stringstream ls(line);
+    std::map<std::string, std::string> row;
+    size_t i = 0;
+    for (std::string v; std::getline(ls, v, ',') && i < header.size(); ++i) row[header[i]] = v;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
+  const fs::path dir = fs::temp_directory_path() / "primscene_kitchen_regression";
+  fs::remove_all(dir);
+  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen_regression.yaml";
+  std::string out;
+  ASSERT_EQ(Run("run " + config + " --out " + (dir / "a").string(), &out), 0) << out;
+  ASSERT_EQ(Run("run " + config + " --out " + (dir / "b").string(), &out), 0) << out;
+  const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
+  ASSERT_EQ(a.size(), 8u);
+  ASSERT_EQ(a.size(), b.size());
+  for (size_t i = 0; i < a.size(); ++i)
+    for (const auto& [key, value] : a[i]) {
+      if (key.size() > 3 && key.compare(key.size() - 3, 3, "_ms") == 0) continue;  // timings vary
+      EXPECT_EQ(value, b[i].at(key)) << "view " << i << " column " << key << " differs between two runs";
+    }
+
+  std::ifstream ref_file(std::string(PRIMSCENE_SOURCE_DIR) + "/results/reference/kitchen_regression.json");
+  ASSERT_TRUE(ref_file) << "results/reference/kitchen_regression.json missing";
+  const auto ref = nlohmann::json::parse(ref_file);
+  const auto& last = a.back();
+  for (const auto& [name, entry] : ref.at("metrics").items()) {
+    const double expected = entry.at("value"), tolerance = entry.at("tolerance");
+    const double measured = std::stod(last.at(name));
+    std::printf("[ regression ] %-18s measured %.4f, reference %.4f +- %.4f (%s)\n", name.c_str(), measured, expected,
+                tolerance, entry.at("reason").get<std::string>().c_str());
+    EXPECT_NEAR(measured, expected, tolerance) << name << ": " << entry.at("reason").get<std::string>();
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
