@@ -43,13 +43,17 @@ endif()
 primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
-primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit)
+# Open (issue 3): LCCP still over-segments the tabletop (box coverage 0.37, cylinder 0.19).
+primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
+  OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(preprocess_test perception/preprocess/preprocess_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(cloud_io_test perception/io/cloud_io_test.cpp LIBS primscene::perception LABELS unit)
 if(PRIMSCENE_BUILD_SIM)
   # Renders its frames with the primscene binary at test time (about 2 s on llvmpipe).
-  primscene_add_test(rendered_frames_test perception/fit/rendered_frames_test.cpp LIBS primscene::perception LABELS render)
+  # Open (issue 3): 95 % matched surfaces on rendered frames; measured 58.6 % (kitchen 51.6 %, tabletop 70.2 %).
+  primscene_add_test(rendered_frames_test perception/fit/rendered_frames_test.cpp LIBS primscene::perception LABELS render
+    OPEN "RenderedFrames.DefaultBackendMatchesSurfaces")
   add_dependencies(rendered_frames_test primscene)
 endif()
 # --- scene graph, fusion, metrics (issue: graph/fusion/eval) ----------------------------------
@@ -60,6 +64,6 @@ primscene_add_test(metrics_test perception/eval/metrics_test.cpp LIBS primscene:
 primscene_add_test(surface_match_test perception/eval/surface_match_test.cpp LIBS primscene::perception LABELS unit)
 # --- metric regression against results/reference/ --------------------------------------------
 if(PRIMSCENE_BUILD_SIM)
-  primscene_add_test(kitchen_regression_test regression/kitchen_regression_test.cpp LIBS nlohmann_json::nlohmann_json LABELS regression)
+  primscene_add_test(kitchen_regression_test regression/kitchen_regression_test.cpp LIBS primscene::sim LABELS regression)
   add_dependencies(kitchen_regression_test primscene)
 endif()

@@ -12,19 +12,11 @@
 #include <fstream>
 #include <sstream>
 
+#include "../sim/sim_test_util.h"
+
 namespace {
 namespace fs = std::filesystem;
-
-int Run(const std::string& args, std::string* output) {
-  const std::string cmd = std::string(PRIMSCENE_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return -1;
-  char buf[4096];
-  output->clear();
-  while (size_t n = fread(buf, 1, sizeof buf, p)) output->append(buf, n);
-  const int status = pclose(p);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using primscene::sim::testing::RunCli;
 
 // metrics.csv rows as column -> value strings.
 std::vector<std::map<std::string, std::string>> ReadCsv(const fs::path& path) {
@@ -50,8 +42,8 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
   fs::remove_all(dir);
   const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen_regression.yaml";
   std::string out;
-  ASSERT_EQ(Run("run " + config + " --out " + (dir / "a").string(), &out), 0) << out;
-  ASSERT_EQ(Run("run " + config + " --out " + (dir / "b").string(), &out), 0) << out;
+  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "a").string(), &out), 0) << out;
+  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "b").string(), &out), 0) << out;
   const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
   ASSERT_EQ(a.size(), 8u);
   ASSERT_EQ(a.size(), b.size());

@@ -116,8 +116,98 @@ struct PrimitiveFitter::Impl {
     return k;
   }
 
-  // Seeded RANSAC with adaptive stopping over `subset`.
-  Candidate Ransac(PrimitiveType type, Model& model, const std::vector<int>& subset, std::mt19937_64& rng) const {
+  // The scoring subset laid out contiguously (points, unit normals, curvatures).
+  struct ScoringSet {
+    std::vector<Eigen::Vector3f> p, n;
+    std::vector<float> curvature;
+  };
+  ScoringSet MakeScoringSet(const std::vector<int>& subset) const {
+    ScoringSet s;
+    s.p.reserve(subset.size());
+    s.n.reserve(subset.size());
+    s.curvature.reserve(subset.size());
+    for (int i : subset) {
+      s.p.push_back((*xyz)[i].getVector3fMap());
+      s.n.push_back((*in->normals)[i].getNormalVector3fMap());
+      s.curvature.push_back((*in->normals)[i].curvature);
+    }
+    return s;
+  }
+
+  // PCL's normal-weighted distance w * angle + (1 - w) * distance <= threshold (angle between the
+  // point's normal and the surface normal, folded to [0, pi/2]; planes weight by 1 - curvature as
+  // PCL does), counted on PCL's coefficient layout without acos: only angles <= threshold / w can
+  // pass, and for those acos(c) ~ sqrt(2 (1 - c)) (1 + (1 - c) / 12) (error < 1e-5 rad at 0.2 rad).
+  size_t CountWithin(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s) const {
+    const float thr = static_cast<float>(config.distance_threshold_m);
+    const float w = static_cast<float>(config.normal_distance_weight);
+    Eigen::Vector3f c = Eigen::Vector3f::Zero(), a = Eigen::Vector3f::UnitZ();
+    float r = 0, cos_h = 1, sin_h = 0;
+    if (type == PrimitiveType::kPlane) {
+      const float norm = k.head<3>().norm();
+      a = k.head<3>() / norm;
+      r = k[3] / norm;
+    } else if (type == PrimitiveType::kSphere) {
+      c = k.head<3>();
+      r = k[3];
+    } else {
+      c = k.head<3>();
+      a = k.segment<3>(3).normalized();
+      r = k[6];
+      cos_h = std::abs(std::cos(k[6]));  // the half-angle of either nappe, in [0, pi/2]
+      sin_h = std::sin(k[6]);
+    }
+    size_t count = 0;
+    for (size_t j = 0; j < s.p.size(); ++j) {
+      const Eigen::Vector3f& p = s.p[j];
+      float d = 0;
+      Eigen::Vector3f sn;
+      float wj = w;
+      switch (type) {
+        case PrimitiveType::kPlane:
+          d = std::abs(a.dot(p) + r);
+          sn = a;
+          wj = w * (1.f - s.curvature[j]);
+          break;
+        case PrimitiveType::kSphere: {
+          const Eigen::Vector3f q = p - c;
+          const float len = q.norm();
+          d = std::abs(len - r);
+          sn = q / std::max(len, 1e-12f);
+          break;
+        }
+        case PrimitiveType::kCylinder: {
+          const Eigen::Vector3f q = p - c, radial = q - q.dot(a) * a;
+          const float len = radial.norm();
+          d = std::abs(len - r);
+          sn = radial / std::max(len, 1e-12f);
+          break;
+        }
+        default: {  // cone: apex c, axis a, half-angle h (either nappe)
+          const Eigen::Vector3f q = p - c;
+          const float t = q.dot(a);
+          const Eigen::Vector3f radial = q - t * a;
+          const float len = radial.norm();
+          d = std::abs(len * cos_h - std::abs(t) * sin_h);
+          const float sign = t >= 0 ? 1.f : -1.f;
+          sn = cos_h * radial / std::max(len, 1e-12f) - sign * sin_h * a;
+          break;
+        }
+      }
+      const float euclid = (1.f - wj) * d;
+      if (euclid > thr) continue;
+      const float cosang = std::min(1.f, std::abs(s.n[j].dot(sn)));
+      const float one_minus = 1.f - cosang;
+      const float angle = std::sqrt(2.f * one_minus) * (1.f + one_minus / 12.f);
+      if (wj * angle + euclid <= thr) ++count;
+    }
+    return count;
+  }
+
+  // Seeded RANSAC with adaptive stopping over `subset` (hypotheses from PCL's minimal-sample
+  // solvers, scored by CountWithin).
+  Candidate Ransac(PrimitiveType type, Model& model, const std::vector<int>& subset, const ScoringSet& scoring,
+                   std::mt19937_64& rng) const {
     Candidate best;
     best.type = type;
     model.setIndices(subset);
@@ -138,7 +228,7 @@ struct PrimitiveFitter::Impl {
       if (!ok) continue;
       Eigen::VectorXf k;
       if (!model.computeModelCoefficients(sample, k) || !Valid(type, k)) continue;
-      const size_t count = model.countWithinDistance(k, config.distance_threshold_m);
+      const size_t count = CountWithin(type, k, scoring);
       if (count > best_count) {
         best_count = count;
         best.coefficients = k;
@@ -285,7 +375,7 @@ struct PrimitiveFitter::Impl {
       const double band = config.distance_threshold_m + config.distance_threshold_per_m2 * (p - sensor).squaredNorm();
       if (DistanceToModel(type, k, p) > band) continue;
       const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
-      if (std::abs(n.dot(SurfaceNormal(type, k, p))) < min_cos) continue;
+      if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p))) < min_cos) continue;  // border points have none
       inliers.push_back(i);
     }
     return inliers;
@@ -322,7 +412,23 @@ struct PrimitiveFitter::Impl {
     for (int h : hist) occupied += h >= min_count;
     const double arc_deg = 360.0 * occupied / kBins;
     const double radius = type == PrimitiveType::kCylinder ? k[6] : max_radius;
-    return arc_deg >= config.min_arc_deg && radius <= extent;
+    return arc_deg >= config.min_arc_deg && radius <= extent && NormalsAgree(type, k, inliers);
+  }
+
+  // A curved model wrapped round a convex edge of a box (its least-squares fit through two faces)
+  // leaves the face normals constant while its own sweep: demand that most inliers that have a
+  // normal agree with the model's normal to within config.curved_normal_tol_deg.
+  bool NormalsAgree(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
+    const double min_cos = std::cos(config.curved_normal_tol_deg * kDegToRad);
+    int with_normal = 0, agree = 0;
+    for (int i : inliers) {
+      const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
+      if (!n.allFinite()) continue;
+      ++with_normal;
+      const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
+      agree += std::abs(n.dot(SurfaceNormal(type, k, p))) >= min_cos;
+    }
+    return with_normal == 0 || agree >= config.min_curved_normal_agreement * with_normal;
   }
 
   // Least-squares plane (centroid + smallest eigenvector) of `indices`; false when degenerate.
@@ -345,14 +451,15 @@ struct PrimitiveFitter::Impl {
   }
 
   // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
-  bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, FitResult* out) const {
+  bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, const std::vector<int>& candidates,
+                         FitResult* out) const {
     Eigen::Vector4d plane;
     if (!LeastSquaresPlane(remaining, &plane)) plane = hint;
     Eigen::VectorXd kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), remaining);
-    std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, remaining);
+    std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     if (config.refit && LeastSquaresPlane(inliers, &plane)) {
       kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
-      inliers = GeometricInliers(PrimitiveType::kPlane, kc, remaining);
+      inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     }
     if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
@@ -374,15 +481,51 @@ struct PrimitiveFitter::Impl {
   }
 
   // Full inliers among `remaining`, geometric refit, re-select; false when the fit is rejected.
+  // Organized clouds: finite points without a normal within config.border_px pixels of the segment
+  // (8-connected growth through such points only). Normal estimation leaves a band of a few pixels
+  // along every depth edge without normals; on a small cylinder that band is most of the silhouette,
+  // and a fit without it sees a narrow arc and gets too small a radius.
+  std::vector<int> BorderPoints(const std::vector<int>& segment) const {
+    std::vector<int> border;
+    if (!in->organized || config.border_px <= 0 || in->cloud->height < 2) return border;
+    const int w = static_cast<int>(in->cloud->width), h = static_cast<int>(in->cloud->height);
+    std::vector<int> frontier = segment, next;
+    std::vector<char> seen(in->cloud->size(), 0);
+    auto mark = [&](int i) { seen[static_cast<size_t>(i)] = 1; };
+    for (int i : segment) mark(i);
+    for (int step = 0; step < config.border_px && !frontier.empty(); ++step) {
+      next.clear();
+      for (int i : frontier) {
+        const int u = i % w, v = i / w;
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) {
+            const int uu = u + du, vv = v + dv;
+            if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
+            const int j = vv * w + uu;
+            if (seen[static_cast<size_t>(j)]) continue;
+            const auto& p = (*xyz)[j];
+            if (!std::isfinite(p.x) || std::isfinite((*in->normals)[j].normal_x)) continue;
+            mark(j);
+            next.push_back(j);
+            border.push_back(j);
+          }
+      }
+      frontier.swap(next);
+    }
+    std::sort(border.begin(), border.end());
+    return border;
+  }
+
+  // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
   bool Finish(PrimitiveType type, Model& model, const Eigen::VectorXf& k, const std::vector<int>& remaining,
-              FitResult* out) const {
+              const std::vector<int>& candidates, FitResult* out) const {
     if (!Valid(type, k)) return false;
     model.setIndices(remaining);
     pcl::Indices weighted;
     model.selectWithinDistance(k, config.distance_threshold_m, weighted);
     const std::vector<int> first(weighted.begin(), weighted.end());
     Eigen::VectorXd kc = Canonical(type, k, first);
-    std::vector<int> inliers = GeometricInliers(type, kc, remaining);
+    std::vector<int> inliers = GeometricInliers(type, kc, candidates);
     if (config.refit)
       for (int round = 0; round < kRefitRounds; ++round) {
         if (type == PrimitiveType::kPlane) {
@@ -392,7 +535,7 @@ struct PrimitiveFitter::Impl {
         } else if (!GeometricRefit(type, inliers, &kc)) {
           break;
         }
-        inliers = GeometricInliers(type, kc, remaining);
+        inliers = GeometricInliers(type, kc, candidates);
       }
     if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
@@ -461,6 +604,12 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(n.normal_x)) remaining.push_back(i);
   }
   std::mt19937_64 rng(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(segment_id) + 1)));
+  const std::vector<int> border = m.BorderPoints(remaining);
+  auto candidates = [&]() {
+    std::vector<int> c = remaining;
+    c.insert(c.end(), border.begin(), border.end());
+    return c;
+  };
 
   auto model_of = [&](PrimitiveType t) -> Model* {
     for (const auto& [type, model] : m.models)
@@ -481,9 +630,9 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       static_cast<int>(remaining.size()) >= m.config.min_inliers) {
     FitResult r;
     const bool ok = m.config.hinted_planes_final
-                        ? m.FinishHintedPlane(segment.plane, remaining, &r)
+                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), &r)
                         : m.Finish(PrimitiveType::kPlane, *model_of(PrimitiveType::kPlane), segment.plane.cast<float>(),
-                                   remaining, &r);
+                                   remaining, candidates(), &r);
     if (ok) {
       remove(r.indices);
       results.push_back(std::move(r));
@@ -511,29 +660,31 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       subset.resize(static_cast<size_t>(m.config.max_sample_points));
       std::sort(subset.begin(), subset.end());
     }
-    std::vector<Candidate> candidates;
+    const Impl::ScoringSet scoring = m.MakeScoringSet(subset);
+    std::vector<Candidate> hypotheses;
     bool plane_explains = false;
     for (const auto& [type, model] : m.models) {
       if (type != PrimitiveType::kPlane) continue;
-      Candidate c = m.Ransac(type, *model, subset, rng);
+      Candidate c = m.Ransac(type, *model, subset, scoring, rng);
       plane_explains = c.support >= m.config.plane_accept_support;
-      if (c.support > 0) candidates.push_back(std::move(c));
+      if (c.support > 0) hypotheses.push_back(std::move(c));
     }
     const bool try_curved = !plane_explains && static_cast<int>(remaining.size()) >= m.config.min_curved_points;
     if (try_curved)
       for (const auto& [type, model] : m.models) {
         if (type == PrimitiveType::kPlane) continue;
-        Candidate c = m.Ransac(type, *model, subset, rng);
-        if (c.support > 0) candidates.push_back(std::move(c));
+        Candidate c = m.Ransac(type, *model, subset, scoring, rng);
+        if (c.support > 0) hypotheses.push_back(std::move(c));
       }
     // Simpler models win unless a complex one has clearly more support.
     auto score = [&](const Candidate& c) { return c.support / (1.0 + m.config.complexity_margin * ExtraDof(c.type)); };
-    std::stable_sort(candidates.begin(), candidates.end(),
+    std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [&](const Candidate& a, const Candidate& b) { return score(a) > score(b); });
     bool accepted = false;
-    for (const auto& c : candidates) {
+    const std::vector<int> pool = candidates();
+    for (const auto& c : hypotheses) {
       FitResult r;
-      if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, &r)) continue;
+      if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &r)) continue;
       remove(r.indices);
       results.push_back(std::move(r));
       accepted = true;

@@ -68,6 +68,9 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   std::vector<Eigen::Matrix3f, Eigen::aligned_allocator<Eigen::Matrix3f>> covariances;
   pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
   mps.segment(coefficients, inliers, centroids, covariances, *labels, label_indices);
+  // Grow each plane to adjacent pixels that fit its model although their normals disagree
+  // (noisy normals at range, depth-edge bands): PCL's plane refinement.
+  if (config.refine_planes && !inliers.empty()) mps.refine(coefficients, inliers, labels, label_indices);
 
   // Our own label image: plane k -> k + 1, everything else 0; planes are excluded from clustering.
   pcl::PointCloud<pcl::Label>::Ptr plane_labels(new pcl::PointCloud<pcl::Label>);

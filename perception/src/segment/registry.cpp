@@ -88,6 +88,7 @@ const std::vector<StageDef>& Stages() {
          f.Int(&s.min_plane_points, "min_plane_points", "", 3, kIntMax, "smallest plane (preprocessed points)");
          f.Double(&s.angular_threshold_deg, "angular_threshold_deg", "deg", 0.01, 90, "normal agreement within a plane");
          f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1, "point-to-plane agreement");
+         f.Bool(&s.refine_planes, "refine_planes", "grow planes to adjacent pixels on their model");
          f.Double(&s.maximum_curvature, "maximum_curvature", "", 0, 1, "plane pixels must have lower curvature");
          f.Double(&s.cluster_distance_threshold_m, "cluster_distance_threshold_m", "m", 1e-4, 1,
                   "neighbouring pixels closer than this join one component");
@@ -175,6 +176,10 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.min_leftover_ratio, "min_leftover_ratio", "", 0, 1, "rest fitted again only above this fraction");
          f.Double(&s.min_arc_deg, "min_arc_deg", "deg", 0, 360, "cylinder / cone inliers must cover this arc");
          f.Int(&s.max_refit_points, "max_refit_points", "", 10, kIntMax, "geometric refit uses at most this many points");
+         f.Double(&s.curved_normal_tol_deg, "curved_normal_tol_deg", "deg", 0, 90, "curved fits: normal agreement angle");
+         f.Double(&s.min_curved_normal_agreement, "min_curved_normal_agreement", "", 0, 1,
+                  "curved fits: fraction of inliers whose normals agree");
+         f.Int(&s.border_px, "border_px", "px", 0, 100, "organized: normal-less edge points this close may join");
          f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
        }},
   };

@@ -1,6 +1,8 @@
-// fit.ransac: iterative RANSAC with normals per segment (PCL's sample-consensus models for plane,
-// cylinder, sphere and cone, driven by our own seeded sampling loop), model selection by inlier
-// support with a complexity margin, least-squares refit, rejection of degenerate or small fits.
+// fit.ransac: iterative RANSAC with normals per segment (PCL's minimal-sample solvers for plane,
+// cylinder, sphere and cone inside our own seeded sampling loop, hypotheses scored with PCL's
+// normal-weighted distance on a seeded subset), model selection by inlier support with a complexity
+// margin, purely geometric least-squares refit (normals are biased on small curved parts) with
+// re-selected inliers, rejection of degenerate, implausible or small fits.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -43,6 +45,12 @@ struct FitConfig {
                                         // models by Levenberg-Marquardt on geometric point-to-surface
                                         // distances (no normals), each followed by re-selecting inliers
   int max_refit_points = 400;           // the curved refit uses an even stride of at most this many, >= 10
+  double curved_normal_tol_deg = 20.0;  // a curved fit needs min_curved_normal_agreement of its inliers
+  double min_curved_normal_agreement = 0.6;  // that have normals within curved_normal_tol_deg [deg] of its
+                                        // surface normal, [0, 1] (rejects cylinders round box edges)
+  int border_px = 3;                    // organized clouds: points without normals (depth-edge bands)
+                                        // within this many pixels of a segment may become its final
+                                        // inliers, >= 0 (0 = off)
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
   // Cheap paths and guards against fitting curved models to fragments:
   bool hinted_planes_final = true;      // a plane the segmenter found is refined by least squares and
@@ -52,7 +60,7 @@ struct FitConfig {
   int min_curved_points = 100;          // curved models are tried only on parts this large, >= 3
   double min_leftover_ratio = 0.1;      // after a first primitive, the rest must keep this fraction of
                                         // the segment (and min_inliers points) to be fitted again, [0, 1]
-  double min_arc_deg = 60.0;            // cylinder / cone inliers must cover this arc around the axis
+  double min_arc_deg = 100.0;           // cylinder / cone inliers must cover this arc around the axis
                                         // [deg], [0, 360]; and their radius must not exceed the
                                         // inliers' largest extent (thin strips of planes are rejected)
 };

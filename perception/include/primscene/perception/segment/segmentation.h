@@ -74,6 +74,7 @@ struct OrganizedConfig {
   double angular_threshold_deg = 3.0;     // normal agreement within a plane [deg]
   double distance_threshold_m = 0.02;     // point-to-plane agreement [m]
   double maximum_curvature = 0.01;        // points with higher curvature cannot seed planes
+  bool refine_planes = true;              // grow planes to adjacent pixels on their model (PCL refine)
   double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
   int min_cluster_points = 50;            // non-planar components smaller than this are dropped
 };
