@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/eval/surface_match.h"
 #include "primscene/perception/fit/extraction.h"
 #include "primscene/perception/io/tum_reader.h"
 
@@ -85,59 +86,40 @@ struct MatchCounts {
   double Rate() const { return surfaces ? static_cast<double>(matched) / surfaces : 1.0; }
 };
 
-inline bool ParametersAgree(const GtSurface& g, const Primitive& p) {
-  switch (g.type) {
-    case PrimitiveType::kPlane:
-      return std::acos(std::min(1.0, std::abs(p.PlaneNormal().normalized().dot(g.normal)))) * 180 / M_PI <=
-             kPlaneNormalTolDeg;
-    case PrimitiveType::kCylinder:
-    case PrimitiveType::kSphere: return std::abs(p.Radius() - g.radius_m) <= kRadiusTolM;
-    case PrimitiveType::kCone: return std::abs(p.coefficients[6] - g.half_angle_rad) * 180 / M_PI <= kConeAngleTolDeg;
-    default: return false;
-  }
-}
-
-// `cloud` carries the ground-truth labels (>= 2: scene surfaces); `misses` (optional) gets a line per miss.
+// The acceptance rule itself is the library's (perception/eval/surface_match.h), shared with
+// `primscene bench perception`; this adds per-type counts and readable misses.
 inline MatchCounts MatchSurfaces(const LabelledCloud& cloud, const ExtractionResult& r,
                                  const std::map<int, GtSurface>& surfaces, std::vector<std::string>* misses = nullptr) {
-  std::map<int, int> label_points;
-  std::map<int, std::map<int, int>> overlap;  // label -> primitive -> points
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    const auto& q = cloud[i];
-    if (q.label < 2 || !std::isfinite(q.z)) continue;
-    const int l = static_cast<int>(q.label);
-    label_points[l]++;
-    if (r.point_primitive[i] >= 0) overlap[l][r.point_primitive[i]]++;
-  }
+  std::map<uint32_t, SurfaceTruth> truth;
+  for (const auto& [label, g] : surfaces) truth[static_cast<uint32_t>(label)] = {g.type, g.normal, g.radius_m, g.half_angle_rad};
+  std::vector<uint32_t> labels(cloud.size(), 0);
+  for (size_t i = 0; i < cloud.size(); ++i)
+    if (cloud[i].label >= 2 && std::isfinite(cloud[i].z)) labels[i] = cloud[i].label;
+  SurfaceMatchConfig config;
+  config.min_points = kMinVisiblePoints;
+  config.min_fraction = kMinOverlap;
+  config.max_normal_deg = kPlaneNormalTolDeg;
+  config.max_radius_m = kRadiusTolM;
+  config.max_half_angle_deg = kConeAngleTolDeg;
+  const SurfaceMatchResult result = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, config);
   MatchCounts m;
-  for (const auto& [label, n] : label_points) {
-    if (n < kMinVisiblePoints) continue;
-    const auto it = surfaces.find(label);
-    if (it == surfaces.end()) continue;
-    const GtSurface& g = it->second;
+  for (const SurfaceMatch& sm : result.surfaces) {
+    const GtSurface& g = surfaces.at(static_cast<int>(sm.label));
     m.surfaces++;
     m.by_type[g.type].second++;
-    bool ok = false;
-    int best_pid = -1, best_n = 0;
-    for (const auto& [pid, k] : overlap[label]) {
-      if (k > best_n) {
-        best_n = k;
-        best_pid = pid;
-      }
-      const Primitive& p = r.primitives[static_cast<size_t>(pid)];
-      if (k >= kMinOverlap * n && p.type == g.type && ParametersAgree(g, p)) ok = true;
-    }
-    if (ok) {
+    if (sm.matched) {
       m.matched++;
       m.by_type[g.type].first++;
     } else if (misses) {
       char buf[256];
-      if (best_pid >= 0) {
-        const Primitive& p = r.primitives[static_cast<size_t>(best_pid)];
-        std::snprintf(buf, sizeof buf, "%s %s (label %d, %d pts): best %s with %d pts (r %.4f vs %.4f)",
-                      ToString(g.type), g.name.c_str(), label, n, ToString(p.type), best_n, p.Radius(), g.radius_m);
+      if (sm.best_primitive >= 0) {
+        const Primitive& p = r.primitives[static_cast<size_t>(sm.best_primitive)];
+        std::snprintf(buf, sizeof buf, "%s %s (label %u, %d pts): best %s with %d pts (r %.4f vs %.4f)",
+                      ToString(g.type), g.name.c_str(), sm.label, sm.points, ToString(p.type), sm.best_count, p.Radius(),
+                      g.radius_m);
       } else {
-        std::snprintf(buf, sizeof buf, "%s %s (label %d, %d pts): no primitive", ToString(g.type), g.name.c_str(), label, n);
+        std::snprintf(buf, sizeof buf, "%s %s (label %u, %d pts): no primitive", ToString(g.type), g.name.c_str(), sm.label,
+                      sm.points);
       }
       misses->push_back(buf);
     }

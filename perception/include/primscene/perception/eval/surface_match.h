@@ -27,7 +27,7 @@ struct SurfaceMatchConfig {
   double min_fraction = 0.5;        // share of the surface's points among one primitive's inliers
   double max_normal_deg = 2.0;      // plane normal tolerance [deg]
   double max_radius_m = 0.005;      // cylinder / sphere radius tolerance [m]
-  double max_half_angle_deg = 2.0;  // cone half-angle tolerance [deg]
+  double max_half_angle_deg = 3.0;  // cone half-angle tolerance [deg] (the issue names none for cones)
 };
 
 struct SurfaceMatch {
