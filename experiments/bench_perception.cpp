@@ -18,9 +18,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   sim::SimConfig sim_config;
   PerceptionSettings base;
   try {
-    YAML::Node doc = LoadYamlFile(options.config);
-    for (const auto& o : options.overrides) ApplyOverride(doc, o);
-    ConfigReader reader(doc, options.config);
+    ConfigReader reader = OpenConfig(options.config, options.overrides);
     Read(reader, &sim_config);
     Read(reader, sim_config.seed, &base);
     reader.Raw("experiment");  // the experiment runner's own section is not used here

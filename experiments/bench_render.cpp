@@ -15,9 +15,7 @@ namespace primscene::cli {
 int RunBenchRender(const BenchRenderOptions& options) {
   std::unique_ptr<sim::Simulator> simulator;
   try {
-    YAML::Node doc = LoadYamlFile(options.config);
-    for (const auto& o : options.overrides) ApplyOverride(doc, o);
-    ConfigReader reader(doc, options.config);
+    ConfigReader reader = OpenConfig(options.config, options.overrides);
     sim::SimConfig config;
     Read(reader, &config);
     reader.Finish();

@@ -77,9 +77,7 @@ int RunExtract(const ExtractOptions& options) {
     if (is_config && !options.config.empty())
       throw ConfigError("--config: the render config " + options.input + " is the config; put perception settings there");
     const std::string config_file = is_config ? options.input : options.config;
-    YAML::Node doc = config_file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(config_file);
-    for (const auto& o : options.overrides) ApplyOverride(doc, o);
-    ConfigReader reader(doc, config_file.empty() ? "(defaults)" : config_file);
+    ConfigReader reader = OpenConfig(config_file, options.overrides);
     sim::SimConfig sim_config;
     if (is_config) Read(reader, &sim_config);
     config.seed = sim_config.seed;

@@ -23,9 +23,7 @@ int RunFuse(const FuseOptions& options) {
   YAML::Node resolved;
   try {
     if (!std::filesystem::is_directory(options.input)) throw ConfigError("TUM folder not found: " + options.input);
-    YAML::Node doc = options.config.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(options.config);
-    for (const auto& o : options.overrides) ApplyOverride(doc, o);
-    ConfigReader reader(doc, options.config.empty() ? "(defaults)" : options.config);
+    ConfigReader reader = OpenConfig(options.config, options.overrides);
     int seed = 1;
     reader.Read("seed", &seed, 0);
     Read(reader, static_cast<uint64_t>(seed), &settings);

@@ -18,9 +18,7 @@ int RunRender(const RenderOptions& options) {
   std::unique_ptr<sim::Simulator> simulator;
   YAML::Node resolved;
   try {
-    YAML::Node doc = LoadYamlFile(options.config);
-    for (const auto& o : options.overrides) ApplyOverride(doc, o);
-    ConfigReader reader(doc, options.config);
+    ConfigReader reader = OpenConfig(options.config, options.overrides);
     sim::SimConfig config;
     Read(reader, &config);
     reader.Finish();

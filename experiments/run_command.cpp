@@ -114,9 +114,7 @@ int RunExperiment(const RunOptions& options) {
   YAML::Node resolved;
   std::unique_ptr<sim::Simulator> simulator;
   try {
-    YAML::Node doc = LoadYamlFile(options.config);
-    for (const auto& o : options.overrides) ApplyOverride(doc, o);
-    ConfigReader reader(doc, options.config);
+    ConfigReader reader = OpenConfig(options.config, options.overrides);
     Read(reader, &sim_config);
     Read(reader, sim_config.seed, &perception_settings);
     Read(reader, &settings);

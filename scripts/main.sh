@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job: set up, build (Release) and run the 58-view kitchen experiment (render -> perceive ->
 # fuse -> score) on its default config; results in results/kitchen58/.
-#   scripts/main.sh [extra arguments for `primscene render`]
+#   scripts/main.sh [extra arguments for `primscene run`, e.g. --set perception.segmenter=segment.lccp]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh

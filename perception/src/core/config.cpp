@@ -311,6 +311,12 @@ void ConfigReader::Finish() const {
   throw ConfigError(msg);
 }
 
+ConfigReader OpenConfig(const std::string& file, const std::vector<std::string>& overrides) {
+  YAML::Node doc = file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(file);
+  for (const auto& o : overrides) ApplyOverride(doc, o);
+  return ConfigReader(doc, file.empty() ? "(defaults)" : file);
+}
+
 void WriteYamlFile(const YAML::Node& node, const std::string& path) {
   YAML::Emitter out;
   out << node;

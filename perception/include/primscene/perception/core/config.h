@@ -90,6 +90,10 @@ class ConfigReader {
   std::string prefix_;
 };
 
+// The usual entry point of a command: loads `file` (an empty name gives an empty document, named
+// "(defaults)" in messages), applies the --set overrides, returns the reader. Throws ConfigError.
+ConfigReader OpenConfig(const std::string& file, const std::vector<std::string>& overrides);
+
 // Writes `node` to `path` atomically (temp file + rename).
 void WriteYamlFile(const YAML::Node& node, const std::string& path);
 
