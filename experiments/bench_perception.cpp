@@ -48,9 +48,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       for (size_t i = 0; i < n; ++i) {
         sim.Render(i, &f);
         const auto cloud = perception::MakeOrganizedCloud(f.frame);
-        std::vector<perception::ArmBox> arms;
-        for (const auto& l : f.arm_boxes) arms.push_back({l.T_world_box, l.half_extents_m});
-        const auto r = perception::Extract(*cloud, f.frame.T_world_camera, arms, cfg, f.frame.stamp_s);
+        const auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
         std::vector<uint32_t> labels(f.labels.total());
         for (int v = 0; v < f.labels.rows; ++v)
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);

@@ -130,7 +130,7 @@ int RunExtract(const ExtractOptions& options) {
         cloud = perception::MakeOrganizedCloud(sim_frame.frame);
         T = sim_frame.frame.T_world_camera;
         stamp = sim_frame.frame.stamp_s;
-        for (const auto& l : sim_frame.arm_boxes) arms.push_back({l.T_world_box, l.half_extents_m});
+        arms = sim_frame.ArmBoxes();
       }
       const auto result = perception::Extract(*cloud, T, arms, config, stamp);
       nlohmann::json f;

@@ -37,11 +37,7 @@ int RunRender(const RenderOptions& options) {
   try {
     const auto& cfg = simulator->config();
     sim::TumWriter writer(out_dir, cfg.export_config.frame_pcds, cfg.noise.enabled && cfg.noise.pose_noise_enabled);
-    // The ground truth holds what the sensor could measure: with noise on, within its range.
-    sim::GroundTruthCloud gt = cfg.noise.enabled
-                                   ? sim::GroundTruthCloud(cfg.export_config.gt_voxel_m, cfg.noise.min_range_m,
-                                                           cfg.noise.max_range_m)
-                                   : sim::GroundTruthCloud(cfg.export_config.gt_voxel_m);
+    sim::GroundTruthCloud gt = sim::MakeGroundTruthCloud(cfg);
     sim::SimFrame frame;
     const size_t n = simulator->num_views();
     const bool tty = isatty(fileno(stdout));

@@ -99,12 +99,6 @@ std::vector<sim::OverlayShape> Overlays(const std::vector<perception::Primitive>
   return out;
 }
 
-std::vector<perception::ArmBox> ToArmBoxes(const std::vector<sim::LinkBox>& links) {
-  std::vector<perception::ArmBox> boxes;
-  for (const auto& l : links) boxes.push_back({l.T_world_box, l.half_extents_m});
-  return boxes;
-}
-
 }  // namespace
 
 int RunExperiment(const RunOptions& options) {
@@ -145,11 +139,7 @@ int RunExperiment(const RunOptions& options) {
 
     // Pass 1: the ground truth G of the whole trajectory (noise-free label passes).
     const auto gt_start = Clock::now();
-    const auto& noise = sim_config.noise;
-    sim::GroundTruthCloud gt_voxels = noise.enabled
-                                          ? sim::GroundTruthCloud(sim_config.export_config.gt_voxel_m,
-                                                                  noise.min_range_m, noise.max_range_m)
-                                          : sim::GroundTruthCloud(sim_config.export_config.gt_voxel_m);
+    sim::GroundTruthCloud gt_voxels = sim::MakeGroundTruthCloud(sim_config);
     {
       sim::LabelledDepth ld;
       for (size_t i = 0; i < n; ++i) {
@@ -197,7 +187,7 @@ int RunExperiment(const RunOptions& options) {
       frame.frame.stamp_s += static_cast<double>(t / n) * n * sim_config.trajectory.period_s;
       frame.frame.index = static_cast<int>(t);
       const auto t1 = Clock::now();
-      const auto step = loop.Process(frame.frame, ToArmBoxes(frame.arm_boxes));
+      const auto step = loop.Process(frame.frame, frame.ArmBoxes());
       statuses[perception::ToString(step.extraction.status)]++;
       const bool score = (t % settings.score_every == 0) || t + 1 == total;
       double score_ms = 0;

@@ -69,4 +69,15 @@ void Simulator::Render(size_t i, SimFrame* out) {
   out->arm_boxes = scene_->ArmLinkBoxes();
 }
 
+std::vector<perception::ArmBox> SimFrame::ArmBoxes() const {
+  std::vector<perception::ArmBox> boxes;
+  for (const auto& l : arm_boxes) boxes.push_back({l.T_world_box, l.half_extents_m});
+  return boxes;
+}
+
+GroundTruthCloud MakeGroundTruthCloud(const SimConfig& c) {
+  if (!c.noise.enabled) return GroundTruthCloud(c.export_config.gt_voxel_m);
+  return GroundTruthCloud(c.export_config.gt_voxel_m, c.noise.min_range_m, c.noise.max_range_m);
+}
+
 }  // namespace primscene::sim

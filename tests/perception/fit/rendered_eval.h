@@ -1,9 +1,8 @@
 // Matched-surface evaluation of Extract() on rendered TUM folders (depth + surface labels +
 // surfaces.json), shared by rendered_frames_test and the benchmark programs. A ground-truth surface
-// with at least kMinVisiblePoints labelled input points is matched when one primitive of its type
-// holds at least kMinOverlap of those points among its inliers and its parameters agree: plane
-// normal within kPlaneNormalTolDeg, cylinder / sphere radius within kRadiusTolM, cone half-angle
-// within kConeAngleTolDeg (cones have no single radius).
+// with at least 500 labelled input points is matched when one primitive of its type holds at
+// least half of those points among its inliers and its parameters agree (SurfaceMatchConfig's
+// defaults: plane normal 2 deg, cylinder / sphere radius 5 mm, cone half-angle 3 deg).
 #pragma once
 
 #include <nlohmann/json.hpp>
@@ -23,11 +22,6 @@
 
 namespace primscene::perception::test {
 
-constexpr int kMinVisiblePoints = 500;
-constexpr double kMinOverlap = 0.5;
-constexpr double kPlaneNormalTolDeg = 2.0;
-constexpr double kRadiusTolM = 0.005;
-constexpr double kConeAngleTolDeg = 3.0;
 
 struct GtSurface {
   PrimitiveType type = PrimitiveType::kNone;
@@ -72,7 +66,7 @@ inline std::map<int, GtSurface> ReadSurfaces(const std::string& path) {
 }
 
 struct MatchCounts {
-  int surfaces = 0;  // ground-truth surfaces with >= kMinVisiblePoints points
+  int surfaces = 0;  // ground-truth surfaces with >= 500 points
   int matched = 0;
   std::map<PrimitiveType, std::pair<int, int>> by_type;  // type -> (matched, surfaces)
   void Add(const MatchCounts& o) {
@@ -95,13 +89,8 @@ inline MatchCounts MatchSurfaces(const LabelledCloud& cloud, const ExtractionRes
   std::vector<uint32_t> labels(cloud.size(), 0);
   for (size_t i = 0; i < cloud.size(); ++i)
     if (cloud[i].label >= 2 && std::isfinite(cloud[i].z)) labels[i] = cloud[i].label;
-  SurfaceMatchConfig config;
-  config.min_points = kMinVisiblePoints;
-  config.min_fraction = kMinOverlap;
-  config.max_normal_deg = kPlaneNormalTolDeg;
-  config.max_radius_m = kRadiusTolM;
-  config.max_half_angle_deg = kConeAngleTolDeg;
-  const SurfaceMatchResult result = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, config);
+  // The rule, with the library's defaults (>= 500 points, half of them, 2 deg, 5 mm).
+  const SurfaceMatchResult result = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth);
   MatchCounts m;
   for (const SurfaceMatch& sm : result.surfaces) {
     const GtSurface& g = surfaces.at(static_cast<int>(sm.label));

@@ -9,6 +9,8 @@
 
 #include "primscene/perception/core/config.h"
 #include "primscene/perception/core/rgbd_frame.h"
+#include "primscene/perception/preprocess/preprocess.h"
+#include "primscene/sim/ground_truth_cloud.h"
 #include "primscene/sim/renderer.h"
 #include "primscene/sim/scene.h"
 #include "primscene/sim/sensor_model.h"
@@ -43,7 +45,14 @@ struct SimFrame {
   LabelledDepth ideal;           // noise-free depth, labels and normals
   Eigen::Isometry3d T_world_camera_true = Eigen::Isometry3d::Identity();
   std::vector<LinkBox> arm_boxes;  // the robot's arm link boxes at this view
+
+  // The arm boxes as the perception front end's robot-arm filter takes them.
+  std::vector<perception::ArmBox> ArmBoxes() const;
 };
+
+// The ground-truth cloud a config asks for: export.gt_voxel_m, and with sensor noise on only the
+// sensor's range (what it could measure at all).
+GroundTruthCloud MakeGroundTruthCloud(const SimConfig& config);
 
 class Simulator {
  public:
