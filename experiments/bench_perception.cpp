@@ -2,7 +2,11 @@
 // side: ms per frame for preprocess, segment, fit and total, the matched-surface rate against the
 // simulator's labels, and each backend's speed relative to segment.lccp.
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
+#include <cmath>
 #include <cstdio>
+#include <stdexcept>
+#include <string>
+#include <vector>
 #include <map>
 
 #include "commands.h"
@@ -27,21 +31,30 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     std::fprintf(stderr, "primscene bench perception: %s\n", e.what());
     return kExitSetup;
   }
-  const char* backends[] = {"segment.organized", "segment.lccp", "segment.region_growing", "segment.euclidean",
-                            "segment.supports"};
+  std::vector<std::string> backends = options.backends;
+  if (backends.empty())
+    backends = {"segment.organized", "segment.lccp", "segment.region_growing", "segment.euclidean", "segment.supports"};
+  // Why a judged surface is not matched, in the order the rule checks it: no single primitive holds
+  // half its points (split: its points spread over primitives or left out), the best primitive has
+  // the wrong type, or its parameters are off.
   struct Row {
     double pre = 0, seg = 0, fit = 0;
     int judged = 0, matched = 0, frames = 0;
+    int split = 0, wrong_type = 0, off_parameters = 0;
+    int failed_frames = 0;  // extraction status not ok
   };
   std::map<std::string, Row> rows;
   try {
-    for (const char* backend : backends) {
+    for (const std::string& backend : backends) {
       sim::Simulator sim(sim_config);  // same seed: the same noisy frames for every backend
       perception::ExtractionConfig cfg = base.extraction;
       cfg.segmenter = backend;
       std::map<uint32_t, perception::SurfaceTruth> truth;
-      for (const auto& s : sim.scene().surfaces())
+      std::map<uint32_t, const sim::Surface*> surfaces;
+      for (const auto& s : sim.scene().surfaces()) {
         truth[s.label] = {s.type, s.normal, s.radius_m, s.half_angle_rad};
+        surfaces[s.label] = &s;
+      }
       Row& row = rows[backend];
       sim::SimFrame f;
       const size_t n = std::min<size_t>(options.frames, sim.num_views());
@@ -49,6 +62,12 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         sim.Render(i, &f);
         const auto cloud = perception::MakeOrganizedCloud(f.frame);
         const auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
+        // A frame without primitives is a result (its surfaces count as unmatched), not an error.
+        if (r.status != perception::ExtractionStatus::kOk) {
+          ++row.failed_frames;
+          if (r.status != perception::ExtractionStatus::kNoPrimitives)
+            std::fprintf(stderr, "  %s view %zu: %s\n", backend.c_str(), i, r.reason.c_str());
+        }
         std::vector<uint32_t> labels(f.labels.total());
         for (int v = 0; v < f.labels.rows; ++v)
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
@@ -59,27 +78,61 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         row.judged += m.judged;
         row.matched += m.matched;
         ++row.frames;
+        for (const auto& s : m.surfaces) {
+          if (s.matched) continue;
+          const char* why = "parameters";
+          if (s.best_count < 0.5 * s.points) {
+            ++row.split;
+            why = "split";
+          } else if (!s.right_type) {
+            ++row.wrong_type;
+            why = "type";
+          } else {
+            ++row.off_parameters;
+          }
+          if (!options.details) continue;
+          const sim::Surface& gt = *surfaces.at(s.label);
+          std::string got = "none";
+          if (s.best_primitive >= 0) {
+            const auto& p = r.primitives[s.best_primitive];
+            got = perception::ToString(p.type);
+            char extra[64] = "";
+            if (p.type == perception::PrimitiveType::kCylinder || p.type == perception::PrimitiveType::kSphere)
+              std::snprintf(extra, sizeof extra, " r=%.4f", p.Radius());
+            else if (p.type == perception::PrimitiveType::kPlane)
+              std::snprintf(extra, sizeof extra, " %.2f deg",
+                            std::acos(std::min(1.0, std::abs(p.PlaneNormal().normalized().dot(gt.normal)))) * 180 / M_PI);
+            else if (p.type == perception::PrimitiveType::kCone && p.coefficients.size() == 7)
+              std::snprintf(extra, sizeof extra, " half=%.2f deg", p.coefficients(6) * 180 / M_PI);
+            got += extra;
+          }
+          std::printf("  %s view %zu: %-10s label %u %s %s/%s (r=%.4f) %d pts, best %.2f -> %s\n", backend.c_str(), i, why, s.label,
+                      perception::ToString(gt.type), gt.object.c_str(), gt.part.c_str(), gt.radius_m, s.points,
+                      s.points ? static_cast<double>(s.best_count) / s.points : 0.0, got.c_str());
+        }
       }
-      std::fprintf(stderr, "  %s done\n", backend);
+      std::fprintf(stderr, "  %s done\n", backend.c_str());
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "primscene bench perception: %s\n", e.what());
     return kExitFailure;
   }
-  const Row& lccp = rows["segment.lccp"];
+  const bool have_lccp = rows.count("segment.lccp") > 0;
+  const Row lccp = have_lccp ? rows.at("segment.lccp") : Row{};
   const double lccp_total = (lccp.pre + lccp.seg + lccp.fit) / std::max(1, lccp.frames);
-  std::printf("primscene bench perception: %d frames of %s (noise on), ms per frame (mean)\n", rows.begin()->second.frames,
+  std::printf("primscene bench perception: %d frames of %s (noise on), ms per frame (mean)\n", rows[backends.front()].frames,
               options.config.c_str());
-  std::printf("%-24s %11s %9s %8s %9s %15s %14s\n", "backend", "preprocess", "segment", "fit", "total",
-              "matched/judged", "speed vs lccp");
-  for (const char* backend : backends) {
+  std::printf("%-24s %11s %9s %8s %9s %17s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
+              "matched/judged", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
+  for (const std::string& backend : backends) {
     const Row& r = rows[backend];
     const double k = 1.0 / std::max(1, r.frames);
     const double total = (r.pre + r.seg + r.fit) * k;
-    char rate[48];
+    char rate[48], ratio[16] = "-";
     std::snprintf(rate, sizeof rate, "%.1f%% (%d/%d)", r.judged ? 100.0 * r.matched / r.judged : 0.0, r.matched, r.judged);
-    std::printf("%-24s %11.1f %9.1f %8.1f %9.1f %15s %13.2fx\n", backend, r.pre * k, r.seg * k, r.fit * k, total, rate,
-                total > 0 ? lccp_total / total : 0.0);
+    if (have_lccp && total > 0) std::snprintf(ratio, sizeof ratio, "%.2fx", lccp_total / total);
+    std::printf("%-24s %11.1f %9.1f %8.1f %9.1f %17s %14s   %5d / %d / %d %17d\n", backend.c_str(), r.pre * k, r.seg * k,
+                r.fit * k, total, rate, ratio, r.split, r.wrong_type, r.off_parameters, r.failed_frames);
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");

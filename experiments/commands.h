@@ -57,6 +57,8 @@ struct BenchPerceptionOptions {
   std::string config;
   std::vector<std::string> overrides;
   int frames = 58;  // views of the trajectory used (from the start)
+  std::vector<std::string> backends;  // empty: every registered segmentation backend
+  bool details = false;               // print every unmatched surface
 };
 int RunBenchPerception(const BenchPerceptionOptions& options);
 

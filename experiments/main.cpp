@@ -57,6 +57,8 @@ int main(int argc, char** argv) {
   bench_perception_cmd->add_option("--config", bench_perception.config, "experiment config")->capture_default_str();
   bench_perception_cmd->add_option("--set", bench_perception.overrides, "override a config value");
   bench_perception_cmd->add_option("--frames", bench_perception.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_perception_cmd->add_option("--backend", bench_perception.backends, "only these segmentation stages (repeatable)");
+  bench_perception_cmd->add_flag("--details", bench_perception.details, "list every unmatched surface");
   int fusion_frames = 60;
   auto* bench_fusion_cmd = bench_cmd->add_subcommand("fusion", "Fusion time per frame with 10^3, 10^4, 10^5 stored primitives");
   bench_fusion_cmd->add_option("--frames", fusion_frames, "timed frames")->capture_default_str()->check(CLI::PositiveNumber);

@@ -78,15 +78,35 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   std::vector<int> pre_segment(pre.cloud->size(), -1), pre_primitive(pre.cloud->size(), -1);
   {
     PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
-    for (size_t k = 0; k < seg.segments.size(); ++k) {
-      for (int i : seg.segments[k].indices) pre_segment[i] = static_cast<int>(k);
-      for (auto& fr : fitter.Fit(seg.segments[k], static_cast<int>(k), config.seed)) {
+    // A point keeps the segmenter's segment; a residual part only labels the points no segment had.
+    auto fit_segment = [&](const PrimitiveFitter& with, const Segment& segment, int k) {
+      for (int i : segment.indices)
+        if (pre_segment[i] < 0) pre_segment[i] = k;
+      for (auto& fr : with.Fit(segment, k, config.seed)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
         fr.primitive.observation_count = 1;
         for (int i : fr.indices) pre_primitive[i] = fr.primitive.id;
         r.primitives.push_back(std::move(fr.primitive));
       }
+    };
+    for (size_t k = 0; k < seg.segments.size(); ++k) fit_segment(fitter, seg.segments[k], static_cast<int>(k));
+    if (config.residual.enabled) {
+      std::vector<int> rest;
+      for (int i : pre.valid)
+        if (pre_primitive[i] < 0) rest.push_back(i);
+      const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
+                                        std::max(config.residual.min_points, min_points));
+      FitConfig residual_fit = config.fit;
+      if (!config.residual.curved_models)
+        residual_fit.fit_cylinders = residual_fit.fit_spheres = residual_fit.fit_cones = false;
+      const PrimitiveFitter residual_fitter(pre, T_world_sensor.translation(), residual_fit);
+      for (const auto& part : parts) {
+        Segment segment;
+        segment.indices = part;
+        fit_segment(residual_fitter, segment, r.segment_count + r.residual_segments++);
+      }
+      r.segment_count += r.residual_segments;
     }
   }
   for (size_t i = 0; i < pre.from_input.size(); ++i) {

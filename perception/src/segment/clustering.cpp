@@ -1,4 +1,5 @@
-// segment.euclidean, segment.region_growing and segment.supports: the kd-tree backends.
+// segment.euclidean, segment.region_growing and segment.supports: the kd-tree backends; and
+// ConnectedParts, the clustering shared by segment.organized and the residual fitting pass.
 #include <pcl/sample_consensus/sac_model_plane.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
@@ -6,6 +7,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
+#include <limits>
 #include <random>
 
 #include "primscene/perception/segment/segmentation.h"
@@ -88,6 +91,60 @@ Segmentation TooFew(const std::string& stage) {
 }
 
 }  // namespace
+
+std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const std::vector<int>& candidates,
+                                             double threshold_m, bool depth_dependent, int min_points) {
+  std::vector<std::vector<int>> parts;
+  if (!in.cloud || candidates.empty()) return parts;
+  if (!(in.organized && in.cloud->height > 1)) {
+    for (auto& c : Euclidean(DenseXyz(in, candidates), threshold_m, std::max(1, min_points), std::numeric_limits<int>::max())) {
+      for (int& k : c) k = candidates[k];
+      std::sort(c.begin(), c.end());
+      parts.push_back(std::move(c));
+    }
+    std::sort(parts.begin(), parts.end(), [](const auto& a, const auto& b) { return a.front() < b.front(); });
+    return parts;
+  }
+  const int w = static_cast<int>(in.cloud->width), h = static_cast<int>(in.cloud->height);
+  std::vector<char> open(in.cloud->size(), 0);
+  for (int i : candidates)
+    if (i >= 0 && i < static_cast<int>(open.size()) && std::isfinite((*in.cloud)[i].x)) open[i] = 1;
+  const Eigen::Vector3f eye = in.T_world_sensor.translation().cast<float>();
+  const Eigen::Vector3f axis = in.T_world_sensor.rotation().col(2).cast<float>();
+  auto joined = [&](int a, int b) {
+    const Eigen::Vector3f pa = (*in.cloud)[a].getVector3fMap(), pb = (*in.cloud)[b].getVector3fMap();
+    float t = static_cast<float>(threshold_m);
+    if (depth_dependent) {
+      const float z = (pa - eye).dot(axis);
+      t *= z * z;
+    }
+    return (pa - pb).squaredNorm() < t * t;
+  };
+  std::deque<int> queue;
+  for (int seed : candidates) {
+    if (seed < 0 || seed >= static_cast<int>(open.size()) || !open[seed]) continue;
+    std::vector<int> part{seed};
+    open[seed] = 0;
+    queue.assign(1, seed);
+    while (!queue.empty()) {
+      const int i = queue.front();
+      queue.pop_front();
+      const int u = i % w, v = i / w;
+      const int next[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1, v + 1 < h ? i + w : -1};
+      for (int j : next)
+        if (j >= 0 && open[j] && joined(i, j)) {
+          open[j] = 0;
+          part.push_back(j);
+          queue.push_back(j);
+        }
+    }
+    if (static_cast<int>(part.size()) >= min_points) {
+      std::sort(part.begin(), part.end());
+      parts.push_back(std::move(part));
+    }
+  }
+  return parts;
+}
 
 Segmentation SegmentEuclidean(const PreprocessedCloud& in, const EuclideanConfig& config, uint64_t seed) {
   if (!in.cloud || in.valid.size() < 3) return TooFew("segment.euclidean");

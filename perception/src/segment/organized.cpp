@@ -102,7 +102,7 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   comparator->setInputCloud(xyz);
   comparator->setLabels(plane_labels);
   comparator->setExcludeLabels(exclude);
-  comparator->setDistanceThreshold(static_cast<float>(config.cluster_distance_threshold_m), false);
+  comparator->setDistanceThreshold(static_cast<float>(config.cluster_distance_threshold_m), config.cluster_depth_dependent);
   pcl::OrganizedConnectedComponentSegmentation<pcl::PointXYZ, pcl::Label> components(comparator);
   components.setInputCloud(xyz);
   pcl::PointCloud<pcl::Label> cluster_labels;

@@ -92,6 +92,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.maximum_curvature, "maximum_curvature", "", 0, 1, "plane pixels must have lower curvature");
          f.Double(&s.cluster_distance_threshold_m, "cluster_distance_threshold_m", "m", 1e-4, 1,
                   "neighbouring pixels closer than this join one component");
+         f.Bool(&s.cluster_depth_dependent, "cluster_depth_dependent",
+                "scale that threshold by the squared depth (threshold * z^2, z in m)");
          f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smaller non-planar components are dropped");
        }},
       {"segment.lccp", "supervoxels + locally convex connected patches (the first paper)",
@@ -181,6 +183,16 @@ const std::vector<StageDef>& Stages() {
                   "curved fits: fraction of inliers whose normals agree");
          f.Int(&s.border_px, "border_px", "px", 0, 100, "organized: normal-less edge points this close may join");
          f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
+       }},
+      {"fit.residual", "fit the points no primitive took again, split into connected parts",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.residual;
+         f.Bool(&s.enabled, "enabled", "run this pass");
+         f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1,
+                  "neighbouring points closer than this join one part");
+         f.Bool(&s.depth_dependent, "depth_dependent", "organized: scale that threshold by the squared depth");
+         f.Int(&s.min_points, "min_points", "", 1, kIntMax, "smallest part fitted (preprocessed points)");
+         f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
        }},
   };
   return stages;

@@ -40,7 +40,8 @@ TEST(Registry, ReadsValuesAndFillsDefaults) {
   EXPECT_DOUBLE_EQ(c.lccp.seed_resolution_m, 0.04);
   EXPECT_DOUBLE_EQ(c.lccp.voxel_resolution_m, 0.0075);
   EXPECT_TRUE(c.preprocess.crop_sphere.enabled);
-  EXPECT_DOUBLE_EQ(reader.Resolved()["perception"]["fit"]["ransac"]["distance_threshold_m"].as<double>(), 0.01);
+  EXPECT_DOUBLE_EQ(reader.Resolved()["perception"]["fit"]["ransac"]["distance_threshold_m"].as<double>(),
+                   FitConfig{}.distance_threshold_m);
 }
 
 TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {

@@ -3,11 +3,13 @@
 // the right primitive types. Timings are printed, never asserted.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
 
 #include "primscene/perception/fit/extraction.h"
+#include "primscene/perception/segment/segmentation.h"
 #include "synthetic_scene.h"
 
 namespace primscene::perception {
@@ -34,9 +36,12 @@ ExtractionConfig ConfigFor(const std::string& segmenter) {
 void CheckScene(const std::string& segmenter, const LabelledCloud& cloud, const ExtractionResult& r) {
   ASSERT_EQ(r.status, ExtractionStatus::kOk) << segmenter << ": " << r.reason;
   SceneCheck check;
+  // The segmenter's segments are judged here; the residual pass's parts (the last ids) gather the
+  // points no segment had, fringes between objects among them, and are judged by their primitives.
+  const int segmenter_segments = r.segment_count - r.residual_segments;
   for (size_t i = 0; i < cloud.size(); ++i) {
     if (cloud[i].label == 0) continue;
-    if (r.point_segment[i] >= 0) {
+    if (r.point_segment[i] >= 0 && r.point_segment[i] < segmenter_segments) {
       check.segment_labels[r.point_segment[i]][cloud[i].label]++;
       check.label_points[cloud[i].label]++;
     }
@@ -123,6 +128,88 @@ INSTANTIATE_TEST_SUITE_P(All, Backends,
                          ::testing::Values("segment.organized", "segment.lccp", "segment.region_growing",
                                            "segment.euclidean", "segment.supports"),
                          [](const auto& info) { return info.param.substr(8); });
+
+// A 2 cm board lying on the floor: the organized segmenter's floor plane takes its top (within the
+// plane band, which grows with depth), the 6 mm fit band then leaves it out, and only the residual
+// pass gives it a plane of its own, at the board's height.
+TEST(Residual, GivesABoardLyingOnTheFloorItsOwnPlane) {
+  test::SyntheticScene scene;
+  scene.box_a = {Eigen::Isometry3d(Eigen::Translation3d(-0.25, 0.0, 0.01)), {0.15, 0.15, 0.01}};
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.001, 5);
+  auto board_share = [&](bool residual, double* board_height) {
+    ExtractionConfig config = ConfigFor("segment.organized");
+    config.preprocess.subsample.step_px = 1;
+    config.residual.enabled = residual;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    EXPECT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    // Board top points: label box A above 1.5 cm.
+    std::map<int, int> owners;
+    int top = 0;
+    for (size_t i = 0; i < cloud->size(); ++i)
+      if ((*cloud)[i].label == test::kBoxA && (*cloud)[i].z > 0.015f) {
+        ++top;
+        ++owners[r.point_primitive[i]];
+      }
+    int best = 0, best_id = -1;
+    for (const auto& [id, n] : owners)
+      if (id >= 0 && n > best) best = n, best_id = id;
+    *board_height = NAN;
+    if (best_id >= 0 && r.primitives[best_id].type == PrimitiveType::kPlane) {
+      const Primitive& p = r.primitives[best_id];
+      const Eigen::Vector3d n = p.PlaneNormal().normalized();
+      if (std::abs(n.z()) > std::cos(2 * M_PI / 180)) *board_height = -p.coefficients(3) / p.coefficients(2);
+    }
+    std::printf("[figure] residual %s: %d board-top points, %.2f in one primitive (%s)\n", residual ? "on" : "off",
+                top, top ? static_cast<double>(best) / top : 0.0, r.residual_segments ? "residual parts" : "no parts");
+    EXPECT_GT(top, 1000);
+    return top ? static_cast<double>(best) / top : 0.0;
+  };
+  double h_off = 0, h_on = 0;
+  const double off = board_share(false, &h_off);
+  const double on = board_share(true, &h_on);
+  EXPECT_LT(off, 0.5) << "without the residual pass the board top is not one primitive's";
+  EXPECT_GT(on, 0.9);
+  EXPECT_NEAR(h_on, 0.02, 0.003) << "the board's plane sits at its top, 2 cm above the floor";
+}
+
+TEST(ConnectedParts, OrganizedAndUnorganizedAgree) {
+  // Two 10 x 10 pixel patches at 1 m, the right one 5 cm further away, 1 cm pixel pitch.
+  PreprocessedCloud in;
+  in.cloud.reset(new LabelledCloud);
+  in.cloud->resize(20 * 10);
+  in.cloud->width = 20;
+  in.cloud->height = 10;
+  in.organized = true;
+  for (int v = 0; v < 10; ++v)
+    for (int u = 0; u < 20; ++u) {
+      auto& p = (*in.cloud)[v * 20 + u];
+      p.x = 0.01f * u;
+      p.y = 0.01f * v;
+      p.z = u < 10 ? 1.0f : 1.05f;
+    }
+  std::vector<int> all(200);
+  for (int i = 0; i < 200; ++i) all[i] = i;
+  auto sizes = [](const std::vector<std::vector<int>>& parts) {
+    std::vector<size_t> s;
+    for (const auto& p : parts) s.push_back(p.size());
+    return s;
+  };
+  EXPECT_EQ(sizes(ConnectedParts(in, all, 0.02, false, 1)), (std::vector<size_t>{100, 100}));
+  EXPECT_EQ(sizes(ConnectedParts(in, all, 0.1, false, 1)), (std::vector<size_t>{200}));
+  // Depth dependent: 0.02 per m^2 at z = 1 m is 2 cm, still two parts.
+  EXPECT_EQ(sizes(ConnectedParts(in, all, 0.02, true, 1)), (std::vector<size_t>{100, 100}));
+  // Parts below min_points are dropped; points not among the candidates never join.
+  std::vector<int> some;
+  for (int i : all)
+    if (i % 20 != 3) some.push_back(i);  // column 3 removed: the left patch splits 30 + 60
+  EXPECT_EQ(sizes(ConnectedParts(in, some, 0.02, false, 50)), (std::vector<size_t>{60, 100}));
+  // The kd-tree path (unorganized) gives the same parts.
+  in.organized = false;
+  EXPECT_EQ(sizes(ConnectedParts(in, all, 0.02, false, 1)), (std::vector<size_t>{100, 100}));
+  EXPECT_EQ(sizes(ConnectedParts(in, some, 0.02, false, 50)), (std::vector<size_t>{60, 100}));
+  EXPECT_TRUE(ConnectedParts(in, {}, 0.02, false, 1).empty());
+}
 
 // 640 x 480 frame: prints the per-stage time of the organized fast path and of LCCP.
 TEST(Timing, FullFrame640x480PrintsTimes) {

@@ -16,6 +16,19 @@
 
 namespace primscene::perception {
 
+// fit.residual: after every segment is fitted, the valid points no primitive took (a segment's
+// leftovers: a board lying on a counter top inside the counter's plane segment, a thin edge strip
+// between two planes) are split into connected parts (ConnectedParts) and each part is fitted like
+// a segment of its own. Off: the points stay unexplained, as with a segmenter alone.
+struct ResidualConfig {
+  bool enabled = true;
+  double distance_threshold_m = 0.01;  // neighbour distance [m] (per m^2 of depth when depth_dependent)
+  bool depth_dependent = true;
+  int min_points = 50;                 // smallest part fitted (preprocessed points), >= 1
+  bool curved_models = false;          // also try cylinders, spheres, cones on the parts (off: the
+                                       // fringes of boxes, rounded by normal smoothing, become cylinders)
+};
+
 struct ExtractionConfig {
   PreprocessConfig preprocess;
   // segment.organized | segment.lccp | segment.region_growing | segment.euclidean | segment.supports
@@ -26,6 +39,7 @@ struct ExtractionConfig {
   EuclideanConfig euclidean;
   SupportsConfig supports;
   FitConfig fit;
+  ResidualConfig residual;
   uint64_t seed = 1;  // drives every random choice (fit sampling, support RANSAC)
 };
 // One message per problem (cross-field checks; ranges are checked when reading).
@@ -38,9 +52,11 @@ const char* ToString(ExtractionStatus status);
 
 struct ExtractionResult {
   std::vector<Primitive> primitives;      // ids 0..n-1, in segment order
-  std::vector<int> point_segment;         // per input point: segment id, -1 for none
+  std::vector<int> point_segment;         // per input point: segment id, -1 for none (the segmenter's
+                                          // segment; a residual part's id only where it had none)
   std::vector<int> point_primitive;       // per input point: primitive id, -1 for none
-  int segment_count = 0;
+  int segment_count = 0;                  // the segmenter's segments plus the residual parts
+  int residual_segments = 0;              // of those, residual parts (the last ids)
   int valid_points = 0;                   // after preprocessing
   double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
   ExtractionStatus status = ExtractionStatus::kOk;

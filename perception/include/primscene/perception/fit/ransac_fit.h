@@ -23,8 +23,9 @@ struct FitConfig {
   bool fit_cylinders = true;
   bool fit_spheres = true;
   bool fit_cones = true;
-  double distance_threshold_m = 0.01;   // inlier band [m], > 0: hypotheses are scored with PCL's
+  double distance_threshold_m = 0.006;  // inlier band [m], > 0: hypotheses are scored with PCL's
                                         // normal-weighted distance, final inliers geometrically
+                                        // (3 sigma of the Xtion's axial noise at 1 m, Nguyen 2012)
   double distance_threshold_per_m2 = 0.003;  // final inliers: the band grows by this times the squared
                                         // range to the sensor [1/m], >= 0 (depth noise grows with z^2)
   double normal_distance_weight = 0.1;  // weight of the normal angle [rad] in that distance, [0, 1]

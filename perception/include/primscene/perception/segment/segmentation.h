@@ -66,6 +66,14 @@ struct EuclideanConfig {
   int max_cluster_points = 1000000; // >= min_cluster_points
 };
 
+// Connected parts of the points `candidates` (indices into in.cloud). Organized clouds: 4-neighbour
+// pixel connectivity, two neighbours join when they are closer than threshold_m (times the squared
+// depth along the sensor's optical axis when depth_dependent); no kd-tree. Unorganized clouds:
+// Euclidean clusters on a kd-tree of the candidates with the plain threshold. Parts with fewer
+// than min_points are dropped; order: by the first candidate each part contains.
+std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const std::vector<int>& candidates,
+                                             double threshold_m, bool depth_dependent, int min_points);
+
 // segment.organized: integral-image normals (from preprocessing) + OrganizedMultiPlaneSegmentation
 // for planes + OrganizedConnectedComponentSegmentation (Euclidean comparator) for the rest.
 // kd-tree free; needs an organized cloud with normals.
@@ -76,6 +84,7 @@ struct OrganizedConfig {
   double maximum_curvature = 0.01;        // points with higher curvature cannot seed planes
   bool refine_planes = true;              // grow planes to adjacent pixels on their model (PCL refine)
   double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
+  bool cluster_depth_dependent = true;    // the threshold above is per m^2 of depth: d * z^2 (PCL's option)
   int min_cluster_points = 50;            // non-planar components smaller than this are dropped
 };
 
