@@ -130,7 +130,7 @@ int RunExperiment(const RunOptions& options) {
   const std::string out_dir = options.out_dir.empty() ? "results/" + name : options.out_dir;
   const bool tty = isatty(fileno(stdout));
   try {
-    sim::Simulator& sim = *simulator;
+    sim::Simulator& sim = *simulator;  // pass 1 only: pass 2 makes a fresh simulator
     const size_t n = sim.num_views();
     const auto run_start = Clock::now();
     std::printf("primscene run: %s, %zu views x %d (GL: %s), segmenter %s -> %s\n", name.c_str(), n, settings.repeat,
@@ -170,15 +170,23 @@ int RunExperiment(const RunOptions& options) {
     std::filesystem::create_directories(dir.File("snapshots"));
     PerceptionLoop loop(perception_settings);
     perception::MetricsTracker scorer(G, perception_settings.metrics);
-    std::ofstream csv(dir.File("metrics.csv"));
-    csv << "view,stamp_s,inlier_index,overlapping_index,added,removed,modified,merged,primitives,"
-           "extracted,render_ms,cloud_ms,preprocess_ms,segment_ms,fit_ms,fuse_ms,score_ms,status\n";
-    sim::SimFrame frame;
-    double sum_render = 0, sum_pre = 0, sum_seg = 0, sum_fit = 0, sum_fuse = 0, sum_score = 0, sum_cloud = 0;
-    std::map<std::string, int> statuses;
+    // Per-view rows, written once the loop is done (the CSV lives in the staging folder anyway).
+    // Scoring stays on this thread: on two cores a worker thread only competes with llvmpipe's
+    // rasterizer threads (measured: 11.6 s wall against 10.4 s serial, identical metrics).
+    struct Row {
+      double stamp_s = 0;
+      int added = 0, removed = 0, modified = 0, merged = 0;
+      size_t primitives = 0, extracted = 0;
+      double render_ms = 0, cloud_ms = 0, pre_ms = 0, seg_ms = 0, fit_ms = 0, fuse_ms = 0, score_ms = 0;
+      std::string status;
+      bool scored = false;
+      double inlier = NAN, overlap = NAN;
+    };
+    std::vector<Row> rows;
     perception::MetricsResult last_metrics;
+    sim::SimFrame frame;
+    std::map<std::string, int> statuses;
     const size_t total = n * settings.repeat;
-    std::vector<std::array<double, 4>> table;  // view, inlier, overlap, primitives for the summary
     for (size_t t = 0; t < total; ++t) {
       const size_t i = t % n;  // later loops revisit the same poses with fresh sensor noise
       sim::Simulator& s = *simulator;
@@ -189,32 +197,31 @@ int RunExperiment(const RunOptions& options) {
       const auto t1 = Clock::now();
       const auto step = loop.Process(frame.frame, frame.ArmBoxes());
       statuses[perception::ToString(step.extraction.status)]++;
-      const bool score = (t % settings.score_every == 0) || t + 1 == total;
-      double score_ms = 0;
-      if (score) {
+      Row row;
+      const auto& fs = step.fusion.stats;
+      row.stamp_s = frame.frame.stamp_s;
+      row.added = fs.added;
+      row.removed = fs.removed;
+      row.modified = fs.modified;
+      row.merged = fs.merged;
+      row.primitives = loop.memory().size();
+      row.extracted = step.extraction.primitives.size();
+      row.render_ms = Ms(t0, t1);
+      row.cloud_ms = step.cloud_ms;
+      row.pre_ms = step.extraction.preprocess_ms;
+      row.seg_ms = step.extraction.segment_ms;
+      row.fit_ms = step.extraction.fit_ms;
+      row.fuse_ms = step.fuse_ms;
+      row.status = perception::ToString(step.extraction.status);
+      row.scored = (t % settings.score_every == 0) || t + 1 == total;
+      if (row.scored) {
         const auto s0 = Clock::now();
         last_metrics = scorer.Score(loop.memory().Snapshot());
-        score_ms = Ms(s0, Clock::now());
+        row.score_ms = Ms(s0, Clock::now());
+        row.inlier = last_metrics.inlier_index;
+        row.overlap = last_metrics.overlapping_index;
       }
-      const double render_ms = Ms(t0, t1);
-      sum_render += render_ms;
-      sum_cloud += step.cloud_ms;
-      sum_pre += step.extraction.preprocess_ms;
-      sum_seg += step.extraction.segment_ms;
-      sum_fit += step.extraction.fit_ms;
-      sum_fuse += step.fuse_ms;
-      sum_score += score_ms;
-      const auto& fs = step.fusion.stats;
-      char line[512];
-      std::snprintf(line, sizeof line, "%zu,%.6f,%.6f,%.6f,%d,%d,%d,%d,%zu,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", t,
-                    frame.frame.stamp_s, score ? last_metrics.inlier_index : NAN,
-                    score ? last_metrics.overlapping_index : NAN, fs.added, fs.removed, fs.modified, fs.merged,
-                    loop.memory().size(), step.extraction.primitives.size(), render_ms, step.cloud_ms,
-                    step.extraction.preprocess_ms, step.extraction.segment_ms, step.extraction.fit_ms, step.fuse_ms,
-                    score_ms, perception::ToString(step.extraction.status));
-      csv << line;
-      if (score) table.push_back({double(t), last_metrics.inlier_index, last_metrics.overlapping_index,
-                                  double(loop.memory().size())});
+      rows.push_back(row);
       if (tty || (t + 1) % 10 == 0 || t + 1 == total) {
         std::printf("%s  view %3zu/%zu  inlier %.3f  overlap %.3f  primitives %4zu  +%d -%d ~%d%s", tty ? "\r" : "",
                     t + 1, total, last_metrics.inlier_index, last_metrics.overlapping_index, loop.memory().size(),
@@ -231,9 +238,50 @@ int RunExperiment(const RunOptions& options) {
         cv::imwrite(dir.File(file), bgr);
       }
     }
+    std::ofstream csv(dir.File("metrics.csv"));
+    csv << "view,stamp_s,inlier_index,overlapping_index,added,removed,modified,merged,primitives,"
+           "extracted,render_ms,cloud_ms,preprocess_ms,segment_ms,fit_ms,fuse_ms,score_ms,status\n";
+    double sum_render = 0, sum_pre = 0, sum_seg = 0, sum_fit = 0, sum_fuse = 0, sum_score = 0, sum_cloud = 0;
+    std::vector<std::array<double, 4>> table;  // view, inlier, overlap, primitives for the summary
+    for (size_t t = 0; t < rows.size(); ++t) {
+      const Row& r = rows[t];
+      sum_render += r.render_ms;
+      sum_cloud += r.cloud_ms;
+      sum_pre += r.pre_ms;
+      sum_seg += r.seg_ms;
+      sum_fit += r.fit_ms;
+      sum_fuse += r.fuse_ms;
+      sum_score += r.score_ms;
+      char line[512];
+      std::snprintf(line, sizeof line, "%zu,%.6f,%.6f,%.6f,%d,%d,%d,%d,%zu,%zu,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%.3f,%s\n", t,
+                    r.stamp_s, r.inlier, r.overlap, r.added, r.removed, r.modified, r.merged, r.primitives,
+                    r.extracted, r.render_ms, r.cloud_ms, r.pre_ms, r.seg_ms, r.fit_ms, r.fuse_ms, r.score_ms,
+                    r.status.c_str());
+      csv << line;
+      if (r.scored) table.push_back({double(t), r.inlier, r.overlap, double(r.primitives)});
+    }
     if (tty) std::printf("\n");
     csv.close();
     loop.WriteModel(dir);
+    {
+      // Where the final indices come from: one row per ground-truth segment (eqs. 7-9), joined with
+      // the simulator's surface table.
+      std::map<uint32_t, const sim::Surface*> surfaces;
+      for (const auto& surface : simulator->scene().surfaces()) surfaces[surface.label] = &surface;
+      const auto memory = loop.memory().Snapshot();
+      std::ofstream seg_csv(dir.File("segment_scores.csv"));
+      seg_csv << "label,object,part,type,gt_points,inlier,inlier_primitive_id,overlap,overlap_primitive_id,"
+                 "overlap_primitive_type\n";
+      for (const auto& sc : last_metrics.per_segment) {
+        const auto it = surfaces.find(sc.label);
+        const bool known = it != surfaces.end();
+        auto id = [&](int k) { return k >= 0 && k < static_cast<int>(memory.size()) ? memory[k].id : -1; };
+        seg_csv << sc.label << "," << (known ? it->second->object : "") << "," << (known ? it->second->part : "") << ","
+                << (known ? perception::ToString(it->second->type) : "") << "," << sc.points << "," << sc.inlier << ","
+                << id(sc.inlier_primitive) << "," << sc.overlap << "," << id(sc.overlap_primitive) << ","
+                << (sc.overlap_primitive >= 0 ? perception::ToString(memory[sc.overlap_primitive].type) : "") << "\n";
+      }
+    }
     WriteYamlFile(resolved, dir.File("config.yaml"));
     if (settings.plots) {
       const std::string cmd = std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " '" + dir.File("metrics.csv") +

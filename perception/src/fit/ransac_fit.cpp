@@ -381,9 +381,29 @@ struct PrimitiveFitter::Impl {
     return inliers;
   }
 
+  // A plane's normal is only determined across its width: inliers that form a strip hardly wider
+  // than their own thickness (a 2 cm edge seen at 2 m, where the depth noise is as large) give a
+  // normal that turns freely about the strip. Demand in-plane spread (second principal axis) of at
+  // least config.min_plane_aspect times the spread across the plane (third axis).
+  bool WidePlane(const std::vector<int>& inliers) const {
+    if (config.min_plane_aspect <= 0 || inliers.size() < 3) return true;
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    for (int i : inliers) mean += (*xyz)[i].getVector3fMap().cast<double>();
+    mean /= static_cast<double>(inliers.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (int i : inliers) {
+      const Eigen::Vector3d d = (*xyz)[i].getVector3fMap().cast<double>() - mean;
+      cov += d * d.transpose();
+    }
+    const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
+    // ascending: ev(0) across the plane, ev(1) the narrower in-plane direction
+    return std::sqrt(std::max(0.0, ev(1))) >= config.min_plane_aspect * std::sqrt(std::max(0.0, ev(0)));
+  }
+
   // Thin strips of planes (box edges, leftovers) admit cylinders and cones of any radius: demand
   // that the inliers go some way round the axis and that the radius is not larger than they are.
   bool PlausibleShape(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
+    if (type == PrimitiveType::kPlane) return WidePlane(inliers);
     if (type != PrimitiveType::kCylinder && type != PrimitiveType::kCone && type != PrimitiveType::kSphere) return true;
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     for (int i : inliers) {
@@ -463,6 +483,7 @@ struct PrimitiveFitter::Impl {
     }
     if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
+    if (!WidePlane(inliers)) return false;
     Store(PrimitiveType::kPlane, kc, std::move(inliers), remaining.size(), out);
     return true;
   }

@@ -176,6 +176,8 @@ const std::vector<StageDef>& Stages() {
                   "a plane with this subset support skips the curved models");
          f.Int(&s.min_curved_points, "min_curved_points", "", 3, kIntMax, "curved models only on parts this large");
          f.Double(&s.min_leftover_ratio, "min_leftover_ratio", "", 0, 1, "rest fitted again only above this fraction");
+         f.Double(&s.min_plane_aspect, "min_plane_aspect", "", 0, 1000,
+                  "planes: in-plane spread must be this many times the thickness (strips are rejected)");
          f.Double(&s.min_arc_deg, "min_arc_deg", "deg", 0, 360, "cylinder / cone inliers must cover this arc");
          f.Int(&s.max_refit_points, "max_refit_points", "", 10, kIntMax, "geometric refit uses at most this many points");
          f.Double(&s.curved_normal_tol_deg, "curved_normal_tol_deg", "deg", 0, 90, "curved fits: normal agreement angle");

@@ -81,6 +81,31 @@ TEST(RansacFit, PlaneKnownAnswer) {
   EXPECT_GT(p.PlaneNormal().dot(n), 0) << "normal must face the sensor";
 }
 
+// fit.ransac.min_plane_aspect: a strip 8 mm wide under 2 mm noise (spread across 2.3 mm vs 2 mm
+// thick) is no plane with the check on; a 40 cm patch passes it either way.
+TEST(RansacFit, NarrowStripIsRejectedByThePlaneAspectCheck) {
+  std::mt19937_64 rng(3);
+  const Eigen::Vector3d c(0, 0, 1);
+  auto strip = [&](double width) {
+    LabelledCloud cloud;
+    std::uniform_real_distribution<double> along(-0.2, 0.2), across(-width / 2, width / 2);
+    for (int i = 0; i < 1500; ++i) Add(&cloud, c + Eigen::Vector3d(along(rng), across(rng), 0), rng);
+    return cloud;
+  };
+  FitConfig on;
+  on.min_plane_aspect = 3.0;
+  on.fit_cylinders = on.fit_spheres = on.fit_cones = false;
+  FitConfig off = on;
+  off.min_plane_aspect = 0.0;
+  const LabelledCloud narrow = strip(0.008), wide = strip(0.4);
+  const Eigen::Vector3d sensor = c + Eigen::Vector3d(0, 0.3, 1.0);
+  EXPECT_FALSE(FitAll(narrow, sensor, off).empty()) << "without the check the strip is a plane";
+  EXPECT_TRUE(FitAll(narrow, sensor, on).empty()) << "with it the strip is rejected";
+  const auto r = FitAll(wide, sensor, on);
+  ASSERT_FALSE(r.empty());
+  EXPECT_EQ(r[0].primitive.type, PrimitiveType::kPlane);
+}
+
 TEST(RansacFit, CylinderKnownAnswer) {
   std::mt19937_64 rng(2);
   const Eigen::Vector3d a = Eigen::Vector3d(0.2, 0.1, 1.0).normalized(), base(0.1, -0.1, 0.3);

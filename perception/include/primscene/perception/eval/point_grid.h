@@ -20,6 +20,9 @@ class PointGrid {
   // Calls f(index) for every point with squared distance (in double) <= radius_m^2.
   template <typename F>
   void ForEachWithin(const Eigen::Vector3d& q, double radius_m, F&& f) const;
+  // True when some point lies within radius_m (squared distance <= radius_m^2, as above); stops at
+  // the first one, the query point's own cell first.
+  bool AnyWithin(const Eigen::Vector3d& q, double radius_m) const;
   // Calls f(index) for every point in the axis-aligned box (the caller refines).
   template <typename F>
   void ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const;
@@ -61,6 +64,29 @@ void PointGrid::ForEachWithin(const Eigen::Vector3d& q, double r, F&& f) const {
           if (dx * dx + dy * dy + dz * dz <= r2) f(i);
         }
       }
+}
+
+inline bool PointGrid::AnyWithin(const Eigen::Vector3d& q, double r) const {
+  const double r2 = r * r;
+  auto any_in = [&](int64_t x, int64_t y, int64_t z) {
+    auto it = cells_.find(Key(x, y, z));
+    if (it == cells_.end()) return false;
+    for (int k = it->second.first; k < it->second.second; ++k) {
+      const int i = order_[k];
+      const double dx = q.x() - points_(0, i), dy = q.y() - points_(1, i), dz = q.z() - points_(2, i);
+      if (dx * dx + dy * dy + dz * dz <= r2) return true;
+    }
+    return false;
+  };
+  const int64_t cx = Cell(q.x()), cy = Cell(q.y()), cz = Cell(q.z());
+  if (any_in(cx, cy, cz)) return true;
+  const int64_t x0 = Cell(q.x() - r), x1 = Cell(q.x() + r), y0 = Cell(q.y() - r), y1 = Cell(q.y() + r),
+                z0 = Cell(q.z() - r), z1 = Cell(q.z() + r);
+  for (int64_t x = x0; x <= x1; ++x)
+    for (int64_t y = y0; y <= y1; ++y)
+      for (int64_t z = z0; z <= z1; ++z)
+        if (!(x == cx && y == cy && z == cz) && any_in(x, y, z)) return true;
+  return false;
 }
 
 template <typename F>

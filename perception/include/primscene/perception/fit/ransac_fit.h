@@ -61,6 +61,10 @@ struct FitConfig {
   int min_curved_points = 100;          // curved models are tried only on parts this large, >= 3
   double min_leftover_ratio = 0.1;      // after a first primitive, the rest must keep this fraction of
                                         // the segment (and min_inliers points) to be fitted again, [0, 1]
+  double min_plane_aspect = 0.0;        // planes: in-plane spread (2nd principal axis) >= this times the
+                                        // spread across the plane, >= 0. 0 = off, the default: in the
+                                        // kitchen run, 2 cut the primitives added after coverage from
+                                        // 115 to 80 but lowered OverlappingIndex from 0.623 to 0.589
   double min_arc_deg = 100.0;           // cylinder / cone inliers must cover this arc around the axis
                                         // [deg], [0, 360]; and their radius must not exceed the
                                         // inliers' largest extent (thin strips of planes are rejected)
