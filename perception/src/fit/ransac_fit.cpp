@@ -412,7 +412,7 @@ struct PrimitiveFitter::Impl {
       hi = hi.cwiseMax(p);
     }
     const double extent = (hi - lo).norm();  // diagonal of the axis-aligned box
-    if (type == PrimitiveType::kSphere) return k[3] <= extent;
+    if (type == PrimitiveType::kSphere) return k[3] <= extent && NormalsAgree(type, k, inliers);
     const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3).normalized();
     Eigen::Vector3d u = a.unitOrthogonal(), v = a.cross(u);
     constexpr int kBins = 72;

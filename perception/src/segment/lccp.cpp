@@ -42,6 +42,14 @@ Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config) 
   super.setColorImportance(static_cast<float>(config.color_importance));
   super.setSpatialImportance(static_cast<float>(config.spatial_importance));
   super.setNormalImportance(static_cast<float>(config.normal_importance));
+  if (config.use_input_normals && in.normals) {
+    // The preprocessed normals, averaged per voxel, instead of PCL's estimate over each voxel's
+    // neighbours' neighbours (the larger part of the supervoxel time).
+    pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+    normals->reserve(in.valid.size());
+    for (int i : in.valid) normals->push_back((*in.normals)[i]);
+    super.setNormalCloud(normals);
+  }
   std::map<std::uint32_t, pcl::Supervoxel<SvPoint>::Ptr> clusters;
   super.extract(clusters);
   if (config.use_supervoxel_refinement) super.refineSupervoxels(2, clusters);

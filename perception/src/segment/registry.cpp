@@ -105,6 +105,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.spatial_importance, "spatial_importance", "", 0, kInf, "spatial weight in supervoxel distance");
          f.Double(&s.normal_importance, "normal_importance", "", 0, kInf, "normal weight in supervoxel distance");
          f.Bool(&s.use_supervoxel_refinement, "use_supervoxel_refinement", "two refinement passes of the supervoxels");
+         f.Bool(&s.use_input_normals, "use_input_normals",
+                "supervoxel normals from preprocess.normals, averaged per voxel (false: PCL estimates them)");
          f.Double(&s.concavity_tolerance_deg, "concavity_tolerance_deg", "deg", 0, 90, "concave edges below this are convex");
          f.Double(&s.smoothness_threshold, "smoothness_threshold", "", 1e-3, 1, "smoothness check threshold");
          f.Bool(&s.use_smoothness_check, "use_smoothness_check", "invalidate steps between supervoxels");

@@ -36,6 +36,7 @@ struct LccpConfig {
   double spatial_importance = 1.0;      // >= 0
   double normal_importance = 4.0;       // >= 0
   bool use_supervoxel_refinement = false;
+  bool use_input_normals = true;        // supervoxel normals from preprocess.normals (false: PCL's own)
   double concavity_tolerance_deg = 10.0;  // [deg], [0, 90]
   double smoothness_threshold = 0.1;      // smoothness check, relative to seed size, (0, 1]
   bool use_smoothness_check = true;
