@@ -270,6 +270,7 @@ int RunExperiment(const RunOptions& options) {
       for (const auto& surface : simulator->scene().surfaces()) surfaces[surface.label] = &surface;
       const auto memory = loop.memory().Snapshot();
       std::ofstream seg_csv(dir.File("segment_scores.csv"));
+      seg_csv.precision(9);
       seg_csv << "label,object,part,type,gt_points,inlier,inlier_primitive_id,overlap,overlap_primitive_id,"
                  "overlap_primitive_type\n";
       for (const auto& sc : last_metrics.per_segment) {

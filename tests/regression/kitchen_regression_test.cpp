@@ -53,6 +53,22 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
       EXPECT_EQ(value, b[i].at(key)) << "view " << i << " column " << key << " differs between two runs";
     }
 
+  // segment_scores.csv: one row per ground-truth segment, the same in both runs, and its columns
+  // average to the final indices (eqs. 8 and 9).
+  const auto seg_a = ReadCsv(dir / "a" / "segment_scores.csv"), seg_b = ReadCsv(dir / "b" / "segment_scores.csv");
+  ASSERT_FALSE(seg_a.empty());
+  ASSERT_EQ(seg_a.size(), seg_b.size());
+  double inlier_sum = 0, overlap_sum = 0;
+  for (size_t i = 0; i < seg_a.size(); ++i) {
+    EXPECT_EQ(seg_a[i], seg_b[i]) << "segment row " << i << " differs between two runs";
+    EXPECT_FALSE(seg_a[i].at("object").empty()) << "segment " << seg_a[i].at("label") << " has no surface-table entry";
+    inlier_sum += std::stod(seg_a[i].at("inlier"));
+    overlap_sum += std::stod(seg_a[i].at("overlap"));
+  }
+  const double m = static_cast<double>(seg_a.size());
+  EXPECT_NEAR(inlier_sum / m, std::stod(a.back().at("inlier_index")), 1e-5);
+  EXPECT_NEAR(overlap_sum / m, std::stod(a.back().at("overlapping_index")), 1e-5);
+
   std::ifstream ref_file(std::string(PRIMSCENE_SOURCE_DIR) + "/results/reference/kitchen_regression.json");
   ASSERT_TRUE(ref_file) << "results/reference/kitchen_regression.json missing";
   const auto ref = nlohmann::json::parse(ref_file);

@@ -332,6 +332,46 @@ TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {
   EXPECT_NE(out.find("frame   2"), std::string::npos) << "one line per frame:\n" << out;
 }
 
+// Determinism across processes (heap layout and addresses differ between runs): every backend
+// gives byte-identical primitives.json and segment clouds. PCL's supervoxel label values, for one,
+// change from run to run; segment.lccp orders its segments by their first point.
+TEST_F(PerceptionCli, EveryBackendGivesTheSameResultInTwoProcesses) {
+  const fs::path seq = Record();
+  for (const char* backend :
+       {"segment.organized", "segment.lccp", "segment.region_growing", "segment.euclidean", "segment.supports"}) {
+    std::string out;
+    const fs::path a = dir_ / (std::string(backend) + "_a"), b = dir_ / (std::string(backend) + "_b");
+    const std::string cmd = "extract " + seq.string() + " --set perception.segmenter=" + backend + " --out ";
+    ASSERT_EQ(RunCli(cmd + a.string(), &out), 0) << out;
+    ASSERT_EQ(RunCli(cmd + b.string(), &out), 0) << out;
+    EXPECT_EQ(ReadFile(a / "primitives.json"), ReadFile(b / "primitives.json")) << backend;
+    int clouds = 0;
+    for (const auto& e : fs::directory_iterator(a / "segments")) {
+      EXPECT_EQ(ReadFile(e.path()), ReadFile(b / "segments" / e.path().filename())) << backend << " " << e.path();
+      ++clouds;
+    }
+    EXPECT_EQ(clouds, 3) << backend;
+  }
+  // Kitchen views 0-9 of kitchen58.yaml: from view 7 on the supervoxel labels changed between
+  // runs (they depend on the heap the earlier frames left behind).
+  const fs::path kitchen = WriteConfig("seed: 1\nscene:\n  model: " + std::string(PRIMSCENE_MODELS_DIR) +
+                                           "/kitchen.xml\n  robot_base_body: armar_base\n  camera: head_rgbd\n"
+                                           "sensor:\n  noise:\n    enabled: true\n"
+                                           "trajectory:\n  keyframes:\n"
+                                           "    - {view: 0, base: [1.7, 1.5, 180], neck: [-50, 35, 0]}\n"
+                                           "    - {view: 6, base: [1.7, 1.5, 180], neck: [50, 35, 0]}\n"
+                                           "    - {view: 7, base: [1.7, 1.5, 180], neck: [40, 5, 0]}\n"
+                                           "    - {view: 9, base: [1.7, 1.5, 180], neck: [-40, 5, 0]}\n",
+                                       "kitchen.yaml");
+  std::string out;
+  const std::string cmd = "extract " + kitchen.string() + " --set perception.segmenter=segment.lccp --out ";
+  ASSERT_EQ(RunCli(cmd + (dir_ / "k_a").string(), &out), 0) << out;
+  ASSERT_EQ(RunCli(cmd + (dir_ / "k_b").string(), &out), 0) << out;
+  EXPECT_EQ(ReadFile(dir_ / "k_a" / "primitives.json"), ReadFile(dir_ / "k_b" / "primitives.json"));
+  for (const auto& e : fs::directory_iterator(dir_ / "k_a" / "segments"))
+    EXPECT_EQ(ReadFile(e.path()), ReadFile(dir_ / "k_b" / "segments" / e.path().filename())) << e.path();
+}
+
 TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   std::string out;
   EXPECT_EQ(RunCli("extract " + (dir_ / "none.pcd").string() + " --out " + (dir_ / "o").string(), &out), 2);

@@ -2,6 +2,7 @@
 #include <pcl/segmentation/lccp_segmentation.h>
 #include <pcl/segmentation/supervoxel_clustering.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -47,7 +48,15 @@ Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config) 
     // neighbours' neighbours (the larger part of the supervoxel time).
     pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
     normals->reserve(in.valid.size());
-    for (int i : in.valid) normals->push_back((*in.normals)[i]);
+    // PCL sums the 4-vector normal_x, normal_y, normal_z, data_n[3] per voxel and normalises it:
+    // the padding must be 0 (the normal estimators leave it uninitialised).
+    for (int i : in.valid) {
+      const auto& src = (*in.normals)[i];
+      pcl::Normal n(src.normal_x, src.normal_y, src.normal_z);
+      n.data_n[3] = 0.f;
+      n.curvature = std::isfinite(src.curvature) ? src.curvature : 0.f;
+      normals->push_back(n);
+    }
     super.setNormalCloud(normals);
   }
   std::map<std::uint32_t, pcl::Supervoxel<SvPoint>::Ptr> clusters;
@@ -86,6 +95,10 @@ Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config) 
     seg.indices = std::move(indices);
     out.segments.push_back(std::move(seg));
   }
+  // PCL's supervoxel label values are not stable from one process to the next (the partition is):
+  // order the segments by their first point, so segment ids, and the fit's per-segment seeds, are.
+  std::sort(out.segments.begin(), out.segments.end(),
+            [](const Segment& a, const Segment& b) { return a.indices.front() < b.indices.front(); });
   return out;
 }
 
