@@ -49,9 +49,9 @@ std::string Summary(const perception::ExtractionResult& r) {
   for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
   char buf[256];
   std::snprintf(buf, sizeof buf,
-                "%3d segments, %3zu primitives (%d planes, %d cylinders, %d spheres, %d cones), %6.1f ms "
-                "[preprocess %.1f, segment %.1f, fit %.1f] %s%s%s",
-                r.segment_count, r.primitives.size(), counts[1], counts[2], counts[3], counts[4],
+                "%3d segments (%d residual), %3zu primitives (%d planes, %d cylinders, %d spheres, %d cones), "
+                "%6.1f ms [preprocess %.1f, segment %.1f, fit %.1f] %s%s%s",
+                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], counts[2], counts[3], counts[4],
                 r.preprocess_ms + r.segment_ms + r.fit_ms, r.preprocess_ms, r.segment_ms, r.fit_ms,
                 perception::ToString(r.status), r.reason.empty() ? "" : ": ", r.reason.c_str());
   return buf;
@@ -80,8 +80,12 @@ int RunExtract(const ExtractOptions& options) {
     ConfigReader reader = OpenConfig(config_file, options.overrides);
     sim::SimConfig sim_config;
     if (is_config) Read(reader, &sim_config);
-    config.seed = sim_config.seed;
-    Read(reader, &config);
+    // The whole perception side is read (and checked), so an experiment or fuse config works as is;
+    // extract uses only its front end.
+    PerceptionSettings settings;
+    Read(reader, sim_config.seed, &settings);
+    config = settings.extraction;
+    if (is_config) reader.Raw("experiment");
     if (is_tum) {
       ConfigReader t = reader.Child("tum");
       Read(t, &tum_config);

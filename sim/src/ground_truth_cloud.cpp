@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "primscene/sim/surfaces.h"
 
@@ -21,10 +22,12 @@ GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double ma
 void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const perception::Intrinsics& K,
                            const Eigen::Isometry3d& T) {
   const double inv = 1.0 / voxel_m_;
-  // Neighbouring pixels mostly fall into the same voxel: keep the last one (references into an
-  // unordered_map stay valid when it rehashes), which saves most of the hash look-ups.
+  // Neighbouring pixels mostly fall into the same voxel: keep the last one and, per column, the
+  // one of the row above (references into an unordered_map stay valid when it rehashes), which
+  // saves most of the hash look-ups.
   uint64_t last_key = 0;
   Voxel* last = nullptr;
+  std::vector<std::pair<uint64_t, Voxel*>> above(static_cast<size_t>(depth.cols), {0, nullptr});
   for (int v = 0; v < depth.rows; ++v) {
     const float* z_row = depth.ptr<float>(v);
     const uint16_t* l_row = labels.ptr<uint16_t>(v);
@@ -34,9 +37,11 @@ void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const pe
       const uint64_t key = Key(static_cast<int64_t>(std::floor(p.x() * inv)), static_cast<int64_t>(std::floor(p.y() * inv)),
                                static_cast<int64_t>(std::floor(p.z() * inv)));
       if (!last || key != last_key) {
-        last = &voxels_[key];
+        auto& up = above[static_cast<size_t>(u)];
+        last = up.second && up.first == key ? up.second : &voxels_[key];
         last_key = key;
       }
+      above[static_cast<size_t>(u)] = {key, last};
       Voxel& vox = *last;
       if (vox.n == 0) vox.label = l_row[u];
       vox.sx += p.x();

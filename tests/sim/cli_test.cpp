@@ -330,6 +330,14 @@ TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {
   j = nlohmann::json::parse(ReadFile(dir_ / "x2" / "primitives.json"));
   EXPECT_EQ(j.at("frames").size(), 3u);
   EXPECT_NE(out.find("frame   2"), std::string::npos) << "one line per frame:\n" << out;
+  // An experiment config (with the fusion and experiment sections `run` reads) is a render config
+  // too; its other sections are still checked.
+  const auto exp = WriteConfig(Config("fusion: {lambda_o: 0.7}\nexperiment: {plots: false}\n"), "exp.yaml");
+  ASSERT_EQ(RunCli("extract " + exp.string() + " --out " + (dir_ / "x3").string(), &out), 0) << out;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir_ / "x3" / "primitives.json")).at("frames").size(), 3u);
+  EXPECT_EQ(RunCli("extract " + exp.string() + " --set fusion.lambda_o=7 --out " + (dir_ / "x4").string(), &out), 2);
+  EXPECT_NE(out.find("fusion.lambda_o"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir_ / "x4"));
 }
 
 // Determinism across processes (heap layout and addresses differ between runs): every backend
