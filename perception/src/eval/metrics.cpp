@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <map>
-#include <tuple>
 #include <unordered_map>
 
 #include "primscene/perception/eval/ground_truth.h"
@@ -270,84 +269,10 @@ std::vector<std::pair<int, int64_t>> Sparse(std::vector<int64_t>* dense, std::ve
 
 }  // namespace
 
-// The ground truth by grid cell, each cell's points in runs of one segment. The M(P_j, G_i) count
-// asks, per point of P_j, which segments have a point within eps; a run whose segment is already
-// found for this query is skipped whole, so the cost is about one hit per nearby segment.
-class SegmentRuns {
- public:
-  SegmentRuns(const Segments& s, double cell_m) : s_(s), cell_m_(cell_m) {
-    std::vector<std::tuple<uint64_t, int, int>> keyed;  // cell key, segment, point
-    keyed.reserve(s.points.cols());
-    for (Eigen::Index i = 0; i < s.points.cols(); ++i)
-      keyed.emplace_back(Key(Cell(s.points(0, i)), Cell(s.points(1, i)), Cell(s.points(2, i))), s.segment[i],
-                         static_cast<int>(i));
-    std::sort(keyed.begin(), keyed.end());
-    order_.reserve(keyed.size());
-    for (const auto& k : keyed) order_.push_back(std::get<2>(k));
-    for (size_t a = 0; a < keyed.size();) {
-      const int first_run = static_cast<int>(runs_.size());
-      size_t b = a;
-      while (b < keyed.size() && std::get<0>(keyed[b]) == std::get<0>(keyed[a])) {
-        size_t e = b;
-        while (e < keyed.size() && std::get<0>(keyed[e]) == std::get<0>(keyed[a]) && std::get<1>(keyed[e]) == std::get<1>(keyed[b])) ++e;
-        runs_.push_back({std::get<1>(keyed[b]), static_cast<int>(b), static_cast<int>(e)});
-        b = e;
-      }
-      cells_.emplace(std::get<0>(keyed[a]), std::make_pair(first_run, static_cast<int>(runs_.size())));
-      a = b;
-    }
-  }
-
-  // Calls hit(seg) for each segment not yet `found(seg)` that has a point within r of q (squared
-  // distance <= r^2, as PointGrid); `hit` is expected to make `found` true.
-  template <typename Found, typename Hit>
-  void SegmentsWithin(const Eigen::Vector3d& q, double r, Found&& found, Hit&& hit) const {
-    const double r2 = r * r;
-    const int64_t x0 = Cell(q.x() - r), x1 = Cell(q.x() + r), y0 = Cell(q.y() - r), y1 = Cell(q.y() + r),
-                  z0 = Cell(q.z() - r), z1 = Cell(q.z() + r);
-    for (int64_t x = x0; x <= x1; ++x)
-      for (int64_t y = y0; y <= y1; ++y)
-        for (int64_t z = z0; z <= z1; ++z) {
-          const auto it = cells_.find(Key(x, y, z));
-          if (it == cells_.end()) continue;
-          for (int k = it->second.first; k < it->second.second; ++k) {
-            const Run& run = runs_[k];
-            if (found(run.seg)) continue;
-            for (int j = run.begin; j < run.end; ++j) {
-              const int i = order_[j];
-              const double dx = q.x() - s_.points(0, i), dy = q.y() - s_.points(1, i), dz = q.z() - s_.points(2, i);
-              if (dx * dx + dy * dy + dz * dz <= r2) {
-                hit(run.seg);
-                break;
-              }
-            }
-          }
-        }
-  }
-
- private:
-  struct Run {
-    int seg, begin, end;  // [begin, end) into order_
-  };
-  static uint64_t Key(int64_t x, int64_t y, int64_t z) {
-    const uint64_t m = (uint64_t{1} << 21) - 1;
-    return ((static_cast<uint64_t>(x) & m) << 42) | ((static_cast<uint64_t>(y) & m) << 21) | (static_cast<uint64_t>(z) & m);
-  }
-  int64_t Cell(double v) const {
-    return static_cast<int64_t>(std::max(-1e15, std::min(1e15, std::floor(v / cell_m_))));
-  }
-  const Segments& s_;
-  double cell_m_;
-  std::vector<int> order_;
-  std::vector<Run> runs_;
-  std::unordered_map<uint64_t, std::pair<int, int>> cells_;  // key -> [first, last) run
-};
-
 struct MetricsTracker::Impl {
   MetricsConfig cfg;
   Segments s;
-  std::unique_ptr<PointGrid> gt_grid;
-  std::unique_ptr<SegmentRuns> runs;
+  std::unique_ptr<PointGrid> gt_grid;  // with the segments as groups
   std::map<int, Contribution> cache;  // by primitive id
   std::vector<int64_t> dense;
   std::vector<int> touched;
@@ -388,7 +313,7 @@ struct MetricsTracker::Impl {
     // |M(P_j, G_i)|: points of P_j with a GT point of G_i within eps.
     stamp.assign(m, -1);
     for (Eigen::Index q = 0; q < pts.cols(); ++q) {
-      runs->SegmentsWithin(
+      gt_grid->ForEachGroupWithin(
           pts.col(q).cast<double>(), eps, [&](int seg) { return stamp[seg] == q; },
           [&](int seg) {
             stamp[seg] = static_cast<int>(q);
@@ -403,8 +328,7 @@ struct MetricsTracker::Impl {
 MetricsTracker::MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& config) : impl_(std::make_unique<Impl>()) {
   impl_->cfg = config;
   impl_->s = Group(gt);
-  impl_->gt_grid = std::make_unique<PointGrid>(impl_->s.points, Cell(config));
-  impl_->runs = std::make_unique<SegmentRuns>(impl_->s, Cell(config));
+  impl_->gt_grid = std::make_unique<PointGrid>(impl_->s.points, Cell(config), &impl_->s.segment);
 }
 
 MetricsTracker::~MetricsTracker() = default;

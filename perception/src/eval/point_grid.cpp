@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <tuple>
 
 namespace primscene::perception {
 
@@ -17,24 +18,29 @@ int64_t PointGrid::Cell(double v) const {
   return static_cast<int64_t>(std::max(-1e15, std::min(1e15, c)));
 }
 
-PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m) : points_(points), cell_m_(cell_m > 0 ? cell_m : 1.0) {
-  std::vector<std::pair<uint64_t, int>> keyed;
+PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m, const std::vector<int>* groups)
+    : points_(points), cell_m_(cell_m > 0 ? cell_m : 1.0) {
+  std::vector<std::tuple<uint64_t, int, int>> keyed;  // cell key, group (0 without groups), point
   keyed.reserve(points.cols());
   std::unordered_map<uint64_t, std::array<int64_t, 3>> coords;
   for (Eigen::Index i = 0; i < points.cols(); ++i) {
     if (!points.col(i).allFinite()) continue;
     const std::array<int64_t, 3> c{Cell(points(0, i)), Cell(points(1, i)), Cell(points(2, i))};
     const uint64_t k = Key(c[0], c[1], c[2]);
-    keyed.emplace_back(k, static_cast<int>(i));
+    keyed.emplace_back(k, groups ? (*groups)[i] : 0, static_cast<int>(i));
     coords.emplace(k, c);
   }
   std::sort(keyed.begin(), keyed.end());
   order_.reserve(keyed.size());
+  if (groups) order_group_.reserve(keyed.size());
   for (size_t s = 0; s < keyed.size();) {
     size_t e = s;
-    while (e < keyed.size() && keyed[e].first == keyed[s].first) order_.push_back(keyed[e++].second);
-    cells_.emplace(keyed[s].first, std::make_pair(static_cast<int>(s), static_cast<int>(e)));
-    occupied_.emplace_back(keyed[s].first, coords.at(keyed[s].first));
+    for (; e < keyed.size() && std::get<0>(keyed[e]) == std::get<0>(keyed[s]); ++e) {
+      order_.push_back(std::get<2>(keyed[e]));
+      if (groups) order_group_.push_back(std::get<1>(keyed[e]));
+    }
+    cells_.emplace(std::get<0>(keyed[s]), std::make_pair(static_cast<int>(s), static_cast<int>(e)));
+    occupied_.emplace_back(std::get<0>(keyed[s]), coords.at(std::get<0>(keyed[s])));
     s = e;
   }
 }

@@ -381,20 +381,27 @@ struct PrimitiveFitter::Impl {
     return inliers;
   }
 
+  // Mean and scatter matrix (sum of outer products about the mean) of the points `indices`.
+  void Scatter(const std::vector<int>& indices, Eigen::Vector3d* mean, Eigen::Matrix3d* cov) const {
+    *mean = Eigen::Vector3d::Zero();
+    for (int i : indices) *mean += (*xyz)[i].getVector3fMap().cast<double>();
+    *mean /= static_cast<double>(indices.size());
+    cov->setZero();
+    for (int i : indices) {
+      const Eigen::Vector3d d = (*xyz)[i].getVector3fMap().cast<double>() - *mean;
+      *cov += d * d.transpose();
+    }
+  }
+
   // A plane's normal is only determined across its width: inliers that form a strip hardly wider
   // than their own thickness (a 2 cm edge seen at 2 m, where the depth noise is as large) give a
   // normal that turns freely about the strip. Demand in-plane spread (second principal axis) of at
   // least config.min_plane_aspect times the spread across the plane (third axis).
   bool WidePlane(const std::vector<int>& inliers) const {
     if (config.min_plane_aspect <= 0 || inliers.size() < 3) return true;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int i : inliers) mean += (*xyz)[i].getVector3fMap().cast<double>();
-    mean /= static_cast<double>(inliers.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int i : inliers) {
-      const Eigen::Vector3d d = (*xyz)[i].getVector3fMap().cast<double>() - mean;
-      cov += d * d.transpose();
-    }
+    Eigen::Vector3d mean;
+    Eigen::Matrix3d cov;
+    Scatter(inliers, &mean, &cov);
     const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
     // ascending: ev(0) across the plane, ev(1) the narrower in-plane direction
     return std::sqrt(std::max(0.0, ev(1))) >= config.min_plane_aspect * std::sqrt(std::max(0.0, ev(0)));
@@ -454,14 +461,9 @@ struct PrimitiveFitter::Impl {
   // Least-squares plane (centroid + smallest eigenvector) of `indices`; false when degenerate.
   bool LeastSquaresPlane(const std::vector<int>& indices, Eigen::Vector4d* plane) const {
     if (indices.size() < 3) return false;
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (int i : indices) mean += (*xyz)[i].getVector3fMap().cast<double>();
-    mean /= static_cast<double>(indices.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (int i : indices) {
-      const Eigen::Vector3d d = (*xyz)[i].getVector3fMap().cast<double>() - mean;
-      cov += d * d.transpose();
-    }
+    Eigen::Vector3d mean;
+    Eigen::Matrix3d cov;
+    Scatter(indices, &mean, &cov);
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     if (es.info() != Eigen::Success || es.eigenvalues()[1] <= 0) return false;
     const Eigen::Vector3d n = es.eigenvectors().col(0);

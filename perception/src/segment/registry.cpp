@@ -193,7 +193,7 @@ const std::vector<StageDef>& Stages() {
          auto& s = c.residual;
          f.Bool(&s.enabled, "enabled", "run this pass");
          f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1,
-                  "neighbouring points closer than this join one part");
+                  "neighbouring points closer than this (times z^2 in m when depth_dependent) join one part");
          f.Bool(&s.depth_dependent, "depth_dependent", "organized: scale that threshold by the squared depth");
          f.Int(&s.min_points, "min_points", "", 1, kIntMax, "smallest part fitted (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");

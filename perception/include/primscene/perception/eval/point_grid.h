@@ -14,15 +14,22 @@ namespace primscene::perception {
 
 class PointGrid {
  public:
-  // cell_m > 0 [m]; non-finite points are left out. `points` must outlive the grid.
-  PointGrid(const Eigen::Matrix3Xf& points, double cell_m);
+  // cell_m > 0 [m]; non-finite points are left out. `points` must outlive the grid. With `groups`
+  // (one non-negative group per point, e.g. a ground-truth segment) each cell keeps its points
+  // sorted by group, for ForEachGroupWithin.
+  PointGrid(const Eigen::Matrix3Xf& points, double cell_m, const std::vector<int>* groups = nullptr);
 
   // Calls f(index) for every point with squared distance (in double) <= radius_m^2.
   template <typename F>
   void ForEachWithin(const Eigen::Vector3d& q, double radius_m, F&& f) const;
   // True when some point lies within radius_m (squared distance <= radius_m^2, as above); stops at
-  // the first one, the query point's own cell first.
+  // the first one.
   bool AnyWithin(const Eigen::Vector3d& q, double radius_m) const;
+  // Calls hit(g) for each group g not yet found(g) that has a point within radius_m of q (as
+  // ForEachWithin); hit is expected to make found(g) true, so the rest of g's points in a cell are
+  // skipped. Needs the grid made with groups.
+  template <typename Found, typename Hit>
+  void ForEachGroupWithin(const Eigen::Vector3d& q, double radius_m, Found&& found, Hit&& hit) const;
   // Calls f(index) for every point in the axis-aligned box (the caller refines).
   template <typename F>
   void ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const;
@@ -32,10 +39,19 @@ class PointGrid {
  private:
   static uint64_t Key(int64_t x, int64_t y, int64_t z);
   int64_t Cell(double v) const;
+  // Calls f(begin, end), a range of order_, for each occupied cell the ball (q, r) reaches, until f
+  // returns true; returns whether one did.
+  template <typename F>
+  bool ForEachCellNear(const Eigen::Vector3d& q, double r, F&& f) const;
+  bool Within(const Eigen::Vector3d& q, int i, double r2) const {
+    const double dx = q.x() - points_(0, i), dy = q.y() - points_(1, i), dz = q.z() - points_(2, i);
+    return dx * dx + dy * dy + dz * dz <= r2;
+  }
 
   const Eigen::Matrix3Xf& points_;
   double cell_m_;
   std::vector<int> order_;                                    // point indices grouped by cell
+  std::vector<int> order_group_;                              // group of order_[k] (with groups)
   std::unordered_map<uint64_t, std::pair<int, int>> cells_;   // key -> [begin, end) in order_
   std::vector<std::pair<uint64_t, std::array<int64_t, 3>>> occupied_;  // for huge box queries
 };
@@ -49,44 +65,48 @@ inline double SquaredDistance(const Eigen::Matrix3Xf& a, Eigen::Index i, const E
 }
 
 template <typename F>
-void PointGrid::ForEachWithin(const Eigen::Vector3d& q, double r, F&& f) const {
-  const double r2 = r * r;
+bool PointGrid::ForEachCellNear(const Eigen::Vector3d& q, double r, F&& f) const {
   const int64_t x0 = Cell(q.x() - r), x1 = Cell(q.x() + r), y0 = Cell(q.y() - r), y1 = Cell(q.y() + r),
                 z0 = Cell(q.z() - r), z1 = Cell(q.z() + r);
   for (int64_t x = x0; x <= x1; ++x)
     for (int64_t y = y0; y <= y1; ++y)
       for (int64_t z = z0; z <= z1; ++z) {
-        auto it = cells_.find(Key(x, y, z));
-        if (it == cells_.end()) continue;
-        for (int k = it->second.first; k < it->second.second; ++k) {
-          const int i = order_[k];
-          const double dx = q.x() - points_(0, i), dy = q.y() - points_(1, i), dz = q.z() - points_(2, i);
-          if (dx * dx + dy * dy + dz * dz <= r2) f(i);
-        }
+        const auto it = cells_.find(Key(x, y, z));
+        if (it != cells_.end() && f(it->second.first, it->second.second)) return true;
       }
+  return false;
+}
+
+template <typename F>
+void PointGrid::ForEachWithin(const Eigen::Vector3d& q, double r, F&& f) const {
+  const double r2 = r * r;
+  ForEachCellNear(q, r, [&](int begin, int end) {
+    for (int k = begin; k < end; ++k)
+      if (Within(q, order_[k], r2)) f(order_[k]);
+    return false;
+  });
 }
 
 inline bool PointGrid::AnyWithin(const Eigen::Vector3d& q, double r) const {
   const double r2 = r * r;
-  auto any_in = [&](int64_t x, int64_t y, int64_t z) {
-    auto it = cells_.find(Key(x, y, z));
-    if (it == cells_.end()) return false;
-    for (int k = it->second.first; k < it->second.second; ++k) {
-      const int i = order_[k];
-      const double dx = q.x() - points_(0, i), dy = q.y() - points_(1, i), dz = q.z() - points_(2, i);
-      if (dx * dx + dy * dy + dz * dz <= r2) return true;
+  return ForEachCellNear(q, r, [&](int begin, int end) {
+    for (int k = begin; k < end; ++k)
+      if (Within(q, order_[k], r2)) return true;
+    return false;
+  });
+}
+
+template <typename Found, typename Hit>
+void PointGrid::ForEachGroupWithin(const Eigen::Vector3d& q, double r, Found&& found, Hit&& hit) const {
+  const double r2 = r * r;
+  ForEachCellNear(q, r, [&](int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      const int g = order_group_[k];
+      if (found(g)) continue;
+      if (Within(q, order_[k], r2)) hit(g);
     }
     return false;
-  };
-  const int64_t cx = Cell(q.x()), cy = Cell(q.y()), cz = Cell(q.z());
-  if (any_in(cx, cy, cz)) return true;
-  const int64_t x0 = Cell(q.x() - r), x1 = Cell(q.x() + r), y0 = Cell(q.y() - r), y1 = Cell(q.y() + r),
-                z0 = Cell(q.z() - r), z1 = Cell(q.z() + r);
-  for (int64_t x = x0; x <= x1; ++x)
-    for (int64_t y = y0; y <= y1; ++y)
-      for (int64_t z = z0; z <= z1; ++z)
-        if (!(x == cx && y == cy && z == cz) && any_in(x, y, z)) return true;
-  return false;
+  });
 }
 
 template <typename F>
