@@ -39,6 +39,11 @@ PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m, const std::v
       order_.push_back(std::get<2>(keyed[e]));
       if (groups) order_group_.push_back(std::get<1>(keyed[e]));
     }
+    if (groups) {
+      run_end_.resize(e);
+      for (size_t k = e; k-- > s;)
+        run_end_[k] = k + 1 < e && order_group_[k + 1] == order_group_[k] ? run_end_[k + 1] : static_cast<int>(k + 1);
+    }
     cells_.emplace(std::get<0>(keyed[s]), std::make_pair(static_cast<int>(s), static_cast<int>(e)));
     occupied_.emplace_back(std::get<0>(keyed[s]), coords.at(std::get<0>(keyed[s])));
     s = e;

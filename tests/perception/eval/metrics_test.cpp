@@ -4,8 +4,10 @@
 
 #include <cstdio>
 #include <random>
+#include <set>
 
 #include "primscene/perception/eval/ground_truth.h"
+#include "primscene/perception/eval/point_grid.h"
 
 namespace primscene::perception {
 namespace {
@@ -229,6 +231,47 @@ TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
   }
   EXPECT_GT(tracker.Score(memory).overlapping_index, 0.0);
   EXPECT_EQ(tracker.recomputed_last(), 0);
+}
+
+}  // namespace
+}  // namespace primscene::perception
+
+namespace primscene::perception {
+namespace {
+
+// The grid's three radius queries agree with each other: AnyWithin is "ForEachWithin finds one",
+// ForEachGroupWithin hits exactly the groups of the points ForEachWithin finds, each once.
+TEST(PointGrid, RadiusQueriesAgree) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.f, 0.5f);
+  Eigen::Matrix3Xf pts(3, 4000);
+  std::vector<int> group(4000);
+  for (int i = 0; i < 4000; ++i) {
+    pts.col(i) = Eigen::Vector3f(u(rng), u(rng), u(rng) * 0.2f);
+    group[i] = static_cast<int>(rng() % 7);
+  }
+  const PointGrid grid(pts, 0.05, &group);
+  for (int t = 0; t < 300; ++t) {
+    const Eigen::Vector3d q(u(rng), u(rng), u(rng) * 0.2);
+    const double r = 0.01 + 0.05 * (t % 5);
+    std::set<int> expected;
+    int n = 0;
+    grid.ForEachWithin(q, r, [&](int i) {
+      ++n;
+      expected.insert(group[i]);
+    });
+    EXPECT_EQ(grid.AnyWithin(q, r), n > 0);
+    std::set<int> hits;
+    int calls = 0;
+    grid.ForEachGroupWithin(
+        q, r, [&](int g) { return hits.count(g) > 0; },
+        [&](int g) {
+          ++calls;
+          hits.insert(g);
+        });
+    EXPECT_EQ(hits, expected);
+    EXPECT_EQ(calls, static_cast<int>(expected.size())) << "each group once";
+  }
 }
 
 }  // namespace

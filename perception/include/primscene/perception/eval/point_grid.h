@@ -52,6 +52,7 @@ class PointGrid {
   double cell_m_;
   std::vector<int> order_;                                    // point indices grouped by cell
   std::vector<int> order_group_;                              // group of order_[k] (with groups)
+  std::vector<int> run_end_;                                  // end of order_[k]'s group run in its cell
   std::unordered_map<uint64_t, std::pair<int, int>> cells_;   // key -> [begin, end) in order_
   std::vector<std::pair<uint64_t, std::array<int64_t, 3>>> occupied_;  // for huge box queries
 };
@@ -102,8 +103,14 @@ void PointGrid::ForEachGroupWithin(const Eigen::Vector3d& q, double r, Found&& f
   ForEachCellNear(q, r, [&](int begin, int end) {
     for (int k = begin; k < end; ++k) {
       const int g = order_group_[k];
-      if (found(g)) continue;
-      if (Within(q, order_[k], r2)) hit(g);
+      if (found(g)) {
+        k = run_end_[k] - 1;  // the rest of g's points in this cell
+        continue;
+      }
+      if (Within(q, order_[k], r2)) {
+        hit(g);
+        k = run_end_[k] - 1;
+      }
     }
     return false;
   });
