@@ -2,6 +2,7 @@
 // side: ms per frame for preprocess, segment, fit and total, the matched-surface rate against the
 // simulator's labels, and each backend's speed relative to segment.lccp.
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <stdexcept>
@@ -14,6 +15,7 @@
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/eval/surface_match.h"
 #include "primscene/perception/fusion/bench_fusion.h"
+#include "primscene/perception/segment/registry.h"
 #include "primscene/sim/simulator.h"
 
 namespace primscene::cli {
@@ -31,9 +33,19 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     std::fprintf(stderr, "primscene bench perception: %s\n", e.what());
     return kExitSetup;
   }
-  std::vector<std::string> backends = options.backends;
-  if (backends.empty())
-    backends = {"segment.organized", "segment.lccp", "segment.region_growing", "segment.euclidean", "segment.supports"};
+  // The segmentation stages of the registry, in its order; --backend picks among them.
+  std::vector<std::string> known;
+  for (const auto& stage : perception::AllStages())
+    if (stage.key.rfind("segment.", 0) == 0) known.push_back(stage.key);
+  std::vector<std::string> backends = options.backends.empty() ? known : options.backends;
+  for (const auto& b : backends)
+    if (std::find(known.begin(), known.end(), b) == known.end()) {
+      std::string all;
+      for (const auto& k : known) all += (all.empty() ? "" : ", ") + k;
+      std::fprintf(stderr, "primscene bench perception: --backend: unknown segmentation stage '%s' (one of %s)\n",
+                   b.c_str(), all.c_str());
+      return kExitSetup;
+    }
   // Why a judged surface is not matched, in the order the rule checks it: no single primitive holds
   // half its points (split: its points spread over primitives or left out), the best primitive has
   // the wrong type, or its parameters are off.
