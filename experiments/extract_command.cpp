@@ -97,13 +97,7 @@ int RunExtract(const ExtractOptions& options) {
     // Open the input before anything is written, so a bad file leaves no output.
     if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
     if (is_cloud) single = perception::ReadCloud(options.input);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "primscene extract: %s\n", e.what());
-    return kExitSetup;
-  } catch (const sim::SimError& e) {
-    std::fprintf(stderr, "primscene extract: %s\n", e.what());
-    return kExitSetup;
-  } catch (const std::runtime_error& e) {  // unreadable input file or folder
+  } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
     std::fprintf(stderr, "primscene extract: %s\n", e.what());
     return kExitSetup;
   }

@@ -17,6 +17,18 @@ import matplotlib.pyplot as plt  # noqa: E402
 REQUIRED = ["view", "inlier_index", "overlapping_index", "added", "removed", "modified"]
 
 
+def save(fig, ax, ylabel, legend_loc, title, path):
+    """Common axes dressing of both figures, then write and close."""
+    ax.set_xlabel("view")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(loc=legend_loc)
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main(argv):
     if len(argv) != 3:
         print(__doc__, file=sys.stderr)
@@ -37,28 +49,16 @@ def main(argv):
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.plot(view, col("inlier_index"), "-o", ms=3, label="InlierIndex (eq. 8)")
     ax.plot(view, col("overlapping_index"), "-s", ms=3, label="OverlappingIndex (eq. 9)")
-    ax.set_xlabel("view")
-    ax.set_ylabel("index")
     ax.set_ylim(0, 1.05)
-    ax.grid(alpha=0.3)
-    ax.legend(loc="lower right")
-    ax.set_title("Fused primitives vs. ground truth over the kitchen sequence")
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "fig6.png"), dpi=120)
-    plt.close(fig)
+    save(fig, ax, "index", "lower right", "Fused primitives vs. ground truth over the kitchen sequence",
+         os.path.join(out_dir, "fig6.png"))
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.plot(view, col("added"), "-o", ms=3, label="added")
     ax.plot(view, col("removed"), "-^", ms=3, label="removed")
     ax.plot(view, col("modified"), "-s", ms=3, label="modified")
-    ax.set_xlabel("view")
-    ax.set_ylabel("primitives")
-    ax.grid(alpha=0.3)
-    ax.legend(loc="upper right")
-    ax.set_title("Primitives added, removed and modified per view")
-    fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, "fig7.png"), dpi=120)
-    plt.close(fig)
+    save(fig, ax, "primitives", "upper right", "Primitives added, removed and modified per view",
+         os.path.join(out_dir, "fig7.png"))
     return 0
 
 

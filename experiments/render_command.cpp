@@ -24,10 +24,7 @@ int RunRender(const RenderOptions& options) {
     reader.Finish();
     resolved = reader.Resolved();
     simulator = std::make_unique<sim::Simulator>(config);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "primscene render: %s\n", e.what());
-    return kExitSetup;
-  } catch (const sim::SimError& e) {
+  } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
     std::fprintf(stderr, "primscene render: %s\n", e.what());
     return kExitSetup;
   }

@@ -119,10 +119,7 @@ int RunExperiment(const RunOptions& options) {
                         " with matplotlib is needed for fig6/fig7 (scripts/setup.sh installs python3-matplotlib), "
                         "or set experiment.plots: false");
     simulator = std::make_unique<sim::Simulator>(sim_config);
-  } catch (const ConfigError& e) {
-    std::fprintf(stderr, "primscene run: %s\n", e.what());
-    return kExitSetup;
-  } catch (const sim::SimError& e) {
+  } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
     std::fprintf(stderr, "primscene run: %s\n", e.what());
     return kExitSetup;
   }

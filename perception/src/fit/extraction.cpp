@@ -79,10 +79,10 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   {
     PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
     // A point keeps the segmenter's segment; a residual part only labels the points no segment had.
-    auto fit_segment = [&](const PrimitiveFitter& with, const Segment& segment, int k) {
+    auto fit_segment = [&](const Segment& segment, int k, bool curved) {
       for (int i : segment.indices)
         if (pre_segment[i] < 0) pre_segment[i] = k;
-      for (auto& fr : with.Fit(segment, k, config.seed)) {
+      for (auto& fr : fitter.Fit(segment, k, config.seed, curved)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
         fr.primitive.observation_count = 1;
@@ -90,21 +90,17 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
         r.primitives.push_back(std::move(fr.primitive));
       }
     };
-    for (size_t k = 0; k < seg.segments.size(); ++k) fit_segment(fitter, seg.segments[k], static_cast<int>(k));
+    for (size_t k = 0; k < seg.segments.size(); ++k) fit_segment(seg.segments[k], static_cast<int>(k), true);
     if (config.residual.enabled) {
       std::vector<int> rest;
       for (int i : pre.valid)
         if (pre_primitive[i] < 0) rest.push_back(i);
       const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
                                         std::max(config.residual.min_points, min_points));
-      FitConfig residual_fit = config.fit;
-      if (!config.residual.curved_models)
-        residual_fit.fit_cylinders = residual_fit.fit_spheres = residual_fit.fit_cones = false;
-      const PrimitiveFitter residual_fitter(pre, T_world_sensor.translation(), residual_fit);
       for (const auto& part : parts) {
         Segment segment;
         segment.indices = part;
-        fit_segment(residual_fitter, segment, r.segment_count + r.residual_segments++);
+        fit_segment(segment, r.segment_count + r.residual_segments++, config.residual.curved_models);
       }
       r.segment_count += r.residual_segments;
     }

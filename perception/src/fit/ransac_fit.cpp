@@ -581,39 +581,32 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.xyz->resize(cloud.cloud->size());
   for (size_t i = 0; i < cloud.cloud->size(); ++i) (*m.xyz)[i].getVector3fMap() = (*cloud.cloud)[i].getVector3fMap();
   const double w = config.normal_distance_weight;
-  // `false`: construct without setInputCloud's full index list; indices are set per segment.
-  if (config.fit_planes) {
-    auto plane = std::make_shared<pcl::SampleConsensusModelNormalPlane<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
-    plane->setInputNormals(cloud.normals);
-    plane->setNormalDistanceWeight(w);
-    m.models.emplace_back(PrimitiveType::kPlane, plane);
-  }
-  if (config.fit_spheres) {
-    auto sphere = std::make_shared<pcl::SampleConsensusModelNormalSphere<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
-    sphere->setInputNormals(cloud.normals);
-    sphere->setNormalDistanceWeight(w);
-    sphere->setRadiusLimits(config.min_radius_m, config.max_radius_m);
-    m.models.emplace_back(PrimitiveType::kSphere, sphere);
-  }
-  if (config.fit_cylinders) {
-    auto cylinder = std::make_shared<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
-    cylinder->setInputNormals(cloud.normals);
-    cylinder->setNormalDistanceWeight(w);
-    cylinder->setRadiusLimits(config.min_radius_m, config.max_radius_m);
-    m.models.emplace_back(PrimitiveType::kCylinder, cylinder);
-  }
-  if (config.fit_cones) {
-    auto cone = std::make_shared<pcl::SampleConsensusModelCone<pcl::PointXYZ, pcl::Normal>>(m.xyz, pcl::Indices{});
-    cone->setInputNormals(cloud.normals);
-    cone->setNormalDistanceWeight(w);
-    cone->setMinMaxOpeningAngle(config.min_cone_half_angle_deg * kDegToRad, config.max_cone_half_angle_deg * kDegToRad);
-    m.models.emplace_back(PrimitiveType::kCone, cone);
-  }
+  // Each model reads the cloud's normals with the same weight; constructed without
+  // setInputCloud's full index list (indices are set per segment).
+  auto add = [&](PrimitiveType type, auto model) {
+    model->setInputNormals(cloud.normals);
+    model->setNormalDistanceWeight(w);
+    m.models.emplace_back(type, model);
+    return model;
+  };
+  using Xyz = pcl::PointXYZ;
+  using N = pcl::Normal;
+  if (config.fit_planes)
+    add(PrimitiveType::kPlane, std::make_shared<pcl::SampleConsensusModelNormalPlane<Xyz, N>>(m.xyz, pcl::Indices{}));
+  if (config.fit_spheres)
+    add(PrimitiveType::kSphere, std::make_shared<pcl::SampleConsensusModelNormalSphere<Xyz, N>>(m.xyz, pcl::Indices{}))
+        ->setRadiusLimits(config.min_radius_m, config.max_radius_m);
+  if (config.fit_cylinders)
+    add(PrimitiveType::kCylinder, std::make_shared<pcl::SampleConsensusModelCylinder<Xyz, N>>(m.xyz, pcl::Indices{}))
+        ->setRadiusLimits(config.min_radius_m, config.max_radius_m);
+  if (config.fit_cones)
+    add(PrimitiveType::kCone, std::make_shared<pcl::SampleConsensusModelCone<Xyz, N>>(m.xyz, pcl::Indices{}))
+        ->setMinMaxOpeningAngle(config.min_cone_half_angle_deg * kDegToRad, config.max_cone_half_angle_deg * kDegToRad);
 }
 
 PrimitiveFitter::~PrimitiveFitter() = default;
 
-std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed) const {
+std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved) const {
   const Impl& m = *impl_;
   std::vector<FitResult> results;
   if (m.models.empty()) return results;
@@ -692,7 +685,8 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       plane_explains = c.support >= m.config.plane_accept_support;
       if (c.support > 0) hypotheses.push_back(std::move(c));
     }
-    const bool try_curved = !plane_explains && static_cast<int>(remaining.size()) >= m.config.min_curved_points;
+    const bool try_curved =
+        curved && !plane_explains && static_cast<int>(remaining.size()) >= m.config.min_curved_points;
     if (try_curved)
       for (const auto& [type, model] : m.models) {
         if (type == PrimitiveType::kPlane) continue;

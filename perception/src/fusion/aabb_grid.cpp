@@ -12,6 +12,16 @@ constexpr uint64_t kMask = (uint64_t{1} << kBits) - 1;
 
 AabbGrid::AabbGrid(double cell_m) : cell_m_(cell_m > 0 ? cell_m : 1.0) {}
 
+template <typename Cells, typename F>
+void AabbGrid::ForEachOccupied(Cells& cells, const Range& r, F&& f) {
+  for (int x = r.lo.x(); x <= r.hi.x(); ++x)
+    for (int y = r.lo.y(); y <= r.hi.y(); ++y)
+      for (int z = r.lo.z(); z <= r.hi.z(); ++z) {
+        const auto c = cells.find(Key(x, y, z));
+        if (c != cells.end()) f(c);
+      }
+}
+
 uint64_t AabbGrid::Key(int x, int y, int z) {
   return (static_cast<uint64_t>(x + kBias) << (2 * kBits)) | (static_cast<uint64_t>(y + kBias) << kBits) |
          static_cast<uint64_t>(z + kBias);
@@ -66,14 +76,10 @@ void AabbGrid::Erase(int id) {
   if (r.overflow) {
     drop(overflow_);
   } else {
-    for (int x = r.lo.x(); x <= r.hi.x(); ++x)
-      for (int y = r.lo.y(); y <= r.hi.y(); ++y)
-        for (int z = r.lo.z(); z <= r.hi.z(); ++z) {
-          auto c = cells_.find(Key(x, y, z));
-          if (c == cells_.end()) continue;
-          drop(c->second);
-          if (c->second.empty()) cells_.erase(c);
-        }
+    ForEachOccupied(cells_, r, [&](auto c) {
+      drop(c->second);
+      if (c->second.empty()) cells_.erase(c);
+    });
   }
   entries_.erase(it);
 }
@@ -106,13 +112,9 @@ std::vector<int> AabbGrid::Query(const Eigen::AlignedBox3d& box) const {
       for (int id : ids) consider(id);
     }
   } else {
-    for (int x = r.lo.x(); x <= r.hi.x(); ++x)
-      for (int y = r.lo.y(); y <= r.hi.y(); ++y)
-        for (int z = r.lo.z(); z <= r.hi.z(); ++z) {
-          auto c = cells_.find(Key(x, y, z));
-          if (c == cells_.end()) continue;
-          for (int id : c->second) consider(id);
-        }
+    ForEachOccupied(cells_, r, [&](auto c) {
+      for (int id : c->second) consider(id);
+    });
   }
   std::sort(hits.begin(), hits.end());
   hits.erase(std::unique(hits.begin(), hits.end()), hits.end());

@@ -1,8 +1,6 @@
 // segment.organized: the CAPE/PEAC-style fast path. No kd-tree: planes by
-// OrganizedMultiPlaneSegmentation on the precomputed normals, the rest by organized connected
-// components with a Euclidean comparator that excludes plane pixels.
-#include <pcl/segmentation/euclidean_cluster_comparator.h>
-#include <pcl/segmentation/organized_connected_component_segmentation.h>
+// OrganizedMultiPlaneSegmentation on the precomputed normals, the rest by connected parts of the
+// non-plane pixels (ConnectedParts, a pixel flood fill with a depth-dependent distance).
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
 
 #include <cmath>
@@ -72,16 +70,7 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   // (noisy normals at range, depth-edge bands): PCL's plane refinement.
   if (config.refine_planes && !inliers.empty()) mps.refine(coefficients, inliers, labels, label_indices);
 
-  // Our own label image: plane k -> k + 1, everything else 0; planes are excluded from clustering.
-  pcl::PointCloud<pcl::Label>::Ptr plane_labels(new pcl::PointCloud<pcl::Label>);
-  plane_labels->resize(xyz->size());
-  plane_labels->width = xyz->width;
-  plane_labels->height = xyz->height;
-  for (auto& l : plane_labels->points) l.label = 0;
-  // PCL's EuclideanClusterComparator joins two pixels only when both labels ARE in its
-  // "exclude" set (the name is inverted in PCL 1.13): pass the non-plane label 0.
-  auto exclude = std::make_shared<std::set<std::uint32_t>>();
-  exclude->insert(0);
+  std::vector<char> on_plane(xyz->size(), 0);  // pixels of a plane stay out of the rest's parts
   for (size_t k = 0; k < inliers.size(); ++k) {
     Segment seg;
     seg.indices.assign(inliers[k].indices.begin(), inliers[k].indices.end());
@@ -94,27 +83,19 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
     plane.head<3>() = in.T_world_sensor.linear() * plane_s.head<3>();
     plane[3] = plane_s[3] + plane_s.head<3>().dot(T_sw.translation().cast<double>());
     seg.plane = plane;
-    for (int i : seg.indices) (*plane_labels)[i].label = static_cast<std::uint32_t>(k + 1);
+    for (int i : seg.indices) on_plane[i] = 1;
     out.segments.push_back(std::move(seg));
   }
 
-  auto comparator = std::make_shared<pcl::EuclideanClusterComparator<pcl::PointXYZ, pcl::Label>>();
-  comparator->setInputCloud(xyz);
-  comparator->setLabels(plane_labels);
-  comparator->setExcludeLabels(exclude);
-  comparator->setDistanceThreshold(static_cast<float>(config.cluster_distance_threshold_m), config.cluster_depth_dependent);
-  pcl::OrganizedConnectedComponentSegmentation<pcl::PointXYZ, pcl::Label> components(comparator);
-  components.setInputCloud(xyz);
-  pcl::PointCloud<pcl::Label> cluster_labels;
-  std::vector<pcl::PointIndices> clusters;
-  components.segment(cluster_labels, clusters);
-  for (const auto& c : clusters) {
-    if (static_cast<int>(c.indices.size()) < config.min_cluster_points) continue;
-    // A component may start on an excluded (plane) pixel; keep only non-plane pixels.
+  // The rest: connected parts of the valid non-plane pixels (the residual pass uses the same rule).
+  std::vector<int> rest;
+  for (int i : in.valid)
+    if (!on_plane[i]) rest.push_back(i);
+  for (auto& part : ConnectedParts(in, rest, config.cluster_distance_threshold_m, config.cluster_depth_dependent,
+                                   config.min_cluster_points)) {
     Segment seg;
-    for (int i : c.indices)
-      if ((*plane_labels)[i].label == 0 && std::isfinite((*xyz)[i].x)) seg.indices.push_back(i);
-    if (static_cast<int>(seg.indices.size()) >= config.min_cluster_points) out.segments.push_back(std::move(seg));
+    seg.indices = std::move(part);
+    out.segments.push_back(std::move(seg));
   }
   return out;
 }

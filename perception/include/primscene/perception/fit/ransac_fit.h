@@ -90,7 +90,8 @@ class PrimitiveFitter {
 
   // Iterative fitting: accept the best primitive, remove its inliers, repeat on the rest while
   // enough points remain. `segment_id` seeds the sampling (with `seed`) and tags the primitives.
-  std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed) const;
+  // `curved` false: planes only, whatever the config enables.
+  std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved = true) const;
 
  private:
   struct Impl;

@@ -39,6 +39,9 @@ class AabbGrid {
   Range CellRange(const Eigen::AlignedBox3d& box) const;
   static uint64_t Key(int x, int y, int z);
   static Eigen::Vector3i Unkey(uint64_t key);
+  // Calls f(iterator into cells) for each occupied cell of r (r must not be out of range).
+  template <typename Cells, typename F>
+  static void ForEachOccupied(Cells& cells, const Range& r, F&& f);
 
   double cell_m_;
   std::unordered_map<uint64_t, std::vector<int>> cells_;
