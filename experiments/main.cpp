@@ -1,4 +1,6 @@
 // primscene: simulation-driven testbed for primitive-based semantic scene perception.
+#include <malloc.h>
+
 #include <CLI/CLI.hpp>
 #include <pcl/console/print.h>
 
@@ -10,6 +12,13 @@
 
 int main(int argc, char** argv) {
   using namespace primscene::cli;
+  // Keep freed memory in the heap for the next frame instead of glibc's default: buffers above a
+  // (dynamically raised) threshold come from fresh mmap pages, and first-touch page faults are
+  // very expensive on virtual machines (the same frame's normals took 34 ms instead of 5.5 ms
+  // until the threshold adapted, about 25 frames in). Memory is then reused, not given back, so
+  // the peak RSS the run reports is unchanged.
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
   CLI::App app{"primscene: MuJoCo RGB-D simulation and primitive-based scene perception"};
   app.require_subcommand(1);
 

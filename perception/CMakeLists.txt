@@ -8,6 +8,7 @@ add_library(primscene_perception
   src/core/primitive.cpp
   src/io/cloud_io.cpp
   src/preprocess/preprocess.cpp
+  src/preprocess/organized_normals.cpp
   src/segment/organized.cpp
   src/segment/lccp.cpp
   src/segment/clustering.cpp

@@ -48,6 +48,7 @@ primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LI
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(preprocess_test perception/preprocess/preprocess_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(organized_normals_test perception/preprocess/organized_normals_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(cloud_io_test perception/io/cloud_io_test.cpp LIBS primscene::perception LABELS unit)
 if(PRIMSCENE_BUILD_SIM)
   # Renders its frames with the primscene binary at test time (about 2 s on llvmpipe).

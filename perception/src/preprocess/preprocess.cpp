@@ -8,6 +8,8 @@
 #include <cmath>
 #include <limits>
 
+#include "primscene/perception/preprocess/organized_normals.h"
+
 namespace primscene::perception {
 namespace {
 
@@ -23,8 +25,9 @@ std::vector<std::string> Validate(const PreprocessConfig& c) {
   if (c.subsample.step_px < 1) errors.push_back("preprocess.subsample: step_px must be >= 1");
   if (c.crop_sphere.radius_m <= 0) errors.push_back("preprocess.crop_sphere: radius_m must be > 0");
   if (c.voxel_grid.leaf_size_m <= 0) errors.push_back("preprocess.voxel_grid: leaf_size_m must be > 0");
-  if (c.normals.method != "auto" && c.normals.method != "integral_image" && c.normals.method != "kdtree")
-    errors.push_back("preprocess.normals: method must be auto, integral_image or kdtree");
+  if (c.normals.method != "auto" && c.normals.method != "gradient" && c.normals.method != "integral_image" &&
+      c.normals.method != "kdtree")
+    errors.push_back("preprocess.normals: method must be auto, gradient, integral_image or kdtree");
   if (c.normals.integral_method != "covariance_matrix" && c.normals.integral_method != "average_3d_gradient" &&
       c.normals.integral_method != "average_depth_change")
     errors.push_back("preprocess.normals: integral_method must be covariance_matrix, average_3d_gradient or average_depth_change");
@@ -135,8 +138,13 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   const size_t n = out.cloud->size();
   if (config.normals.enabled && n > 0) {
     out.normals.reset(new pcl::PointCloud<pcl::Normal>);
-    const bool integral = out.organized && config.normals.method != "kdtree";
-    if (integral) {
+    const std::string& method = config.normals.method;
+    if (out.organized && (method == "auto" || method == "gradient")) {
+      OrganizedNormalsParams params;
+      params.max_depth_change_factor = config.normals.max_depth_change_factor;
+      params.smoothing_size_px = config.normals.smoothing_size_px;
+      OrganizedGradientNormals(*out.cloud, T_world_sensor, params, out.normals.get());
+    } else if (out.organized && method == "integral_image") {
       // Integral-image normals use depth (z) for their smoothing: compute in the sensor frame.
       pcl::PointCloud<pcl::PointXYZ>::Ptr sensor(new pcl::PointCloud<pcl::PointXYZ>);
       sensor->resize(n);

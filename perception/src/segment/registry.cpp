@@ -69,16 +69,17 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.enabled, "enabled", "run this step");
          f.Double(&s.leaf_size_m, "leaf_size_m", "m", 1e-4, 1, "voxel edge length");
        }},
-      {"preprocess.normals", "normals: integral image on organized clouds, kd-tree otherwise",
+      {"preprocess.normals", "normals: mean 3D gradient (or PCL's integral image) on organized clouds, kd-tree otherwise",
        [](Fields& f, ExtractionConfig& c) {
          auto& s = c.preprocess.normals;
          f.Bool(&s.enabled, "enabled", "run this step (fit.ransac and most segmenters need normals)");
-         f.Choice(&s.method, "method", {"auto", "integral_image", "kdtree"}, "auto = integral image when organized");
+         f.Choice(&s.method, "method", {"auto", "gradient", "integral_image", "kdtree"},
+                  "auto = gradient when organized; integral_image = PCL's estimator (same rule, slower)");
          f.Choice(&s.integral_method, "integral_method", {"covariance_matrix", "average_3d_gradient", "average_depth_change"},
-                  "integral image estimator (only covariance_matrix gives curvature)");
+                  "integral_image's estimator (only covariance_matrix gives curvature)");
          f.Double(&s.max_depth_change_factor, "max_depth_change_factor", "m", 1e-4, 1,
-                  "integral image: depth change that stops smoothing");
-         f.Double(&s.smoothing_size_px, "smoothing_size_px", "px", 1, 100, "integral image: smoothing window");
+                  "organized: depth change that stops smoothing");
+         f.Double(&s.smoothing_size_px, "smoothing_size_px", "px", 1, 100, "organized: smoothing window");
          f.Bool(&s.mirror_border, "mirror_border", "integral image: mirror the image at its border (else no normals there)");
          f.Double(&s.search_radius_m, "search_radius_m", "m", 1e-3, 1, "kd-tree: neighbourhood radius");
        }},

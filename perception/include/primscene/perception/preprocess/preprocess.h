@@ -44,16 +44,18 @@ struct VoxelGridConfig {
   bool enabled = false;
   double leaf_size_m = 0.01;  // > 0 [m]
 };
-// preprocess.normals: integral-image normals on organized clouds, kd-tree normals otherwise.
+// preprocess.normals: mean-3D-gradient normals on organized clouds (organized_normals.h; or PCL's
+// integral-image estimator), kd-tree normals otherwise.
 struct NormalsConfig {
   bool enabled = true;
-  std::string method = "auto";          // auto | integral_image | kdtree
-  // integral image estimator: covariance_matrix | average_3d_gradient | average_depth_change. Only
-  // covariance_matrix gives a curvature; the others get curvature 0 (PCL's normal-weighted SAC
-  // distances and plane segmentation read it).
+  std::string method = "auto";          // auto (= gradient when organized, else kdtree) | gradient |
+                                        // integral_image | kdtree
+  // integral_image's estimator: covariance_matrix | average_3d_gradient | average_depth_change.
+  // Only covariance_matrix gives a curvature; the others (and gradient) give curvature 0 (PCL's
+  // normal-weighted SAC distances and plane segmentation read it).
   std::string integral_method = "average_3d_gradient";
-  double max_depth_change_factor = 0.02;  // integral image: depth jump that breaks smoothing [m]
-  double smoothing_size_px = 10.0;        // integral image: smoothing window [px]
+  double max_depth_change_factor = 0.02;  // organized: depth jump that breaks smoothing [m]
+  double smoothing_size_px = 10.0;        // organized: smoothing window [px]
   bool mirror_border = true;              // integral image: mirror the image at its border; off, the
                                           // pixels within the window of the border get no normal
   double search_radius_m = 0.03;          // kd-tree: neighbourhood radius [m]

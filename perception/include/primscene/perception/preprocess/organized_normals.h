@@ -1,0 +1,36 @@
+// Normals of an organized cloud from the mean 3D gradient over a square pixel window: the
+// estimator of PCL's integral-image AVERAGE_3D_GRADIENT method (Holzer et al., IROS 2012), with
+// its depth-change rule, its window (s px from s/2 px before the pixel, s the smoothing size or
+// the distance to the nearest depth edge if smaller) and its zero differences on the image's outer
+// rows and columns, but computed directly on the world-frame cloud (the depth rule reads the range
+// along the sensor's optical axis) over flat arrays. One deliberate difference: at the image
+// border the window is clamped instead of the image being mirrored. PCL's mirror path calls a
+// std::function per pixel and took most of a frame's preprocessing (about 9 of 10.5 ms per
+// 320 x 240 frame); this takes about 2 ms. OrganizedNormals.AgreesWithPclIntegralImageNormals
+// compares the two; the figures of both on the kitchen run are in the README.
+#pragma once
+
+#include <Eigen/Geometry>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "primscene/perception/core/labelled_cloud.h"
+
+namespace primscene::perception {
+
+struct OrganizedNormalsParams {
+  // Neighbouring pixels whose depths differ by more than 2 * factor * (depth + 1) [m] are a depth
+  // edge (PCL's rule for max_depth_change_factor); the smoothing window never reaches over one.
+  double max_depth_change_factor = 0.02;
+  // Window edge [px]; near an edge it shrinks to the (chamfer) distance to the edge, and a pixel
+  // whose window would be 2 px or less gets no normal (as in PCL).
+  double smoothing_size_px = 10.0;
+};
+
+// `cloud` organized (width x height), world frame, NaN where invalid. Writes one normal per pixel
+// to `normals` (world frame, unit, facing the sensor at T_world_sensor's origin, curvature 0; NaN
+// where invalid or too close to a depth edge).
+void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
+                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals);
+
+}  // namespace primscene::perception

@@ -1,0 +1,135 @@
+#include "primscene/perception/preprocess/organized_normals.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace primscene::perception {
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Summed-area table of a 3-vector image; non-finite entries count as zero.
+class IntegralImage3 {
+ public:
+  IntegralImage3(const std::vector<Eigen::Vector3f>& image, int w, int h)
+      : w_(w), sum_(static_cast<size_t>(w + 1) * (h + 1), Eigen::Vector3d::Zero()) {
+    for (int v = 0; v < h; ++v) {
+      Eigen::Vector3d row = Eigen::Vector3d::Zero();
+      for (int u = 0; u < w; ++u) {
+        const Eigen::Vector3f& x = image[static_cast<size_t>(v) * w + u];
+        if (x.allFinite()) row += x.cast<double>();
+        At(u + 1, v + 1) = At(u + 1, v) + row;
+      }
+    }
+  }
+  // Sum over the pixels [u0, u1] x [v0, v1] (inclusive).
+  Eigen::Vector3d Sum(int u0, int v0, int u1, int v1) const {
+    return At(u1 + 1, v1 + 1) - At(u0, v1 + 1) - At(u1 + 1, v0) + At(u0, v0);
+  }
+
+ private:
+  Eigen::Vector3d& At(int u, int v) { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
+  const Eigen::Vector3d& At(int u, int v) const { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
+  int w_;
+  std::vector<Eigen::Vector3d> sum_;
+};
+
+}  // namespace
+
+void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
+                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals) {
+  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
+  const size_t n = cloud.size();
+  normals->resize(n);
+  normals->width = cloud.width;
+  normals->height = cloud.height;
+  normals->is_dense = false;
+  for (auto& nn : normals->points) nn.normal_x = nn.normal_y = nn.normal_z = nn.curvature = kNaN;
+  if (n == 0 || static_cast<size_t>(w) * h != n) return;
+
+  const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
+  const Eigen::Vector3f axis = T_world_sensor.rotation().col(2).cast<float>();
+  std::vector<Eigen::Vector3f> p(n);
+  std::vector<float> depth(n);
+  for (size_t i = 0; i < n; ++i) {
+    p[i] = cloud[i].getVector3fMap();
+    depth[i] = p[i].allFinite() ? (p[i] - eye).dot(axis) : kNaN;
+  }
+
+  // Depth edges: both pixels of a jump, and every invalid pixel, are at distance 0.
+  const float factor = static_cast<float>(params.max_depth_change_factor);
+  const float far = static_cast<float>(w + h);
+  std::vector<float> dist(n, far);
+  auto jump = [&](size_t a, size_t b) {
+    const float da = depth[a], db = depth[b];
+    return !std::isfinite(da) || !std::isfinite(db) || std::abs(da - db) > 2.f * factor * (std::abs(da) + 1.f);
+  };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (!std::isfinite(depth[i])) dist[i] = 0;
+      if (u + 1 < w && jump(i, i + 1)) dist[i] = dist[i + 1] = 0;
+      if (v + 1 < h && jump(i, i + w)) dist[i] = dist[i + w] = 0;
+    }
+  // Chamfer distance transform (1 along rows and columns, 1.4 diagonally), two passes.
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      float& d = dist[static_cast<size_t>(v) * w + u];
+      if (u > 0) d = std::min(d, dist[static_cast<size_t>(v) * w + u - 1] + 1.f);
+      if (v > 0) {
+        const float* up = &dist[static_cast<size_t>(v - 1) * w];
+        d = std::min(d, up[u] + 1.f);
+        if (u > 0) d = std::min(d, up[u - 1] + 1.4f);
+        if (u + 1 < w) d = std::min(d, up[u + 1] + 1.4f);
+      }
+    }
+  for (int v = h - 1; v >= 0; --v)
+    for (int u = w - 1; u >= 0; --u) {
+      float& d = dist[static_cast<size_t>(v) * w + u];
+      if (u + 1 < w) d = std::min(d, dist[static_cast<size_t>(v) * w + u + 1] + 1.f);
+      if (v + 1 < h) {
+        const float* down = &dist[static_cast<size_t>(v + 1) * w];
+        d = std::min(d, down[u] + 1.f);
+        if (u > 0) d = std::min(d, down[u - 1] + 1.4f);
+        if (u + 1 < w) d = std::min(d, down[u + 1] + 1.4f);
+      }
+    }
+
+  // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
+  // columns (as in PCL), where the window below is clamped.
+  std::vector<Eigen::Vector3f> dx(n, Eigen::Vector3f::Zero()), dy(n, Eigen::Vector3f::Zero());
+  for (int v = 1; v + 1 < h; ++v)
+    for (int u = 1; u + 1 < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      dx[i] = 0.5f * (p[i + 1] - p[i - 1]);
+      dy[i] = 0.5f * (p[i + w] - p[i - w]);
+    }
+  const IntegralImage3 sum_dx(dx, w, h), sum_dy(dy, w, h);
+
+  // Mean gradients over PCL's window: s x s pixels from floor(s / 2) before the pixel, s the
+  // window size limited by the distance to the nearest edge; the differences then reach at most
+  // floor(s / 2) + 1 <= s pixels from the centre, never across an edge.
+  const float size = static_cast<float>(params.smoothing_size_px);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      const float s = std::min(dist[i], size);
+      if (!(s > 2.f)) continue;
+      const int size_px = static_cast<int>(s), half = size_px / 2;
+      const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
+      const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);
+      const Eigen::Vector3d gx = sum_dx.Sum(u0, v0, u1, v1), gy = sum_dy.Sum(u0, v0, u1, v1);
+      Eigen::Vector3d normal = gy.cross(gx);
+      const double norm = normal.norm();
+      if (!(norm > 0)) continue;
+      normal /= norm;
+      if (normal.dot((eye - p[i]).cast<double>()) < 0) normal = -normal;
+      auto& out = (*normals)[i];
+      out.getNormalVector3fMap() = normal.cast<float>();
+      out.curvature = 0;
+    }
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,145 @@
+#include "primscene/perception/preprocess/organized_normals.h"
+
+#include <gtest/gtest.h>
+#include <pcl/features/integral_image_normal.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include "../segment/synthetic_scene.h"
+
+namespace primscene::perception {
+namespace {
+
+double AngleDeg(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  return std::acos(std::min(1.0, static_cast<double>(std::abs(a.normalized().dot(b.normalized()))))) * 180.0 / M_PI;
+}
+double Quantile(std::vector<double> v, double q) {
+  if (v.empty()) return NAN;
+  std::sort(v.begin(), v.end());
+  return v[static_cast<size_t>(q * static_cast<double>(v.size() - 1))];
+}
+
+// The analytic tabletop (floor, two boxes, a cylinder) at 320 x 240 with 2 mm depth noise.
+struct Frame {
+  Eigen::Isometry3d T = test::DefaultCamera();
+  LabelledCloud::Ptr cloud = test::RenderScene(test::SyntheticScene{}, T, 320, 240, 0.002, 7);
+};
+
+TEST(OrganizedNormals, FloorNormalsAreAccurateAndFaceTheSensor) {
+  Frame f;
+  pcl::PointCloud<pcl::Normal> normals;
+  OrganizedGradientNormals(*f.cloud, f.T, {}, &normals);
+  ASSERT_EQ(normals.size(), f.cloud->size());
+  std::vector<double> err;
+  for (size_t i = 0; i < f.cloud->size(); ++i) {
+    const auto& p = (*f.cloud)[i];
+    const auto& n = normals[i];
+    if (p.label != test::kFloor || !std::isfinite(n.normal_x)) continue;
+    EXPECT_NEAR(n.getNormalVector3fMap().norm(), 1.f, 1e-4f);
+    EXPECT_GT(n.getNormalVector3fMap().dot(f.T.translation().cast<float>() - p.getVector3fMap()), 0.f)
+        << "faces the sensor";
+    err.push_back(AngleDeg(n.getNormalVector3fMap(), Eigen::Vector3f::UnitZ()));
+  }
+  ASSERT_GT(err.size(), 20000u);
+  EXPECT_LT(Quantile(err, 0.5), 1.0);
+  EXPECT_LT(Quantile(err, 0.9), 2.5);
+}
+
+// Same estimator as PCL's AVERAGE_3D_GRADIENT (run in the sensor frame as PCL needs): the same
+// pixels get normals, and the normals agree; ours clamps the window at the image border where
+// PCL mirrors the image, so they are close there, not equal.
+TEST(OrganizedNormals, AgreesWithPclIntegralImageNormals) {
+  Frame f;
+  OrganizedNormalsParams params;
+  pcl::PointCloud<pcl::Normal> ours;
+  OrganizedGradientNormals(*f.cloud, f.T, params, &ours);
+
+  pcl::PointCloud<pcl::PointXYZ>::Ptr sensor(new pcl::PointCloud<pcl::PointXYZ>);
+  sensor->resize(f.cloud->size());
+  sensor->width = f.cloud->width;
+  sensor->height = f.cloud->height;
+  sensor->is_dense = false;
+  const Eigen::Isometry3f T_sw = f.T.inverse().cast<float>();
+  for (size_t i = 0; i < f.cloud->size(); ++i) (*sensor)[i].getVector3fMap() = T_sw * (*f.cloud)[i].getVector3fMap();
+  pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setNormalEstimationMethod(ne.AVERAGE_3D_GRADIENT);
+  ne.setMaxDepthChangeFactor(static_cast<float>(params.max_depth_change_factor));
+  ne.setNormalSmoothingSize(static_cast<float>(params.smoothing_size_px));
+  ne.setBorderPolicy(ne.BORDER_POLICY_MIRROR);
+  ne.setInputCloud(sensor);
+  pcl::PointCloud<pcl::Normal> pcl_normals;
+  ne.compute(pcl_normals);
+
+  const Eigen::Matrix3f R = f.T.rotation().cast<float>();
+  size_t both = 0, only_one = 0;
+  std::vector<double> diff;
+  for (size_t i = 0; i < ours.size(); ++i) {
+    const bool a = std::isfinite(ours[i].normal_x), b = std::isfinite(pcl_normals[i].normal_x);
+    if (a != b) ++only_one;
+    if (!a || !b) continue;
+    ++both;
+    diff.push_back(AngleDeg(ours[i].getNormalVector3fMap(), R * pcl_normals[i].getNormalVector3fMap()));
+  }
+  ASSERT_GT(both, 40000u);
+  EXPECT_LT(static_cast<double>(only_one), 0.005 * static_cast<double>(both)) << "the same depth-edge bands";
+  EXPECT_LT(Quantile(diff, 0.5), 0.05);
+  EXPECT_LT(Quantile(diff, 0.95), 0.5);
+  EXPECT_LT(Quantile(diff, 0.99), 3.0);
+  std::printf("ours vs PCL: median %.2f, p95 %.2f, p99 %.2f deg\n", Quantile(diff, 0.5), Quantile(diff, 0.95), Quantile(diff, 0.99));
+}
+
+// Two noise-free walls facing the sensor, 0.5 m apart in depth, meeting at image column 40: the
+// window never reaches over the jump, so every normal is exact, and the pixels within 2 px of the
+// jump get none (distance 2 or less: the jump's two columns and two more on each side).
+TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
+  const int w = 80, h = 40;
+  LabelledCloud cloud;
+  cloud.width = w;
+  cloud.height = h;
+  cloud.resize(static_cast<size_t>(w) * h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const float z = u < 40 ? 1.0f : 1.5f;
+      auto& p = cloud[static_cast<size_t>(v) * w + u];
+      p.x = z * (u - 40) / 100.f;
+      p.y = z * (v - 20) / 100.f;
+      p.z = z;
+    }
+  pcl::PointCloud<pcl::Normal> normals;
+  OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), {}, &normals);
+  int with = 0;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const auto& n = normals[static_cast<size_t>(v) * w + u];
+      const bool near_edge = u >= 37 && u <= 42;
+      if (near_edge) {
+        EXPECT_FALSE(std::isfinite(n.normal_x)) << "u " << u << " v " << v;
+        continue;
+      }
+      ASSERT_TRUE(std::isfinite(n.normal_x)) << "u " << u << " v " << v;
+      EXPECT_LT(AngleDeg(n.getNormalVector3fMap(), Eigen::Vector3f::UnitZ()), 1e-3) << "u " << u << " v " << v;
+      EXPECT_LT(n.normal_z, 0.f) << "faces the sensor at the origin";
+      ++with;
+    }
+  EXPECT_EQ(with, (w - 6) * h);
+}
+
+TEST(OrganizedNormals, InvalidPixelsAndEmptyClouds) {
+  LabelledCloud cloud;
+  pcl::PointCloud<pcl::Normal> normals;
+  OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), {}, &normals);
+  EXPECT_TRUE(normals.empty());
+  cloud.width = 20;
+  cloud.height = 10;
+  cloud.resize(200);
+  for (auto& p : cloud) p.x = p.y = p.z = NAN;
+  OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), {}, &normals);
+  ASSERT_EQ(normals.size(), 200u);
+  for (const auto& n : normals) EXPECT_FALSE(std::isfinite(n.normal_x));
+}
+
+}  // namespace
+}  // namespace primscene::perception
