@@ -138,7 +138,9 @@ struct PrimitiveFitter::Impl {
   // point's normal and the surface normal, folded to [0, pi/2]; planes weight by 1 - curvature as
   // PCL does), counted on PCL's coefficient layout without acos: only angles <= threshold / w can
   // pass, and for those acos(c) ~ sqrt(2 (1 - c)) (1 + (1 - c) / 12) (error < 1e-5 rad at 0.2 rad).
-  size_t CountWithin(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s) const {
+  // Stops early, returning a count <= beat, once the hypothesis can no longer count more than
+  // `beat` (the best so far): the caller only keeps a hypothesis that does, so results are the same.
+  size_t CountWithin(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, size_t beat) const {
     const float thr = static_cast<float>(config.distance_threshold_m);
     const float w = static_cast<float>(config.normal_distance_weight);
     Eigen::Vector3f c = Eigen::Vector3f::Zero(), a = Eigen::Vector3f::UnitZ();
@@ -158,7 +160,9 @@ struct PrimitiveFitter::Impl {
       sin_h = std::sin(k[6]);
     }
     size_t count = 0;
-    for (size_t j = 0; j < s.p.size(); ++j) {
+    const size_t n = s.p.size();
+    for (size_t j = 0; j < n; ++j) {
+      if (count + (n - j) <= beat) return count;
       const Eigen::Vector3f& p = s.p[j];
       float d = 0;
       Eigen::Vector3f sn;
@@ -228,7 +232,7 @@ struct PrimitiveFitter::Impl {
       if (!ok) continue;
       Eigen::VectorXf k;
       if (!model.computeModelCoefficients(sample, k) || !Valid(type, k)) continue;
-      const size_t count = CountWithin(type, k, scoring);
+      const size_t count = CountWithin(type, k, scoring, best_count);
       if (count > best_count) {
         best_count = count;
         best.coefficients = k;
