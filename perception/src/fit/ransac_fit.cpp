@@ -62,6 +62,17 @@ struct PrimitiveFitter::Impl {
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
   // Models hold per-call index state: one fitter must not be used from two threads at once.
   std::vector<std::pair<PrimitiveType, std::shared_ptr<Model>>> models;
+  // Per-point marks for set operations within one call: a point is marked when its entry equals
+  // the current generation, so a new set costs no clearing of a cloud-sized buffer.
+  mutable std::vector<uint32_t> mark;
+  mutable uint32_t generation = 0;
+  uint32_t NewMarks() const {
+    if (mark.size() != xyz->size() || ++generation == 0) {
+      mark.assign(xyz->size(), 0);
+      generation = 1;
+    }
+    return generation;
+  }
 
   bool Valid(PrimitiveType type, const Eigen::VectorXf& k) const {
     if (!k.allFinite()) return false;
@@ -517,9 +528,8 @@ struct PrimitiveFitter::Impl {
     if (!in->organized || config.border_px <= 0 || in->cloud->height < 2) return border;
     const int w = static_cast<int>(in->cloud->width), h = static_cast<int>(in->cloud->height);
     std::vector<int> frontier = segment, next;
-    std::vector<char> seen(in->cloud->size(), 0);
-    auto mark = [&](int i) { seen[static_cast<size_t>(i)] = 1; };
-    for (int i : segment) mark(i);
+    const uint32_t seen = NewMarks();
+    for (int i : segment) mark[static_cast<size_t>(i)] = seen;
     for (int step = 0; step < config.border_px && !frontier.empty(); ++step) {
       next.clear();
       for (int i : frontier) {
@@ -529,10 +539,10 @@ struct PrimitiveFitter::Impl {
             const int uu = u + du, vv = v + dv;
             if (uu < 0 || vv < 0 || uu >= w || vv >= h) continue;
             const int j = vv * w + uu;
-            if (seen[static_cast<size_t>(j)]) continue;
+            if (mark[static_cast<size_t>(j)] == seen) continue;
             const auto& p = (*xyz)[j];
             if (!std::isfinite(p.x) || std::isfinite((*in->normals)[j].normal_x)) continue;
-            mark(j);
+            mark[static_cast<size_t>(j)] = seen;
             next.push_back(j);
             border.push_back(j);
           }
@@ -637,11 +647,11 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     return nullptr;
   };
   auto remove = [&](const std::vector<int>& inliers) {
-    std::vector<char> gone(m.xyz->size(), 0);
-    for (int i : inliers) gone[i] = 1;
+    const uint32_t gone = m.NewMarks();
+    for (int i : inliers) m.mark[static_cast<size_t>(i)] = gone;
     std::vector<int> rest;
     for (int i : remaining)
-      if (!gone[i]) rest.push_back(i);
+      if (m.mark[static_cast<size_t>(i)] != gone) rest.push_back(i);
     remaining.swap(rest);
   };
 
