@@ -43,7 +43,8 @@ endif()
 primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
-# Open (issue 3): LCCP still over-segments the tabletop (box coverage 0.37, cylinder 0.19).
+# Open (issue 3): LCCP merges both boxes into floor segments on the analytic tabletop (coverage 0.00; with PCL's
+# example resolutions 0.0075 / 0.03 m it lost box B and split the floor into 33 parts).
 primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS primscene::perception LABELS unit)

@@ -127,6 +127,21 @@ struct PrimitiveFitter::Impl {
     return k;
   }
 
+  // Hypotheses are scored on a seeded partial shuffle of at most max_sample_points points, sorted
+  // so model evaluation walks memory in order.
+  std::vector<int> ScoringSubset(const std::vector<int>& points, std::mt19937_64& rng) const {
+    std::vector<int> subset = points;
+    if (static_cast<int>(subset.size()) > config.max_sample_points) {
+      for (int j = 0; j < config.max_sample_points; ++j) {
+        std::uniform_int_distribution<size_t> pick(static_cast<size_t>(j), subset.size() - 1);
+        std::swap(subset[static_cast<size_t>(j)], subset[pick(rng)]);
+      }
+      subset.resize(static_cast<size_t>(config.max_sample_points));
+      std::sort(subset.begin(), subset.end());
+    }
+    return subset;
+  }
+
   // The scoring subset laid out contiguously (points, unit normals, curvatures).
   struct ScoringSet {
     std::vector<Eigen::Vector3f> p, n;
@@ -489,9 +504,21 @@ struct PrimitiveFitter::Impl {
 
   // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
   bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, const std::vector<int>& candidates,
-                         FitResult* out) const {
+                         Model* plane_model, std::mt19937_64& rng, FitResult* out) const {
     Eigen::Vector4d plane;
     if (!LeastSquaresPlane(remaining, &plane)) plane = hint;
+    // A segmenter's plane region can hold a parallel surface a few cm off (a counter top's front
+    // edge over the drawer fronts below it: the step is too small to break the normals); a least
+    // squares fit over both is tilted. A plane RANSAC over the region finds the dominant one and
+    // is kept when it has more support than the least-squares plane.
+    if (config.hinted_plane_ransac && plane_model) {
+      const std::vector<int> subset = ScoringSubset(remaining, rng);
+      const ScoringSet scoring = MakeScoringSet(subset);
+      const Candidate c = Ransac(PrimitiveType::kPlane, *plane_model, subset, scoring, rng);
+      const size_t ls_count = CountWithin(PrimitiveType::kPlane, plane.cast<float>(), scoring, 0);
+      if (c.support > 0 && c.support * static_cast<double>(subset.size()) > static_cast<double>(ls_count))
+        plane = c.coefficients.cast<double>();
+    }
     Eigen::VectorXd kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), remaining);
     std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     if (config.refit && LeastSquaresPlane(inliers, &plane)) {
@@ -660,7 +687,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       static_cast<int>(remaining.size()) >= m.config.min_inliers) {
     FitResult r;
     const bool ok = m.config.hinted_planes_final
-                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), &r)
+                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), model_of(PrimitiveType::kPlane), rng, &r)
                         : m.Finish(PrimitiveType::kPlane, *model_of(PrimitiveType::kPlane), segment.plane.cast<float>(),
                                    remaining, candidates(), &r);
     if (ok) {
@@ -680,16 +707,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     return results.empty() || static_cast<double>(n) >= m.config.min_leftover_ratio * part_size;
   };
   while (static_cast<int>(results.size()) < m.config.max_primitives_per_segment && enough_left()) {
-    // Scoring subset: a seeded partial shuffle, sorted so model evaluation walks memory in order.
-    std::vector<int> subset = remaining;
-    if (static_cast<int>(subset.size()) > m.config.max_sample_points) {
-      for (int j = 0; j < m.config.max_sample_points; ++j) {
-        std::uniform_int_distribution<size_t> pick(static_cast<size_t>(j), subset.size() - 1);
-        std::swap(subset[static_cast<size_t>(j)], subset[pick(rng)]);
-      }
-      subset.resize(static_cast<size_t>(m.config.max_sample_points));
-      std::sort(subset.begin(), subset.end());
-    }
+    const std::vector<int> subset = m.ScoringSubset(remaining, rng);
     const Impl::ScoringSet scoring = m.MakeScoringSet(subset);
     std::vector<Candidate> hypotheses;
     bool plane_explains = false;

@@ -174,6 +174,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.complexity_margin, "complexity_margin", "", 0, 10, "support margin per extra degree of freedom");
          f.Int(&s.max_primitives_per_segment, "max_primitives_per_segment", "", 1, 1000, "primitives per segment");
          f.Bool(&s.refit, "refit", "least-squares refit on the inliers");
+         f.Bool(&s.hinted_plane_ransac, "hinted_plane_ransac",
+                "segmenter planes: start from a plane RANSAC over the region when it beats least squares");
          f.Bool(&s.hinted_planes_final, "hinted_planes_final", "segmenter planes: least-squares refit, no curved models");
          f.Double(&s.plane_accept_support, "plane_accept_support", "", 1e-3, 1,
                   "a plane with this subset support skips the curved models");

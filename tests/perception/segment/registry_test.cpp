@@ -23,7 +23,7 @@ TEST(Registry, ListsEveryStageWithDocumentedParams) {
                         "segment.region_growing", "segment.euclidean", "segment.supports", "fit.ransac"})
     EXPECT_TRUE(keys.count(k)) << k;
   const std::string table = FormatStages();
-  EXPECT_NE(table.find("seed_resolution_m (double, m) = 0.03"), std::string::npos) << table;
+  EXPECT_NE(table.find("seed_resolution_m (double, m) = 0.05"), std::string::npos) << table;
   std::printf("%s", table.c_str());
 }
 
@@ -38,7 +38,7 @@ TEST(Registry, ReadsValuesAndFillsDefaults) {
   EXPECT_EQ(c.seed, 7u);
   EXPECT_EQ(c.segmenter, "segment.lccp");
   EXPECT_DOUBLE_EQ(c.lccp.seed_resolution_m, 0.04);
-  EXPECT_DOUBLE_EQ(c.lccp.voxel_resolution_m, 0.0075);
+  EXPECT_DOUBLE_EQ(c.lccp.voxel_resolution_m, LccpConfig{}.voxel_resolution_m);
   EXPECT_TRUE(c.preprocess.crop_sphere.enabled);
   EXPECT_DOUBLE_EQ(reader.Resolved()["perception"]["fit"]["ransac"]["distance_threshold_m"].as<double>(),
                    FitConfig{}.distance_threshold_m);

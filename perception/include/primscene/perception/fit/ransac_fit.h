@@ -54,6 +54,10 @@ struct FitConfig {
                                         // inliers, >= 0 (0 = off)
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
   // Cheap paths and guards against fitting curved models to fragments:
+  bool hinted_plane_ransac = true;      // a segmenter's plane starts from a plane RANSAC over its
+                                        // region when that has more support than the region's
+                                        // least-squares plane (a parallel surface a few cm off
+                                        // tilts the latter)
   bool hinted_planes_final = true;      // a plane the segmenter found is refined by least squares and
                                         // ends the segment (no RANSAC over curved models on it)
   double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring

@@ -28,10 +28,17 @@ struct Segmentation {
 };
 
 // segment.lccp: supervoxels + locally convex connected patches (Stein et al. 2014); defaults of
-// PCL's example_lccp_segmentation.
+// PCL's example_lccp_segmentation except the two resolutions, tuned on the 58 kitchen frames
+// (`primscene bench perception --backend segment.lccp --set perception.segment.lccp....`, noise on,
+// 320 x 240 after preprocess.subsample): voxel / seed 0.0075 / 0.03 m (PCL's) 295 ms per frame and
+// 57.3 % matched surfaces; 0.01 / 0.04 228 ms, 59.1 %; 0.0125 / 0.05 158 ms, 60.8 %; 0.015 / 0.06
+// 130 ms, 61.0 %. At 2 m the subsampled points are 7.6 mm apart, so PCL's 7.5 mm voxels hold
+// single points there; the seed stays 4 voxels, as in PCL's example. On the small analytic
+// tabletop (segmentation_test, an open test for LCCP) the coarser supervoxels merge the floor into
+// 8 parts instead of 33 but lose box A to it (PCL's values already lost box B).
 struct LccpConfig {
-  double voxel_resolution_m = 0.0075;   // supervoxel voxel size [m], > 0
-  double seed_resolution_m = 0.03;      // supervoxel seed spacing [m], > voxel_resolution_m
+  double voxel_resolution_m = 0.0125;   // supervoxel voxel size [m], > 0
+  double seed_resolution_m = 0.05;      // supervoxel seed spacing [m], > voxel_resolution_m
   double color_importance = 0.0;        // >= 0
   double spatial_importance = 1.0;      // >= 0
   double normal_importance = 4.0;       // >= 0
