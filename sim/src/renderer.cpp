@@ -92,29 +92,42 @@ Renderer::~Renderer() {
 namespace {
 
 // Local face index and local normal of a hit point q in the frame of geom g (see
-// Scene::geom_face_labels for the face order).
+// Scene::geom_face_labels for the face order); `eye` is the camera centre in that frame. A hit
+// goes to the nearest face among those facing the camera: the unprojected depth is a few tenths
+// of a millimetre off, and near an edge the nearest face can be one the camera cannot see (the
+// bottom of a wall standing on the floor), which gave the ground truth one-pixel surfaces.
 inline int ClassifyFace(int type, const double* size, const Scene::LocalCone* cone, const Eigen::Vector3f& q,
-                        Eigen::Vector3f* n) {
+                        const Eigen::Vector3f& eye, Eigen::Vector3f* n) {
   switch (type) {
     case mjGEOM_BOX: {
-      int best = 0;
+      int best = -1;
       float best_d = std::numeric_limits<float>::infinity();
-      for (int a = 0; a < 3; ++a) {
-        const float d = std::abs(static_cast<float>(size[a]) - std::abs(q[a]));
-        if (d < best_d) {
-          best_d = d;
-          best = a;
+      float best_sign = 1.f;
+      for (int pass = 0; pass < 2 && best < 0; ++pass)  // pass 1: every face (a camera inside the box)
+        for (int a = 0; a < 3; ++a) {
+          const float sign = q[a] >= 0 ? 1.f : -1.f;
+          if (pass == 0 && sign * eye[a] <= static_cast<float>(size[a])) continue;  // faces away
+          const float d = std::abs(static_cast<float>(size[a]) - std::abs(q[a]));
+          if (d < best_d) {
+            best_d = d;
+            best = a;
+            best_sign = sign;
+          }
         }
-      }
-      const float sign = q[best] >= 0 ? 1.f : -1.f;
       *n = Eigen::Vector3f::Zero();
-      (*n)[best] = sign;
-      return 2 * best + (sign > 0 ? 0 : 1);
+      (*n)[best] = best_sign;
+      return 2 * best + (best_sign > 0 ? 0 : 1);
     }
     case mjGEOM_CYLINDER: {
       const float rho = std::hypot(q.x(), q.y());
-      const float d_side = std::abs(rho - static_cast<float>(size[0]));
-      const float d_cap = std::abs(std::abs(q.z()) - static_cast<float>(size[1]));
+      float d_side = std::abs(rho - static_cast<float>(size[0]));
+      float d_cap = std::abs(std::abs(q.z()) - static_cast<float>(size[1]));
+      const bool cap_faces_eye = (q.z() >= 0 ? eye.z() : -eye.z()) > static_cast<float>(size[1]);
+      const bool side_faces_eye = std::hypot(eye.x(), eye.y()) > static_cast<float>(size[0]);
+      if (cap_faces_eye != side_faces_eye) {
+        if (!cap_faces_eye) d_cap = std::numeric_limits<float>::infinity();
+        else d_side = std::numeric_limits<float>::infinity();
+      }
       if (d_side <= d_cap && rho > 0) {
         *n = Eigen::Vector3f(q.x() / rho, q.y() / rho, 0);
         return 0;
@@ -138,7 +151,8 @@ inline int ClassifyFace(int type, const double* size, const Scene::LocalCone* co
       const float along = d.dot(w);
       const Eigen::Vector3f radial_vec = d - along * w;
       const float rho = radial_vec.norm();
-      const float d_base = std::abs(along - h);
+      float d_base = std::abs(along - h);
+      if ((eye - apex).dot(w) <= h) d_base = std::numeric_limits<float>::infinity();  // base faces away
       const float s = std::sqrt(h * h + r * r);
       const float d_side = std::abs(rho * h - along * r) / s;  // distance from the side
       if (d_side <= d_base && rho > 0) {
@@ -255,7 +269,7 @@ void Renderer::RenderLabelledDepth(LabelledDepth* out, bool with_normals, bool w
       const auto cone_it = m->geom_type[geom] == mjGEOM_MESH ? cones.find(geom) : cones.end();
       Eigen::Vector3f n_local;
       const int face = ClassifyFace(m->geom_type[geom], m->geom_size + 3 * geom,
-                                    cone_it == cones.end() ? nullptr : &cone_it->second, q, &n_local);
+                                    cone_it == cones.end() ? nullptr : &cone_it->second, q, I.b[geom], &n_local);
       label_out[u] = face_labels[geom][face];
       if (n_out) {
         const Eigen::Vector3f n_cam = I.A[geom].transpose() * n_local;

@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <cmath>
+
 #include "primscene/sim/sim_error.h"
 #include "sim_test_util.h"
 
@@ -191,13 +193,16 @@ TEST_F(RendererTest, PlanesBackProjectOntoTheTruePlane) {
   }
 }
 
+// Every pixel's face faces the camera, edge pixels included: a hit near an edge goes to the
+// nearest face the camera can see (before, the unprojection's few tenths of a millimetre sent some
+// to the face behind the edge, e.g. a box's bottom, and the ground truth had one-pixel surfaces).
 TEST_F(RendererTest, NormalsAreUnitAndFaceTheCamera) {
   LabelledDepth ld;
   View(0, 0, 0, 0, 20, &ld);
   const auto K = scene_->intrinsics();
   int checked = 0, bad = 0;
-  for (int v = 0; v < ld.depth_m.rows; v += 3)
-    for (int u = 0; u < ld.depth_m.cols; u += 3) {
+  for (int v = 0; v < ld.depth_m.rows; ++v)
+    for (int u = 0; u < ld.depth_m.cols; ++u) {
       if (ld.labels.at<uint16_t>(v, u) < kFirstSurfaceLabel) continue;
       const cv::Vec3f n = ld.normals.at<cv::Vec3f>(v, u);
       const Eigen::Vector3d nn(n[0], n[1], n[2]);
@@ -205,8 +210,8 @@ TEST_F(RendererTest, NormalsAreUnitAndFaceTheCamera) {
       ++checked;
       if (std::abs(nn.norm() - 1) > 1e-3 || nn.dot(ray) > 0.02) ++bad;  // outward normals face the camera
     }
-  ASSERT_GT(checked, 20000);
-  EXPECT_LE(bad, checked / 500) << bad << " of " << checked;
+  ASSERT_GT(checked, 200000);
+  EXPECT_EQ(bad, 0) << bad << " of " << checked;
 }
 
 TEST_F(RendererTest, TheHeadIsNeverSeen) {
@@ -217,6 +222,41 @@ TEST_F(RendererTest, TheHeadIsNeverSeen) {
       View(0, 0, 0, yaw, pitch, &ld);
       EXPECT_EQ(cv::countNonZero(ld.labels == kRobotLabel), 0) << "yaw " << yaw << " pitch " << pitch;
     }
+}
+
+// In the kitchen (long ranges, objects standing on the floor and against walls), no pixel is
+// labelled with a plane face that faces away from the camera: before faces had to face the camera,
+// edge pixels went to faces such as the bottom of a wall, and the 58-view ground-truth cloud had 31
+// one-point surfaces.
+TEST(RendererKitchen, NoPixelIsLabelledWithAFaceThatFacesAway) {
+  auto scene = Scene::Load(testing::ModelConfig("kitchen.xml"));
+  Renderer renderer(scene.get(), RenderConfig{});
+  // Base [x, y, yaw] and neck [yaw, pitch] of kitchen58 views 0, 10 and 22.
+  const double views[][5] = {{1.7, 1.5, 180, -50, 35}, {1.7, 2.3, 90, 60, 35}, {2.9, 2.3, 90, 50, 30}};
+  const auto K = scene->intrinsics();
+  int checked = 0, away = 0;
+  for (const auto& vw : views) {
+    scene->SetJoint("base_x", vw[0]);
+    scene->SetJoint("base_y", vw[1]);
+    scene->SetJoint("base_yaw", vw[2] * kDeg);
+    scene->SetJoint("neck_yaw", vw[3] * kDeg);
+    scene->SetJoint("neck_pitch", vw[4] * kDeg);
+    scene->Forward();
+    LabelledDepth ld;
+    renderer.RenderLabelledDepth(&ld, false, false);
+    const Eigen::Isometry3d T = scene->CameraPose();
+    for (int v = 0; v < ld.labels.rows; ++v)
+      for (int u = 0; u < ld.labels.cols; ++u) {
+        const Surface* s = scene->FindSurface(ld.labels.at<uint16_t>(v, u));
+        const float z = ld.depth_m.at<float>(v, u);
+        if (!s || s->type != perception::PrimitiveType::kPlane || !std::isfinite(z)) continue;
+        const Eigen::Vector3d to_eye = (T.translation() - T * K.Backproject(u, v, z)).normalized();
+        ++checked;
+        if (s->normal.dot(to_eye) < -0.05) ++away;
+      }
+  }
+  ASSERT_GT(checked, 500000);
+  EXPECT_EQ(away, 0) << away << " of " << checked << " plane pixels";
 }
 
 TEST(RendererTabletop, ArmsAreLabelledAsTheRobot) {
