@@ -65,6 +65,9 @@ struct PrimitiveFitter::Impl {
   // Per-point marks for set operations within one call: a point is marked when its entry equals
   // the current generation, so a new set costs no clearing of a cloud-sized buffer.
   mutable std::vector<uint32_t> mark;
+  // Organized clouds: pixels with a band pixel (finite, no normal) among their 8 neighbours; only
+  // those start a segment's border growth (BorderPoints).
+  std::vector<char> near_band;
   mutable uint32_t generation = 0;
   uint32_t NewMarks() const {
     if (mark.size() != xyz->size() || ++generation == 0) {
@@ -554,9 +557,12 @@ struct PrimitiveFitter::Impl {
     std::vector<int> border;
     if (!in->organized || config.border_px <= 0 || in->cloud->height < 2) return border;
     const int w = static_cast<int>(in->cloud->width), h = static_cast<int>(in->cloud->height);
-    std::vector<int> frontier = segment, next;
+    std::vector<int> frontier, next;
     const uint32_t seen = NewMarks();
-    for (int i : segment) mark[static_cast<size_t>(i)] = seen;
+    for (int i : segment) {
+      mark[static_cast<size_t>(i)] = seen;
+      if (near_band[static_cast<size_t>(i)]) frontier.push_back(i);  // the others reach no band pixel
+    }
     for (int step = 0; step < config.border_px && !frontier.empty(); ++step) {
       next.clear();
       for (int i : frontier) {
@@ -621,6 +627,20 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   if (!cloud.cloud || !cloud.normals) return;
   m.xyz->resize(cloud.cloud->size());
   for (size_t i = 0; i < cloud.cloud->size(); ++i) (*m.xyz)[i].getVector3fMap() = (*cloud.cloud)[i].getVector3fMap();
+  if (cloud.organized && config.border_px > 0 && cloud.cloud->height >= 2) {
+    const int width = static_cast<int>(cloud.cloud->width), height = static_cast<int>(cloud.cloud->height);
+    m.near_band.assign(cloud.cloud->size(), 0);
+    for (int v = 0; v < height; ++v)
+      for (int u = 0; u < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!std::isfinite((*cloud.cloud)[i].x) || std::isfinite((*cloud.normals)[i].normal_x)) continue;
+        for (int dv = -1; dv <= 1; ++dv)
+          for (int du = -1; du <= 1; ++du) {
+            const int uu = u + du, vv = v + dv;
+            if (uu >= 0 && vv >= 0 && uu < width && vv < height) m.near_band[static_cast<size_t>(vv) * width + uu] = 1;
+          }
+      }
+  }
   const double w = config.normal_distance_weight;
   // Each model reads the cloud's normals with the same weight; constructed without
   // setInputCloud's full index list (indices are set per segment).
