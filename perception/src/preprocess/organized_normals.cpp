@@ -73,29 +73,35 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       if (u + 1 < w && jump(i, i + 1)) dist[i] = dist[i + 1] = 0;
       if (v + 1 < h && jump(i, i + w)) dist[i] = dist[i + w] = 0;
     }
-  // Chamfer distance transform (1 along rows and columns, 1.4 diagonally), two passes.
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      float& d = dist[static_cast<size_t>(v) * w + u];
-      if (u > 0) d = std::min(d, dist[static_cast<size_t>(v) * w + u - 1] + 1.f);
-      if (v > 0) {
-        const float* up = &dist[static_cast<size_t>(v - 1) * w];
-        d = std::min(d, up[u] + 1.f);
+  // Chamfer distance transform (1 along rows and columns, 1.4 diagonally), two passes. Each row
+  // first takes the terms of the row before (independent per pixel, so they vectorise), then the
+  // sweep along the row; min is order-free, so this is the usual pass exactly.
+  for (int v = 0; v < h; ++v) {
+    float* row = &dist[static_cast<size_t>(v) * w];
+    if (v > 0) {
+      const float* up = row - w;
+      for (int u = 0; u < w; ++u) {
+        float d = std::min(row[u], up[u] + 1.f);
         if (u > 0) d = std::min(d, up[u - 1] + 1.4f);
         if (u + 1 < w) d = std::min(d, up[u + 1] + 1.4f);
+        row[u] = d;
       }
     }
-  for (int v = h - 1; v >= 0; --v)
-    for (int u = w - 1; u >= 0; --u) {
-      float& d = dist[static_cast<size_t>(v) * w + u];
-      if (u + 1 < w) d = std::min(d, dist[static_cast<size_t>(v) * w + u + 1] + 1.f);
-      if (v + 1 < h) {
-        const float* down = &dist[static_cast<size_t>(v + 1) * w];
-        d = std::min(d, down[u] + 1.f);
+    for (int u = 1; u < w; ++u) row[u] = std::min(row[u], row[u - 1] + 1.f);
+  }
+  for (int v = h - 1; v >= 0; --v) {
+    float* row = &dist[static_cast<size_t>(v) * w];
+    if (v + 1 < h) {
+      const float* down = row + w;
+      for (int u = 0; u < w; ++u) {
+        float d = std::min(row[u], down[u] + 1.f);
         if (u > 0) d = std::min(d, down[u - 1] + 1.4f);
         if (u + 1 < w) d = std::min(d, down[u + 1] + 1.4f);
+        row[u] = d;
       }
     }
+    for (int u = w - 2; u >= 0; --u) row[u] = std::min(row[u], row[u + 1] + 1.f);
+  }
 
   // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
   // columns (as in PCL), where the window below is clamped.
