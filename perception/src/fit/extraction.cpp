@@ -1,5 +1,7 @@
 #include "primscene/perception/fit/extraction.h"
 
+#include <Eigen/Eigenvalues>
+
 #include <chrono>
 #include <cmath>
 
@@ -8,6 +10,74 @@ namespace {
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// fit.coplanar (see CoplanarConfig): merges groups of plane primitives, renumbers the primitives
+// 0..n-1 in order and maps `pre_primitive` (per preprocessed point) to the new ids.
+void MergeCoplanar(const CoplanarConfig& config, const Eigen::Vector3d& sensor, std::vector<Primitive>* primitives,
+                   std::vector<int>* pre_primitive) {
+  const size_t n = primitives->size();
+  std::vector<int> parent(n);
+  for (size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
+  auto find = [&](int i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  const double min_cos = std::cos(config.max_angle_deg * M_PI / 180.0);
+  auto on_plane = [&](const Primitive& plane, const Primitive& other) {
+    const Eigen::Vector3d nrm = plane.PlaneNormal().normalized();
+    return std::abs(nrm.dot(other.visual_centroid) + plane.coefficients(3) / plane.PlaneNormal().norm()) <=
+           config.max_offset_m;
+  };
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j) {
+      const Primitive& a = (*primitives)[i];
+      const Primitive& b = (*primitives)[j];
+      if (a.type != PrimitiveType::kPlane || b.type != PrimitiveType::kPlane) continue;
+      if (std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized())) < min_cos) continue;
+      if (!on_plane(a, b) || !on_plane(b, a)) continue;
+      parent[find(static_cast<int>(j))] = find(static_cast<int>(i));
+    }
+  std::vector<int> new_id(n, -1);
+  std::vector<Primitive> out;
+  for (size_t i = 0; i < n; ++i) {
+    const int root = find(static_cast<int>(i));
+    if (new_id[root] < 0) {
+      new_id[root] = static_cast<int>(out.size());
+      out.push_back((*primitives)[root]);
+      out.back().id = new_id[root];
+    }
+    new_id[i] = new_id[root];
+    if (root == static_cast<int>(i)) continue;
+    Primitive& into = out[new_id[root]];
+    const Primitive& from = (*primitives)[i];
+    Eigen::Matrix3Xf both(3, into.inliers_world.cols() + from.inliers_world.cols());
+    both << into.inliers_world, from.inliers_world;
+    into.inliers_world = std::move(both);
+  }
+  // Least-squares plane of each merged union, facing the sensor.
+  std::vector<int> members(out.size(), 0);
+  for (size_t i = 0; i < n; ++i) ++members[new_id[i]];
+  for (size_t k = 0; k < out.size(); ++k) {
+    if (members[k] < 2) continue;
+    Primitive& p = out[k];
+    const Eigen::Matrix3Xd pts = p.inliers_world.cast<double>();
+    const Eigen::Vector3d mean = pts.rowwise().mean();
+    const Eigen::Matrix3Xd d = pts.colwise() - mean;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(d * d.transpose());
+    Eigen::Vector3d normal = es.eigenvectors().col(0);
+    double offset = -normal.dot(mean);
+    if (normal.dot(sensor) + offset < 0) {
+      normal = -normal;
+      offset = -offset;
+    }
+    p.coefficients.head<3>() = normal;
+    p.coefficients(3) = offset;
+    FinalizeGeometry(&p);
+  }
+  for (int& j : *pre_primitive)
+    if (j >= 0) j = new_id[j];
+  primitives->swap(out);
 }
 
 }  // namespace
@@ -104,6 +174,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       }
       r.segment_count += r.residual_segments;
     }
+    if (config.coplanar.enabled) MergeCoplanar(config.coplanar, T_world_sensor.translation(), &r.primitives, &pre_primitive);
   }
   for (size_t i = 0; i < pre.from_input.size(); ++i) {
     const int j = pre.from_input[i];

@@ -201,6 +201,13 @@ const std::vector<StageDef>& Stages() {
          f.Int(&s.min_points, "min_points", "", 1, kIntMax, "smallest part fitted (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
        }},
+      {"fit.coplanar", "merge a frame's plane primitives that lie on one plane (a wall around cabinets)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.coplanar;
+         f.Bool(&s.enabled, "enabled", "run this pass");
+         f.Double(&s.max_angle_deg, "max_angle_deg", "deg", 0, 90, "normals within this angle");
+         f.Double(&s.max_offset_m, "max_offset_m", "m", 0, 1, "each inlier centroid within this of the other's plane");
+       }},
   };
   return stages;
 }

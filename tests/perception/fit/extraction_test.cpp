@@ -1,7 +1,9 @@
 // Extract(): data problems give a status (never a crash), and one seed gives identical output.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <limits>
+#include <random>
 
 #include "../segment/synthetic_scene.h"
 #include "primscene/perception/fit/extraction.h"
@@ -108,6 +110,49 @@ TEST(Extraction, ArmBoxesRemovePoints) {
       EXPECT_EQ(r.point_primitive[i], -1);
     }
   for (const auto& p : r.primitives) EXPECT_NE(p.type, PrimitiveType::kCylinder);
+}
+
+// A wall 2 m in front of the sensor, seen left and right of a pillar 1.2 m away: the two wall
+// parts are one surface. fit.coplanar gives them one primitive (and every wall pixel its id); off,
+// each part has its own. The pillar, parallel but 0.8 m nearer, stays apart.
+TEST(Coplanar, MergesAWallSeenAroundAPillar) {
+  const int w = 320, h = 240;
+  const double f = 262.5, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
+  LabelledCloud cloud;
+  cloud.width = w;
+  cloud.height = h;
+  cloud.resize(static_cast<size_t>(w) * h);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  auto pillar = [](int u) { return u >= 130 && u < 190; };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const double z = (pillar(u) ? 1.2 : 2.0) + noise(rng);
+      auto& p = cloud[static_cast<size_t>(v) * w + u];
+      p.x = static_cast<float>(z * (u - cx) / f);
+      p.y = static_cast<float>(z * (v - cy) / f);
+      p.z = static_cast<float>(z);
+    }
+  for (const bool merge : {false, true}) {
+    ExtractionConfig config;
+    config.coplanar.enabled = merge;
+    const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    int walls = 0, pillars = 0;
+    for (const auto& p : r.primitives) {
+      if (p.type != PrimitiveType::kPlane || std::abs(p.PlaneNormal().normalized().z()) < 0.999) continue;
+      const double depth = -p.coefficients(3) / p.PlaneNormal().norm();
+      if (std::abs(std::abs(depth) - 2.0) < 0.01) ++walls;
+      if (std::abs(std::abs(depth) - 1.2) < 0.01) ++pillars;
+    }
+    EXPECT_EQ(walls, merge ? 1 : 2) << "coplanar " << merge;
+    EXPECT_EQ(pillars, 1) << "coplanar " << merge;
+    const int left = r.point_primitive[static_cast<size_t>(h / 2) * w + 40];
+    const int right = r.point_primitive[static_cast<size_t>(h / 2) * w + 280];
+    ASSERT_GE(left, 0);
+    ASSERT_GE(right, 0);
+    EXPECT_EQ(left == right, merge) << "coplanar " << merge;
+  }
 }
 
 }  // namespace

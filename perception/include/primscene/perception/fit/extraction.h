@@ -29,6 +29,21 @@ struct ResidualConfig {
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
 };
 
+// fit.coplanar: plane primitives of one frame on one plane (normals within max_angle_deg, each
+// one's inlier centroid within max_offset_m of the other's plane) become one primitive: a wall
+// seen around the cabinets in front of it, a counter top around its sink. Least-squares refit on
+// the union; the merged primitive keeps the lowest id's segment. Not in the papers (their
+// primitives are one per segment; the first paper merges across frames only). On the 58 kitchen
+// frames (`primscene bench perception`) it raised the matched surfaces from 63.8 to 65.7 %
+// (surfaces split over primitives 162 -> 134); in the kitchen run InlierIndex 0.966 -> 0.971,
+// OverlappingIndex 0.647 -> 0.642, 440 -> 420 fused primitives. enabled: false restores the
+// one-primitive-per-segment pipeline.
+struct CoplanarConfig {
+  bool enabled = true;
+  double max_angle_deg = 2.0;   // [deg], [0, 90]
+  double max_offset_m = 0.015;  // [m], >= 0
+};
+
 struct ExtractionConfig {
   PreprocessConfig preprocess;
   // segment.organized | segment.lccp | segment.region_growing | segment.euclidean | segment.supports
@@ -40,6 +55,7 @@ struct ExtractionConfig {
   SupportsConfig supports;
   FitConfig fit;
   ResidualConfig residual;
+  CoplanarConfig coplanar;
   uint64_t seed = 1;  // drives every random choice (fit sampling, support RANSAC)
 };
 // One message per problem (cross-field checks; ranges are checked when reading).
