@@ -274,5 +274,38 @@ TEST(PointGrid, RadiusQueriesAgree) {
   }
 }
 
+// Radius and box queries against brute force, on a compact cloud (dense buckets) and on one
+// spread over 500 m (hashed buckets).
+TEST(PointGrid, DenseAndHashedBucketsAgreeWithBruteForce) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.f, 1.f);
+  for (const float spread : {0.f, 500.f}) {
+    Eigen::Matrix3Xf pts(3, 3000);
+    for (int i = 0; i < 3000; ++i) {
+      const float shift = (i % 2) ? spread : 0.f;
+      pts.col(i) = Eigen::Vector3f(u(rng) + shift, u(rng), 0.3f * u(rng));
+    }
+    const PointGrid grid(pts, 0.05);
+    for (int t = 0; t < 200; ++t) {
+      const float shift = (t % 2) ? spread : 0.f;
+      const Eigen::Vector3d q(u(rng) + shift, u(rng), 0.3 * u(rng));
+      const double r = 0.02 + 0.03 * (t % 4);
+      std::set<int> got, expected;
+      grid.ForEachWithin(q, r, [&](int i) { got.insert(i); });
+      for (int i = 0; i < 3000; ++i)
+        if ((pts.col(i).cast<double>() - q).squaredNorm() <= r * r) expected.insert(i);
+      EXPECT_EQ(got, expected) << "spread " << spread << " query " << t;
+      const Eigen::AlignedBox3d box(q - Eigen::Vector3d::Constant(r), q + Eigen::Vector3d::Constant(r));
+      std::set<int> in_box, expected_box;
+      grid.ForEachInBox(box, [&](int i) {
+        if (box.contains(pts.col(i).cast<double>())) in_box.insert(i);
+      });
+      for (int i = 0; i < 3000; ++i)
+        if (box.contains(pts.col(i).cast<double>())) expected_box.insert(i);
+      EXPECT_EQ(in_box, expected_box) << "spread " << spread << " query " << t;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace primscene::perception

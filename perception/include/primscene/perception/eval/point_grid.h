@@ -54,6 +54,24 @@ class PointGrid {
   std::vector<int> order_group_;                              // group of order_[k] (with groups)
   std::vector<int> run_end_;                                  // end of order_[k]'s group run in its cell
   std::unordered_map<uint64_t, std::pair<int, int>> cells_;   // key -> [begin, end) in order_
+  // The same buckets in a dense array over the occupied cells' bounding box, when that box is
+  // small (at most 64 cells per occupied one, 4M in all): a look-up is then an index, not a hash.
+  // Queries give the same results either way.
+  std::vector<std::pair<int, int>> dense_;
+  std::array<int64_t, 3> lo_{}, dim_{};
+  // The bucket of cell (x, y, z); null when it holds no point.
+  const std::pair<int, int>* Find(int64_t x, int64_t y, int64_t z) const {
+    if (!dense_.empty()) {
+      x -= lo_[0];
+      y -= lo_[1];
+      z -= lo_[2];
+      if (x < 0 || y < 0 || z < 0 || x >= dim_[0] || y >= dim_[1] || z >= dim_[2]) return nullptr;
+      const auto& r = dense_[static_cast<size_t>((x * dim_[1] + y) * dim_[2] + z)];
+      return r.first < r.second ? &r : nullptr;
+    }
+    const auto it = cells_.find(Key(x, y, z));
+    return it == cells_.end() ? nullptr : &it->second;
+  }
   std::vector<std::pair<uint64_t, std::array<int64_t, 3>>> occupied_;  // for huge box queries
 };
 
@@ -72,8 +90,8 @@ bool PointGrid::ForEachCellNear(const Eigen::Vector3d& q, double r, F&& f) const
   for (int64_t x = x0; x <= x1; ++x)
     for (int64_t y = y0; y <= y1; ++y)
       for (int64_t z = z0; z <= z1; ++z) {
-        const auto it = cells_.find(Key(x, y, z));
-        if (it != cells_.end() && f(it->second.first, it->second.second)) return true;
+        const auto* range = Find(x, y, z);
+        if (range && f(range->first, range->second)) return true;
       }
   return false;
 }
@@ -132,8 +150,7 @@ void PointGrid::ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const {
   for (int64_t x = x0; x <= x1; ++x)
     for (int64_t y = y0; y <= y1; ++y)
       for (int64_t z = z0; z <= z1; ++z) {
-        auto it = cells_.find(Key(x, y, z));
-        if (it != cells_.end()) visit(it->second);
+        if (const auto* range = Find(x, y, z)) visit(*range);
       }
 }
 
