@@ -12,7 +12,7 @@ int RunStages() {
   std::printf("%s\n", perception::FormatStages().c_str());
   // The remaining sections, as their defaults resolve (units are in the key names, ranges and
   // meanings in the headers named).
-  ConfigReader reader(YAML::Load("{scene: {model: MODEL.xml}, trajectory: {keyframes: [{view: 0}]}}"), "(defaults)");
+  ConfigReader reader(YAML::Load("{scene: {model: MODEL.xml}, trajectory: {keyframes: [{view: 0}]}}"), "built-in defaults");
   sim::SimConfig sim_config;
   Read(reader, &sim_config);
   PerceptionSettings settings;

@@ -314,7 +314,7 @@ void ConfigReader::Finish() const {
 ConfigReader OpenConfig(const std::string& file, const std::vector<std::string>& overrides) {
   YAML::Node doc = file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(file);
   for (const auto& o : overrides) ApplyOverride(doc, o);
-  return ConfigReader(doc, file.empty() ? "(defaults)" : file);
+  return ConfigReader(doc, file.empty() ? "built-in defaults and --set" : file);
 }
 
 void WriteYamlFile(const YAML::Node& node, const std::string& path) {

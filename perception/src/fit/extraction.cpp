@@ -1,9 +1,9 @@
 #include "primscene/perception/fit/extraction.h"
 
-#include <Eigen/Eigenvalues>
-
 #include <chrono>
 #include <cmath>
+
+#include "primscene/perception/fusion/fusion.h"
 
 namespace primscene::perception {
 namespace {
@@ -14,8 +14,7 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 // fit.coplanar (see CoplanarConfig): merges groups of plane primitives, renumbers the primitives
 // 0..n-1 in order and maps `pre_primitive` (per preprocessed point) to the new ids.
-void MergeCoplanar(const CoplanarConfig& config, const Eigen::Vector3d& sensor, std::vector<Primitive>* primitives,
-                   std::vector<int>* pre_primitive) {
+void MergeCoplanar(const CoplanarConfig& config, std::vector<Primitive>* primitives, std::vector<int>* pre_primitive) {
   const size_t n = primitives->size();
   std::vector<int> parent(n);
   for (size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
@@ -55,26 +54,11 @@ void MergeCoplanar(const CoplanarConfig& config, const Eigen::Vector3d& sensor, 
     both << into.inliers_world, from.inliers_world;
     into.inliers_world = std::move(both);
   }
-  // Least-squares plane of each merged union, facing the sensor.
+  // Least-squares plane of each merged union (the fusion's refit: PCA, the root's side kept).
   std::vector<int> members(out.size(), 0);
   for (size_t i = 0; i < n; ++i) ++members[new_id[i]];
-  for (size_t k = 0; k < out.size(); ++k) {
-    if (members[k] < 2) continue;
-    Primitive& p = out[k];
-    const Eigen::Matrix3Xd pts = p.inliers_world.cast<double>();
-    const Eigen::Vector3d mean = pts.rowwise().mean();
-    const Eigen::Matrix3Xd d = pts.colwise() - mean;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(d * d.transpose());
-    Eigen::Vector3d normal = es.eigenvectors().col(0);
-    double offset = -normal.dot(mean);
-    if (normal.dot(sensor) + offset < 0) {
-      normal = -normal;
-      offset = -offset;
-    }
-    p.coefficients.head<3>() = normal;
-    p.coefficients(3) = offset;
-    FinalizeGeometry(&p);
-  }
+  for (size_t k = 0; k < out.size(); ++k)
+    if (members[k] > 1) RefitModel(&out[k]);
   for (int& j : *pre_primitive)
     if (j >= 0) j = new_id[j];
   primitives->swap(out);
@@ -174,7 +158,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       }
       r.segment_count += r.residual_segments;
     }
-    if (config.coplanar.enabled) MergeCoplanar(config.coplanar, T_world_sensor.translation(), &r.primitives, &pre_primitive);
+    if (config.coplanar.enabled) MergeCoplanar(config.coplanar, &r.primitives, &pre_primitive);
   }
   for (size_t i = 0; i < pre.from_input.size(); ++i) {
     const int j = pre.from_input[i];

@@ -65,9 +65,6 @@ struct PrimitiveFitter::Impl {
   // Per-point marks for set operations within one call: a point is marked when its entry equals
   // the current generation, so a new set costs no clearing of a cloud-sized buffer.
   mutable std::vector<uint32_t> mark;
-  // Organized clouds: pixels with a band pixel (finite, no normal) among their 8 neighbours; only
-  // those start a segment's border growth (BorderPoints).
-  std::vector<char> near_band;
   mutable uint32_t generation = 0;
   uint32_t NewMarks() const {
     if (mark.size() != xyz->size() || ++generation == 0) {
@@ -76,6 +73,9 @@ struct PrimitiveFitter::Impl {
     }
     return generation;
   }
+  // Organized clouds: pixels with a band pixel (finite, no normal) among their 8 neighbours; only
+  // those start a segment's border growth (BorderPoints).
+  std::vector<char> near_band;
 
   bool Valid(PrimitiveType type, const Eigen::VectorXf& k) const {
     if (!k.allFinite()) return false;
