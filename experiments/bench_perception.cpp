@@ -118,8 +118,14 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
               std::snprintf(extra, sizeof extra, " half=%.2f deg", p.coefficients(6) * 180 / M_PI);
             got += extra;
           }
-          std::printf("  %s view %zu: %-10s label %u %s %s/%s (r=%.4f) %d pts, best %.2f -> %s\n", backend.c_str(), i, why, s.label,
-                      perception::ToString(gt.type), gt.object.c_str(), gt.part.c_str(), gt.radius_m, s.points,
+          // A plane face's narrow side (the smaller side of its first rectangle): thin strips such
+          // as a board's edge or a handle's face are where most misses sit.
+          double narrow_m = 0;
+          if (gt.outline.size() >= 4)
+            narrow_m = std::min((gt.outline[1] - gt.outline[0]).norm(), (gt.outline[2] - gt.outline[1]).norm());
+          std::printf("  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m) %d pts, best %.2f -> %s\n",
+                      backend.c_str(), i, why, s.label, perception::ToString(gt.type), gt.object.c_str(),
+                      gt.part.c_str(), gt.radius_m, narrow_m, s.points,
                       s.points ? static_cast<double>(s.best_count) / s.points : 0.0, got.c_str());
         }
       }

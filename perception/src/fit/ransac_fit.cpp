@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 
 namespace primscene::perception {
@@ -38,6 +39,8 @@ struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
   Eigen::VectorXf coefficients;
   double support = 0;  // inlier fraction of the scoring subset
+  double score = 0;    // what ranks hypotheses, per scoring point: the MSAC weight (see Evaluate) or,
+                       // with scoring normal_weighted, the inlier fraction
 };
 
 }  // namespace
@@ -48,6 +51,9 @@ std::vector<std::string> Validate(const FitConfig& c) {
   if (c.min_radius_m >= c.max_radius_m) e.push_back("fit.ransac: min_radius_m must be < max_radius_m");
   if (c.min_cone_half_angle_deg >= c.max_cone_half_angle_deg)
     e.push_back("fit.ransac: min_cone_half_angle_deg must be < max_cone_half_angle_deg");
+  if (c.finish_share < 0 || c.finish_share > 1) e.push_back("fit.ransac: finish_share must be in [0, 1]");
+  if (c.scoring != "msac" && c.scoring != "normal_weighted")
+    e.push_back("fit.ransac: scoring must be msac or normal_weighted");
   if (c.plane_accept_support <= 0 || c.plane_accept_support > 1)
     e.push_back("fit.ransac: plane_accept_support must be in (0, 1]");
   if (!c.fit_planes && !c.fit_cylinders && !c.fit_spheres && !c.fit_cones)
@@ -145,10 +151,11 @@ struct PrimitiveFitter::Impl {
     return subset;
   }
 
-  // The scoring subset laid out contiguously (points, unit normals, curvatures).
+  // The scoring subset laid out contiguously (points, unit normals, curvatures, and the final
+  // inlier band at each point's range).
   struct ScoringSet {
     std::vector<Eigen::Vector3f> p, n;
-    std::vector<float> curvature;
+    std::vector<float> curvature, band;
   };
   ScoringSet MakeScoringSet(const std::vector<int>& subset) const {
     ScoringSet s;
@@ -159,19 +166,39 @@ struct PrimitiveFitter::Impl {
       s.p.push_back((*xyz)[i].getVector3fMap());
       s.n.push_back((*in->normals)[i].getNormalVector3fMap());
       s.curvature.push_back((*in->normals)[i].curvature);
+      s.band.push_back(static_cast<float>(Band(s.p.back().cast<double>())));
     }
     return s;
   }
 
-  // PCL's normal-weighted distance w * angle + (1 - w) * distance <= threshold (angle between the
-  // point's normal and the surface normal, folded to [0, pi/2]; planes weight by 1 - curvature as
-  // PCL does), counted on PCL's coefficient layout without acos: only angles <= threshold / w can
-  // pass, and for those acos(c) ~ sqrt(2 (1 - c)) (1 + (1 - c) / 12) (error < 1e-5 rad at 0.2 rad).
-  // Stops early, returning a count <= beat, once the hypothesis can no longer count more than
-  // `beat` (the best so far): the caller only keeps a hypothesis that does, so results are the same.
-  size_t CountWithin(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, size_t beat) const {
+  // The final inlier band at a point: distance_threshold_m plus distance_threshold_per_m2 times the
+  // squared range (the axial noise of a structured-light sensor grows with z^2).
+  double Band(const Eigen::Vector3d& p) const {
+    return config.distance_threshold_m + config.distance_threshold_per_m2 * (p - sensor).squaredNorm();
+  }
+
+  // A hypothesis's value on the scoring set, and how many points it counts as inliers. Coefficients
+  // in PCL's layout. Two rules (config.scoring):
+  //  - msac (Torr & Zisserman 2000): a point is an inlier by the final inlier rule, distance d within
+  //    the band T at its range and normal within max_normal_angle_deg, and adds 1 - (d / T)^2. A
+  //    plane laid through a small cylinder takes nearly all its points within the band but far from
+  //    its middle; the cylinder takes them close to its surface and scores higher.
+  //  - normal_weighted: PCL's distance w * angle + (1 - w) * d <= distance_threshold_m (angle between
+  //    the point's normal and the surface normal, folded to [0, pi/2]; planes weight by 1 - curvature
+  //    as PCL does); a point adds 1. Only angles <= threshold / w can pass, and for those
+  //    acos(c) ~ sqrt(2 (1 - c)) (1 + (1 - c) / 12) (error < 1e-5 rad at 0.2 rad).
+  // Stops early, returning a value <= beat, once the hypothesis can no longer exceed `beat` (the
+  // best so far; every point adds at most 1): the caller only keeps one that does, so results are
+  // the same.
+  struct Evaluation {
+    double value = 0;
+    size_t count = 0;
+  };
+  Evaluation Evaluate(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
+    const bool msac = config.scoring == "msac";
     const float thr = static_cast<float>(config.distance_threshold_m);
     const float w = static_cast<float>(config.normal_distance_weight);
+    const float min_cos = static_cast<float>(std::cos(config.max_normal_angle_deg * kDegToRad));
     Eigen::Vector3f c = Eigen::Vector3f::Zero(), a = Eigen::Vector3f::UnitZ();
     float r = 0, cos_h = 1, sin_h = 0;
     if (type == PrimitiveType::kPlane) {
@@ -188,10 +215,14 @@ struct PrimitiveFitter::Impl {
       cos_h = std::abs(std::cos(k[6]));  // the half-angle of either nappe, in [0, pi/2]
       sin_h = std::sin(k[6]);
     }
-    size_t count = 0;
+    Evaluation e;
+    double value = 0;
     const size_t n = s.p.size();
     for (size_t j = 0; j < n; ++j) {
-      if (count + (n - j) <= beat) return count;
+      if (value + static_cast<double>(n - j) <= beat) {
+        e.value = value;
+        return e;
+      }
       const Eigen::Vector3f& p = s.p[j];
       float d = 0;
       Eigen::Vector3f sn;
@@ -227,18 +258,30 @@ struct PrimitiveFitter::Impl {
           break;
         }
       }
+      if (msac) {
+        const float band = s.band[j];
+        if (d > band || std::abs(s.n[j].dot(sn)) < min_cos) continue;
+        const float x = d / band;
+        value += 1.f - x * x;
+        ++e.count;
+        continue;
+      }
       const float euclid = (1.f - wj) * d;
       if (euclid > thr) continue;
       const float cosang = std::min(1.f, std::abs(s.n[j].dot(sn)));
       const float one_minus = 1.f - cosang;
       const float angle = std::sqrt(2.f * one_minus) * (1.f + one_minus / 12.f);
-      if (wj * angle + euclid <= thr) ++count;
+      if (wj * angle + euclid <= thr) {
+        value += 1;
+        ++e.count;
+      }
     }
-    return count;
+    e.value = value;
+    return e;
   }
 
   // Seeded RANSAC with adaptive stopping over `subset` (hypotheses from PCL's minimal-sample
-  // solvers, scored by CountWithin).
+  // solvers, scored by Evaluate).
   Candidate Ransac(PrimitiveType type, Model& model, const std::vector<int>& subset, const ScoringSet& scoring,
                    std::mt19937_64& rng) const {
     Candidate best;
@@ -248,6 +291,7 @@ struct PrimitiveFitter::Impl {
     if (subset.size() < s) return best;
     std::uniform_int_distribution<size_t> pick(0, subset.size() - 1);
     double needed = config.max_iterations;
+    double best_value = 0;
     size_t best_count = 0;
     pcl::Indices sample(s);
     for (int it = 0; it < config.max_iterations && it < needed; ++it) {
@@ -261,17 +305,19 @@ struct PrimitiveFitter::Impl {
       if (!ok) continue;
       Eigen::VectorXf k;
       if (!model.computeModelCoefficients(sample, k) || !Valid(type, k)) continue;
-      const size_t count = CountWithin(type, k, scoring, best_count);
-      if (count > best_count) {
-        best_count = count;
+      const Evaluation e = Evaluate(type, k, scoring, best_value);
+      if (e.value > best_value) {
+        best_value = e.value;
+        best_count = e.count;
         best.coefficients = k;
-        const double w = static_cast<double>(count) / static_cast<double>(subset.size());
+        const double w = static_cast<double>(e.count) / static_cast<double>(subset.size());
         const double p_good = std::pow(w, s);
         if (p_good >= 1.0) needed = 0;
         else if (p_good > 0) needed = std::log(1 - config.probability) / std::log(1 - p_good);
       }
     }
     best.support = subset.empty() ? 0 : static_cast<double>(best_count) / static_cast<double>(subset.size());
+    best.score = subset.empty() ? 0 : best_value / static_cast<double>(subset.size());
     return best;
   }
 
@@ -330,11 +376,16 @@ struct PrimitiveFitter::Impl {
     if (dof == 0 || static_cast<int>(indices.size()) < 2 * dof) return false;
     const size_t stride = std::max<size_t>(1, indices.size() / static_cast<size_t>(config.max_refit_points));
     std::vector<Eigen::Vector3d> pts;
-    for (size_t j = 0; j < indices.size(); j += stride) pts.push_back((*xyz)[indices[j]].getVector3fMap().cast<double>());
+    std::vector<double> sqrt_w;  // robust_refit: square roots of the Tukey weights at the start
+    for (size_t j = 0; j < indices.size(); j += stride) {
+      pts.push_back((*xyz)[indices[j]].getVector3fMap().cast<double>());
+      sqrt_w.push_back(config.robust_refit ? std::sqrt(TukeyWeight(type, *k, pts.back())) : 1.0);
+    }
     const Eigen::Index n = static_cast<Eigen::Index>(pts.size());
     auto residuals = [&](const Eigen::VectorXd& c, Eigen::VectorXd* r) {
       r->resize(n);
-      for (Eigen::Index i = 0; i < n; ++i) (*r)[i] = SignedDistance(type, c, pts[static_cast<size_t>(i)]);
+      for (Eigen::Index i = 0; i < n; ++i)
+        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * SignedDistance(type, c, pts[static_cast<size_t>(i)]);
     };
     Eigen::VectorXd cur = *k, r, r2;
     residuals(cur, &r);
@@ -405,13 +456,32 @@ struct PrimitiveFitter::Impl {
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     for (int i : candidates) {
       const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
-      const double band = config.distance_threshold_m + config.distance_threshold_per_m2 * (p - sensor).squaredNorm();
-      if (DistanceToModel(type, k, p) > band) continue;
+      if (DistanceToModel(type, k, p) > Band(p)) continue;
       const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
       if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p))) < min_cos) continue;  // border points have none
       inliers.push_back(i);
     }
     return inliers;
+  }
+
+  // Tukey's biweight of a point about a model (canonical layout): (1 - (d / band)^2)^2 within the
+  // band, 0 outside. Points near the band's edge (a handle's root, the next face's first pixels)
+  // then hardly pull a refit.
+  double TukeyWeight(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) const {
+    const double x = DistanceToModel(type, k, p) / Band(p);
+    const double t = std::max(0.0, 1.0 - x * x);
+    return t * t;
+  }
+
+  // MSAC value of a finished fit: the sum of 1 - (d / band)^2 over its inliers (see Evaluate).
+  double MsacValue(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
+    double value = 0;
+    for (int i : inliers) {
+      const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
+      const double x = DistanceToModel(type, k, p) / Band(p);
+      value += std::max(0.0, 1.0 - x * x);
+    }
+    return value;
   }
 
   // Mean and scatter matrix (sum of outer products about the mean) of the points `indices`.
@@ -463,7 +533,8 @@ struct PrimitiveFitter::Impl {
       const Eigen::Vector3d radial = q - q.dot(a) * a;
       max_radius = std::max(max_radius, radial.norm());
       const double ang = std::atan2(radial.dot(v), radial.dot(u));
-      const int b = std::min(kBins - 1, static_cast<int>((ang + M_PI) / (2 * M_PI) * kBins));
+      if (!std::isfinite(ang)) return false;  // a degenerate axis (casting NaN to int is undefined)
+      const int b = std::clamp(static_cast<int>((ang + M_PI) / (2 * M_PI) * kBins), 0, kBins - 1);
       hist[b]++;
     }
     // A bin counts when it holds a fair share of the points (a few stray inliers do not make an arc).
@@ -492,11 +563,33 @@ struct PrimitiveFitter::Impl {
   }
 
   // Least-squares plane (centroid + smallest eigenvector) of `indices`; false when degenerate.
-  bool LeastSquaresPlane(const std::vector<int>& indices, Eigen::Vector4d* plane) const {
+  // With `weights_from` (a plane in our layout) and config.robust_refit, each point is weighted
+  // by its Tukey weight about that plane.
+  bool LeastSquaresPlane(const std::vector<int>& indices, Eigen::Vector4d* plane,
+                         const Eigen::VectorXd* weights_from = nullptr) const {
     if (indices.size() < 3) return false;
     Eigen::Vector3d mean;
     Eigen::Matrix3d cov;
-    Scatter(indices, &mean, &cov);
+    if (weights_from && config.robust_refit) {
+      std::vector<double> w(indices.size());
+      double sum = 0;
+      mean.setZero();
+      for (size_t j = 0; j < indices.size(); ++j) {
+        const Eigen::Vector3d p = (*xyz)[indices[j]].getVector3fMap().cast<double>();
+        w[j] = TukeyWeight(PrimitiveType::kPlane, *weights_from, p);
+        sum += w[j];
+        mean += w[j] * p;
+      }
+      if (sum <= 0) return false;
+      mean /= sum;
+      cov.setZero();
+      for (size_t j = 0; j < indices.size(); ++j) {
+        const Eigen::Vector3d d = (*xyz)[indices[j]].getVector3fMap().cast<double>() - mean;
+        cov += w[j] * d * d.transpose();
+      }
+    } else {
+      Scatter(indices, &mean, &cov);
+    }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     if (es.info() != Eigen::Success || es.eigenvalues()[1] <= 0) return false;
     const Eigen::Vector3d n = es.eigenvectors().col(0);
@@ -518,13 +611,13 @@ struct PrimitiveFitter::Impl {
       const std::vector<int> subset = ScoringSubset(remaining, rng);
       const ScoringSet scoring = MakeScoringSet(subset);
       const Candidate c = Ransac(PrimitiveType::kPlane, *plane_model, subset, scoring, rng);
-      const size_t ls_count = CountWithin(PrimitiveType::kPlane, plane.cast<float>(), scoring, 0);
-      if (c.support > 0 && c.support * static_cast<double>(subset.size()) > static_cast<double>(ls_count))
+      const double ls_value = Evaluate(PrimitiveType::kPlane, plane.cast<float>(), scoring, 0).value;
+      if (c.support > 0 && c.score * static_cast<double>(subset.size()) > ls_value)
         plane = c.coefficients.cast<double>();
     }
     Eigen::VectorXd kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), remaining);
     std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
-    if (config.refit && LeastSquaresPlane(inliers, &plane)) {
+    if (config.refit && LeastSquaresPlane(inliers, &plane, &kc)) {
       kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
       inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     }
@@ -600,7 +693,7 @@ struct PrimitiveFitter::Impl {
       for (int round = 0; round < kRefitRounds; ++round) {
         if (type == PrimitiveType::kPlane) {
           Eigen::Vector4d plane;
-          if (!LeastSquaresPlane(inliers, &plane)) break;
+          if (!LeastSquaresPlane(inliers, &plane, &kc)) break;
           kc = Canonical(type, plane.cast<float>(), inliers);
         } else if (!GeometricRefit(type, inliers, &kc)) {
           break;
@@ -610,7 +703,7 @@ struct PrimitiveFitter::Impl {
     if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
     kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
-    if (!PlausibleShape(type, kc, inliers)) return false;
+    if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return false;
     Store(type, kc, std::move(inliers), remaining.size(), out);
     return true;
   }
@@ -734,7 +827,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     for (const auto& [type, model] : m.models) {
       if (type != PrimitiveType::kPlane) continue;
       Candidate c = m.Ransac(type, *model, subset, scoring, rng);
-      plane_explains = c.support >= m.config.plane_accept_support;
+      plane_explains = c.score >= m.config.plane_accept_support;
       if (c.support > 0) hypotheses.push_back(std::move(c));
     }
     const bool try_curved =
@@ -746,20 +839,61 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
         if (c.support > 0) hypotheses.push_back(std::move(c));
       }
     // Simpler models win unless a complex one has clearly more support.
-    auto score = [&](const Candidate& c) { return c.support / (1.0 + m.config.complexity_margin * ExtraDof(c.type)); };
+    const double margin = m.config.complexity_margin;
+    auto score = [&](const Candidate& c) { return c.score / (1.0 + margin * ExtraDof(c.type)); };
     std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [&](const Candidate& a, const Candidate& b) { return score(a) > score(b); });
-    bool accepted = false;
     const std::vector<int> pool = candidates();
-    for (const auto& c : hypotheses) {
-      FitResult r;
-      if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &r)) continue;
-      remove(r.indices);
-      results.push_back(std::move(r));
-      accepted = true;
-      break;
+    std::optional<FitResult> best;
+    if (m.config.scoring == "msac") {
+      // The hypotheses' scores rest on normals and on the points that have them; on a small
+      // cylinder those are its flat-looking middle (the normal-less edge band holds the curvature)
+      // and the cylinder's hypotheses carry the normals' noise. So every hypothesis is finished
+      // (geometric refit over the segment and its band) and the finished fits are ranked by their
+      // MSAC value with the same complexity margin. A fit must also fit its inliers at least as
+      // closely (mean weight) as every simpler finished fit fits its own: a cylinder or cone laid
+      // round a box's corner takes two faces, more points than either face's plane, but far from
+      // its surface; a wide cone over a cup's side and rim beats the side's cylinder the same way.
+      struct Finished {
+        FitResult r;
+        double value = 0, mean = 0;
+      };
+      std::vector<Finished> done;
+      const double top = hypotheses.empty() ? 0 : score(hypotheses.front());
+      for (const auto& c : hypotheses) {
+        if (score(c) < m.config.finish_share * top) continue;  // too far behind to win after its refit
+        Finished f;
+        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r)) continue;
+        const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
+        f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
+        f.value = v / (1.0 + margin * ExtraDof(c.type));
+        done.push_back(std::move(f));
+      }
+      auto closest_simpler = [&](PrimitiveType type) {
+        double mean = -1;
+        for (const auto& g : done)
+          if (ExtraDof(g.r.primitive.type) < ExtraDof(type)) mean = std::max(mean, g.mean);
+        return mean;
+      };
+      double best_value = -1;
+      for (auto& f : done) {
+        if (f.mean < closest_simpler(f.r.primitive.type)) continue;
+        if (f.value > best_value) {
+          best_value = f.value;
+          best = std::move(f.r);
+        }
+      }
+    } else {
+      for (const auto& c : hypotheses) {  // the first that survives its finish
+        FitResult r;
+        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &r)) continue;
+        best = std::move(r);
+        break;
+      }
     }
-    if (!accepted) break;
+    if (!best) break;
+    remove(best->indices);
+    results.push_back(std::move(*best));
   }
   for (auto& r : results) r.primitive.segment_id = segment_id;
   return results;

@@ -160,7 +160,12 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-5, 1, "inlier band");
          f.Double(&s.distance_threshold_per_m2, "distance_threshold_per_m2", "1/m", 0, 1,
                   "final inlier band grows by this times range^2");
-         f.Double(&s.normal_distance_weight, "normal_distance_weight", "", 0, 1, "weight of the normal angle [rad]");
+         f.Choice(&s.scoring, "scoring", {"msac", "normal_weighted"},
+                  "hypothesis ranking: msac = final inlier rule, weight 1 - (d/band)^2; normal_weighted = PCL's count");
+         f.Double(&s.finish_share, "finish_share", "", 0, 1,
+                  "msac: hypotheses scoring at least this share of the best are refit and compete");
+         f.Double(&s.normal_distance_weight, "normal_distance_weight", "", 0, 1,
+                  "normal_weighted: weight of the normal angle [rad]");
          f.Double(&s.max_normal_angle_deg, "max_normal_angle_deg", "deg", 0, 90, "final inliers: normal vs surface normal");
          f.Int(&s.max_iterations, "max_iterations", "", 1, 1000000, "hypotheses per model type and round");
          f.Double(&s.probability, "probability", "", 0.5, 0.999999, "adaptive stopping probability");
@@ -183,6 +188,7 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.min_leftover_ratio, "min_leftover_ratio", "", 0, 1, "rest fitted again only above this fraction");
          f.Double(&s.min_plane_aspect, "min_plane_aspect", "", 0, 1000,
                   "planes: in-plane spread must be this many times the thickness (strips are rejected)");
+         f.Bool(&s.robust_refit, "robust_refit", "refit weights inliers by Tukey's biweight about the start model");
          f.Double(&s.min_arc_deg, "min_arc_deg", "deg", 0, 360, "cylinder / cone inliers must cover this arc");
          f.Int(&s.max_refit_points, "max_refit_points", "", 10, kIntMax, "geometric refit uses at most this many points");
          f.Double(&s.curved_normal_tol_deg, "curved_normal_tol_deg", "deg", 0, 90, "curved fits: normal agreement angle");

@@ -131,6 +131,79 @@ TEST(RansacFit, CylinderKnownAnswer) {
   EXPECT_LT(cerr, kCentroidTolM);
 }
 
+// fit.ransac.scoring msac: a bottle-sized cylinder (r = 3 cm, the visible +-70 degrees) at 1.5 m
+// under the Xtion's noise there (sigma 4 mm), with normals smoothed towards the view direction
+// (each at three quarters of its true angle, as a wide window across a small object gives). The
+// inlier band at that range (12.75 mm) holds nearly all of it for a plane laid through its middle;
+// the truncated quadratic of the finished fits must still pick the cylinder, at the right radius.
+// (On the kitchen frames the counted score lost such bottles to planes: see the README's
+// perception figures; this analytic case does not reproduce that loss, both rules pass it.)
+TEST(RansacFit, MsacFindsASmallCylinderUnderSmoothedNormals) {
+  std::mt19937_64 rng(11);
+  const Eigen::Vector3d a = Eigen::Vector3d::UnitZ(), toward = Eigen::Vector3d::UnitX();
+  const double radius = 0.03, height = 0.25;
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> th(-70 * M_PI / 180, 70 * M_PI / 180), h(0, height);
+  std::normal_distribution<double> noise(0, 0.004);
+  for (int i = 0; i < 1500; ++i) {
+    const double t = th(rng);
+    const Eigen::Vector3d q = h(rng) * a + radius * (std::cos(t) * toward + std::sin(t) * a.cross(toward));
+    LabelledPoint p;
+    p.x = static_cast<float>(q.x() + noise(rng));
+    p.y = static_cast<float>(q.y() + noise(rng));
+    p.z = static_cast<float>(q.z() + noise(rng));
+    cloud.push_back(p);
+  }
+  const Eigen::Vector3d sensor = 0.5 * height * a + 1.5 * toward;
+  PreprocessConfig pc;
+  pc.normals.method = "kdtree";
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = sensor;
+  PreprocessedCloud pre = Preprocess(cloud, T, {}, pc);
+  ASSERT_TRUE(pre.normals);
+  for (size_t i = 0; i < pre.normals->size(); ++i) {  // half the true angle from the view direction
+    const auto& q = (*pre.cloud)[i];
+    const double t = 0.75 * std::atan2(q.y, q.x);
+    auto& n = (*pre.normals)[i];
+    n.normal_x = static_cast<float>(std::cos(t));
+    n.normal_y = static_cast<float>(std::sin(t));
+    n.normal_z = 0;
+    n.curvature = 0;
+  }
+  Segment seg;
+  seg.indices = pre.valid;
+  FitConfig msac, counted;
+  counted.scoring = "normal_weighted";
+  const auto r = PrimitiveFitter(pre, sensor, msac).Fit(seg, 0, 7);
+  const auto old = PrimitiveFitter(pre, sensor, counted).Fit(seg, 0, 7);
+  ASSERT_FALSE(r.empty());
+  ASSERT_FALSE(old.empty());
+  std::printf("[figure] small cylinder, smoothed normals: msac -> %s (r %.4f m), normal_weighted -> %s\n",
+              ToString(r[0].primitive.type), r[0].primitive.Radius(), ToString(old[0].primitive.type));
+  ASSERT_EQ(r[0].primitive.type, PrimitiveType::kCylinder) << ToString(r[0].primitive.type);
+  EXPECT_LT(std::abs(r[0].primitive.Radius() - radius), 0.005);
+}
+
+// ... and the finished fits' mean weight keeps a curved model off a box's corner: two faces 7 cm
+// wide meeting at 90 degrees give each face a plane, not one cylinder or cone round the edge.
+TEST(RansacFit, MsacScoringKeepsCurvedModelsOffABoxCorner) {
+  std::mt19937_64 rng(12);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> across(0, 0.07), along(0, 0.2);
+  for (int i = 0; i < 1600; ++i) {
+    const double s = across(rng), t = along(rng);
+    Add(&cloud, i % 2 ? Eigen::Vector3d(s, 0, t) : Eigen::Vector3d(0, s, t), rng);  // faces y = 0 and x = 0
+  }
+  const auto r = FitAll(cloud, Eigen::Vector3d(1.0, 1.0, 0.4));
+  ASSERT_FALSE(r.empty());
+  std::string types;
+  for (const auto& f : r) types += std::string(ToString(f.primitive.type)) + " ";
+  std::printf("[figure] box corner: %s\n", types.c_str());
+  ASSERT_GE(r.size(), 2u);
+  EXPECT_EQ(r[0].primitive.type, PrimitiveType::kPlane) << types;
+  EXPECT_EQ(r[1].primitive.type, PrimitiveType::kPlane) << types;
+}
+
 TEST(RansacFit, SphereKnownAnswer) {
   std::mt19937_64 rng(3);
   const Eigen::Vector3d c(-0.1, 0.2, 0.4);

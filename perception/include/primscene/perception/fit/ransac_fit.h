@@ -28,7 +28,16 @@ struct FitConfig {
                                         // (3 sigma of the Xtion's axial noise at 1 m, Nguyen 2012)
   double distance_threshold_per_m2 = 0.003;  // final inliers: the band grows by this times the squared
                                         // range to the sensor [1/m], >= 0 (depth noise grows with z^2)
-  double normal_distance_weight = 0.1;  // weight of the normal angle [rad] in that distance, [0, 1]
+  std::string scoring = "msac";         // how hypotheses are ranked: msac = the final inlier rule
+                                        // (band at the point's range, normal within
+                                        // max_normal_angle_deg) with the truncated quadratic weight
+                                        // 1 - (d / band)^2; normal_weighted = PCL's normal-weighted
+                                        // distance within distance_threshold_m, a count
+  double finish_share = 0.7;            // msac: every hypothesis scoring at least this share of the
+                                        // best one's score is finished (refit) and the finished fits
+                                        // compete; the rest are dropped, [0, 1] (0.6-0.7 gave the same
+                                        // matched rate on the 58 kitchen frames as finishing all)
+  double normal_distance_weight = 0.1;  // normal_weighted: weight of the normal angle [rad], [0, 1]
   double max_normal_angle_deg = 45.0;   // final inliers: point normal vs surface normal [deg]
   int max_iterations = 100;             // RANSAC hypotheses per model type and round, >= 1
   double probability = 0.99;            // adaptive stop: P(at least one all-inlier sample), (0, 1)
@@ -45,6 +54,11 @@ struct FitConfig {
   bool refit = true;                    // least-squares refit on the inliers: planes by PCA, curved
                                         // models by Levenberg-Marquardt on geometric point-to-surface
                                         // distances (no normals), each followed by re-selecting inliers
+  bool robust_refit = false;            // the refit weights each inlier by Tukey's biweight about the
+                                        // model it starts from, (1 - (d / band)^2)^2. Off by default:
+                                        // on the 58 kitchen frames it raised the matched-surface rate
+                                        // from 66.7 to 67.7 % but lowered the kitchen run's final
+                                        // OverlappingIndex from 0.648 to 0.637
   int max_refit_points = 400;           // the curved refit uses an even stride of at most this many, >= 10
   double curved_normal_tol_deg = 20.0;  // a curved fit needs min_curved_normal_agreement of its inliers
   double min_curved_normal_agreement = 0.6;  // that have normals within curved_normal_tol_deg [deg] of its
@@ -62,14 +76,16 @@ struct FitConfig {
                                         // ends the segment (no RANSAC over curved models on it)
   double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring
                                         // subset is taken without trying curved models, (0, 1]
-  int min_curved_points = 100;          // curved models are tried only on parts this large, >= 3
+  int min_curved_points = 40;           // curved models are tried only on parts with this many points
+                                        // that have normals, >= 3 (a bottle at 2 m has fewer: the
+                                        // normal-less edge band holds most of it)
   double min_leftover_ratio = 0.1;      // after a first primitive, the rest must keep this fraction of
                                         // the segment (and min_inliers points) to be fitted again, [0, 1]
   double min_plane_aspect = 0.0;        // planes: in-plane spread (2nd principal axis) >= this times the
                                         // spread across the plane, >= 0. 0 = off, the default: in the
                                         // kitchen run, 2 cut the primitives added after coverage from
                                         // 115 to 80 but lowered OverlappingIndex from 0.623 to 0.589
-  double min_arc_deg = 100.0;           // cylinder / cone inliers must cover this arc around the axis
+  double min_arc_deg = 90.0;            // cylinder / cone inliers must cover this arc around the axis
                                         // [deg], [0, 360]; and their radius must not exceed the
                                         // inliers' largest extent (thin strips of planes are rejected)
 };
