@@ -1,8 +1,9 @@
 // fit.ransac: iterative RANSAC with normals per segment (PCL's minimal-sample solvers for plane,
-// cylinder, sphere and cone inside our own seeded sampling loop, hypotheses scored with PCL's
-// normal-weighted distance on a seeded subset), model selection by inlier support with a complexity
-// margin, purely geometric least-squares refit (normals are biased on small curved parts) with
-// re-selected inliers, rejection of degenerate, implausible or small fits.
+// cylinder, sphere and cone inside our own seeded sampling loop, hypotheses scored on a seeded
+// subset by MSAC on the final inlier rule, or by PCL's normal-weighted inlier count), purely
+// geometric least-squares refit (normals are biased on small curved parts) with re-selected
+// inliers, model selection among the finished fits by MSAC value with a complexity margin,
+// rejection of degenerate, implausible or small fits.
 #pragma once
 
 #include <Eigen/Geometry>
