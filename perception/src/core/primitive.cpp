@@ -91,23 +91,54 @@ Eigen::Vector3d Primitive::Axis() const {
 }
 
 double DistanceToModel(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) {
-  if (k.size() != CoefficientCount(type) || k.size() == 0) return std::numeric_limits<double>::infinity();
+  return ModelDistance(type, k)(p);
+}
+
+ModelDistance::ModelDistance(PrimitiveType type, const Eigen::VectorXd& k)
+    : type_(type), valid_(k.size() == CoefficientCount(type) && k.size() > 0) {
+  if (!valid_) return;
   switch (type) {
-    case PrimitiveType::kPlane: return std::abs(k.head<3>().dot(p) + k[3]);
-    case PrimitiveType::kSphere: return std::abs((p - k.head<3>()).norm() - k[3]);
+    case PrimitiveType::kPlane:
+      a_ = k.head<3>();
+      s_ = k[3];
+      break;
+    case PrimitiveType::kSphere:
+      a_ = k.head<3>();
+      s_ = k[3];
+      break;
+    case PrimitiveType::kCylinder:
+      a_ = k.head<3>();
+      b_ = k.segment<3>(3);
+      s_ = k[6];
+      break;
+    case PrimitiveType::kCone:
+      a_ = k.head<3>();
+      b_ = k.segment<3>(3);
+      cos_h_ = std::cos(k[6]);
+      sin_h_ = std::sin(k[6]);
+      break;
+    default:
+      valid_ = false;
+  }
+}
+
+double ModelDistance::operator()(const Eigen::Vector3d& p) const {
+  if (!valid_) return std::numeric_limits<double>::infinity();
+  switch (type_) {
+    case PrimitiveType::kPlane: return std::abs(a_.dot(p) + s_);
+    case PrimitiveType::kSphere: return std::abs((p - a_).norm() - s_);
     case PrimitiveType::kCylinder: {
-      const Eigen::Vector3d a = k.segment<3>(3), v = p - k.head<3>();
-      return std::abs((v - v.dot(a) * a).norm() - k[6]);
+      const Eigen::Vector3d v = p - a_;
+      return std::abs((v - v.dot(b_) * b_).norm() - s_);
     }
-    case PrimitiveType::kCone: {
-      const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
-      const double t = v.dot(d), r = (v - t * d).norm(), h = k[6];
+    default: {  // cone
+      const Eigen::Vector3d v = p - a_;
+      const double t = v.dot(b_), r = (v - t * b_).norm();
       // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
-      const double along = t * std::cos(h) + r * std::sin(h);
+      const double along = t * cos_h_ + r * sin_h_;
       if (along < 0) return v.norm();
-      return std::abs(r * std::cos(h) - t * std::sin(h));
+      return std::abs(r * cos_h_ - t * sin_h_);
     }
-    default: return std::numeric_limits<double>::infinity();
   }
 }
 

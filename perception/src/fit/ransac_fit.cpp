@@ -35,6 +35,17 @@ int ExtraDof(PrimitiveType t) {
   }
 }
 
+// cos and sin of a cone's half-angle k[6], once per model (1 and 0 for the other types).
+struct ConeTrig {
+  double c = 1, s = 0;
+  ConeTrig(PrimitiveType type, const Eigen::VectorXd& k) {
+    if (type == PrimitiveType::kCone && k.size() == 7) {
+      c = std::cos(k[6]);
+      s = std::sin(k[6]);
+    }
+  }
+};
+
 struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
   Eigen::VectorXf coefficients;
@@ -349,8 +360,10 @@ struct PrimitiveFitter::Impl {
     return out;
   }
 
-  // Signed point-to-surface distance, smooth near the surface (cone: as if infinite both ways).
-  static double SignedDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) {
+  // Signed point-to-surface distance, smooth near the surface (cone: as if infinite both ways;
+  // cos_h, sin_h: of its half-angle k[6], taken once per model by the caller).
+  static double SignedDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h,
+                               double sin_h) {
     switch (type) {
       case PrimitiveType::kSphere: return (p - k.head<3>()).norm() - k[3];
       case PrimitiveType::kCylinder: {
@@ -360,7 +373,7 @@ struct PrimitiveFitter::Impl {
       case PrimitiveType::kCone: {
         const Eigen::Vector3d d = k.segment<3>(3), q = p - k.head<3>();
         const double t = q.dot(d), r = (q - t * d).norm();
-        return r * std::cos(k[6]) - t * std::sin(k[6]);
+        return r * cos_h - t * sin_h;
       }
       default: return 0;
     }
@@ -379,13 +392,20 @@ struct PrimitiveFitter::Impl {
     std::vector<double> sqrt_w;  // robust_refit: square roots of the Tukey weights at the start
     for (size_t j = 0; j < indices.size(); j += stride) {
       pts.push_back((*xyz)[indices[j]].getVector3fMap().cast<double>());
-      sqrt_w.push_back(config.robust_refit ? std::sqrt(TukeyWeight(type, *k, pts.back())) : 1.0);
+    }
+    if (config.robust_refit) {
+      const ModelDistance start(type, *k);
+      for (size_t j = 0; j < pts.size(); ++j) sqrt_w.push_back(std::sqrt(TukeyWeight(start, pts[j])));
+    } else {
+      sqrt_w.assign(pts.size(), 1.0);
     }
     const Eigen::Index n = static_cast<Eigen::Index>(pts.size());
     auto residuals = [&](const Eigen::VectorXd& c, Eigen::VectorXd* r) {
       r->resize(n);
+      const double cos_h = type == PrimitiveType::kCone ? std::cos(c[6]) : 1;
+      const double sin_h = type == PrimitiveType::kCone ? std::sin(c[6]) : 0;
       for (Eigen::Index i = 0; i < n; ++i)
-        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * SignedDistance(type, c, pts[static_cast<size_t>(i)]);
+        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * SignedDistance(type, c, pts[static_cast<size_t>(i)], cos_h, sin_h);
     };
     Eigen::VectorXd cur = *k, r, r2;
     residuals(cur, &r);
@@ -430,8 +450,10 @@ struct PrimitiveFitter::Impl {
     return true;
   }
 
-  // Unit surface normal of the canonical model at p (orientation ignored by the caller).
-  static Eigen::Vector3d SurfaceNormal(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) {
+  // Unit surface normal of the canonical model at p (orientation ignored by the caller); cos_h,
+  // sin_h: of a cone's half-angle k[6] (ConeTrig).
+  static Eigen::Vector3d SurfaceNormal(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
+                                       double cos_h, double sin_h) {
     switch (type) {
       case PrimitiveType::kPlane: return k.head<3>();
       case PrimitiveType::kSphere: return (p - k.head<3>()).normalized();
@@ -442,7 +464,7 @@ struct PrimitiveFitter::Impl {
       case PrimitiveType::kCone: {
         const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
         const Eigen::Vector3d radial = (v - v.dot(d) * d).normalized();
-        return (std::cos(k[6]) * radial - std::sin(k[6]) * d).normalized();
+        return (cos_h * radial - sin_h * d).normalized();
       }
       default: return Eigen::Vector3d::Zero();
     }
@@ -454,11 +476,14 @@ struct PrimitiveFitter::Impl {
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates) const {
     std::vector<int> inliers;
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
+    const ModelDistance distance(type, k);
+    const ConeTrig trig(type, k);
     for (int i : candidates) {
       const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
-      if (DistanceToModel(type, k, p) > Band(p)) continue;
+      if (distance(p) > Band(p)) continue;
       const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
-      if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p))) < min_cos) continue;  // border points have none
+      if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p, trig.c, trig.s))) < min_cos)
+        continue;  // border points have none
       inliers.push_back(i);
     }
     return inliers;
@@ -467,8 +492,8 @@ struct PrimitiveFitter::Impl {
   // Tukey's biweight of a point about a model (canonical layout): (1 - (d / band)^2)^2 within the
   // band, 0 outside. Points near the band's edge (a handle's root, the next face's first pixels)
   // then hardly pull a refit.
-  double TukeyWeight(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p) const {
-    const double x = DistanceToModel(type, k, p) / Band(p);
+  double TukeyWeight(const ModelDistance& distance, const Eigen::Vector3d& p) const {
+    const double x = distance(p) / Band(p);
     const double t = std::max(0.0, 1.0 - x * x);
     return t * t;
   }
@@ -476,9 +501,10 @@ struct PrimitiveFitter::Impl {
   // MSAC value of a finished fit: the sum of 1 - (d / band)^2 over its inliers (see Evaluate).
   double MsacValue(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     double value = 0;
+    const ModelDistance distance(type, k);
     for (int i : inliers) {
       const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
-      const double x = DistanceToModel(type, k, p) / Band(p);
+      const double x = distance(p) / Band(p);
       value += std::max(0.0, 1.0 - x * x);
     }
     return value;
@@ -552,12 +578,13 @@ struct PrimitiveFitter::Impl {
   bool NormalsAgree(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     const double min_cos = std::cos(config.curved_normal_tol_deg * kDegToRad);
     int with_normal = 0, agree = 0;
+    const ConeTrig trig(type, k);
     for (int i : inliers) {
       const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
       if (!n.allFinite()) continue;
       ++with_normal;
       const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
-      agree += std::abs(n.dot(SurfaceNormal(type, k, p))) >= min_cos;
+      agree += std::abs(n.dot(SurfaceNormal(type, k, p, trig.c, trig.s))) >= min_cos;
     }
     return with_normal == 0 || agree >= config.min_curved_normal_agreement * with_normal;
   }
@@ -574,9 +601,10 @@ struct PrimitiveFitter::Impl {
       std::vector<double> w(indices.size());
       double sum = 0;
       mean.setZero();
+      const ModelDistance distance(PrimitiveType::kPlane, *weights_from);
       for (size_t j = 0; j < indices.size(); ++j) {
         const Eigen::Vector3d p = (*xyz)[indices[j]].getVector3fMap().cast<double>();
-        w[j] = TukeyWeight(PrimitiveType::kPlane, *weights_from, p);
+        w[j] = TukeyWeight(distance, p);
         sum += w[j];
         mean += w[j] * p;
       }

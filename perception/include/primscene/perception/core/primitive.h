@@ -64,6 +64,20 @@ struct Primitive {
 // sphere: ||p - c| - r|; cone: distance to the (infinite, one-sided) cone surface).
 double DistanceToModel(PrimitiveType type, const Eigen::VectorXd& coefficients, const Eigen::Vector3d& p);
 
+// DistanceToModel for many points of one model: the cone's cos / sin of its half-angle are taken
+// once (they were most of a cone's per-point cost). Same values as DistanceToModel.
+class ModelDistance {
+ public:
+  ModelDistance(PrimitiveType type, const Eigen::VectorXd& coefficients);
+  double operator()(const Eigen::Vector3d& p) const;
+
+ private:
+  PrimitiveType type_;
+  bool valid_;
+  Eigen::Vector3d a_ = Eigen::Vector3d::Zero(), b_ = Eigen::Vector3d::Zero();  // plane: n, -; others: point, axis
+  double s_ = 0, cos_h_ = 1, sin_h_ = 0;                                       // plane d; radius
+};
+
 // The model's centroid (the second paper's geometric centroid): sphere centre; middle of the
 // cylinder's / cone's axis extent covered by the inliers; the plane patch's inlier centroid
 // projected on the plane.
