@@ -94,6 +94,17 @@ double DistanceToModel(PrimitiveType type, const Eigen::VectorXd& k, const Eigen
   return ModelDistance(type, k)(p);
 }
 
+double RmsDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& points) {
+  if (points.cols() == 0) return 0;
+  const ModelDistance distance(type, k);
+  double sq = 0;
+  for (Eigen::Index i = 0; i < points.cols(); ++i) {
+    const double d = distance(points.col(i).cast<double>());
+    sq += d * d;
+  }
+  return std::sqrt(sq / static_cast<double>(points.cols()));
+}
+
 ModelDistance::ModelDistance(PrimitiveType type, const Eigen::VectorXd& k)
     : type_(type), valid_(k.size() == CoefficientCount(type) && k.size() > 0) {
   if (!valid_) return;
@@ -173,12 +184,7 @@ void FinalizeGeometry(Primitive* p) {
   p->visual_centroid =
       p->inliers_world.cols() > 0 ? Eigen::Vector3d(p->inliers_world.cast<double>().rowwise().mean()) : Eigen::Vector3d::Zero();
   p->geometric_centroid = GeometricCentroid(p->type, p->coefficients, p->inliers_world);
-  double sq = 0;
-  for (Eigen::Index i = 0; i < p->inliers_world.cols(); ++i) {
-    const double d = DistanceToModel(p->type, p->coefficients, p->inliers_world.col(i).cast<double>());
-    sq += d * d;
-  }
-  p->rms_error_m = p->inliers_world.cols() > 0 ? std::sqrt(sq / static_cast<double>(p->inliers_world.cols())) : 0;
+  p->rms_error_m = RmsDistance(p->type, p->coefficients, p->inliers_world);
 }
 
 }  // namespace primscene::perception

@@ -74,6 +74,7 @@ std::vector<std::string> Validate(const FitConfig& c) {
 
 struct PrimitiveFitter::Impl {
   FitConfig config;
+  bool msac = true;  // config.scoring == "msac", resolved once
   Eigen::Vector3d sensor;
   const PreprocessedCloud* in = nullptr;
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
@@ -206,7 +207,6 @@ struct PrimitiveFitter::Impl {
     size_t count = 0;
   };
   Evaluation Evaluate(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
-    const bool msac = config.scoring == "msac";
     const float thr = static_cast<float>(config.distance_threshold_m);
     const float w = static_cast<float>(config.normal_distance_weight);
     const float min_cos = static_cast<float>(std::cos(config.max_normal_angle_deg * kDegToRad));
@@ -489,37 +489,47 @@ struct PrimitiveFitter::Impl {
     return inliers;
   }
 
-  // Tukey's biweight of a point about a model (canonical layout): (1 - (d / band)^2)^2 within the
-  // band, 0 outside. Points near the band's edge (a handle's root, the next face's first pixels)
-  // then hardly pull a refit.
-  double TukeyWeight(const ModelDistance& distance, const Eigen::Vector3d& p) const {
+  // MSAC weight of a point about a model (canonical layout): 1 - (d / band)^2 within the band, 0
+  // outside (Evaluate's rule, in double).
+  double MsacWeight(const ModelDistance& distance, const Eigen::Vector3d& p) const {
     const double x = distance(p) / Band(p);
-    const double t = std::max(0.0, 1.0 - x * x);
+    return std::max(0.0, 1.0 - x * x);
+  }
+
+  // Tukey's biweight, the MSAC weight squared: points near the band's edge (a handle's root, the
+  // next face's first pixels) then hardly pull a refit.
+  double TukeyWeight(const ModelDistance& distance, const Eigen::Vector3d& p) const {
+    const double t = MsacWeight(distance, p);
     return t * t;
   }
 
-  // MSAC value of a finished fit: the sum of 1 - (d / band)^2 over its inliers (see Evaluate).
+  // MSAC value of a finished fit: the sum of its inliers' MSAC weights.
   double MsacValue(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     double value = 0;
     const ModelDistance distance(type, k);
-    for (int i : inliers) {
-      const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
-      const double x = distance(p) / Band(p);
-      value += std::max(0.0, 1.0 - x * x);
-    }
+    for (int i : inliers) value += MsacWeight(distance, (*xyz)[i].getVector3fMap().cast<double>());
     return value;
   }
 
-  // Mean and scatter matrix (sum of outer products about the mean) of the points `indices`.
-  void Scatter(const std::vector<int>& indices, Eigen::Vector3d* mean, Eigen::Matrix3d* cov) const {
+  // Mean and scatter matrix (sum of outer products about the mean) of the points `indices`, each
+  // weighted by weights[j] when given; false when the weights sum to zero.
+  bool Scatter(const std::vector<int>& indices, Eigen::Vector3d* mean, Eigen::Matrix3d* cov,
+               const std::vector<double>* weights = nullptr) const {
+    auto w = [&](size_t j) { return weights ? (*weights)[j] : 1.0; };
     *mean = Eigen::Vector3d::Zero();
-    for (int i : indices) *mean += (*xyz)[i].getVector3fMap().cast<double>();
-    *mean /= static_cast<double>(indices.size());
-    cov->setZero();
-    for (int i : indices) {
-      const Eigen::Vector3d d = (*xyz)[i].getVector3fMap().cast<double>() - *mean;
-      *cov += d * d.transpose();
+    double sum = 0;
+    for (size_t j = 0; j < indices.size(); ++j) {
+      *mean += w(j) * (*xyz)[indices[j]].getVector3fMap().cast<double>();
+      sum += w(j);
     }
+    if (sum <= 0) return false;
+    *mean /= sum;
+    cov->setZero();
+    for (size_t j = 0; j < indices.size(); ++j) {
+      const Eigen::Vector3d d = (*xyz)[indices[j]].getVector3fMap().cast<double>() - *mean;
+      *cov += w(j) * d * d.transpose();
+    }
+    return true;
   }
 
   // A plane's normal is only determined across its width: inliers that form a strip hardly wider
@@ -597,27 +607,12 @@ struct PrimitiveFitter::Impl {
     if (indices.size() < 3) return false;
     Eigen::Vector3d mean;
     Eigen::Matrix3d cov;
+    std::vector<double> tukey;
     if (weights_from && config.robust_refit) {
-      std::vector<double> w(indices.size());
-      double sum = 0;
-      mean.setZero();
       const ModelDistance distance(PrimitiveType::kPlane, *weights_from);
-      for (size_t j = 0; j < indices.size(); ++j) {
-        const Eigen::Vector3d p = (*xyz)[indices[j]].getVector3fMap().cast<double>();
-        w[j] = TukeyWeight(distance, p);
-        sum += w[j];
-        mean += w[j] * p;
-      }
-      if (sum <= 0) return false;
-      mean /= sum;
-      cov.setZero();
-      for (size_t j = 0; j < indices.size(); ++j) {
-        const Eigen::Vector3d d = (*xyz)[indices[j]].getVector3fMap().cast<double>() - mean;
-        cov += w[j] * d * d.transpose();
-      }
-    } else {
-      Scatter(indices, &mean, &cov);
+      for (int i : indices) tukey.push_back(TukeyWeight(distance, (*xyz)[i].getVector3fMap().cast<double>()));
     }
+    if (!Scatter(indices, &mean, &cov, tukey.empty() ? nullptr : &tukey)) return false;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     if (es.info() != Eigen::Success || es.eigenvalues()[1] <= 0) return false;
     const Eigen::Vector3d n = es.eigenvectors().col(0);
@@ -742,6 +737,7 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.config = config;
+  m.msac = config.scoring == "msac";
   m.sensor = sensor_position_world;
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
@@ -873,7 +869,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
                      [&](const Candidate& a, const Candidate& b) { return score(a) > score(b); });
     const std::vector<int> pool = candidates();
     std::optional<FitResult> best;
-    if (m.config.scoring == "msac") {
+    if (m.msac) {
       // The hypotheses' scores rest on normals and on the points that have them; on a small
       // cylinder those are its flat-looking middle (the normal-less edge band holds the curvature)
       // and the cylinder's hypotheses carry the normals' noise. So every hypothesis is finished

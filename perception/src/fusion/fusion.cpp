@@ -30,16 +30,6 @@ double DistanceToLine(const Eigen::Vector3d& p, const Eigen::Vector3d& o, const 
   return (v - v.dot(a) * a).norm();
 }
 
-double Rms(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& pts) {
-  if (pts.cols() == 0) return 0;
-  double sq = 0;
-  for (Eigen::Index i = 0; i < pts.cols(); ++i) {
-    const double d = DistanceToModel(type, k, pts.col(i).cast<double>());
-    sq += d * d;
-  }
-  return std::sqrt(sq / static_cast<double>(pts.cols()));
-}
-
 void OrthoBasis(const Eigen::Vector3d& a, Eigen::Vector3d* u, Eigen::Vector3d* v) {
   const Eigen::Vector3d t = std::abs(a.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
   *u = a.cross(t).normalized();
@@ -269,7 +259,7 @@ bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelT
 bool RefitModel(Primitive* p) {
   Eigen::VectorXd k;
   bool changed = false;
-  if (RefitCoefficients(*p, &k) && Rms(p->type, k, p->inliers_world) <= Rms(p->type, p->coefficients, p->inliers_world)) {
+  if (RefitCoefficients(*p, &k) && RmsDistance(p->type, k, p->inliers_world) <= RmsDistance(p->type, p->coefficients, p->inliers_world)) {
     changed = !(k.array() == p->coefficients.array()).all();
     p->coefficients = k;
   }

@@ -71,6 +71,18 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
     ExtractionConfig c;
     EXPECT_THROW(Read(reader, &c), ConfigError);
   }
+  for (const char* bad : {"perception: {fit: {ransac: {scoring: ransac}}}", "perception: {fit: {ransac: {finish_share: 1.5}}}"}) {
+    ConfigReader reader(YAML::Load(bad), "f.yaml");
+    ExtractionConfig c;
+    try {
+      Read(reader, &c);
+      FAIL() << "no error for " << bad;
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("f.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find("perception.fit.ransac."), std::string::npos) << what;
+    }
+  }
 }
 
 }  // namespace

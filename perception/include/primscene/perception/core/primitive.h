@@ -64,6 +64,9 @@ struct Primitive {
 // sphere: ||p - c| - r|; cone: distance to the (infinite, one-sided) cone surface).
 double DistanceToModel(PrimitiveType type, const Eigen::VectorXd& coefficients, const Eigen::Vector3d& p);
 
+// Root mean square of DistanceToModel over the columns of `points` (0 for none).
+double RmsDistance(PrimitiveType type, const Eigen::VectorXd& coefficients, const Eigen::Matrix3Xf& points);
+
 // DistanceToModel for many points of one model: the cone's cos / sin of its half-angle are taken
 // once (they were most of a cone's per-point cost). Same values as DistanceToModel.
 class ModelDistance {
