@@ -1,6 +1,7 @@
 // primscene bench perception: every segmentation backend on the kitchen frames (noise on), side by
 // side: ms per frame for preprocess, segment, fit and total, the matched-surface rate against the
-// simulator's labels, and each backend's speed relative to segment.lccp.
+// simulator's labels, the judged surfaces' mean best IoU with one primitive (merged parts lower it;
+// the matched rate does not see them), and each backend's speed relative to segment.lccp.
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
 #include <algorithm>
 #include <cmath>
@@ -52,6 +53,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   struct Row {
     double pre = 0, seg = 0, fit = 0;
     int judged = 0, matched = 0, frames = 0;
+    double iou_sum = 0;
     int split = 0, wrong_type = 0, off_parameters = 0;
     int failed_frames = 0;  // extraction status not ok
   };
@@ -89,6 +91,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         row.fit += r.fit_ms;
         row.judged += m.judged;
         row.matched += m.matched;
+        row.iou_sum += m.iou_sum;
         ++row.frames;
         for (const auto& s : m.surfaces) {
           if (s.matched) continue;
@@ -140,8 +143,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const double lccp_total = (lccp.pre + lccp.seg + lccp.fit) / std::max(1, lccp.frames);
   std::printf("primscene bench perception: %d frames of %s (noise on), ms per frame (mean)\n", rows[backends.front()].frames,
               options.config.c_str());
-  std::printf("%-24s %11s %9s %8s %9s %17s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
-              "matched/judged", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
+  std::printf("%-24s %11s %9s %8s %9s %17s %9s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
+              "matched/judged", "mean IoU", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
   for (const std::string& backend : backends) {
     const Row& r = rows[backend];
     const double k = 1.0 / std::max(1, r.frames);
@@ -149,8 +152,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     char rate[48], ratio[16] = "-";
     std::snprintf(rate, sizeof rate, "%.1f%% (%d/%d)", r.judged ? 100.0 * r.matched / r.judged : 0.0, r.matched, r.judged);
     if (have_lccp && total > 0) std::snprintf(ratio, sizeof ratio, "%.2fx", lccp_total / total);
-    std::printf("%-24s %11.1f %9.1f %8.1f %9.1f %17s %14s   %5d / %d / %d %17d\n", backend.c_str(), r.pre * k, r.seg * k,
-                r.fit * k, total, rate, ratio, r.split, r.wrong_type, r.off_parameters, r.failed_frames);
+    std::printf("%-24s %11.1f %9.1f %8.1f %9.1f %17s %9.3f %14s   %5d / %d / %d %17d\n", backend.c_str(), r.pre * k,
+                r.seg * k, r.fit * k, total, rate, r.judged ? r.iou_sum / r.judged : 0.0, ratio, r.split, r.wrong_type,
+                r.off_parameters, r.failed_frames);
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");

@@ -157,10 +157,10 @@ int RunExperiment(const RunOptions& options) {
                 1000 * sim_config.export_config.gt_voxel_m, sim.scene().surfaces().size(),
                 Ms(gt_start, Clock::now()) / 1000);
 
-    // Pass 2: render -> perceive -> fuse -> score. Perception uses depth only, so the colour pass is
-    // skipped per view (snapshots render their own colour image).
+    // Pass 2: render -> perceive -> fuse -> score. Perception reads colour only for its colour edges;
+    // without them the colour pass is skipped per view (snapshots render their own colour image).
     // A fresh simulator: the same seed gives the same noise whether or not pass 1 ran.
-    sim_config.render.rgb = false;
+    sim_config.render.rgb = perception_settings.extraction.preprocess.colour_edges.enabled;
     simulator.reset();
     simulator = std::make_unique<sim::Simulator>(sim_config);
     StagingDir dir(out_dir);

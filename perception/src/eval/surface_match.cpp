@@ -11,8 +11,10 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
   // Points per (surface, primitive).
   std::map<uint32_t, std::unordered_map<int, int>> counts;
   std::map<uint32_t, int> sizes;
+  std::unordered_map<int, int> primitive_sizes;  // points per primitive, any label
   const size_t n = std::min(point_labels.size(), point_primitive.size());
   for (size_t i = 0; i < n; ++i) {
+    if (point_primitive[i] >= 0) ++primitive_sizes[point_primitive[i]];
     const uint32_t label = point_labels[i];
     if (label == 0 || !truth.count(label)) continue;
     ++sizes[label];
@@ -24,11 +26,13 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
     SurfaceMatch m;
     m.label = label;
     m.points = size;
-    for (const auto& [j, c] : counts[label])
+    for (const auto& [j, c] : counts[label]) {
       if (c > m.best_count || (c == m.best_count && j < m.best_primitive)) {
         m.best_count = c;
         m.best_primitive = j;
       }
+      m.iou = std::max(m.iou, static_cast<double>(c) / static_cast<double>(size + primitive_sizes[j] - c));
+    }
     const SurfaceTruth& t = truth.at(label);
     if (m.best_primitive >= 0 && m.best_primitive < static_cast<int>(primitives.size())) {
       const Primitive& p = primitives[m.best_primitive];
@@ -56,6 +60,7 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
     m.matched = m.best_count >= config.min_fraction * m.points && m.right_type && m.parameters_ok;
     ++result.judged;
     result.matched += m.matched ? 1 : 0;
+    result.iou_sum += m.iou;
     result.surfaces.push_back(m);
   }
   return result;

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <utility>
 
 #include "primscene/perception/fusion/fusion.h"
 
@@ -12,10 +14,49 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Contacts of the primitives' pixels in an organized cloud with colour edges
+// (preprocess.colour_edges): pixel pairs of two primitives, 1 or 2 pixels apart in a row or column,
+// count as contacts across an edge when either pixel or the one between them is marked, as plain
+// contacts otherwise. Keyed by (lower id, higher id); empty without colour edges.
+struct Contacts {
+  int across = 0, plain = 0;
+};
+std::map<std::pair<int, int>, Contacts> CountContacts(const PreprocessedCloud& pre, const std::vector<int>& owner) {
+  std::map<std::pair<int, int>, Contacts> contacts;
+  if (!pre.organized || pre.colour_edge.size() != owner.size() || pre.cloud->height < 2) return contacts;
+  const int w = static_cast<int>(pre.cloud->width), h = static_cast<int>(pre.cloud->height);
+  const auto& edge = pre.colour_edge;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const int i = v * w + u, a = owner[static_cast<size_t>(i)];
+      if (a < 0) continue;
+      for (const auto& [du, dv] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{2, 0}, std::pair{0, 2}}) {
+        if (u + du >= w || v + dv >= h) continue;
+        const int j = (v + dv) * w + u + du, b = owner[static_cast<size_t>(j)];
+        if (b < 0 || b == a) continue;
+        const int mid = (v + dv / 2) * w + u + du / 2;
+        if (du + dv == 2 && owner[static_cast<size_t>(mid)] >= 0 && !edge[static_cast<size_t>(mid)]) continue;
+        auto& c = contacts[{std::min(a, b), std::max(a, b)}];
+        if (edge[static_cast<size_t>(i)] || edge[static_cast<size_t>(j)] || edge[static_cast<size_t>(mid)]) ++c.across;
+        else ++c.plain;
+      }
+    }
+  return contacts;
+}
+
 // fit.coplanar (see CoplanarConfig): merges groups of plane primitives, renumbers the primitives
 // 0..n-1 in order and maps `pre_primitive` (per preprocessed point) to the new ids.
-void MergeCoplanar(const CoplanarConfig& config, std::vector<Primitive>* primitives, std::vector<int>* pre_primitive) {
+// With colour edges (organized clouds), two coplanar planes stay apart when they are separate parts
+// of one plane: when they meet mostly along a colour edge (two drawer fronts with the gap between
+// them), or when the image line between their pixel centroids crosses a third plane on the same
+// plane (the top and bottom drawer with the middle one between them). A wall seen on both sides of
+// a cabinet (the line crosses the cabinet, in front of the wall) and fragments of one face (they
+// meet without an edge) are still merged.
+void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, std::vector<Primitive>* primitives,
+                   std::vector<int>* pre_primitive) {
   const size_t n = primitives->size();
+  const auto contacts = CountContacts(pre, *pre_primitive);
+  const bool use_edges = !pre.colour_edge.empty() && pre.colour_edge.size() == pre_primitive->size();
   std::vector<int> parent(n);
   for (size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
   auto find = [&](int i) {
@@ -28,13 +69,47 @@ void MergeCoplanar(const CoplanarConfig& config, std::vector<Primitive>* primiti
     return std::abs(nrm.dot(other.visual_centroid) + plane.coefficients(3) / plane.PlaneNormal().norm()) <=
            config.max_offset_m;
   };
+  auto coplanar = [&](const Primitive& a, const Primitive& b) {
+    if (a.type != PrimitiveType::kPlane || b.type != PrimitiveType::kPlane) return false;
+    if (std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized())) < min_cos) return false;
+    return on_plane(a, b) && on_plane(b, a);
+  };
+  // Pixel centroid (u, v) of each primitive's points.
+  const int w = static_cast<int>(pre.cloud->width);
+  std::vector<Eigen::Vector2d> pixel_mean(n, Eigen::Vector2d::Zero());
+  std::vector<int> pixel_count(n, 0);
+  if (use_edges)
+    for (size_t i = 0; i < pre_primitive->size(); ++i) {
+      const int k = (*pre_primitive)[i];
+      if (k < 0) continue;
+      pixel_mean[static_cast<size_t>(k)] += Eigen::Vector2d(static_cast<double>(static_cast<int>(i) % w),
+                                                            static_cast<double>(static_cast<int>(i) / w));
+      ++pixel_count[static_cast<size_t>(k)];
+    }
+  for (size_t k = 0; k < n; ++k)
+    if (pixel_count[k] > 0) pixel_mean[k] /= pixel_count[k];
+  // Pixels of a third plane coplanar with `a` on the image line between the two centroids.
+  auto plane_between = [&](int a, int b) {
+    const Eigen::Vector2d pa = pixel_mean[static_cast<size_t>(a)], pb = pixel_mean[static_cast<size_t>(b)];
+    const int steps = static_cast<int>(std::ceil((pb - pa).cwiseAbs().maxCoeff()));
+    int count = 0;
+    for (int t = 1; t < steps; ++t) {
+      const Eigen::Vector2d q = pa + (pb - pa) * (static_cast<double>(t) / steps);
+      const int k = (*pre_primitive)[static_cast<size_t>(std::lround(q.y()) * w + std::lround(q.x()))];
+      if (k < 0 || k == a || k == b) continue;
+      if (coplanar((*primitives)[static_cast<size_t>(a)], (*primitives)[static_cast<size_t>(k)])) ++count;
+    }
+    return count;
+  };
   for (size_t i = 0; i < n; ++i)
     for (size_t j = i + 1; j < n; ++j) {
-      const Primitive& a = (*primitives)[i];
-      const Primitive& b = (*primitives)[j];
-      if (a.type != PrimitiveType::kPlane || b.type != PrimitiveType::kPlane) continue;
-      if (std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized())) < min_cos) continue;
-      if (!on_plane(a, b) || !on_plane(b, a)) continue;
+      if (!coplanar((*primitives)[i], (*primitives)[j])) continue;
+      if (use_edges) {
+        const auto it = contacts.find({static_cast<int>(i), static_cast<int>(j)});
+        if (it != contacts.end() && it->second.across > it->second.plain) continue;
+        if (pixel_count[i] > 0 && pixel_count[j] > 0 && plane_between(static_cast<int>(i), static_cast<int>(j)) >= 2)
+          continue;
+      }
       parent[find(static_cast<int>(j))] = find(static_cast<int>(i));
     }
   std::vector<int> new_id(n, -1);
@@ -158,7 +233,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       }
       r.segment_count += r.residual_segments;
     }
-    if (config.coplanar.enabled) MergeCoplanar(config.coplanar, &r.primitives, &pre_primitive);
+    if (config.coplanar.enabled) MergeCoplanar(config.coplanar, pre, &r.primitives, &pre_primitive);
   }
   for (size_t i = 0; i < pre.from_input.size(); ++i) {
     const int j = pre.from_input[i];

@@ -5,6 +5,9 @@
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/search/kdtree.h>
 
+#include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
+
 #include <cmath>
 #include <limits>
 
@@ -25,6 +28,8 @@ std::vector<std::string> Validate(const PreprocessConfig& c) {
   if (c.subsample.step_px < 1) errors.push_back("preprocess.subsample: step_px must be >= 1");
   if (c.crop_sphere.radius_m <= 0) errors.push_back("preprocess.crop_sphere: radius_m must be > 0");
   if (c.voxel_grid.leaf_size_m <= 0) errors.push_back("preprocess.voxel_grid: leaf_size_m must be > 0");
+  if (!(c.colour_edges.low_threshold >= 0) || !(c.colour_edges.high_threshold >= c.colour_edges.low_threshold))
+    errors.push_back("preprocess.colour_edges: need 0 <= low_threshold <= high_threshold");
   if (c.normals.method != "auto" && c.normals.method != "gradient" && c.normals.method != "integral_image" &&
       c.normals.method != "kdtree")
     errors.push_back("preprocess.normals: method must be auto, gradient, integral_image or kdtree");
@@ -206,6 +211,23 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       if (nn.getNormalVector3fMap().dot(c - (*out.cloud)[i].getVector3fMap()) < 0)
         nn.getNormalVector3fMap() *= -1.f;
     }
+  }
+  // 6. Colour edges at the input's resolution, marked on the processed point of their block.
+  if (config.colour_edges.enabled && out.organized && organized_in) {
+    const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
+    const int ws = static_cast<int>(out.cloud->width);
+    cv::Mat grey(h, w, CV_8UC1);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u) {
+        const auto& p = input[v * w + u];
+        grey.at<uint8_t>(v, u) = static_cast<uint8_t>(std::lround(0.299 * p.r + 0.587 * p.g + 0.114 * p.b));
+      }
+    cv::Mat edges;
+    cv::Canny(grey, edges, config.colour_edges.low_threshold, config.colour_edges.high_threshold, 3, true);
+    out.colour_edge.assign(n, 0);
+    for (int v = 0; v < h; ++v)
+      for (int u = 0; u < w; ++u)
+        if (edges.at<uint8_t>(v, u)) out.colour_edge[static_cast<size_t>((v / s) * ws + u / s)] = 1;
   }
   // Input points whose processed point was removed (crop, arm boxes) map to nothing.
   for (auto& j : out.from_input)

@@ -1,13 +1,36 @@
 // segment.organized: the CAPE/PEAC-style fast path. No kd-tree: planes by
 // OrganizedMultiPlaneSegmentation on the precomputed normals, the rest by connected parts of the
-// non-plane pixels (ConnectedParts, a pixel flood fill with a depth-dependent distance).
+// non-plane pixels (ConnectedParts, a pixel flood fill with a depth-dependent distance). Planes do
+// not grow across preprocess.colour_edges: a marked pixel joins no plane region by itself, and
+// PCL's refinement then gives it to a plane on either side whose model it fits.
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
+#include <pcl/segmentation/plane_coefficient_comparator.h>
 
 #include <cmath>
+#include <cstdint>
+#include <memory>
+#include <vector>
 
 #include "primscene/perception/segment/segmentation.h"
 
 namespace primscene::perception {
+namespace {
+
+// PCL's plane-region rule (normal angle and plane offset between neighbouring pixels), except that
+// no pixel on a colour edge connects to anything.
+class EdgeCutPlaneComparator : public pcl::PlaneCoefficientComparator<pcl::PointXYZ, pcl::Normal> {
+ public:
+  explicit EdgeCutPlaneComparator(const std::vector<uint8_t>* edge) : edge_(edge) {}
+  bool compare(int idx1, int idx2) const override {
+    if ((*edge_)[static_cast<size_t>(idx1)] || (*edge_)[static_cast<size_t>(idx2)]) return false;
+    return pcl::PlaneCoefficientComparator<pcl::PointXYZ, pcl::Normal>::compare(idx1, idx2);
+  }
+
+ private:
+  const std::vector<uint8_t>* edge_;
+};
+
+}  // namespace
 
 Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig& config) {
   Segmentation out;
@@ -60,6 +83,8 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   mps.setMaximumCurvature(config.maximum_curvature);
   mps.setInputNormals(normals);
   mps.setInputCloud(xyz);
+  if (in.colour_edge.size() == xyz->size())
+    mps.setComparator(std::make_shared<EdgeCutPlaneComparator>(&in.colour_edge));
   std::vector<pcl::ModelCoefficients> coefficients;
   std::vector<pcl::PointIndices> inliers, label_indices;
   std::vector<Eigen::Vector4f, Eigen::aligned_allocator<Eigen::Vector4f>> centroids;

@@ -83,6 +83,13 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.mirror_border, "mirror_border", "integral image: mirror the image at its border (else no normals there)");
          f.Double(&s.search_radius_m, "search_radius_m", "m", 1e-3, 1, "kd-tree: neighbourhood radius");
        }},
+      {"preprocess.colour_edges", "points on a Canny edge of the colour image lose their normals (organized clouds)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.preprocess.colour_edges;
+         f.Bool(&s.enabled, "enabled", "run this step (separates coplanar parts with a thin gap between them)");
+         f.Double(&s.low_threshold, "low_threshold", "", 0, 2000, "Canny: lower hysteresis threshold (8-bit grey, L2)");
+         f.Double(&s.high_threshold, "high_threshold", "", 0, 2000, "Canny: upper hysteresis threshold");
+       }},
       {"segment.organized", "kd-tree free: organized multi-plane segmentation + connected components",
        [](Fields& f, ExtractionConfig& c) {
          auto& s = c.organized;

@@ -59,10 +59,36 @@ TEST(MatchSurfaces, CountsTypeParametersAndSupport) {
   EXPECT_FALSE(r.surfaces[2].matched);
   EXPECT_EQ(r.surfaces[2].best_count, 400);
   EXPECT_NEAR(r.Rate(), 1.0 / 3, 1e-12);
+  // IoU over the frame's points: primitive 0 holds 600 + 400 + 300 points (surface 5 is not judged
+  // but its points are primitive 0's); surface 4's best is primitive 2 (400 / 1000), not 0 (400 / 1900).
+  EXPECT_NEAR(r.surfaces[0].iou, 600.0 / 1700, 1e-12);
+  EXPECT_NEAR(r.surfaces[1].iou, 0.7, 1e-12);
+  EXPECT_NEAR(r.surfaces[2].iou, 0.4, 1e-12);
+  EXPECT_NEAR(r.MeanIou(), (600.0 / 1700 + 0.7 + 0.4) / 3, 1e-12);
   // With a looser radius tolerance the cylinder matches too.
   SurfaceMatchConfig loose;
   loose.max_radius_m = 0.01;
   EXPECT_EQ(MatchSurfaces(labels, owner, prims, truth, loose).matched, 2);
+}
+
+TEST(MatchSurfaces, IouSeesMergedSurfaces) {
+  // Two coplanar fronts, 1000 points each. One plane over both matches both, at IoU 1/2 each; one
+  // plane per front gives IoU 1.
+  std::vector<uint32_t> labels(2000);
+  std::vector<int> merged(2000, 0), apart(2000);
+  for (int i = 0; i < 2000; ++i) {
+    labels[i] = i < 1000 ? 2 : 3;
+    apart[i] = i < 1000 ? 0 : 1;
+  }
+  const std::vector<Primitive> prims = {Plane({0, 0, 1}), Plane({0, 0, 1})};
+  std::map<uint32_t, SurfaceTruth> truth;
+  truth[2] = truth[3] = {PrimitiveType::kPlane, {0, 0, 1}, 0, 0};
+  const auto one = MatchSurfaces(labels, merged, prims, truth);
+  EXPECT_EQ(one.matched, 2);
+  EXPECT_NEAR(one.MeanIou(), 0.5, 1e-12);
+  const auto two = MatchSurfaces(labels, apart, prims, truth);
+  EXPECT_EQ(two.matched, 2);
+  EXPECT_NEAR(two.MeanIou(), 1.0, 1e-12);
 }
 
 TEST(MatchSurfaces, EmptyInput) {

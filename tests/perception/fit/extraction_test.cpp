@@ -112,9 +112,17 @@ TEST(Extraction, ArmBoxesRemovePoints) {
   for (const auto& p : r.primitives) EXPECT_NE(p.type, PrimitiveType::kCylinder);
 }
 
+void Paint(LabelledPoint* p, uint8_t r, uint8_t g, uint8_t b) {
+  p->r = r;
+  p->g = g;
+  p->b = b;
+}
+
 // A wall 2 m in front of the sensor, seen left and right of a pillar 1.2 m away: the two wall
 // parts are one surface. fit.coplanar gives them one primitive (and every wall pixel its id); off,
-// each part has its own. The pillar, parallel but 0.8 m nearer, stays apart.
+// each part has its own. The pillar, parallel but 0.8 m nearer, stays apart. The wall and the pillar
+// have different colours, so the colour edges (on by default) run along the pillar's sides: the
+// wall parts do not meet each other, and the line between them crosses the pillar, not the wall.
 TEST(Coplanar, MergesAWallSeenAroundAPillar) {
   const int w = 320, h = 240;
   const double f = 262.5, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
@@ -132,6 +140,8 @@ TEST(Coplanar, MergesAWallSeenAroundAPillar) {
       p.x = static_cast<float>(z * (u - cx) / f);
       p.y = static_cast<float>(z * (v - cy) / f);
       p.z = static_cast<float>(z);
+      if (pillar(u)) Paint(&p, 90, 90, 95);
+      else Paint(&p, 230, 225, 210);
     }
   for (const bool merge : {false, true}) {
     ExtractionConfig config;
@@ -152,6 +162,55 @@ TEST(Coplanar, MergesAWallSeenAroundAPillar) {
     ASSERT_GE(left, 0);
     ASSERT_GE(right, 0);
     EXPECT_EQ(left == right, merge) << "coplanar " << merge;
+  }
+}
+
+// Three coplanar fronts 2 m in front of the sensor, oak with a 1 px light gap line between them
+// (a 4 mm gap: no depth edge, only a colour one; one line on a column the 2 px subsampling skips).
+// With colour edges, segment.organized and fit.coplanar keep three primitives: the neighbours meet
+// along an edge, the outer two have the middle one between them. Without, they are one plane.
+TEST(ColourEdges, KeepCoplanarFrontsApart) {
+  const int w = 320, h = 240;
+  const double f = 262.5, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
+  LabelledCloud cloud;
+  cloud.width = w;
+  cloud.height = h;
+  cloud.resize(static_cast<size_t>(w) * h);
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const double z = 2.0 + noise(rng);
+      auto& p = cloud[static_cast<size_t>(v) * w + u];
+      p.x = static_cast<float>(z * (u - cx) / f);
+      p.y = static_cast<float>(z * (v - cy) / f);
+      p.z = static_cast<float>(z);
+      if (u == 107 || u == 212) Paint(&p, 240, 240, 230);
+      else Paint(&p, 200, 158, 107);
+    }
+  const auto at = [&](const ExtractionResult& r, int u) { return r.point_primitive[static_cast<size_t>(h / 2) * w + u]; };
+  for (const bool edges : {false, true}) {
+    ExtractionConfig config;
+    config.preprocess.colour_edges.enabled = edges;
+    const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    const int left = at(r, 50), middle = at(r, 160), right = at(r, 270);
+    ASSERT_GE(left, 0);
+    ASSERT_GE(middle, 0);
+    ASSERT_GE(right, 0);
+    int planes = 0;
+    for (const auto& p : r.primitives)
+      if (p.type == PrimitiveType::kPlane && std::abs(p.PlaneNormal().normalized().z()) > 0.999) ++planes;
+    if (edges) {
+      EXPECT_EQ(planes, 3);
+      EXPECT_NE(left, middle);
+      EXPECT_NE(middle, right);
+      EXPECT_NE(left, right);
+    } else {
+      EXPECT_EQ(planes, 1);
+      EXPECT_EQ(left, middle);
+      EXPECT_EQ(middle, right);
+    }
   }
 }
 

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "primscene/perception/preprocess/preprocess.h"
 
@@ -49,6 +51,39 @@ TEST(Preprocess, CropArmBoxesSubsampleAndNormals) {
   const auto half = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
   EXPECT_EQ(half.cloud->width, 20u);
   EXPECT_EQ(half.cloud->height, 15u);
+}
+
+// A colour step between columns 20 and 21 of the wall: Canny marks pixels next to it, and with a
+// 2 px step each mark lands on the processed point of its block (columns 20-21 -> 10). A wall
+// without colour has no edges; after the voxel grid nothing is marked.
+TEST(Preprocess, ColourEdgesMarkTheirBlocks) {
+  LabelledCloud c = Wall();
+  PreprocessConfig config;
+  config.subsample.step_px = 2;
+  auto marked_columns = [](const PreprocessedCloud& out) {
+    std::vector<int> cols;
+    for (size_t i = 0; i < out.colour_edge.size(); ++i)
+      if (out.colour_edge[i]) cols.push_back(static_cast<int>(i % out.cloud->width));
+    return cols;
+  };
+  auto black = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(black.colour_edge.size(), black.cloud->size());
+  EXPECT_TRUE(marked_columns(black).empty());
+  for (int v = 0; v < 30; ++v)
+    for (int u = 0; u < 40; ++u) {
+      auto& p = c[v * 40 + u];
+      p.r = p.g = p.b = u <= 20 ? 60 : 200;
+    }
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  const auto cols = marked_columns(out);
+  ASSERT_FALSE(cols.empty());
+  for (int col : cols) EXPECT_TRUE(col == 10 || col == 9) << col;
+  EXPECT_NE(std::find(cols.begin(), cols.end(), 10), cols.end());
+  config.colour_edges.enabled = false;
+  EXPECT_TRUE(Preprocess(c, Eigen::Isometry3d::Identity(), {}, config).colour_edge.empty());
+  config.colour_edges.enabled = true;
+  config.voxel_grid.enabled = true;
+  EXPECT_TRUE(Preprocess(c, Eigen::Isometry3d::Identity(), {}, config).colour_edge.empty());
 }
 
 TEST(Preprocess, VoxelGridMapsInputPoints) {

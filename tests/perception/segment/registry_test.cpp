@@ -83,6 +83,18 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       EXPECT_NE(what.find("perception.fit.ransac."), std::string::npos) << what;
     }
   }
+  // A cross-field check: Canny's lower threshold above its upper one.
+  ConfigReader reader(YAML::Load("perception: {preprocess: {colour_edges: {low_threshold: 60, high_threshold: 40}}}"),
+                      "f.yaml");
+  ExtractionConfig c;
+  try {
+    Read(reader, &c);
+    FAIL() << "no error for low_threshold > high_threshold";
+  } catch (const ConfigError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("f.yaml"), std::string::npos) << what;
+    EXPECT_NE(what.find("preprocess.colour_edges"), std::string::npos) << what;
+  }
 }
 
 }  // namespace

@@ -131,7 +131,9 @@ INSTANTIATE_TEST_SUITE_P(All, Backends,
 
 // A 2 cm board lying on the floor: the organized segmenter's floor plane takes its top (within the
 // plane band, which grows with depth), the 6 mm fit band then leaves it out, and only the residual
-// pass gives it a plane of its own, at the board's height.
+// pass gives it a plane of its own, at the board's height. Depth only: the scene paints the board
+// in another colour than the floor, and the colour edges would already cut it out of the floor's
+// region (with them on, the board top is 0.96 in one primitive with the residual pass off).
 TEST(Residual, GivesABoardLyingOnTheFloorItsOwnPlane) {
   test::SyntheticScene scene;
   scene.box_a = {Eigen::Isometry3d(Eigen::Translation3d(-0.25, 0.0, 0.01)), {0.15, 0.15, 0.01}};
@@ -140,6 +142,7 @@ TEST(Residual, GivesABoardLyingOnTheFloorItsOwnPlane) {
   auto board_share = [&](bool residual, double* board_height) {
     ExtractionConfig config = ConfigFor("segment.organized");
     config.preprocess.subsample.step_px = 1;
+    config.preprocess.colour_edges.enabled = false;
     config.residual.enabled = residual;
     const ExtractionResult r = Extract(*cloud, T, {}, config);
     EXPECT_EQ(r.status, ExtractionStatus::kOk) << r.reason;

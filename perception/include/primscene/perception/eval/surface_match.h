@@ -3,6 +3,10 @@
 // when at least `min_fraction` of its points are inliers of ONE primitive of the right type, whose
 // parameters are close to the truth (plane normals within max_normal_deg, radii within
 // max_radius_m, cone half-angles within max_half_angle_deg).
+// That rule does not see under-segmentation: one plane over three coplanar drawer fronts matches
+// each of them. So each judged surface also gets its best intersection over union with a single
+// primitive, |S ∩ P| / |S ∪ P| counted over the frame's points (a primitive's points of any label
+// count towards the union); the mean over the judged surfaces falls when parts are merged.
 #pragma once
 
 #include <Eigen/Core>
@@ -38,13 +42,16 @@ struct SurfaceMatch {
   bool right_type = false;
   bool parameters_ok = false;
   bool matched = false;
+  double iou = 0;          // best |S ∩ P| / |S ∪ P| over the primitives, 0 when none holds a point
 };
 
 struct SurfaceMatchResult {
   int judged = 0;   // surfaces with >= min_points
   int matched = 0;
   std::vector<SurfaceMatch> surfaces;  // ascending label
+  double iou_sum = 0;  // sum of the judged surfaces' iou
   double Rate() const { return judged > 0 ? static_cast<double>(matched) / judged : 0.0; }
+  double MeanIou() const { return judged > 0 ? iou_sum / judged : 0.0; }
 };
 
 // point_labels[i]: ground-truth surface of input point i (0 = none; labels missing from `truth`

@@ -52,7 +52,11 @@ namespace primscene::perception {
 // the cone axis (apex -> opening), which is signed.
 struct ModelTolerances {
   double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg)
-  double plane_offset_m = 0.05;      // max distance of each one's inlier centroid to the other's plane [m], >= 0
+  double plane_offset_m = 0.02;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
+                                     // Below the 25 mm a handle stands proud of its front (with 0.05 the
+                                     // front's plane took the handle's face). Kitchen run, colour edges
+                                     // on: 0.05 -> 0.644, 0.03 -> 0.668, 0.02 -> 0.681, 0.01 -> 0.694
+                                     // OverlappingIndex with 397 / 416 / 440 / 473 fused primitives
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0

@@ -1,5 +1,6 @@
 // Preprocessing (the second paper, section 2): organized subsampling, semi-sphere crop around the
-// sensor, removal of points inside the robot's arm-link boxes, voxel-grid downsampling, normals.
+// sensor, removal of points inside the robot's arm-link boxes, voxel-grid downsampling, normals,
+// and colour edges (ours: the points on a colour edge lose their normals).
 // Every step is optional. Removed points become NaN while the cloud stays organized, so the
 // organized (kd-tree free) segmenter still sees an image; the voxel grid makes it unorganized.
 #pragma once
@@ -8,6 +9,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -61,12 +63,26 @@ struct NormalsConfig {
   double search_radius_m = 0.03;          // kd-tree: neighbourhood radius [m]
 };
 
+// preprocess.colour_edges: Canny edges of the input's colour image at full resolution, marked on
+// every processed point whose subsampling block holds an edge pixel. Coplanar parts with a thin gap
+// between them (drawer fronts 4 mm apart: 1 px at 1.5 m, skipped by a 2 px subsampling step) show
+// no depth edge but a colour one. segment.organized does not grow a plane across a marked point and
+// fit.coplanar does not merge planes that meet along one; the other segmenters ignore the marks.
+// Organized clouds only (nothing is marked after the voxel grid); a cloud without colour (all
+// black) has no edges. Not in the papers.
+struct ColourEdgesConfig {
+  bool enabled = true;
+  double low_threshold = 25;    // Canny hysteresis thresholds on the 8-bit grey image's Sobel
+  double high_threshold = 50;   // gradient magnitude (L2), 0 <= low <= high
+};
+
 struct PreprocessConfig {
   SubsampleConfig subsample;
   CropSphereConfig crop_sphere;
   ArmFilterConfig arm_boxes;
   VoxelGridConfig voxel_grid;
   NormalsConfig normals;
+  ColourEdgesConfig colour_edges;
 };
 std::vector<std::string> Validate(const PreprocessConfig& config);
 
@@ -80,9 +96,10 @@ struct PreprocessedCloud {
   Eigen::Isometry3d T_world_sensor = Eigen::Isometry3d::Identity();  // the sensor pose it was made with
   int removed_by_crop = 0;
   int removed_by_arm = 0;
+  std::vector<uint8_t> colour_edge;  // per point: 1 on a colour edge; empty when the step did not run
 };
 
-// Runs the enabled steps in the order subsample, crop, arm boxes, voxel grid, normals.
+// Runs the enabled steps in the order subsample, crop, arm boxes, voxel grid, normals, colour edges.
 PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d& T_world_sensor,
                              const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config);
 
