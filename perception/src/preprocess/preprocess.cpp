@@ -216,18 +216,22 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   if (config.colour_edges.enabled && out.organized && organized_in) {
     const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
     const int ws = static_cast<int>(out.cloud->width);
-    cv::Mat grey(h, w, CV_8UC1);
-    for (int v = 0; v < h; ++v)
+    cv::Mat grey(h, w, CV_8UC1);  // ITU-R BT.601 luma in 8-bit fixed point (weights sum to 256)
+    for (int v = 0; v < h; ++v) {
+      uint8_t* row = grey.ptr<uint8_t>(v);
       for (int u = 0; u < w; ++u) {
-        const auto& p = input[v * w + u];
-        grey.at<uint8_t>(v, u) = static_cast<uint8_t>(std::lround(0.299 * p.r + 0.587 * p.g + 0.114 * p.b));
+        const auto& p = input[static_cast<size_t>(v) * w + u];
+        row[u] = static_cast<uint8_t>((77u * p.r + 150u * p.g + 29u * p.b + 128u) >> 8);
       }
+    }
     cv::Mat edges;
     cv::Canny(grey, edges, config.colour_edges.low_threshold, config.colour_edges.high_threshold, 3, true);
     out.colour_edge.assign(n, 0);
-    for (int v = 0; v < h; ++v)
+    for (int v = 0; v < h; ++v) {
+      const uint8_t* row = edges.ptr<uint8_t>(v);
       for (int u = 0; u < w; ++u)
-        if (edges.at<uint8_t>(v, u)) out.colour_edge[static_cast<size_t>((v / s) * ws + u / s)] = 1;
+        if (row[u]) out.colour_edge[static_cast<size_t>((v / s) * ws + u / s)] = 1;
+    }
   }
   // Input points whose processed point was removed (crop, arm boxes) map to nothing.
   for (auto& j : out.from_input)
