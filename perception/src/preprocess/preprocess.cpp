@@ -226,6 +226,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     }
     cv::Mat edges;
     cv::Canny(grey, edges, config.colour_edges.low_threshold, config.colour_edges.high_threshold, 3, true);
+    if (config.colour_edges.dilate_px > 0)
+      cv::dilate(edges, edges, cv::Mat(), cv::Point(-1, -1), config.colour_edges.dilate_px);
     out.colour_edge.assign(n, 0);
     for (int v = 0; v < h; ++v) {
       const uint8_t* row = edges.ptr<uint8_t>(v);

@@ -89,6 +89,7 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.enabled, "enabled", "run this step (separates coplanar parts with a thin gap between them)");
          f.Double(&s.low_threshold, "low_threshold", "", 0, 2000, "Canny: lower hysteresis threshold (8-bit grey, L2)");
          f.Double(&s.high_threshold, "high_threshold", "", 0, 2000, "Canny: upper hysteresis threshold");
+         f.Int(&s.dilate_px, "dilate_px", "px", 0, 10, "3x3 dilations of the edge image (closes breaks in a line)");
        }},
       {"segment.organized", "kd-tree free: organized multi-plane segmentation + connected components",
        [](Fields& f, ExtractionConfig& c) {

@@ -74,6 +74,10 @@ struct ColourEdgesConfig {
   bool enabled = true;
   double low_threshold = 25;    // Canny hysteresis thresholds on the 8-bit grey image's Sobel
   double high_threshold = 50;   // gradient magnitude (L2), 0 <= low <= high
+  int dilate_px = 1;            // 3x3 dilations of the edge image, >= 0: closes the breaks that the
+                                // unsmoothed rendering leaves in a thin gap line. Kitchen run
+                                // OverlappingIndex 0 -> 0.678, 1 -> 0.687, 2 -> 0.694; bench matched
+                                // 65.7 / 65.7 / 65.1 %, mean IoU 0.594 / 0.594 / 0.590
 };
 
 struct PreprocessConfig {
