@@ -17,7 +17,9 @@ inline uint64_t Key(int64_t x, int64_t y, int64_t z) {
 }  // namespace
 
 GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double max_range_m)
-    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m) {}
+    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m) {
+  voxels_.reserve(1 << 20);  // a room at 1 cm holds ~10^6 surface voxels: no rehash while it fills
+}
 
 void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const perception::Intrinsics& K,
                            const Eigen::Isometry3d& T) {
