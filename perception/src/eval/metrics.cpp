@@ -1,6 +1,7 @@
 #include "primscene/perception/eval/metrics.h"
 
 #include <algorithm>
+#include <cstring>
 #include <map>
 #include <unordered_map>
 
@@ -241,9 +242,18 @@ struct Contribution {
   std::vector<std::pair<int, int64_t>> overlap;      // eq. (11): |M(G_i, P_j)| + |M(P_j, G_i)|
 };
 
+// FNV-1a over 8-byte words (then the tail bytes): it only has to notice a changed primitive, and
+// every stored primitive's inliers are hashed on every view, so words, not bytes.
 uint64_t Fnv(uint64_t h, const void* data, size_t n) {
   const auto* b = static_cast<const unsigned char*>(data);
-  for (size_t i = 0; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
+  size_t i = 0;
+  for (; i + 8 <= n; i += 8) {
+    uint64_t w;
+    std::memcpy(&w, b + i, 8);
+    h = (h ^ w) * 1099511628211ull;
+    h ^= h >> 29;
+  }
+  for (; i < n; ++i) h = (h ^ b[i]) * 1099511628211ull;
   return h;
 }
 
