@@ -17,19 +17,42 @@ inline uint64_t Key(int64_t x, int64_t y, int64_t z) {
 }  // namespace
 
 GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double max_range_m)
-    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m) {
-  voxels_.reserve(1 << 20);  // a room at 1 cm holds ~10^6 surface voxels: no rehash while it fills
+    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m), table_(1 << 16, 0), shift_(64 - 16) {}
+
+uint32_t GroundTruthCloud::Find(uint64_t key) {
+  const size_t mask = table_.size() - 1;
+  for (size_t slot = (key * 0x9E3779B97F4A7C15ull) >> shift_;; slot = (slot + 1) & mask) {
+    const uint32_t entry = table_[slot];
+    if (entry == 0) {
+      table_[slot] = static_cast<uint32_t>(voxels_.size()) + 1;
+      voxels_.emplace_back();
+      keys_.push_back(key);
+      if (2 * voxels_.size() > table_.size()) {  // grow: re-insert every key into a table twice the size
+        table_.assign(table_.size() * 2, 0);
+        --shift_;
+        const size_t m = table_.size() - 1;
+        for (size_t i = 0; i < keys_.size(); ++i) {
+          size_t t = (keys_[i] * 0x9E3779B97F4A7C15ull) >> shift_;
+          while (table_[t] != 0) t = (t + 1) & m;
+          table_[t] = static_cast<uint32_t>(i) + 1;
+        }
+      }
+      return static_cast<uint32_t>(voxels_.size()) - 1;
+    }
+    if (keys_[entry - 1] == key) return entry - 1;
+  }
 }
 
 void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const perception::Intrinsics& K,
                            const Eigen::Isometry3d& T) {
   const double inv = 1.0 / voxel_m_;
   // Neighbouring pixels mostly fall into the same voxel: keep the last one and, per column, the
-  // one of the row above (references into an unordered_map stay valid when it rehashes), which
-  // saves most of the hash look-ups.
+  // one of the row above (indices, which stay valid as the voxels grow), which saves most of the
+  // look-ups.
+  constexpr uint32_t kNone = 0xFFFFFFFFu;
   uint64_t last_key = 0;
-  Voxel* last = nullptr;
-  std::vector<std::pair<uint64_t, Voxel*>> above(static_cast<size_t>(depth.cols), {0, nullptr});
+  uint32_t last = kNone;
+  std::vector<std::pair<uint64_t, uint32_t>> above(static_cast<size_t>(depth.cols), {0, kNone});
   for (int v = 0; v < depth.rows; ++v) {
     const float* z_row = depth.ptr<float>(v);
     const uint16_t* l_row = labels.ptr<uint16_t>(v);
@@ -38,13 +61,13 @@ void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const pe
       const Eigen::Vector3d p = T * K.Backproject(u, v, z_row[u]);
       const uint64_t key = Key(static_cast<int64_t>(std::floor(p.x() * inv)), static_cast<int64_t>(std::floor(p.y() * inv)),
                                static_cast<int64_t>(std::floor(p.z() * inv)));
-      if (!last || key != last_key) {
-        auto& up = above[static_cast<size_t>(u)];
-        last = up.second && up.first == key ? up.second : &voxels_[key];
+      if (last == kNone || key != last_key) {
+        const auto& up = above[static_cast<size_t>(u)];
+        last = up.second != kNone && up.first == key ? up.second : Find(key);
         last_key = key;
       }
       above[static_cast<size_t>(u)] = {key, last};
-      Voxel& vox = *last;
+      Voxel& vox = voxels_[last];
       if (vox.n == 0) vox.label = l_row[u];
       vox.sx += p.x();
       vox.sy += p.y();
@@ -58,7 +81,7 @@ void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const pe
 pcl::PointCloud<pcl::PointXYZL> GroundTruthCloud::ToCloud() const {
   std::vector<std::pair<uint64_t, const Voxel*>> sorted;
   sorted.reserve(voxels_.size());
-  for (const auto& kv : voxels_) sorted.emplace_back(kv.first, &kv.second);
+  for (size_t i = 0; i < voxels_.size(); ++i) sorted.emplace_back(keys_[i], &voxels_[i]);
   std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   pcl::PointCloud<pcl::PointXYZL> cloud;
   cloud.reserve(sorted.size());

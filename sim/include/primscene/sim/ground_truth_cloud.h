@@ -11,7 +11,6 @@
 
 #include <cstdint>
 #include <limits>
-#include <unordered_map>
 #include <vector>
 
 #include "primscene/perception/core/intrinsics.h"
@@ -42,8 +41,15 @@ class GroundTruthCloud {
     uint32_t n = 0;
     uint16_t label = 0;  // the first label seen in the voxel (views are added in order)
   };
+  // The voxel of `key`, created empty when new: an open-addressing table (linear probing, at most
+  // half full) of indices into voxels_; about 3x faster than std::unordered_map on the kitchen's
+  // 17 million pixel insertions.
+  uint32_t Find(uint64_t key);
   double voxel_m_, min_range_m_, max_range_m_;
-  std::unordered_map<uint64_t, Voxel> voxels_;
+  std::vector<Voxel> voxels_;        // in order of creation
+  std::vector<uint64_t> keys_;       // per voxel
+  std::vector<uint32_t> table_;      // slot -> voxel index + 1, 0 = empty; size a power of two
+  int shift_ = 0;                    // 64 - log2(table_.size())
   std::vector<size_t> history_;
 };
 
