@@ -268,18 +268,23 @@ bool RefitModel(Primitive* p) {
 }
 
 Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& pts, double voxel_m) {
+  // Voxel coordinates packed into one integer, x in the high bits, so that sorting the packed keys
+  // orders the voxels exactly as (x, y, z) lexicographically; 21 bits per axis (+-10^6 voxels).
+  constexpr int64_t kOffset = int64_t{1} << 20, kLimit = int64_t{1} << 21;
   struct Item {
-    std::array<int64_t, 3> key;
+    uint64_t key;
     Eigen::Index index;
   };
   std::vector<Item> items;
   items.reserve(pts.cols());
   for (Eigen::Index i = 0; i < pts.cols(); ++i) {
     if (!pts.col(i).allFinite()) continue;
-    Item it;
-    for (int a = 0; a < 3; ++a) it.key[a] = static_cast<int64_t>(std::floor(pts(a, i) / voxel_m));
-    it.index = i;
-    items.push_back(it);
+    uint64_t key = 0;
+    for (int a = 0; a < 3; ++a) {
+      const int64_t c = static_cast<int64_t>(std::floor(pts(a, i) / voxel_m)) + kOffset;
+      key = (key << 21) | static_cast<uint64_t>(std::clamp<int64_t>(c, 0, kLimit - 1));
+    }
+    items.push_back({key, i});
   }
   std::sort(items.begin(), items.end(),
             [](const Item& a, const Item& b) { return a.key < b.key || (a.key == b.key && a.index < b.index); });
