@@ -36,8 +36,10 @@ struct ResidualConfig {
 // primitives are one per segment; the first paper merges across frames only). On the 58 kitchen
 // frames (`primscene bench perception`) it raised the matched surfaces from 63.8 to 65.7 %
 // (surfaces split over primitives 162 -> 134); in the kitchen run InlierIndex 0.966 -> 0.971,
-// OverlappingIndex 0.647 -> 0.642, 440 -> 420 fused primitives. enabled: false restores the
-// one-primitive-per-segment pipeline.
+// OverlappingIndex 0.647 -> 0.642, 440 -> 420 fused primitives (depth-only build). With colour
+// edges (preprocess.colour_edges) two coplanar planes stay apart when they meet mostly along an
+// edge or have a third coplanar plane between them in the image (drawer fronts; see
+// MergeCoplanar). enabled: false restores the one-primitive-per-segment pipeline.
 struct CoplanarConfig {
   bool enabled = true;
   double max_angle_deg = 2.0;   // [deg], [0, 90]
