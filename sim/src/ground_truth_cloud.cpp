@@ -21,7 +21,7 @@ GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double ma
 
 uint32_t GroundTruthCloud::Find(uint64_t key) {
   const size_t mask = table_.size() - 1;
-  for (size_t slot = (key * 0x9E3779B97F4A7C15ull) >> shift_;; slot = (slot + 1) & mask) {
+  for (size_t slot = Slot(key);; slot = (slot + 1) & mask) {
     const uint32_t entry = table_[slot];
     if (entry == 0) {
       table_[slot] = static_cast<uint32_t>(voxels_.size()) + 1;
@@ -32,7 +32,7 @@ uint32_t GroundTruthCloud::Find(uint64_t key) {
         --shift_;
         const size_t m = table_.size() - 1;
         for (size_t i = 0; i < keys_.size(); ++i) {
-          size_t t = (keys_[i] * 0x9E3779B97F4A7C15ull) >> shift_;
+          size_t t = Slot(keys_[i]);
           while (table_[t] != 0) t = (t + 1) & m;
           table_[t] = static_cast<uint32_t>(i) + 1;
         }

@@ -242,8 +242,9 @@ struct Contribution {
   std::vector<std::pair<int, int64_t>> overlap;      // eq. (11): |M(G_i, P_j)| + |M(P_j, G_i)|
 };
 
-// FNV-1a over 8-byte words (then the tail bytes): it only has to notice a changed primitive, and
-// every stored primitive's inliers are hashed on every view, so words, not bytes.
+// FNV-1a-style over 8-byte words, with a shift to fold the high bits down (then the tail bytes):
+// it only has to notice a changed primitive, and every stored primitive's inliers are hashed on
+// every view, so words, not bytes.
 uint64_t Fnv(uint64_t h, const void* data, size_t n) {
   const auto* b = static_cast<const unsigned char*>(data);
   size_t i = 0;

@@ -14,16 +14,15 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Contacts of the primitives' pixels in an organized cloud with colour edges
-// (preprocess.colour_edges): pixel pairs of two primitives, 1 or 2 pixels apart in a row or column,
-// count as contacts across an edge when either pixel or the one between them is marked, as plain
-// contacts otherwise. Keyed by (lower id, higher id); empty without colour edges.
+// Contacts of the primitives' pixels (`owner`: primitive per processed point, -1 none) in an
+// organized cloud with colour edges: pixel pairs of two primitives, 1 or 2 pixels apart in a row
+// or column, count as contacts across an edge when either pixel or the one between them is marked,
+// as plain contacts otherwise. Keyed by (lower id, higher id).
 struct Contacts {
   int across = 0, plain = 0;
 };
 std::map<std::pair<int, int>, Contacts> CountContacts(const PreprocessedCloud& pre, const std::vector<int>& owner) {
   std::map<std::pair<int, int>, Contacts> contacts;
-  if (!pre.organized || pre.colour_edge.size() != owner.size() || pre.cloud->height < 2) return contacts;
   const int w = static_cast<int>(pre.cloud->width), h = static_cast<int>(pre.cloud->height);
   const auto& edge = pre.colour_edge;
   for (int v = 0; v < h; ++v)
@@ -55,8 +54,6 @@ std::map<std::pair<int, int>, Contacts> CountContacts(const PreprocessedCloud& p
 void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, std::vector<Primitive>* primitives,
                    std::vector<int>* pre_primitive) {
   const size_t n = primitives->size();
-  const auto contacts = CountContacts(pre, *pre_primitive);
-  const bool use_edges = !pre.colour_edge.empty() && pre.colour_edge.size() == pre_primitive->size();
   std::vector<int> parent(n);
   for (size_t i = 0; i < n; ++i) parent[i] = static_cast<int>(i);
   auto find = [&](int i) {
@@ -74,11 +71,19 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     if (std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized())) < min_cos) return false;
     return on_plane(a, b) && on_plane(b, a);
   };
-  // Pixel centroid (u, v) of each primitive's points.
-  const int w = static_cast<int>(pre.cloud->width);
-  std::vector<Eigen::Vector2d> pixel_mean(n, Eigen::Vector2d::Zero());
+  std::vector<std::pair<int, int>> pairs;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      if (coplanar((*primitives)[i], (*primitives)[j])) pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+  // The pixel tests, only when there is something to merge and the cloud has colour edges.
+  const bool use_edges = !pairs.empty() && pre.organized && pre.cloud->height >= 2 &&
+                         pre.colour_edge.size() == pre_primitive->size();
+  std::map<std::pair<int, int>, Contacts> contacts;
+  std::vector<Eigen::Vector2d> pixel_mean(n, Eigen::Vector2d::Zero());  // (u, v) centroid of each one's points
   std::vector<int> pixel_count(n, 0);
-  if (use_edges)
+  const int w = static_cast<int>(pre.cloud->width);
+  if (use_edges) {
+    contacts = CountContacts(pre, *pre_primitive);
     for (size_t i = 0; i < pre_primitive->size(); ++i) {
       const int k = (*pre_primitive)[i];
       if (k < 0) continue;
@@ -86,9 +91,12 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
                                                             static_cast<double>(static_cast<int>(i) / w));
       ++pixel_count[static_cast<size_t>(k)];
     }
-  for (size_t k = 0; k < n; ++k)
-    if (pixel_count[k] > 0) pixel_mean[k] /= pixel_count[k];
-  // Pixels of a third plane coplanar with `a` on the image line between the two centroids.
+    for (size_t k = 0; k < n; ++k)
+      if (pixel_count[k] > 0) pixel_mean[k] /= pixel_count[k];
+  }
+  // Pixels of a third plane coplanar with `a` on the image line between the two centroids; a single
+  // stray pixel on that line does not separate them.
+  constexpr int kMinPixelsBetween = 2;
   auto plane_between = [&](int a, int b) {
     const Eigen::Vector2d pa = pixel_mean[static_cast<size_t>(a)], pb = pixel_mean[static_cast<size_t>(b)];
     const int steps = static_cast<int>(std::ceil((pb - pa).cwiseAbs().maxCoeff()));
@@ -101,17 +109,16 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     }
     return count;
   };
-  for (size_t i = 0; i < n; ++i)
-    for (size_t j = i + 1; j < n; ++j) {
-      if (!coplanar((*primitives)[i], (*primitives)[j])) continue;
-      if (use_edges) {
-        const auto it = contacts.find({static_cast<int>(i), static_cast<int>(j)});
-        if (it != contacts.end() && it->second.across > it->second.plain) continue;
-        if (pixel_count[i] > 0 && pixel_count[j] > 0 && plane_between(static_cast<int>(i), static_cast<int>(j)) >= 2)
-          continue;
-      }
-      parent[find(static_cast<int>(j))] = find(static_cast<int>(i));
+  for (const auto& [i, j] : pairs) {
+    if (use_edges) {
+      const auto it = contacts.find({i, j});
+      if (it != contacts.end() && it->second.across > it->second.plain) continue;
+      if (pixel_count[static_cast<size_t>(i)] > 0 && pixel_count[static_cast<size_t>(j)] > 0 &&
+          plane_between(i, j) >= kMinPixelsBetween)
+        continue;
     }
+    parent[find(j)] = find(i);
+  }
   std::vector<int> new_id(n, -1);
   std::vector<Primitive> out;
   for (size_t i = 0; i < n; ++i) {

@@ -83,7 +83,7 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.mirror_border, "mirror_border", "integral image: mirror the image at its border (else no normals there)");
          f.Double(&s.search_radius_m, "search_radius_m", "m", 1e-3, 1, "kd-tree: neighbourhood radius");
        }},
-      {"preprocess.colour_edges", "points on a Canny edge of the colour image lose their normals (organized clouds)",
+      {"preprocess.colour_edges", "mark the points on a Canny edge of the colour image (organized clouds; read by segment.organized, fit.coplanar)",
        [](Fields& f, ExtractionConfig& c) {
          auto& s = c.preprocess.colour_edges;
          f.Bool(&s.enabled, "enabled", "run this step (separates coplanar parts with a thin gap between them)");

@@ -118,31 +118,43 @@ void Paint(LabelledPoint* p, uint8_t r, uint8_t g, uint8_t b) {
   p->b = b;
 }
 
+// A 320 x 240 organized view (f = 262.5 px, sensor at the origin looking along +z) of surfaces
+// facing the sensor: column u at depth depth_of(u) plus 1 mm noise (one draw per pixel, row-major,
+// from `seed`), coloured by paint(u, &point).
+constexpr int kFrontalW = 320, kFrontalH = 240;
+template <class DepthOf, class PaintOf>
+LabelledCloud FrontalCloud(uint64_t seed, DepthOf depth_of, PaintOf paint) {
+  const int w = kFrontalW, h = kFrontalH;
+  const double f = 262.5, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
+  LabelledCloud cloud;
+  cloud.width = w;
+  cloud.height = h;
+  cloud.resize(static_cast<size_t>(w) * h);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> noise(0.0, 0.001);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const double z = depth_of(u) + noise(rng);
+      auto& p = cloud[static_cast<size_t>(v) * w + u];
+      p.x = static_cast<float>(z * (u - cx) / f);
+      p.y = static_cast<float>(z * (v - cy) / f);
+      p.z = static_cast<float>(z);
+      paint(u, &p);
+    }
+  return cloud;
+}
+
 // A wall 2 m in front of the sensor, seen left and right of a pillar 1.2 m away: the two wall
 // parts are one surface. fit.coplanar gives them one primitive (and every wall pixel its id); off,
 // each part has its own. The pillar, parallel but 0.8 m nearer, stays apart. The wall and the pillar
 // have different colours, so the colour edges (on by default) run along the pillar's sides: the
 // wall parts do not meet each other, and the line between them crosses the pillar, not the wall.
 TEST(Coplanar, MergesAWallSeenAroundAPillar) {
-  const int w = 320, h = 240;
-  const double f = 262.5, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
-  LabelledCloud cloud;
-  cloud.width = w;
-  cloud.height = h;
-  cloud.resize(static_cast<size_t>(w) * h);
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> noise(0.0, 0.001);
+  const int w = kFrontalW, h = kFrontalH;
   auto pillar = [](int u) { return u >= 130 && u < 190; };
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const double z = (pillar(u) ? 1.2 : 2.0) + noise(rng);
-      auto& p = cloud[static_cast<size_t>(v) * w + u];
-      p.x = static_cast<float>(z * (u - cx) / f);
-      p.y = static_cast<float>(z * (v - cy) / f);
-      p.z = static_cast<float>(z);
-      if (pillar(u)) Paint(&p, 90, 90, 95);
-      else Paint(&p, 230, 225, 210);
-    }
+  const LabelledCloud cloud = FrontalCloud(
+      3, [&](int u) { return pillar(u) ? 1.2 : 2.0; },
+      [&](int u, LabelledPoint* p) { pillar(u) ? Paint(p, 90, 90, 95) : Paint(p, 230, 225, 210); });
   for (const bool merge : {false, true}) {
     ExtractionConfig config;
     config.coplanar.enabled = merge;
@@ -170,24 +182,10 @@ TEST(Coplanar, MergesAWallSeenAroundAPillar) {
 // With colour edges, segment.organized and fit.coplanar keep three primitives: the neighbours meet
 // along an edge, the outer two have the middle one between them. Without, they are one plane.
 TEST(ColourEdges, KeepCoplanarFrontsApart) {
-  const int w = 320, h = 240;
-  const double f = 262.5, cx = (w - 1) / 2.0, cy = (h - 1) / 2.0;
-  LabelledCloud cloud;
-  cloud.width = w;
-  cloud.height = h;
-  cloud.resize(static_cast<size_t>(w) * h);
-  std::mt19937_64 rng(5);
-  std::normal_distribution<double> noise(0.0, 0.001);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const double z = 2.0 + noise(rng);
-      auto& p = cloud[static_cast<size_t>(v) * w + u];
-      p.x = static_cast<float>(z * (u - cx) / f);
-      p.y = static_cast<float>(z * (v - cy) / f);
-      p.z = static_cast<float>(z);
-      if (u == 107 || u == 212) Paint(&p, 240, 240, 230);
-      else Paint(&p, 200, 158, 107);
-    }
+  const int w = kFrontalW, h = kFrontalH;
+  const LabelledCloud cloud = FrontalCloud(
+      5, [](int) { return 2.0; },
+      [](int u, LabelledPoint* p) { u == 107 || u == 212 ? Paint(p, 240, 240, 230) : Paint(p, 200, 158, 107); });
   const auto at = [&](const ExtractionResult& r, int u) { return r.point_primitive[static_cast<size_t>(h / 2) * w + u]; };
   for (const bool edges : {false, true}) {
     ExtractionConfig config;

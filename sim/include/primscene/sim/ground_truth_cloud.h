@@ -42,9 +42,10 @@ class GroundTruthCloud {
     uint16_t label = 0;  // the first label seen in the voxel (views are added in order)
   };
   // The voxel of `key`, created empty when new: an open-addressing table (linear probing, at most
-  // half full) of indices into voxels_; about 3x faster than std::unordered_map on the kitchen's
-  // 17 million pixel insertions.
+  // half full) of indices into voxels_. In a profile of the kitchen run the std::unordered_map it
+  // replaced took 6.3 % of the samples, this table 4.1 %.
   uint32_t Find(uint64_t key);
+  size_t Slot(uint64_t key) const { return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_); }
   double voxel_m_, min_range_m_, max_range_m_;
   std::vector<Voxel> voxels_;        // in order of creation
   std::vector<uint64_t> keys_;       // per voxel

@@ -1,6 +1,6 @@
 // Preprocessing (the second paper, section 2): organized subsampling, semi-sphere crop around the
 // sensor, removal of points inside the robot's arm-link boxes, voxel-grid downsampling, normals,
-// and colour edges (ours: the points on a colour edge lose their normals).
+// and colour edges (ours: the points on a Canny edge of the colour image are marked).
 // Every step is optional. Removed points become NaN while the cloud stays organized, so the
 // organized (kd-tree free) segmenter still sees an image; the voxel grid makes it unorganized.
 #pragma once
