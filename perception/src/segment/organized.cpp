@@ -1,10 +1,12 @@
 // segment.organized: the CAPE/PEAC-style fast path. No kd-tree: planes by
 // OrganizedMultiPlaneSegmentation on the precomputed normals, the rest by connected parts of the
 // non-plane pixels (ConnectedParts, a pixel flood fill with a depth-dependent distance). Planes do
-// not grow across preprocess.colour_edges: a marked pixel joins no plane region by itself, and
-// PCL's refinement then gives it to a plane on either side whose model it fits.
+// not grow across preprocess.colour_edges: a marked pixel joins no plane region by itself, and the
+// refinement (PCL's, with the rule of GatedRefinementComparator) then gives it to a plane on either
+// side whose model it fits, without growing the plane any further from there.
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
 #include <pcl/segmentation/plane_coefficient_comparator.h>
+#include <pcl/segmentation/plane_refinement_comparator.h>
 
 #include <cmath>
 #include <cstdint>
@@ -27,6 +29,46 @@ class EdgeCutPlaneComparator : public pcl::PlaneCoefficientComparator<pcl::Point
   }
 
  private:
+  const std::vector<uint8_t>* edge_;
+};
+
+// PCL's refinement rule (a pixel next to a plane joins it when it lies within a distance of the
+// plane's model) with a depth-dependent distance, a normal check, and no growth out of a colour-edge
+// pixel. PCL's own rule takes everything within a fixed 2 cm of the plane, wherever it is reached
+// from: a plane grew through the edge line between two drawer fronts into the next front (too small
+// to be a plane region of its own), and along the line into every front of the run.
+class GatedRefinementComparator : public pcl::PlaneRefinementComparator<pcl::PointXYZ, pcl::Normal, pcl::Label> {
+ public:
+  GatedRefinementComparator(const OrganizedConfig& config, const std::vector<uint8_t>* edge)
+      : distance_m_(static_cast<float>(config.refine_distance_m)),
+        per_m2_(static_cast<float>(config.refine_distance_per_m2)),
+        min_cos_(static_cast<float>(std::cos(config.refine_max_normal_deg * M_PI / 180.0))),
+        check_normal_(config.refine_max_normal_deg < 90),
+        edge_(config.refine_stops_at_colour_edges ? edge : nullptr) {}
+  bool compare(int idx1, int idx2) const override {
+    const int current = static_cast<int>((*labels_)[idx1].label), next = static_cast<int>((*labels_)[idx2].label);
+    if (!((*refine_labels_)[current] && !(*refine_labels_)[next])) return false;
+    // A plane takes the first pixel of an edge band from either side and grows no further. The
+    // middle of a band 3 px wide is left to the rest's parts, which often is a face of its own: the
+    // band along a drawer front's top edge covers the 2 cm top face (kitchen run: letting a plane
+    // take the whole band instead gave OverlappingIndex 0.692, not 0.730).
+    if (edge_ && (*edge_)[static_cast<size_t>(idx1)]) return false;
+    // PCL's right-to-left pass also asks about (row r, column 0) and (row r - 1, last column), two
+    // pixels at opposite sides of the image: no neighbours.
+    const int w = static_cast<int>(input_->width);
+    if (std::abs(idx1 % w - idx2 % w) > 1) return false;
+    const auto& v = (*models_)[(*label_to_model_)[current]].values;
+    const Eigen::Vector3f x = (*input_)[idx2].getVector3fMap();
+    const float distance = std::abs(v[0] * x.x() + v[1] * x.y() + v[2] * x.z() + v[3]);
+    if (!(distance < distance_m_ + per_m2_ * x.z() * x.z())) return false;
+    if (!check_normal_) return true;
+    const Eigen::Vector3f n = (*normals_)[idx2].getNormalVector3fMap();
+    return std::abs(v[0] * n.x() + v[1] * n.y() + v[2] * n.z()) >= min_cos_;
+  }
+
+ private:
+  float distance_m_, per_m2_, min_cos_;
+  bool check_normal_;
   const std::vector<uint8_t>* edge_;
 };
 
@@ -92,7 +134,11 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
   mps.segment(coefficients, inliers, centroids, covariances, *labels, label_indices);
   // Grow each plane to adjacent pixels that fit its model although their normals disagree
-  // (noisy normals at range, depth-edge bands): PCL's plane refinement.
+  // (noisy normals at range, depth-edge bands): PCL's plane refinement, our rule.
+  auto refinement = std::make_shared<GatedRefinementComparator>(
+      config, in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr);
+  refinement->setInputNormals(normals);
+  mps.setRefinementComparator(refinement);
   if (config.refine_planes && !inliers.empty()) mps.refine(coefficients, inliers, labels, label_indices);
 
   std::vector<char> on_plane(xyz->size(), 0);  // pixels of a plane stay out of the rest's parts

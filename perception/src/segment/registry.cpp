@@ -98,6 +98,12 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.angular_threshold_deg, "angular_threshold_deg", "deg", 0.01, 90, "normal agreement within a plane");
          f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1, "point-to-plane agreement");
          f.Bool(&s.refine_planes, "refine_planes", "grow planes to adjacent pixels on their model");
+         f.Double(&s.refine_distance_m, "refine_distance_m", "m", 0, 1, "refinement: point-to-plane distance ...");
+         f.Double(&s.refine_distance_per_m2, "refine_distance_per_m2", "1/m", 0, 1, "... plus this times the squared depth");
+         f.Double(&s.refine_max_normal_deg, "refine_max_normal_deg", "deg", 0, 90,
+                  "refinement: the pixel's normal within this of the plane's (90 = any)");
+         f.Bool(&s.refine_stops_at_colour_edges, "refine_stops_at_colour_edges",
+                "refinement: a colour-edge pixel joins a plane but grows it no further");
          f.Double(&s.maximum_curvature, "maximum_curvature", "", 0, 1, "plane pixels must have lower curvature");
          f.Double(&s.cluster_distance_threshold_m, "cluster_distance_threshold_m", "m", 1e-4, 1,
                   "neighbouring pixels closer than this join one component");

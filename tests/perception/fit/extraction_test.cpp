@@ -179,8 +179,10 @@ TEST(Coplanar, MergesAWallSeenAroundAPillar) {
 
 // Three coplanar fronts 2 m in front of the sensor, oak with a 1 px light gap line between them
 // (a 4 mm gap: no depth edge, only a colour one; one line on a column the 2 px subsampling skips).
-// With colour edges, segment.organized and fit.coplanar keep three primitives: the neighbours meet
-// along an edge, the outer two have the middle one between them. Without, they are one plane.
+// With colour edges, segment.organized and fit.coplanar keep three front planes: the neighbours
+// meet along an edge, the outer two have the middle one between them. Without, they are one plane.
+// (With edges, the middle of each gap line's 3 px band is left to a thin plane of its own, not
+// counted as a front: fewer than 1000 points.)
 TEST(ColourEdges, KeepCoplanarFrontsApart) {
   const int w = kFrontalW, h = kFrontalH;
   const LabelledCloud cloud = FrontalCloud(
@@ -198,7 +200,9 @@ TEST(ColourEdges, KeepCoplanarFrontsApart) {
     ASSERT_GE(right, 0);
     int planes = 0;
     for (const auto& p : r.primitives)
-      if (p.type == PrimitiveType::kPlane && std::abs(p.PlaneNormal().normalized().z()) > 0.999) ++planes;
+      if (p.type == PrimitiveType::kPlane && std::abs(p.PlaneNormal().normalized().z()) > 0.999 &&
+          p.inliers_world.cols() >= 1000)
+        ++planes;
     if (edges) {
       EXPECT_EQ(planes, 3);
       EXPECT_NE(left, middle);
@@ -210,6 +214,79 @@ TEST(ColourEdges, KeepCoplanarFrontsApart) {
       EXPECT_EQ(middle, right);
     }
   }
+}
+
+// Share of the input pixels in columns [u0, u1) that the segmenter put in the segment of pixel
+// (u_ref, middle row).
+double ShareInSegmentOf(const ExtractionResult& r, int u_ref, int u0, int u1) {
+  const int w = kFrontalW, h = kFrontalH;
+  const int ref = r.point_segment[static_cast<size_t>(h / 2) * w + u_ref];
+  int same = 0, all = 0;
+  for (int v = 0; v < h; ++v)
+    for (int u = u0; u < u1; ++u) {
+      ++all;
+      same += ref >= 0 && r.point_segment[static_cast<size_t>(v) * w + u] == ref;
+    }
+  return all ? static_cast<double>(same) / all : 0.0;
+}
+
+// A front and a coplanar panel 2 m away with a 1 px light gap line between them; the panel is too
+// small to be a plane region (min_plane_points), so only refinement can give it to the front.
+// PCL's rule grows the front through the line into the panel; ours stops at the line.
+TEST(Refinement, StopsAtColourEdges) {
+  const LabelledCloud cloud = FrontalCloud(
+      7, [](int) { return 2.0; },
+      [](int u, LabelledPoint* p) { u == 240 ? Paint(p, 240, 240, 230) : Paint(p, 200, 158, 107); });
+  for (const bool stop : {false, true}) {
+    ExtractionConfig config;
+    config.organized.min_plane_points = 5000;  // the front (~14000 processed points) only
+    config.organized.refine_stops_at_colour_edges = stop;
+    const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    const double panel = ShareInSegmentOf(r, 100, 250, kFrontalW);
+    std::printf("[figure] refinement stops at colour edges %d: %.2f of the panel in the front's segment\n", stop, panel);
+    if (stop) EXPECT_LT(panel, 0.05);
+    else EXPECT_GT(panel, 0.9);
+  }
+}
+
+// A panel 18 mm proud of a front 1 m away (a handle's face stands 25 mm proud), one colour, too small
+// to be a plane region: PCL's fixed 2 cm refinement distance gives the panel to the front; ours,
+// 1 cm + 0.005 z^2 (1.5 cm at 1 m), leaves it out.
+TEST(Refinement, DepthDependentDistanceLeavesAProudPanel) {
+  const LabelledCloud cloud = FrontalCloud(
+      9, [](int u) { return u >= 240 ? 0.982 : 1.0; }, [](int, LabelledPoint* p) { Paint(p, 200, 158, 107); });
+  for (const bool pcl_rule : {true, false}) {
+    ExtractionConfig config;
+    config.organized.min_plane_points = 5000;
+    if (pcl_rule) {
+      config.organized.refine_distance_m = 0.02;
+      config.organized.refine_distance_per_m2 = 0;
+    }
+    const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    // The panel's columns away from the step, where its normals are its own.
+    const double panel = ShareInSegmentOf(r, 100, 260, kFrontalW);
+    std::printf("[figure] refinement %s: %.2f of the proud panel in the front's segment\n",
+                pcl_rule ? "PCL's 2 cm" : "1 cm + 0.005 z^2", panel);
+    if (pcl_rule) EXPECT_GT(panel, 0.9);
+    else EXPECT_LT(panel, 0.05);
+  }
+}
+
+// A wall 2 m away seen left and right of a nearer panel, the right part too small to be a plane
+// region. PCL's refinement pass from right to left compares (row r, column 0) with (row r - 1, last
+// column): the left wall's plane took the right part through the image's side. Ours does not.
+TEST(Refinement, DoesNotWrapAroundTheImage) {
+  const LabelledCloud cloud = FrontalCloud(
+      11, [](int u) { return u >= 60 && u < 290 ? 1.0 : 2.0; }, [](int, LabelledPoint* p) { Paint(p, 200, 158, 107); });
+  ExtractionConfig config;
+  config.organized.min_plane_points = 3000;  // the left part (~3600 processed points), not the right (~1800)
+  const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+  const double right = ShareInSegmentOf(r, 20, 296, kFrontalW);
+  std::printf("[figure] %.2f of the right wall part in the left part's segment\n", right);
+  EXPECT_LT(right, 0.05);
 }
 
 }  // namespace

@@ -91,6 +91,15 @@ struct OrganizedConfig {
   double distance_threshold_m = 0.02;     // point-to-plane agreement [m]
   double maximum_curvature = 0.01;        // points with higher curvature cannot seed planes
   bool refine_planes = true;              // grow planes to adjacent pixels on their model (PCL refine)
+  // Refinement rule (ours; PCL's is 0.02 / 0 / 90 / false): a pixel joins a neighbouring plane when
+  // its distance to the plane's model is below refine_distance_m + refine_distance_per_m2 * z^2
+  // (z its depth; the sensor's noise grows with z^2), its normal is within refine_max_normal_deg of
+  // the plane's, and the neighbour it is reached from is not on a colour edge. Kitchen figures in
+  // the README.
+  double refine_distance_m = 0.01;        // [m], >= 0
+  double refine_distance_per_m2 = 0.005;  // [1/m], >= 0
+  double refine_max_normal_deg = 90;      // [deg], 90 = any normal
+  bool refine_stops_at_colour_edges = true;  // a colour-edge pixel joins a plane but grows it no further
   double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
   bool cluster_depth_dependent = true;    // the threshold above is per m^2 of depth: d * z^2 (PCL's option)
   int min_cluster_points = 50;            // non-planar components smaller than this are dropped
