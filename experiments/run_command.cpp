@@ -298,6 +298,23 @@ int RunExperiment(const RunOptions& options) {
     const double v = static_cast<double>(total);
     std::printf("final: InlierIndex %.3f, OverlappingIndex %.3f over %d ground-truth segments; %zu fused primitives\n",
                 last_metrics.inlier_index, last_metrics.overlapping_index, last_metrics.segments, loop.memory().size());
+    // Both indices are means over every segment, the slivers a sensor barely sees among them: the
+    // split by segment size shows how much of each comes from the small ones.
+    {
+      constexpr int kSmallPoints = 100;  // ground-truth points (1 cm voxels: 100 cm^2)
+      int n[2] = {0, 0};
+      double inlier[2] = {0, 0}, overlap[2] = {0, 0};
+      for (const auto& sc : last_metrics.per_segment) {
+        const int k = sc.points >= kSmallPoints;
+        ++n[k];
+        inlier[k] += sc.inlier;
+        overlap[k] += sc.overlap;
+      }
+      std::printf("by segment size: %d with >= %d ground-truth points: InlierIndex %.3f, OverlappingIndex %.3f; "
+                  "%d smaller: %.3f, %.3f\n",
+                  n[1], kSmallPoints, n[1] ? inlier[1] / n[1] : 0.0, n[1] ? overlap[1] / n[1] : 0.0, n[0],
+                  n[0] ? inlier[0] / n[0] : 0.0, n[0] ? overlap[0] / n[0] : 0.0);
+    }
     std::printf("ms per view: render %.1f, cloud %.1f, preprocess %.1f, segment %.1f, fit %.1f, fuse %.1f, score %.1f\n",
                 sum_render / v, sum_cloud / v, sum_pre / v, sum_seg / v, sum_fit / v, sum_fuse / v, sum_score / v);
     std::string status_line;
