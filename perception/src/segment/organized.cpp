@@ -125,8 +125,8 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   mps.setMaximumCurvature(config.maximum_curvature);
   mps.setInputNormals(normals);
   mps.setInputCloud(xyz);
-  if (in.colour_edge.size() == xyz->size())
-    mps.setComparator(std::make_shared<EdgeCutPlaneComparator>(&in.colour_edge));
+  const std::vector<uint8_t>* edges = in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr;
+  if (edges) mps.setComparator(std::make_shared<EdgeCutPlaneComparator>(edges));
   std::vector<pcl::ModelCoefficients> coefficients;
   std::vector<pcl::PointIndices> inliers, label_indices;
   std::vector<Eigen::Vector4f, Eigen::aligned_allocator<Eigen::Vector4f>> centroids;
@@ -135,11 +135,12 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   mps.segment(coefficients, inliers, centroids, covariances, *labels, label_indices);
   // Grow each plane to adjacent pixels that fit its model although their normals disagree
   // (noisy normals at range, depth-edge bands): PCL's plane refinement, our rule.
-  auto refinement = std::make_shared<GatedRefinementComparator>(
-      config, in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr);
-  refinement->setInputNormals(normals);
-  mps.setRefinementComparator(refinement);
-  if (config.refine_planes && !inliers.empty()) mps.refine(coefficients, inliers, labels, label_indices);
+  if (config.refine_planes && !inliers.empty()) {
+    auto refinement = std::make_shared<GatedRefinementComparator>(config, edges);
+    refinement->setInputNormals(normals);
+    mps.setRefinementComparator(refinement);
+    mps.refine(coefficients, inliers, labels, label_indices);
+  }
 
   std::vector<char> on_plane(xyz->size(), 0);  // pixels of a plane stay out of the rest's parts
   for (size_t k = 0; k < inliers.size(); ++k) {

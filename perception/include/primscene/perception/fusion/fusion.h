@@ -55,9 +55,10 @@ struct ModelTolerances {
   double plane_offset_m = 0.02;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
                                      // Below the 25 mm a handle stands proud of its front (with 0.05 the
                                      // front's plane took the handle's face). Kitchen run, colour edges
-                                     // on: 0.05 -> 0.643, 0.03 -> 0.666, 0.02 -> 0.678, 0.01 -> 0.691
+                                     // on, PCL's plane refinement: 0.05 -> 0.643, 0.03 -> 0.666, 0.02 -> 0.678, 0.01 -> 0.691
                                      // OverlappingIndex with 399 / 418 / 442 / 474 fused primitives
-                                     // (smaller tolerances keep more near-duplicate planes)
+                                     // (smaller tolerances keep more near-duplicate planes); with our
+                                     // refinement rule 0.02 -> 0.730 / 480, 0.01 -> 0.746 / 522
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0

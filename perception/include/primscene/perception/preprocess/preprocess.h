@@ -76,8 +76,9 @@ struct ColourEdgesConfig {
   double high_threshold = 50;   // gradient magnitude (L2), 0 <= low <= high
   int dilate_px = 1;            // 3x3 dilations of the edge image, >= 0: closes the breaks that the
                                 // unsmoothed rendering leaves in a thin gap line. Kitchen run
-                                // OverlappingIndex 0 -> 0.678, 1 -> 0.687, 2 -> 0.694; bench matched
-                                // 65.7 / 65.7 / 65.1 %, mean IoU 0.594 / 0.594 / 0.590
+                                // OverlappingIndex 0 -> 0.696, 1 -> 0.730, 2 -> 0.736 (segments of
+                                // >= 100 points 0.824 / 0.836 / 0.821); bench matched 63.6 / 64.0 /
+                                // 63.2 %, mean IoU 0.648 / 0.649 / 0.623
 };
 
 struct PreprocessConfig {
