@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -32,6 +33,10 @@ struct ExperimentSettings {
   bool plots = true;       // fig6.png / fig7.png through matplotlib
   int repeat = 1;          // run the trajectory this many times (memory-growth studies), >= 1
   int score_every = 1;     // score every k-th view (and always the last), >= 1
+  // Perceive, fuse and score view t on a worker thread while the main thread renders view t + 1
+  // (and, for the ground truth, voxelise view i while rendering view i + 1). The results are the
+  // same either way; only the wall time and the per-stage times (which then overlap) change.
+  bool pipeline = true;
 };
 
 void Read(ConfigReader& root, ExperimentSettings* s) {
@@ -42,6 +47,7 @@ void Read(ConfigReader& root, ExperimentSettings* s) {
   r.Read("plots", &s->plots);
   r.Read("repeat", &s->repeat, 1, 1000);
   r.Read("score_every", &s->score_every, 1, 100000);
+  r.Read("pipeline", &s->pipeline);
 }
 
 const char* kPython = "/usr/bin/python3";  // Debian's python3-matplotlib lives here
@@ -138,12 +144,22 @@ int RunExperiment(const RunOptions& options) {
     const auto gt_start = Clock::now();
     sim::GroundTruthCloud gt_voxels = sim::MakeGroundTruthCloud(sim_config);
     {
-      sim::LabelledDepth ld;
+      // Two buffers: view i is voxelised (on a worker with experiment.pipeline) while view i + 1
+      // renders into the other. Views are added in order either way.
+      sim::LabelledDepth ld[2];
+      std::future<void> adding;
+      const perception::Intrinsics K = sim.scene().intrinsics();
       for (size_t i = 0; i < n; ++i) {
         Apply(sim.views()[i], &sim.scene());
-        sim.renderer().RenderLabelledDepth(&ld, false);
-        gt_voxels.Add(ld.depth_m, ld.labels, sim.scene().intrinsics(), sim.scene().CameraPose());
+        sim::LabelledDepth& buffer = ld[settings.pipeline ? i % 2 : 0];
+        sim.renderer().RenderLabelledDepth(&buffer, false);
+        const Eigen::Isometry3d T = sim.scene().CameraPose();
+        if (adding.valid()) adding.get();
+        auto add = [&gt_voxels, &buffer, K, T] { gt_voxels.Add(buffer.depth_m, buffer.labels, K, T); };
+        if (settings.pipeline) adding = std::async(std::launch::async, add);
+        else add();
       }
+      if (adding.valid()) adding.get();
     }
     const auto gt_cloud = gt_voxels.ToCloud();
     perception::GroundTruthCloud G;
@@ -181,29 +197,23 @@ int RunExperiment(const RunOptions& options) {
     };
     std::vector<Row> rows;
     perception::MetricsResult last_metrics;
-    sim::SimFrame frame;
     std::map<std::string, int> statuses;
     const size_t total = n * settings.repeat;
-    for (size_t t = 0; t < total; ++t) {
-      const size_t i = t % n;  // later loops revisit the same poses with fresh sensor noise
-      sim::Simulator& s = *simulator;
-      const auto t0 = Clock::now();
-      s.Render(i, &frame);
-      frame.frame.stamp_s += static_cast<double>(t / n) * n * sim_config.trajectory.period_s;
-      frame.frame.index = static_cast<int>(t);
-      const auto t1 = Clock::now();
-      const auto step = loop.Process(frame.frame, frame.ArmBoxes());
-      statuses[perception::ToString(step.extraction.status)]++;
+    // View t's perceive -> fuse -> score; touches only the loop, the scorer and last_metrics, so it
+    // may run on a worker while the main thread renders the next view into the other frame.
+    auto perceive = [&](const sim::SimFrame* frame, std::vector<perception::ArmBox> boxes, size_t t,
+                        double render_ms) {
+      const auto step = loop.Process(frame->frame, boxes);
       Row row;
       const auto& fs = step.fusion.stats;
-      row.stamp_s = frame.frame.stamp_s;
+      row.stamp_s = frame->frame.stamp_s;
       row.added = fs.added;
       row.removed = fs.removed;
       row.modified = fs.modified;
       row.merged = fs.merged;
       row.primitives = loop.memory().size();
       row.extracted = step.extraction.primitives.size();
-      row.render_ms = Ms(t0, t1);
+      row.render_ms = render_ms;
       row.cloud_ms = step.cloud_ms;
       row.pre_ms = step.extraction.preprocess_ms;
       row.seg_ms = step.extraction.segment_ms;
@@ -218,15 +228,39 @@ int RunExperiment(const RunOptions& options) {
         row.inlier = last_metrics.inlier_index;
         row.overlap = last_metrics.overlapping_index;
       }
-      rows.push_back(row);
+      return row;
+    };
+    // On the main thread, once view t's worker is done (and before the next one starts).
+    auto record = [&](Row row) {
+      const size_t t = rows.size();
+      statuses[row.status]++;
       if (tty || (t + 1) % 10 == 0 || t + 1 == total) {
         std::printf("%s  view %3zu/%zu  inlier %.3f  overlap %.3f  primitives %4zu  +%d -%d ~%d%s", tty ? "\r" : "",
-                    t + 1, total, last_metrics.inlier_index, last_metrics.overlapping_index, loop.memory().size(),
-                    fs.added, fs.removed, fs.modified, tty ? "   " : "\n");
+                    t + 1, total, last_metrics.inlier_index, last_metrics.overlapping_index, row.primitives, row.added,
+                    row.removed, row.modified, tty ? "   " : "\n");
         std::fflush(stdout);
       }
+      rows.push_back(std::move(row));
+    };
+    sim::SimFrame frames[2];
+    std::future<Row> pending;  // after frames: destroyed (joined) first
+    for (size_t t = 0; t < total; ++t) {
+      const size_t i = t % n;  // later loops revisit the same poses with fresh sensor noise
+      sim::Simulator& s = *simulator;
+      sim::SimFrame& frame = frames[settings.pipeline ? t % 2 : 0];  // the worker may still read the other
+      const auto t0 = Clock::now();
+      s.Render(i, &frame);
+      frame.frame.stamp_s += static_cast<double>(t / n) * n * sim_config.trajectory.period_s;
+      frame.frame.index = static_cast<int>(t);
+      const double render_ms = Ms(t0, Clock::now());
+      if (pending.valid()) record(pending.get());
+      if (settings.pipeline)
+        pending = std::async(std::launch::async, perceive, &frame, frame.ArmBoxes(), t, render_ms);
+      else
+        record(perceive(&frame, frame.ArmBoxes(), t, render_ms));
       if (t < n && std::find(settings.snapshot_views.begin(), settings.snapshot_views.end(), static_cast<int>(t)) !=
                        settings.snapshot_views.end()) {
+        if (pending.valid()) record(pending.get());  // the snapshot shows the memory after view t
         cv::Mat bgr;
         const auto overlays = Overlays(loop.memory().Snapshot());
         s.renderer().RenderRgb(&bgr, &overlays);
@@ -235,6 +269,7 @@ int RunExperiment(const RunOptions& options) {
         cv::imwrite(dir.File(file), bgr);
       }
     }
+    if (pending.valid()) record(pending.get());
     std::ofstream csv(dir.File("metrics.csv"));
     csv << "view,stamp_s,inlier_index,overlapping_index,added,removed,modified,merged,primitives,"
            "extracted,render_ms,cloud_ms,preprocess_ms,segment_ms,fit_ms,fuse_ms,score_ms,status\n";
@@ -259,6 +294,16 @@ int RunExperiment(const RunOptions& options) {
     }
     if (tty) std::printf("\n");
     csv.close();
+    // fig6 / fig7 are drawn by a separate process; with experiment.pipeline it starts now and runs
+    // beside the model export.
+    std::string plot_cmd;
+    std::future<int> plotting;  // after plot_cmd: joined before plot_cmd goes
+    if (settings.plots) {
+      plot_cmd = std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " '" + dir.File("metrics.csv") + "' '" +
+                 dir.path() + "'";
+      plotting = std::async(settings.pipeline ? std::launch::async : std::launch::deferred,
+                            [&plot_cmd] { return std::system(plot_cmd.c_str()); });
+    }
     loop.WriteModel(dir);
     {
       // Where the final indices come from: one row per ground-truth segment (eqs. 7-9), joined with
@@ -281,11 +326,7 @@ int RunExperiment(const RunOptions& options) {
       }
     }
     WriteYamlFile(resolved, dir.File("config.yaml"));
-    if (settings.plots) {
-      const std::string cmd = std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " '" + dir.File("metrics.csv") +
-                              "' '" + dir.path() + "'";
-      if (std::system(cmd.c_str()) != 0) throw std::runtime_error("plotting failed: " + cmd);
-    }
+    if (plotting.valid() && plotting.get() != 0) throw std::runtime_error("plotting failed: " + plot_cmd);
     dir.Commit();
     const double wall_s = Ms(run_start, Clock::now()) / 1000;
 

@@ -1,6 +1,7 @@
 // Metric regression on a reduced kitchen run (experiments/configs/kitchen_regression.yaml: the
 // kitchen scene, 8 views): the pipeline is deterministic (two runs, identical metrics.csv apart
-// from timings), and its final metrics match the golden values in
+// from timings; the second with experiment.pipeline off, so perceiving view t on a worker while
+// view t + 1 renders must change nothing), and its final metrics match the golden values in
 // results/reference/kitchen_regression.json within the tolerances recorded there (each with its
 // reason). Regenerate the reference only for an intended change, and say why in the commit.
 #include <gtest/gtest.h>
@@ -43,14 +44,15 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
   const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen_regression.yaml";
   std::string out;
   ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "a").string(), &out), 0) << out;
-  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "b").string(), &out), 0) << out;
+  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "b").string() + " --set experiment.pipeline=false", &out), 0)
+      << out;
   const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
   ASSERT_EQ(a.size(), 8u);
   ASSERT_EQ(a.size(), b.size());
   for (size_t i = 0; i < a.size(); ++i)
     for (const auto& [key, value] : a[i]) {
       if (key.size() > 3 && key.compare(key.size() - 3, 3, "_ms") == 0) continue;  // timings vary
-      EXPECT_EQ(value, b[i].at(key)) << "view " << i << " column " << key << " differs between two runs";
+      EXPECT_EQ(value, b[i].at(key)) << "view " << i << " column " << key << " differs between the pipelined and the serial run";
     }
 
   // segment_scores.csv: one row per ground-truth segment, the same in both runs, and its columns
