@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <set>
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -355,6 +356,16 @@ int RunExperiment(const RunOptions& options) {
                   "%d smaller: %.3f, %.3f\n",
                   n[1], kSmallPoints, n[1] ? inlier[1] / n[1] : 0.0, n[1] ? overlap[1] / n[1] : 0.0, n[0],
                   n[0] ? inlier[0] / n[0] : 0.0, n[0] ? overlap[0] / n[0] : 0.0);
+      // Neither index counts a primitive that is no segment's best match, so a model can raise both
+      // by holding more, smaller primitives: the model's size beside them shows that cost.
+      std::set<int> best;
+      for (const auto& sc : last_metrics.per_segment)
+        if (sc.overlap_primitive >= 0) best.insert(sc.overlap_primitive);
+      const size_t fused = loop.memory().size();
+      std::printf("model size: %zu fused primitives, %.2f per ground-truth segment; %zu of them (%.0f %%) are the "
+                  "best IoU match of some segment\n",
+                  fused, last_metrics.segments > 0 ? static_cast<double>(fused) / last_metrics.segments : 0.0,
+                  best.size(), fused > 0 ? 100.0 * static_cast<double>(best.size()) / static_cast<double>(fused) : 0.0);
     }
     std::printf("ms per view: render %.1f, cloud %.1f, preprocess %.1f, segment %.1f, fit %.1f, fuse %.1f, score %.1f\n",
                 sum_render / v, sum_cloud / v, sum_pre / v, sum_seg / v, sum_fit / v, sum_fuse / v, sum_score / v);
