@@ -282,7 +282,8 @@ TEST(RansacFit, IterativeFindsTwoPlanes) {
 TEST(RansacFit, TooFewPointsGiveNothing) {
   std::mt19937_64 rng(6);
   LabelledCloud cloud;
-  for (int i = 0; i < 20; ++i) Add(&cloud, {0.01 * i, 0.0, 0.0}, rng);  // collinear, below min_inliers
+  const int n = FitConfig{}.min_inliers - 1;  // below min_inliers, and collinear
+  for (int i = 0; i < n; ++i) Add(&cloud, {0.01 * i, 0.0, 0.0}, rng);
   EXPECT_TRUE(FitAll(cloud, {0, 0, 1}).empty());
 }
 

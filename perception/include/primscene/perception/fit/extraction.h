@@ -24,7 +24,15 @@ struct ResidualConfig {
   bool enabled = true;
   double distance_threshold_m = 0.01;  // neighbour distance [m] (per m^2 of depth when depth_dependent)
   bool depth_dependent = true;
-  int min_points = 50;                 // smallest part fitted (preprocessed points), >= 1
+  int min_points = 20;                 // smallest part fitted (preprocessed points), >= 1; the
+                                       // effective minimum is the larger of this and
+                                       // fit.ransac.min_inliers. Not in the papers. Kitchen run
+                                       // (both keys set alike; Inlier / Overlap / fused primitives /
+                                       // share that is some segment's best match): 50: 0.974 /
+                                       // 0.730 / 480 / 49 %; 30: 0.977 / 0.782 / 611; 20: 0.983 /
+                                       // 0.808 / 767; 15: 0.981 / 0.821 / 902. At 2 px subsampling
+                                       // a handle face 2 cm wide keeps 20-40 points with normals;
+                                       // below 20 the model grows faster than the index
   bool curved_models = false;          // also try cylinders, spheres, cones on the parts (off: the
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
 };

@@ -43,7 +43,8 @@ struct FitConfig {
   int max_iterations = 100;             // RANSAC hypotheses per model type and round, >= 1
   double probability = 0.99;            // adaptive stop: P(at least one all-inlier sample), (0, 1)
   int max_sample_points = 300;          // hypotheses are scored on a seeded subset of this size, >= 10
-  int min_inliers = 50;                 // smaller fits are rejected, >= 3
+  int min_inliers = 20;                 // smaller fits are rejected, >= 3 (was 50; see
+                                        // ResidualConfig::min_points for the kitchen figures)
   double min_inlier_ratio = 0.1;        // ... as are fits covering less of the remaining points, [0, 1]
   double min_radius_m = 0.01;           // cylinder / sphere radius limits [m]
   double max_radius_m = 0.5;
