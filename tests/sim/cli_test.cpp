@@ -396,6 +396,8 @@ TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   EXPECT_NE(out.find("fusion.lambda_o"), std::string::npos) << out;
   EXPECT_EQ(RunCli("run " + c.string() + " --set perception.segmenter=segment.magic --out " + (dir_ / "o").string(), &out), 2);
   EXPECT_NE(out.find("segment.magic"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("run " + c.string() + " --set experiment.pipeline=abc --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("experiment.pipeline"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir_ / "o"));
   EXPECT_EQ(RunCli("bench perception --config " + c.string() + " --backend segment.magic --frames 1", &out), 2);
   EXPECT_NE(out.find("segment.magic"), std::string::npos) << out;
