@@ -51,14 +51,20 @@ namespace primscene::perception {
 // Axis and normal angles are unsigned (a plane seen from its back has the opposite normal), except
 // the cone axis (apex -> opening), which is signed.
 struct ModelTolerances {
-  double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg)
+  double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg). Kitchen run,
+                                     // minimum part size 20: 0.1745 -> 0.808 OverlappingIndex / 767
+                                     // fused primitives, 0.26 -> 0.792 / 686, 0.35 -> 0.792 / 622 (small
+                                     // fits on strips, whose normals are poorly determined, then join
+                                     // the big planes instead of staying apart)
   double plane_offset_m = 0.02;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
                                      // Below the 25 mm a handle stands proud of its front (with 0.05 the
                                      // front's plane took the handle's face). Kitchen run, colour edges
                                      // on, PCL's plane refinement: 0.05 -> 0.643, 0.03 -> 0.666, 0.02 -> 0.678, 0.01 -> 0.691
                                      // OverlappingIndex with 399 / 418 / 442 / 474 fused primitives
                                      // (smaller tolerances keep more near-duplicate planes); with our
-                                     // refinement rule 0.02 -> 0.730 / 480, 0.01 -> 0.746 / 522
+                                     // refinement rule 0.02 -> 0.730 / 480, 0.01 -> 0.746 / 522; with
+                                     // the minimum part size 20 (fit.residual.min_points): 0.02 ->
+                                     // 0.808 / 767, 0.015 -> 0.815 / 796, 0.01 -> 0.822 / 840
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0
