@@ -53,9 +53,7 @@ namespace primscene::perception {
 struct ModelTolerances {
   double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg). Kitchen run,
                                      // minimum part size 20: 0.1745 -> 0.808 OverlappingIndex / 767
-                                     // fused primitives, 0.26 -> 0.792 / 686, 0.35 -> 0.792 / 622 (small
-                                     // fits on strips, whose normals are poorly determined, then join
-                                     // the big planes instead of staying apart)
+                                     // fused primitives, 0.26 -> 0.792 / 686, 0.35 -> 0.792 / 622
   double plane_offset_m = 0.02;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
                                      // Below the 25 mm a handle stands proud of its front (with 0.05 the
                                      // front's plane took the handle's face). Kitchen run, colour edges
