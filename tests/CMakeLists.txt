@@ -42,6 +42,7 @@ endif()
 # --- perception front end (issue 3) -----------------------------------------------------------
 primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(surface_distance_test perception/fit/surface_distance_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
 # Open (issue 3): LCCP merges both boxes into floor segments on the analytic tabletop (coverage 0.00; with PCL's
 # example resolutions 0.0075 / 0.03 m it lost box B and split the floor into 33 parts).

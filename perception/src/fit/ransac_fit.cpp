@@ -11,6 +11,8 @@
 #include <optional>
 #include <random>
 
+#include "primscene/perception/fit/surface_distance.h"
+
 namespace primscene::perception {
 namespace {
 
@@ -332,53 +334,6 @@ struct PrimitiveFitter::Impl {
     return best;
   }
 
-  // Degrees of freedom of the local update in GeometricRefit.
-  static int LocalDof(PrimitiveType type) {
-    switch (type) {
-      case PrimitiveType::kSphere: return 4;     // centre, radius
-      case PrimitiveType::kCylinder: return 5;   // axis point (2, across the axis), axis (2), radius
-      case PrimitiveType::kCone: return 6;       // apex (3), axis (2), half-angle
-      default: return 0;
-    }
-  }
-
-  // Canonical coefficients moved by a local step `d` (tangent-space update of the axis, so it
-  // stays a unit vector; the cylinder's point moves across the axis only, its one gauge freedom).
-  static Eigen::VectorXd Step(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::VectorXd& d) {
-    Eigen::VectorXd out = k;
-    if (type == PrimitiveType::kSphere) return k + d;
-    const Eigen::Vector3d a = k.segment<3>(3), u = a.unitOrthogonal(), v = a.cross(u);
-    if (type == PrimitiveType::kCylinder) {
-      out.head<3>() += d[0] * u + d[1] * v;
-      out.segment<3>(3) = (a + d[2] * u + d[3] * v).normalized();
-      out[6] += d[4];
-    } else {
-      out.head<3>() += d.head<3>();
-      out.segment<3>(3) = (a + d[3] * u + d[4] * v).normalized();
-      out[6] += d[5];
-    }
-    return out;
-  }
-
-  // Signed point-to-surface distance, smooth near the surface (cone: as if infinite both ways;
-  // cos_h, sin_h: of its half-angle k[6], taken once per model by the caller).
-  static double SignedDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h,
-                               double sin_h) {
-    switch (type) {
-      case PrimitiveType::kSphere: return (p - k.head<3>()).norm() - k[3];
-      case PrimitiveType::kCylinder: {
-        const Eigen::Vector3d a = k.segment<3>(3), q = p - k.head<3>();
-        return (q - q.dot(a) * a).norm() - k[6];
-      }
-      case PrimitiveType::kCone: {
-        const Eigen::Vector3d d = k.segment<3>(3), q = p - k.head<3>();
-        const double t = q.dot(d), r = (q - t * d).norm();
-        return r * cos_h - t * sin_h;
-      }
-      default: return 0;
-    }
-  }
-
   // Purely geometric least squares (Levenberg-Marquardt on point-to-surface distances, no normals)
   // of a curved model on `indices`, starting from `k` (canonical). Smoothed normals are biased on
   // small curved parts, so the final parameters must not depend on them. Uses at most
@@ -405,7 +360,7 @@ struct PrimitiveFitter::Impl {
       const double cos_h = type == PrimitiveType::kCone ? std::cos(c[6]) : 1;
       const double sin_h = type == PrimitiveType::kCone ? std::sin(c[6]) : 0;
       for (Eigen::Index i = 0; i < n; ++i)
-        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * SignedDistance(type, c, pts[static_cast<size_t>(i)], cos_h, sin_h);
+        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * SignedSurfaceDistance(type, c, pts[static_cast<size_t>(i)], cos_h, sin_h);
     };
     Eigen::VectorXd cur = *k, r, r2;
     residuals(cur, &r);
@@ -416,7 +371,7 @@ struct PrimitiveFitter::Impl {
       for (int j = 0; j < dof; ++j) {
         Eigen::VectorXd d = Eigen::VectorXd::Zero(dof);
         d[j] = kEps;
-        residuals(Step(type, cur, d), &r2);
+        residuals(LocalStep(type, cur, d), &r2);
         J.col(j) = (r2 - r) / kEps;
       }
       const Eigen::MatrixXd JtJ = J.transpose() * J;
@@ -427,7 +382,7 @@ struct PrimitiveFitter::Impl {
         A.diagonal() += lambda * (JtJ.diagonal().array() + 1e-12).matrix();
         const Eigen::VectorXd delta = A.ldlt().solve(-Jtr);
         if (!delta.allFinite()) break;
-        const Eigen::VectorXd next = Step(type, cur, delta);
+        const Eigen::VectorXd next = LocalStep(type, cur, delta);
         residuals(next, &r2);
         const double c2 = r2.squaredNorm();
         if (c2 < cost) {
