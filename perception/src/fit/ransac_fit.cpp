@@ -366,13 +366,15 @@ struct PrimitiveFitter::Impl {
     residuals(cur, &r);
     double cost = r.squaredNorm(), lambda = 1e-3;
     Eigen::MatrixXd J(n, dof);
-    constexpr double kEps = 1e-6;
+    std::vector<double> gradient(static_cast<size_t>(dof));
     for (int it = 0; it < config.refit_iterations; ++it) {
-      for (int j = 0; j < dof; ++j) {
-        Eigen::VectorXd d = Eigen::VectorXd::Zero(dof);
-        d[j] = kEps;
-        residuals(LocalStep(type, cur, d), &r2);
-        J.col(j) = (r2 - r) / kEps;
+      // The Jacobian in closed form (surface_distance.h): one pass instead of dof extra residual
+      // passes of forward differences.
+      const double cos_h = type == PrimitiveType::kCone ? std::cos(cur[6]) : 1;
+      const double sin_h = type == PrimitiveType::kCone ? std::sin(cur[6]) : 0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        SignedSurfaceDistanceGradient(type, cur, pts[static_cast<size_t>(i)], cos_h, sin_h, gradient.data());
+        for (int j = 0; j < dof; ++j) J(i, j) = sqrt_w[static_cast<size_t>(i)] * gradient[static_cast<size_t>(j)];
       }
       const Eigen::MatrixXd JtJ = J.transpose() * J;
       const Eigen::VectorXd Jtr = J.transpose() * r;
