@@ -372,8 +372,9 @@ struct PrimitiveFitter::Impl {
       // passes of forward differences.
       const double cos_h = type == PrimitiveType::kCone ? std::cos(cur[6]) : 1;
       const double sin_h = type == PrimitiveType::kCone ? std::sin(cur[6]) : 0;
+      const SurfaceGradient surface(type, cur, cos_h, sin_h);
       for (Eigen::Index i = 0; i < n; ++i) {
-        SignedSurfaceDistanceGradient(type, cur, pts[static_cast<size_t>(i)], cos_h, sin_h, gradient.data());
+        surface(pts[static_cast<size_t>(i)], gradient.data());
         for (int j = 0; j < dof; ++j) J(i, j) = sqrt_w[static_cast<size_t>(i)] * gradient[static_cast<size_t>(j)];
       }
       const Eigen::MatrixXd JtJ = J.transpose() * J;

@@ -48,45 +48,58 @@ double SignedSurfaceDistance(PrimitiveType type, const Eigen::VectorXd& k, const
   }
 }
 
+double SignedSurfaceDistanceGradient(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
+                                     double cos_h, double sin_h, double* gradient) {
+  return SurfaceGradient(type, k, cos_h, sin_h)(p, gradient);
+}
+
+SurfaceGradient::SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, double cos_h, double sin_h)
+    : type_(type), cos_h_(cos_h), sin_h_(sin_h) {
+  origin_ = k.head<3>();
+  if (type == PrimitiveType::kSphere) {
+    radius_ = k[3];
+  } else if (type == PrimitiveType::kCylinder || type == PrimitiveType::kCone) {
+    axis_ = k.segment<3>(3);
+    u_ = axis_.unitOrthogonal();  // LocalStep's tangent basis
+    v_ = axis_.cross(u_);
+    radius_ = k[6];
+  }
+}
+
 // With q = p - (centre / axis point / apex), a the unit axis and w = q - (q . a) a its part across
 // the axis (w_hat = w / |w|, perpendicular to a): moving the point by s changes |w| by -w_hat . s;
 // turning the axis by the tangent step e (e perpendicular to a) changes w by -(q . e) a - (q . a) e,
 // so |w| by -(q . a)(w_hat . e), and the cone's t = q . a by q . e.
-double SignedSurfaceDistanceGradient(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
-                                     double cos_h, double sin_h, double* g) {
-  switch (type) {
+double SurfaceGradient::operator()(const Eigen::Vector3d& p, double* g) const {
+  const Eigen::Vector3d q = p - origin_;
+  switch (type_) {
     case PrimitiveType::kSphere: {
-      const Eigen::Vector3d q = p - k.head<3>();
       const double n = q.norm();
       const Eigen::Vector3d dir = n > 0 ? Eigen::Vector3d(q / n) : Eigen::Vector3d::Zero();
       for (int j = 0; j < 3; ++j) g[j] = -dir[j];
       g[3] = -1;
-      return n - k[3];
+      return n - radius_;
     }
-    case PrimitiveType::kCylinder: {
-      const Eigen::Vector3d a = k.segment<3>(3), u = a.unitOrthogonal(), v = a.cross(u), q = p - k.head<3>();
-      const double t = q.dot(a);
-      const Eigen::Vector3d w = q - t * a;
+    case PrimitiveType::kCylinder:
+    case PrimitiveType::kCone: {
+      const double t = q.dot(axis_);
+      const Eigen::Vector3d w = q - t * axis_;
       const double n = w.norm();
       const Eigen::Vector3d wh = n > 0 ? Eigen::Vector3d(w / n) : Eigen::Vector3d::Zero();
-      g[0] = -wh.dot(u);
-      g[1] = -wh.dot(v);
-      g[2] = -t * wh.dot(u);
-      g[3] = -t * wh.dot(v);
-      g[4] = -1;
-      return n - k[6];
-    }
-    case PrimitiveType::kCone: {
-      const Eigen::Vector3d a = k.segment<3>(3), u = a.unitOrthogonal(), v = a.cross(u), q = p - k.head<3>();
-      const double t = q.dot(a);
-      const Eigen::Vector3d w = q - t * a;
-      const double r = w.norm();
-      const Eigen::Vector3d wh = r > 0 ? Eigen::Vector3d(w / r) : Eigen::Vector3d::Zero();
-      for (int j = 0; j < 3; ++j) g[j] = -cos_h * wh[j] + sin_h * a[j];
-      g[3] = -cos_h * t * wh.dot(u) - sin_h * q.dot(u);
-      g[4] = -cos_h * t * wh.dot(v) - sin_h * q.dot(v);
-      g[5] = -r * sin_h - t * cos_h;
-      return r * cos_h - t * sin_h;
+      const double wu = wh.dot(u_), wv = wh.dot(v_);
+      if (type_ == PrimitiveType::kCylinder) {
+        g[0] = -wu;
+        g[1] = -wv;
+        g[2] = -t * wu;
+        g[3] = -t * wv;
+        g[4] = -1;
+        return n - radius_;
+      }
+      for (int j = 0; j < 3; ++j) g[j] = -cos_h_ * wh[j] + sin_h_ * axis_[j];
+      g[3] = -cos_h_ * t * wu - sin_h_ * q.dot(u_);
+      g[4] = -cos_h_ * t * wv - sin_h_ * q.dot(v_);
+      g[5] = -n * sin_h_ - t * cos_h_;
+      return n * cos_h_ - t * sin_h_;
     }
     default: return 0;
   }

@@ -30,4 +30,18 @@ double SignedSurfaceDistance(PrimitiveType type, const Eigen::VectorXd& k, const
 double SignedSurfaceDistanceGradient(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
                                      double cos_h, double sin_h, double* gradient);
 
+// SignedSurfaceDistanceGradient for many points of one model: the tangent basis of the axis and the
+// cone's trigonometry are taken once.
+class SurfaceGradient {
+ public:
+  // cos_h, sin_h: of the cone's half-angle k[6] (ignored for the other types).
+  SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, double cos_h, double sin_h);
+  double operator()(const Eigen::Vector3d& p, double* gradient) const;
+
+ private:
+  PrimitiveType type_;
+  Eigen::Vector3d origin_, axis_, u_, v_;
+  double radius_ = 0, cos_h_ = 1, sin_h_ = 0;
+};
+
 }  // namespace primscene::perception
