@@ -4,18 +4,10 @@
 #include <cmath>
 #include <vector>
 
+#include "primscene/perception/core/cell_key.h"
 #include "primscene/sim/surfaces.h"
 
 namespace primscene::sim {
-namespace {
-// 21 bits per axis, offset so that +-10 km at 1 cm fit.
-inline uint64_t Key(int64_t x, int64_t y, int64_t z) {
-  constexpr int64_t kOffset = 1 << 20;
-  return (static_cast<uint64_t>(x + kOffset) & 0x1FFFFF) | ((static_cast<uint64_t>(y + kOffset) & 0x1FFFFF) << 21) |
-         ((static_cast<uint64_t>(z + kOffset) & 0x1FFFFF) << 42);
-}
-}  // namespace
-
 GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double max_range_m)
     : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m), table_(1 << 16, 0), shift_(64 - 16) {}
 
@@ -59,7 +51,7 @@ void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const pe
     for (int u = 0; u < depth.cols; ++u) {
       if (l_row[u] < kFirstSurfaceLabel || !(z_row[u] >= min_range_m_ && z_row[u] <= max_range_m_)) continue;
       const Eigen::Vector3d p = T * K.Backproject(u, v, z_row[u]);
-      const uint64_t key = Key(static_cast<int64_t>(std::floor(p.x() * inv)), static_cast<int64_t>(std::floor(p.y() * inv)),
+      const uint64_t key = perception::PackCellKey(static_cast<int64_t>(std::floor(p.x() * inv)), static_cast<int64_t>(std::floor(p.y() * inv)),
                                static_cast<int64_t>(std::floor(p.z() * inv)));
       if (last == kNone || key != last_key) {
         const auto& up = above[static_cast<size_t>(u)];

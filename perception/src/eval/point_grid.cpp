@@ -4,14 +4,11 @@
 #include <cmath>
 #include <tuple>
 
+#include "primscene/perception/core/cell_key.h"
+
 namespace primscene::perception {
 
-uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) {
-  // Hash-style mix; distinct cells may share a key only beyond +-2^20 cells, which the caller's
-  // exact distance / containment test then filters.
-  const uint64_t m = (uint64_t{1} << 21) - 1;
-  return ((static_cast<uint64_t>(x) & m) << 42) | ((static_cast<uint64_t>(y) & m) << 21) | (static_cast<uint64_t>(z) & m);
-}
+uint64_t PointGrid::Key(int64_t x, int64_t y, int64_t z) { return PackCellKey(x, y, z); }
 
 int64_t PointGrid::Cell(double v) const {
   const double c = std::floor(v / cell_m_);

@@ -48,11 +48,6 @@ double SignedSurfaceDistance(PrimitiveType type, const Eigen::VectorXd& k, const
   }
 }
 
-double SignedSurfaceDistanceGradient(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
-                                     double cos_h, double sin_h, double* gradient) {
-  return SurfaceGradient(type, k, cos_h, sin_h)(p, gradient);
-}
-
 SurfaceGradient::SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, double cos_h, double sin_h)
     : type_(type), cos_h_(cos_h), sin_h_(sin_h) {
   origin_ = k.head<3>();

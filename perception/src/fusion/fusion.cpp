@@ -12,6 +12,7 @@
 #include <set>
 #include <tuple>
 
+#include "primscene/perception/core/cell_key.h"
 #include "primscene/perception/core/config.h"
 
 namespace primscene::perception {
@@ -268,9 +269,7 @@ bool RefitModel(Primitive* p) {
 }
 
 Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& pts, double voxel_m) {
-  // Voxel coordinates packed into one integer, x in the high bits, so that sorting the packed keys
-  // orders the voxels exactly as (x, y, z) lexicographically; 21 bits per axis (+-10^6 voxels).
-  constexpr int64_t kOffset = int64_t{1} << 20, kLimit = int64_t{1} << 21;
+  // Sorting the packed voxel keys orders the voxels as (x, y, z) lexicographically (cell_key.h).
   struct Item {
     uint64_t key;
     Eigen::Index index;
@@ -279,12 +278,8 @@ Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& pts, double voxel_m) {
   items.reserve(pts.cols());
   for (Eigen::Index i = 0; i < pts.cols(); ++i) {
     if (!pts.col(i).allFinite()) continue;
-    uint64_t key = 0;
-    for (int a = 0; a < 3; ++a) {
-      const int64_t c = static_cast<int64_t>(std::floor(pts(a, i) / voxel_m)) + kOffset;
-      key = (key << 21) | static_cast<uint64_t>(std::clamp<int64_t>(c, 0, kLimit - 1));
-    }
-    items.push_back({key, i});
+    auto cell = [&](int a) { return static_cast<int64_t>(std::floor(pts(a, i) / voxel_m)); };
+    items.push_back({PackCellKey(cell(0), cell(1), cell(2)), i});
   }
   std::sort(items.begin(), items.end(),
             [](const Item& a, const Item& b) { return a.key < b.key || (a.key == b.key && a.index < b.index); });

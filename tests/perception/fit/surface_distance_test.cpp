@@ -46,7 +46,7 @@ TEST(SurfaceDistance, GradientMatchesCentralDifferences) {
       const double sin_h = type == PrimitiveType::kCone ? std::sin(k[6]) : 0;
       const Eigen::Vector3d p = k.head<3>() + Eigen::Vector3d(u(rng), u(rng), u(rng));
       std::vector<double> g(static_cast<size_t>(dof));
-      const double f = SignedSurfaceDistanceGradient(type, k, p, cos_h, sin_h, g.data());
+      const double f = SurfaceGradient(type, k, cos_h, sin_h)(p, g.data());
       EXPECT_NEAR(f, SignedSurfaceDistance(type, k, p, cos_h, sin_h), 1e-12);
       for (int j = 0; j < dof; ++j) {
         Eigen::VectorXd d = Eigen::VectorXd::Zero(dof);
@@ -71,8 +71,7 @@ TEST(SurfaceDistance, OnTheAxisTheDirectionTermsAreZero) {
   Eigen::VectorXd cyl(7);
   cyl << 0, 0, 0, 0, 0, 1, 0.05;
   double g[5];
-  EXPECT_NEAR(SignedSurfaceDistanceGradient(PrimitiveType::kCylinder, cyl, Eigen::Vector3d(0, 0, 0.3), 1, 0, g), -0.05,
-              1e-12);
+  EXPECT_NEAR(SurfaceGradient(PrimitiveType::kCylinder, cyl, 1, 0)(Eigen::Vector3d(0, 0, 0.3), g), -0.05, 1e-12);
   for (double x : g) EXPECT_TRUE(std::isfinite(x));
   EXPECT_EQ(g[0], 0);
   EXPECT_EQ(g[4], -1);

@@ -25,13 +25,9 @@ double SignedSurfaceDistance(PrimitiveType type, const Eigen::VectorXd& k, const
                              double sin_h);
 
 // The same distance and, in `gradient` (LocalDof entries), its derivative with respect to the local
-// step d of LocalStep at d = 0, in closed form. On the axis of a cylinder or cone (or at a sphere's
-// centre), where the distance has no derivative, the direction terms are 0.
-double SignedSurfaceDistanceGradient(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
-                                     double cos_h, double sin_h, double* gradient);
-
-// SignedSurfaceDistanceGradient for many points of one model: the tangent basis of the axis and the
-// cone's trigonometry are taken once.
+// step d of LocalStep at d = 0, in closed form, for many points of one model (the axis's tangent
+// basis is taken once). On the axis of a cylinder or cone (or at a sphere's centre), where the
+// distance has no derivative, the direction terms are 0.
 class SurfaceGradient {
  public:
   // cos_h, sin_h: of the cone's half-angle k[6] (ignored for the other types).
