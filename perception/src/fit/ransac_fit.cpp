@@ -434,6 +434,20 @@ struct PrimitiveFitter::Impl {
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates) const {
     std::vector<int> inliers;
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
+    if (type == PrimitiveType::kPlane && k.size() == 4) {
+      // The general loop below with the plane's distance and normal written out (the same
+      // arithmetic, without a call and a switch per point): most points a frame fits are planes'.
+      const Eigen::Vector3d a = k.head<3>();
+      const double offset = k[3];
+      for (int i : candidates) {
+        const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
+        if (std::abs(a.dot(p) + offset) > Band(p)) continue;
+        const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
+        if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;  // border points have none
+        inliers.push_back(i);
+      }
+      return inliers;
+    }
     const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
     for (int i : candidates) {
@@ -482,11 +496,20 @@ struct PrimitiveFitter::Impl {
     }
     if (sum <= 0) return false;
     *mean /= sum;
-    cov->setZero();
+    // The lower triangle, the only part the eigen solvers read (term by term as (w d) d^T), then
+    // mirrored.
+    double c00 = 0, c10 = 0, c20 = 0, c11 = 0, c21 = 0, c22 = 0;
     for (size_t j = 0; j < indices.size(); ++j) {
       const Eigen::Vector3d d = (*xyz)[indices[j]].getVector3fMap().cast<double>() - *mean;
-      *cov += w(j) * d * d.transpose();
+      const Eigen::Vector3d wd = w(j) * d;
+      c00 += wd[0] * d[0];
+      c10 += wd[1] * d[0];
+      c20 += wd[2] * d[0];
+      c11 += wd[1] * d[1];
+      c21 += wd[2] * d[1];
+      c22 += wd[2] * d[2];
     }
+    *cov << c00, c10, c20, c10, c11, c21, c20, c21, c22;
     return true;
   }
 

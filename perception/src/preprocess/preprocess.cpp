@@ -59,15 +59,29 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
     const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
     const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
-    for (int v = 0; v < h; ++v)
+    // The squared map-back distance of each block (negative: its point is not finite), and each
+    // column's block column, so the per-pixel loop below does no division.
+    std::vector<float> block_max_d2(out.cloud->size(), -1.f);
+    for (size_t j = 0; j < out.cloud->size(); ++j) {
+      const auto& b = (*out.cloud)[j];
+      if (!Finite(b)) continue;
+      const float max_d = d0 + k2 * (b.getVector3fMap() - eye).squaredNorm();
+      block_max_d2[j] = max_d * max_d;
+    }
+    std::vector<int> block_col(static_cast<size_t>(w));
+    for (int u = 0; u < w; ++u) block_col[static_cast<size_t>(u)] = u / s;
+    for (int v = 0; v < h; ++v) {
+      const int row = (v / s) * ws;
+      const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
+      int* out_row = &out.from_input[static_cast<size_t>(v) * w];
       for (int u = 0; u < w; ++u) {
-        const int j = (v / s) * ws + u / s;
-        const auto& a = input[v * w + u];
-        const auto& b = (*out.cloud)[j];
-        if (!Finite(a) || !Finite(b)) continue;
-        const float max_d = d0 + k2 * (b.getVector3fMap() - eye).squaredNorm();
-        if ((a.getVector3fMap() - b.getVector3fMap()).squaredNorm() <= max_d * max_d) out.from_input[v * w + u] = j;
+        const int j = row + block_col[static_cast<size_t>(u)];
+        const float max_d2 = block_max_d2[static_cast<size_t>(j)];
+        const auto& a = in_row[u];
+        if (max_d2 < 0 || !Finite(a)) continue;
+        if ((a.getVector3fMap() - (*out.cloud)[j].getVector3fMap()).squaredNorm() <= max_d2) out_row[u] = j;
       }
+    }
   } else {
     *out.cloud = input;
     for (size_t i = 0; i < input.size(); ++i)
@@ -231,8 +245,9 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     out.colour_edge.assign(n, 0);
     for (int v = 0; v < h; ++v) {
       const uint8_t* row = edges.ptr<uint8_t>(v);
+      uint8_t* marks = &out.colour_edge[static_cast<size_t>((v / s) * ws)];
       for (int u = 0; u < w; ++u)
-        if (row[u]) out.colour_edge[static_cast<size_t>((v / s) * ws + u / s)] = 1;
+        if (row[u]) marks[u / s] = 1;
     }
   }
   // Input points whose processed point was removed (crop, arm boxes) map to nothing.
