@@ -10,15 +10,17 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-// Summed-area table of a 3-vector image; non-finite entries count as zero.
+// Summed-area table of a 3-vector image given by pixel(u, v); non-finite entries count as zero.
 class IntegralImage3 {
  public:
-  IntegralImage3(const std::vector<Eigen::Vector3f>& image, int w, int h)
-      : w_(w), sum_(static_cast<size_t>(w + 1) * (h + 1), Eigen::Vector3d::Zero()) {
+  template <typename Pixel>
+  IntegralImage3(int w, int h, Pixel&& pixel) : w_(w), sum_(static_cast<size_t>(w + 1) * (h + 1)) {
+    for (int u = 0; u <= w; ++u) At(u, 0).setZero();
     for (int v = 0; v < h; ++v) {
       Eigen::Vector3d row = Eigen::Vector3d::Zero();
+      At(0, v + 1).setZero();
       for (int u = 0; u < w; ++u) {
-        const Eigen::Vector3f& x = image[static_cast<size_t>(v) * w + u];
+        const Eigen::Vector3f x = pixel(u, v);
         if (x.allFinite()) row += x.cast<double>();
         At(u + 1, v + 1) = At(u + 1, v) + row;
       }
@@ -105,14 +107,17 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
 
   // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
   // columns (as in PCL), where the window below is clamped.
-  std::vector<Eigen::Vector3f> dx(n, Eigen::Vector3f::Zero()), dy(n, Eigen::Vector3f::Zero());
-  for (int v = 1; v + 1 < h; ++v)
-    for (int u = 1; u + 1 < w; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      dx[i] = 0.5f * (p[i + 1] - p[i - 1]);
-      dy[i] = 0.5f * (p[i + w] - p[i - w]);
-    }
-  const IntegralImage3 sum_dx(dx, w, h), sum_dy(dy, w, h);
+  auto inner = [&](int u, int v) { return u > 0 && v > 0 && u + 1 < w && v + 1 < h; };
+  const IntegralImage3 sum_dx(w, h, [&](int u, int v) -> Eigen::Vector3f {
+    if (!inner(u, v)) return Eigen::Vector3f::Zero();
+    const size_t i = static_cast<size_t>(v) * w + u;
+    return 0.5f * (p[i + 1] - p[i - 1]);
+  });
+  const IntegralImage3 sum_dy(w, h, [&](int u, int v) -> Eigen::Vector3f {
+    if (!inner(u, v)) return Eigen::Vector3f::Zero();
+    const size_t i = static_cast<size_t>(v) * w + u;
+    return 0.5f * (p[i + w] - p[i - w]);
+  });
 
   // Mean gradients over PCL's window: s x s pixels from floor(s / 2) before the pixel, s the
   // window size limited by the distance to the nearest edge; the differences then reach at most

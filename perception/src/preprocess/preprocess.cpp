@@ -77,9 +77,9 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       for (int u = 0; u < w; ++u) {
         const int j = row + block_col[static_cast<size_t>(u)];
         const float max_d2 = block_max_d2[static_cast<size_t>(j)];
-        const auto& a = in_row[u];
-        if (max_d2 < 0 || !Finite(a)) continue;
-        if ((a.getVector3fMap() - (*out.cloud)[j].getVector3fMap()).squaredNorm() <= max_d2) out_row[u] = j;
+        if (max_d2 < 0) continue;
+        // A non-finite input point fails the comparison (NaN or infinite distance).
+        if ((in_row[u].getVector3fMap() - (*out.cloud)[j].getVector3fMap()).squaredNorm() <= max_d2) out_row[u] = j;
       }
     }
   } else {
@@ -251,11 +251,13 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     }
   }
   // Input points whose processed point was removed (crop, arm boxes) map to nothing.
+  std::vector<uint8_t> finite(n);
+  for (size_t i = 0; i < n; ++i) finite[i] = Finite((*out.cloud)[i]);
   for (auto& j : out.from_input)
-    if (j >= 0 && !Finite((*out.cloud)[j])) j = -1;
+    if (j >= 0 && !finite[static_cast<size_t>(j)]) j = -1;
   out.valid.reserve(n);
   for (size_t i = 0; i < n; ++i) {
-    if (!Finite((*out.cloud)[i])) continue;
+    if (!finite[i]) continue;
     if (out.normals && !std::isfinite((*out.normals)[i].normal_x)) continue;
     out.valid.push_back(static_cast<int>(i));
   }
