@@ -18,6 +18,10 @@ namespace {
 
 using Model = pcl::SampleConsensusModel<pcl::PointXYZ>;
 constexpr double kDegToRad = M_PI / 180.0;
+// The curved refit stops once a step lowers the squared-distance cost by less than this share
+// (the RMS by about half of it). At 1e-10 the 4,333 refits over the 58 kitchen frames ran 11.5
+// iterations each, mostly to the cap; at 1e-4 7.7, with the bench's matched rate unchanged.
+constexpr double kRefitConvergedShare = 1e-4;
 constexpr int kRefitRounds = 2;  // refit -> re-select inliers, twice: the band moves with the model
 
 uint64_t SplitMix64(uint64_t x) {
@@ -389,7 +393,7 @@ struct PrimitiveFitter::Impl {
         residuals(next, &r2);
         const double c2 = r2.squaredNorm();
         if (c2 < cost) {
-          const bool small = cost - c2 < 1e-10 * cost || delta.norm() < 1e-8;
+          const bool small = cost - c2 < kRefitConvergedShare * cost || delta.norm() < 1e-8;
           cur = next;
           r = r2;
           cost = c2;
