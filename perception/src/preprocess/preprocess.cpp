@@ -56,36 +56,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     out.cloud->height = hs;
     for (int v = 0; v < hs; ++v)
       for (int u = 0; u < ws; ++u) (*out.cloud)[v * ws + u] = input[(v * s) * w + u * s];
-    const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
-    const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
-    const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
-    // The squared map-back distance of each block (negative: its point is not finite), and each
-    // column's block column, so the per-pixel loop below does no division.
-    std::vector<float> block_max_d2(out.cloud->size(), -1.f);
-    for (size_t j = 0; j < out.cloud->size(); ++j) {
-      const auto& b = (*out.cloud)[j];
-      if (!Finite(b)) continue;
-      const float max_d = d0 + k2 * (b.getVector3fMap() - eye).squaredNorm();
-      block_max_d2[j] = max_d * max_d;
-    }
-    std::vector<int> block_col(static_cast<size_t>(w));
-    for (int u = 0; u < w; ++u) block_col[static_cast<size_t>(u)] = u / s;
-    for (int v = 0; v < h; ++v) {
-      const int row = (v / s) * ws;
-      const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
-      int* out_row = &out.from_input[static_cast<size_t>(v) * w];
-      for (int u = 0; u < w; ++u) {
-        const int j = row + block_col[static_cast<size_t>(u)];
-        const float max_d2 = block_max_d2[static_cast<size_t>(j)];
-        if (max_d2 < 0) continue;
-        // A non-finite input point fails the comparison (NaN or infinite distance).
-        if ((in_row[u].getVector3fMap() - (*out.cloud)[j].getVector3fMap()).squaredNorm() <= max_d2) out_row[u] = j;
-      }
-    }
   } else {
     *out.cloud = input;
-    for (size_t i = 0; i < input.size(); ++i)
-      if (Finite(input[i])) out.from_input[i] = static_cast<int>(i);
   }
   out.cloud->is_dense = false;
   out.organized = organized_in;
@@ -119,6 +91,42 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         ++out.removed_by_arm;
         break;
       }
+  }
+
+  // Each input point's processed point (after the crop and the arm boxes, so a removed point takes
+  // none): its block's point within the map-back distance, or itself without subsampling.
+  if (s > 1) {
+    const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
+    const int ws = static_cast<int>(out.cloud->width);
+    const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
+    const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
+    const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
+    // The squared map-back distance of each block (negative: its point is not finite), and each
+    // column's block column, so the per-pixel loop below does no division.
+    std::vector<float> block_max_d2(out.cloud->size(), -1.f);
+    for (size_t j = 0; j < out.cloud->size(); ++j) {
+      const auto& b = (*out.cloud)[j];
+      if (!Finite(b)) continue;
+      const float max_d = d0 + k2 * (b.getVector3fMap() - eye).squaredNorm();
+      block_max_d2[j] = max_d * max_d;
+    }
+    std::vector<int> block_col(static_cast<size_t>(w));
+    for (int u = 0; u < w; ++u) block_col[static_cast<size_t>(u)] = u / s;
+    for (int v = 0; v < h; ++v) {
+      const int row = (v / s) * ws;
+      const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
+      int* out_row = &out.from_input[static_cast<size_t>(v) * w];
+      for (int u = 0; u < w; ++u) {
+        const int j = row + block_col[static_cast<size_t>(u)];
+        const float max_d2 = block_max_d2[static_cast<size_t>(j)];
+        if (max_d2 < 0) continue;
+        // A non-finite input point fails the comparison (NaN or infinite distance).
+        if ((in_row[u].getVector3fMap() - (*out.cloud)[j].getVector3fMap()).squaredNorm() <= max_d2) out_row[u] = j;
+      }
+    }
+  } else {
+    for (size_t i = 0; i < out.cloud->size(); ++i)
+      if (Finite((*out.cloud)[i])) out.from_input[i] = static_cast<int>(i);
   }
 
   // 4. Voxel grid on the finite points.
@@ -250,14 +258,9 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         if (row[u]) marks[u / s] = 1;
     }
   }
-  // Input points whose processed point was removed (crop, arm boxes) map to nothing.
-  std::vector<uint8_t> finite(n);
-  for (size_t i = 0; i < n; ++i) finite[i] = Finite((*out.cloud)[i]);
-  for (auto& j : out.from_input)
-    if (j >= 0 && !finite[static_cast<size_t>(j)]) j = -1;
   out.valid.reserve(n);
   for (size_t i = 0; i < n; ++i) {
-    if (!finite[i]) continue;
+    if (!Finite((*out.cloud)[i])) continue;
     if (out.normals && !std::isfinite((*out.normals)[i].normal_x)) continue;
     out.valid.push_back(static_cast<int>(i));
   }
