@@ -2,7 +2,8 @@
 
 #include <chrono>
 #include <cmath>
-#include <map>
+#include <cstdint>
+#include <unordered_map>
 #include <utility>
 
 #include "primscene/perception/fusion/fusion.h"
@@ -17,12 +18,15 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 // Contacts of the primitives' pixels (`owner`: primitive per processed point, -1 none) in an
 // organized cloud with colour edges: pixel pairs of two primitives, 1 or 2 pixels apart in a row
 // or column, count as contacts across an edge when either pixel or the one between them is marked,
-// as plain contacts otherwise. Keyed by (lower id, higher id).
+// as plain contacts otherwise. Keyed by ContactKey(lower id, higher id).
 struct Contacts {
   int across = 0, plain = 0;
 };
-std::map<std::pair<int, int>, Contacts> CountContacts(const PreprocessedCloud& pre, const std::vector<int>& owner) {
-  std::map<std::pair<int, int>, Contacts> contacts;
+uint64_t ContactKey(int lower, int higher) {
+  return (static_cast<uint64_t>(static_cast<uint32_t>(lower)) << 32) | static_cast<uint32_t>(higher);
+}
+std::unordered_map<uint64_t, Contacts> CountContacts(const PreprocessedCloud& pre, const std::vector<int>& owner) {
+  std::unordered_map<uint64_t, Contacts> contacts;
   const int w = static_cast<int>(pre.cloud->width), h = static_cast<int>(pre.cloud->height);
   const auto& edge = pre.colour_edge;
   for (int v = 0; v < h; ++v)
@@ -35,7 +39,7 @@ std::map<std::pair<int, int>, Contacts> CountContacts(const PreprocessedCloud& p
         if (b < 0 || b == a) continue;
         const int mid = (v + dv / 2) * w + u + du / 2;
         if (du + dv == 2 && owner[static_cast<size_t>(mid)] >= 0 && !edge[static_cast<size_t>(mid)]) continue;
-        auto& c = contacts[{std::min(a, b), std::max(a, b)}];
+        auto& c = contacts[ContactKey(std::min(a, b), std::max(a, b))];
         if (edge[static_cast<size_t>(i)] || edge[static_cast<size_t>(j)] || edge[static_cast<size_t>(mid)]) ++c.across;
         else ++c.plain;
       }
@@ -78,7 +82,7 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   // The pixel tests, only when there is something to merge and the cloud has colour edges.
   const bool use_edges = !pairs.empty() && pre.organized && pre.cloud->height >= 2 &&
                          pre.colour_edge.size() == pre_primitive->size();
-  std::map<std::pair<int, int>, Contacts> contacts;
+  std::unordered_map<uint64_t, Contacts> contacts;
   std::vector<Eigen::Vector2d> pixel_mean(n, Eigen::Vector2d::Zero());  // (u, v) centroid of each one's points
   std::vector<int> pixel_count(n, 0);
   const int w = static_cast<int>(pre.cloud->width);
@@ -111,7 +115,7 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   };
   for (const auto& [i, j] : pairs) {
     if (use_edges) {
-      const auto it = contacts.find({i, j});
+      const auto it = contacts.find(ContactKey(i, j));  // i < j
       if (it != contacts.end() && it->second.across > it->second.plain) continue;
       if (pixel_count[static_cast<size_t>(i)] > 0 && pixel_count[static_cast<size_t>(j)] > 0 &&
           plane_between(i, j) >= kMinPixelsBetween)
@@ -125,7 +129,7 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     const int root = find(static_cast<int>(i));
     if (new_id[root] < 0) {
       new_id[root] = static_cast<int>(out.size());
-      out.push_back((*primitives)[root]);
+      out.push_back(std::move((*primitives)[root]));  // a root is never read again below
       out.back().id = new_id[root];
     }
     new_id[i] = new_id[root];
