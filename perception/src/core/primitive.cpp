@@ -133,26 +133,6 @@ ModelDistance::ModelDistance(PrimitiveType type, const Eigen::VectorXd& k)
   }
 }
 
-double ModelDistance::operator()(const Eigen::Vector3d& p) const {
-  if (!valid_) return std::numeric_limits<double>::infinity();
-  switch (type_) {
-    case PrimitiveType::kPlane: return std::abs(a_.dot(p) + s_);
-    case PrimitiveType::kSphere: return std::abs((p - a_).norm() - s_);
-    case PrimitiveType::kCylinder: {
-      const Eigen::Vector3d v = p - a_;
-      return std::abs((v - v.dot(b_) * b_).norm() - s_);
-    }
-    default: {  // cone
-      const Eigen::Vector3d v = p - a_;
-      const double t = v.dot(b_), r = (v - t * b_).norm();
-      // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
-      const double along = t * cos_h_ + r * sin_h_;
-      if (along < 0) return v.norm();
-      return std::abs(r * cos_h_ - t * sin_h_);
-    }
-  }
-}
-
 Eigen::Vector3d GeometricCentroid(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& inliers) {
   const Eigen::Vector3d mean =
       inliers.cols() > 0 ? Eigen::Vector3d(inliers.cast<double>().rowwise().mean()) : Eigen::Vector3d::Zero();

@@ -441,20 +441,6 @@ struct PrimitiveFitter::Impl {
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
-    if (type == PrimitiveType::kPlane && k.size() == 4) {
-      // The general loop below with the plane's distance and normal written out (the same
-      // arithmetic, without a call and a switch per point): most points a frame fits are planes'.
-      const Eigen::Vector3d a = k.head<3>();
-      const double offset = k[3];
-      for (int i : candidates) {
-        const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-        if (std::abs(a.dot(p) + offset) > Band(p)) continue;
-        const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-        if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;  // border points have none
-        inliers.push_back(i);
-      }
-      return inliers;
-    }
     const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
     for (int i : candidates) {

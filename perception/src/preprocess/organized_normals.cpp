@@ -107,17 +107,14 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
 
   // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
   // columns (as in PCL), where the window below is clamped.
-  auto inner = [&](int u, int v) { return u > 0 && v > 0 && u + 1 < w && v + 1 < h; };
-  const IntegralImage3 sum_dx(w, h, [&](int u, int v) -> Eigen::Vector3f {
-    if (!inner(u, v)) return Eigen::Vector3f::Zero();
-    const size_t i = static_cast<size_t>(v) * w + u;
-    return 0.5f * (p[i + 1] - p[i - 1]);
-  });
-  const IntegralImage3 sum_dy(w, h, [&](int u, int v) -> Eigen::Vector3f {
-    if (!inner(u, v)) return Eigen::Vector3f::Zero();
-    const size_t i = static_cast<size_t>(v) * w + u;
-    return 0.5f * (p[i + w] - p[i - w]);
-  });
+  auto central = [&](size_t step) {  // step 1: along the row; w: along the column
+    return [&p, step, w, h](int u, int v) -> Eigen::Vector3f {
+      if (u == 0 || v == 0 || u + 1 == w || v + 1 == h) return Eigen::Vector3f::Zero();
+      const size_t i = static_cast<size_t>(v) * w + u;
+      return 0.5f * (p[i + step] - p[i - step]);
+    };
+  };
+  const IntegralImage3 sum_dx(w, h, central(1)), sum_dy(w, h, central(static_cast<size_t>(w)));
 
   // Mean gradients over PCL's window: s x s pixels from floor(s / 2) before the pixel, s the
   // window size limited by the distance to the nearest edge; the differences then reach at most

@@ -5,7 +5,9 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 
 #include "primscene/perception/core/primitive_type.h"
 
@@ -80,6 +82,27 @@ class ModelDistance {
   Eigen::Vector3d a_ = Eigen::Vector3d::Zero(), b_ = Eigen::Vector3d::Zero();  // plane: n, -; others: point, axis
   double s_ = 0, cos_h_ = 1, sin_h_ = 0;                                       // plane d; radius
 };
+
+// Inline: the fit's inner loops call it once per point.
+inline double ModelDistance::operator()(const Eigen::Vector3d& p) const {
+  if (!valid_) return std::numeric_limits<double>::infinity();
+  switch (type_) {
+    case PrimitiveType::kPlane: return std::abs(a_.dot(p) + s_);
+    case PrimitiveType::kSphere: return std::abs((p - a_).norm() - s_);
+    case PrimitiveType::kCylinder: {
+      const Eigen::Vector3d v = p - a_;
+      return std::abs((v - v.dot(b_) * b_).norm() - s_);
+    }
+    default: {  // cone
+      const Eigen::Vector3d v = p - a_;
+      const double t = v.dot(b_), r = (v - t * b_).norm();
+      // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
+      const double along = t * cos_h_ + r * sin_h_;
+      if (along < 0) return v.norm();
+      return std::abs(r * cos_h_ - t * sin_h_);
+    }
+  }
+}
 
 // The model's centroid (the second paper's geometric centroid): sphere centre; middle of the
 // cylinder's / cone's axis extent covered by the inliers; the plane patch's inlier centroid
