@@ -56,6 +56,15 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     double iou_sum = 0;
     int split = 0, wrong_type = 0, off_parameters = 0;
     int failed_frames = 0;  // extraction status not ok
+    int width_judged[4] = {0, 0, 0, 0}, width_matched[4] = {0, 0, 0, 0};  // by kWidthBins
+  };
+  // Judged surfaces by their visible width (VisibleWidths): most misses are strips a few cm wide.
+  constexpr double kWidthBins[4] = {0, 0.03, 0.06, 0.12};  // lower edges [m]
+  constexpr const char* kWidthNames[4] = {"< 3 cm", "3-6 cm", "6-12 cm", ">= 12 cm"};
+  auto width_bin = [&](double w) {
+    int b = 0;
+    while (b + 1 < 4 && w >= kWidthBins[b + 1]) ++b;
+    return b;
   };
   std::map<std::string, Row> rows;
   try {
@@ -86,6 +95,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         for (int v = 0; v < f.labels.rows; ++v)
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
         const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth);
+        const auto widths = perception::VisibleWidths(labels, *cloud);
         row.pre += r.preprocess_ms;
         row.seg += r.segment_ms;
         row.fit += r.fit_ms;
@@ -94,6 +104,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         row.iou_sum += m.iou_sum;
         ++row.frames;
         for (const auto& s : m.surfaces) {
+          const int bin = width_bin(widths.at(s.label));
+          ++row.width_judged[bin];
+          row.width_matched[bin] += s.matched ? 1 : 0;
           if (s.matched) continue;
           const char* why = "parameters";
           if (s.best_count < 0.5 * s.points) {
@@ -126,9 +139,11 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           double narrow_m = 0;
           if (gt.outline.size() >= 4)
             narrow_m = std::min((gt.outline[1] - gt.outline[0]).norm(), (gt.outline[2] - gt.outline[1]).norm());
-          std::printf("  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m) %d pts, best %.2f -> %s\n",
-                      backend.c_str(), i, why, s.label, perception::ToString(gt.type), gt.object.c_str(),
-                      gt.part.c_str(), gt.radius_m, narrow_m, s.points,
+          std::printf(
+              "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "
+              "%.2f -> %s\n",
+              backend.c_str(), i, why, s.label, perception::ToString(gt.type), gt.object.c_str(), gt.part.c_str(),
+              gt.radius_m, narrow_m, widths.at(s.label), s.points,
                       s.points ? static_cast<double>(s.best_count) / s.points : 0.0, got.c_str());
         }
       }
@@ -155,6 +170,23 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     std::printf("%-24s %11.1f %9.1f %8.1f %9.1f %17s %9.3f %14s   %5d / %d / %d %17d\n", backend.c_str(), r.pre * k,
                 r.seg * k, r.fit * k, total, rate, r.judged ? r.iou_sum / r.judged : 0.0, ratio, r.split, r.wrong_type,
                 r.off_parameters, r.failed_frames);
+  }
+  std::printf("matched rate by the judged surface's visible width in its frame (sqrt(12 x middle eigenvalue of its "
+              "points' covariance))\n");
+  std::printf("%-24s", "backend");
+  for (const char* name : kWidthNames) std::printf(" %20s", name);
+  std::printf("\n");
+  for (const std::string& backend : backends) {
+    const Row& r = rows[backend];
+    std::printf("%-24s", backend.c_str());
+    for (int b = 0; b < 4; ++b) {
+      char cell[48];
+      std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)",
+                    r.width_judged[b] ? 100.0 * r.width_matched[b] / r.width_judged[b] : 0.0, r.width_matched[b],
+                    r.width_judged[b]);
+      std::printf(" %20s", cell);
+    }
+    std::printf("\n");
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");

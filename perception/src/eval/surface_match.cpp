@@ -1,5 +1,8 @@
 #include "primscene/perception/eval/surface_match.h"
 
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
 #include <cmath>
 #include <unordered_map>
 
@@ -64,6 +67,41 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
     result.surfaces.push_back(m);
   }
   return result;
+}
+
+std::map<uint32_t, double> VisibleWidths(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud) {
+  // Shifted sums per label (about the label's first point, which keeps the second moments of a
+  // surface metres from the origin well conditioned).
+  struct Moments {
+    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), sum = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+    int n = 0;
+  };
+  std::map<uint32_t, Moments> moments;
+  const size_t n = std::min(point_labels.size(), cloud.size());
+  for (size_t i = 0; i < n; ++i) {
+    const auto& p = cloud[i];
+    if (point_labels[i] == 0 || !std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+    Moments& m = moments[point_labels[i]];
+    const Eigen::Vector3d x = p.getVector3fMap().cast<double>();
+    if (m.n == 0) m.origin = x;
+    const Eigen::Vector3d d = x - m.origin;
+    m.sum += d;
+    m.outer += d * d.transpose();
+    ++m.n;
+  }
+  std::map<uint32_t, double> widths;
+  for (const auto& [label, m] : moments) {
+    double width = 0;
+    if (m.n >= 3) {
+      const Eigen::Vector3d mean = m.sum / m.n;
+      const Eigen::Matrix3d cov = m.outer / m.n - mean * mean.transpose();
+      const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
+      width = std::sqrt(12.0 * std::max(0.0, ev(1)));  // ascending: ev(1) is the middle one
+    }
+    widths[label] = width;
+  }
+  return widths;
 }
 
 }  // namespace primscene::perception

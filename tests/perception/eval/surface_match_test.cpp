@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace primscene::perception {
 namespace {
 
@@ -95,6 +97,36 @@ TEST(MatchSurfaces, EmptyInput) {
   const auto r = MatchSurfaces({}, {}, {}, {});
   EXPECT_EQ(r.judged, 0);
   EXPECT_EQ(r.Rate(), 0.0);
+}
+
+TEST(VisibleWidths, StripWidthFromTheMiddleEigenvalue) {
+  // Label 2: a vertical strip 0.5 m long and 0.04 m high, 3 m from the origin, seen as a 101 x 21
+  // grid (a uniform strip: sqrt(12 * lambda_2) is its height up to the grid's discreteness).
+  // Label 3: a 0.3 x 0.2 m patch tilted 30 degrees. Label 4: two points. NaN points and label 0
+  // are skipped.
+  LabelledCloud cloud;
+  std::vector<uint32_t> labels;
+  auto add = [&](uint32_t label, const Eigen::Vector3f& x) {
+    LabelledPoint p;
+    p.getVector3fMap() = x;
+    cloud.push_back(p);
+    labels.push_back(label);
+  };
+  for (int i = 0; i <= 100; ++i)
+    for (int j = 0; j <= 20; ++j) add(2, Eigen::Vector3f(3.0f, 0.005f * i, 0.002f * j));
+  const Eigen::Vector3f a(std::cos(0.5236f), 0, std::sin(0.5236f)), b(0, 1, 0);
+  for (int i = 0; i <= 60; ++i)
+    for (int j = 0; j <= 40; ++j) add(3, Eigen::Vector3f(1, 1, 1) + 0.005f * i * a + 0.005f * j * b);
+  add(4, Eigen::Vector3f(0, 0, 0));
+  add(4, Eigen::Vector3f(1, 0, 0));
+  add(2, Eigen::Vector3f(NAN, 0, 0));
+  add(0, Eigen::Vector3f(3, 0, 5));
+  const auto w = VisibleWidths(labels, cloud);
+  ASSERT_EQ(w.size(), 3u);
+  // A grid of k + 1 samples over a side of length L has variance L^2 (k + 2) / (12 k).
+  EXPECT_NEAR(w.at(2), 0.04 * std::sqrt(22.0 / 20), 1e-5);
+  EXPECT_NEAR(w.at(3), 0.2 * std::sqrt(42.0 / 40), 1e-5);
+  EXPECT_EQ(w.at(4), 0.0);
 }
 
 }  // namespace

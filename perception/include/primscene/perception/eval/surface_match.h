@@ -15,6 +15,7 @@
 #include <map>
 #include <vector>
 
+#include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/core/primitive.h"
 
 namespace primscene::perception {
@@ -59,5 +60,13 @@ struct SurfaceMatchResult {
 SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, const std::vector<int>& point_primitive,
                                  const std::vector<Primitive>& primitives,
                                  const std::map<uint32_t, SurfaceTruth>& truth, const SurfaceMatchConfig& config = {});
+
+// Each labelled surface's visible width in a frame: sqrt(12 * lambda_2), lambda_2 the middle
+// eigenvalue of the covariance of its finite points in `cloud` (point i has label point_labels[i];
+// label 0 is skipped). A uniformly seen strip of width w has lambda_2 = w^2 / 12, so this is the
+// width of the part the sensor saw: a plinth's 2 cm above the floor where the cabinet hides the
+// rest, a handle's 2 cm face; for a curved surface, the chord across its narrower visible side.
+// Surfaces with fewer than 3 finite points get 0.
+std::map<uint32_t, double> VisibleWidths(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud);
 
 }  // namespace primscene::perception
