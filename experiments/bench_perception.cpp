@@ -104,7 +104,15 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         row.iou_sum += m.iou_sum;
         ++row.frames;
         for (const auto& s : m.surfaces) {
-          const int bin = width_bin(widths.at(s.label));
+          const sim::Surface& gt = *surfaces.at(s.label);
+          // A plane face's narrow side (the smaller side of its first rectangle): thin strips such
+          // as a board's edge or a handle's face are where most misses sit. The visible width is
+          // capped by it: a sink's 1 cm rim, seen all round, spreads its points over 0.5 m.
+          double narrow_m = 0;
+          if (gt.outline.size() >= 4)
+            narrow_m = std::min((gt.outline[1] - gt.outline[0]).norm(), (gt.outline[2] - gt.outline[1]).norm());
+          const double width_m = narrow_m > 0 ? std::min(narrow_m, widths.at(s.label)) : widths.at(s.label);
+          const int bin = width_bin(width_m);
           ++row.width_judged[bin];
           row.width_matched[bin] += s.matched ? 1 : 0;
           if (s.matched) continue;
@@ -119,7 +127,6 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             ++row.off_parameters;
           }
           if (!options.details) continue;
-          const sim::Surface& gt = *surfaces.at(s.label);
           std::string got = "none";
           if (s.best_primitive >= 0) {
             const auto& p = r.primitives[s.best_primitive];
@@ -134,17 +141,12 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
               std::snprintf(extra, sizeof extra, " half=%.2f deg", p.coefficients(6) * 180 / M_PI);
             got += extra;
           }
-          // A plane face's narrow side (the smaller side of its first rectangle): thin strips such
-          // as a board's edge or a handle's face are where most misses sit.
-          double narrow_m = 0;
-          if (gt.outline.size() >= 4)
-            narrow_m = std::min((gt.outline[1] - gt.outline[0]).norm(), (gt.outline[2] - gt.outline[1]).norm());
           std::printf(
               "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "
               "%.2f -> %s\n",
               backend.c_str(), i, why, s.label, perception::ToString(gt.type), gt.object.c_str(), gt.part.c_str(),
-              gt.radius_m, narrow_m, widths.at(s.label), s.points,
-                      s.points ? static_cast<double>(s.best_count) / s.points : 0.0, got.c_str());
+              gt.radius_m, narrow_m, width_m, s.points, s.points ? static_cast<double>(s.best_count) / s.points : 0.0,
+              got.c_str());
         }
       }
       std::fprintf(stderr, "  %s done\n", backend.c_str());
@@ -172,7 +174,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
                 r.off_parameters, r.failed_frames);
   }
   std::printf("matched rate by the judged surface's visible width in its frame (sqrt(12 x middle eigenvalue of its "
-              "points' covariance))\n");
+              "points' covariance), at most a plane face's narrow side)\n");
   std::printf("%-24s", "backend");
   for (const char* name : kWidthNames) std::printf(" %20s", name);
   std::printf("\n");
