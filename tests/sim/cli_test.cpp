@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <cstdio>
 #include <fstream>
+#include <sstream>
 
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/io/tum_reader.h"
@@ -378,6 +380,37 @@ TEST_F(PerceptionCli, EveryBackendGivesTheSameResultInTwoProcesses) {
   EXPECT_EQ(ReadFile(dir_ / "k_a" / "primitives.json"), ReadFile(dir_ / "k_b" / "primitives.json"));
   for (const auto& e : fs::directory_iterator(dir_ / "k_a" / "segments"))
     EXPECT_EQ(ReadFile(e.path()), ReadFile(dir_ / "k_b" / "segments" / e.path().filename())) << e.path();
+}
+
+TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
+  // The width table partitions the judged surfaces: its cells add up to the main row's counts.
+  std::string out;
+  const auto c = WriteConfig(Config());
+  ASSERT_EQ(RunCli("bench perception --config " + c.string() + " --backend segment.organized --frames 2", &out), 0) << out;
+  auto counts = [](const std::string& line) {  // every "(matched/judged)" pair on the line
+    std::vector<std::pair<int, int>> pairs;
+    for (size_t at = line.find('('); at != std::string::npos; at = line.find('(', at + 1)) {
+      int a = 0, b = 0;
+      if (std::sscanf(line.c_str() + at, "(%d/%d)", &a, &b) == 2) pairs.emplace_back(a, b);
+    }
+    return pairs;
+  };
+  std::vector<std::vector<std::pair<int, int>>> rows;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("segment.organized ", 0) == 0) rows.push_back(counts(line));
+  ASSERT_EQ(rows.size(), 2u) << out;
+  ASSERT_EQ(rows[0].size(), 1u) << out;
+  ASSERT_EQ(rows[1].size(), 4u) << out;
+  int matched = 0, judged = 0;
+  for (const auto& [m, n] : rows[1]) {
+    EXPECT_LE(m, n);
+    matched += m;
+    judged += n;
+  }
+  EXPECT_GT(rows[0][0].second, 0) << out;
+  EXPECT_EQ(matched, rows[0][0].first) << out;
+  EXPECT_EQ(judged, rows[0][0].second) << out;
 }
 
 TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
