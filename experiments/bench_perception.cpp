@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <iterator>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -61,9 +62,10 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   // Judged surfaces by their visible width (VisibleWidths): most misses are strips a few cm wide.
   constexpr double kWidthBins[4] = {0, 0.03, 0.06, 0.12};  // lower edges [m]
   constexpr const char* kWidthNames[4] = {"< 3 cm", "3-6 cm", "6-12 cm", ">= 12 cm"};
+  constexpr int kBins = static_cast<int>(std::size(kWidthBins));
   auto width_bin = [&](double w) {
     int b = 0;
-    while (b + 1 < 4 && w >= kWidthBins[b + 1]) ++b;
+    while (b + 1 < kBins && w >= kWidthBins[b + 1]) ++b;
     return b;
   };
   std::map<std::string, Row> rows;
@@ -74,9 +76,14 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       cfg.segmenter = backend;
       std::map<uint32_t, perception::SurfaceTruth> truth;
       std::map<uint32_t, const sim::Surface*> surfaces;
+      // A plane face's narrow side (the smaller side of its first rectangle), 0 for other surfaces:
+      // thin strips such as a board's edge or a handle's face are where most misses sit.
+      std::map<uint32_t, double> narrow_side;
       for (const auto& s : sim.scene().surfaces()) {
         truth[s.label] = {s.type, s.normal, s.radius_m, s.half_angle_rad};
         surfaces[s.label] = &s;
+        narrow_side[s.label] =
+            s.outline.size() >= 4 ? std::min((s.outline[1] - s.outline[0]).norm(), (s.outline[2] - s.outline[1]).norm()) : 0;
       }
       Row& row = rows[backend];
       sim::SimFrame f;
@@ -104,13 +111,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         row.iou_sum += m.iou_sum;
         ++row.frames;
         for (const auto& s : m.surfaces) {
-          const sim::Surface& gt = *surfaces.at(s.label);
-          // A plane face's narrow side (the smaller side of its first rectangle): thin strips such
-          // as a board's edge or a handle's face are where most misses sit. The visible width is
-          // capped by it: a sink's 1 cm rim, seen all round, spreads its points over 0.5 m.
-          double narrow_m = 0;
-          if (gt.outline.size() >= 4)
-            narrow_m = std::min((gt.outline[1] - gt.outline[0]).norm(), (gt.outline[2] - gt.outline[1]).norm());
+          // The visible width is capped by the face's narrow side: a sink's 1 cm rim, seen all
+          // round, spreads its points over 0.5 m.
+          const double narrow_m = narrow_side.at(s.label);
           const double width_m = narrow_m > 0 ? std::min(narrow_m, widths.at(s.label)) : widths.at(s.label);
           const int bin = width_bin(width_m);
           ++row.width_judged[bin];
@@ -127,6 +130,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             ++row.off_parameters;
           }
           if (!options.details) continue;
+          const sim::Surface& gt = *surfaces.at(s.label);
           std::string got = "none";
           if (s.best_primitive >= 0) {
             const auto& p = r.primitives[s.best_primitive];
@@ -181,7 +185,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   for (const std::string& backend : backends) {
     const Row& r = rows[backend];
     std::printf("%-24s", backend.c_str());
-    for (int b = 0; b < 4; ++b) {
+    for (int b = 0; b < kBins; ++b) {
       char cell[48];
       std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)",
                     r.width_judged[b] ? 100.0 * r.width_matched[b] / r.width_judged[b] : 0.0, r.width_matched[b],
