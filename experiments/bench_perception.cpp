@@ -1,7 +1,8 @@
 // primscene bench perception: every segmentation backend on the kitchen frames (noise on), side by
 // side: ms per frame for preprocess, segment, fit and total, the matched-surface rate against the
 // simulator's labels, the judged surfaces' mean best IoU with one primitive (merged parts lower it;
-// the matched rate does not see them), and each backend's speed relative to segment.lccp.
+// the matched rate does not see them), and each backend's speed relative to segment.lccp. The
+// segment.labels row (ground-truth parts) bounds what any segmentation can give the fit.
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
 #include <algorithm>
 #include <cmath>
@@ -90,7 +91,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       const size_t n = std::min<size_t>(options.frames, sim.num_views());
       for (size_t i = 0; i < n; ++i) {
         sim.Render(i, &f);
-        const auto cloud = perception::MakeOrganizedCloud(f.frame);
+        // Only segment.labels reads the labels; every other backend gets a cloud without them.
+        const auto cloud = perception::MakeOrganizedCloud(f.frame, backend == "segment.labels" ? &f.labels : nullptr);
         const auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
         // A frame without primitives is a result (its surfaces count as unmatched), not an error.
         if (r.status != perception::ExtractionStatus::kOk) {
@@ -196,6 +198,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");
+  if (rows.count("segment.labels"))
+    std::printf("segment.labels: the simulator's surface labels as the segments, so the fit works on perfect parts: "
+                "a ceiling, not a method\n");
   return kExitOk;
 }
 

@@ -10,6 +10,7 @@ add_library(primscene_perception
   src/preprocess/preprocess.cpp
   src/preprocess/organized_normals.cpp
   src/segment/organized.cpp
+  src/segment/labels.cpp
   src/segment/lccp.cpp
   src/segment/clustering.cpp
   src/segment/registry.cpp

@@ -202,6 +202,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   else if (s == "segment.region_growing") seg = SegmentRegionGrowing(pre, config.region_growing);
   else if (s == "segment.euclidean") seg = SegmentEuclidean(pre, config.euclidean, config.seed);
   else if (s == "segment.supports") seg = SegmentSupports(pre, config.supports, config.seed);
+  else if (s == "segment.labels") seg = SegmentLabels(pre, config.labels);
   else {
     seg.ok = false;
     seg.reason = "unknown segmenter '" + s + "'";

@@ -31,7 +31,7 @@ struct StageDef {
 };
 
 const std::vector<std::string> kSegmenters = {"segment.organized", "segment.lccp", "segment.region_growing",
-                                              "segment.euclidean", "segment.supports"};
+                                              "segment.euclidean", "segment.supports", "segment.labels"};
 
 const std::vector<StageDef>& Stages() {
   static const std::vector<StageDef> stages = {
@@ -163,6 +163,10 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.footprint_margin_m, "footprint_margin_m", "m", 0, 10, "grow the support's xy box by this");
          f.Double(&s.cluster_tolerance_m, "cluster_tolerance_m", "m", 1e-4, 10, "object clustering distance");
          f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smallest object cluster");
+       }},
+      {"segment.labels", "the points' own label field as the segments (ground truth or an annotation): a ceiling, not a method",
+       [](Fields& f, ExtractionConfig& c) {
+         f.Int(&c.labels.min_points, "min_points", "", 1, kIntMax, "labels with fewer valid points are dropped");
        }},
       {"fit.ransac", "iterative RANSAC with normals: plane, cylinder, sphere, cone; selection by support",
        [](Fields& f, ExtractionConfig& c) {

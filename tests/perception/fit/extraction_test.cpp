@@ -11,8 +11,10 @@
 namespace primscene::perception {
 namespace {
 
+// segment.labels reads the points' label field: the edge cases carry none (a status, as for the
+// others), the rendered scenes do.
 const std::vector<std::string> kSegmenters = {"segment.organized", "segment.lccp", "segment.region_growing",
-                                              "segment.euclidean", "segment.supports"};
+                                              "segment.euclidean", "segment.supports", "segment.labels"};
 
 LabelledCloud Points(const std::vector<Eigen::Vector3f>& pts) {
   LabelledCloud c;

@@ -20,7 +20,8 @@ TEST(Registry, ListsEveryStageWithDocumentedParams) {
   }
   for (const char* k : {"perception", "preprocess.subsample", "preprocess.crop_sphere", "preprocess.arm_boxes",
                         "preprocess.voxel_grid", "preprocess.normals", "segment.organized", "segment.lccp",
-                        "segment.region_growing", "segment.euclidean", "segment.supports", "fit.ransac"})
+                        "segment.region_growing", "segment.euclidean", "segment.supports", "segment.labels",
+                        "fit.ransac"})
     EXPECT_TRUE(keys.count(k)) << k;
   const std::string table = FormatStages();
   EXPECT_NE(table.find("seed_resolution_m (double, m) = 0.05"), std::string::npos) << table;

@@ -126,8 +126,38 @@ TEST_P(Backends, TabletopObjectsInOwnSegmentsWithRightTypes) {
 
 INSTANTIATE_TEST_SUITE_P(All, Backends,
                          ::testing::Values("segment.organized", "segment.lccp", "segment.region_growing",
-                                           "segment.euclidean", "segment.supports"),
+                                           "segment.euclidean", "segment.supports", "segment.labels"),
                          [](const auto& info) { return info.param.substr(8); });
+
+// segment.labels: one segment per label over the valid points, ascending label, label 0 and labels
+// under min_points left out; a cloud without labels is a status with a reason.
+TEST(Labels, OneSegmentPerLabelOfTheValidPoints) {
+  PreprocessedCloud in;
+  in.cloud.reset(new LabelledCloud);
+  const std::vector<uint32_t> labels = {7, 0, 3, 7, 3, 3, 9, 7, 3, 7};
+  for (size_t i = 0; i < labels.size(); ++i) {
+    LabelledPoint p;
+    p.x = static_cast<float>(i);
+    p.y = 0;
+    p.z = 1;
+    p.label = labels[i];
+    in.cloud->push_back(p);
+  }
+  in.valid = {0, 1, 2, 3, 4, 6, 7, 8};  // points 5 and 9 invalid (no normal, say)
+  LabelsConfig config;
+  config.min_points = 2;
+  const Segmentation s = SegmentLabels(in, config);
+  ASSERT_TRUE(s.ok) << s.reason;
+  ASSERT_EQ(s.segments.size(), 2u);  // label 9 has one valid point, label 0 is none
+  EXPECT_EQ(s.segments[0].indices, (std::vector<int>{2, 4, 8}));     // label 3
+  EXPECT_EQ(s.segments[1].indices, (std::vector<int>{0, 3, 7}));     // label 7
+  for (const auto& seg : s.segments) EXPECT_EQ(seg.hint, PrimitiveType::kNone);
+
+  for (auto& p : *in.cloud) p.label = 0;
+  const Segmentation none = SegmentLabels(in, config);
+  EXPECT_FALSE(none.ok);
+  EXPECT_NE(none.reason.find("label"), std::string::npos) << none.reason;
+}
 
 // A 2 cm board lying on the floor: the organized segmenter's floor plane takes its top (within the
 // plane band, which grows with depth), the 6 mm fit band then leaves it out, and only the residual

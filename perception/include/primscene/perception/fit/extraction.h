@@ -57,12 +57,14 @@ struct CoplanarConfig {
 struct ExtractionConfig {
   PreprocessConfig preprocess;
   // segment.organized | segment.lccp | segment.region_growing | segment.euclidean | segment.supports
+  // | segment.labels (the points' own labels: a ground-truth ceiling, not a perception method)
   std::string segmenter = "segment.organized";
   OrganizedConfig organized;
   LccpConfig lccp;
   RegionGrowingConfig region_growing;
   EuclideanConfig euclidean;
   SupportsConfig supports;
+  LabelsConfig labels;
   FitConfig fit;
   ResidualConfig residual;
   CoplanarConfig coplanar;

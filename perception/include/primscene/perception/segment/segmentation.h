@@ -120,6 +120,18 @@ struct SupportsConfig {
   int min_cluster_points = 50;          // >= 1
 };
 
+// segment.labels: the cloud's own per-point `label` field as the part segmentation, one segment per
+// label (0 = no label): the simulator's ground-truth surfaces, or an annotation of recorded data
+// (a PCD with a `label` field). Not a perception method but a ceiling: the fit then works on
+// perfect parts, and `primscene bench perception` shows how much of the matched-surface gap is
+// segmentation and how much is fitting and sensor noise. A label whose visible points fall apart
+// (a wall on both sides of a cabinet) stays one segment; the fit may take several primitives from
+// it. With preprocess.voxel_grid on, PCL averages the labels within a voxel: use it off.
+struct LabelsConfig {
+  int min_points = 20;  // labels with fewer valid points are not segments, >= 1
+};
+Segmentation SegmentLabels(const PreprocessedCloud& in, const LabelsConfig& config);
+
 std::vector<std::string> Validate(const LccpConfig&);
 std::vector<std::string> Validate(const RegionGrowingConfig&);
 std::vector<std::string> Validate(const EuclideanConfig&);
