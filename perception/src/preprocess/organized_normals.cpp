@@ -38,46 +38,12 @@ class IntegralImage3 {
   std::vector<Eigen::Vector3d> sum_;
 };
 
-}  // namespace
-
-void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
-                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals) {
-  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
-  const size_t n = cloud.size();
-  normals->resize(n);
-  normals->width = cloud.width;
-  normals->height = cloud.height;
-  normals->is_dense = false;
-  for (auto& nn : normals->points) nn.normal_x = nn.normal_y = nn.normal_z = nn.curvature = kNaN;
-  if (n == 0 || static_cast<size_t>(w) * h != n) return;
-
-  const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
-  const Eigen::Vector3f axis = T_world_sensor.rotation().col(2).cast<float>();
-  std::vector<Eigen::Vector3f> p(n);
-  std::vector<float> depth(n);
-  for (size_t i = 0; i < n; ++i) {
-    p[i] = cloud[i].getVector3fMap();
-    depth[i] = p[i].allFinite() ? (p[i] - eye).dot(axis) : kNaN;
-  }
-
-  // Depth edges: both pixels of a jump, and every invalid pixel, are at distance 0.
-  const float factor = static_cast<float>(params.max_depth_change_factor);
-  const float far = static_cast<float>(w + h);
-  std::vector<float> dist(n, far);
-  auto jump = [&](size_t a, size_t b) {
-    const float da = depth[a], db = depth[b];
-    return !std::isfinite(da) || !std::isfinite(db) || std::abs(da - db) > 2.f * factor * (std::abs(da) + 1.f);
-  };
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      if (!std::isfinite(depth[i])) dist[i] = 0;
-      if (u + 1 < w && jump(i, i + 1)) dist[i] = dist[i + 1] = 0;
-      if (v + 1 < h && jump(i, i + w)) dist[i] = dist[i + w] = 0;
-    }
-  // Chamfer distance transform (1 along rows and columns, 1.4 diagonally), two passes. Each row
-  // first takes the terms of the row before (independent per pixel, so they vectorise), then the
-  // sweep along the row; min is order-free, so this is the usual pass exactly.
+// Chamfer distance transform (1 along rows and columns, 1.4 diagonally) of `dist` (0 at the
+// sources), two passes. Each row first takes the terms of the row before (independent per pixel,
+// so they vectorise), then the sweep along the row; min is order-free, so this is the usual pass
+// exactly.
+void ChamferDistance(int w, int h, std::vector<float>* distance) {
+  std::vector<float>& dist = *distance;
   for (int v = 0; v < h; ++v) {
     float* row = &dist[static_cast<size_t>(v) * w];
     if (v > 0) {
@@ -104,6 +70,68 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
     }
     for (int u = w - 2; u >= 0; --u) row[u] = std::min(row[u], row[u + 1] + 1.f);
   }
+}
+
+}  // namespace
+
+void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
+                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals) {
+  const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
+  const size_t n = cloud.size();
+  normals->resize(n);
+  normals->width = cloud.width;
+  normals->height = cloud.height;
+  normals->is_dense = false;
+  for (auto& nn : normals->points) nn.normal_x = nn.normal_y = nn.normal_z = nn.curvature = kNaN;
+  if (n == 0 || static_cast<size_t>(w) * h != n) return;
+
+  const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
+  const Eigen::Vector3f axis = T_world_sensor.rotation().col(2).cast<float>();
+  std::vector<Eigen::Vector3f> p(n);
+  std::vector<float> depth(n);
+  for (size_t i = 0; i < n; ++i) {
+    p[i] = cloud[i].getVector3fMap();
+    depth[i] = p[i].allFinite() ? (p[i] - eye).dot(axis) : kNaN;
+  }
+
+  // Depth edges: both pixels of a jump, and every invalid pixel, are edge pixels. The nearer pixel
+  // of a jump is on the occluder's side (its silhouette, seen at a grazing angle on a curved
+  // object); the farther one and invalid pixels (shadows, out of range) bound a surface that is
+  // only cut off. `near_dist`: distance to the nearest occluder-side pixel; `far_dist`: to the
+  // nearest other edge pixel.
+  const float factor = static_cast<float>(params.max_depth_change_factor);
+  const float far = static_cast<float>(w + h);
+  std::vector<float> near_dist(n, far), far_dist(n, far);
+  auto jump = [&](size_t a, size_t b) {
+    const float da = depth[a], db = depth[b];
+    return std::isfinite(da) && std::isfinite(db) && std::abs(da - db) > 2.f * factor * (std::abs(da) + 1.f);
+  };
+  // With one threshold for both kinds (PCL's rule) the kinds need not be told apart: every edge
+  // pixel goes into far_dist, near_dist stays `far`, and one distance transform is saved.
+  const bool two_kinds = params.min_edge_distance_px != params.min_far_edge_distance_px;
+  auto mark_jump = [&](size_t a, size_t b) {
+    if (!jump(a, b)) return;
+    (two_kinds && depth[a] < depth[b] ? near_dist[a] : far_dist[a]) = 0;
+    (two_kinds && depth[b] < depth[a] ? near_dist[b] : far_dist[b]) = 0;
+  };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (!std::isfinite(depth[i])) {
+        far_dist[i] = 0;
+        continue;
+      }
+      // A valid pixel next to an invalid one: PCL's rule counts the pair as a jump; the valid
+      // pixel is then an edge pixel of the far kind (nothing occludes it that the sensor saw).
+      if (u + 1 < w && !std::isfinite(depth[i + 1])) far_dist[i] = 0;
+      if (v + 1 < h && !std::isfinite(depth[i + w])) far_dist[i] = 0;
+      if (u > 0 && !std::isfinite(depth[i - 1])) far_dist[i] = 0;
+      if (v > 0 && !std::isfinite(depth[i - w])) far_dist[i] = 0;
+      if (u + 1 < w) mark_jump(i, i + 1);
+      if (v + 1 < h) mark_jump(i, i + w);
+    }
+  if (two_kinds) ChamferDistance(w, h, &near_dist);
+  ChamferDistance(w, h, &far_dist);
 
   // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
   // columns (as in PCL), where the window below is clamped.
@@ -120,11 +148,17 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   // window size limited by the distance to the nearest edge; the differences then reach at most
   // floor(s / 2) + 1 <= s pixels from the centre, never across an edge.
   const float size = static_cast<float>(params.smoothing_size_px);
+  const float min_near = static_cast<float>(params.min_edge_distance_px);
+  const float min_far = static_cast<float>(params.min_far_edge_distance_px);
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
-      const float s = std::min(dist[i], size);
-      if (!(s > 2.f)) continue;
+      // The nearest edge pixel decides the pixel's side (and threshold); the window, the distance
+      // to the nearest edge pixel of either kind, never reaches over one.
+      const float edge = std::min(near_dist[i], far_dist[i]);
+      if (!(edge > (near_dist[i] <= far_dist[i] ? min_near : min_far))) continue;
+      const float s = std::min(edge, size);
+      if (!(s >= 1.f)) continue;
       const int size_px = static_cast<int>(s), half = size_px / 2;
       const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
       const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);

@@ -170,6 +170,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       OrganizedNormalsParams params;
       params.max_depth_change_factor = config.normals.max_depth_change_factor;
       params.smoothing_size_px = config.normals.smoothing_size_px;
+      params.min_edge_distance_px = config.normals.min_edge_distance_px;
+      params.min_far_edge_distance_px = config.normals.min_far_edge_distance_px;
       OrganizedGradientNormals(*out.cloud, T_world_sensor, params, out.normals.get());
     } else if (out.organized && method == "integral_image") {
       // Integral-image normals use depth (z) for their smoothing: compute in the sensor frame.

@@ -80,6 +80,10 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.max_depth_change_factor, "max_depth_change_factor", "m", 1e-4, 1,
                   "organized: depth change that stops smoothing");
          f.Double(&s.smoothing_size_px, "smoothing_size_px", "px", 1, 100, "organized: smoothing window");
+         f.Double(&s.min_edge_distance_px, "min_edge_distance_px", "px", 0, 100,
+                  "gradient: pixels this close to an occluder's edge (nearer side of a depth jump) get no normal (2 = PCL's rule)");
+         f.Double(&s.min_far_edge_distance_px, "min_far_edge_distance_px", "px", 0, 100,
+                  "gradient: ... this close to the far side of a jump or to invalid pixels (2 = PCL's rule)");
          f.Bool(&s.mirror_border, "mirror_border", "integral image: mirror the image at its border (else no normals there)");
          f.Double(&s.search_radius_m, "search_radius_m", "m", 1e-3, 1, "kd-tree: neighbourhood radius");
        }},

@@ -127,6 +127,43 @@ TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
   EXPECT_EQ(with, (w - 6) * h);
 }
 
+// The same walls with lower edge distances: the near wall (u < 40) is the occluder's side of the
+// jump, the far wall the cut-off side. With min_far_edge_distance_px 0.5 (the pipeline's default)
+// the far wall's pixels one and two columns from the jump get exact normals from their own small
+// windows, which stay on their side, and the near wall's do not; with both at 0.5 both sides do.
+// The jump's two columns never get one. (On the first and last rows the clamped window has no
+// vertical difference, as at the image border anywhere, so those are not checked.)
+TEST(OrganizedNormals, PixelsNextToADepthEdgeGetNormalsFromTheirOwnSide) {
+  const int w = 80, h = 40;
+  LabelledCloud cloud;
+  cloud.width = w;
+  cloud.height = h;
+  cloud.resize(static_cast<size_t>(w) * h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const float z = u < 40 ? 1.0f : 1.5f;
+      auto& p = cloud[static_cast<size_t>(v) * w + u];
+      p.x = z * (u - 40) / 100.f;
+      p.y = z * (v - 20) / 100.f;
+      p.z = z;
+    }
+  for (const bool near_too : {false, true}) {
+    OrganizedNormalsParams params;
+    params.min_far_edge_distance_px = 0.5;
+    if (near_too) params.min_edge_distance_px = 0.5;
+    pcl::PointCloud<pcl::Normal> normals;
+    OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &normals);
+    for (int v = 1; v + 1 < h; ++v)
+      for (int u = 36; u <= 43; ++u) {
+        const auto& n = normals[static_cast<size_t>(v) * w + u];
+        const bool expect = u == 36 || u == 43 || (u > 40 ? true : u < 39 && near_too);
+        ASSERT_EQ(std::isfinite(n.normal_x), expect) << "near_too " << near_too << " u " << u << " v " << v;
+        if (expect)
+          EXPECT_LT(AngleDeg(n.getNormalVector3fMap(), Eigen::Vector3f::UnitZ()), 1e-3) << "u " << u << " v " << v;
+      }
+  }
+}
+
 TEST(OrganizedNormals, InvalidPixelsAndEmptyClouds) {
   LabelledCloud cloud;
   pcl::PointCloud<pcl::Normal> normals;

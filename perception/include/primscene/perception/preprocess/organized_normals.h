@@ -25,6 +25,15 @@ struct OrganizedNormalsParams {
   // Window edge [px]; near an edge it shrinks to the (chamfer) distance to the edge, and a pixel
   // whose window would be 2 px or less gets no normal (as in PCL).
   double smoothing_size_px = 10.0;
+  // Pixels at most this far (chamfer distance, px) from an edge pixel get no normal (PCL: 2 for
+  // every edge pixel). Two kinds of edge pixel: the nearer pixel of a depth jump, on the occluder's
+  // side (a curved object's silhouette, seen at a grazing angle: min_edge_distance_px), and the
+  // farther one or a valid pixel next to an invalid one (a surface cut off by an occluder or a
+  // shadow: min_far_edge_distance_px). Below 1 the pixels next to such an edge get a normal from
+  // their own central differences, which never cross the edge either: a strip two or three pixels
+  // wide between an occluder and a crease (a plinth under a cabinet) then has normals.
+  double min_edge_distance_px = 2.0;
+  double min_far_edge_distance_px = 2.0;
 };
 
 // `cloud` organized (width x height), world frame, NaN where invalid. Writes one normal per pixel

@@ -58,6 +58,21 @@ struct NormalsConfig {
   std::string integral_method = "average_3d_gradient";
   double max_depth_change_factor = 0.02;  // organized: depth jump that breaks smoothing [m]
   double smoothing_size_px = 10.0;        // organized: smoothing window [px]
+  // gradient: pixels this close to an edge pixel get no normal [px] (PCL's rule: 2 for both kinds;
+  // see OrganizedNormalsParams): min_edge_distance_px on an occluder's side of a depth jump,
+  // min_far_edge_distance_px on the far side and next to invalid pixels. Below 1 a strip 2-3 px
+  // wide next to an edge gets normals (a plinth under a cabinet, a board's edge). `bench
+  // perception` matched rate / mean IoU against PCL's rule (organized 63.7 % / 0.650, lccp 62.8 /
+  // 0.485, region growing 56.6 / 0.462), and the kitchen run (0.983 / 0.807 / 767 primitives):
+  //   far 0.5:           organized 64.3 / 0.654, lccp 63.6 / 0.474, region growing 55.3 / 0.443;
+  //                      kitchen 0.989 / 0.807 / 844
+  //   far and near 0.5:  organized 65.2 / 0.653, lccp 64.2 / 0.470, region growing 56.1 / 0.439;
+  //                      kitchen 0.987 / 0.815 / 878, about 3 ms more per frame; region growing
+  //                      then no longer finds the tabletop test's cylinder (the silhouette's
+  //                      grazing pixels get noisy normals)
+  // Mixed across the backends, so the defaults stay PCL's.
+  double min_edge_distance_px = 2.0;
+  double min_far_edge_distance_px = 2.0;
   bool mirror_border = true;              // integral image: mirror the image at its border; off, the
                                           // pixels within the window of the border get no normal
   double search_radius_m = 0.03;          // kd-tree: neighbourhood radius [m]
