@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "primscene/perception/core/labelled_cloud.h"
@@ -411,6 +412,35 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   EXPECT_GT(rows[0][0].second, 0) << out;
   EXPECT_EQ(matched, rows[0][0].first) << out;
   EXPECT_EQ(judged, rows[0][0].second) << out;
+}
+
+// segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
+// judged as for a real backend, and the row is marked as a ceiling.
+TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {
+  std::string out;
+  const auto c = WriteConfig(Config());
+  ASSERT_EQ(RunCli("bench perception --config " + c.string() +
+                       " --backend segment.organized --backend segment.labels --frames 2",
+                   &out),
+            0)
+      << out;
+  std::map<std::string, std::pair<int, int>> judged_and_failed;  // backend -> (judged, frames not ok)
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    const size_t open = line.find('(');
+    if (line.rfind("segment.", 0) != 0 || open == std::string::npos || line.find('%') > open) continue;
+    int matched = 0, judged = 0;
+    if (std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged) != 2) continue;
+    const std::string backend = line.substr(0, line.find(' '));
+    if (judged_and_failed.count(backend)) continue;  // the first row per backend is the main one
+    const int failed = std::stoi(line.substr(line.find_last_of(' ') + 1));
+    judged_and_failed[backend] = {judged, failed};
+  }
+  ASSERT_EQ(judged_and_failed.size(), 2u) << out;
+  EXPECT_GT(judged_and_failed["segment.labels"].first, 0) << out;
+  EXPECT_EQ(judged_and_failed["segment.labels"].first, judged_and_failed["segment.organized"].first) << out;
+  EXPECT_EQ(judged_and_failed["segment.labels"].second, 0) << "every frame segmented: the labels arrived\n" << out;
+  EXPECT_NE(out.find("segment.labels: the simulator's surface labels as the segments"), std::string::npos) << out;
 }
 
 TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
