@@ -91,11 +91,9 @@ TEST(OrganizedNormals, AgreesWithPclIntegralImageNormals) {
   std::printf("ours vs PCL: median %.2f, p95 %.2f, p99 %.2f deg\n", Quantile(diff, 0.5), Quantile(diff, 0.95), Quantile(diff, 0.99));
 }
 
-// Two noise-free walls facing the sensor, 0.5 m apart in depth, meeting at image column 40: the
-// window never reaches over the jump, so every normal is exact, and the pixels within 2 px of the
-// jump get none (distance 2 or less: the jump's two columns and two more on each side).
-TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
-  const int w = 80, h = 40;
+// Two noise-free walls facing the sensor at the origin, z = 1 m left of image column 40 and 1.5 m
+// from it on.
+LabelledCloud TwoWalls(int w, int h) {
   LabelledCloud cloud;
   cloud.width = w;
   cloud.height = h;
@@ -108,6 +106,15 @@ TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
       p.y = z * (v - 20) / 100.f;
       p.z = z;
     }
+  return cloud;
+}
+
+// Two noise-free walls facing the sensor, 0.5 m apart in depth, meeting at image column 40: the
+// window never reaches over the jump, so every normal is exact, and the pixels within 2 px of the
+// jump get none (distance 2 or less: the jump's two columns and two more on each side).
+TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
+  const int w = 80, h = 40;
+  const LabelledCloud cloud = TwoWalls(w, h);
   pcl::PointCloud<pcl::Normal> normals;
   OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), {}, &normals);
   int with = 0;
@@ -135,18 +142,7 @@ TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
 // vertical difference, as at the image border anywhere, so those are not checked.)
 TEST(OrganizedNormals, PixelsNextToADepthEdgeGetNormalsFromTheirOwnSide) {
   const int w = 80, h = 40;
-  LabelledCloud cloud;
-  cloud.width = w;
-  cloud.height = h;
-  cloud.resize(static_cast<size_t>(w) * h);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const float z = u < 40 ? 1.0f : 1.5f;
-      auto& p = cloud[static_cast<size_t>(v) * w + u];
-      p.x = z * (u - 40) / 100.f;
-      p.y = z * (v - 20) / 100.f;
-      p.z = z;
-    }
+  const LabelledCloud cloud = TwoWalls(w, h);
   for (const bool near_too : {false, true}) {
     OrganizedNormalsParams params;
     params.min_far_edge_distance_px = 0.5;
