@@ -152,10 +152,13 @@ TEST(OrganizedNormals, PixelsNextToADepthEdgeGetNormalsFromTheirOwnSide) {
     for (int v = 1; v + 1 < h; ++v)
       for (int u = 36; u <= 43; ++u) {
         const auto& n = normals[static_cast<size_t>(v) * w + u];
-        const bool expect = u == 36 || u == 43 || (u > 40 ? true : u < 39 && near_too);
+        // 36: 3 px from the near wall's edge pixel (39); 37, 38: within 2 of it; 39, 40: the jump;
+        // 41, 42, 43: the far wall, 1-3 px from its edge pixel (40).
+        const bool expect = u == 36 || u >= 41 || (near_too && u <= 38);
         ASSERT_EQ(std::isfinite(n.normal_x), expect) << "near_too " << near_too << " u " << u << " v " << v;
-        if (expect)
+        if (expect) {
           EXPECT_LT(AngleDeg(n.getNormalVector3fMap(), Eigen::Vector3f::UnitZ()), 1e-3) << "u " << u << " v " << v;
+        }
       }
   }
 }
