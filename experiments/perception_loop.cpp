@@ -55,10 +55,12 @@ PerceptionLoop::PerceptionLoop(const PerceptionSettings& settings)
     : settings_(settings), memory_(settings.fusion.grid_cell_m) {}
 
 PerceptionLoop::Step PerceptionLoop::Process(const perception::RgbdFrame& frame,
-                                             const std::vector<perception::ArmBox>& arm_boxes) {
+                                             const std::vector<perception::ArmBox>& arm_boxes, const cv::Mat* labels) {
   Step step;
   const auto t0 = Clock::now();
-  const auto cloud = perception::MakeOrganizedCloud(frame);  // no labels: perception never sees ground truth
+  // No labels unless segment.labels asks for them: perception never sees ground truth otherwise.
+  const bool ceiling = settings_.extraction.segmenter == "segment.labels";
+  const auto cloud = perception::MakeOrganizedCloud(frame, ceiling ? labels : nullptr);
   const auto t1 = Clock::now();
   step.extraction = perception::Extract(*cloud, frame.T_world_camera, arm_boxes, settings_.extraction, frame.stamp_s);
   const auto t2 = Clock::now();

@@ -6,6 +6,8 @@
 #include <string>
 #include <vector>
 
+#include <opencv2/core.hpp>
+
 #include "primscene/perception/core/config.h"
 #include "primscene/perception/core/rgbd_frame.h"
 #include "primscene/perception/core/staging_dir.h"
@@ -38,8 +40,11 @@ class PerceptionLoop {
     perception::FusionResult fusion;
     double cloud_ms = 0, fuse_ms = 0;
   };
-  // One frame: organized cloud from the frame, Extract, Fuse.
-  Step Process(const perception::RgbdFrame& frame, const std::vector<perception::ArmBox>& arm_boxes);
+  // One frame: organized cloud from the frame, Extract, Fuse. `labels` (the frame's ground-truth
+  // label image) reach the cloud only when the segmenter is segment.labels, the ground-truth
+  // ceiling; every other segmenter gets a cloud without them.
+  Step Process(const perception::RgbdFrame& frame, const std::vector<perception::ArmBox>& arm_boxes,
+               const cv::Mat* labels = nullptr);
 
   const perception::PrimitiveMemory& memory() const { return memory_; }
   const PerceptionSettings& settings() const { return settings_; }

@@ -140,6 +140,9 @@ int RunExperiment(const RunOptions& options) {
     std::printf("primscene run: %s, %zu views x %d (GL: %s), segmenter %s -> %s\n", name.c_str(), n, settings.repeat,
                 sim.renderer().gl().renderer().c_str(), perception_settings.extraction.segmenter.c_str(),
                 out_dir.c_str());
+    if (perception_settings.extraction.segmenter == "segment.labels")
+      std::printf("segment.labels: the renderer's surface labels are the segments (a ceiling for fit, fusion and "
+                  "metrics, not a method)\n");
 
     // Pass 1: the ground truth G of the whole trajectory (noise-free label passes).
     const auto gt_start = Clock::now();
@@ -204,7 +207,7 @@ int RunExperiment(const RunOptions& options) {
     // may run on a worker while the main thread renders the next view into the other frame.
     auto perceive = [&](const sim::SimFrame* frame, std::vector<perception::ArmBox> boxes, size_t t,
                         double render_ms) {
-      const auto step = loop.Process(frame->frame, boxes);
+      const auto step = loop.Process(frame->frame, boxes, &frame->labels);
       Row row;
       const auto& fs = step.fusion.stats;
       row.stamp_s = frame->frame.stamp_s;

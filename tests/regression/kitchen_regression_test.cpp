@@ -85,4 +85,29 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
   fs::remove_all(dir);
 }
 
+// The same run with the renderer's labels as the segments (segment.labels, the ceiling): the labels
+// reach the run's perception (every view extracts), and fusion over perfect parts ends above the
+// default segmenter's reference OverlappingIndex (measured 0.664 against 0.645 on 8 views; 0.851
+// against 0.807 on kitchen58's 58).
+TEST(KitchenRegression, LabelsCeilingSegmentsEveryViewAndEndsAboveTheDefault) {
+  const fs::path dir = fs::temp_directory_path() / "primscene_kitchen_regression_labels";
+  fs::remove_all(dir);
+  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen_regression.yaml";
+  std::string out;
+  ASSERT_EQ(RunCli("run " + config + " --out " + dir.string() + " --set perception.segmenter=segment.labels", &out), 0)
+      << out;
+  EXPECT_NE(out.find("segment.labels: the renderer's surface labels are the segments"), std::string::npos) << out;
+  const auto rows = ReadCsv(dir / "metrics.csv");
+  ASSERT_EQ(rows.size(), 8u);
+  for (const auto& row : rows) EXPECT_EQ(row.at("status"), "ok") << "view " << row.at("view");
+  std::ifstream ref_file(std::string(PRIMSCENE_SOURCE_DIR) + "/results/reference/kitchen_regression.json");
+  ASSERT_TRUE(ref_file);
+  const double reference = nlohmann::json::parse(ref_file).at("metrics").at("overlapping_index").at("value");
+  const double ceiling = std::stod(rows.back().at("overlapping_index"));
+  std::printf("[ regression ] labels ceiling: OverlappingIndex %.4f against the default's reference %.4f\n", ceiling,
+              reference);
+  EXPECT_GT(ceiling, reference);
+  fs::remove_all(dir);
+}
+
 }  // namespace
