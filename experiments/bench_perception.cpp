@@ -92,7 +92,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       for (size_t i = 0; i < n; ++i) {
         sim.Render(i, &f);
         // Only segment.labels reads the labels; every other backend gets a cloud without them.
-        const auto cloud = perception::MakeOrganizedCloud(f.frame, backend == "segment.labels" ? &f.labels : nullptr);
+        const auto cloud = perception::MakeOrganizedCloud(f.frame, perception::ReadsPointLabels(backend) ? &f.labels : nullptr);
         const auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
         // A frame without primitives is a result (its surfaces count as unmatched), not an error.
         if (r.status != perception::ExtractionStatus::kOk) {
@@ -198,7 +198,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");
-  if (rows.count("segment.labels"))
+  if (std::any_of(backends.begin(), backends.end(), perception::ReadsPointLabels))
     std::printf("segment.labels: the simulator's surface labels as the segments, so the fit works on perfect parts: "
                 "a ceiling, not a method\n");
   return kExitOk;

@@ -125,7 +125,9 @@ int RunExtract(const ExtractOptions& options) {
         stamp = frame.stamp_s;
       } else {
         simulator->Render(i, &sim_frame);
-        cloud = perception::MakeOrganizedCloud(sim_frame.frame);
+        // The rendered labels only for segment.labels (the ceiling), as in `run` and the bench.
+        cloud = perception::MakeOrganizedCloud(
+            sim_frame.frame, perception::ReadsPointLabels(config.segmenter) ? &sim_frame.labels : nullptr);
         T = sim_frame.frame.T_world_camera;
         stamp = sim_frame.frame.stamp_s;
         arms = sim_frame.ArmBoxes();

@@ -59,7 +59,7 @@ PerceptionLoop::Step PerceptionLoop::Process(const perception::RgbdFrame& frame,
   Step step;
   const auto t0 = Clock::now();
   // No labels unless segment.labels asks for them: perception never sees ground truth otherwise.
-  const bool ceiling = settings_.extraction.segmenter == "segment.labels";
+  const bool ceiling = perception::ReadsPointLabels(settings_.extraction.segmenter);
   const auto cloud = perception::MakeOrganizedCloud(frame, ceiling ? labels : nullptr);
   const auto t1 = Clock::now();
   step.extraction = perception::Extract(*cloud, frame.T_world_camera, arm_boxes, settings_.extraction, frame.stamp_s);

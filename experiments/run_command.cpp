@@ -140,7 +140,7 @@ int RunExperiment(const RunOptions& options) {
     std::printf("primscene run: %s, %zu views x %d (GL: %s), segmenter %s -> %s\n", name.c_str(), n, settings.repeat,
                 sim.renderer().gl().renderer().c_str(), perception_settings.extraction.segmenter.c_str(),
                 out_dir.c_str());
-    if (perception_settings.extraction.segmenter == "segment.labels")
+    if (perception::ReadsPointLabels(perception_settings.extraction.segmenter))
       std::printf("segment.labels: the renderer's surface labels are the segments (a ceiling for fit, fusion and "
                   "metrics, not a method)\n");
 

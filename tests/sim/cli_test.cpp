@@ -443,6 +443,21 @@ TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {
   EXPECT_NE(out.find("segment.labels: the simulator's surface labels as the segments"), std::string::npos) << out;
 }
 
+// `extract` on a render config gives segment.labels the rendered labels, as `run` and the bench do:
+// every frame is segmented and has primitives.
+TEST_F(PerceptionCli, ExtractOnARenderConfigGivesTheLabelsCeilingItsLabels) {
+  std::string out;
+  const auto c = WriteConfig(Config());
+  ASSERT_EQ(RunCli("extract " + c.string() + " --set perception.segmenter=segment.labels --out " + (dir_ / "xl").string(),
+                   &out),
+            0)
+      << out;
+  EXPECT_EQ(out.find("segmentation_failed"), std::string::npos) << out;
+  const auto j = nlohmann::json::parse(ReadFile(dir_ / "xl" / "primitives.json"));
+  ASSERT_EQ(j.at("frames").size(), 3u);
+  for (const auto& f : j["frames"]) EXPECT_GT(f.at("primitives").size(), 0u) << out;
+}
+
 TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   std::string out;
   EXPECT_EQ(RunCli("extract " + (dir_ / "none.pcd").string() + " --out " + (dir_ / "o").string(), &out), 2);

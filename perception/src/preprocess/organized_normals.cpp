@@ -154,11 +154,10 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       // The nearest edge pixel decides the pixel's side (and threshold); the window, the distance
-      // to the nearest edge pixel of either kind, never reaches over one.
+      // to the nearest edge pixel of either kind (0, 1, 1.4, 2, ...), never reaches over one.
       const float edge = std::min(near_dist[i], far_dist[i]);
-      if (!(edge > (near_dist[i] <= far_dist[i] ? min_near : min_far))) continue;
+      if (!(edge > (near_dist[i] <= far_dist[i] ? min_near : min_far)) || edge < 1.f) continue;
       const float s = std::min(edge, size);
-      if (!(s >= 1.f)) continue;
       const int size_px = static_cast<int>(s), half = size_px / 2;
       const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
       const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);

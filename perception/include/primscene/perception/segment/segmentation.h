@@ -131,6 +131,9 @@ struct LabelsConfig {
   int min_points = 20;  // labels with fewer valid points are not segments, >= 1
 };
 Segmentation SegmentLabels(const PreprocessedCloud& in, const LabelsConfig& config);
+// Whether `segmenter` reads the points' label field: callers holding ground truth (the simulator's
+// label image) put it into the cloud for this segmenter only, never for a perception method.
+inline bool ReadsPointLabels(const std::string& segmenter) { return segmenter == "segment.labels"; }
 
 std::vector<std::string> Validate(const LccpConfig&);
 std::vector<std::string> Validate(const RegionGrowingConfig&);
