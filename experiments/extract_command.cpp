@@ -3,8 +3,10 @@
 // primitives.json (per frame: status and primitives) and segments.pcd / segments/<stamp>.pcd
 // (every input point with its segment and primitive id), and prints one line per frame.
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <vector>
 
 #include "commands.h"
 #include "perception_loop.h"
@@ -30,17 +32,23 @@ void WriteSegmentsPcd(const std::string& path, const perception::LabelledCloud& 
   f << "# .PCD v0.7 - primscene segments\nVERSION 0.7\nFIELDS x y z segment primitive\nSIZE 4 4 4 4 4\n"
     << "TYPE F F F I I\nCOUNT 1 1 1 1 1\nWIDTH " << cloud.width << "\nHEIGHT " << cloud.height
     << "\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS " << cloud.size() << "\nDATA binary\n";
+  // The rows go out in one write: one stream call per field took longer than the extraction.
+  constexpr size_t kRow = 5 * 4;
+  std::vector<char> rows(cloud.size() * kRow);
   for (size_t i = 0; i < cloud.size(); ++i) {
     const auto& p = cloud.points[i];
     const int32_t seg = i < r.point_segment.size() ? r.point_segment[i] : -1;
     const int32_t prim = i < r.point_primitive.size() ? r.point_primitive[i] : -1;
-    f.write(reinterpret_cast<const char*>(&p.x), 4);
-    f.write(reinterpret_cast<const char*>(&p.y), 4);
-    f.write(reinterpret_cast<const char*>(&p.z), 4);
-    f.write(reinterpret_cast<const char*>(&seg), 4);
-    f.write(reinterpret_cast<const char*>(&prim), 4);
+    char* row = rows.data() + i * kRow;
+    std::memcpy(row, &p.x, 4);
+    std::memcpy(row + 4, &p.y, 4);
+    std::memcpy(row + 8, &p.z, 4);
+    std::memcpy(row + 12, &seg, 4);
+    std::memcpy(row + 16, &prim, 4);
   }
+  f.write(rows.data(), static_cast<std::streamsize>(rows.size()));
   f.close();
+  if (!f) throw std::runtime_error("cannot write " + path + " (write failed)");
   fs::rename(tmp, path);
 }
 
