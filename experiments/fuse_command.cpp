@@ -79,6 +79,11 @@ int RunFuse(const FuseOptions& options) {
     WriteYamlFile(resolved, dir.File("config.yaml"));
     dir.Commit();
     std::printf("fused %zu frames into %zu primitives -> %s\n", seq.size(), loop.memory().size(), out_dir.c_str());
+    if (!ground_truth.empty()) {
+      std::printf("final: InlierIndex %.3f, OverlappingIndex %.3f over %d ground-truth segments\n",
+                  metrics.inlier_index, metrics.overlapping_index, metrics.segments);
+      std::printf("%s\n", perception::DescribeOverlapShortfall(metrics).c_str());
+    }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "primscene fuse: %s\n", e.what());
     return kExitFailure;

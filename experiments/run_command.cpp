@@ -318,7 +318,7 @@ int RunExperiment(const RunOptions& options) {
       std::ofstream seg_csv(dir.File("segment_scores.csv"));
       seg_csv.precision(9);
       seg_csv << "label,object,part,type,gt_points,inlier,inlier_primitive_id,overlap,overlap_primitive_id,"
-                 "overlap_primitive_type\n";
+                 "overlap_primitive_type,overlap_coverage,overlap_purity\n";
       for (const auto& sc : last_metrics.per_segment) {
         const auto it = surfaces.find(sc.label);
         const bool known = it != surfaces.end();
@@ -326,7 +326,8 @@ int RunExperiment(const RunOptions& options) {
         seg_csv << sc.label << "," << (known ? it->second->object : "") << "," << (known ? it->second->part : "") << ","
                 << (known ? perception::ToString(it->second->type) : "") << "," << sc.points << "," << sc.inlier << ","
                 << id(sc.inlier_primitive) << "," << sc.overlap << "," << id(sc.overlap_primitive) << ","
-                << (sc.overlap_primitive >= 0 ? perception::ToString(memory[sc.overlap_primitive].type) : "") << "\n";
+                << (sc.overlap_primitive >= 0 ? perception::ToString(memory[sc.overlap_primitive].type) : "") << ","
+                << sc.OverlapCoverage() << "," << sc.OverlapPurity() << "\n";
       }
     }
     WriteYamlFile(resolved, dir.File("config.yaml"));
@@ -359,6 +360,7 @@ int RunExperiment(const RunOptions& options) {
                   "%d smaller: %.3f, %.3f\n",
                   n[1], kSmallPoints, n[1] ? inlier[1] / n[1] : 0.0, n[1] ? overlap[1] / n[1] : 0.0, n[0],
                   n[0] ? inlier[0] / n[0] : 0.0, n[0] ? overlap[0] / n[0] : 0.0);
+      std::printf("%s\n", perception::DescribeOverlapShortfall(last_metrics).c_str());
       // Neither index counts a primitive that is no segment's best match, so a model can raise both
       // by holding more, smaller primitives: the model's size beside them shows that cost.
       std::set<int> best;

@@ -66,6 +66,28 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
     EXPECT_FALSE(seg_a[i].at("object").empty()) << "segment " << seg_a[i].at("label") << " has no surface-table entry";
     inlier_sum += std::stod(seg_a[i].at("inlier"));
     overlap_sum += std::stod(seg_a[i].at("overlap"));
+    // The IoU is the size-weighted mean of the best primitive's coverage and purity, so it lies
+    // between the two.
+    const double iou = std::stod(seg_a[i].at("overlap")), coverage = std::stod(seg_a[i].at("overlap_coverage")),
+                 purity = std::stod(seg_a[i].at("overlap_purity"));
+    EXPECT_LE(std::min(coverage, purity), iou + 1e-6) << "segment " << seg_a[i].at("label");
+    EXPECT_GE(std::max(coverage, purity), iou - 1e-6) << "segment " << seg_a[i].at("label");
+  }
+  // The summary's split of the shortfall adds up to 1 - OverlappingIndex.
+  {
+    const size_t at = out.find("OverlappingIndex shortfall ");
+    ASSERT_NE(at, std::string::npos) << out;
+    const std::string line = out.substr(at, out.find('\n', at) - at);
+    double total = 0, parts = 0;
+    ASSERT_EQ(std::sscanf(line.c_str(), "OverlappingIndex shortfall %lf", &total), 1) << line;
+    std::stringstream words(line);
+    std::vector<double> numbers;
+    for (std::string w; words >> w;)
+      if (w.find('(') == std::string::npos && w.find('.') != std::string::npos) numbers.push_back(std::stod(w));
+    ASSERT_EQ(numbers.size(), 5u) << line;  // the total and four parts
+    for (size_t k = 1; k < numbers.size(); ++k) parts += numbers[k];
+    EXPECT_NEAR(parts, total, 0.003) << line;  // each printed to 3 decimals
+    EXPECT_NEAR(total, 1 - std::stod(b.back().at("overlapping_index")), 0.001) << line;
   }
   const double m = static_cast<double>(seg_a.size());
   EXPECT_NEAR(inlier_sum / m, std::stod(a.back().at("inlier_index")), 1e-5);

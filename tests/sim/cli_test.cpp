@@ -318,6 +318,23 @@ TEST_F(PerceptionCli, FuseTurnsAWallSeenFromSeveralPosesIntoOnePlane) {
   int rows = -1;
   for (std::string line; std::getline(counts, line);) ++rows;
   EXPECT_EQ(rows, 3);
+  // With the recording's ground-truth cloud the run is scored, and the summary says where the
+  // OverlappingIndex is lost.
+  ASSERT_EQ(RunCli("fuse " + seq.string() + " --out " + (dir_ / "scored").string() +
+                       " --set ground_truth=" + (seq / "gt_cloud.pcd").string(),
+                   &out),
+            0)
+      << out;
+  double inlier = 0, overlap = 0, shortfall = -1;
+  const size_t final_at = out.find("final: InlierIndex");
+  ASSERT_NE(final_at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + final_at, "final: InlierIndex %lf, OverlappingIndex %lf", &inlier, &overlap), 2);
+  EXPECT_GT(inlier, 0.5) << out;
+  EXPECT_GT(overlap, 0.3) << out;
+  const size_t shortfall_at = out.find("OverlappingIndex shortfall ");
+  ASSERT_NE(shortfall_at, std::string::npos) << out;
+  ASSERT_EQ(std::sscanf(out.c_str() + shortfall_at, "OverlappingIndex shortfall %lf", &shortfall), 1);
+  EXPECT_NEAR(shortfall, 1 - overlap, 0.0011) << out;
 }
 
 TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {

@@ -1,6 +1,8 @@
 #include "primscene/perception/eval/metrics.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <map>
 #include <unordered_map>
@@ -102,13 +104,20 @@ void OfferInlier(SegmentScore* sc, int j, int64_t count) {
   }
 }
 
-void OfferOverlap(SegmentScore* sc, int j, int64_t inter, int64_t uni) {
+// Eq. (11)'s two counts for one (segment, primitive) pair: |M(G_i, P_j)| and |M(P_j, G_i)|.
+struct Overlap {
+  int64_t covered = 0, claimed = 0;
+};
+
+void OfferOverlap(SegmentScore* sc, int j, const Overlap& o, int64_t uni) {
+  const int64_t inter = o.covered + o.claimed;
   const double iou = static_cast<double>(inter) / static_cast<double>(uni);
   if (iou > sc->overlap) {
     sc->overlap = iou;
     sc->overlap_primitive = j;
     sc->overlap_intersection = inter;
     sc->overlap_union = uni;
+    sc->overlap_covered = o.covered;
   }
 }
 
@@ -134,6 +143,33 @@ GroundTruthCloud ToGroundTruth(const LabelledCloud& cloud) {
   }
   gt.points.conservativeResize(3, k);
   return gt;
+}
+
+OverlapShortfall SplitOverlapShortfall(const MetricsResult& r, int small_points, double min_share) {
+  OverlapShortfall out;
+  if (r.segments <= 0) return out;
+  for (const auto& sc : r.per_segment) {
+    OverlapShortfall::Part& part = sc.points < small_points         ? out.small
+                                   : sc.OverlapCoverage() < min_share ? out.under_covered
+                                   : sc.OverlapPurity() < min_share   ? out.over_merged
+                                                                      : out.rest;
+    ++part.segments;
+    part.loss += (1 - sc.overlap) / r.segments;
+  }
+  return out;
+}
+
+std::string DescribeOverlapShortfall(const MetricsResult& r) {
+  const OverlapShortfall s = SplitOverlapShortfall(r);
+  const int share = static_cast<int>(std::lround(100 * kMinOverlapShare));
+  char line[320];
+  std::snprintf(line, sizeof line,
+                "OverlappingIndex shortfall %.3f by segment: under %d points %.3f (%d), covered < %d %% by its best "
+                "primitive %.3f (%d), that primitive < %d %% on it %.3f (%d), the rest %.3f (%d)",
+                r.segments > 0 ? 1 - r.overlapping_index : 0.0, kSmallSegmentPoints, s.small.loss, s.small.segments,
+                share, s.under_covered.loss, s.under_covered.segments, share, s.over_merged.loss,
+                s.over_merged.segments, s.rest.loss, s.rest.segments);
+  return line;
 }
 
 MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primitive>& ps, const MetricsConfig& cfg) {
@@ -164,7 +200,7 @@ MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primi
   // Eqs. (9)-(11): M(G_i, P_j) and M(P_j, G_i) counted per (i, j) pair that has any neighbour.
   const Predicted p = Gather(ps);
   const PointGrid pred_grid(p.points, Cell(cfg));
-  std::unordered_map<uint64_t, int64_t> inter;  // key i * n + j
+  std::unordered_map<uint64_t, Overlap> inter;  // key i * n + j
   std::vector<int> stamp_j(n, -1), stamp_i(m, -1);
   for (Eigen::Index g = 0; g < s.points.cols(); ++g) {
     const int seg = s.segment[g];
@@ -172,7 +208,7 @@ MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primi
       const int j = p.owner[k];
       if (stamp_j[j] == g) return;
       stamp_j[j] = static_cast<int>(g);
-      ++inter[static_cast<uint64_t>(seg) * n + j];
+      ++inter[static_cast<uint64_t>(seg) * n + j].covered;
     });
   }
   for (Eigen::Index k = 0; k < p.points.cols(); ++k) {
@@ -181,13 +217,13 @@ MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primi
       const int seg = s.segment[g];
       if (stamp_i[seg] == k) return;
       stamp_i[seg] = static_cast<int>(k);
-      ++inter[static_cast<uint64_t>(seg) * n + j];
+      ++inter[static_cast<uint64_t>(seg) * n + j].claimed;
     });
   }
-  std::vector<std::vector<std::pair<int, int64_t>>> per_seg(m);
+  std::vector<std::vector<std::pair<int, Overlap>>> per_seg(m);
   for (const auto& [key, c] : inter) per_seg[key / n].emplace_back(static_cast<int>(key % n), c);
   for (int seg = 0; seg < m; ++seg) {
-    std::sort(per_seg[seg].begin(), per_seg[seg].end());
+    std::sort(per_seg[seg].begin(), per_seg[seg].end(), [](const auto& a, const auto& b) { return a.first < b.first; });
     for (const auto& [j, c] : per_seg[seg]) OfferOverlap(&scores[seg], j, c, s.sizes[seg] + p.sizes[j]);
   }
   return Finish(s, std::move(scores));
@@ -226,7 +262,7 @@ MetricsResult ComputeMetricsBruteForce(const GroundTruthCloud& gt, const std::ve
             break;
           }
       }
-      if (mg + mp > 0) OfferOverlap(&scores[seg], j, mg + mp, s.sizes[seg] + p.sizes[j]);
+      if (mg + mp > 0) OfferOverlap(&scores[seg], j, Overlap{mg, mp}, s.sizes[seg] + p.sizes[j]);
     }
   return Finish(s, std::move(scores));
 }
@@ -239,7 +275,7 @@ struct Contribution {
   uint64_t hash = 0;
   int64_t size = 0;                                  // |P_j|, finite inliers
   std::vector<std::pair<int, int64_t>> inlier;       // eq. (7): GT points of the segment in the eps-OBB
-  std::vector<std::pair<int, int64_t>> overlap;      // eq. (11): |M(G_i, P_j)| + |M(P_j, G_i)|
+  std::vector<std::pair<int, Overlap>> overlap;      // eq. (11): |M(G_i, P_j)| and |M(P_j, G_i)|
 };
 
 // FNV-1a-style over 8-byte words, with a shift to fold the high bits down (then the tail bytes):
@@ -321,6 +357,7 @@ struct MetricsTracker::Impl {
       if (pred_grid.AnyWithin(s.points.col(g).cast<double>(), eps) && dense[s.segment[g]]++ == 0)
         touched.push_back(s.segment[g]);
     });
+    const auto covered = Sparse(&dense, &touched);
     // |M(P_j, G_i)|: points of P_j with a GT point of G_i within eps.
     stamp.assign(m, -1);
     for (Eigen::Index q = 0; q < pts.cols(); ++q) {
@@ -331,7 +368,18 @@ struct MetricsTracker::Impl {
             if (dense[seg]++ == 0) touched.push_back(seg);
           });
     }
-    c.overlap = Sparse(&dense, &touched);
+    const auto claimed = Sparse(&dense, &touched);
+    // Both ascending by segment: merge them.
+    size_t ic = 0, im = 0;
+    while (ic < covered.size() || im < claimed.size()) {
+      const int seg = im == claimed.size() || (ic < covered.size() && covered[ic].first <= claimed[im].first)
+                          ? covered[ic].first
+                          : claimed[im].first;
+      Overlap o;
+      if (ic < covered.size() && covered[ic].first == seg) o.covered = covered[ic++].second;
+      if (im < claimed.size() && claimed[im].first == seg) o.claimed = claimed[im++].second;
+      c.overlap.emplace_back(seg, o);
+    }
     return c;
   }
 };

@@ -78,6 +78,9 @@ TEST(Metrics, OverSegmentation) {
   EXPECT_DOUBLE_EQ(r.inlier_index, 0.5);
   EXPECT_DOUBLE_EQ(r.overlapping_index, 2.0 / 3.0);
   EXPECT_EQ(r.per_segment[0].inlier_primitive, 0);  // tie: the lower index
+  // The shortfall is coverage: the best primitive reaches half the surface, and all of it lies on it.
+  EXPECT_DOUBLE_EQ(r.per_segment[0].OverlapCoverage(), 0.5);
+  EXPECT_DOUBLE_EQ(r.per_segment[0].OverlapPurity(), 1.0);
 }
 
 TEST(Metrics, UnderSegmentation) {
@@ -88,6 +91,48 @@ TEST(Metrics, UnderSegmentation) {
   Print("under-segmentation", r);
   EXPECT_DOUBLE_EQ(r.inlier_index, 1.0);
   EXPECT_DOUBLE_EQ(r.overlapping_index, 2.0 / 3.0);
+  // The shortfall is purity: the primitive covers each surface, half of it lies on the other one.
+  for (const auto& seg : r.per_segment) {
+    EXPECT_DOUBLE_EQ(seg.OverlapCoverage(), 1.0);
+    EXPECT_DOUBLE_EQ(seg.OverlapPurity(), 0.5);
+  }
+}
+
+TEST(Metrics, ShortfallGoesToOneCausePerSegment) {
+  // Five surfaces, 1 m apart: A (40 points) split over two primitives (coverage 1/2); B and C (20
+  // points each) under one primitive (purity 1/2 for each); D (10 points, small) missed; E (25
+  // points) 4/5 covered by a primitive that lies on it (IoU 40/45). The four parts of
+  // 1 - OverlappingIndex are each segment's 1 - IoU over m = 5.
+  auto at = [](Eigen::Matrix3Xf p, float z) {
+    p.row(2).setConstant(z);
+    return p;
+  };
+  const GroundTruthCloud gt = Cloud({{Grid(0, 10, 4), 1},
+                                     {at(Grid(0, 5, 4), 1), 2},
+                                     {at(Grid(5, 5, 4), 1), 3},
+                                     {at(Grid(0, 5, 2), 2), 4},
+                                     {at(Grid(0, 5, 5), 3), 5}});
+  const std::vector<Primitive> ps = {FromPoints(Grid(0, 5, 4)), FromPoints(Grid(5, 5, 4)),
+                                     FromPoints(at(Grid(0, 10, 4), 1)), FromPoints(at(Grid(0, 4, 5), 3))};
+  const MetricsResult r = ComputeMetrics(gt, ps, MetricsConfig{});
+  Print("shortfall", r);
+  ASSERT_EQ(r.segments, 5);
+  const OverlapShortfall s = SplitOverlapShortfall(r, 20, 0.6);
+  EXPECT_EQ(s.small.segments, 1);  // D: IoU 0
+  EXPECT_DOUBLE_EQ(s.small.loss, 1.0 / 5);
+  EXPECT_EQ(s.under_covered.segments, 1);  // A: IoU 2/3
+  EXPECT_NEAR(s.under_covered.loss, (1 - 2.0 / 3) / 5, 1e-12);
+  EXPECT_EQ(s.over_merged.segments, 2);  // B and C: IoU 2/3 each
+  EXPECT_NEAR(s.over_merged.loss, 2 * (1 - 2.0 / 3) / 5, 1e-12);
+  EXPECT_EQ(s.rest.segments, 1);  // E
+  EXPECT_NEAR(s.rest.loss, (1 - 40.0 / 45) / 5, 1e-12);
+  EXPECT_NEAR(r.per_segment[4].OverlapCoverage(), 0.8, 1e-12);
+  EXPECT_NEAR(s.small.loss + s.under_covered.loss + s.over_merged.loss + s.rest.loss, 1 - r.overlapping_index, 1e-12);
+  // With a smaller size limit D counts as missed (coverage 0) instead.
+  EXPECT_EQ(SplitOverlapShortfall(r, 5, 0.6).under_covered.segments, 2);
+  const std::string line = DescribeOverlapShortfall(r);
+  EXPECT_NE(line.find("shortfall 0.422 by segment: under 20 points 0.200 (1)"), std::string::npos) << line;
+  EXPECT_NE(line.find("the rest 0.022 (1)"), std::string::npos) << line;
 }
 
 TEST(Metrics, EmptyInputs) {
@@ -155,7 +200,16 @@ TEST(Metrics, GridMatchesBruteForceOnRandomData) {
         EXPECT_EQ(fast.per_segment[i].overlap_primitive, slow.per_segment[i].overlap_primitive);
         EXPECT_EQ(fast.per_segment[i].overlap_intersection, slow.per_segment[i].overlap_intersection);
         EXPECT_EQ(fast.per_segment[i].overlap_union, slow.per_segment[i].overlap_union);
+        EXPECT_EQ(fast.per_segment[i].overlap_covered, slow.per_segment[i].overlap_covered);
       }
+      // Both halves of the intersection occur, so the comparison above is not of zeros.
+      int64_t covered = 0, claimed = 0;
+      for (const auto& seg : slow.per_segment) {
+        covered += seg.overlap_covered;
+        claimed += seg.overlap_intersection - seg.overlap_covered;
+      }
+      EXPECT_GT(covered, 0);
+      EXPECT_GT(claimed, 0);
     }
   }
 }
@@ -224,6 +278,7 @@ TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
       EXPECT_EQ(fast.per_segment[i].inlier_primitive, full.per_segment[i].inlier_primitive);
       EXPECT_EQ(fast.per_segment[i].overlap_primitive, full.per_segment[i].overlap_primitive);
       EXPECT_EQ(fast.per_segment[i].overlap_intersection, full.per_segment[i].overlap_intersection);
+      EXPECT_EQ(fast.per_segment[i].overlap_covered, full.per_segment[i].overlap_covered);
     }
     if (view > 0) {
       EXPECT_LE(tracker.recomputed_last(), 3) << "only new and changed primitives are recomputed";

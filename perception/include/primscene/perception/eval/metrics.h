@@ -55,6 +55,15 @@ struct SegmentScore {
   double overlap = 0;             // that IoU
   int64_t overlap_intersection = 0;  // |G_i ∩ P_j| for that j
   int64_t overlap_union = 0;         // |G_i| + |P_j|
+  int64_t overlap_covered = 0;       // |M(G_i, P_j)|; the intersection's rest is |M(P_j, G_i)|
+
+  // Where that IoU falls short of 1: the share of G_i that P_j reaches within eps (coverage) and
+  // the share of P_j that lies within eps of G_i (purity); both 0 without a primitive.
+  double OverlapCoverage() const { return points > 0 ? static_cast<double>(overlap_covered) / points : 0; }
+  double OverlapPurity() const {
+    const int64_t primitive_points = overlap_union - points;
+    return primitive_points > 0 ? static_cast<double>(overlap_intersection - overlap_covered) / primitive_points : 0;
+  }
 };
 
 struct MetricsResult {
@@ -63,6 +72,27 @@ struct MetricsResult {
   int segments = 0;              // m
   std::vector<SegmentScore> per_segment;  // ascending label
 };
+
+// Where the OverlappingIndex falls short of 1: each segment's loss (1 - its IoU) / m goes to one
+// cause, so the four parts sum to 1 - OverlappingIndex. In this order: the segment is small (fewer
+// than small_points ground-truth points: slivers a sensor barely sees); its best primitive covers
+// less than min_share of it (split over several primitives, or missed); that primitive lies less
+// than min_share on it (it spans neighbouring surfaces); the rest (both shares above min_share,
+// the eps-band's slack).
+struct OverlapShortfall {
+  struct Part {
+    int segments = 0;
+    double loss = 0;  // share of the index
+  };
+  Part small, under_covered, over_merged, rest;
+};
+constexpr int kSmallSegmentPoints = 20;
+constexpr double kMinOverlapShare = 0.6;
+OverlapShortfall SplitOverlapShortfall(const MetricsResult& result, int small_points = kSmallSegmentPoints,
+                                       double min_share = kMinOverlapShare);
+// One line for a run's summary: "OverlappingIndex shortfall 0.193 by segment: ...", with the
+// default thresholds.
+std::string DescribeOverlapShortfall(const MetricsResult& result);
 
 // Hash-grid implementation: cost ~ points x neighbours, not |G| x |P|.
 MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primitive>& primitives,
