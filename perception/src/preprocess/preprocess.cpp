@@ -69,14 +69,22 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   const float r2 = static_cast<float>(config.crop_sphere.radius_m * config.crop_sphere.radius_m);
   std::vector<Eigen::Isometry3f> box_from_world;
   std::vector<Eigen::Array3f> box_half;
+  // The boxes' world-aligned bounds, grown by 1 mm beyond what float rounding in the exact test
+  // could accept: most points lie outside them and skip the per-box transforms.
+  Eigen::AlignedBox3f near_boxes;
   if (config.arm_boxes.enabled)
     for (const auto& b : arm_boxes) {
       box_from_world.push_back(b.T_world_box.inverse().cast<float>());
-      box_half.push_back((b.half_extents_m.array() + config.arm_boxes.margin_m).cast<float>());
+      const Eigen::Array3d half = b.half_extents_m.array() + config.arm_boxes.margin_m;
+      box_half.push_back(half.cast<float>());
+      const Eigen::Vector3d reach = b.T_world_box.rotation().cwiseAbs() * half.matrix() + Eigen::Vector3d::Constant(1e-3);
+      near_boxes.extend((b.T_world_box.translation() - reach).cast<float>());
+      near_boxes.extend((b.T_world_box.translation() + reach).cast<float>());
     }
   for (auto& p : out.cloud->points) {
     if (!Finite(p)) continue;
     const Eigen::Vector3f q = p.getVector3fMap();
+    const bool near_a_box = !box_from_world.empty() && near_boxes.contains(q);
     if (config.crop_sphere.enabled) {
       const Eigen::Vector3f d = q - c;
       if (d.squaredNorm() > r2 || (config.crop_sphere.front_half_only && d.dot(z) <= 0)) {
@@ -85,7 +93,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         continue;
       }
     }
-    for (size_t b = 0; b < box_from_world.size(); ++b)
+    for (size_t b = 0; near_a_box && b < box_from_world.size(); ++b)
       if (((box_from_world[b] * q).array().abs() <= box_half[b]).all()) {
         Invalidate(&p);
         ++out.removed_by_arm;

@@ -53,6 +53,57 @@ TEST(Preprocess, CropArmBoxesSubsampleAndNormals) {
   EXPECT_EQ(half.cloud->height, 15u);
 }
 
+TEST(Preprocess, ArmBoxesRemoveExactlyThePointsInsideRotatedBoxes) {
+  // A 1 m x 1 m plane of 5 mm spacing at z = 1, three boxes: two rotated ones across it, one far
+  // off. A point goes exactly when it lies in a box grown by the margin (its own frame's test).
+  LabelledCloud c;
+  c.width = c.height = 200;
+  c.resize(200 * 200);
+  for (int v = 0; v < 200; ++v)
+    for (int u = 0; u < 200; ++u) {
+      auto& p = c[v * 200 + u];
+      p.x = 0.005f * (u - 100);
+      p.y = 0.005f * (v - 100);
+      p.z = 1.0f + 0.0005f * static_cast<float>((u * 7 + v * 13) % 11);  // not all on one plane
+    }
+  c.is_dense = false;
+  PreprocessConfig config;
+  config.subsample.step_px = 1;
+  config.normals.enabled = false;
+  config.colour_edges.enabled = false;
+  config.arm_boxes.margin_m = 0.01;
+  std::vector<ArmBox> boxes(3);
+  boxes[0].T_world_box = Eigen::Translation3d(0.1, -0.05, 1.0) *
+                         Eigen::AngleAxisd(0.8, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX());
+  boxes[0].half_extents_m = Eigen::Vector3d(0.04, 0.03, 0.15);
+  boxes[1].T_world_box = Eigen::Translation3d(-0.25, 0.2, 1.02) * Eigen::AngleAxisd(-0.6, Eigen::Vector3d::UnitY());
+  boxes[1].half_extents_m = Eigen::Vector3d(0.1, 0.02, 0.05);
+  boxes[2].T_world_box = Eigen::Translation3d(0, 0, 5);
+  boxes[2].half_extents_m = Eigen::Vector3d(0.1, 0.1, 0.1);
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), boxes, config);
+  int inside = 0, checked = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const Eigen::Vector3d q = c[i].getVector3fMap().cast<double>();
+    double nearest_face = 1e9;  // distance to the nearest box face in the box's frame, signed (< 0 inside)
+    bool in = false;
+    for (const auto& b : boxes) {
+      const Eigen::Array3d local = (b.T_world_box.inverse() * q).array().abs();
+      const Eigen::Array3d half = b.half_extents_m.array() + config.arm_boxes.margin_m;
+      in = in || (local <= half).all();
+      nearest_face = std::min(nearest_face, std::abs((local - half).maxCoeff()));
+    }
+    if (nearest_face < 1e-4) continue;  // on a face: float rounding decides
+    ++checked;
+    inside += in;
+    EXPECT_EQ(std::isfinite((*out.cloud)[i].x), !in) << "point " << i;
+  }
+  EXPECT_GT(inside, 500);
+  EXPECT_GT(checked, 39000);
+  // The count agrees: every point inside, and at most the unchecked ones on a face besides.
+  EXPECT_GE(out.removed_by_arm, inside);
+  EXPECT_LE(out.removed_by_arm, inside + static_cast<int>(c.size()) - checked);
+}
+
 // A colour step between columns 20 and 21 of the wall: Canny marks pixels next to it, and with a
 // 2 px step each mark lands on the processed point of its block (columns 20-21 -> 10). A wall
 // without colour has no edges; after the voxel grid nothing is marked.
