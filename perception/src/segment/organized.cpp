@@ -47,7 +47,13 @@ class GatedRefinementComparator : public pcl::PlaneRefinementComparator<pcl::Poi
         edge_(config.refine_stops_at_colour_edges ? edge : nullptr) {}
   bool compare(int idx1, int idx2) const override {
     const int current = static_cast<int>((*labels_)[idx1].label), next = static_cast<int>((*labels_)[idx2].label);
-    if (!((*refine_labels_)[current] && !(*refine_labels_)[next])) return false;
+    // PCL hands the labels to grow over as a std::vector<bool>, set once per refine() before its
+    // passes; bytes are read without the bit arithmetic (5 % of the segment stage's instructions).
+    if (refine_labels_.get() != grows_from_) {
+      grows_.assign(refine_labels_->begin(), refine_labels_->end());
+      grows_from_ = refine_labels_.get();
+    }
+    if (!(grows_[static_cast<size_t>(current)] && !grows_[static_cast<size_t>(next)])) return false;
     // A plane takes the first pixel of an edge band from either side and grows no further. The
     // middle of a band 3 px wide is left to the rest's parts, which often is a face of its own: the
     // band along a drawer front's top edge covers the 2 cm top face (kitchen run: letting a plane
@@ -70,6 +76,8 @@ class GatedRefinementComparator : public pcl::PlaneRefinementComparator<pcl::Poi
   float distance_m_, per_m2_, min_cos_;
   bool check_normal_;
   const std::vector<uint8_t>* edge_;
+  mutable const std::vector<bool>* grows_from_ = nullptr;  // the refine_labels_ that grows_ copies
+  mutable std::vector<uint8_t> grows_;
 };
 
 }  // namespace
