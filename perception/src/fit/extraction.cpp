@@ -1,5 +1,6 @@
 #include "primscene/perception/fit/extraction.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -174,9 +175,10 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     r.reason = "the input cloud has no points";
     return r;
   }
-  size_t finite = 0;
-  for (const auto& p : cloud_world) finite += std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-  if (finite == 0) {
+  const bool any_finite = std::any_of(cloud_world.begin(), cloud_world.end(), [](const LabelledPoint& p) {
+    return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  });
+  if (!any_finite) {
     r.status = ExtractionStatus::kAllInvalid;
     r.reason = "every input point is NaN or infinite";
     return r;
