@@ -30,20 +30,23 @@ std::unordered_map<uint64_t, Contacts> CountContacts(const PreprocessedCloud& pr
   std::unordered_map<uint64_t, Contacts> contacts;
   const int w = static_cast<int>(pre.cloud->width), h = static_cast<int>(pre.cloud->height);
   const auto& edge = pre.colour_edge;
+  // Pixel i (owner a) and j, `step` pixels on (1 or 2; mid the pixel between them, i itself at 1).
+  auto visit = [&](int i, int a, int j, int mid, int step) {
+    const int b = owner[static_cast<size_t>(j)];
+    if (b < 0 || b == a) return;
+    if (step == 2 && owner[static_cast<size_t>(mid)] >= 0 && !edge[static_cast<size_t>(mid)]) return;
+    auto& c = contacts[ContactKey(std::min(a, b), std::max(a, b))];
+    if (edge[static_cast<size_t>(i)] || edge[static_cast<size_t>(j)] || edge[static_cast<size_t>(mid)]) ++c.across;
+    else ++c.plain;
+  };
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const int i = v * w + u, a = owner[static_cast<size_t>(i)];
       if (a < 0) continue;
-      for (const auto& [du, dv] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{2, 0}, std::pair{0, 2}}) {
-        if (u + du >= w || v + dv >= h) continue;
-        const int j = (v + dv) * w + u + du, b = owner[static_cast<size_t>(j)];
-        if (b < 0 || b == a) continue;
-        const int mid = (v + dv / 2) * w + u + du / 2;
-        if (du + dv == 2 && owner[static_cast<size_t>(mid)] >= 0 && !edge[static_cast<size_t>(mid)]) continue;
-        auto& c = contacts[ContactKey(std::min(a, b), std::max(a, b))];
-        if (edge[static_cast<size_t>(i)] || edge[static_cast<size_t>(j)] || edge[static_cast<size_t>(mid)]) ++c.across;
-        else ++c.plain;
-      }
+      if (u + 1 < w) visit(i, a, i + 1, i, 1);
+      if (v + 1 < h) visit(i, a, i + w, i, 1);
+      if (u + 2 < w) visit(i, a, i + 2, i + 1, 2);
+      if (v + 2 < h) visit(i, a, i + 2 * w, i + w, 2);
     }
   return contacts;
 }
