@@ -9,17 +9,18 @@
 namespace primscene::perception {
 namespace {
 
-// An organized 40 x 30 "wall" at z = 1 in front of a sensor at the origin looking along +z.
-LabelledCloud Wall() {
+// An organized w x h "wall" (spacing in m, centred) at z = 1 in front of a sensor at the origin
+// looking along +z; 40 x 30 at 1 cm by default.
+LabelledCloud Wall(int w = 40, int h = 30, float spacing = 0.01f) {
   LabelledCloud c;
-  c.width = 40;
-  c.height = 30;
-  c.resize(40 * 30);
-  for (int v = 0; v < 30; ++v)
-    for (int u = 0; u < 40; ++u) {
-      auto& p = c[v * 40 + u];
-      p.x = 0.01f * (u - 20);
-      p.y = 0.01f * (v - 15);
+  c.width = w;
+  c.height = h;
+  c.resize(static_cast<size_t>(w) * h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      auto& p = c[static_cast<size_t>(v) * w + u];
+      p.x = spacing * (u - w / 2);
+      p.y = spacing * (v - h / 2);
       p.z = 1.0f;
     }
   c.is_dense = false;
@@ -56,17 +57,9 @@ TEST(Preprocess, CropArmBoxesSubsampleAndNormals) {
 TEST(Preprocess, ArmBoxesRemoveExactlyThePointsInsideRotatedBoxes) {
   // A 1 m x 1 m plane of 5 mm spacing at z = 1, three boxes: two rotated ones across it, one far
   // off. A point goes exactly when it lies in a box grown by the margin (its own frame's test).
-  LabelledCloud c;
-  c.width = c.height = 200;
-  c.resize(200 * 200);
-  for (int v = 0; v < 200; ++v)
-    for (int u = 0; u < 200; ++u) {
-      auto& p = c[v * 200 + u];
-      p.x = 0.005f * (u - 100);
-      p.y = 0.005f * (v - 100);
-      p.z = 1.0f + 0.0005f * static_cast<float>((u * 7 + v * 13) % 11);  // not all on one plane
-    }
-  c.is_dense = false;
+  LabelledCloud c = Wall(200, 200, 0.005f);
+  for (int i = 0; i < 200 * 200; ++i)
+    c[static_cast<size_t>(i)].z += 0.0005f * static_cast<float>((i % 200 * 7 + i / 200 * 13) % 11);  // not one plane
   PreprocessConfig config;
   config.subsample.step_px = 1;
   config.normals.enabled = false;
