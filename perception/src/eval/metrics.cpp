@@ -303,12 +303,14 @@ uint64_t ContentHash(const Primitive& p) {
   return h;
 }
 
-std::vector<std::pair<int, int64_t>> Sparse(std::vector<int64_t>* dense, std::vector<int>* touched) {
+// The touched entries of `dense` in ascending segment order; they are reset for the next use.
+template <typename T>
+std::vector<std::pair<int, T>> Sparse(std::vector<T>* dense, std::vector<int>* touched) {
   std::sort(touched->begin(), touched->end());
-  std::vector<std::pair<int, int64_t>> out;
+  std::vector<std::pair<int, T>> out;
   for (int seg : *touched) {
     out.emplace_back(seg, (*dense)[seg]);
-    (*dense)[seg] = 0;
+    (*dense)[seg] = T{};
   }
   touched->clear();
   return out;
@@ -322,6 +324,7 @@ struct MetricsTracker::Impl {
   std::unique_ptr<PointGrid> gt_grid;  // with the segments as groups
   std::map<int, Contribution> cache;  // by primitive id
   std::vector<int64_t> dense;
+  std::vector<Overlap> dense_overlap;
   std::vector<int> touched;
   std::vector<int> stamp;  // per segment, for M(P_j, G_i)
 
@@ -353,11 +356,15 @@ struct MetricsTracker::Impl {
     const PointGrid pred_grid(pts, Cell(cfg));
     // |M(G_i, P_j)|: GT points with a point of P_j within eps.
     const Eigen::AlignedBox3d reach(bounds.min().array() - eps, bounds.max().array() + eps);
+    dense_overlap.resize(m);
+    auto count = [&](int seg) -> Overlap& {
+      Overlap& o = dense_overlap[seg];
+      if (o.covered == 0 && o.claimed == 0) touched.push_back(seg);
+      return o;
+    };
     gt_grid->ForEachInBox(reach, [&](int g) {
-      if (pred_grid.AnyWithin(s.points.col(g).cast<double>(), eps) && dense[s.segment[g]]++ == 0)
-        touched.push_back(s.segment[g]);
+      if (pred_grid.AnyWithin(s.points.col(g).cast<double>(), eps)) ++count(s.segment[g]).covered;
     });
-    const auto covered = Sparse(&dense, &touched);
     // |M(P_j, G_i)|: points of P_j with a GT point of G_i within eps.
     stamp.assign(m, -1);
     for (Eigen::Index q = 0; q < pts.cols(); ++q) {
@@ -365,21 +372,10 @@ struct MetricsTracker::Impl {
           pts.col(q).cast<double>(), eps, [&](int seg) { return stamp[seg] == q; },
           [&](int seg) {
             stamp[seg] = static_cast<int>(q);
-            if (dense[seg]++ == 0) touched.push_back(seg);
+            ++count(seg).claimed;
           });
     }
-    const auto claimed = Sparse(&dense, &touched);
-    // Both ascending by segment: merge them.
-    size_t ic = 0, im = 0;
-    while (ic < covered.size() || im < claimed.size()) {
-      const int seg = im == claimed.size() || (ic < covered.size() && covered[ic].first <= claimed[im].first)
-                          ? covered[ic].first
-                          : claimed[im].first;
-      Overlap o;
-      if (ic < covered.size() && covered[ic].first == seg) o.covered = covered[ic++].second;
-      if (im < claimed.size() && claimed[im].first == seg) o.claimed = claimed[im++].second;
-      c.overlap.emplace_back(seg, o);
-    }
+    c.overlap = Sparse(&dense_overlap, &touched);
     return c;
   }
 };

@@ -1,5 +1,7 @@
 #include "primscene/perception/fit/extraction.h"
 
+#include <pcl/common/point_tests.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -178,10 +180,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     r.reason = "the input cloud has no points";
     return r;
   }
-  const bool any_finite = std::any_of(cloud_world.begin(), cloud_world.end(), [](const LabelledPoint& p) {
-    return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-  });
-  if (!any_finite) {
+  if (std::none_of(cloud_world.begin(), cloud_world.end(), [](const LabelledPoint& p) { return pcl::isFinite(p); })) {
     r.status = ExtractionStatus::kAllInvalid;
     r.reason = "every input point is NaN or infinite";
     return r;
