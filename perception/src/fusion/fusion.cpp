@@ -14,6 +14,7 @@
 
 #include "primscene/perception/core/cell_key.h"
 #include "primscene/perception/core/config.h"
+#include "primscene/perception/eval/point_grid.h"
 
 namespace primscene::perception {
 namespace {
@@ -175,6 +176,9 @@ void Read(ConfigReader& r, FusionConfig* c) {
   r.Read("merge_min_coverage", &c->merge_min_coverage, 0.0, 1.0);
   r.Read("merge_voxel_m", &c->merge_voxel_m, 0.0);
   r.Read("stored_voxel_m", &c->stored_voxel_m, 0.0, 1.0);
+  r.Read("consolidate", &c->consolidate);
+  r.Read("consolidate_radius_m", &c->consolidate_radius_m, 0.0);
+  r.Read("consolidate_min_overlap", &c->consolidate_min_overlap, 0.0, 1.0);
   r.Read("within_frame", &c->within_frame);
   r.Read("grid_cell_m", &c->grid_cell_m, 0.0);
   ConfigReader t = r.Child("tolerances");
@@ -200,6 +204,9 @@ std::vector<std::string> Validate(const FusionConfig& c) {
     e.push_back("fusion.merge_min_coverage must be in [lambda_p, 1)");
   if (!(c.merge_voxel_m > 0)) e.push_back("fusion.merge_voxel_m must be > 0");
   if (!(c.grid_cell_m > 0)) e.push_back("fusion.grid_cell_m must be > 0");
+  if (!(c.consolidate_radius_m > 0)) e.push_back("fusion.consolidate_radius_m must be > 0");
+  if (!(c.consolidate_min_overlap >= 0 && c.consolidate_min_overlap < 1))
+    e.push_back("fusion.consolidate_min_overlap must be in [0, 1)");
   const ModelTolerances& t = c.tolerances;
   for (auto [name, v, hi] : {std::tuple<const char*, double, double>{"plane_angle_rad", t.plane_angle_rad, M_PI / 2},
                              {"plane_offset_m", t.plane_offset_m, INFINITY},
@@ -224,6 +231,16 @@ double InlierRatio(const Primitive& a, const Primitive& b, double eps_m) {
     inside += (l.cwiseAbs().array() <= lim.array()).all() ? 1 : 0;
   }
   return static_cast<double>(inside) / static_cast<double>(n);
+}
+
+double SurfaceOverlap(const Primitive& a, const Primitive& b, double radius_m) {
+  const Eigen::Index n = a.inliers_world.cols();
+  if (n == 0 || b.inliers_world.cols() == 0) return 0;
+  const PointGrid grid(b.inliers_world, std::max(radius_m, 1e-3));
+  Eigen::Index near = 0;
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (a.inliers_world.col(i).allFinite() && grid.AnyWithin(a.inliers_world.col(i).cast<double>(), radius_m)) ++near;
+  return static_cast<double>(near) / static_cast<double>(n);
 }
 
 bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& t) {
@@ -315,6 +332,7 @@ const char* ToString(FusionCase c) {
     case FusionCase::kNewCovered: return "new_covered";
     case FusionCase::kOldCovered: return "old_covered";
     case FusionCase::kMerged: return "merged";
+    case FusionCase::kConsolidated: return "consolidated";
     default: return "kept_both";
   }
 }
@@ -399,15 +417,77 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
     }
   }
   // Line 16.
+  std::set<int> added;
   for (int k = 0; k < n; ++k) {
     if (!alive[k]) continue;
     holder[k] = memory->Add(news[k]);
-    res.added_ids.push_back(holder[k]);
+    added.insert(holder[k]);
   }
   // A phi absorbed by a psi that a later phi replaced now lives in that later phi's holder.
   for (int k = 0; k < n; ++k) {
     for (int guard = 0; guard <= n && replaced_by.count(holder[k]); ++guard) holder[k] = holder[replaced_by[holder[k]]];
   }
+  if (config.merge_covering && config.consolidate) {
+    // Seeds: the stored primitives that grew by a merge and the ones just added; each meets the
+    // stored primitives near it. Ascending ids, so the order (and the result) is deterministic.
+    std::set<int> seeds = added;
+    std::map<int, int> started_by;  // seed id -> the new primitive that made it one
+    for (const FusionEvent& ev : res.events)
+      if (ev.action == FusionCase::kMerged && memory->Find(ev.memory_id)) {
+        seeds.insert(ev.memory_id);
+        started_by.emplace(ev.memory_id, ev.new_index);
+      }
+    for (int k = 0; k < n; ++k)
+      if (alive[k]) started_by.emplace(holder[k], k);
+    std::map<int, int> absorbed_into;  // removed stored id -> the stored id it was merged into
+    while (!seeds.empty()) {
+      const int a = *seeds.begin();
+      seeds.erase(seeds.begin());
+      const Primitive* pa = memory->Find(a);
+      if (!pa) continue;
+      Eigen::AlignedBox3d box = PrimitiveMemory::Bounds(pa->obb);
+      box.min().array() -= eps;
+      box.max().array() += eps;
+      for (int b : memory->Near(box)) {
+        if (b == a) continue;
+        const Primitive* pb = memory->Find(b);
+        if (!pa->obb.Intersects(pb->obb, eps) || !CompareModelParameters(*pa, *pb, config.tolerances)) continue;
+        const int keep = std::min(a, b), drop = std::max(a, b);
+        const Primitive& pk = *memory->Find(keep);
+        const Primitive& pd = *memory->Find(drop);
+        FusionEvent ev;
+        ev.action = FusionCase::kConsolidated;
+        ev.memory_id = keep;
+        ev.absorbed_id = drop;
+        ev.new_index = started_by.count(a) ? started_by[a] : -1;
+        ev.r_new = SurfaceOverlap(pd, pk, config.consolidate_radius_m);
+        ev.r_old = SurfaceOverlap(pk, pd, config.consolidate_radius_m);
+        if (std::max(ev.r_new, ev.r_old) <= config.consolidate_min_overlap) continue;
+        Primitive joined = pk;
+        MergeInto(&joined, pd, config.merge_voxel_m);
+        memory->Update(keep, std::move(joined));
+        memory->Remove(drop);
+        res.events.push_back(ev);
+        absorbed_into[drop] = keep;
+        started_by.emplace(keep, ev.new_index);
+        ++st.consolidated;
+        if (added.erase(drop) == 0) res.removed_ids.push_back(drop);  // new this frame: never there
+        modified.erase(drop);
+        merged.erase(drop);
+        if (!added.count(keep)) {
+          modified.insert(keep);
+          merged.insert(keep);
+        }
+        seeds.erase(drop);
+        seeds.insert(keep);  // it grew: test it again
+        break;               // a changed (or is gone): query again
+      }
+    }
+    for (int& h : holder)
+      for (int guard = 0; guard <= static_cast<int>(absorbed_into.size()) && absorbed_into.count(h); ++guard)
+        h = absorbed_into[h];
+  }
+  res.added_ids.assign(added.begin(), added.end());
   res.memory_id_of_new = holder;
   res.modified_ids.assign(modified.begin(), modified.end());
   st.added = static_cast<int>(res.added_ids.size());
@@ -433,6 +513,7 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
       total.stats.in_view = r.stats.in_view;
     }
     total.stats.obb_pairs += r.stats.obb_pairs;
+    total.stats.consolidated += r.stats.consolidated;
     total.stats.model_matches += r.stats.model_matches;
     for (auto& e : r.events) {
       e.new_index = static_cast<int>(k);
@@ -442,7 +523,7 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
     for (int id : r.added_ids) added.insert(id);
     for (int id : r.modified_ids) modified.insert(id);
     for (const auto& e : r.events)
-      if (e.action == FusionCase::kMerged) merged.insert(e.memory_id);
+      if (e.action == FusionCase::kMerged || e.action == FusionCase::kConsolidated) merged.insert(e.memory_id);
     for (int id : r.removed_ids) {
       // A primitive added earlier in this frame and now replaced was never there for the frame.
       if (added.erase(id) == 0) total.removed_ids.push_back(id);

@@ -237,6 +237,95 @@ TEST(Fusion, WallFromFourPosesBecomesOnePlane) {
   }
 }
 
+// Wall patches on a 2 cm grid (the stored inliers' voxel edge), y in [y0, y1], z in [0.4, 2.0].
+Primitive FineWall(double y0, double y1, unsigned seed, double stamp, double wall_x = 2.01) {
+  return testing::PlanePatch({wall_x, 0.5 * (y0 + y1), 1.2}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.8,
+                             0.5 * (y1 - y0), 0.02, 0.002, seed, stamp);
+}
+
+TEST(Fusion, SurfaceOverlapCountsSharedArea) {
+  const Primitive a = FineWall(0, 1, 1, 0), b = FineWall(0.5, 1.5, 2, 0);
+  const double ab = SurfaceOverlap(a, b, 0.02), ba = SurfaceOverlap(b, a, 0.02);
+  std::printf("   overlap a->b %.3f b->a %.3f\n", ab, ba);
+  EXPECT_NEAR(ab, 0.5, 0.03);  // y in [0.5, 1]: half of each
+  EXPECT_NEAR(ba, 0.5, 0.03);
+  EXPECT_NEAR(SurfaceOverlap(a, a, 0.02), 1.0, 1e-12);
+  // Two fronts 3 mm apart: only the border row is within 2 cm.
+  const Primitive c = FineWall(1.003, 1.5, 3, 0);
+  EXPECT_LT(SurfaceOverlap(a, c, 0.02), 0.05);
+  EXPECT_EQ(SurfaceOverlap(Primitive{}, a, 0.02), 0.0);
+}
+
+TEST(Fusion, ConsolidateJoinsStoredPiecesABridgeConnects) {
+  // Two stored pieces of one wall, y in [0, 1] and [1.3, 1.8], too far apart to meet; a view of
+  // y in [0.3, 1.8] merges into the first (it covers it: r_old > 0.7). Algorithm 1 stops there:
+  // the second piece is never compared with the grown first one. Consolidation compares them.
+  for (bool consolidate : {false, true}) {
+    FusionConfig cfg;
+    cfg.consolidate = consolidate;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const int a = mem.Add(FineWall(0, 1, 1, 0));
+    const int b = mem.Add(FineWall(1.3, 1.8, 2, 0));
+    const FusionResult r = Fuse(&mem, {FineWall(0.3, 1.8, 3, 1)}, ViewAt(0.9), cfg);
+    Print(consolidate ? "consolidate" : "no consolidate", r);
+    ASSERT_FALSE(r.events.empty());
+    EXPECT_EQ(r.events[0].memory_id, a);
+    EXPECT_EQ(r.events[0].action, FusionCase::kMerged);
+    EXPECT_EQ(r.stats.added, 0);
+    ASSERT_EQ(r.memory_id_of_new.size(), 1u);
+    EXPECT_EQ(r.memory_id_of_new[0], a);
+    if (consolidate) {
+      ASSERT_EQ(mem.size(), 1u);
+      ASSERT_NE(mem.Find(a), nullptr);
+      EXPECT_EQ(mem.Find(b), nullptr);
+      const FusionEvent& e = r.events.back();
+      EXPECT_EQ(e.action, FusionCase::kConsolidated);
+      EXPECT_EQ(e.memory_id, a);
+      EXPECT_EQ(e.absorbed_id, b);
+      EXPECT_GT(e.r_new, 0.9);  // all of b lies on the grown a
+      EXPECT_EQ(r.stats.consolidated, 1);
+      EXPECT_EQ(r.stats.removed, 1);
+      EXPECT_EQ(r.removed_ids, std::vector<int>{b});
+      EXPECT_EQ(r.stats.modified, 1);
+      const Primitive& p = *mem.Find(a);
+      EXPECT_NEAR(2 * p.obb.half_extents_m.maxCoeff(), 1.8, 0.05);
+      EXPECT_NEAR(p.coefficients[3] / p.coefficients.head<3>().norm() * (p.coefficients[0] < 0 ? 1 : -1), 2.01, 2e-3);
+      EXPECT_EQ(p.observation_count, 3);
+    } else {
+      EXPECT_EQ(mem.size(), 2u);
+      EXPECT_EQ(r.stats.consolidated, 0);
+      EXPECT_EQ(r.stats.removed, 0);
+    }
+  }
+}
+
+TEST(Fusion, ConsolidateKeepsCoplanarNeighboursApart) {
+  // Two coplanar fronts 3 mm apart (their eps-extended boxes cover each other's border); the first
+  // was seen in part, y in [0, 0.4], and a new view of all of it merges into it. The two share only
+  // their border row, so they stay two; with a radius that spans a front they would be one.
+  for (double radius : {0.02, 0.6}) {
+    FusionConfig cfg;
+    cfg.consolidate = true;
+    cfg.consolidate_radius_m = radius;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const int a = mem.Add(FineWall(0, 0.4, 1, 0));
+    const int b = mem.Add(FineWall(0.503, 1.0, 2, 0));
+    const FusionResult r = Fuse(&mem, {FineWall(0.0, 0.5, 3, 1)}, ViewAt(0.5), cfg);
+    Print(radius < 0.1 ? "neighbours" : "neighbours, radius 0.6 m", r);
+    ASSERT_FALSE(r.events.empty());
+    EXPECT_EQ(r.events[0].action, FusionCase::kMerged);
+    EXPECT_NE(mem.Find(a), nullptr);
+    if (radius < 0.1) {
+      EXPECT_EQ(mem.size(), 2u);
+      EXPECT_NE(mem.Find(b), nullptr);
+      EXPECT_EQ(r.stats.consolidated, 0);
+    } else {
+      EXPECT_EQ(mem.size(), 1u);
+      EXPECT_EQ(r.stats.consolidated, 1);
+    }
+  }
+}
+
 TEST(Fusion, DeterministicMemory) {
   auto run = [] {
     PrimitiveMemory mem;
@@ -373,7 +462,10 @@ TEST(FusionConfig, ReadValidateAndUnknownKeys) {
   FusionConfig neg;
   neg.eps_m = -1;
   neg.merge_voxel_m = 0;
-  EXPECT_EQ(Validate(neg).size(), 2u);
+  neg.consolidate_radius_m = 0;
+  neg.consolidate_min_overlap = 1;
+  EXPECT_EQ(Validate(neg).size(), 4u);
+  EXPECT_FALSE(FusionConfig{}.consolidate);
 }
 
 }  // namespace

@@ -25,12 +25,26 @@
 //        Psi^{t+1}. With merge_covering = false (the literal algorithm) both are kept.
 //      otherwise (partial overlap, both ratios moderate): both kept, nothing happens.
 //  16  foreach phi left in Psi^{t+1}: addToMemory(phi) under a fresh id.
-// "Re-observed" psi: last_seen_s = max(last_seen_s, phi's), first_seen_s = min(...),
-// observation_count += phi's observation_count; its geometry is unchanged.
-//
-// Per-frame counts (the paper's Fig. 7): added (line 16), removed (line 13), modified (stored
-// primitives that absorbed a new one: re-observed by lines 9/11, or merged; each counted once per
-// frame; a primitive removed later in the same frame counts as removed only).
+//      (extension, consolidate; off by default; needs merge_covering) Algorithm 1 only compares new primitives with
+//        stored ones, so two stored pieces of one wall stay apart for good once a view that bridges
+//        them has merged into one of them (or was added beside both, its overlaps moderate). So the
+//        primitives that grew by a merge or were just added meet the stored primitives near them:
+//        eps-extended OBBs intersect, compareModelParameters, and the two share surface: more than
+//        consolidate_min_overlap of either one's inliers lie within consolidate_radius_m of the
+//        other's (SurfaceOverlap). Points, not boxes: coplanar neighbours (two drawer fronts 3 mm
+//        apart, whose eps-boxes cover each other) share only their border row. The younger (higher
+//        id) is merged into the older (MergeInto), which keeps its id, and removed; the grown one is
+//        tested again until nothing merges. With consolidate = false, none of this.
+//        Kitchen run (default backend): the walls and the floor end far less fragmented (IoU: east
+//        wall 0.73 -> 0.99, south 0.70 -> 0.90, north 0.74 -> 0.84, floor 0.55 -> 0.63), but the
+//        drawer and door fronts' own planes are folded into the planes that span several fronts
+//        (drawer_n1_3 1.0 -> 0.38), so the OverlappingIndex falls from 0.807 to 0.796 (consolidate_min
+//        _overlap 0.25; 0.800 at 0.4) with 715 instead of 767 fused primitives. Hence off.
+// Per-frame counts (the paper's Fig. 7): added (line 16), removed (line 13, or merged into an older
+// one by consolidation), modified (stored primitives that absorbed a new one: re-observed by lines
+// 9/11, or merged, or grown by consolidation; each counted once per frame; a primitive removed
+// later in the same frame counts as removed only; one added and removed in the same frame counts
+// as neither).
 #pragma once
 
 #include <string>
@@ -80,6 +94,13 @@ struct FusionConfig {
   bool merge_covering = true;       // merge mutually covering primitives (false = the paper's literal algorithm)
   double merge_min_coverage = 0.7;  // merge when max(r_new, r_old) > this, [lambda_p, 1)
   double merge_voxel_m = 0.02;      // voxel edge for the merged inliers [m], > 0
+  bool consolidate = false;         // a stored primitive grown by a merge meets the memory again (see
+                                    // above; false = new primitives only ever meet stored ones)
+  double consolidate_radius_m = 0.02;  // SurfaceOverlap's neighbour radius [m], > 0 (the stored
+                                       // inliers' voxel edge: one cell of a shared surface)
+  double consolidate_min_overlap = 0.25;  // share of either one's inliers near the other, [0, 1); coplanar
+                                          // neighbours share their border row (0.01-0.07 of a front in
+                                          // the kitchen), pieces of one wall or floor 0.14-0.6
   bool within_frame = true;         // fuse a frame's primitives one at a time, so they also meet each
                                     // other (false = the paper's batch: new ones only meet the memory)
   double stored_voxel_m = 0.02;     // inliers of new primitives are thinned to this voxel edge before
@@ -94,6 +115,8 @@ std::vector<std::string> Validate(const FusionConfig& config);  // one message p
 
 // Eq. (5) on eps-extended boxes: fraction of a's inliers inside b's OBB grown by eps_m.
 double InlierRatio(const Primitive& a, const Primitive& b, double eps_m);
+// The share of a's inliers with one of b's within radius_m (0 when either has none).
+double SurfaceOverlap(const Primitive& a, const Primitive& b, double radius_m);
 // compareModelParameters(a, b) with the tolerances above.
 bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& tolerances);
 
@@ -117,15 +140,17 @@ enum class FusionCase {
   kOldCovered,   // line 13: remove psi
   kMerged,       // extension
   kKeptBoth,     // passed the OBB and model tests but no rule applied
+  kConsolidated, // extension: stored absorbed_id was merged into stored memory_id
 };
 const char* ToString(FusionCase c);
 
 // One pair that passed the OBB and model tests.
 struct FusionEvent {
   int memory_id = -1;   // psi
-  int new_index = -1;   // phi: index into the new primitives
-  double r_new = 0;     // Inlier(phi, psi)
-  double r_old = 0;     // Inlier(psi, phi)
+  int new_index = -1;   // phi: index into the new primitives (kConsolidated: the one whose merge started it)
+  int absorbed_id = -1; // kConsolidated: the stored primitive merged into memory_id and removed
+  double r_new = 0;     // Inlier(phi, psi); kConsolidated: Inlier(absorbed, kept)
+  double r_old = 0;     // Inlier(psi, phi); kConsolidated: Inlier(kept, absorbed)
   FusionCase action = FusionCase::kKeptBoth;
 };
 
@@ -138,6 +163,7 @@ struct FusionStats {
   int removed = 0;
   int modified = 0;
   int merged = 0;         // of the modified, how many changed geometry by merging
+  int consolidated = 0;   // stored primitives merged into an older stored one (counted in removed)
   int stored_after = 0;
 };
 
