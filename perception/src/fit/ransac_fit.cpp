@@ -443,6 +443,18 @@ struct PrimitiveFitter::Impl {
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
     const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
+    if (type == PrimitiveType::kPlane && k.size() == 4) {
+      // The same tests, with the plane's normal taken once (most calls are planes).
+      const Eigen::Vector3d a = k.head<3>();
+      for (int i : candidates) {
+        const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
+        if (distance(p) > Band(p)) continue;
+        const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
+        if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;
+        inliers.push_back(i);
+      }
+      return inliers;
+    }
     for (int i : candidates) {
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
       if (distance(p) > Band(p)) continue;
