@@ -6,11 +6,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 
 #include "commands.h"
 #include "perception_loop.h"
 #include "primscene/perception/core/staging_dir.h"
 #include "primscene/perception/eval/ground_truth.h"
+#include "primscene/perception/eval/metrics.h"
 #include "primscene/perception/io/cloud_io.h"
 #include "primscene/perception/io/tum_reader.h"
 
@@ -57,10 +59,15 @@ int RunFuse(const FuseOptions& options) {
     csv << "frame,stamp_s,added,removed,modified,primitives,extracted,inlier_index,overlapping_index,"
            "preprocess_ms,segment_ms,fit_ms,fuse_ms,status\n";
     perception::MetricsResult metrics;
+    // Incremental scoring, as in `run`: the ground truth is indexed once and a frame pays only for
+    // the primitives it added or changed (a full ComputeMetrics per frame took about 1 s per kitchen
+    // frame against 687k ground-truth points). Same values (metrics_test).
+    std::unique_ptr<perception::MetricsTracker> tracker;
+    if (!ground_truth.empty()) tracker = std::make_unique<perception::MetricsTracker>(G, settings.metrics);
     for (size_t i = 0; i < seq.size(); ++i) {
       const perception::RgbdFrame frame = seq.Load(i);
       const auto step = loop.Process(frame, {});
-      if (!ground_truth.empty()) metrics = perception::ComputeMetrics(G, loop.memory().Snapshot(), settings.metrics);
+      if (tracker) metrics = tracker->Score(loop.memory().Snapshot());
       const auto& fs = step.fusion.stats;
       char line[512];
       std::snprintf(line, sizeof line, "%zu,%.6f,%d,%d,%d,%zu,%zu,%.6f,%.6f,%.3f,%.3f,%.3f,%.3f,%s\n", i, frame.stamp_s,
