@@ -338,6 +338,74 @@ const char* ToString(FusionCase c) {
 }
 
 namespace {
+// The consolidate extension (fusion.h): the primitives of this batch that grew by a merge or were
+// added meet the stored primitives near them; same-model pairs that share surface are merged into
+// the older one, until nothing merges. Updates the batch's bookkeeping: `holder` (where each new
+// primitive lives), the added / modified / merged ids, the events, removed ids and stats.
+void Consolidate(PrimitiveMemory* memory, const FusionConfig& config, const std::vector<char>& alive,
+                 std::vector<int>* holder, std::set<int>* added, std::set<int>* modified, std::set<int>* merged,
+                 FusionResult* res) {
+  const double eps = config.eps_m;
+  // Seeds: the stored primitives that grew by a merge and the ones just added; each meets the
+  // stored primitives near it. Ascending ids, so the order (and the result) is deterministic.
+  std::set<int> seeds = *added;
+  std::map<int, int> started_by;  // seed id -> the new primitive that made it one
+  for (const FusionEvent& ev : res->events)
+    if (ev.action == FusionCase::kMerged && memory->Find(ev.memory_id)) {
+      seeds.insert(ev.memory_id);
+      started_by.emplace(ev.memory_id, ev.new_index);
+    }
+  for (int k = 0; k < static_cast<int>(alive.size()); ++k)
+    if (alive[k]) started_by.emplace((*holder)[k], k);
+  std::map<int, int> absorbed_into;  // removed stored id -> the stored id it was merged into
+  while (!seeds.empty()) {
+    const int a = *seeds.begin();
+    seeds.erase(seeds.begin());
+    const Primitive* pa = memory->Find(a);
+    if (!pa) continue;
+    Eigen::AlignedBox3d box = PrimitiveMemory::Bounds(pa->obb);
+    box.min().array() -= eps;
+    box.max().array() += eps;
+    for (int b : memory->Near(box)) {
+      if (b == a) continue;
+      const Primitive* pb = memory->Find(b);
+      if (!pa->obb.Intersects(pb->obb, eps) || !CompareModelParameters(*pa, *pb, config.tolerances)) continue;
+      const int keep = std::min(a, b), drop = std::max(a, b);
+      const Primitive& pk = *memory->Find(keep);
+      const Primitive& pd = *memory->Find(drop);
+      FusionEvent ev;
+      ev.action = FusionCase::kConsolidated;
+      ev.memory_id = keep;
+      ev.absorbed_id = drop;
+      ev.new_index = started_by.count(a) ? started_by[a] : -1;
+      ev.r_new = SurfaceOverlap(pd, pk, config.consolidate_radius_m);
+      ev.r_old = SurfaceOverlap(pk, pd, config.consolidate_radius_m);
+      if (std::max(ev.r_new, ev.r_old) <= config.consolidate_min_overlap) continue;
+      Primitive joined = pk;
+      MergeInto(&joined, pd, config.merge_voxel_m);
+      memory->Update(keep, std::move(joined));
+      memory->Remove(drop);
+      res->events.push_back(ev);
+      absorbed_into[drop] = keep;
+      started_by.emplace(keep, ev.new_index);
+      ++res->stats.consolidated;
+      if (added->erase(drop) == 0) res->removed_ids.push_back(drop);  // new this frame: never there
+      modified->erase(drop);
+      merged->erase(drop);
+      if (!added->count(keep)) {
+        modified->insert(keep);
+        merged->insert(keep);
+      }
+      seeds.erase(drop);
+      seeds.insert(keep);  // it grew: test it again
+      break;               // a changed (or is gone): query again
+    }
+  }
+  for (int& h : *holder)
+    for (int guard = 0; guard <= static_cast<int>(absorbed_into.size()) && absorbed_into.count(h); ++guard)
+      h = absorbed_into[h];
+}
+
 // Algorithm 1 for one batch of new primitives against the memory.
 FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
                        const FusionConfig& config) {
@@ -427,66 +495,7 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
   for (int k = 0; k < n; ++k) {
     for (int guard = 0; guard <= n && replaced_by.count(holder[k]); ++guard) holder[k] = holder[replaced_by[holder[k]]];
   }
-  if (config.merge_covering && config.consolidate) {
-    // Seeds: the stored primitives that grew by a merge and the ones just added; each meets the
-    // stored primitives near it. Ascending ids, so the order (and the result) is deterministic.
-    std::set<int> seeds = added;
-    std::map<int, int> started_by;  // seed id -> the new primitive that made it one
-    for (const FusionEvent& ev : res.events)
-      if (ev.action == FusionCase::kMerged && memory->Find(ev.memory_id)) {
-        seeds.insert(ev.memory_id);
-        started_by.emplace(ev.memory_id, ev.new_index);
-      }
-    for (int k = 0; k < n; ++k)
-      if (alive[k]) started_by.emplace(holder[k], k);
-    std::map<int, int> absorbed_into;  // removed stored id -> the stored id it was merged into
-    while (!seeds.empty()) {
-      const int a = *seeds.begin();
-      seeds.erase(seeds.begin());
-      const Primitive* pa = memory->Find(a);
-      if (!pa) continue;
-      Eigen::AlignedBox3d box = PrimitiveMemory::Bounds(pa->obb);
-      box.min().array() -= eps;
-      box.max().array() += eps;
-      for (int b : memory->Near(box)) {
-        if (b == a) continue;
-        const Primitive* pb = memory->Find(b);
-        if (!pa->obb.Intersects(pb->obb, eps) || !CompareModelParameters(*pa, *pb, config.tolerances)) continue;
-        const int keep = std::min(a, b), drop = std::max(a, b);
-        const Primitive& pk = *memory->Find(keep);
-        const Primitive& pd = *memory->Find(drop);
-        FusionEvent ev;
-        ev.action = FusionCase::kConsolidated;
-        ev.memory_id = keep;
-        ev.absorbed_id = drop;
-        ev.new_index = started_by.count(a) ? started_by[a] : -1;
-        ev.r_new = SurfaceOverlap(pd, pk, config.consolidate_radius_m);
-        ev.r_old = SurfaceOverlap(pk, pd, config.consolidate_radius_m);
-        if (std::max(ev.r_new, ev.r_old) <= config.consolidate_min_overlap) continue;
-        Primitive joined = pk;
-        MergeInto(&joined, pd, config.merge_voxel_m);
-        memory->Update(keep, std::move(joined));
-        memory->Remove(drop);
-        res.events.push_back(ev);
-        absorbed_into[drop] = keep;
-        started_by.emplace(keep, ev.new_index);
-        ++st.consolidated;
-        if (added.erase(drop) == 0) res.removed_ids.push_back(drop);  // new this frame: never there
-        modified.erase(drop);
-        merged.erase(drop);
-        if (!added.count(keep)) {
-          modified.insert(keep);
-          merged.insert(keep);
-        }
-        seeds.erase(drop);
-        seeds.insert(keep);  // it grew: test it again
-        break;               // a changed (or is gone): query again
-      }
-    }
-    for (int& h : holder)
-      for (int guard = 0; guard <= static_cast<int>(absorbed_into.size()) && absorbed_into.count(h); ++guard)
-        h = absorbed_into[h];
-  }
+  if (config.merge_covering && config.consolidate) Consolidate(memory, config, alive, &holder, &added, &modified, &merged, &res);
   res.added_ids.assign(added.begin(), added.end());
   res.memory_id_of_new = holder;
   res.modified_ids.assign(modified.begin(), modified.end());

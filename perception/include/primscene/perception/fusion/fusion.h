@@ -94,8 +94,8 @@ struct FusionConfig {
   bool merge_covering = true;       // merge mutually covering primitives (false = the paper's literal algorithm)
   double merge_min_coverage = 0.7;  // merge when max(r_new, r_old) > this, [lambda_p, 1)
   double merge_voxel_m = 0.02;      // voxel edge for the merged inliers [m], > 0
-  bool consolidate = false;         // a stored primitive grown by a merge meets the memory again (see
-                                    // above; false = new primitives only ever meet stored ones)
+  bool consolidate = false;         // primitives grown by a merge or just added meet the stored ones
+                                    // near them (see above; false = new ones only meet stored ones)
   double consolidate_radius_m = 0.02;  // SurfaceOverlap's neighbour radius [m], > 0 (the stored
                                        // inliers' voxel edge: one cell of a shared surface)
   double consolidate_min_overlap = 0.25;  // share of either one's inliers near the other, [0, 1); coplanar
@@ -149,8 +149,8 @@ struct FusionEvent {
   int memory_id = -1;   // psi
   int new_index = -1;   // phi: index into the new primitives (kConsolidated: the one whose merge started it)
   int absorbed_id = -1; // kConsolidated: the stored primitive merged into memory_id and removed
-  double r_new = 0;     // Inlier(phi, psi); kConsolidated: Inlier(absorbed, kept)
-  double r_old = 0;     // Inlier(psi, phi); kConsolidated: Inlier(kept, absorbed)
+  double r_new = 0;     // Inlier(phi, psi); kConsolidated: SurfaceOverlap(absorbed, kept)
+  double r_old = 0;     // Inlier(psi, phi); kConsolidated: SurfaceOverlap(kept, absorbed)
   FusionCase action = FusionCase::kKeptBoth;
 };
 
