@@ -1,8 +1,9 @@
-// primscene bench perception: every segmentation backend on the kitchen frames (noise on), side by
-// side: ms per frame for preprocess, segment, fit and total, the matched-surface rate against the
-// simulator's labels, the judged surfaces' mean best IoU with one primitive (merged parts lower it;
-// the matched rate does not see them), and each backend's speed relative to segment.lccp. The
-// segment.labels row (ground-truth parts) bounds what any segmentation can give the fit.
+// primscene bench perception: every segmentation backend on the kitchen frames (sensor noise as the
+// config says: on in kitchen58.yaml), side by side: ms per frame for preprocess, segment, fit and
+// total, the matched-surface rate against the simulator's labels, the judged surfaces' mean best
+// IoU with one primitive (merged parts lower it; the matched rate does not see them), and each
+// backend's speed relative to segment.lccp. The segment.labels row (ground-truth parts) bounds what
+// any segmentation can give the fit.
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
 #include <algorithm>
 #include <cmath>
@@ -164,8 +165,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const bool have_lccp = rows.count("segment.lccp") > 0;
   const Row lccp = have_lccp ? rows.at("segment.lccp") : Row{};
   const double lccp_total = (lccp.pre + lccp.seg + lccp.fit) / std::max(1, lccp.frames);
-  std::printf("primscene bench perception: %d frames of %s (noise on), ms per frame (mean)\n", rows[backends.front()].frames,
-              options.config.c_str());
+  std::printf("primscene bench perception: %d frames of %s (noise %s), ms per frame (mean)\n", rows[backends.front()].frames,
+              options.config.c_str(), sim_config.noise.enabled ? "on" : "off");
   std::printf("%-24s %11s %9s %8s %9s %17s %9s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
               "matched/judged", "mean IoU", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
   for (const std::string& backend : backends) {

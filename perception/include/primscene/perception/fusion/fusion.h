@@ -68,15 +68,25 @@ struct ModelTolerances {
   double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg). Kitchen run,
                                      // minimum part size 20: 0.1745 -> 0.808 OverlappingIndex / 767
                                      // fused primitives, 0.26 -> 0.792 / 686, 0.35 -> 0.792 / 622
-  double plane_offset_m = 0.02;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
-                                     // Below the 25 mm a handle stands proud of its front (with 0.05 the
-                                     // front's plane took the handle's face). Kitchen run, colour edges
-                                     // on, PCL's plane refinement: 0.05 -> 0.643, 0.03 -> 0.666, 0.02 -> 0.678, 0.01 -> 0.691
-                                     // OverlappingIndex with 399 / 418 / 442 / 474 fused primitives
-                                     // (smaller tolerances keep more near-duplicate planes); with our
-                                     // refinement rule 0.02 -> 0.730 / 480, 0.01 -> 0.746 / 522; with
-                                     // the minimum part size 20 (fit.residual.min_points): 0.02 ->
-                                     // 0.808 / 767, 0.015 -> 0.815 / 796, 0.01 -> 0.822 / 840
+  double plane_offset_m = 0.01;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
+                                     // Below the 15 mm a plate's top and the 20 mm a cutting board's
+                                     // stand above the table or counter they lie on, so objects keep
+                                     // planes of their own instead of being fused into their support's
+                                     // (and below the 25 mm a handle stands proud of its front: with
+                                     // 0.05 the front's plane took the handle's face). Kitchen run,
+                                     // InlierIndex / OverlappingIndex / fused primitives at 0.02 ->
+                                     // 0.01 (2026-12-16): organized 0.983 / 0.807 / 767 -> 0.980 /
+                                     // 0.821 / 841, lccp 0.976 / 0.751 / 1716 -> 0.975 / 0.764 / 1912,
+                                     // region growing 0.980 / 0.793 / 1258 -> 0.980 / 0.805 / 1393,
+                                     // euclidean 0.984 / 0.703 / 949 -> 0.983 / 0.720 / 1007, supports
+                                     // 0.968 / 0.629 / 511 -> 0.968 / 0.652 / 551, labels 0.985 / 0.851
+                                     // / 735 -> 0.984 / 0.862 / 794 (plate_2 top 0.16 -> 0.82 IoU,
+                                     // cutting board top 0.36 -> 0.99; walls and floor unchanged);
+                                     // 0.005: organized 0.980 / 0.830 / 941, more duplicates than matches.
+                                     // Older sweeps: colour edges on, PCL's plane refinement: 0.05 ->
+                                     // 0.643, 0.03 -> 0.666, 0.02 -> 0.678, 0.01 -> 0.691 with 399 /
+                                     // 418 / 442 / 474 fused primitives; with our refinement rule 0.02
+                                     // -> 0.730 / 480, 0.01 -> 0.746 / 522
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0
