@@ -64,6 +64,7 @@ Obb Obb::FromPoints(const Eigen::Matrix3Xf& points) {
   box.rotation = R;
   box.centre = mean + R * (0.5 * (lo + hi));
   box.half_extents_m = 0.5 * (hi - lo);
+  box.variance_m2 = Eigen::Vector3d(eig.eigenvalues()[2], eig.eigenvalues()[1], eig.eigenvalues()[0]).cwiseMax(0.0);
   return box;
 }
 

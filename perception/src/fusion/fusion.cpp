@@ -185,6 +185,8 @@ void Read(ConfigReader& r, FusionConfig* c) {
   ModelTolerances& m = c->tolerances;
   t.Read("plane_angle_rad", &m.plane_angle_rad, 0.0, M_PI / 2);
   t.Read("plane_offset_m", &m.plane_offset_m, 0.0);
+  t.Read("plane_angle_sigmas", &m.plane_angle_sigmas, 0.0);
+  t.Read("plane_angle_max_rad", &m.plane_angle_max_rad, 0.0, M_PI / 2);
   t.Read("axis_angle_rad", &m.axis_angle_rad, 0.0, M_PI / 2);
   t.Read("axis_distance_m", &m.axis_distance_m, 0.0);
   t.Read("radius_m", &m.radius_m, 0.0);
@@ -210,6 +212,8 @@ std::vector<std::string> Validate(const FusionConfig& c) {
   const ModelTolerances& t = c.tolerances;
   for (auto [name, v, hi] : {std::tuple<const char*, double, double>{"plane_angle_rad", t.plane_angle_rad, M_PI / 2},
                              {"plane_offset_m", t.plane_offset_m, INFINITY},
+                             {"plane_angle_sigmas", t.plane_angle_sigmas, INFINITY},
+                             {"plane_angle_max_rad", t.plane_angle_max_rad, M_PI / 2},
                              {"axis_angle_rad", t.axis_angle_rad, M_PI / 2},
                              {"axis_distance_m", t.axis_distance_m, INFINITY},
                              {"radius_m", t.radius_m, INFINITY},
@@ -243,6 +247,17 @@ double SurfaceOverlap(const Primitive& a, const Primitive& b, double radius_m) {
   return static_cast<double>(near) / static_cast<double>(n);
 }
 
+double PlaneNormalSigma(const Primitive& p) {
+  const Eigen::Index n = p.inliers_world.cols();
+  const Eigen::Vector3d& v = p.obb.variance_m2;
+  if (p.type != PrimitiveType::kPlane || n < 3 || !(v[1] > 0)) return 0;
+  // First-order spread of a sample covariance's eigenvector: the variance of its tilt towards the
+  // next eigenvector is s0 s1 / (N (s1 - s0)^2).
+  const double gap = v[1] - v[2];
+  if (!(gap > 0)) return std::numeric_limits<double>::infinity();
+  return std::sqrt(v[2] * v[1] / static_cast<double>(n)) / gap;
+}
+
 bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& t) {
   if (a.type != b.type) return false;
   const int nc = CoefficientCount(a.type);
@@ -250,7 +265,11 @@ bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelT
   const Eigen::VectorXd &ka = a.coefficients, &kb = b.coefficients;
   switch (a.type) {
     case PrimitiveType::kPlane: {
-      if (AngleUnsigned(ka.head<3>(), kb.head<3>()) > t.plane_angle_rad) return false;
+      double max_angle = t.plane_angle_rad;
+      if (t.plane_angle_sigmas > 0)
+        max_angle = std::max(max_angle, std::min(t.plane_angle_max_rad, t.plane_angle_sigmas * std::hypot(PlaneNormalSigma(a),
+                                                                                                            PlaneNormalSigma(b))));
+      if (AngleUnsigned(ka.head<3>(), kb.head<3>()) > max_angle) return false;
       const double da = std::abs(kb.head<3>().dot(a.visual_centroid) + kb[3]);
       const double db = std::abs(ka.head<3>().dot(b.visual_centroid) + ka[3]);
       return std::max(da, db) <= t.plane_offset_m;

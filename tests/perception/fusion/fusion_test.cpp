@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdio>
+
+#include <Eigen/Eigenvalues>
 
 #include "fusion_test_util.h"
 #include "primscene/perception/core/config.h"
@@ -393,6 +396,79 @@ TEST(Fusion, CompareModelParameters) {
   EXPECT_FALSE(CompareModelParameters(s1, c1, t));  // types differ
 }
 
+// A strip of the face x = 2.01, 3 cm wide (along y) and 40 cm long (along z), 1 cm grid, depth
+// noise 8 mm (a handle's or chair leg's face at 2-3 m); its model normal tilted by `tilt` [rad]
+// about the strip's long axis, through the points' centroid (as a noisy fit gives it).
+Primitive NoisyStrip(double z_centre, double tilt, unsigned seed) {
+  Primitive p = testing::PlanePatch({2.01, 0.3, z_centre}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.2,
+                                    0.015, 0.01, 0.008, seed);
+  const Eigen::Vector3d n(-std::cos(tilt), std::sin(tilt), 0);
+  p.coefficients << n, -n.dot(p.visual_centroid);
+  return p;
+}
+
+TEST(Fusion, PlaneNormalSigmaFollowsTheSpread) {
+  // The formula against the spread of least-squares normals over many noisy strips 4 cm x 20 cm,
+  // 1 cm grid, 5 mm depth noise.
+  double sum_sigma = 0, sum_sq_angle = 0;
+  const int runs = 400;
+  for (int k = 0; k < runs; ++k) {
+    const Primitive s = testing::PlanePatch({2.01, 0.3, 1.0}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.1,
+                                            0.02, 0.01, 0.005, 100 + k);
+    sum_sigma += PlaneNormalSigma(s);
+    const Eigen::Matrix3Xd c = s.inliers_world.cast<double>().colwise() - s.visual_centroid;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c * c.transpose());
+    const double angle = std::acos(std::min(1.0, std::abs(es.eigenvectors().col(0).dot(Eigen::Vector3d::UnitX()))));
+    sum_sq_angle += angle * angle;
+  }
+  const double sigma = sum_sigma / runs, measured = std::sqrt(sum_sq_angle / runs);
+  std::printf("strip: PlaneNormalSigma %.4f rad, least-squares normals' RMS angle %.4f rad\n", sigma, measured);
+  EXPECT_GT(sigma, 0.03);  // a few degrees
+  EXPECT_NEAR(sigma / measured, 1.0, 0.25);
+  // 3 cm wide with 8 mm noise: the width hardly exceeds the noise, the normal is barely known.
+  EXPECT_GT(PlaneNormalSigma(NoisyStrip(1.0, 0, 1)), 0.2);
+  // A 1 m square with the same noise: a well known normal.
+  const Primitive wide = testing::PlanePatch({2.01, 0.3, 1.0}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.5,
+                                             0.5, 0.05, 0.008, 7);
+  EXPECT_LT(PlaneNormalSigma(wide), 0.005);
+  Primitive unknown = wide;
+  unknown.obb.variance_m2.setZero();  // a box read from JSON
+  EXPECT_EQ(PlaneNormalSigma(unknown), 0.0);
+  Primitive sphere;
+  sphere.type = PrimitiveType::kSphere;
+  EXPECT_EQ(PlaneNormalSigma(sphere), 0.0);
+}
+
+TEST(Fusion, NoisyStripsMatchWithinTheirNormalsUncertainty) {
+  // Two pieces of one strip, their fitted normals 16 degrees apart (each 8 off): beyond the fixed
+  // 10 degrees, within 3 combined standard deviations (capped at plane_angle_max_rad, 28.6).
+  const double tilt = 8 * M_PI / 180;
+  const Primitive a = NoisyStrip(0.8, tilt, 1), b = NoisyStrip(1.1, -tilt, 2);
+  ModelTolerances t;
+  EXPECT_GT(t.plane_angle_sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b)), 2 * tilt);
+  EXPECT_TRUE(CompareModelParameters(a, b, t));
+  ModelTolerances fixed;
+  fixed.plane_angle_sigmas = 0;  // the fixed tolerance alone
+  EXPECT_FALSE(CompareModelParameters(a, b, fixed));
+  // The cap: 40 degrees apart never match, however uncertain.
+  EXPECT_FALSE(CompareModelParameters(NoisyStrip(0.8, 20 * M_PI / 180, 1), NoisyStrip(1.1, -20 * M_PI / 180, 2), t));
+  // The offset test is unchanged: the same strips 2 cm apart (a handle face over its front).
+  Primitive proud = b;
+  proud.inliers_world.row(0).array() -= 0.02f;
+  FinalizeGeometry(&proud);
+  proud.coefficients[3] = -proud.coefficients.head<3>().dot(proud.visual_centroid);
+  EXPECT_FALSE(CompareModelParameters(a, proud, t));
+  // Wide faces with the same 16 degrees between their normals: well known normals, no match.
+  auto wide = [](double z, double ang, unsigned seed) {
+    Primitive p = testing::PlanePatch({2.01, 0.3, z}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.5, 0.5,
+                                      0.05, 0.008, seed);
+    const Eigen::Vector3d n(-std::cos(ang), std::sin(ang), 0);
+    p.coefficients << n, -n.dot(p.visual_centroid);
+    return p;
+  };
+  EXPECT_FALSE(CompareModelParameters(wide(1.0, tilt, 3), wide(1.2, -tilt, 4), t));
+}
+
 TEST(Fusion, RefitRecoversSphereAndCylinder) {
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0, 0.001);
@@ -464,7 +540,9 @@ TEST(FusionConfig, ReadValidateAndUnknownKeys) {
   neg.merge_voxel_m = 0;
   neg.consolidate_radius_m = 0;
   neg.consolidate_min_overlap = 1;
-  EXPECT_EQ(Validate(neg).size(), 4u);
+  neg.tolerances.plane_angle_sigmas = -1;
+  neg.tolerances.plane_angle_max_rad = 2;
+  EXPECT_EQ(Validate(neg).size(), 6u);
   EXPECT_FALSE(FusionConfig{}.consolidate);
 }
 

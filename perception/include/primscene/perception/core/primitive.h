@@ -18,6 +18,8 @@ struct Obb {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();            // world frame [m]
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();      // columns: box axes in world, right-handed
   Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();    // >= 0 [m], along the columns
+  Eigen::Vector3d variance_m2 = Eigen::Vector3d::Zero();       // the points' variance along each column
+                                                               // [m^2] (FromPoints; zero when unknown)
 
   // Separating-axis test (15 axes: 3 + 3 face normals, 9 edge cross products) on both boxes
   // extended by eps_m >= 0 along every axis. Touching boxes intersect.
@@ -27,7 +29,8 @@ struct Obb {
   double Volume() const { return 8.0 * half_extents_m.prod(); }
 
   // PCA box: axes = eigenvectors of the points' covariance (largest first), centred on the
-  // middle of the extent along each axis. An empty input gives a zero box at the origin.
+  // middle of the extent along each axis; variance_m2 = the eigenvalues. An empty input gives a
+  // zero box at the origin.
   static Obb FromPoints(const Eigen::Matrix3Xf& points);
 };
 

@@ -68,25 +68,33 @@ struct ModelTolerances {
   double plane_angle_rad = 0.1745;   // angle between normals [rad], [0, pi/2] (10 deg). Kitchen run,
                                      // minimum part size 20: 0.1745 -> 0.808 OverlappingIndex / 767
                                      // fused primitives, 0.26 -> 0.792 / 686, 0.35 -> 0.792 / 622
-  double plane_offset_m = 0.01;      // max distance of each one's inlier centroid to the other's plane [m], >= 0.
-                                     // Below the 15 mm a plate's top and the 20 mm a cutting board's
-                                     // stand above the table or counter they lie on, so objects keep
-                                     // planes of their own instead of being fused into their support's
-                                     // (and below the 25 mm a handle stands proud of its front: with
-                                     // 0.05 the front's plane took the handle's face). Kitchen run,
-                                     // InlierIndex / OverlappingIndex / fused primitives at 0.02 ->
-                                     // 0.01 (2026-12-16): organized 0.983 / 0.807 / 767 -> 0.980 /
-                                     // 0.821 / 841, lccp 0.976 / 0.751 / 1716 -> 0.975 / 0.764 / 1912,
-                                     // region growing 0.980 / 0.793 / 1258 -> 0.980 / 0.805 / 1393,
-                                     // euclidean 0.984 / 0.703 / 949 -> 0.983 / 0.720 / 1007, supports
-                                     // 0.968 / 0.629 / 511 -> 0.968 / 0.652 / 551, labels 0.985 / 0.851
-                                     // / 735 -> 0.984 / 0.862 / 794 (plate_2 top 0.16 -> 0.82 IoU,
-                                     // cutting board top 0.36 -> 0.99; walls and floor unchanged);
-                                     // 0.005: organized 0.980 / 0.830 / 941, more duplicates than matches.
-                                     // Older sweeps: colour edges on, PCL's plane refinement: 0.05 ->
-                                     // 0.643, 0.03 -> 0.666, 0.02 -> 0.678, 0.01 -> 0.691 with 399 /
-                                     // 418 / 442 / 474 fused primitives; with our refinement rule 0.02
-                                     // -> 0.730 / 480, 0.01 -> 0.746 / 522
+  // The plane offset and the normals' uncertainty (2026-12-16). plane_offset_m: a cutting board's
+  // top stands 20 mm above the counter, a plate's 15 mm above the table, the cooktop's glass 6 mm
+  // above the counter; at 0.02 each was fused into its support's plane (and at 0.05 a handle's
+  // face, 25 mm proud, into its front's). 0.005 keeps them apart, while drawer fronts 3 mm apart
+  // still meet, and stays above the offset error of a fused plane (its centroid is known to a
+  // millimetre, its tilt to a tenth of a degree). A strict offset alone keeps more duplicates of
+  // narrow faces, whose normals are poorly known, so plane_angle_sigmas (an extension, not in the
+  // paper) lets two planes' normals also differ by that many combined standard deviations
+  // (PlaneNormalSigma: sqrt(sa^2 + sb^2)), at most plane_angle_max_rad: a strip of a chair leg's
+  // or a handle's face, 3 cm wide at 2-3 m (depth noise 6-10 mm), is fitted several degrees off
+  // in each view and failed a fixed 10 degrees. The offset test stays strict (scaled by the planes'
+  // uncertainty it fused objects into their supports: 0.795 at 0.01). 0 = plane_angle_rad alone.
+  // Kitchen run, InlierIndex / OverlappingIndex / fused primitives, offset 0.02 with a fixed
+  // angle (before) -> 0.01 fixed -> 0.005 with sigmas 3 (now):
+  //   organized       0.983 / 0.807 / 767  -> 0.980 / 0.821 / 841  -> 0.980 / 0.828 / 816
+  //   labels          0.985 / 0.851 / 735  -> 0.984 / 0.862 / 794  -> 0.984 / 0.875 / 757
+  //   lccp            0.976 / 0.751 / 1716 -> 0.975 / 0.764 / 1912 -> 0.976 / 0.768 / 1907
+  //   region growing  0.980 / 0.793 / 1258 -> 0.980 / 0.805 / 1393 -> 0.980 / 0.810 / 1378
+  //   euclidean       0.984 / 0.703 / 949  -> 0.983 / 0.720 / 1007 -> 0.983 / 0.725 / 941
+  //   supports        0.968 / 0.629 / 511  -> 0.968 / 0.652 / 551  -> 0.966 / 0.660 / 538
+  // Organized at 0.005: fixed angle 0.830 / 941, sigmas 2 0.829 / 843; at 0.01, sigmas 2 / 3 / 4:
+  // 0.819 / 734, 0.817 / 702, 0.815 / 688. Walls and floor unchanged (east wall 0.73, floor 0.55).
+  // Older sweeps of the offset: colour edges on, PCL's plane refinement: 0.05 -> 0.643, 0.03 ->
+  // 0.666, 0.02 -> 0.678, 0.01 -> 0.691 with 399 / 418 / 442 / 474 fused primitives.
+  double plane_offset_m = 0.005;     // max distance of each one's inlier centroid to the other's plane [m], >= 0
+  double plane_angle_sigmas = 3.0;   // >= 0
+  double plane_angle_max_rad = 0.5;  // [rad], [0, pi/2] (28.6 deg)
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0
@@ -127,6 +135,15 @@ std::vector<std::string> Validate(const FusionConfig& config);  // one message p
 double InlierRatio(const Primitive& a, const Primitive& b, double eps_m);
 // The share of a's inliers with one of b's within radius_m (0 when either has none).
 double SurfaceOverlap(const Primitive& a, const Primitive& b, double radius_m);
+// The standard deviation [rad] of a plane primitive's normal, from the spread of its inliers (its
+// OBB's variance_m2): the normal of a least-squares plane through N points with variance s0 across
+// the plane and s1 along its narrower in-plane axis tilts towards that axis by about
+// sqrt(s0 s1 / N) / (s1 - s0) (first order; sqrt(s0 / (N s1)) for a wide face); infinite when s1
+// <= s0 (a strip no wider than the noise: any normal about its long axis fits). N is the number
+// of inliers the primitive holds (the memory's are thinned to fusion.stored_voxel_m, so a stored
+// one's figure is the larger). 0 when unknown: not a plane, fewer than 3 inliers, or no spread
+// recorded (a box read from JSON).
+double PlaneNormalSigma(const Primitive& p);
 // compareModelParameters(a, b) with the tolerances above.
 bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& tolerances);
 
