@@ -90,6 +90,11 @@ struct ModelTolerances {
   //   supports        0.968 / 0.629 / 511  -> 0.968 / 0.652 / 551  -> 0.966 / 0.660 / 538
   // Organized at 0.005: fixed angle 0.830 / 941, sigmas 2 0.829 / 843; at 0.01, sigmas 2 / 3 / 4:
   // 0.819 / 734, 0.817 / 702, 0.815 / 688. Walls and floor unchanged (east wall 0.73, floor 0.55).
+  // The strict offset assumes poses good to millimetres (the simulator's, a motion-capture ground
+  // truth). With the simulator's pose drift on (sensor.noise.pose_noise_enabled: a random walk of
+  // 5 mm and 0.2 degrees per view) the run falls to 0.343 / 1103 at 0.02 with the fixed angle and
+  // 0.367 / 1559 with these defaults (west wall 0.42 -> 0.38): on data whose registration errs by
+  // centimetres, raise plane_offset_m to about that error.
   // Older sweeps of the offset: colour edges on, PCL's plane refinement: 0.05 -> 0.643, 0.03 ->
   // 0.666, 0.02 -> 0.678, 0.01 -> 0.691 with 399 / 418 / 442 / 474 fused primitives.
   double plane_offset_m = 0.005;     // max distance of each one's inlier centroid to the other's plane [m], >= 0
