@@ -1,5 +1,6 @@
 #include "primscene/perception/core/config.h"
 
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -207,6 +208,14 @@ void ConfigReader::Read(const std::string& key, int* value, int min, int max) {
   Store(key, YAML::Node(*value));
 }
 
+// The shortest text that reads back as exactly v (std::to_chars): 0.7, not yaml-cpp's
+// 0.69999999999999996, in the resolved config that is written next to every result.
+static YAML::Node Exact(double v) {
+  char buf[64];
+  const auto r = std::to_chars(buf, buf + sizeof buf, v);
+  return YAML::Node(std::string(buf, r.ptr));
+}
+
 static std::string Num(double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%g", v);
@@ -226,7 +235,7 @@ void ConfigReader::Read(const std::string& key, double* value, double min, doubl
   if (!std::isfinite(*value)) throw ConfigError(Where(key, "must be a finite number, got " + Num(*value)));
   if (*value < min || *value > max)
     throw ConfigError(Where(key, Num(*value) + " is out of range [" + Num(min) + ", " + Num(max) + "]"));
-  Store(key, YAML::Node(*value));
+  Store(key, Exact(*value));
 }
 
 void ConfigReader::Read(const std::string& key, std::vector<double>* value, int expected_size) {
@@ -248,7 +257,7 @@ void ConfigReader::Read(const std::string& key, std::vector<double>* value, int 
     throw ConfigError(Where(key, "expected " + std::to_string(expected_size) + " numbers, got " +
                                      std::to_string(value->size())));
   YAML::Node list(YAML::NodeType::Sequence);
-  for (double v : *value) list.push_back(v);
+  for (double v : *value) list.push_back(Exact(v));
   list.SetStyle(YAML::EmitterStyle::Flow);
   Store(key, list);
 }

@@ -31,6 +31,29 @@ TEST(ConfigReader, ReadsValuesAndKeepsDefaults) {
   EXPECT_EQ(r.Resolved()["sub"]["name"].as<std::string>(), "x");
 }
 
+TEST(ConfigReader, ResolvedNumbersAreShortAndExact) {
+  // Written as the shortest text that reads back as the same double: a rerun from the resolved
+  // config gets bit-identical values, and a person reads 0.7, not 0.69999999999999996.
+  const double third = 1.0 / 3.0, sum = 0.1 + 0.2;
+  ConfigReader r(YAML::Load("{a: 0.7}"), "t.yaml");
+  double a = 0, b = third, c = sum;
+  std::vector<double> list = {0.05, third};
+  r.Read("a", &a);
+  r.Read("b", &b);
+  r.Read("c", &c);
+  r.Read("list", &list, 2);
+  r.Finish();
+  YAML::Emitter out;
+  out << r.Resolved();
+  const YAML::Node back = YAML::Load(out.c_str());
+  EXPECT_EQ(back["a"].Scalar(), "0.7");
+  EXPECT_EQ(back["list"][0].Scalar(), "0.05");
+  EXPECT_EQ(back["b"].as<double>(), third);
+  EXPECT_EQ(back["c"].as<double>(), sum);
+  EXPECT_NE(back["c"].as<double>(), 0.3);
+  EXPECT_EQ(back["list"][1].as<double>(), third);
+}
+
 TEST(ConfigReader, UnknownKeyNamesKeyAndFile) {
   ConfigReader r(YAML::Load("{sensor: {noise: {enabled: true, sigma_scael: 2}}}"), "cfg/x.yaml");
   bool enabled = false;
