@@ -46,11 +46,6 @@ void InstallMujocoHandlers() {
   mju_user_warning = OnMujocoWarning;
 }
 
-std::string Resolve(const std::string& base_dir, const std::string& path) {
-  if (path.empty() || fs::path(path).is_absolute() || base_dir.empty()) return path;
-  return (fs::path(base_dir) / path).lexically_normal().string();
-}
-
 std::string Name(const mjModel* m, mjtObj type, int id) {
   const char* n = mj_id2name(m, type, id);
   return n ? n : "";
@@ -172,11 +167,9 @@ bool CoplanarTouching(const Rect& a, const Rect& b) {
 
 // --- config -----------------------------------------------------------------------------------
 void Read(ConfigReader& r, const std::string& base_dir, SceneConfig* c) {
-  r.Read("model", &c->model_file);
+  r.ReadPath("model", &c->model_file, base_dir);
   if (c->model_file.empty()) throw ConfigError(r.Where("model", "required: the MJCF scene file"));
-  c->model_file = Resolve(base_dir, c->model_file);
-  r.Read("annotations", &c->annotations_file);
-  c->annotations_file = Resolve(base_dir, c->annotations_file);
+  r.ReadPath("annotations", &c->annotations_file, base_dir);
   r.Read("robot_base_body", &c->robot_base_body);
   r.Read("camera", &c->camera);
   r.Read("width_px", &c->width_px, 16, 4096);

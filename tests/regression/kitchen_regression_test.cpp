@@ -1,7 +1,8 @@
 // Metric regression on a reduced kitchen run (experiments/configs/kitchen_regression.yaml: the
 // kitchen scene, 8 views): the pipeline is deterministic (two runs, identical metrics.csv apart
-// from timings; the second with experiment.pipeline off, so perceiving view t on a worker while
-// view t + 1 renders must change nothing), and its final metrics match the golden values in
+// from timings; the second from the first one's resolved config.yaml, so that file repeats the
+// run, and with experiment.pipeline off, so perceiving view t on a worker while view t + 1
+// renders must change nothing), and its final metrics match the golden values in
 // results/reference/kitchen_regression.json within the tolerances recorded there (each with its
 // reason). Regenerate the reference only for an intended change, and say why in the commit.
 #include <gtest/gtest.h>
@@ -44,7 +45,10 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
   const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen_regression.yaml";
   std::string out;
   ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "a").string(), &out), 0) << out;
-  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "b").string() + " --set experiment.pipeline=false", &out), 0)
+  // The second run starts from the first one's resolved config (written next to its results), so
+  // that file must repeat the run exactly.
+  const std::string resolved = (dir / "a" / "config.yaml").string();
+  ASSERT_EQ(RunCli("run " + resolved + " --out " + (dir / "b").string() + " --set experiment.pipeline=false", &out), 0)
       << out;
   const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
   ASSERT_EQ(a.size(), 8u);
@@ -52,7 +56,7 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
   for (size_t i = 0; i < a.size(); ++i)
     for (const auto& [key, value] : a[i]) {
       if (key.size() > 3 && key.compare(key.size() - 3, 3, "_ms") == 0) continue;  // timings vary
-      EXPECT_EQ(value, b[i].at(key)) << "view " << i << " column " << key << " differs between the pipelined and the serial run";
+      EXPECT_EQ(value, b[i].at(key)) << "view " << i << " column " << key << " differs between the pipelined run and the serial one from its resolved config";
     }
 
   // segment_scores.csv: one row per ground-truth segment, the same in both runs, and its columns

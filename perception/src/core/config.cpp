@@ -182,6 +182,15 @@ void ConfigReader::Read(const std::string& key, std::string* value) {
   Store(key, YAML::Node(*value));
 }
 
+void ConfigReader::ReadPath(const std::string& key, std::string* value, const std::string& base_dir) {
+  Read(key, value);
+  if (value->empty()) return;
+  std::filesystem::path p(*value);
+  if (p.is_relative() && !base_dir.empty()) p = std::filesystem::path(base_dir) / p;
+  *value = std::filesystem::absolute(p).lexically_normal().string();
+  Store(key, YAML::Node(*value));
+}
+
 void ConfigReader::ReadChoice(const std::string& key, std::string* value,
                               const std::vector<std::string>& choices) {
   Read(key, value);

@@ -43,6 +43,11 @@ class ConfigReader {
             double max = std::numeric_limits<double>::infinity());
   // A fixed-length list of numbers (e.g. a position). `expected_size` < 0 accepts any length.
   void Read(const std::string& key, std::vector<double>* value, int expected_size = -1);
+  // Reads a file path. A relative one is taken relative to `base_dir` (the config file's folder;
+  // "" = the working directory) and the resolved configuration records it as an absolute path, so
+  // a run can be repeated from the config.yaml written next to its results wherever that lies. An
+  // empty path stays empty; `*value` is the resolved path on exit.
+  void ReadPath(const std::string& key, std::string* value, const std::string& base_dir);
   // Reads a string that must be one of `choices`.
   void ReadChoice(const std::string& key, std::string* value, const std::vector<std::string>& choices);
 
