@@ -11,6 +11,8 @@
 //   3  foreach psi in Psi (ascending id), foreach phi in Psi^{t+1} still present (input order):
 //   5    OBB(phi) ∩ OBB(psi) = ∅ (both extended by eps_m)            -> continue
 //   7    not compareModelParameters(phi, psi)                          -> continue
+//        (extension, tolerances.plane_angle_sigmas; 0 = off) two planes' normals may also differ
+//        within their fits' uncertainty (PlaneNormalSigma), see ModelTolerances
 //   9    "phi ⊂ Psi": phi is already in memory, read as r_new >= contained_ratio (default 1: every
 //        inlier of phi inside OBB_eps(psi))   -> phi is removed from Psi^{t+1}; psi is re-observed
 //  11    r_new > lambda_o and r_old < lambda_p: phi is a small part of psi -> "remove phi" (same)
@@ -99,7 +101,7 @@ struct ModelTolerances {
   // 0.666, 0.02 -> 0.678, 0.01 -> 0.691 with 399 / 418 / 442 / 474 fused primitives.
   double plane_offset_m = 0.005;     // max distance of each one's inlier centroid to the other's plane [m], >= 0
   double plane_angle_sigmas = 3.0;   // >= 0
-  double plane_angle_max_rad = 0.5;  // [rad], [0, pi/2] (28.6 deg)
+  double plane_angle_max_rad = 0.5;  // [rad], [0, pi/2] (28.6 deg); never below plane_angle_rad
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0
