@@ -33,7 +33,7 @@ int RunFuse(const FuseOptions& options) {
       ConfigReader t = reader.Child("tum");
       Read(t, &tum_config);
     }
-    reader.Read("ground_truth", &ground_truth);
+    reader.ReadPath("ground_truth", &ground_truth, "");  // relative to the working directory
     reader.Finish();
     resolved = reader.Resolved();
   } catch (const ConfigError& e) {

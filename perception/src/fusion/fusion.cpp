@@ -265,11 +265,14 @@ bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelT
   const Eigen::VectorXd &ka = a.coefficients, &kb = b.coefficients;
   switch (a.type) {
     case PrimitiveType::kPlane: {
-      double max_angle = t.plane_angle_rad;
-      if (t.plane_angle_sigmas > 0)
-        max_angle = std::max(max_angle, std::min(t.plane_angle_max_rad, t.plane_angle_sigmas * std::hypot(PlaneNormalSigma(a),
-                                                                                                            PlaneNormalSigma(b))));
-      if (AngleUnsigned(ka.head<3>(), kb.head<3>()) > max_angle) return false;
+      // Beyond the fixed angle, the normals' uncertainty may still admit the pair (taken only then:
+      // most pairs that reach this test pass the fixed angle).
+      const double angle = AngleUnsigned(ka.head<3>(), kb.head<3>());
+      if (angle > t.plane_angle_rad &&
+          !(t.plane_angle_sigmas > 0 &&
+            angle <= std::min(t.plane_angle_max_rad,
+                              t.plane_angle_sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b)))))
+        return false;
       const double da = std::abs(kb.head<3>().dot(a.visual_centroid) + kb[3]);
       const double db = std::abs(ka.head<3>().dot(b.visual_centroid) + ka[3]);
       return std::max(da, db) <= t.plane_offset_m;

@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 namespace primscene::perception {
 
 void Read(ConfigReader& r, TumReaderConfig* c) {
-  r.Read("camera_file", &c->camera_file);
+  r.ReadPath("camera_file", &c->camera_file, "");  // relative to the working directory
   r.Read("depth_scale", &c->depth_scale, 1e-6, 1e9);
   r.Read("pose_file", &c->pose_file);
   r.Read("max_time_difference_s", &c->max_time_difference_s, 0, 10);

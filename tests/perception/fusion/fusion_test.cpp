@@ -396,16 +396,20 @@ TEST(Fusion, CompareModelParameters) {
   EXPECT_FALSE(CompareModelParameters(s1, c1, t));  // types differ
 }
 
-// A strip of the face x = 2.01, 3 cm wide (along y) and 40 cm long (along z), 1 cm grid, depth
-// noise 8 mm (a handle's or chair leg's face at 2-3 m); its model normal tilted by `tilt` [rad]
-// about the strip's long axis, through the points' centroid (as a noisy fit gives it).
-Primitive NoisyStrip(double z_centre, double tilt, unsigned seed) {
-  Primitive p = testing::PlanePatch({2.01, 0.3, z_centre}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.2,
-                                    0.015, 0.01, 0.008, seed);
+// A patch of the face x = 2.01 around (y 0.3, z), half sizes hz along z and hy along y, grid
+// `step`, depth noise `sigma`; its model normal tilted by `tilt` [rad] about z, through the points'
+// centroid (as a noisy fit gives it).
+Primitive FacePatch(double z, double hz, double hy, double step, double sigma, unsigned seed, double tilt = 0) {
+  Primitive p = testing::PlanePatch({2.01, 0.3, z}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), hz, hy, step,
+                                    sigma, seed);
   const Eigen::Vector3d n(-std::cos(tilt), std::sin(tilt), 0);
   p.coefficients << n, -n.dot(p.visual_centroid);
   return p;
 }
+
+// A strip 3 cm wide and 40 cm long, 1 cm grid, depth noise 8 mm: a handle's or chair leg's face
+// at 2-3 m.
+Primitive NoisyStrip(double z, double tilt, unsigned seed) { return FacePatch(z, 0.2, 0.015, 0.01, 0.008, seed, tilt); }
 
 TEST(Fusion, PlaneNormalSigmaFollowsTheSpread) {
   // The formula against the spread of least-squares normals over many noisy strips 4 cm x 20 cm,
@@ -413,8 +417,7 @@ TEST(Fusion, PlaneNormalSigmaFollowsTheSpread) {
   double sum_sigma = 0, sum_sq_angle = 0;
   const int runs = 400;
   for (int k = 0; k < runs; ++k) {
-    const Primitive s = testing::PlanePatch({2.01, 0.3, 1.0}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.1,
-                                            0.02, 0.01, 0.005, 100 + k);
+    const Primitive s = FacePatch(1.0, 0.1, 0.02, 0.01, 0.005, 100 + k);
     sum_sigma += PlaneNormalSigma(s);
     const Eigen::Matrix3Xd c = s.inliers_world.cast<double>().colwise() - s.visual_centroid;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(c * c.transpose());
@@ -428,8 +431,7 @@ TEST(Fusion, PlaneNormalSigmaFollowsTheSpread) {
   // 3 cm wide with 8 mm noise: the width hardly exceeds the noise, the normal is barely known.
   EXPECT_GT(PlaneNormalSigma(NoisyStrip(1.0, 0, 1)), 0.2);
   // A 1 m square with the same noise: a well known normal.
-  const Primitive wide = testing::PlanePatch({2.01, 0.3, 1.0}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.5,
-                                             0.5, 0.05, 0.008, 7);
+  const Primitive wide = FacePatch(1.0, 0.5, 0.5, 0.05, 0.008, 7);
   EXPECT_LT(PlaneNormalSigma(wide), 0.005);
   Primitive unknown = wide;
   unknown.obb.variance_m2.setZero();  // a box read from JSON
@@ -459,14 +461,8 @@ TEST(Fusion, NoisyStripsMatchWithinTheirNormalsUncertainty) {
   proud.coefficients[3] = -proud.coefficients.head<3>().dot(proud.visual_centroid);
   EXPECT_FALSE(CompareModelParameters(a, proud, t));
   // Wide faces with the same 16 degrees between their normals: well known normals, no match.
-  auto wide = [](double z, double ang, unsigned seed) {
-    Primitive p = testing::PlanePatch({2.01, 0.3, z}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitY(), 0.5, 0.5,
-                                      0.05, 0.008, seed);
-    const Eigen::Vector3d n(-std::cos(ang), std::sin(ang), 0);
-    p.coefficients << n, -n.dot(p.visual_centroid);
-    return p;
-  };
-  EXPECT_FALSE(CompareModelParameters(wide(1.0, tilt, 3), wide(1.2, -tilt, 4), t));
+  EXPECT_FALSE(CompareModelParameters(FacePatch(1.0, 0.5, 0.5, 0.05, 0.008, 3, tilt),
+                                      FacePatch(1.2, 0.5, 0.5, 0.05, 0.008, 4, -tilt), t));
 }
 
 TEST(Fusion, RefitRecoversSphereAndCylinder) {
