@@ -57,8 +57,10 @@ std::unordered_map<uint64_t, Contacts> CountContacts(const PreprocessedCloud& pr
 // 0..n-1 in order and maps `pre_primitive` (per preprocessed point) to the new ids.
 // With colour edges (organized clouds), two coplanar planes stay apart when they are separate parts
 // of one plane: when they meet mostly along a colour edge (two drawer fronts with the gap between
-// them), or when the image line between their pixel centroids crosses a third plane on the same
-// plane (the top and bottom drawer with the middle one between them). A wall seen on both sides of
+// them), when the image line between their pixel centroids crosses a third plane on the same
+// plane (the top and bottom drawer with the middle one between them), or (keep_apart_across_recess)
+// when the stretch of that line between them crosses more recess than occluder (the two fridge
+// doors, 2 cm apart, with the lower one's top face and the carcass between them). A wall seen on both sides of
 // a cabinet (the line crosses the cabinet, in front of the wall) and fragments of one face (they
 // meet without an edge) are still merged.
 void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, std::vector<Primitive>* primitives,
@@ -104,28 +106,60 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     for (size_t k = 0; k < n; ++k)
       if (pixel_count[k] > 0) pixel_mean[k] /= pixel_count[k];
   }
-  // Pixels of a third plane coplanar with `a` on the image line between the two centroids; a single
-  // stray pixel on that line does not separate them.
-  constexpr int kMinPixelsBetween = 2;
-  auto plane_between = [&](int a, int b) {
+  // What the image line between the two pixel centroids crosses outside the two planes: pixels of a
+  // third plane coplanar with `a` (anywhere on the line), and, between the last pixel of `a` and
+  // the first of `b` after it (the stretch that separates them, so a handle on a door does not
+  // count), what lies there relative to `a`'s plane as seen from the sensor: `in_front`, points
+  // nearer than the plane by more than max_offset_m (an occluder: a cabinet in front of a wall);
+  // `behind`, points beyond it by more than that (a recess: the carcass seen through the gap
+  // between two doors) or points of another, non-coplanar primitive within it (the 4 cm top face
+  // of the lower fridge door seen through the gap below the upper one). Unassigned points on the
+  // plane and invalid points count as neither.
+  struct Between {
+    int coplanar = 0, behind = 0, in_front = 0;
+  };
+  const Eigen::Vector3d sensor = pre.T_world_sensor.translation();
+  auto between = [&](int a, int b) {
+    Between out;
+    const Primitive& plane = (*primitives)[static_cast<size_t>(a)];
+    const double scale = plane.PlaneNormal().norm();
+    auto side = [&](const Eigen::Vector3d& x) { return (plane.PlaneNormal().dot(x) + plane.coefficients(3)) / scale; };
+    const bool sensor_positive = side(sensor) > 0;
     const Eigen::Vector2d pa = pixel_mean[static_cast<size_t>(a)], pb = pixel_mean[static_cast<size_t>(b)];
     const int steps = static_cast<int>(std::ceil((pb - pa).cwiseAbs().maxCoeff()));
-    int count = 0;
+    std::vector<size_t> line;
+    int last_a = 0, first_b = steps;
     for (int t = 1; t < steps; ++t) {
       const Eigen::Vector2d q = pa + (pb - pa) * (static_cast<double>(t) / steps);
-      const int k = (*pre_primitive)[static_cast<size_t>(std::lround(q.y()) * w + std::lround(q.x()))];
-      if (k < 0 || k == a || k == b) continue;
-      if (coplanar((*primitives)[static_cast<size_t>(a)], (*primitives)[static_cast<size_t>(k)])) ++count;
+      line.push_back(static_cast<size_t>(std::lround(q.y()) * w + std::lround(q.x())));
+      const int k = (*pre_primitive)[line.back()];
+      if (k == a) last_a = t;
+      if (k == b && first_b == steps) first_b = t;
+      if (k >= 0 && k != a && k != b && coplanar(plane, (*primitives)[static_cast<size_t>(k)])) ++out.coplanar;
     }
-    return count;
+    for (int t = last_a + 1; t < first_b; ++t) {
+      const size_t idx = line[static_cast<size_t>(t - 1)];
+      const int k = (*pre_primitive)[idx];
+      const auto& x = (*pre.cloud)[idx];
+      if (k == a || k == b || !pcl::isFinite(x)) continue;
+      const double s = side(x.getVector3fMap().cast<double>()) * (sensor_positive ? 1 : -1);  // > 0: in front
+      if (s > config.max_offset_m) ++out.in_front;
+      else if (s < -config.max_offset_m || k >= 0) ++out.behind;
+    }
+    return out;
   };
+  // A single stray pixel on that line does not separate them.
+  constexpr int kMinPixelsBetween = 2;
   for (const auto& [i, j] : pairs) {
     if (use_edges) {
       const auto it = contacts.find(ContactKey(i, j));  // i < j
       if (it != contacts.end() && it->second.across > it->second.plain) continue;
-      if (pixel_count[static_cast<size_t>(i)] > 0 && pixel_count[static_cast<size_t>(j)] > 0 &&
-          plane_between(i, j) >= kMinPixelsBetween)
-        continue;
+      if (pixel_count[static_cast<size_t>(i)] > 0 && pixel_count[static_cast<size_t>(j)] > 0) {
+        const Between on_line = between(i, j);
+        if (on_line.coplanar >= kMinPixelsBetween) continue;
+        if (config.keep_apart_across_recess && on_line.behind >= kMinPixelsBetween && on_line.behind > on_line.in_front)
+          continue;
+      }
     }
     parent[find(j)] = find(i);
   }

@@ -179,6 +179,35 @@ TEST(Coplanar, MergesAWallSeenAroundAPillar) {
   }
 }
 
+// Two coplanar fronts 2 m in front of the sensor, one colour, with a recess between them: 10 columns
+// (7.6 cm) 4 cm deeper, the carcass seen through the gap between two cabinets. The fronts do not
+// touch and no third coplanar plane lies between them, so only the recess tells them apart from a
+// wall seen around a pillar (the test above): with coplanar.keep_apart_across_recess they stay
+// two planes, without it fit.coplanar makes them one.
+TEST(Coplanar, KeepsFrontsApartAcrossARecess) {
+  const int w = kFrontalW, h = kFrontalH;
+  auto recess = [](int u) { return u >= 155 && u < 165; };
+  const LabelledCloud cloud = FrontalCloud(
+      4, [&](int u) { return recess(u) ? 2.04 : 2.0; }, [](int, LabelledPoint* p) { Paint(p, 200, 158, 107); });
+  for (const bool keep_apart : {false, true}) {
+    ExtractionConfig config;
+    config.coplanar.keep_apart_across_recess = keep_apart;
+    const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    int fronts = 0;
+    for (const auto& p : r.primitives) {
+      if (p.type != PrimitiveType::kPlane || std::abs(p.PlaneNormal().normalized().z()) < 0.999) continue;
+      if (std::abs(std::abs(p.coefficients(3) / p.PlaneNormal().norm()) - 2.0) < 0.01) ++fronts;
+    }
+    const int left = r.point_primitive[static_cast<size_t>(h / 2) * w + 60];
+    const int right = r.point_primitive[static_cast<size_t>(h / 2) * w + 260];
+    ASSERT_GE(left, 0);
+    ASSERT_GE(right, 0);
+    EXPECT_EQ(fronts, keep_apart ? 2 : 1) << "keep apart " << keep_apart;
+    EXPECT_EQ(left != right, keep_apart) << "keep apart " << keep_apart;
+  }
+}
+
 // Three coplanar fronts 2 m in front of the sensor, oak with a 1 px light gap line between them
 // (a 4 mm gap: no depth edge, only a colour one; one line on a column the 2 px subsampling skips).
 // With colour edges, segment.organized and fit.coplanar keep three front planes: the neighbours

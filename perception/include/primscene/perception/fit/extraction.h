@@ -52,6 +52,10 @@ struct CoplanarConfig {
   bool enabled = true;
   double max_angle_deg = 2.0;   // [deg], [0, 90]
   double max_offset_m = 0.015;  // [m], >= 0
+  // Two planes stay apart when the image line between them crosses more recess than occluder (see
+  // MergeCoplanar; 2026-12-17, kitchen run OverlappingIndex 0.828 -> 0.831, labels 0.875 -> 0.877).
+  // false: only colour edges and a third coplanar plane keep them apart.
+  bool keep_apart_across_recess = true;
 };
 
 struct ExtractionConfig {
