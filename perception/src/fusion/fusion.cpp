@@ -180,6 +180,7 @@ void Read(ConfigReader& r, FusionConfig* c) {
   r.Read("consolidate_radius_m", &c->consolidate_radius_m, 0.0);
   r.Read("consolidate_min_overlap", &c->consolidate_min_overlap, 0.0, 1.0);
   r.Read("within_frame", &c->within_frame);
+  r.Read("respect_frame_splits", &c->respect_frame_splits);
   r.Read("grid_cell_m", &c->grid_cell_m, 0.0);
   ConfigReader t = r.Child("tolerances");
   ModelTolerances& m = c->tolerances;
@@ -355,6 +356,7 @@ const char* ToString(FusionCase c) {
     case FusionCase::kOldCovered: return "old_covered";
     case FusionCase::kMerged: return "merged";
     case FusionCase::kConsolidated: return "consolidated";
+    case FusionCase::kFrameSplit: return "frame_split";
     default: return "kept_both";
   }
 }
@@ -428,9 +430,37 @@ void Consolidate(PrimitiveMemory* memory, const FusionConfig& config, const std:
       h = absorbed_into[h];
 }
 
-// Algorithm 1 for one batch of new primitives against the memory.
+// The frame's own split of a surface: for each new primitive, the other primitives of its frame
+// that the frame kept apart from it although they share its model and their eps-boxes touch, with
+// neither lying mostly in the other's box (two coplanar drawer fronts the segmenter separated along
+// their gap; not a fragment of a front cut off around its handle).
+using Siblings = std::vector<std::vector<const Primitive*>>;
+
+Siblings FindSiblings(const std::vector<Primitive>& frame, const FusionConfig& config) {
+  Siblings out(frame.size());
+  if (!config.respect_frame_splits) return out;
+  for (size_t i = 0; i < frame.size(); ++i)
+    for (size_t j = 0; j < frame.size(); ++j)
+      if (i != j && frame[i].obb.Intersects(frame[j].obb, config.eps_m) &&
+          CompareModelParameters(frame[i], frame[j], config.tolerances) &&
+          InlierRatio(frame[j], frame[i], config.eps_m) <= config.lambda_o &&  // beside each other:
+          InlierRatio(frame[i], frame[j], config.eps_m) <= config.lambda_o)    // neither lies on the other
+        out[i].push_back(&frame[j]);
+  return out;
+}
+
+// True when a stored primitive spans what this frame split: a sibling of the new one lies in it
+// as well, so absorbing the new one into it would undo the frame's finer segmentation.
+bool SpansFrameSplit(const Primitive& stored, const std::vector<const Primitive*>& siblings, const FusionConfig& config) {
+  for (const Primitive* q : siblings)
+    if (InlierRatio(*q, stored, config.eps_m) > config.lambda_o) return true;
+  return false;
+}
+
+// Algorithm 1 for one batch of new primitives against the memory; siblings[k]: FindSiblings for
+// new primitive k (empty lists: no frame context).
 FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
-                       const FusionConfig& config) {
+                       const FusionConfig& config, const Siblings& siblings) {
   FusionResult res;
   FusionStats& st = res.stats;
   st.stored_before = static_cast<int>(memory->size());
@@ -472,6 +502,14 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
       ev.new_index = k;
       ev.r_new = InlierRatio(phi, psi(), eps);
       ev.r_old = InlierRatio(psi(), phi, eps);
+      const bool absorbs = ev.r_new >= config.contained_ratio || (ev.r_new > config.lambda_o && ev.r_old < config.lambda_p) ||
+                           (config.merge_covering && !(ev.r_old > config.lambda_o && ev.r_new < config.lambda_p) &&
+                            std::max(ev.r_new, ev.r_old) > config.merge_min_coverage);
+      if (absorbs && SpansFrameSplit(psi(), siblings[static_cast<size_t>(k)], config)) {
+        ev.action = FusionCase::kFrameSplit;
+        res.events.push_back(ev);
+        continue;
+      }
       if (ev.r_new >= config.contained_ratio || (ev.r_new > config.lambda_o && ev.r_old < config.lambda_p)) {
         // Lines 9 and 11: phi is already represented by psi.
         ev.action = ev.r_new >= config.contained_ratio ? FusionCase::kContained : FusionCase::kNewCovered;
@@ -532,13 +570,14 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
 
 FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
                   const FusionConfig& config) {
-  if (!config.within_frame || new_primitives.size() <= 1) return FuseBatch(memory, new_primitives, view, config);
+  const Siblings siblings = FindSiblings(new_primitives, config);
+  if (!config.within_frame || new_primitives.size() <= 1) return FuseBatch(memory, new_primitives, view, config, siblings);
   // One new primitive at a time, so each also meets the frame's earlier primitives in the memory
   // (a wall split by an occluder into two segments is then fused in its first frame already).
   FusionResult total;
   std::set<int> added, modified, merged;
   for (size_t k = 0; k < new_primitives.size(); ++k) {
-    FusionResult r = FuseBatch(memory, {new_primitives[k]}, view, config);
+    FusionResult r = FuseBatch(memory, {new_primitives[k]}, view, config, {siblings[k]});
     if (k == 0) {
       total.stats.stored_before = r.stats.stored_before;
       total.stats.in_view = r.stats.in_view;

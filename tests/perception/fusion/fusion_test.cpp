@@ -329,6 +329,55 @@ TEST(Fusion, ConsolidateKeepsCoplanarNeighboursApart) {
   }
 }
 
+// A plane over two coplanar fronts (a distant view that did not resolve the 6 mm gap between them)
+// is stored; a nearer view sees the two fronts apart. Algorithm 1 alone drops both into the stored
+// plane (line 9: each lies wholly in its box), so the fronts never get planes of their own. With
+// respect_frame_splits the stored plane spans a split of this frame (each front's sibling lies in
+// it too), so both fronts are added and the stored plane is kept.
+TEST(Fusion, FrameSplitKeepsFrontsAStoredPlaneSpans) {
+  for (const bool respect : {false, true}) {
+    FusionConfig cfg;
+    cfg.respect_frame_splits = respect;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const int wide = mem.Add(FineWall(0, 1.0, 1, 0));
+    const FusionResult r = Fuse(&mem, {FineWall(0, 0.497, 2, 1), FineWall(0.503, 1.0, 3, 1)}, ViewAt(0.5), cfg);
+    Print(respect ? "frame split respected" : "frame split ignored", r);
+    ASSERT_FALSE(r.events.empty());
+    EXPECT_EQ(r.events[0].memory_id, wide);
+    EXPECT_NE(mem.Find(wide), nullptr);
+    if (respect) {
+      EXPECT_EQ(r.events[0].action, FusionCase::kFrameSplit);
+      EXPECT_EQ(r.stats.added, 2);
+      EXPECT_EQ(mem.size(), 3u);
+      EXPECT_EQ(mem.Find(wide)->observation_count, 1);
+    } else {
+      EXPECT_EQ(r.events[0].action, FusionCase::kContained);
+      EXPECT_EQ(r.stats.added, 0);
+      EXPECT_EQ(mem.size(), 1u);
+      EXPECT_EQ(mem.Find(wide)->observation_count, 3);
+    }
+  }
+}
+
+// What is not a split: a fragment lying on its front (a piece the segmenter cut off around a
+// handle) and a coplanar neighbour outside the stored front. The front is re-observed as usual, the
+// fragment too, and only the neighbour, which nothing stored covers, is added.
+TEST(Fusion, FragmentOnAFrontIsNoFrameSplit) {
+  FusionConfig cfg;
+  ASSERT_TRUE(cfg.respect_frame_splits);
+  PrimitiveMemory mem(cfg.grid_cell_m);
+  const int front = mem.Add(FineWall(0, 0.5, 1, 0));
+  const FusionResult r =
+      Fuse(&mem, {FineWall(0, 0.5, 2, 1), FineWall(0.1, 0.2, 3, 1), FineWall(0.6, 1.0, 4, 1)}, ViewAt(0.5), cfg);
+  Print("fragment and neighbour", r);
+  for (const FusionEvent& e : r.events) EXPECT_NE(e.action, FusionCase::kFrameSplit);
+  EXPECT_EQ(r.memory_id_of_new[0], front);
+  EXPECT_EQ(r.memory_id_of_new[1], front);
+  EXPECT_EQ(r.stats.added, 1);
+  EXPECT_EQ(mem.size(), 2u);
+  EXPECT_EQ(mem.Find(front)->observation_count, 3);
+}
+
 TEST(Fusion, DeterministicMemory) {
   auto run = [] {
     PrimitiveMemory mem;

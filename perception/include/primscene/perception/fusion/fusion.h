@@ -26,6 +26,16 @@
 //        bounded by surface area), refitted (RefitModel), FinalizeGeometry; phi is removed from
 //        Psi^{t+1}. With merge_covering = false (the literal algorithm) both are kept.
 //      otherwise (partial overlap, both ratios moderate): both kept, nothing happens.
+//      (extension, respect_frame_splits) before lines 9-13 and the merge: when phi would be absorbed
+//        into psi (line 9, line 11 or the merge) while psi also covers a sibling of phi — another
+//        primitive of phi's frame with the same model, their eps-boxes touching, neither mostly inside
+//        the other's (both Inlier ratios <= lambda_o), lying in psi (Inlier(sibling, psi) > lambda_o) — psi
+//        spans what this frame segmented apart: a plane over several coplanar fronts from a distant
+//        view, where a nearer view separates the fronts along their gaps. Then phi is not absorbed
+//        into psi (FusionCase::kFrameSplit) and goes on to the next stored primitive (its own
+//        front, once stored) or into memory. psi itself is kept. Without it, such a plane swallows
+//        every later observation of the fronts it spans (line 11), so the fronts never get planes
+//        of their own again.
 //  16  foreach phi left in Psi^{t+1}: addToMemory(phi) under a fresh id.
 //      (extension, consolidate; off by default; needs merge_covering) Algorithm 1 only compares new primitives with
 //        stored ones, so two stored pieces of one wall stay apart for good once a view that bridges
@@ -128,6 +138,9 @@ struct FusionConfig {
                                           // the kitchen), pieces of one wall or floor 0.14-0.6
   bool within_frame = true;         // fuse a frame's primitives one at a time, so they also meet each
                                     // other (false = the paper's batch: new ones only meet the memory)
+  bool respect_frame_splits = true;  // see above (false = Algorithm 1's cases alone). Kitchen run,
+                                     // 2026-12-17: organized 0.831 -> 0.836 OverlappingIndex with
+                                     // 822 -> 889 fused primitives; labels 0.877 -> 0.885, 754 -> 784
   double stored_voxel_m = 0.02;     // inliers of new primitives are thinned to this voxel edge before
                                     // they enter the memory [m], >= 0 (0 keeps every inlier)
   double grid_cell_m = 1.0;         // PrimitiveMemory grid cell edge [m], > 0 (used when the memory is made)
@@ -175,6 +188,7 @@ enum class FusionCase {
   kMerged,       // extension
   kKeptBoth,     // passed the OBB and model tests but no rule applied
   kConsolidated, // extension: stored absorbed_id was merged into stored memory_id
+  kFrameSplit,   // extension: phi would be absorbed, but psi spans a split of phi's frame
 };
 const char* ToString(FusionCase c);
 
