@@ -502,31 +502,29 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
       ev.new_index = k;
       ev.r_new = InlierRatio(phi, psi(), eps);
       ev.r_old = InlierRatio(psi(), phi, eps);
-      const bool absorbs = ev.r_new >= config.contained_ratio || (ev.r_new > config.lambda_o && ev.r_old < config.lambda_p) ||
-                           (config.merge_covering && !(ev.r_old > config.lambda_o && ev.r_new < config.lambda_p) &&
-                            std::max(ev.r_new, ev.r_old) > config.merge_min_coverage);
-      if (absorbs && SpansFrameSplit(psi(), siblings[static_cast<size_t>(k)], config)) {
-        ev.action = FusionCase::kFrameSplit;
-        res.events.push_back(ev);
-        continue;
-      }
-      if (ev.r_new >= config.contained_ratio || (ev.r_new > config.lambda_o && ev.r_old < config.lambda_p)) {
+      // Which of Algorithm 1's cases applies (kKeptBoth: none).
+      ev.action = ev.r_new >= config.contained_ratio                                  ? FusionCase::kContained
+                  : ev.r_new > config.lambda_o && ev.r_old < config.lambda_p          ? FusionCase::kNewCovered
+                  : ev.r_old > config.lambda_o && ev.r_new < config.lambda_p          ? FusionCase::kOldCovered
+                  : config.merge_covering && std::max(ev.r_new, ev.r_old) > config.merge_min_coverage ? FusionCase::kMerged
+                                                                                      : FusionCase::kKeptBoth;
+      const bool absorbs = ev.action == FusionCase::kContained || ev.action == FusionCase::kNewCovered ||
+                           ev.action == FusionCase::kMerged;
+      if (absorbs && SpansFrameSplit(psi(), siblings[static_cast<size_t>(k)], config)) ev.action = FusionCase::kFrameSplit;
+      if (ev.action == FusionCase::kContained || ev.action == FusionCase::kNewCovered) {
         // Lines 9 and 11: phi is already represented by psi.
-        ev.action = ev.r_new >= config.contained_ratio ? FusionCase::kContained : FusionCase::kNewCovered;
         Absorb(&edit(), phi);
         alive[k] = 0;
         holder[k] = id;
         modified.insert(id);
-      } else if (ev.r_old > config.lambda_o && ev.r_new < config.lambda_p) {
+      } else if (ev.action == FusionCase::kOldCovered) {
         // Line 13: psi is covered by phi; phi carries psi's history into memory.
-        ev.action = FusionCase::kOldCovered;
         Primitive& p = news[k];
         p.first_seen_s = std::min(p.first_seen_s, psi().first_seen_s);
         p.observation_count += psi().observation_count;
         replaced_by[id] = k;
         removed = true;
-      } else if (config.merge_covering && std::max(ev.r_new, ev.r_old) > config.merge_min_coverage) {
-        ev.action = FusionCase::kMerged;
+      } else if (ev.action == FusionCase::kMerged) {
         MergeInto(&edit(), phi, config.merge_voxel_m);
         alive[k] = 0;
         holder[k] = id;
