@@ -559,7 +559,9 @@ TEST(Fusion, VoxelDownsampleIsBoundedAndOrdered) {
 }
 
 TEST(FusionConfig, ReadValidateAndUnknownKeys) {
-  ConfigReader r(YAML::Load("{fusion: {lambda_o: 0.8, merge_covering: false, tolerances: {plane_angle_rad: 0.1}}}"), "f.yaml");
+  ConfigReader r(YAML::Load("{fusion: {lambda_o: 0.8, merge_covering: false, respect_frame_splits: false, "
+                            "tolerances: {plane_angle_rad: 0.1}}}"),
+                 "f.yaml");
   FusionConfig c;
   ConfigReader f = r.Child("fusion");
   Read(f, &c);
@@ -567,6 +569,8 @@ TEST(FusionConfig, ReadValidateAndUnknownKeys) {
   EXPECT_EQ(c.lambda_o, 0.8);
   EXPECT_EQ(c.lambda_p, 0.3);
   EXPECT_FALSE(c.merge_covering);
+  EXPECT_FALSE(c.respect_frame_splits);
+  EXPECT_TRUE(FusionConfig{}.respect_frame_splits);
   EXPECT_EQ(c.tolerances.plane_angle_rad, 0.1);
   EXPECT_EQ(r.Resolved()["fusion"]["eps_m"].as<double>(), 0.05);
   EXPECT_TRUE(Validate(FusionConfig{}).empty());
