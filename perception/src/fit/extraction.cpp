@@ -150,18 +150,19 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   };
   // A single stray pixel on that line does not separate them.
   constexpr int kMinPixelsBetween = 2;
+  auto kept_apart = [&](int i, int j) {
+    if (!use_edges) return false;
+    const auto it = contacts.find(ContactKey(i, j));  // i < j
+    if (it != contacts.end() && it->second.across > it->second.plain) return true;
+    if (pixel_count[static_cast<size_t>(i)] == 0 || pixel_count[static_cast<size_t>(j)] == 0) return false;
+    const Between on_line = between(i, j);
+    if (on_line.coplanar >= kMinPixelsBetween) return true;
+    return config.keep_apart_across_recess && on_line.behind >= kMinPixelsBetween && on_line.behind > on_line.in_front;
+  };
+  std::vector<std::pair<int, int>> apart;
   for (const auto& [i, j] : pairs) {
-    if (use_edges) {
-      const auto it = contacts.find(ContactKey(i, j));  // i < j
-      if (it != contacts.end() && it->second.across > it->second.plain) continue;
-      if (pixel_count[static_cast<size_t>(i)] > 0 && pixel_count[static_cast<size_t>(j)] > 0) {
-        const Between on_line = between(i, j);
-        if (on_line.coplanar >= kMinPixelsBetween) continue;
-        if (config.keep_apart_across_recess && on_line.behind >= kMinPixelsBetween && on_line.behind > on_line.in_front)
-          continue;
-      }
-    }
-    parent[find(j)] = find(i);
+    if (kept_apart(i, j)) apart.emplace_back(i, j);
+    else parent[find(j)] = find(i);
   }
   std::vector<int> new_id(n, -1);
   std::vector<Primitive> out;
@@ -187,6 +188,17 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     if (members[k] > 1) RefitModel(&out[k]);
   for (int& j : *pre_primitive)
     if (j >= 0) j = new_id[j];
+  // The frame's evidence of different faces, between the merged primitives (ids ascending).
+  for (const auto& [i, j] : apart) {
+    const int a = new_id[static_cast<size_t>(i)], b = new_id[static_cast<size_t>(j)];
+    if (a == b) continue;  // joined through others after all
+    out[static_cast<size_t>(a)].kept_apart_from.push_back(b);
+    out[static_cast<size_t>(b)].kept_apart_from.push_back(a);
+  }
+  for (auto& p : out) {
+    std::sort(p.kept_apart_from.begin(), p.kept_apart_from.end());
+    p.kept_apart_from.erase(std::unique(p.kept_apart_from.begin(), p.kept_apart_from.end()), p.kept_apart_from.end());
+  }
   primitives->swap(out);
 }
 

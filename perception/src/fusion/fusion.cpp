@@ -431,9 +431,10 @@ void Consolidate(PrimitiveMemory* memory, const FusionConfig& config, const std:
 }
 
 // The frame's own split of a surface: for each new primitive, the other primitives of its frame
-// that the frame kept apart from it although they share its model and their eps-boxes touch, with
-// neither lying mostly in the other's box (two coplanar drawer fronts the segmenter separated along
-// their gap; not a fragment of a front cut off around its handle).
+// that fit.coplanar kept apart from it (Primitive::kept_apart_from: a colour edge, a third plane or
+// a recess between them in the image) and that lie beside it: same model, eps-boxes touching,
+// neither mostly in the other's box (two drawer fronts with their gap between them; not a fragment
+// of a front cut off around its handle).
 using Siblings = std::vector<std::vector<const Primitive*>>;
 
 Siblings FindSiblings(const std::vector<Primitive>& frame, const FusionConfig& config) {
@@ -441,10 +442,12 @@ Siblings FindSiblings(const std::vector<Primitive>& frame, const FusionConfig& c
   if (!config.respect_frame_splits) return out;
   for (size_t i = 0; i < frame.size(); ++i)
     for (size_t j = 0; j < frame.size(); ++j)
-      if (i != j && frame[i].obb.Intersects(frame[j].obb, config.eps_m) &&
+      if (i != j &&
+          std::binary_search(frame[i].kept_apart_from.begin(), frame[i].kept_apart_from.end(), frame[j].id) &&
+          frame[i].obb.Intersects(frame[j].obb, config.eps_m) &&
           CompareModelParameters(frame[i], frame[j], config.tolerances) &&
-          InlierRatio(frame[j], frame[i], config.eps_m) <= config.lambda_o &&  // beside each other:
-          InlierRatio(frame[i], frame[j], config.eps_m) <= config.lambda_o)    // neither lies on the other
+          InlierRatio(frame[j], frame[i], config.eps_m) <= config.lambda_o &&
+          InlierRatio(frame[i], frame[j], config.eps_m) <= config.lambda_o)
         out[i].push_back(&frame[j]);
   return out;
 }
@@ -476,6 +479,7 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
   // OBB and centroids stay those fitted to all inliers.
   if (config.stored_voxel_m > 0)
     for (auto& p : news) p.inliers_world = VoxelDownsample(p.inliers_world, config.stored_voxel_m);
+  for (auto& p : news) p.kept_apart_from.clear();  // the frame's ids mean nothing in the memory
   std::vector<char> alive(n, 1);
   std::vector<int> holder(n, -1);      // stored id that absorbed phi
   std::map<int, int> replaced_by;      // removed stored id -> index of the phi that replaced it

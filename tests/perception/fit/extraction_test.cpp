@@ -1,6 +1,7 @@
 // Extract(): data problems give a status (never a crash), and one seed gives identical output.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -205,6 +206,9 @@ TEST(Coplanar, KeepsFrontsApartAcrossARecess) {
     ASSERT_GE(right, 0);
     EXPECT_EQ(fronts, keep_apart ? 2 : 1) << "keep apart " << keep_apart;
     EXPECT_EQ(left != right, keep_apart) << "keep apart " << keep_apart;
+    // The evidence travels with the primitives (fusion.respect_frame_splits reads it).
+    const auto& apart = r.primitives[static_cast<size_t>(left)].kept_apart_from;
+    EXPECT_EQ(std::count(apart.begin(), apart.end(), right), keep_apart ? 1 : 0);
   }
 }
 
@@ -236,6 +240,9 @@ TEST(ColourEdges, KeepCoplanarFrontsApart) {
         ++planes;
     if (edges) {
       EXPECT_EQ(planes, 3);
+      const auto& apart = r.primitives[static_cast<size_t>(middle)].kept_apart_from;
+      EXPECT_EQ(std::count(apart.begin(), apart.end(), left), 1);
+      EXPECT_EQ(std::count(apart.begin(), apart.end(), right), 1);
       EXPECT_NE(left, middle);
       EXPECT_NE(middle, right);
       EXPECT_NE(left, right);

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -329,27 +330,48 @@ TEST(Fusion, ConsolidateKeepsCoplanarNeighboursApart) {
   }
 }
 
+// The frame's primitives with their ids, each kept apart from the others whose index is listed
+// (what fit.coplanar records when an edge, a third plane or a recess separates them).
+std::vector<Primitive> Frame(std::vector<Primitive> ps, const std::vector<std::pair<int, int>>& apart) {
+  for (size_t i = 0; i < ps.size(); ++i) ps[i].id = static_cast<int>(i);
+  for (const auto& [a, b] : apart) {
+    ps[static_cast<size_t>(a)].kept_apart_from.push_back(b);
+    ps[static_cast<size_t>(b)].kept_apart_from.push_back(a);
+  }
+  for (auto& p : ps) std::sort(p.kept_apart_from.begin(), p.kept_apart_from.end());
+  return ps;
+}
+
 // A plane over two coplanar fronts (a distant view that did not resolve the 6 mm gap between them)
 // is stored; a nearer view sees the two fronts apart. Algorithm 1 alone drops both into the stored
 // plane (line 9: each lies wholly in its box), so the fronts never get planes of their own. With
-// respect_frame_splits the stored plane spans a split of this frame (each front's sibling lies in
-// it too), so both fronts are added and the stored plane is kept.
+// respect_frame_splits and the frame's evidence that the two are different faces, the stored plane
+// spans a split of this frame, so both fronts are added and the stored plane is kept. Without the
+// evidence (two pieces of one face) the rule does nothing.
 TEST(Fusion, FrameSplitKeepsFrontsAStoredPlaneSpans) {
-  for (const bool respect : {false, true}) {
+  struct Case {
+    bool respect, evidence;
+  };
+  for (const Case c : {Case{false, true}, Case{true, false}, Case{true, true}}) {
     FusionConfig cfg;
-    cfg.respect_frame_splits = respect;
+    cfg.respect_frame_splits = c.respect;
     PrimitiveMemory mem(cfg.grid_cell_m);
     const int wide = mem.Add(FineWall(0, 1.0, 1, 0));
-    const FusionResult r = Fuse(&mem, {FineWall(0, 0.497, 2, 1), FineWall(0.503, 1.0, 3, 1)}, ViewAt(0.5), cfg);
-    Print(respect ? "frame split respected" : "frame split ignored", r);
+    const std::vector<Primitive> frame =
+        Frame({FineWall(0, 0.497, 2, 1), FineWall(0.503, 1.0, 3, 1)}, c.evidence ? std::vector<std::pair<int, int>>{{0, 1}}
+                                                                                 : std::vector<std::pair<int, int>>{});
+    const FusionResult r = Fuse(&mem, frame, ViewAt(0.5), cfg);
+    Print(c.respect ? (c.evidence ? "frame split respected" : "no evidence of a split") : "frame split ignored", r);
     ASSERT_FALSE(r.events.empty());
     EXPECT_EQ(r.events[0].memory_id, wide);
-    EXPECT_NE(mem.Find(wide), nullptr);
-    if (respect) {
+    ASSERT_NE(mem.Find(wide), nullptr);
+    EXPECT_TRUE(mem.Find(wide)->kept_apart_from.empty());
+    if (c.respect && c.evidence) {
       EXPECT_EQ(r.events[0].action, FusionCase::kFrameSplit);
       EXPECT_EQ(r.stats.added, 2);
       EXPECT_EQ(mem.size(), 3u);
       EXPECT_EQ(mem.Find(wide)->observation_count, 1);
+      for (const auto& [id, p] : mem.primitives()) EXPECT_TRUE(p.kept_apart_from.empty()) << id;
     } else {
       EXPECT_EQ(r.events[0].action, FusionCase::kContained);
       EXPECT_EQ(r.stats.added, 0);
@@ -359,16 +381,18 @@ TEST(Fusion, FrameSplitKeepsFrontsAStoredPlaneSpans) {
   }
 }
 
-// What is not a split: a fragment lying on its front (a piece the segmenter cut off around a
-// handle) and a coplanar neighbour outside the stored front. The front is re-observed as usual, the
-// fragment too, and only the neighbour, which nothing stored covers, is added.
+// What is not a split, though the frame kept all three apart: a fragment lying on its front (a
+// piece cut off around a handle) is no sibling of it, and the coplanar neighbour does not lie in the
+// stored front. The front is re-observed as usual, the fragment too, and only the neighbour, which
+// nothing stored covers, is added.
 TEST(Fusion, FragmentOnAFrontIsNoFrameSplit) {
   FusionConfig cfg;
   ASSERT_TRUE(cfg.respect_frame_splits);
   PrimitiveMemory mem(cfg.grid_cell_m);
   const int front = mem.Add(FineWall(0, 0.5, 1, 0));
-  const FusionResult r =
-      Fuse(&mem, {FineWall(0, 0.5, 2, 1), FineWall(0.1, 0.2, 3, 1), FineWall(0.6, 1.0, 4, 1)}, ViewAt(0.5), cfg);
+  const FusionResult r = Fuse(
+      &mem, Frame({FineWall(0, 0.5, 2, 1), FineWall(0.1, 0.2, 3, 1), FineWall(0.6, 1.0, 4, 1)}, {{0, 1}, {0, 2}, {1, 2}}),
+      ViewAt(0.5), cfg);
   Print("fragment and neighbour", r);
   for (const FusionEvent& e : r.events) EXPECT_NE(e.action, FusionCase::kFrameSplit);
   EXPECT_EQ(r.memory_id_of_new[0], front);

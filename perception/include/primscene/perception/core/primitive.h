@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "primscene/perception/core/primitive_type.h"
 
@@ -55,6 +56,11 @@ struct Primitive {
   double rms_error_m = 0;      // RMS geometric distance of the inliers to the model [m]
   double stamp_s = 0;          // stamp of the frame it was extracted from [s]
   int segment_id = -1;         // segment of that frame it came from
+  // Ids of the same extraction's planes that lie on this one's plane but that fit.coplanar kept
+  // apart (a colour edge, a third coplanar plane or a recess between them in the image): the
+  // frame's evidence that they are different faces, read by fusion.respect_frame_splits. Empty in
+  // the memory (the ids are the frame's).
+  std::vector<int> kept_apart_from;
   // Filled by fusion (extraction sets first = last = stamp_s, count = 1).
   double first_seen_s = 0;
   double last_seen_s = 0;

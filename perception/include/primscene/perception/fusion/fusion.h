@@ -28,14 +28,17 @@
 //      otherwise (partial overlap, both ratios moderate): both kept, nothing happens.
 //      (extension, respect_frame_splits) before lines 9-13 and the merge: when phi would be absorbed
 //        into psi (line 9, line 11 or the merge) while psi also covers a sibling of phi — another
-//        primitive of phi's frame with the same model, their eps-boxes touching, neither mostly inside
-//        the other's (both Inlier ratios <= lambda_o), lying in psi (Inlier(sibling, psi) > lambda_o) — psi
-//        spans what this frame segmented apart: a plane over several coplanar fronts from a distant
-//        view, where a nearer view separates the fronts along their gaps. Then phi is not absorbed
-//        into psi (FusionCase::kFrameSplit) and goes on to the next stored primitive (its own
-//        front, once stored) or into memory. psi itself is kept. Without it, such a plane swallows
-//        every later observation of the fronts it spans (line 11), so the fronts never get planes
-//        of their own again.
+//        primitive of phi's frame that fit.coplanar kept apart from it (Primitive::kept_apart_from:
+//        a colour edge, a third coplanar plane or a recess between them in the image), with the
+//        same model, their eps-boxes touching, neither mostly inside the other's (both Inlier
+//        ratios <= lambda_o), lying in psi (Inlier(sibling, psi) > lambda_o) — psi spans what this
+//        frame segmented apart on its evidence: a plane over several coplanar fronts from a
+//        distant view, where a nearer view separates the fronts along their gaps. Then phi is not
+//        absorbed into psi (FusionCase::kFrameSplit) and goes on to the next stored primitive (its
+//        own front, once stored) or into memory. psi itself is kept. Without it, such a plane
+//        swallows every later observation of the fronts it spans (line 11), so the fronts never
+//        get planes of their own again. Without the evidence (fit.coplanar off, no colour edges,
+//        an unorganized cloud) nothing changes.
 //  16  foreach phi left in Psi^{t+1}: addToMemory(phi) under a fresh id.
 //      (extension, consolidate; off by default; needs merge_covering) Algorithm 1 only compares new primitives with
 //        stored ones, so two stored pieces of one wall stay apart for good once a view that bridges
@@ -139,8 +142,11 @@ struct FusionConfig {
   bool within_frame = true;         // fuse a frame's primitives one at a time, so they also meet each
                                     // other (false = the paper's batch: new ones only meet the memory)
   bool respect_frame_splits = true;  // see above (false = Algorithm 1's cases alone). Kitchen run,
-                                     // 2026-12-17: organized 0.831 -> 0.836 OverlappingIndex with
-                                     // 822 -> 889 fused primitives; labels 0.877 -> 0.885, 754 -> 784
+                                     // 2026-12-17, OverlappingIndex / fused primitives, off -> on:
+                                     // organized 0.831 / 822 -> 0.832 / 848, labels 0.877 / 754
+                                     // -> 0.881 / 771, lccp 0.766 / 2018 -> 0.766 / 2022; without
+                                     // the evidence test (geometry alone) organized 0.834 / 874 but
+                                     // lccp 0.762 / 2054
   double stored_voxel_m = 0.02;     // inliers of new primitives are thinned to this voxel edge before
                                     // they enter the memory [m], >= 0 (0 keeps every inlier)
   double grid_cell_m = 1.0;         // PrimitiveMemory grid cell edge [m], > 0 (used when the memory is made)
