@@ -454,14 +454,24 @@ Siblings FindSiblings(const std::vector<Primitive>& frame, const FusionConfig& c
 
 // True when a stored primitive spans what this frame split: a sibling of the new one lies in it
 // as well, so absorbing the new one into it would undo the frame's finer segmentation.
-bool SpansFrameSplit(const Primitive& stored, const std::vector<const Primitive*>& siblings, const FusionConfig& config) {
+bool SpansFrameSplit(const Primitive& stored, const std::vector<const Primitive*>& siblings,
+                     const FusionConfig& config) {
   for (const Primitive* q : siblings)
     if (InlierRatio(*q, stored, config.eps_m) > config.lambda_o) return true;
   return false;
 }
 
-// Algorithm 1 for one batch of new primitives against the memory; siblings[k]: FindSiblings for
-// new primitive k (empty lists: no frame context).
+// Which of Algorithm 1's cases applies to a pair with these inlier ratios (kKeptBoth: none).
+FusionCase Decide(double r_new, double r_old, const FusionConfig& c) {
+  if (r_new >= c.contained_ratio) return FusionCase::kContained;                            // line 9
+  if (r_new > c.lambda_o && r_old < c.lambda_p) return FusionCase::kNewCovered;             // line 11
+  if (r_old > c.lambda_o && r_new < c.lambda_p) return FusionCase::kOldCovered;             // line 13
+  if (c.merge_covering && std::max(r_new, r_old) > c.merge_min_coverage) return FusionCase::kMerged;
+  return FusionCase::kKeptBoth;
+}
+
+// Algorithm 1 for one batch of new primitives (inliers already thinned, see Fuse) against the
+// memory; siblings[k]: FindSiblings for new primitive k (empty lists: no frame context).
 FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
                        const FusionConfig& config, const Siblings& siblings) {
   FusionResult res;
@@ -474,11 +484,6 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
 
   std::vector<Primitive> news = new_primitives;  // phi may inherit history (line 13)
   const int n = static_cast<int>(news.size());
-  // What the memory stores of each new primitive: its inliers thinned to one per voxel, so a
-  // primitive's size in memory is bounded by its area, not by how many frames saw it. The model,
-  // OBB and centroids stay those fitted to all inliers.
-  if (config.stored_voxel_m > 0)
-    for (auto& p : news) p.inliers_world = VoxelDownsample(p.inliers_world, config.stored_voxel_m);
   for (auto& p : news) p.kept_apart_from.clear();  // the frame's ids mean nothing in the memory
   std::vector<char> alive(n, 1);
   std::vector<int> holder(n, -1);      // stored id that absorbed phi
@@ -506,15 +511,11 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
       ev.new_index = k;
       ev.r_new = InlierRatio(phi, psi(), eps);
       ev.r_old = InlierRatio(psi(), phi, eps);
-      // Which of Algorithm 1's cases applies (kKeptBoth: none).
-      ev.action = ev.r_new >= config.contained_ratio                                  ? FusionCase::kContained
-                  : ev.r_new > config.lambda_o && ev.r_old < config.lambda_p          ? FusionCase::kNewCovered
-                  : ev.r_old > config.lambda_o && ev.r_new < config.lambda_p          ? FusionCase::kOldCovered
-                  : config.merge_covering && std::max(ev.r_new, ev.r_old) > config.merge_min_coverage ? FusionCase::kMerged
-                                                                                      : FusionCase::kKeptBoth;
+      ev.action = Decide(ev.r_new, ev.r_old, config);
       const bool absorbs = ev.action == FusionCase::kContained || ev.action == FusionCase::kNewCovered ||
                            ev.action == FusionCase::kMerged;
-      if (absorbs && SpansFrameSplit(psi(), siblings[static_cast<size_t>(k)], config)) ev.action = FusionCase::kFrameSplit;
+      if (absorbs && SpansFrameSplit(psi(), siblings[static_cast<size_t>(k)], config))
+        ev.action = FusionCase::kFrameSplit;
       if (ev.action == FusionCase::kContained || ev.action == FusionCase::kNewCovered) {
         // Lines 9 and 11: phi is already represented by psi.
         Absorb(&edit(), phi);
@@ -572,14 +573,21 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
 
 FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
                   const FusionConfig& config) {
-  const Siblings siblings = FindSiblings(new_primitives, config);
-  if (!config.within_frame || new_primitives.size() <= 1) return FuseBatch(memory, new_primitives, view, config, siblings);
+  // What the memory stores of each new primitive: its inliers thinned to one per voxel, so a
+  // primitive's size in memory is bounded by its area, not by how many frames saw it. The model,
+  // OBB and centroids stay those fitted to all inliers. Every inlier ratio below (Algorithm 1's and
+  // the siblings') is taken on these thinned inliers.
+  std::vector<Primitive> frame = new_primitives;
+  if (config.stored_voxel_m > 0)
+    for (auto& p : frame) p.inliers_world = VoxelDownsample(p.inliers_world, config.stored_voxel_m);
+  const Siblings siblings = FindSiblings(frame, config);
+  if (!config.within_frame || frame.size() <= 1) return FuseBatch(memory, frame, view, config, siblings);
   // One new primitive at a time, so each also meets the frame's earlier primitives in the memory
   // (a wall split by an occluder into two segments is then fused in its first frame already).
   FusionResult total;
   std::set<int> added, modified, merged;
-  for (size_t k = 0; k < new_primitives.size(); ++k) {
-    FusionResult r = FuseBatch(memory, {new_primitives[k]}, view, config, {siblings[k]});
+  for (size_t k = 0; k < frame.size(); ++k) {
+    FusionResult r = FuseBatch(memory, {frame[k]}, view, config, {siblings[k]});
     if (k == 0) {
       total.stats.stored_before = r.stats.stored_before;
       total.stats.in_view = r.stats.in_view;

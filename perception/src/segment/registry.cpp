@@ -236,7 +236,7 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.max_angle_deg, "max_angle_deg", "deg", 0, 90, "normals within this angle");
          f.Double(&s.max_offset_m, "max_offset_m", "m", 0, 1, "each inlier centroid within this of the other's plane");
          f.Bool(&s.keep_apart_across_recess, "keep_apart_across_recess",
-                "two planes that do not touch stay apart when the image line between them mostly crosses points behind their plane");
+                "planes stay apart when the image line between them crosses more recess than occluder");
        }},
   };
   return stages;
