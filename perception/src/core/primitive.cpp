@@ -6,6 +6,8 @@
 #include <cmath>
 #include <limits>
 
+#include "primscene/perception/core/scatter.h"
+
 namespace primscene::perception {
 
 bool Obb::Contains(const Eigen::Vector3d& p, double eps_m) const {
@@ -48,19 +50,28 @@ Obb Obb::FromPoints(const Eigen::Matrix3Xf& points) {
   Obb box;
   const Eigen::Index n = points.cols();
   if (n == 0) return box;
-  const Eigen::Matrix3Xd p = points.cast<double>();
-  const Eigen::Vector3d mean = p.rowwise().mean();
-  const Eigen::Matrix3Xd c = p.colwise() - mean;
-  const Eigen::Matrix3d cov = c * c.transpose() / static_cast<double>(n);
+  // Three passes over the points, none of them copied: mean, scatter, extents.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (Eigen::Index j = 0; j < n; ++j) mean += points.col(j).cast<double>();
+  mean /= static_cast<double>(n);
+  Eigen::Matrix3d cov = WeightedScatter(
+      static_cast<size_t>(n), mean,
+      [&](size_t j) { return Eigen::Vector3d(points.col(static_cast<Eigen::Index>(j)).cast<double>()); },
+      [](size_t) { return 1.0; });
+  cov /= static_cast<double>(n);
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
   Eigen::Matrix3d R;
   // Eigen sorts ascending; put the largest first, and make the frame right-handed.
   R.col(0) = eig.eigenvectors().col(2);
   R.col(1) = eig.eigenvectors().col(1);
   R.col(2) = R.col(0).cross(R.col(1)).normalized();
-  const Eigen::Matrix3Xd local = R.transpose() * c;
-  const Eigen::Vector3d lo = local.rowwise().minCoeff();
-  const Eigen::Vector3d hi = local.rowwise().maxCoeff();
+  const Eigen::Matrix3d Rt = R.transpose();
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const Eigen::Vector3d local = Rt * (points.col(j).cast<double>() - mean);
+    lo = lo.cwiseMin(local);
+    hi = hi.cwiseMax(local);
+  }
   box.rotation = R;
   box.centre = mean + R * (0.5 * (lo + hi));
   box.half_extents_m = 0.5 * (hi - lo);

@@ -11,6 +11,7 @@
 #include <optional>
 #include <random>
 
+#include "primscene/perception/core/scatter.h"
 #include "primscene/perception/fit/surface_distance.h"
 
 namespace primscene::perception {
@@ -369,25 +370,31 @@ struct PrimitiveFitter::Impl {
     Eigen::VectorXd cur = *k, r, r2;
     residuals(cur, &r);
     double cost = r.squaredNorm(), lambda = 1e-3;
-    Eigen::MatrixXd J(n, dof);
-    std::vector<double> gradient(static_cast<size_t>(dof));
+    // The normal equations at most 6 x 6 (LocalDof), on the stack.
+    using Normal = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
+    using Step = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
     for (int it = 0; it < config.refit_iterations; ++it) {
       // The Jacobian in closed form (surface_distance.h): one pass instead of dof extra residual
-      // passes of forward differences.
+      // passes of forward differences. J^T J and J^T r are summed row by row in fixed 6 x 6 form
+      // (entries past dof stay 0); the n x dof Jacobian itself is never stored.
       const double cos_h = type == PrimitiveType::kCone ? std::cos(cur[6]) : 1;
       const double sin_h = type == PrimitiveType::kCone ? std::sin(cur[6]) : 0;
       const SurfaceGradient surface(type, cur, cos_h, sin_h);
+      Eigen::Matrix<double, 6, 6> JtJ6 = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> Jtr6 = Eigen::Matrix<double, 6, 1>::Zero(), g = Eigen::Matrix<double, 6, 1>::Zero();
       for (Eigen::Index i = 0; i < n; ++i) {
-        surface(pts[static_cast<size_t>(i)], gradient.data());
-        for (int j = 0; j < dof; ++j) J(i, j) = sqrt_w[static_cast<size_t>(i)] * gradient[static_cast<size_t>(j)];
+        surface(pts[static_cast<size_t>(i)], g.data());
+        g *= sqrt_w[static_cast<size_t>(i)];
+        JtJ6.noalias() += g * g.transpose();
+        Jtr6 += r[i] * g;
       }
-      const Eigen::MatrixXd JtJ = J.transpose() * J;
-      const Eigen::VectorXd Jtr = J.transpose() * r;
+      const Normal JtJ = JtJ6.topLeftCorner(dof, dof);
+      const Step Jtr = Jtr6.head(dof);
       bool improved = false;
       for (int tries = 0; tries < 8 && !improved; ++tries) {
-        Eigen::MatrixXd A = JtJ;
+        Normal A = JtJ;
         A.diagonal() += lambda * (JtJ.diagonal().array() + 1e-12).matrix();
-        const Eigen::VectorXd delta = A.ldlt().solve(-Jtr);
+        const Eigen::VectorXd delta = Step(A.ldlt().solve(-Jtr));
         if (!delta.allFinite()) break;
         const Eigen::VectorXd next = LocalStep(type, cur, delta);
         residuals(next, &r2);
@@ -446,9 +453,10 @@ struct PrimitiveFitter::Impl {
     if (type == PrimitiveType::kPlane && k.size() == 4) {
       // The same tests, with the plane's normal taken once (most calls are planes).
       const Eigen::Vector3d a = k.head<3>();
+      const double offset = k[3];
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-        if (distance(p) > Band(p)) continue;
+        if (std::abs(a.dot(p) + offset) > Band(p)) continue;  // ModelDistance's plane rule
         const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
         if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;
         inliers.push_back(i);
@@ -501,20 +509,10 @@ struct PrimitiveFitter::Impl {
     }
     if (sum <= 0) return false;
     *mean /= sum;
-    // The lower triangle, the only part the eigen solvers read (term by term as (w d) d^T), then
-    // mirrored.
-    double c00 = 0, c10 = 0, c20 = 0, c11 = 0, c21 = 0, c22 = 0;
-    for (size_t j = 0; j < indices.size(); ++j) {
-      const Eigen::Vector3d d = (*xyz)[indices[j]].getVector3fMap().cast<double>() - *mean;
-      const Eigen::Vector3d wd = w(j) * d;
-      c00 += wd[0] * d[0];
-      c10 += wd[1] * d[0];
-      c20 += wd[2] * d[0];
-      c11 += wd[1] * d[1];
-      c21 += wd[2] * d[1];
-      c22 += wd[2] * d[2];
-    }
-    *cov << c00, c10, c20, c10, c11, c21, c20, c21, c22;
+    // The lower triangle is the only part the eigen solvers read; WeightedScatter mirrors it.
+    *cov = WeightedScatter(
+        indices.size(), *mean, [&](size_t j) { return Eigen::Vector3d((*xyz)[indices[j]].getVector3fMap().cast<double>()); },
+        w);
     return true;
   }
 
