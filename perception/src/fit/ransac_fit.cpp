@@ -690,10 +690,15 @@ struct PrimitiveFitter::Impl {
   bool Finish(PrimitiveType type, Model& model, const Eigen::VectorXf& k, const std::vector<int>& remaining,
               const std::vector<int>& candidates, FitResult* out) const {
     if (!Valid(type, k)) return false;
-    model.setIndices(remaining);
-    pcl::Indices weighted;
-    model.selectWithinDistance(k, config.distance_threshold_m, weighted);
-    const std::vector<int> first(weighted.begin(), weighted.end());
+    // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
+    // nappe): PCL's weighted inliers are selected for those alone.
+    std::vector<int> first;
+    if (type == PrimitiveType::kCylinder || type == PrimitiveType::kCone) {
+      model.setIndices(remaining);
+      pcl::Indices weighted;
+      model.selectWithinDistance(k, config.distance_threshold_m, weighted);
+      first.assign(weighted.begin(), weighted.end());
+    }
     Eigen::VectorXd kc = Canonical(type, k, first);
     std::vector<int> inliers = GeometricInliers(type, kc, candidates);
     if (config.refit)

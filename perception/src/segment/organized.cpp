@@ -8,8 +8,12 @@
 #include <pcl/segmentation/plane_coefficient_comparator.h>
 #include <pcl/segmentation/plane_refinement_comparator.h>
 
+#include <pcl/common/centroid.h>
+#include <pcl/common/eigen.h>
+
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <vector>
 
@@ -80,6 +84,202 @@ class GatedRefinementComparator : public pcl::PlaneRefinementComparator<pcl::Poi
   mutable std::vector<uint8_t> grows_;
 };
 
+// The plane regions in the sensor frame: each plane's PCL model (n_s, d) and its pixels.
+struct PlaneRegions {
+  std::vector<Eigen::Vector4f> models;
+  std::vector<std::vector<int>> inliers;
+};
+
+// segment.organized.plane_regions = pcl: PCL's OrganizedMultiPlaneSegmentation (segment, then
+// refine) with the two comparators above. The reference for PlaneRegionsOwn.
+PlaneRegions PlaneRegionsPcl(const pcl::PointCloud<pcl::PointXYZ>::Ptr& xyz,
+                             const pcl::PointCloud<pcl::Normal>::Ptr& normals, const std::vector<uint8_t>* edges,
+                             const OrganizedConfig& config) {
+  pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
+  mps.setMinInliers(static_cast<unsigned>(config.min_plane_points));
+  mps.setAngularThreshold(static_cast<float>(config.angular_threshold_deg * M_PI / 180.0));
+  mps.setDistanceThreshold(static_cast<float>(config.distance_threshold_m));
+  mps.setMaximumCurvature(config.maximum_curvature);
+  mps.setInputNormals(normals);
+  mps.setInputCloud(xyz);
+  if (edges) mps.setComparator(std::make_shared<EdgeCutPlaneComparator>(edges));
+  std::vector<pcl::ModelCoefficients> coefficients;
+  std::vector<pcl::PointIndices> inliers, label_indices;
+  std::vector<Eigen::Vector4f, Eigen::aligned_allocator<Eigen::Vector4f>> centroids;
+  std::vector<Eigen::Matrix3f, Eigen::aligned_allocator<Eigen::Matrix3f>> covariances;
+  pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
+  mps.segment(coefficients, inliers, centroids, covariances, *labels, label_indices);
+  // Grow each plane to adjacent pixels that fit its model although their normals disagree
+  // (noisy normals at range, depth-edge bands): PCL's plane refinement, our rule.
+  if (config.refine_planes && !inliers.empty()) {
+    auto refinement = std::make_shared<GatedRefinementComparator>(config, edges);
+    refinement->setInputNormals(normals);
+    mps.setRefinementComparator(refinement);
+    mps.refine(coefficients, inliers, labels, label_indices);
+  }
+  PlaneRegions out;
+  for (size_t k = 0; k < inliers.size(); ++k) {
+    const auto& v = coefficients[k].values;
+    out.models.emplace_back(v[0], v[1], v[2], v[3]);
+    out.inliers.emplace_back(inliers[k].indices.begin(), inliers[k].indices.end());
+  }
+  return out;
+}
+
+// segment.organized.plane_regions = own (default): the same regions, computed the same way over
+// plain arrays with both comparators inline. PCL calls a virtual comparator per pixel pair and
+// pass; this stage was then a quarter of the fast path's instructions. Every float operation,
+// every scan order and PCL's quirks are kept, so the result is PCL's to the bit
+// (OrganizedPlanes.OwnRegionsArePcls checks it on rendered frames):
+//  - connected components: 4-neighbour runs in raster order joined by union-find (PCL's
+//    OrganizedConnectedComponentSegmentation), one extra, empty region at the end;
+//  - a region is a plane when it has more than min_plane_points pixels and the curvature of its
+//    covariance is below maximum_curvature; its normal is turned against a viewpoint that PCL
+//    never resets between regions (the negated sum of the centroids so far);
+//  - refinement: a pass left to right and down, one right to left and up, labels changed in
+//    place as they go; a pass skips the vertical test of a pixel whose horizontal neighbour is
+//    invalid, and the second pass's first column pairs with the previous row's last pixel.
+PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pcl::PointCloud<pcl::Normal>& normals,
+                             const std::vector<uint8_t>* edges, const OrganizedConfig& config) {
+  const int w = static_cast<int>(xyz.width), h = static_cast<int>(xyz.height);
+  const size_t n = xyz.size();
+  std::vector<float> plane_d(n);
+  for (size_t i = 0; i < n; ++i) plane_d[i] = xyz[i].getVector3fMap().dot(normals[i].getNormalVector3fMap());
+  const float distance_threshold = static_cast<float>(config.distance_threshold_m);
+  const float cos_threshold = std::cos(static_cast<float>(config.angular_threshold_deg * M_PI / 180.0));
+  // PlaneCoefficientComparator (depth-dependent), no pixel on a colour edge joining anything.
+  auto joins = [&](size_t a, size_t b) {
+    if (edges && ((*edges)[a] || (*edges)[b])) return false;
+    const float z = xyz[a].z;  // the depth; a is always a finite pixel
+    const float threshold = distance_threshold * (z * z);
+    return std::fabs(plane_d[a] - plane_d[b]) < threshold &&
+           normals[a].getNormalVector3fMap().dot(normals[b].getNormalVector3fMap()) > cos_threshold;
+  };
+
+  constexpr unsigned kInvalid = std::numeric_limits<unsigned>::max();
+  std::vector<unsigned> label(n, kInvalid), run_root;
+  auto root_of = [&](unsigned r) {
+    while (run_root[r] != r) r = run_root[r];
+    return r;
+  };
+  auto new_run = [&](size_t i) {
+    label[i] = static_cast<unsigned>(run_root.size());
+    run_root.push_back(label[i]);
+  };
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (!std::isfinite(xyz[i].x)) continue;
+      if (v == 0) {
+        if (u > 0 && joins(i, i - 1)) label[i] = label[i - 1];
+        else new_run(i);
+        continue;
+      }
+      const size_t up = i - static_cast<size_t>(w);
+      if (u == 0) {
+        if (joins(i, up)) label[i] = label[up];
+        else new_run(i);
+        continue;
+      }
+      if (joins(i, i - 1)) label[i] = label[i - 1];
+      if (joins(i, up)) {
+        if (label[i] == kInvalid) {
+          label[i] = label[up];
+        } else if (label[up] != kInvalid) {
+          const unsigned a = root_of(label[i]), b = root_of(label[up]);
+          if (a < b) run_root[b] = a;
+          else run_root[a] = b;
+        }
+      }
+      if (label[i] == kInvalid) new_run(i);
+    }
+  // Runs to regions, numbered in the order of their first pixel.
+  std::vector<unsigned> region_of_run(run_root.size());
+  unsigned regions = 0;
+  for (unsigned r = 0; r < run_root.size(); ++r)
+    region_of_run[r] = run_root[r] == r ? regions++ : region_of_run[root_of(r)];
+  std::vector<std::vector<int>> region_pixels(regions + 1);
+  for (size_t i = 0; i < n; ++i)
+    if (label[i] != kInvalid) {
+      label[i] = region_of_run[label[i]];
+      region_pixels[label[i]].push_back(static_cast<int>(i));
+    }
+
+  PlaneRegions out;
+  std::vector<int> model_of_region(region_pixels.size(), 0);
+  std::vector<uint8_t> grows(region_pixels.size(), 0);
+  Eigen::Vector4f viewpoint = Eigen::Vector4f::Zero();
+  for (size_t r = 0; r < region_pixels.size(); ++r) {
+    const auto& pixels = region_pixels[r];
+    if (!(static_cast<unsigned>(pixels.size()) > static_cast<unsigned>(config.min_plane_points))) continue;
+    Eigen::Matrix3f cov;
+    Eigen::Vector4f centroid;
+    pcl::computeMeanAndCovarianceMatrix(xyz, pixels, cov, centroid);
+    float eigen_value;
+    Eigen::Vector3f eigen_vector;
+    pcl::eigen33(cov, eigen_value, eigen_vector);
+    Eigen::Vector4f plane(eigen_vector[0], eigen_vector[1], eigen_vector[2], 0.f);
+    plane[3] = -1 * plane.dot(centroid);
+    viewpoint -= centroid;
+    if (viewpoint.dot(plane) < 0) {
+      plane *= -1;
+      plane[3] = 0;
+      plane[3] = -1 * plane.dot(centroid);
+    }
+    const float trace = cov.coeff(0) + cov.coeff(4) + cov.coeff(8);
+    const float curvature = trace != 0 ? std::abs(eigen_value / trace) : 0.f;
+    if (!(curvature < config.maximum_curvature)) continue;
+    model_of_region[r] = static_cast<int>(out.models.size());
+    grows[r] = 1;
+    out.models.push_back(plane);
+    out.inliers.push_back(pixels);
+  }
+  if (!config.refine_planes || out.inliers.empty()) return out;
+
+  // GatedRefinementComparator's rule; a and b valid pixels.
+  const float refine_distance = static_cast<float>(config.refine_distance_m);
+  const float per_m2 = static_cast<float>(config.refine_distance_per_m2);
+  const float min_cos = static_cast<float>(std::cos(config.refine_max_normal_deg * M_PI / 180.0));
+  const bool check_normal = config.refine_max_normal_deg < 90;
+  const std::vector<uint8_t>* stop = config.refine_stops_at_colour_edges ? edges : nullptr;
+  auto takes = [&](size_t a, size_t b) {
+    const unsigned from = label[a], to = label[b];
+    if (!(grows[from] && !grows[to])) return false;
+    if (stop && (*stop)[a]) return false;
+    if (std::abs(static_cast<int>(a % w) - static_cast<int>(b % w)) > 1) return false;
+    const Eigen::Vector4f& m = out.models[static_cast<size_t>(model_of_region[from])];
+    const Eigen::Vector3f x = xyz[b].getVector3fMap();
+    const float distance = std::abs(m[0] * x.x() + m[1] * x.y() + m[2] * x.z() + m[3]);
+    if (!(distance < refine_distance + per_m2 * x.z() * x.z())) return false;
+    if (!check_normal) return true;
+    const Eigen::Vector3f nb = normals[b].getNormalVector3fMap();
+    return std::abs(m[0] * nb.x() + m[1] * nb.y() + m[2] * nb.z()) >= min_cos;
+  };
+  auto give = [&](size_t a, size_t b) {
+    label[b] = label[a];
+    out.inliers[static_cast<size_t>(model_of_region[label[a]])].push_back(static_cast<int>(b));
+  };
+  for (int v = 0; v + 1 < h; ++v)
+    for (int u = 0; u + 1 < w; ++u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (label[i] == kInvalid || label[i + 1] == kInvalid) continue;
+      if (takes(i, i + 1)) give(i, i + 1);
+      const size_t below = i + static_cast<size_t>(w);
+      if (label[below] == kInvalid) continue;
+      if (takes(i, below)) give(i, below);
+    }
+  for (int v = h - 1; v >= 1; --v)
+    for (int u = w - 1; u >= 0; --u) {
+      const size_t i = static_cast<size_t>(v) * w + u;
+      if (label[i] == kInvalid || label[i - 1] == kInvalid) continue;
+      if (takes(i, i - 1)) give(i, i - 1);
+      const size_t above = i - static_cast<size_t>(w);
+      if (label[above] == kInvalid) continue;
+      if (takes(i, above)) give(i, above);
+    }
+  return out;
+}
+
 }  // namespace
 
 Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig& config) {
@@ -126,36 +326,18 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
     q.getNormalVector3fMap() = R_sw * n.getNormalVector3fMap();
   }
 
-  pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
-  mps.setMinInliers(static_cast<unsigned>(config.min_plane_points));
-  mps.setAngularThreshold(static_cast<float>(config.angular_threshold_deg * M_PI / 180.0));
-  mps.setDistanceThreshold(static_cast<float>(config.distance_threshold_m));
-  mps.setMaximumCurvature(config.maximum_curvature);
-  mps.setInputNormals(normals);
-  mps.setInputCloud(xyz);
   const std::vector<uint8_t>* edges = in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr;
-  if (edges) mps.setComparator(std::make_shared<EdgeCutPlaneComparator>(edges));
-  std::vector<pcl::ModelCoefficients> coefficients;
-  std::vector<pcl::PointIndices> inliers, label_indices;
-  std::vector<Eigen::Vector4f, Eigen::aligned_allocator<Eigen::Vector4f>> centroids;
-  std::vector<Eigen::Matrix3f, Eigen::aligned_allocator<Eigen::Matrix3f>> covariances;
-  pcl::PointCloud<pcl::Label>::Ptr labels(new pcl::PointCloud<pcl::Label>);
-  mps.segment(coefficients, inliers, centroids, covariances, *labels, label_indices);
-  // Grow each plane to adjacent pixels that fit its model although their normals disagree
-  // (noisy normals at range, depth-edge bands): PCL's plane refinement, our rule.
-  if (config.refine_planes && !inliers.empty()) {
-    auto refinement = std::make_shared<GatedRefinementComparator>(config, edges);
-    refinement->setInputNormals(normals);
-    mps.setRefinementComparator(refinement);
-    mps.refine(coefficients, inliers, labels, label_indices);
-  }
+  const PlaneRegions planes = config.plane_regions == "pcl" ? PlaneRegionsPcl(xyz, normals, edges, config)
+                                                            : PlaneRegionsOwn(*xyz, *normals, edges, config);
+  const auto& coefficients = planes.models;
+  const auto& inliers = planes.inliers;
 
   std::vector<char> on_plane(xyz->size(), 0);  // pixels of a plane stay out of the rest's parts
   for (size_t k = 0; k < inliers.size(); ++k) {
     Segment seg;
-    seg.indices.assign(inliers[k].indices.begin(), inliers[k].indices.end());
+    seg.indices = inliers[k];
     seg.hint = PrimitiveType::kPlane;
-    const auto& v = coefficients[k].values;
+    const Eigen::Vector4f& v = coefficients[k];
     Eigen::Vector4d plane_s(v[0], v[1], v[2], v[3]);
     plane_s /= plane_s.head<3>().norm();
     // n_s.x_s + d = 0 with x_s = T_sw x_w: n_w = R_ws n_s, d_w = d + n_s.t_sw.

@@ -114,6 +114,9 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.cluster_depth_dependent, "cluster_depth_dependent",
                 "scale that threshold by the squared depth (threshold * z^2, z in m)");
          f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smaller non-planar components are dropped");
+         f.Choice(&s.plane_regions, "plane_regions", {"own", "pcl"},
+                  "own = PCL's plane-region algorithm rewritten over plain arrays (same regions, faster); pcl = "
+                  "OrganizedMultiPlaneSegmentation itself");
        }},
       {"segment.lccp", "supervoxels + locally convex connected patches (the first paper)",
        [](Fields& f, ExtractionConfig& c) {

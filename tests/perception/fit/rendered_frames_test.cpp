@@ -111,5 +111,61 @@ TEST_F(RenderedFrames, EveryBackendPrintsFigures) {
     }
 }
 
+// segment.organized's own plane regions (PlaneRegionsOwn) are PCL's OrganizedMultiPlaneSegmentation
+// to the bit: the same segments, pixels in the same order and the same plane hints, on every rendered
+// frame, with and without colour edges and the refinement's options.
+TEST_F(RenderedFrames, OwnPlaneRegionsArePcls) {
+  struct Variant {
+    const char* name;
+    bool colour_edges, refine, stops_at_edges;
+    double refine_max_normal_deg;
+    int min_plane_points;
+  };
+  const Variant variants[] = {{"default", true, true, true, 90, 800},
+                              {"no colour edges", false, true, true, 90, 800},
+                              {"no refinement", true, false, true, 90, 800},
+                              {"normal check, edges do not stop", true, true, false, 45, 800},
+                              {"small planes", true, true, true, 90, 50}};
+  int frames = 0, planes = 0;
+  for (const char* scene : {"kitchen", "tabletop"}) {
+    const TumSequence seq = TumSequence::Open((dir_ / scene).string());
+    for (size_t i = 0; i < seq.size(); ++i) {
+      cv::Mat labels;
+      const RgbdFrame frame = seq.Load(i, &labels);
+      const LabelledCloud::Ptr cloud = MakeOrganizedCloud(frame, &labels);
+      for (const Variant& v : variants) {
+        ExtractionConfig config;
+        config.preprocess.colour_edges.enabled = v.colour_edges;
+        const PreprocessedCloud pre = Preprocess(*cloud, frame.T_world_camera, {}, config.preprocess);
+        OrganizedConfig own = config.organized;
+        own.refine_planes = v.refine;
+        own.refine_stops_at_colour_edges = v.stops_at_edges;
+        own.refine_max_normal_deg = v.refine_max_normal_deg;
+        own.min_plane_points = v.min_plane_points;
+        OrganizedConfig pcl_config = own;
+        own.plane_regions = "own";
+        pcl_config.plane_regions = "pcl";
+        const Segmentation a = SegmentOrganized(pre, own), b = SegmentOrganized(pre, pcl_config);
+        ASSERT_TRUE(a.ok && b.ok) << scene << " " << i << " " << v.name;
+        ASSERT_EQ(a.segments.size(), b.segments.size()) << scene << " frame " << i << ", " << v.name;
+        for (size_t k = 0; k < a.segments.size(); ++k) {
+          const Segment& x = a.segments[k];
+          const Segment& y = b.segments[k];
+          EXPECT_EQ(x.hint, y.hint) << scene << " frame " << i << ", " << v.name << ", segment " << k;
+          EXPECT_TRUE(x.indices == y.indices) << scene << " frame " << i << ", " << v.name << ", segment " << k << ": "
+                                              << x.indices.size() << " vs " << y.indices.size() << " pixels";
+          EXPECT_TRUE(x.plane == y.plane) << scene << " frame " << i << ", " << v.name << ", segment " << k << ": "
+                                          << x.plane.transpose() << " vs " << y.plane.transpose();
+          planes += x.hint == PrimitiveType::kPlane;
+        }
+      }
+      ++frames;
+    }
+  }
+  std::printf("[figure] own plane regions equal PCL's: %d frames x 5 variants, %d plane segments\n", frames, planes);
+  EXPECT_EQ(frames, 6);  // 3 kitchen and 3 tabletop views
+  EXPECT_GT(planes, 5 * 10);
+}
+
 }  // namespace
 }  // namespace primscene::perception

@@ -103,6 +103,10 @@ struct OrganizedConfig {
   double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
   bool cluster_depth_dependent = true;    // the threshold above is per m^2 of depth: d * z^2 (PCL's option)
   int min_cluster_points = 50;            // non-planar components smaller than this are dropped
+  // own: the plane regions computed in organized.cpp (PCL's algorithm over plain arrays, the same
+  // regions to the bit, a third of the stage's instructions); pcl: PCL's
+  // OrganizedMultiPlaneSegmentation itself, the reference.
+  std::string plane_regions = "own";
 };
 
 // segment.supports: recursive RANSAC for horizontal support planes (normal within a tolerance of
