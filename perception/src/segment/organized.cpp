@@ -198,20 +198,27 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
   unsigned regions = 0;
   for (unsigned r = 0; r < run_root.size(); ++r)
     region_of_run[r] = run_root[r] == r ? regions++ : region_of_run[root_of(r)];
-  std::vector<std::vector<int>> region_pixels(regions + 1);
+  // Most regions are a few pixels; only those large enough to be planes get their pixel lists.
+  const size_t region_count = regions + 1;
+  std::vector<unsigned> region_size(region_count, 0);
   for (size_t i = 0; i < n; ++i)
-    if (label[i] != kInvalid) {
-      label[i] = region_of_run[label[i]];
-      region_pixels[label[i]].push_back(static_cast<int>(i));
-    }
+    if (label[i] != kInvalid) ++region_size[label[i] = region_of_run[label[i]]];
+  auto large = [&](size_t r) {
+    return static_cast<unsigned>(region_size[r]) > static_cast<unsigned>(config.min_plane_points);
+  };
+  std::vector<std::vector<int>> region_pixels(region_count);
+  for (size_t r = 0; r < region_count; ++r)
+    if (large(r)) region_pixels[r].reserve(region_size[r]);
+  for (size_t i = 0; i < n; ++i)
+    if (label[i] != kInvalid && large(label[i])) region_pixels[label[i]].push_back(static_cast<int>(i));
 
   PlaneRegions out;
-  std::vector<int> model_of_region(region_pixels.size(), 0);
-  std::vector<uint8_t> grows(region_pixels.size(), 0);
+  std::vector<int> model_of_region(region_count, 0);
+  std::vector<uint8_t> grows(region_count, 0);
   Eigen::Vector4f viewpoint = Eigen::Vector4f::Zero();
-  for (size_t r = 0; r < region_pixels.size(); ++r) {
+  for (size_t r = 0; r < region_count; ++r) {
+    if (!large(r)) continue;
     const auto& pixels = region_pixels[r];
-    if (!(static_cast<unsigned>(pixels.size()) > static_cast<unsigned>(config.min_plane_points))) continue;
     Eigen::Matrix3f cov;
     Eigen::Vector4f centroid;
     pcl::computeMeanAndCovarianceMatrix(xyz, pixels, cov, centroid);
