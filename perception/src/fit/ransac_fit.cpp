@@ -364,8 +364,9 @@ struct PrimitiveFitter::Impl {
       r->resize(n);
       const double cos_h = type == PrimitiveType::kCone ? std::cos(c[6]) : 1;
       const double sin_h = type == PrimitiveType::kCone ? std::sin(c[6]) : 0;
+      const SurfaceGradient surface(type, c, cos_h, sin_h);
       for (Eigen::Index i = 0; i < n; ++i)
-        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * SignedSurfaceDistance(type, c, pts[static_cast<size_t>(i)], cos_h, sin_h);
+        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * surface.Distance(pts[static_cast<size_t>(i)]);
     };
     Eigen::VectorXd cur = *k, r, r2;
     residuals(cur, &r);

@@ -61,43 +61,4 @@ SurfaceGradient::SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, d
   }
 }
 
-// With q = p - (centre / axis point / apex), a the unit axis and w = q - (q . a) a its part across
-// the axis (w_hat = w / |w|, perpendicular to a): moving the point by s changes |w| by -w_hat . s;
-// turning the axis by the tangent step e (e perpendicular to a) changes w by -(q . e) a - (q . a) e,
-// so |w| by -(q . a)(w_hat . e), and the cone's t = q . a by q . e.
-double SurfaceGradient::operator()(const Eigen::Vector3d& p, double* g) const {
-  const Eigen::Vector3d q = p - origin_;
-  switch (type_) {
-    case PrimitiveType::kSphere: {
-      const double n = q.norm();
-      const Eigen::Vector3d dir = n > 0 ? Eigen::Vector3d(q / n) : Eigen::Vector3d::Zero();
-      for (int j = 0; j < 3; ++j) g[j] = -dir[j];
-      g[3] = -1;
-      return n - radius_;
-    }
-    case PrimitiveType::kCylinder:
-    case PrimitiveType::kCone: {
-      const double t = q.dot(axis_);
-      const Eigen::Vector3d w = q - t * axis_;
-      const double n = w.norm();
-      const Eigen::Vector3d wh = n > 0 ? Eigen::Vector3d(w / n) : Eigen::Vector3d::Zero();
-      const double wu = wh.dot(u_), wv = wh.dot(v_);
-      if (type_ == PrimitiveType::kCylinder) {
-        g[0] = -wu;
-        g[1] = -wv;
-        g[2] = -t * wu;
-        g[3] = -t * wv;
-        g[4] = -1;
-        return n - radius_;
-      }
-      for (int j = 0; j < 3; ++j) g[j] = -cos_h_ * wh[j] + sin_h_ * axis_[j];
-      g[3] = -cos_h_ * t * wu - sin_h_ * q.dot(u_);
-      g[4] = -cos_h_ * t * wv - sin_h_ * q.dot(v_);
-      g[5] = -n * sin_h_ - t * cos_h_;
-      return n * cos_h_ - t * sin_h_;
-    }
-    default: return 0;
-  }
-}
-
 }  // namespace primscene::perception

@@ -70,9 +70,9 @@ TEST(SurfaceDistance, GradientMatchesCentralDifferences) {
 TEST(SurfaceDistance, OnTheAxisTheDirectionTermsAreZero) {
   Eigen::VectorXd cyl(7);
   cyl << 0, 0, 0, 0, 0, 1, 0.05;
-  double g[5];
+  double g[6] = {};  // room for any model's gradient (the cone has 6 entries; a cylinder fills 5)
   EXPECT_NEAR(SurfaceGradient(PrimitiveType::kCylinder, cyl, 1, 0)(Eigen::Vector3d(0, 0, 0.3), g), -0.05, 1e-12);
-  for (double x : g) EXPECT_TRUE(std::isfinite(x));
+  for (int j = 0; j < 5; ++j) EXPECT_TRUE(std::isfinite(g[j])) << j;
   EXPECT_EQ(g[0], 0);
   EXPECT_EQ(g[4], -1);
 }
