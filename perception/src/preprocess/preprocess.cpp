@@ -44,26 +44,12 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   PreprocessedCloud out;
   const bool organized_in = input.height > 1 && input.width * input.height == input.size();
   out.cloud.reset(new LabelledCloud);
-  out.from_input.assign(input.size(), -1);
-
-  // 1. Organized subsampling (or a plain copy).
+  out.from_input.resize(input.size());  // every entry is written below
   const int s = organized_in ? config.subsample.step_px : 1;
-  if (s > 1) {
-    const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
-    const int ws = (w + s - 1) / s, hs = (h + s - 1) / s;
-    out.cloud->resize(static_cast<size_t>(ws) * hs);
-    out.cloud->width = ws;
-    out.cloud->height = hs;
-    for (int v = 0; v < hs; ++v)
-      for (int u = 0; u < ws; ++u) (*out.cloud)[v * ws + u] = input[(v * s) * w + u * s];
-  } else {
-    *out.cloud = input;
-  }
-  out.cloud->is_dense = false;
   out.organized = organized_in;
   out.T_world_sensor = T_world_sensor;
 
-  // 2. Semi-sphere crop and 3. arm boxes: invalidate in place.
+  // 2. Semi-sphere crop and 3. arm boxes, applied to each processed point in place.
   const Eigen::Vector3f c = T_world_sensor.translation().cast<float>();
   const Eigen::Vector3f z = T_world_sensor.rotation().col(2).cast<float>();
   const float r2 = static_cast<float>(config.crop_sphere.radius_m * config.crop_sphere.radius_m);
@@ -81,8 +67,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       near_boxes.extend((b.T_world_box.translation() - reach).cast<float>());
       near_boxes.extend((b.T_world_box.translation() + reach).cast<float>());
     }
-  for (auto& p : out.cloud->points) {
-    if (!Finite(p)) continue;
+  auto crop_and_arm = [&](LabelledPoint& p) {
+    if (!Finite(p)) return;
     const Eigen::Vector3f q = p.getVector3fMap();
     const bool near_a_box = !box_from_world.empty() && near_boxes.contains(q);
     if (config.crop_sphere.enabled) {
@@ -90,52 +76,82 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       if (d.squaredNorm() > r2 || (config.crop_sphere.front_half_only && d.dot(z) <= 0)) {
         Invalidate(&p);
         ++out.removed_by_crop;
-        continue;
+        return;
       }
     }
     for (size_t b = 0; near_a_box && b < box_from_world.size(); ++b)
       if (((box_from_world[b] * q).array().abs() <= box_half[b]).all()) {
         Invalidate(&p);
         ++out.removed_by_arm;
-        break;
+        return;
       }
-  }
+  };
 
-  // Each input point's processed point (after the crop and the arm boxes, so a removed point takes
-  // none): its block's point within the map-back distance, or itself without subsampling.
+  // The colour edges' grey image (ITU-R BT.601 luma in 8-bit fixed point, weights summing to 256),
+  // converted in the same pass over the input as the rest.
+  const bool colour_edges = config.colour_edges.enabled && organized_in;
+  cv::Mat grey;
+  if (colour_edges) grey.create(static_cast<int>(input.height), static_cast<int>(input.width), CV_8UC1);
+  auto grey_row = [&](int v) {
+    uint8_t* row = grey.ptr<uint8_t>(v);
+    const LabelledPoint* in_row = &input[static_cast<size_t>(v) * input.width];
+    for (size_t u = 0; u < input.width; ++u)
+      row[u] = static_cast<uint8_t>((77u * in_row[u].r + 150u * in_row[u].g + 29u * in_row[u].b + 128u) >> 8);
+  };
+
   if (s > 1) {
+    // 1. Organized subsampling, one row of blocks at a time: its points are taken, cropped and
+    // filtered, then the block's input rows are mapped back to them (each input point's processed
+    // point: its block's point within the map-back distance, -1 otherwise; after the crop and the
+    // arm boxes, so a removed point takes none) and turned grey, while they are in the cache.
     const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
-    const int ws = static_cast<int>(out.cloud->width);
+    const int ws = (w + s - 1) / s, hs = (h + s - 1) / s;
+    out.cloud->resize(static_cast<size_t>(ws) * hs);
+    out.cloud->width = ws;
+    out.cloud->height = hs;
     const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
     const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
-    const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
-    // The squared map-back distance of each block (negative: its point is not finite), and each
-    // column's block column, so the per-pixel loop below does no division.
-    std::vector<float> block_max_d2(out.cloud->size(), -1.f);
-    for (size_t j = 0; j < out.cloud->size(); ++j) {
-      const auto& b = (*out.cloud)[j];
-      if (!Finite(b)) continue;
-      const float max_d = d0 + k2 * (b.getVector3fMap() - eye).squaredNorm();
-      block_max_d2[j] = max_d * max_d;
-    }
+    // The squared map-back distance of each block of the row (negative: its point is not finite),
+    // and each column's block column, so the per-pixel loop does no division.
+    std::vector<float> block_max_d2(static_cast<size_t>(ws));
     std::vector<int> block_col(static_cast<size_t>(w));
     for (int u = 0; u < w; ++u) block_col[static_cast<size_t>(u)] = u / s;
-    for (int v = 0; v < h; ++v) {
-      const int row = (v / s) * ws;
-      const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
-      int* out_row = &out.from_input[static_cast<size_t>(v) * w];
-      for (int u = 0; u < w; ++u) {
-        const int j = row + block_col[static_cast<size_t>(u)];
-        const float max_d2 = block_max_d2[static_cast<size_t>(j)];
-        if (max_d2 < 0) continue;
-        // A non-finite input point fails the comparison (NaN or infinite distance).
-        if ((in_row[u].getVector3fMap() - (*out.cloud)[j].getVector3fMap()).squaredNorm() <= max_d2) out_row[u] = j;
+    for (int bv = 0; bv < hs; ++bv) {
+      LabelledPoint* blocks = &(*out.cloud)[static_cast<size_t>(bv) * ws];
+      for (int bu = 0; bu < ws; ++bu) {
+        LabelledPoint& b = blocks[bu];
+        b = input[static_cast<size_t>(bv * s) * w + static_cast<size_t>(bu * s)];
+        crop_and_arm(b);
+        float& max_d2 = block_max_d2[static_cast<size_t>(bu)];
+        max_d2 = -1.f;
+        if (!Finite(b)) continue;
+        const float max_d = d0 + k2 * (b.getVector3fMap() - c).squaredNorm();
+        max_d2 = max_d * max_d;
+      }
+      for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) {
+        const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
+        int* out_row = &out.from_input[static_cast<size_t>(v) * w];
+        for (int u = 0; u < w; ++u) {
+          const int bu = block_col[static_cast<size_t>(u)];
+          const float max_d2 = block_max_d2[static_cast<size_t>(bu)];
+          // A non-finite input point fails the comparison (NaN or infinite distance).
+          out_row[u] = max_d2 >= 0 && (in_row[u].getVector3fMap() - blocks[bu].getVector3fMap()).squaredNorm() <= max_d2
+                           ? bv * ws + bu
+                           : -1;
+        }
+        if (colour_edges) grey_row(v);
       }
     }
   } else {
-    for (size_t i = 0; i < out.cloud->size(); ++i)
-      if (Finite((*out.cloud)[i])) out.from_input[i] = static_cast<int>(i);
+    *out.cloud = input;
+    for (size_t i = 0; i < out.cloud->size(); ++i) {
+      crop_and_arm((*out.cloud)[i]);
+      out.from_input[i] = Finite((*out.cloud)[i]) ? static_cast<int>(i) : -1;
+    }
+    if (colour_edges)
+      for (int v = 0; v < static_cast<int>(input.height); ++v) grey_row(v);
   }
+  out.cloud->is_dense = false;
 
   // 4. Voxel grid on the finite points.
   if (config.voxel_grid.enabled) {
@@ -245,17 +261,9 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     }
   }
   // 6. Colour edges at the input's resolution, marked on the processed point of their block.
-  if (config.colour_edges.enabled && out.organized && organized_in) {
+  if (colour_edges && out.organized) {  // not after the voxel grid
     const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
     const int ws = static_cast<int>(out.cloud->width);
-    cv::Mat grey(h, w, CV_8UC1);  // ITU-R BT.601 luma in 8-bit fixed point (weights sum to 256)
-    for (int v = 0; v < h; ++v) {
-      uint8_t* row = grey.ptr<uint8_t>(v);
-      for (int u = 0; u < w; ++u) {
-        const auto& p = input[static_cast<size_t>(v) * w + u];
-        row[u] = static_cast<uint8_t>((77u * p.r + 150u * p.g + 29u * p.b + 128u) >> 8);
-      }
-    }
     cv::Mat edges;
     cv::Canny(grey, edges, config.colour_edges.low_threshold, config.colour_edges.high_threshold, 3, true);
     if (config.colour_edges.dilate_px > 0)
