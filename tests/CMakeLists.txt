@@ -44,8 +44,9 @@ primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primsc
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(surface_distance_test perception/fit/surface_distance_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
-# Open (issue 3): LCCP merges both boxes into floor segments on the analytic tabletop (coverage 0.00; with PCL's
-# example resolutions 0.0075 / 0.03 m it lost box B and split the floor into 33 parts).
+# Open (issue 3): on the analytic tabletop LCCP gives each object its segments (coverage 0.96 / 0.96 / 0.88 with
+# the sanity criterion; 0.00 for both boxes without it), but two small segments along the boxes' contact with the
+# floor mix floor and box (purity 0.65 / 0.67, the test asks 0.8).
 primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS primscene::perception LABELS unit)

@@ -36,6 +36,14 @@ struct Segmentation {
 // single points there; the seed stays 4 voxels, as in PCL's example. On the small analytic
 // tabletop (segmentation_test, an open test for LCCP) the coarser supervoxels merge the floor into
 // 8 parts instead of 33 but lose box A to it (PCL's values already lost box B).
+// use_sanity_criterion is on (PCL's example: off): LCCP then also cuts the edges that its
+// convexity test cannot judge (the vector between two supervoxels' centroids nearly parallel to the
+// line where their surfaces meet); without it both boxes of the analytic tabletop join the floor.
+// On 2026-12-17: analytic tabletop, box A / box B coverage 0.00 / 0.00 -> 0.96 / 0.96 (two small
+// contact segments still mix floor and box, so the test stays open); bench matched 62.4 % (839) ->
+// 64.5 % (867), mean IoU 0.486 -> 0.487; LCCP kitchen run 0.975 / 0.766 / 2025 primitives ->
+// 0.970 / 0.775 / 2149. With use_extended_convexity as well: 0.967 / 0.803 but 3,051 primitives (over-
+// segmented), and min_segment_size 3: 0.971 / 0.740 / 1468.
 struct LccpConfig {
   double voxel_resolution_m = 0.0125;   // supervoxel voxel size [m], > 0
   double seed_resolution_m = 0.05;      // supervoxel seed spacing [m], > voxel_resolution_m
@@ -48,7 +56,7 @@ struct LccpConfig {
   double smoothness_threshold = 0.1;      // smoothness check, relative to seed size, (0, 1]
   bool use_smoothness_check = true;
   bool use_extended_convexity = false;    // k = 1 neighbours when on
-  bool use_sanity_criterion = false;
+  bool use_sanity_criterion = true;       // PCL's example: false (see above)
   int min_segment_size = 0;   // LCCP merges segments smaller than this many supervoxels, >= 0
   int min_points = 30;        // segments with fewer points are dropped, >= 1
 };
