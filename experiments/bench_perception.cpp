@@ -14,6 +14,8 @@
 #include <vector>
 #include <map>
 
+#include <opencv2/core/utility.hpp>
+
 #include "commands.h"
 #include "perception_loop.h"
 #include "primscene/perception/core/labelled_cloud.h"
@@ -25,6 +27,10 @@
 namespace primscene::cli {
 
 int RunBenchPerception(const BenchPerceptionOptions& options) {
+  // The targets are per core: OpenCV (the colour edges' Canny and dilation) would otherwise spread
+  // its loops over every core. Sequential it is no slower here (2026-12-17: 29.1 / 30.2 ms against
+  // 29.5 / 30.6 ms per organized frame with OpenCV's default threads).
+  cv::setNumThreads(1);
   sim::SimConfig sim_config;
   PerceptionSettings base;
   try {
