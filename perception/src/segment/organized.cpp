@@ -1,5 +1,6 @@
-// segment.organized: the CAPE/PEAC-style fast path. No kd-tree: planes by
-// OrganizedMultiPlaneSegmentation on the precomputed normals, the rest by connected parts of the
+// segment.organized: the CAPE/PEAC-style fast path. No kd-tree: planes by the algorithm of PCL's
+// OrganizedMultiPlaneSegmentation on the precomputed normals (PlaneRegionsOwn, or PCL's class
+// itself with plane_regions = pcl), the rest by connected parts of the
 // non-plane pixels (ConnectedParts, a pixel flood fill with a depth-dependent distance). Planes do
 // not grow across preprocess.colour_edges: a marked pixel joins no plane region by itself, and the
 // refinement (PCL's, with the rule of GatedRefinementComparator) then gives it to a plane on either
@@ -201,8 +202,11 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
   // Most regions are a few pixels; only those large enough to be planes get their pixel lists.
   const size_t region_count = regions + 1;
   std::vector<unsigned> region_size(region_count, 0);
-  for (size_t i = 0; i < n; ++i)
-    if (label[i] != kInvalid) ++region_size[label[i] = region_of_run[label[i]]];
+  for (size_t i = 0; i < n; ++i) {
+    if (label[i] == kInvalid) continue;
+    label[i] = region_of_run[label[i]];
+    ++region_size[label[i]];
+  }
   auto large = [&](size_t r) {
     return static_cast<unsigned>(region_size[r]) > static_cast<unsigned>(config.min_plane_points);
   };
