@@ -271,11 +271,10 @@ Segmentation SegmentSupports(const PreprocessedCloud& in, const SupportsConfig& 
       if (!is_support[k]) rest.push_back(k);
     remaining.swap(rest);
   }
-  if (supports.empty()) {
-    out.ok = false;
-    out.reason = "segment.supports: no horizontal support plane";
-    return out;
-  }
+  // No horizontal support in view (a wall, the fronts of the upper cabinets): nothing stands on a
+  // support, so there are no segments, which is no failure; the fit's residual pass (fit.residual)
+  // still takes the points.
+  if (supports.empty()) return out;
   // Each remaining point goes to the highest support below it whose footprint covers it.
   std::vector<std::vector<int>> above(supports.size());
   const float margin = static_cast<float>(config.footprint_margin_m);

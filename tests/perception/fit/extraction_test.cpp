@@ -75,6 +75,29 @@ TEST(Extraction, SingleHugePlane) {
   }
 }
 
+// segment.supports with no horizontal support in view (a wall seen head-on): no segments, and the
+// residual pass still fits the wall; the frame is not a failure.
+TEST(Extraction, SupportsWithoutASupportLeaveTheWallToTheResidualPass) {
+  test::SyntheticScene scene;
+  scene.floor_half_m = 0;
+  scene.box_a = {Eigen::Isometry3d(Eigen::Translation3d(0.0, 1.5, 0.0)), {1.0, 0.5, 1.0}};  // front face at y = 1
+  scene.box_b.half.setZero();
+  scene.cylinder_radius_m = 0;
+  const Eigen::Isometry3d T = test::LookAt({0.0, 0.0, 0.0}, {0.0, 1.0, 0.0});
+  const auto cloud = test::RenderScene(scene, T, 160, 120, 0.001, 3);
+  ExtractionConfig config;
+  config.segmenter = "segment.supports";
+  config.preprocess.subsample.step_px = 1;
+  const ExtractionResult r = Extract(*cloud, T, {}, config);
+  ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+  EXPECT_EQ(r.segment_count, r.residual_segments) << "every segment is a residual part";
+  ASSERT_GE(r.primitives.size(), 1u);
+  EXPECT_EQ(r.primitives[0].type, PrimitiveType::kPlane);
+  EXPECT_GT(std::abs(r.primitives[0].PlaneNormal().y()), 0.999);
+  config.residual.enabled = false;  // without the residual pass nothing is fitted: a status
+  EXPECT_EQ(Extract(*cloud, T, {}, config).status, ExtractionStatus::kNoPrimitives);
+}
+
 TEST(Extraction, DeterministicForOneSeed) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();
