@@ -49,7 +49,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   out.organized = organized_in;
   out.T_world_sensor = T_world_sensor;
 
-  // 2. Semi-sphere crop and 3. arm boxes, applied to each processed point in place.
+  // 2. Semi-sphere crop and 3. arm boxes: applied in place to each processed point as step 1
+  // below takes it.
   const Eigen::Vector3f c = T_world_sensor.translation().cast<float>();
   const Eigen::Vector3f z = T_world_sensor.rotation().col(2).cast<float>();
   const float r2 = static_cast<float>(config.crop_sphere.radius_m * config.crop_sphere.radius_m);
