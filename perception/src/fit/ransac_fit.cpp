@@ -636,8 +636,10 @@ struct PrimitiveFitter::Impl {
     return true;
   }
 
+  // finalize: FinalizeGeometry (box, centroids, rms); the msac ranking finishes every leading
+  // hypothesis and finalizes only the one it keeps.
   void Store(PrimitiveType type, const Eigen::VectorXd& kc, std::vector<int> inliers, size_t part_size,
-             FitResult* out) const {
+             FitResult* out, bool finalize = true) const {
     out->indices = std::move(inliers);
     Primitive& p = out->primitive;
     p.type = type;
@@ -646,7 +648,7 @@ struct PrimitiveFitter::Impl {
     for (size_t j = 0; j < out->indices.size(); ++j)
       p.inliers_world.col(static_cast<Eigen::Index>(j)) = (*xyz)[out->indices[j]].getVector3fMap();
     p.inlier_ratio = static_cast<double>(out->indices.size()) / static_cast<double>(part_size);
-    FinalizeGeometry(&p);
+    if (finalize) FinalizeGeometry(&p);
   }
 
   // Full inliers among `remaining`, geometric refit, re-select; false when the fit is rejected.
@@ -689,7 +691,7 @@ struct PrimitiveFitter::Impl {
 
   // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
   bool Finish(PrimitiveType type, Model& model, const Eigen::VectorXf& k, const std::vector<int>& remaining,
-              const std::vector<int>& candidates, FitResult* out) const {
+              const std::vector<int>& candidates, FitResult* out, bool finalize = true) const {
     if (!Valid(type, k)) return false;
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
     // nappe): PCL's weighted inliers are selected for those alone.
@@ -717,7 +719,7 @@ struct PrimitiveFitter::Impl {
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
     kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
     if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return false;
-    Store(type, kc, std::move(inliers), remaining.size(), out);
+    Store(type, kc, std::move(inliers), remaining.size(), out, finalize);
     return true;
   }
 };
@@ -877,7 +879,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       for (const auto& c : hypotheses) {
         if (score(c) < m.config.finish_share * top) continue;  // too far behind to win after its refit
         Finished f;
-        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r)) continue;
+        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r, /*finalize=*/false)) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
@@ -897,6 +899,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
           best = std::move(f.r);
         }
       }
+      if (best) FinalizeGeometry(&best->primitive);
     } else {
       for (const auto& c : hypotheses) {  // the first that survives its finish
         FitResult r;
