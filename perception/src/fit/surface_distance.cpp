@@ -33,19 +33,7 @@ Eigen::VectorXd LocalStep(PrimitiveType type, const Eigen::VectorXd& k, const Ei
 
 double SignedSurfaceDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h,
                              double sin_h) {
-  switch (type) {
-    case PrimitiveType::kSphere: return (p - k.head<3>()).norm() - k[3];
-    case PrimitiveType::kCylinder: {
-      const Eigen::Vector3d a = k.segment<3>(3), q = p - k.head<3>();
-      return (q - q.dot(a) * a).norm() - k[6];
-    }
-    case PrimitiveType::kCone: {
-      const Eigen::Vector3d d = k.segment<3>(3), q = p - k.head<3>();
-      const double t = q.dot(d), r = (q - t * d).norm();
-      return r * cos_h - t * sin_h;
-    }
-    default: return 0;
-  }
+  return SurfaceGradient(type, k, cos_h, sin_h).Distance(p);
 }
 
 SurfaceGradient::SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, double cos_h, double sin_h)

@@ -470,9 +470,10 @@ FusionCase Decide(double r_new, double r_old, const FusionConfig& c) {
   return FusionCase::kKeptBoth;
 }
 
-// Algorithm 1 for one batch of new primitives (inliers already thinned, see Fuse) against the
-// memory; siblings[k]: FindSiblings for new primitive k (empty lists: no frame context).
-FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& new_primitives, const CameraView& view,
+// Algorithm 1 for one batch of new primitives (inliers already thinned, see Fuse; taken by value:
+// phi may inherit history, line 13) against the memory; siblings[k]: FindSiblings for new
+// primitive k (empty lists: no frame context).
+FusionResult FuseBatch(PrimitiveMemory* memory, std::vector<Primitive> news, const CameraView& view,
                        const FusionConfig& config, const Siblings& siblings) {
   FusionResult res;
   FusionStats& st = res.stats;
@@ -482,7 +483,6 @@ FusionResult FuseBatch(PrimitiveMemory* memory, const std::vector<Primitive>& ne
   const std::vector<int> in_view = memory->InView(Frustum(view), eps);
   st.in_view = static_cast<int>(in_view.size());
 
-  std::vector<Primitive> news = new_primitives;  // phi may inherit history (line 13)
   const int n = static_cast<int>(news.size());
   for (auto& p : news) p.kept_apart_from.clear();  // the frame's ids mean nothing in the memory
   std::vector<char> alive(n, 1);
@@ -587,7 +587,7 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
   FusionResult total;
   std::set<int> added, modified, merged;
   for (size_t k = 0; k < frame.size(); ++k) {
-    FusionResult r = FuseBatch(memory, {frame[k]}, view, config, {siblings[k]});
+    FusionResult r = FuseBatch(memory, std::vector<Primitive>(1, frame[k]), view, config, {siblings[k]});
     if (k == 0) {
       total.stats.stored_before = r.stats.stored_before;
       total.stats.in_view = r.stats.in_view;

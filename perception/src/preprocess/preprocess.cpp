@@ -89,8 +89,9 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   };
 
   // The colour edges' grey image (ITU-R BT.601 luma in 8-bit fixed point, weights summing to 256),
-  // converted in the same pass over the input as the rest.
-  const bool colour_edges = config.colour_edges.enabled && organized_in;
+  // converted in the same pass over the input as the rest; only while the cloud stays organized
+  // (no voxel grid).
+  const bool colour_edges = config.colour_edges.enabled && organized_in && !config.voxel_grid.enabled;
   cv::Mat grey;
   if (colour_edges) grey.create(static_cast<int>(input.height), static_cast<int>(input.width), CV_8UC1);
   auto grey_row = [&](int v) {
@@ -262,7 +263,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     }
   }
   // 6. Colour edges at the input's resolution, marked on the processed point of their block.
-  if (colour_edges && out.organized) {  // not after the voxel grid
+  if (colour_edges) {
     const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
     const int ws = static_cast<int>(out.cloud->width);
     cv::Mat edges;

@@ -37,19 +37,41 @@ class EdgeCutPlaneComparator : public pcl::PlaneCoefficientComparator<pcl::Point
   const std::vector<uint8_t>* edge_;
 };
 
-// PCL's refinement rule (a pixel next to a plane joins it when it lies within a distance of the
-// plane's model) with a depth-dependent distance, a normal check, and no growth out of a colour-edge
-// pixel. PCL's own rule takes everything within a fixed 2 cm of the plane, wherever it is reached
-// from: a plane grew through the edge line between two drawer fronts into the next front (too small
-// to be a plane region of its own), and along the line into every front of the run.
+// Our refinement rule (PCL's: a pixel next to a plane joins it when it lies within a distance of
+// the plane's model) with a depth-dependent distance, a normal check, and no growth out of a
+// colour-edge pixel. PCL's own rule takes everything within a fixed 2 cm of the plane, wherever it
+// is reached from: a plane grew through the edge line between two drawer fronts into the next front
+// (too small to be a plane region of its own), and along the line into every front of the run.
+// Read by GatedRefinementComparator and PlaneRegionsOwn alike.
+struct RefinementRule {
+  RefinementRule(const OrganizedConfig& config, const std::vector<uint8_t>* edge)
+      : distance_m(static_cast<float>(config.refine_distance_m)),
+        per_m2(static_cast<float>(config.refine_distance_per_m2)),
+        min_cos(static_cast<float>(std::cos(config.refine_max_normal_deg * M_PI / 180.0))),
+        check_normal(config.refine_max_normal_deg < 90),
+        stop(config.refine_stops_at_colour_edges ? edge : nullptr) {}
+  // A plane takes the first pixel of an edge band from either side and grows no further. The
+  // middle of a band 3 px wide is left to the rest's parts, which often is a face of its own: the
+  // band along a drawer front's top edge covers the 2 cm top face (kitchen run: letting a plane
+  // take the whole band instead gave OverlappingIndex 0.692, not 0.730).
+  bool GrowsFrom(size_t from) const { return !(stop && (*stop)[from]); }
+  // Whether point x with normal n joins the plane with PCL's model m (n_s, d).
+  template <typename Model>
+  bool Takes(const Model& m, const Eigen::Vector3f& x, const Eigen::Vector3f& n) const {
+    const float distance = std::abs(m[0] * x.x() + m[1] * x.y() + m[2] * x.z() + m[3]);
+    if (!(distance < distance_m + per_m2 * x.z() * x.z())) return false;
+    if (!check_normal) return true;
+    return std::abs(m[0] * n.x() + m[1] * n.y() + m[2] * n.z()) >= min_cos;
+  }
+  float distance_m, per_m2, min_cos;
+  bool check_normal;
+  const std::vector<uint8_t>* stop;
+};
+
+// PCL's refinement with RefinementRule.
 class GatedRefinementComparator : public pcl::PlaneRefinementComparator<pcl::PointXYZ, pcl::Normal, pcl::Label> {
  public:
-  GatedRefinementComparator(const OrganizedConfig& config, const std::vector<uint8_t>* edge)
-      : distance_m_(static_cast<float>(config.refine_distance_m)),
-        per_m2_(static_cast<float>(config.refine_distance_per_m2)),
-        min_cos_(static_cast<float>(std::cos(config.refine_max_normal_deg * M_PI / 180.0))),
-        check_normal_(config.refine_max_normal_deg < 90),
-        edge_(config.refine_stops_at_colour_edges ? edge : nullptr) {}
+  GatedRefinementComparator(const OrganizedConfig& config, const std::vector<uint8_t>* edge) : rule_(config, edge) {}
   bool compare(int idx1, int idx2) const override {
     const int current = static_cast<int>((*labels_)[idx1].label), next = static_cast<int>((*labels_)[idx2].label);
     // PCL hands the labels to grow over as a std::vector<bool>, set once per refine() before its
@@ -59,28 +81,17 @@ class GatedRefinementComparator : public pcl::PlaneRefinementComparator<pcl::Poi
       grows_from_ = refine_labels_.get();
     }
     if (!(grows_[static_cast<size_t>(current)] && !grows_[static_cast<size_t>(next)])) return false;
-    // A plane takes the first pixel of an edge band from either side and grows no further. The
-    // middle of a band 3 px wide is left to the rest's parts, which often is a face of its own: the
-    // band along a drawer front's top edge covers the 2 cm top face (kitchen run: letting a plane
-    // take the whole band instead gave OverlappingIndex 0.692, not 0.730).
-    if (edge_ && (*edge_)[static_cast<size_t>(idx1)]) return false;
+    if (!rule_.GrowsFrom(static_cast<size_t>(idx1))) return false;
     // PCL's right-to-left pass also asks about (row r, column 0) and (row r - 1, last column), two
     // pixels at opposite sides of the image: no neighbours.
     const int w = static_cast<int>(input_->width);
     if (std::abs(idx1 % w - idx2 % w) > 1) return false;
-    const auto& v = (*models_)[(*label_to_model_)[current]].values;
-    const Eigen::Vector3f x = (*input_)[idx2].getVector3fMap();
-    const float distance = std::abs(v[0] * x.x() + v[1] * x.y() + v[2] * x.z() + v[3]);
-    if (!(distance < distance_m_ + per_m2_ * x.z() * x.z())) return false;
-    if (!check_normal_) return true;
-    const Eigen::Vector3f n = (*normals_)[idx2].getNormalVector3fMap();
-    return std::abs(v[0] * n.x() + v[1] * n.y() + v[2] * n.z()) >= min_cos_;
+    return rule_.Takes((*models_)[(*label_to_model_)[current]].values, (*input_)[idx2].getVector3fMap(),
+                       (*normals_)[idx2].getNormalVector3fMap());
   }
 
  private:
-  float distance_m_, per_m2_, min_cos_;
-  bool check_normal_;
-  const std::vector<uint8_t>* edge_;
+  RefinementRule rule_;
   mutable const std::vector<bool>* grows_from_ = nullptr;  // the refine_labels_ that grows_ copies
   mutable std::vector<uint8_t> grows_;
 };
@@ -247,24 +258,15 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
   }
   if (!config.refine_planes || out.inliers.empty()) return out;
 
-  // GatedRefinementComparator's rule; a and b valid pixels.
-  const float refine_distance = static_cast<float>(config.refine_distance_m);
-  const float per_m2 = static_cast<float>(config.refine_distance_per_m2);
-  const float min_cos = static_cast<float>(std::cos(config.refine_max_normal_deg * M_PI / 180.0));
-  const bool check_normal = config.refine_max_normal_deg < 90;
-  const std::vector<uint8_t>* stop = config.refine_stops_at_colour_edges ? edges : nullptr;
+  // GatedRefinementComparator's test; a and b valid pixels.
+  const RefinementRule rule(config, edges);
   auto takes = [&](size_t a, size_t b) {
     const unsigned from = label[a], to = label[b];
     if (!(grows[from] && !grows[to])) return false;
-    if (stop && (*stop)[a]) return false;
+    if (!rule.GrowsFrom(a)) return false;
     if (std::abs(static_cast<int>(a % w) - static_cast<int>(b % w)) > 1) return false;
-    const Eigen::Vector4f& m = out.models[static_cast<size_t>(model_of_region[from])];
-    const Eigen::Vector3f x = xyz[b].getVector3fMap();
-    const float distance = std::abs(m[0] * x.x() + m[1] * x.y() + m[2] * x.z() + m[3]);
-    if (!(distance < refine_distance + per_m2 * x.z() * x.z())) return false;
-    if (!check_normal) return true;
-    const Eigen::Vector3f nb = normals[b].getNormalVector3fMap();
-    return std::abs(m[0] * nb.x() + m[1] * nb.y() + m[2] * nb.z()) >= min_cos;
+    return rule.Takes(out.models[static_cast<size_t>(model_of_region[from])], xyz[b].getVector3fMap(),
+                      normals[b].getNormalVector3fMap());
   };
   auto give = [&](size_t a, size_t b) {
     label[b] = label[a];

@@ -20,7 +20,8 @@ int LocalDof(PrimitiveType type);
 Eigen::VectorXd LocalStep(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::VectorXd& d);
 
 // Signed distance of p to the surface, smooth near it (cone: as if infinite both ways). cos_h and
-// sin_h: of the cone's half-angle k[6] (ignored for the other types).
+// sin_h: of the cone's half-angle k[6] (ignored for the other types). For one point; many points of
+// one model: SurfaceGradient::Distance, which this calls.
 double SignedSurfaceDistance(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h,
                              double sin_h);
 
@@ -33,7 +34,7 @@ class SurfaceGradient {
   // cos_h, sin_h: of the cone's half-angle k[6] (ignored for the other types).
   SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, double cos_h, double sin_h);
   double operator()(const Eigen::Vector3d& p, double* gradient) const;
-  // The distance alone: SignedSurfaceDistance's value to the bit, with the model's terms taken once.
+  // The distance alone (SignedSurfaceDistance), with the model's terms taken once.
   double Distance(const Eigen::Vector3d& p) const;
 
  private:
