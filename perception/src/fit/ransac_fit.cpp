@@ -53,6 +53,47 @@ struct ConeTrig {
   }
 };
 
+// The refit's linearisation at one model: weighted residuals r (their squared norm is the cost)
+// and the normal equations J^T J, J^T r, the Jacobian in closed form (surface_distance.h).
+struct Linearisation {
+  Eigen::VectorXd r;
+  Eigen::Matrix<double, 6, 6> JtJ;  // entries past LocalDof are 0
+  Eigen::Matrix<double, 6, 1> Jtr;
+};
+
+// One pass over `pts` (weights `sqrt_w`, or 1 when null) for a model of type T: r, and the sums
+// of g g^T and r g over the points' gradient rows g, row by row; only J^T J's upper triangle is
+// summed (each entry's sum in point order, so the result is the full product's to the bit), and
+// the n x dof Jacobian is never stored. r must have pts.size() entries.
+template <PrimitiveType T>
+void AccumulateNormalEquations(const SurfaceGradient& surface, const std::vector<Eigen::Vector3d>& pts,
+                               const std::vector<double>* sqrt_w, Linearisation* l) {
+  constexpr int kDof = T == PrimitiveType::kSphere ? 4 : T == PrimitiveType::kCylinder ? 5 : 6;
+  double upper[kDof * (kDof + 1) / 2] = {}, jtr[kDof] = {}, g[kDof];
+  const size_t n = pts.size();
+  for (size_t i = 0; i < n; ++i) {
+    double ri = surface.Gradient<T>(pts[i], g);
+    if (sqrt_w) {
+      const double w = (*sqrt_w)[i];
+      ri *= w;
+      for (int a = 0; a < kDof; ++a) g[a] *= w;
+    }
+    l->r[static_cast<Eigen::Index>(i)] = ri;
+    int m = 0;
+    for (int a = 0; a < kDof; ++a) {
+      jtr[a] += ri * g[a];
+      for (int b = a; b < kDof; ++b) upper[m++] += g[a] * g[b];
+    }
+  }
+  l->JtJ.setZero();
+  l->Jtr.setZero();
+  int m = 0;
+  for (int a = 0; a < kDof; ++a) {
+    l->Jtr[a] = jtr[a];
+    for (int b = a; b < kDof; ++b) l->JtJ(a, b) = l->JtJ(b, a) = upper[m++];
+  }
+}
+
 struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
   Eigen::VectorXf coefficients;
@@ -356,41 +397,38 @@ struct PrimitiveFitter::Impl {
     if (config.robust_refit) {
       const ModelDistance start(type, *k);
       for (size_t j = 0; j < pts.size(); ++j) sqrt_w.push_back(std::sqrt(TukeyWeight(start, pts[j])));
-    } else {
-      sqrt_w.assign(pts.size(), 1.0);
     }
     const Eigen::Index n = static_cast<Eigen::Index>(pts.size());
-    auto residuals = [&](const Eigen::VectorXd& c, Eigen::VectorXd* r) {
-      r->resize(n);
-      const double cos_h = type == PrimitiveType::kCone ? std::cos(c[6]) : 1;
-      const double sin_h = type == PrimitiveType::kCone ? std::sin(c[6]) : 0;
-      const SurfaceGradient surface(type, c, cos_h, sin_h);
-      for (Eigen::Index i = 0; i < n; ++i)
-        (*r)[i] = sqrt_w[static_cast<size_t>(i)] * surface.Distance(pts[static_cast<size_t>(i)]);
-    };
-    Eigen::VectorXd cur = *k, r, r2;
-    residuals(cur, &r);
-    double cost = r.squaredNorm(), lambda = 1e-3;
     // The normal equations at most 6 x 6 (LocalDof), on the stack.
     using Normal = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
     using Step = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
-    for (int it = 0; it < config.refit_iterations; ++it) {
-      // The Jacobian in closed form (surface_distance.h): one pass instead of dof extra residual
-      // passes of forward differences. J^T J and J^T r are summed row by row in fixed 6 x 6 form
-      // (entries past dof stay 0); the n x dof Jacobian itself is never stored.
-      const double cos_h = type == PrimitiveType::kCone ? std::cos(cur[6]) : 1;
-      const double sin_h = type == PrimitiveType::kCone ? std::sin(cur[6]) : 0;
-      const SurfaceGradient surface(type, cur, cos_h, sin_h);
-      Eigen::Matrix<double, 6, 6> JtJ6 = Eigen::Matrix<double, 6, 6>::Zero();
-      Eigen::Matrix<double, 6, 1> Jtr6 = Eigen::Matrix<double, 6, 1>::Zero(), g = Eigen::Matrix<double, 6, 1>::Zero();
-      for (Eigen::Index i = 0; i < n; ++i) {
-        surface(pts[static_cast<size_t>(i)], g.data());
-        g *= sqrt_w[static_cast<size_t>(i)];
-        JtJ6.noalias() += g * g.transpose();
-        Jtr6 += r[i] * g;
+    // A trial step is evaluated by one pass (AccumulateNormalEquations), so an accepted step's pass
+    // is also the next iteration's linearisation; only a rejected step's sums are wasted.
+    const bool weighted = config.robust_refit;  // else every weight is 1 and sqrt_w is empty
+    auto linearise = [&](const Eigen::VectorXd& c, Linearisation* l) {
+      l->r.resize(n);
+      const double cos_h = type == PrimitiveType::kCone ? std::cos(c[6]) : 1;
+      const double sin_h = type == PrimitiveType::kCone ? std::sin(c[6]) : 0;
+      const SurfaceGradient surface(type, c, cos_h, sin_h);
+      switch (type) {
+        case PrimitiveType::kSphere:
+          AccumulateNormalEquations<PrimitiveType::kSphere>(surface, pts, weighted ? &sqrt_w : nullptr, l);
+          break;
+        case PrimitiveType::kCylinder:
+          AccumulateNormalEquations<PrimitiveType::kCylinder>(surface, pts, weighted ? &sqrt_w : nullptr, l);
+          break;
+        default:
+          AccumulateNormalEquations<PrimitiveType::kCone>(surface, pts, weighted ? &sqrt_w : nullptr, l);
+          break;
       }
-      const Normal JtJ = JtJ6.topLeftCorner(dof, dof);
-      const Step Jtr = Jtr6.head(dof);
+    };
+    Eigen::VectorXd cur = *k;
+    Linearisation at, trial;
+    linearise(cur, &at);
+    double cost = at.r.squaredNorm(), lambda = 1e-3;
+    for (int it = 0; it < config.refit_iterations; ++it) {
+      const Normal JtJ = at.JtJ.topLeftCorner(dof, dof);
+      const Step Jtr = at.Jtr.head(dof);
       bool improved = false;
       for (int tries = 0; tries < 8 && !improved; ++tries) {
         Normal A = JtJ;
@@ -398,12 +436,12 @@ struct PrimitiveFitter::Impl {
         const Eigen::VectorXd delta = Step(A.ldlt().solve(-Jtr));
         if (!delta.allFinite()) break;
         const Eigen::VectorXd next = LocalStep(type, cur, delta);
-        residuals(next, &r2);
-        const double c2 = r2.squaredNorm();
+        linearise(next, &trial);
+        const double c2 = trial.r.squaredNorm();
         if (c2 < cost) {
           const bool small = cost - c2 < kRefitConvergedShare * cost || delta.norm() < 1e-8;
           cur = next;
-          r = r2;
+          std::swap(at, trial);
           cost = c2;
           lambda = std::max(1e-9, lambda * 0.3);
           improved = true;

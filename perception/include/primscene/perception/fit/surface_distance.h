@@ -34,6 +34,10 @@ class SurfaceGradient {
   // cos_h, sin_h: of the cone's half-angle k[6] (ignored for the other types).
   SurfaceGradient(PrimitiveType type, const Eigen::VectorXd& k, double cos_h, double sin_h);
   double operator()(const Eigen::Vector3d& p, double* gradient) const;
+  // The same for a type known at compile time (it must be the model's): a loop over many points
+  // then carries no per-point dispatch. operator() calls it.
+  template <PrimitiveType T>
+  double Gradient(const Eigen::Vector3d& p, double* gradient) const;
   // The distance alone (SignedSurfaceDistance), with the model's terms taken once.
   double Distance(const Eigen::Vector3d& p) const;
 
@@ -61,37 +65,44 @@ inline double SurfaceGradient::Distance(const Eigen::Vector3d& p) const {
 // the axis (w_hat = w / |w|, perpendicular to a): moving the point by s changes |w| by -w_hat . s;
 // turning the axis by the tangent step e (e perpendicular to a) changes w by -(q . e) a - (q . a) e,
 // so |w| by -(q . a)(w_hat . e), and the cone's t = q . a by q . e.
-inline double SurfaceGradient::operator()(const Eigen::Vector3d& p, double* g) const {
+template <PrimitiveType T>
+inline double SurfaceGradient::Gradient(const Eigen::Vector3d& p, double* g) const {
+  static_assert(T == PrimitiveType::kSphere || T == PrimitiveType::kCylinder || T == PrimitiveType::kCone);
   const Eigen::Vector3d q = p - origin_;
-  switch (type_) {
-    case PrimitiveType::kSphere: {
-      const double n = q.norm();
-      const Eigen::Vector3d dir = n > 0 ? Eigen::Vector3d(q / n) : Eigen::Vector3d::Zero();
-      for (int j = 0; j < 3; ++j) g[j] = -dir[j];
-      g[3] = -1;
+  if constexpr (T == PrimitiveType::kSphere) {
+    const double n = q.norm();
+    const Eigen::Vector3d dir = n > 0 ? Eigen::Vector3d(q / n) : Eigen::Vector3d::Zero();
+    for (int j = 0; j < 3; ++j) g[j] = -dir[j];
+    g[3] = -1;
+    return n - radius_;
+  } else {
+    const double t = q.dot(axis_);
+    const Eigen::Vector3d w = q - t * axis_;
+    const double n = w.norm();
+    const Eigen::Vector3d wh = n > 0 ? Eigen::Vector3d(w / n) : Eigen::Vector3d::Zero();
+    const double wu = wh.dot(u_), wv = wh.dot(v_);
+    if constexpr (T == PrimitiveType::kCylinder) {
+      g[0] = -wu;
+      g[1] = -wv;
+      g[2] = -t * wu;
+      g[3] = -t * wv;
+      g[4] = -1;
       return n - radius_;
-    }
-    case PrimitiveType::kCylinder:
-    case PrimitiveType::kCone: {
-      const double t = q.dot(axis_);
-      const Eigen::Vector3d w = q - t * axis_;
-      const double n = w.norm();
-      const Eigen::Vector3d wh = n > 0 ? Eigen::Vector3d(w / n) : Eigen::Vector3d::Zero();
-      const double wu = wh.dot(u_), wv = wh.dot(v_);
-      if (type_ == PrimitiveType::kCylinder) {
-        g[0] = -wu;
-        g[1] = -wv;
-        g[2] = -t * wu;
-        g[3] = -t * wv;
-        g[4] = -1;
-        return n - radius_;
-      }
+    } else {
       for (int j = 0; j < 3; ++j) g[j] = -cos_h_ * wh[j] + sin_h_ * axis_[j];
       g[3] = -cos_h_ * t * wu - sin_h_ * q.dot(u_);
       g[4] = -cos_h_ * t * wv - sin_h_ * q.dot(v_);
       g[5] = -n * sin_h_ - t * cos_h_;
       return n * cos_h_ - t * sin_h_;
     }
+  }
+}
+
+inline double SurfaceGradient::operator()(const Eigen::Vector3d& p, double* g) const {
+  switch (type_) {
+    case PrimitiveType::kSphere: return Gradient<PrimitiveType::kSphere>(p, g);
+    case PrimitiveType::kCylinder: return Gradient<PrimitiveType::kCylinder>(p, g);
+    case PrimitiveType::kCone: return Gradient<PrimitiveType::kCone>(p, g);
     default: return 0;
   }
 }
