@@ -69,9 +69,13 @@ template <PrimitiveType T>
 void AccumulateNormalEquations(const SurfaceGradient& surface, const std::vector<Eigen::Vector3d>& pts,
                                const std::vector<double>* sqrt_w, Linearisation* l) {
   constexpr int kDof = T == PrimitiveType::kSphere ? 4 : T == PrimitiveType::kCylinder ? 5 : 6;
-  double upper[kDof * (kDof + 1) / 2] = {}, jtr[kDof] = {}, g[kDof];
+  // Two passes: the rows first (no dependence between points, so the square roots and divisions of
+  // several points overlap), then the sums, in point order.
+  thread_local std::vector<double> rows;
   const size_t n = pts.size();
+  rows.resize(n * kDof);
   for (size_t i = 0; i < n; ++i) {
+    double* g = &rows[i * kDof];
     double ri = surface.Gradient<T>(pts[i], g);
     if (sqrt_w) {
       const double w = (*sqrt_w)[i];
@@ -79,6 +83,11 @@ void AccumulateNormalEquations(const SurfaceGradient& surface, const std::vector
       for (int a = 0; a < kDof; ++a) g[a] *= w;
     }
     l->r[static_cast<Eigen::Index>(i)] = ri;
+  }
+  double upper[kDof * (kDof + 1) / 2] = {}, jtr[kDof] = {};
+  for (size_t i = 0; i < n; ++i) {
+    const double* g = &rows[i * kDof];
+    const double ri = l->r[static_cast<Eigen::Index>(i)];
     int m = 0;
     for (int a = 0; a < kDof; ++a) {
       jtr[a] += ri * g[a];
