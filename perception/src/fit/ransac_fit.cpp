@@ -122,6 +122,8 @@ std::vector<std::string> Validate(const FitConfig& c) {
   if (c.finish_share < 0 || c.finish_share > 1) e.push_back("fit.ransac: finish_share must be in [0, 1]");
   if (c.scoring != "msac" && c.scoring != "normal_weighted")
     e.push_back("fit.ransac: scoring must be msac or normal_weighted");
+  if (c.cone_start != "sampled" && c.cone_start != "normals" && c.cone_start != "both")
+    e.push_back("fit.ransac: cone_start must be sampled, normals or both");
   if (c.plane_accept_support <= 0 || c.plane_accept_support > 1)
     e.push_back("fit.ransac: plane_accept_support must be in (0, 1]");
   if (!c.fit_planes && !c.fit_cylinders && !c.fit_spheres && !c.fit_cones)
@@ -132,6 +134,7 @@ std::vector<std::string> Validate(const FitConfig& c) {
 struct PrimitiveFitter::Impl {
   FitConfig config;
   bool msac = true;  // config.scoring == "msac", resolved once
+  bool sampled_cones = true, direct_cones = true;  // config.cone_start, resolved once
   Eigen::Vector3d sensor;
   const PreprocessedCloud* in = nullptr;
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
@@ -631,6 +634,111 @@ struct PrimitiveFitter::Impl {
     return with_normal == 0 || agree >= config.min_curved_normal_agreement * with_normal;
   }
 
+  // A cone start (PCL's layout: apex, axis, half-angle) from all of a part's points and normals,
+  // not from a minimal sample: on a cone every (outward) normal makes the same angle with the axis, so the
+  // axis is the direction in which the normals vary least (the smallest eigenvector of their
+  // covariance); across it, the normals point away from the axis, which is where their lines
+  // meet (linear least squares); the half-angle and apex come from the least-squares line of each
+  // point's distance r from the axis against its position t along it, r = r0 + t tan(h). PCL's
+  // three-point hypotheses rest on three smoothed normals and scatter widely on small cones; this
+  // start averages them all, and the geometric refit then frees all six parameters. False when
+  // the estimate is degenerate or its half-angle lies outside the cone limits.
+  //
+  // The normals must share one orientation: those of a single view do (towards the sensor), those
+  // of a part seen from several sides (a merged scan) may not, and then lie on two opposite cones.
+  // away_from_centroid turns each normal away from the part's centroid first, which makes them
+  // agree on such parts but flips some on a single view's elongated cone (along its axis the
+  // centroid is far off); ConeStart decides.
+  // *spread: the normals' smallest variance over their middle one (0 on an exact cone).
+  bool ConeFromNormals(const std::vector<int>& part, bool away_from_centroid, Eigen::VectorXf* cone,
+                       double* spread) const {
+    std::vector<Eigen::Vector3d> p, n;
+    for (int i : part) {
+      const Eigen::Vector3d ni = (*in->normals)[i].getNormalVector3fMap().cast<double>();
+      if (!ni.allFinite()) continue;
+      p.push_back((*xyz)[i].getVector3fMap().cast<double>());
+      n.push_back(ni);
+    }
+    if (p.size() < 10) return false;
+    if (away_from_centroid) {
+      Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+      for (const auto& pj : p) centroid += pj;
+      centroid /= static_cast<double>(p.size());
+      for (size_t j = 0; j < p.size(); ++j)
+        if (n[j].dot(p[j] - centroid) < 0) n[j] = -n[j];
+    }
+    Eigen::Vector3d mean_n = Eigen::Vector3d::Zero();
+    for (const auto& ni : n) mean_n += ni;
+    mean_n /= static_cast<double>(n.size());
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    for (const auto& ni : n) cov += (ni - mean_n) * (ni - mean_n).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    if (es.info() != Eigen::Success) return false;
+    if (!(es.eigenvalues()[1] > 0)) return false;
+    *spread = es.eigenvalues()[0] / es.eigenvalues()[1];
+    Eigen::Vector3d axis = es.eigenvectors().col(0);
+    const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+    // The axis point across the axis: where the normals' in-plane lines meet.
+    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (size_t j = 0; j < p.size(); ++j) {
+      Eigen::Vector2d m(n[j].dot(u), n[j].dot(v));
+      const double len = m.norm();
+      if (len < 1e-6) continue;
+      m /= len;
+      const Eigen::Matrix2d P = Eigen::Matrix2d::Identity() - m * m.transpose();
+      const Eigen::Vector2d q(p[j].dot(u), p[j].dot(v));
+      A += P;
+      rhs += P * q;
+    }
+    if (std::abs(A.determinant()) < 1e-9 * std::max(1.0, A.squaredNorm())) return false;
+    const Eigen::Vector2d c = A.ldlt().solve(rhs);
+    double st = 0, sr = 0, stt = 0, str = 0;
+    for (const auto& pj : p) {
+      const double t = pj.dot(axis), r = (Eigen::Vector2d(pj.dot(u), pj.dot(v)) - c).norm();
+      st += t;
+      sr += r;
+      stt += t * t;
+      str += t * r;
+    }
+    const double count = static_cast<double>(p.size());
+    const double var_t = stt / count - (st / count) * (st / count);
+    if (!(var_t > 1e-10)) return false;
+    double slope = (str / count - (st / count) * (sr / count)) / var_t;
+    const double r0 = sr / count - slope * st / count;
+    const double apex_t = -r0 / slope;
+    const Eigen::Vector3d apex = c[0] * u + c[1] * v + apex_t * axis;
+    if (slope < 0) {  // the axis from the apex into the opening
+      axis = -axis;
+      slope = -slope;
+    }
+    const double h = std::atan(slope);
+    if (!(h >= config.min_cone_half_angle_deg * kDegToRad && h <= config.max_cone_half_angle_deg * kDegToRad)) return false;
+    cone->resize(7);
+    cone->head<3>() = apex.cast<float>();
+    cone->segment<3>(3) = axis.cast<float>();
+    (*cone)[6] = static_cast<float>(h);
+    return cone->allFinite();
+  }
+
+  // An organized cloud is one view, its normals turned towards the sensor: ConeFromNormals as they
+  // are. Otherwise, of its two starts the one whose normals lie closer to a cone (the smaller
+  // spread). False when there is none.
+  bool ConeStart(const std::vector<int>& part, Eigen::VectorXf* cone) const {
+    bool found = false;
+    double best = INFINITY;
+    for (const bool away : {false, true}) {
+      if (away && in->organized) break;
+      Eigen::VectorXf k;
+      double spread = INFINITY;
+      if (!ConeFromNormals(part, away, &k, &spread) || !(spread < best)) continue;
+      best = spread;
+      *cone = k;
+      found = true;
+    }
+    return found;
+  }
+
   // Least-squares plane (centroid + smallest eigenvector) of `indices`; false when degenerate.
   // With `weights_from` (a plane in our layout) and config.robust_refit, each point is weighted
   // by its Tukey weight about that plane.
@@ -777,6 +885,8 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   Impl& m = *impl_;
   m.config = config;
   m.msac = config.scoring == "msac";
+  m.sampled_cones = config.cone_start != "normals" || !m.msac;  // normal_weighted ranking: sampled only
+  m.direct_cones = m.msac && config.cone_start != "sampled";
   m.sensor = sensor_position_world;
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
@@ -898,6 +1008,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (try_curved)
       for (const auto& [type, model] : m.models) {
         if (type == PrimitiveType::kPlane) continue;
+        if (type == PrimitiveType::kCone && !m.sampled_cones) continue;  // cone_start: normals
         Candidate c = m.Ransac(type, *model, subset, scoring, rng);
         if (c.support > 0) hypotheses.push_back(std::move(c));
       }
@@ -931,6 +1042,19 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
         done.push_back(std::move(f));
+      }
+      // A cone started from all of the part's normals (ConeStart) competes as well.
+      if (m.direct_cones && try_curved && model_of(PrimitiveType::kCone)) {
+        Eigen::VectorXf start;
+        Finished f;
+        if (m.ConeStart(remaining, &start) &&
+            m.Finish(PrimitiveType::kCone, *model_of(PrimitiveType::kCone), start, remaining, pool, &f.r,
+                     /*finalize=*/false)) {
+          const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
+          f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
+          f.value = v / (1.0 + margin * ExtraDof(PrimitiveType::kCone));
+          done.push_back(std::move(f));
+        }
       }
       auto closest_simpler = [&](PrimitiveType type) {
         double mean = -1;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <random>
 
@@ -96,6 +97,42 @@ TEST(Extraction, SupportsWithoutASupportLeaveTheWallToTheResidualPass) {
   EXPECT_GT(std::abs(r.primitives[0].PlaneNormal().y()), 0.999);
   config.residual.enabled = false;  // without the residual pass nothing is fitted: a status
   EXPECT_EQ(Extract(*cloud, T, {}, config).status, ExtractionStatus::kNoPrimitives);
+}
+
+// A small cone seen from one side, as on a table (5 cm base radius, 12 cm high, 1 m away, 40
+// degrees from above; depth noise 1 mm): the default cone start (fit.ransac.cone_start: normals,
+// from all of the part's normals) gives a cone within the known-answer tolerance. PCL's three-point
+// hypotheses (cone_start: sampled) rest on three smoothed normals each; their figure is printed.
+TEST(Extraction, SmallConeSeenFromOneSide) {
+  test::SyntheticScene scene;
+  scene.box_a.half.setZero();
+  scene.box_b.half.setZero();
+  scene.cylinder_radius_m = 0;
+  scene.cone_radius_m = 0.05;
+  scene.cone_height_m = 0.12;
+  const double half = std::atan(scene.cone_radius_m / scene.cone_height_m);
+  const Eigen::Vector3d target = scene.cone_base + Eigen::Vector3d(0, 0, 0.05);
+  const Eigen::Isometry3d T = test::LookAt(target + Eigen::Vector3d(0, -std::cos(0.7), std::sin(0.7)), target);
+  const auto cloud = test::RenderScene(scene, T, 640, 480, 0.001, 5);
+  for (const std::string start : {"normals", "sampled"}) {
+    ExtractionConfig config;
+    config.segmenter = "segment.labels";  // the cone's own points: the fit alone is judged
+    config.fit.cone_start = start;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    // The primitive holding most cone points.
+    std::vector<int> on_cone(r.primitives.size(), 0);
+    for (size_t i = 0; i < cloud->size(); ++i)
+      if ((*cloud)[i].label == test::kCone && r.point_primitive[i] >= 0) ++on_cone[static_cast<size_t>(r.point_primitive[i])];
+    ASSERT_FALSE(on_cone.empty());
+    const Primitive& p = r.primitives[static_cast<size_t>(std::max_element(on_cone.begin(), on_cone.end()) - on_cone.begin())];
+    const double err_deg = p.type == PrimitiveType::kCone ? std::abs(p.coefficients[6] - half) * 180 / M_PI : NAN;
+    std::printf("[figure] small cone, cone_start %s: %s, half-angle error %.2f deg (true %.1f deg)\n", start.c_str(),
+                ToString(p.type), err_deg, half * 180 / M_PI);
+    if (start != "normals") continue;
+    ASSERT_EQ(p.type, PrimitiveType::kCone);
+    EXPECT_LT(err_deg, 2.0);
+  }
 }
 
 TEST(Extraction, DeterministicForOneSeed) {

@@ -1,6 +1,7 @@
-// A small analytic tabletop for segmentation tests: a floor (z = 0) with two boxes and a capped
-// cylinder on it, ray-cast into an organized depth image. The cloud's `label` field carries the
-// ground truth (1 floor, 2 box A, 3 box B, 4 cylinder); perception never reads it.
+// A small analytic tabletop for segmentation tests: a floor (z = 0) with two boxes, a capped
+// cylinder and (optionally) an upright cone on it, ray-cast into an organized depth image. The
+// cloud's `label` field carries the ground truth (1 floor, 2 box A, 3 box B, 4 cylinder, 5 cone);
+// perception never reads it.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -13,7 +14,7 @@
 
 namespace primscene::perception::test {
 
-enum SceneLabel : std::uint32_t { kFloor = 1, kBoxA = 2, kBoxB = 3, kCylinder = 4 };
+enum SceneLabel : std::uint32_t { kFloor = 1, kBoxA = 2, kBoxB = 3, kCylinder = 4, kCone = 5 };
 
 struct SyntheticBox {
   Eigen::Isometry3d T_world_box;
@@ -27,6 +28,10 @@ struct SyntheticScene {
   double cylinder_radius_m = 0.06;
   double cylinder_height_m = 0.25;
   double floor_half_m = 1.5;
+  // Upright cone standing on the floor: base centre, base radius (0 = none), height; apex above.
+  Eigen::Vector3d cone_base{0.0, 0.3, 0.0};
+  double cone_radius_m = 0;
+  double cone_height_m = 0.12;
 };
 
 inline Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
@@ -89,6 +94,23 @@ inline double RayCast(const SyntheticScene& s, const Eigen::Vector3d& o, const E
       best = t;
       *label = kCylinder;
     }
+  }
+  if (s.cone_radius_m > 0) {
+    // Cone side: |p_xy - base_xy| = (height - p_z) tan(h) for 0 <= p_z <= height.
+    const double k2 = std::pow(s.cone_radius_m / s.cone_height_m, 2);
+    const Eigen::Vector2d q = o.head<2>() - s.cone_base.head<2>();
+    const double w = s.cone_height_m - o.z();  // apex height above the ray's origin
+    const double qa = dd.squaredNorm() - k2 * d.z() * d.z(), qb = 2 * q.dot(dd) + 2 * k2 * w * d.z(),
+                 qc = q.squaredNorm() - k2 * w * w;
+    const double qd = qb * qb - 4 * qa * qc;
+    if (qd >= 0 && std::abs(qa) > 1e-12)
+      for (const double t : {(-qb - std::sqrt(qd)) / (2 * qa), (-qb + std::sqrt(qd)) / (2 * qa)}) {
+        const double z = o.z() + t * d.z();
+        if (t > 0 && t < best && z >= 0 && z <= s.cone_height_m) {
+          best = t;
+          *label = kCone;
+        }
+      }
   }
   if (d.z() < 0) {
     const double t = (s.cylinder_height_m - o.z()) / d.z();

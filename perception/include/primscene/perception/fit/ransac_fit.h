@@ -69,6 +69,13 @@ struct FitConfig {
                                         // within this many pixels of a segment may become its final
                                         // inliers, >= 0 (0 = off)
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
+  // Where the cone hypotheses come from: sampled = PCL's cone model, three points and their normals
+  // per hypothesis, scored like the other models (the letter); normals = one start from
+  // all of the part's points and normals (the axis along which the normals vary least, the point
+  // their lines meet, the line of radius against height; msac scoring only), finished and ranked
+  // with the others; both = the two. PCL's three-point cones rest on three smoothed normals and
+  // scatter on small cones: see the README for the measured rates.
+  std::string cone_start = "normals";
   // Cheap paths and guards against fitting curved models to fragments:
   bool hinted_plane_ransac = true;      // a segmenter's plane starts from a plane RANSAC over its
                                         // region when that has more support than the region's
