@@ -122,8 +122,10 @@ std::vector<std::string> Validate(const FitConfig& c) {
   if (c.finish_share < 0 || c.finish_share > 1) e.push_back("fit.ransac: finish_share must be in [0, 1]");
   if (c.scoring != "msac" && c.scoring != "normal_weighted")
     e.push_back("fit.ransac: scoring must be msac or normal_weighted");
-  if (c.cone_start != "sampled" && c.cone_start != "normals" && c.cone_start != "both")
-    e.push_back("fit.ransac: cone_start must be sampled, normals or both");
+  for (const auto& [key, value] : {std::pair<const char*, const std::string&>{"cone_start", c.cone_start},
+                                    {"cylinder_start", c.cylinder_start}})
+    if (value != "sampled" && value != "normals" && value != "both")
+      e.push_back(std::string("fit.ransac: ") + key + " must be sampled, normals or both");
   if (c.plane_accept_support <= 0 || c.plane_accept_support > 1)
     e.push_back("fit.ransac: plane_accept_support must be in (0, 1]");
   if (!c.fit_planes && !c.fit_cylinders && !c.fit_spheres && !c.fit_cones)
@@ -134,7 +136,8 @@ std::vector<std::string> Validate(const FitConfig& c) {
 struct PrimitiveFitter::Impl {
   FitConfig config;
   bool msac = true;  // config.scoring == "msac", resolved once
-  bool sampled_cones = true, direct_cones = true;  // config.cone_start, resolved once
+  bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
+  bool sampled_cylinders = true, direct_cylinders = true;  // config.cylinder_start
   Eigen::Vector3d sensor;
   const PreprocessedCloud* in = nullptr;
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
@@ -721,6 +724,51 @@ struct PrimitiveFitter::Impl {
     return cone->allFinite();
   }
 
+  // A cylinder start (PCL's layout: axis point, axis, radius) from all of a part's points and
+  // normals, as ConeFromNormals: the normals of a cylinder are perpendicular to its axis, which is
+  // the direction of their least second moment (orientation does not matter); the axis point is
+  // where their lines meet across it, the radius the points' mean distance from that line. False
+  // when degenerate or outside the radius limits.
+  bool CylinderFromNormals(const std::vector<int>& part, Eigen::VectorXf* cylinder) const {
+    std::vector<Eigen::Vector3d> p, n;
+    Eigen::Matrix3d moment = Eigen::Matrix3d::Zero();
+    for (int i : part) {
+      const Eigen::Vector3d ni = (*in->normals)[i].getNormalVector3fMap().cast<double>();
+      if (!ni.allFinite()) continue;
+      p.push_back((*xyz)[i].getVector3fMap().cast<double>());
+      n.push_back(ni);
+      moment += ni * ni.transpose();
+    }
+    if (p.size() < 10) return false;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(moment);
+    if (es.info() != Eigen::Success) return false;
+    const Eigen::Vector3d axis = es.eigenvectors().col(0);
+    const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (size_t j = 0; j < p.size(); ++j) {
+      Eigen::Vector2d m(n[j].dot(u), n[j].dot(v));
+      const double len = m.norm();
+      if (len < 1e-6) continue;
+      m /= len;
+      const Eigen::Matrix2d P = Eigen::Matrix2d::Identity() - m * m.transpose();
+      A += P;
+      rhs += P * Eigen::Vector2d(p[j].dot(u), p[j].dot(v));
+    }
+    if (std::abs(A.determinant()) < 1e-9 * std::max(1.0, A.squaredNorm())) return false;
+    const Eigen::Vector2d c = A.ldlt().solve(rhs);
+    double radius = 0;
+    for (const auto& pj : p) radius += (Eigen::Vector2d(pj.dot(u), pj.dot(v)) - c).norm();
+    radius /= static_cast<double>(p.size());
+    if (!(radius >= config.min_radius_m && radius <= config.max_radius_m)) return false;
+    const Eigen::Vector3d point = c[0] * u + c[1] * v;
+    cylinder->resize(7);
+    cylinder->head<3>() = point.cast<float>();
+    cylinder->segment<3>(3) = axis.cast<float>();
+    (*cylinder)[6] = static_cast<float>(radius);
+    return cylinder->allFinite();
+  }
+
   // An organized cloud is one view, its normals turned towards the sensor: ConeFromNormals as they
   // are. Otherwise, of its two starts the one whose normals lie closer to a cone (the smaller
   // spread). False when there is none.
@@ -887,6 +935,8 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.msac = config.scoring == "msac";
   m.sampled_cones = config.cone_start != "normals" || !m.msac;  // normal_weighted ranking: sampled only
   m.direct_cones = m.msac && config.cone_start != "sampled";
+  m.sampled_cylinders = config.cylinder_start != "normals" || !m.msac;
+  m.direct_cylinders = m.msac && config.cylinder_start != "sampled";
   m.sensor = sensor_position_world;
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
@@ -1008,10 +1058,30 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (try_curved)
       for (const auto& [type, model] : m.models) {
         if (type == PrimitiveType::kPlane) continue;
-        if (type == PrimitiveType::kCone && !m.sampled_cones) continue;  // cone_start: normals
+        if (type == PrimitiveType::kCone && !m.sampled_cones) continue;          // cone_start: normals
+        if (type == PrimitiveType::kCylinder && !m.sampled_cylinders) continue;  // cylinder_start: normals
         Candidate c = m.Ransac(type, *model, subset, scoring, rng);
         if (c.support > 0) hypotheses.push_back(std::move(c));
       }
+    // Starts from all of the part's normals (ConeStart, CylinderFromNormals), scored on the same
+    // subset, join the sampled hypotheses.
+    if (try_curved && m.msac) {
+      auto add_direct = [&](PrimitiveType type, const Eigen::VectorXf& k) {
+        if (!m.Valid(type, k)) return;
+        const Impl::Evaluation e = m.Evaluate(type, k, scoring, 0);
+        if (e.count == 0 || subset.empty()) return;
+        Candidate c;
+        c.type = type;
+        c.coefficients = k;
+        c.support = static_cast<double>(e.count) / static_cast<double>(subset.size());
+        c.score = e.value / static_cast<double>(subset.size());
+        hypotheses.push_back(std::move(c));
+      };
+      Eigen::VectorXf k;
+      if (m.direct_cones && model_of(PrimitiveType::kCone) && m.ConeStart(remaining, &k)) add_direct(PrimitiveType::kCone, k);
+      if (m.direct_cylinders && model_of(PrimitiveType::kCylinder) && m.CylinderFromNormals(remaining, &k))
+        add_direct(PrimitiveType::kCylinder, k);
+    }
     // Simpler models win unless a complex one has clearly more support.
     const double margin = m.config.complexity_margin;
     auto score = [&](const Candidate& c) { return c.score / (1.0 + margin * ExtraDof(c.type)); };
@@ -1034,27 +1104,23 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       };
       std::vector<Finished> done;
       const double top = hypotheses.empty() ? 0 : score(hypotheses.front());
+      // The leading plane is finished in any case: the mean-weight rule below needs a simpler fit
+      // to hold a curved one to (a cylinder laid round a box corner may lead the plane of either
+      // face by more than finish_share).
+      const Candidate* first_plane = nullptr;
+      for (const auto& c : hypotheses)
+        if (c.type == PrimitiveType::kPlane) {
+          first_plane = &c;
+          break;
+        }
       for (const auto& c : hypotheses) {
-        if (score(c) < m.config.finish_share * top) continue;  // too far behind to win after its refit
+        if (score(c) < m.config.finish_share * top && &c != first_plane) continue;  // too far behind to win
         Finished f;
         if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r, /*finalize=*/false)) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
         done.push_back(std::move(f));
-      }
-      // A cone started from all of the part's normals (ConeStart) competes as well.
-      if (m.direct_cones && try_curved && model_of(PrimitiveType::kCone)) {
-        Eigen::VectorXf start;
-        Finished f;
-        if (m.ConeStart(remaining, &start) &&
-            m.Finish(PrimitiveType::kCone, *model_of(PrimitiveType::kCone), start, remaining, pool, &f.r,
-                     /*finalize=*/false)) {
-          const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
-          f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
-          f.value = v / (1.0 + margin * ExtraDof(PrimitiveType::kCone));
-          done.push_back(std::move(f));
-        }
       }
       auto closest_simpler = [&](PrimitiveType type) {
         double mean = -1;

@@ -222,7 +222,9 @@ const std::vector<StageDef>& Stages() {
          f.Int(&s.border_px, "border_px", "px", 0, 100, "organized: normal-less edge points this close may join");
          f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
          f.Choice(&s.cone_start, "cone_start", {"sampled", "normals", "both"},
-                  "cone hypotheses: sampled = PCL's three-point cones; normals = one start from all normals (msac)");
+                  "cone hypotheses: sampled = PCL's three-point cones; normals = one from all of a part's normals (msac)");
+         f.Choice(&s.cylinder_start, "cylinder_start", {"sampled", "normals", "both"},
+                  "cylinder hypotheses: sampled = PCL's two-point cylinders; normals = one from all of a part's normals (msac)");
        }},
       {"fit.residual", "fit the points no primitive took again, split into connected parts",
        [](Fields& f, ExtractionConfig& c) {

@@ -69,13 +69,20 @@ struct FitConfig {
                                         // within this many pixels of a segment may become its final
                                         // inliers, >= 0 (0 = off)
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
-  // Where the cone hypotheses come from: sampled = PCL's cone model, three points and their normals
-  // per hypothesis, scored like the other models (the letter); normals = one start from
-  // all of the part's points and normals (the axis along which the normals vary least, the point
-  // their lines meet, the line of radius against height; msac scoring only), finished and ranked
-  // with the others; both = the two. PCL's three-point cones rest on three smoothed normals and
-  // scatter on small cones: see the README for the measured rates.
-  std::string cone_start = "normals";
+  // Where the cone and cylinder hypotheses come from: sampled = PCL's models, a minimal sample of
+  // points with their normals per hypothesis (three for a cone, two for a cylinder); normals = one
+  // hypothesis from all of the part's points and normals (PrimitiveFitter: ConeStart,
+  // CylinderFromNormals; msac scoring only), scored on the same subset and finished like the
+  // sampled ones; both = the two. A minimal sample rests on a few smoothed normals, which bend on
+  // small parts: PCL's three-point cones turned most small cones into cylinders. Measured
+  // (2026-12-17, `primscene bench perception`, organized backend, kitchen 58 frames / tabletop 10
+  // frames, noise on; fit ms per kitchen frame), with the leading plane always finished (see
+  // PrimitiveFitter::Fit): cone and cylinder sampled: 63.6 % / 86.5 %, 17.5 ms; cone normals,
+  // cylinder both (the defaults): 64.2 % / 89.1 %, 15.4 ms (labels as segments: 91.3 % on the
+  // tabletop; noise off 96.5 %, labels 98.3 %). Before the leading plane rule: sampled 63.6 % /
+  // 83.5 %, 18.9 ms; cone normals 63.6 % / 86.5 %, 13.7 ms; cylinder normals alone 60.4 % / 80.9 %.
+  std::string cone_start = "normals";      // sampled | normals | both
+  std::string cylinder_start = "both";     // sampled | normals | both
   // Cheap paths and guards against fitting curved models to fragments:
   bool hinted_plane_ransac = true;      // a segmenter's plane starts from a plane RANSAC over its
                                         // region when that has more support than the region's
