@@ -856,13 +856,17 @@ struct PrimitiveFitter::Impl {
 
   // Full inliers among `remaining`, geometric refit, re-select; false when the fit is rejected.
   // Organized clouds: finite points without a normal within config.border_px pixels of the segment
-  // (8-connected growth through such points only). Normal estimation leaves a band of a few pixels
+  // (8-connected growth through such points only), each no farther from the sensor than the pixel
+  // it grew from by more than config.border_max_step_per_m2 times that pixel's squared range: the
+  // band on the far side of a depth jump is the background cut off by the segment's silhouette
+  // (the table round a cone's or a fruit's base), not the segment's own edge. Normal estimation leaves a band of a few pixels
   // along every depth edge without normals; on a small cylinder that band is most of the silhouette,
   // and a fit without it sees a narrow arc and gets too small a radius.
   std::vector<int> BorderPoints(const std::vector<int>& segment) const {
     std::vector<int> border;
     if (!in->organized || config.border_px <= 0 || in->cloud->height < 2) return border;
     const int w = static_cast<int>(in->cloud->width), h = static_cast<int>(in->cloud->height);
+    const double max_step = config.border_max_step_per_m2;
     std::vector<int> frontier, next;
     const uint32_t seen = NewMarks();
     for (int i : segment) {
@@ -881,6 +885,10 @@ struct PrimitiveFitter::Impl {
             if (mark[static_cast<size_t>(j)] == seen) continue;
             const auto& p = (*xyz)[j];
             if (!std::isfinite(p.x) || std::isfinite((*in->normals)[j].normal_x)) continue;
+            if (max_step > 0) {  // not behind the pixel it grows from: the far side of a depth jump
+              const double ri = ((*xyz)[i].getVector3fMap().cast<double>() - sensor).norm();
+              if ((p.getVector3fMap().cast<double>() - sensor).norm() - ri > max_step * ri * ri) continue;
+            }
             mark[static_cast<size_t>(j)] = seen;
             next.push_back(j);
             border.push_back(j);

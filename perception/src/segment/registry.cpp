@@ -220,6 +220,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.min_curved_normal_agreement, "min_curved_normal_agreement", "", 0, 1,
                   "curved fits: fraction of inliers whose normals agree");
          f.Int(&s.border_px, "border_px", "px", 0, 100, "organized: normal-less edge points this close may join");
+         f.Double(&s.border_max_step_per_m2, "border_max_step_per_m2", "1/m", 0, 10,
+                  "organized: ... each at most this times range^2 behind the pixel it grew from (0 = any)");
          f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
          f.Choice(&s.cone_start, "cone_start", {"sampled", "normals", "both"},
                   "cone hypotheses: sampled = PCL's three-point cones; normals = one from all of a part's normals (msac)");

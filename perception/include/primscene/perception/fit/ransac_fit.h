@@ -68,6 +68,14 @@ struct FitConfig {
   int border_px = 3;                    // organized clouds: points without normals (depth-edge bands)
                                         // within this many pixels of a segment may become its final
                                         // inliers, >= 0 (0 = off)
+  double border_max_step_per_m2 = 0.02;  // ... each at most this times the squared range [1/m]
+                                        // behind the pixel it was reached from, >= 0 (0 = any): the
+                                        // far side of a depth jump is background. 2026-12-17, bench
+                                        // perception organized, kitchen / tabletop (noise on), 0 ->
+                                        // 0.005 / 0.01 / 0.02 / 0.03 / 0.05: 64.2 / 63.6 / 64.7 / 64.8 /
+                                        // 64.7 / 64.5 % and 89.1 / 86.1 / 88.7 / 90.4 / 90.9 / 90.0 %
+                                        // (labels as segments 91.3 -> 93.5 % at 0.02); kitchen run
+                                        // 0.979 / 0.833 / 846 -> 0.980 / 0.834 / 827
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
   // Where the cone and cylinder hypotheses come from: sampled = PCL's models, a minimal sample of
   // points with their normals per hypothesis (three for a cone, two for a cylinder); normals = one
