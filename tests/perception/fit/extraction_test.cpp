@@ -100,9 +100,11 @@ TEST(Extraction, SupportsWithoutASupportLeaveTheWallToTheResidualPass) {
 }
 
 // A small cone seen from one side, as on a table (5 cm base radius, 12 cm high, 1 m away, 40
-// degrees from above; depth noise 1 mm): the default cone start (fit.ransac.cone_start: normals,
-// from all of the part's normals) gives a cone within the known-answer tolerance. PCL's three-point
-// hypotheses (cone_start: sampled) rest on three smoothed normals each; their figure is printed.
+// degrees from above; depth noise 1 mm), its own points as the segment: a cone within 0.5 degrees
+// (the known-answer tolerance is 2). The band behind its silhouette, the floor cut off by it, lies
+// within the inlier band of the cone's surface extended below its base; taken as border points it
+// widens the fit (0.87 degrees, printed as "any border"). The figure with PCL's three-point cone
+// hypotheses (cone_start: sampled) is printed too.
 TEST(Extraction, SmallConeSeenFromOneSide) {
   test::SyntheticScene scene;
   scene.box_a.half.setZero();
@@ -114,10 +116,11 @@ TEST(Extraction, SmallConeSeenFromOneSide) {
   const Eigen::Vector3d target = scene.cone_base + Eigen::Vector3d(0, 0, 0.05);
   const Eigen::Isometry3d T = test::LookAt(target + Eigen::Vector3d(0, -std::cos(0.7), std::sin(0.7)), target);
   const auto cloud = test::RenderScene(scene, T, 640, 480, 0.001, 5);
-  for (const std::string start : {"normals", "sampled"}) {
+  for (const std::string start : {"normals", "sampled", "normals, any border"}) {
     ExtractionConfig config;
     config.segmenter = "segment.labels";  // the cone's own points: the fit alone is judged
-    config.fit.cone_start = start;
+    config.fit.cone_start = start == "sampled" ? "sampled" : "normals";
+    if (start == "normals, any border") config.fit.border_max_step_per_m2 = 0;
     const ExtractionResult r = Extract(*cloud, T, {}, config);
     ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
     // The primitive holding most cone points.
@@ -131,7 +134,7 @@ TEST(Extraction, SmallConeSeenFromOneSide) {
                 ToString(p.type), err_deg, half * 180 / M_PI);
     if (start != "normals") continue;
     ASSERT_EQ(p.type, PrimitiveType::kCone);
-    EXPECT_LT(err_deg, 2.0);
+    EXPECT_LT(err_deg, 0.5);
   }
 }
 
