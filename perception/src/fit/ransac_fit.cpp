@@ -107,6 +107,7 @@ struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
   Eigen::VectorXf coefficients;
   double support = 0;  // inlier fraction of the scoring subset
+  bool from_normals = false;  // a start from all of a part's normals, not a sampled hypothesis
   double score = 0;    // what ranks hypotheses, per scoring point: the MSAC weight (see Evaluate) or,
                        // with scoring normal_weighted, the inlier fraction
 };
@@ -1080,6 +1081,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
         if (e.count == 0 || subset.empty()) return;
         Candidate c;
         c.type = type;
+        c.from_normals = true;
         c.coefficients = k;
         c.support = static_cast<double>(e.count) / static_cast<double>(subset.size());
         c.score = e.value / static_cast<double>(subset.size());
@@ -1112,9 +1114,12 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       };
       std::vector<Finished> done;
       const double top = hypotheses.empty() ? 0 : score(hypotheses.front());
-      // The leading plane is finished in any case: the mean-weight rule below needs a simpler fit
+      // Finished in any case: the leading plane, as the mean-weight rule below needs a simpler fit
       // to hold a curved one to (a cylinder laid round a box corner may lead the plane of either
-      // face by more than finish_share).
+      // face by more than finish_share); and the cone from the part's normals, whose start's
+      // half-angle the smoothed normals bend by several degrees, so that its score before the
+      // refit says little (gated like the others it was left unfinished on most small cones:
+      // kitchen bench 64.8 -> 65.9 % finished, fit 14.1 -> 17.2 ms per frame).
       const Candidate* first_plane = nullptr;
       for (const auto& c : hypotheses)
         if (c.type == PrimitiveType::kPlane) {
@@ -1122,7 +1127,8 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
           break;
         }
       for (const auto& c : hypotheses) {
-        if (score(c) < m.config.finish_share * top && &c != first_plane) continue;  // too far behind to win
+        const bool always = &c == first_plane || (c.from_normals && c.type == PrimitiveType::kCone);
+        if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
         if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r, /*finalize=*/false)) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);

@@ -85,10 +85,12 @@ struct FitConfig {
   // small parts: PCL's three-point cones turned most small cones into cylinders. Measured
   // (2026-12-17, `primscene bench perception`, organized backend, kitchen 58 frames / tabletop 10
   // frames, noise on; fit ms per kitchen frame), with the leading plane always finished (see
-  // PrimitiveFitter::Fit): cone and cylinder sampled: 63.6 % / 86.5 %, 17.5 ms; cone normals,
-  // cylinder both (the defaults): 64.2 % / 89.1 %, 15.4 ms (labels as segments: 91.3 % on the
-  // tabletop; noise off 96.5 %, labels 98.3 %). Before the leading plane rule: sampled 63.6 % /
-  // 83.5 %, 18.9 ms; cone normals 63.6 % / 86.5 %, 13.7 ms; cylinder normals alone 60.4 % / 80.9 %.
+  // PrimitiveFitter::Fit), before border_max_step_per_m2: cone and cylinder sampled: 63.6 % / 86.5
+  // %, 17.5 ms; cone normals, cylinder both: 64.2 % / 89.1 %, 15.4 ms. With border_max_step_per_m2
+  // and the cone from the normals always finished (the defaults): 65.9 % / 91.7 %, 18.1 ms (labels
+  // as segments: 96.1 % on the tabletop; noise off 97.0 %, labels 98.7 %). Before the leading plane
+  // rule: sampled 63.6 % / 83.5 %, 18.9 ms; cone normals 63.6 % / 86.5 %, 13.7 ms; cylinder
+  // normals alone 60.4 % / 80.9 %.
   std::string cone_start = "normals";      // sampled | normals | both
   std::string cylinder_start = "both";     // sampled | normals | both
   // Cheap paths and guards against fitting curved models to fragments:
