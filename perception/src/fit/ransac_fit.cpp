@@ -789,10 +789,32 @@ struct PrimitiveFitter::Impl {
   }
 
   // Least-squares plane (centroid + smallest eigenvector) of `indices`; false when degenerate.
-  // With `weights_from` (a plane in our layout) and config.robust_refit, each point is weighted
-  // by its Tukey weight about that plane.
+  // With `weights_from` (a plane in our layout, the refit's start): with config.plane_trim_sigmas,
+  // only the points within that many robust standard deviations (1.4826 x the median absolute
+  // distance) of it, when at least half remain; with config.robust_refit, each point weighted by
+  // its Tukey weight about it.
   bool LeastSquaresPlane(const std::vector<int>& indices, Eigen::Vector4d* plane,
                          const Eigen::VectorXd* weights_from = nullptr) const {
+    if (weights_from && config.plane_trim_sigmas > 0 && indices.size() >= 10) {
+      const Eigen::Vector3d a = weights_from->head<3>();
+      const double offset = (*weights_from)[3];
+      std::vector<double> distance;
+      distance.reserve(indices.size());
+      for (int i : indices) distance.push_back(std::abs(a.dot((*xyz)[i].getVector3fMap().cast<double>()) + offset));
+      std::vector<double> sorted = distance;
+      const auto middle = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
+      std::nth_element(sorted.begin(), middle, sorted.end());
+      const double limit = config.plane_trim_sigmas * 1.4826 * *middle;
+      std::vector<int> kept;
+      kept.reserve(indices.size());
+      for (size_t j = 0; j < indices.size(); ++j)
+        if (distance[j] <= limit) kept.push_back(indices[j]);
+      if (2 * kept.size() >= indices.size()) return LeastSquaresPlaneOn(kept, plane, weights_from);
+    }
+    return LeastSquaresPlaneOn(indices, plane, weights_from);
+  }
+  bool LeastSquaresPlaneOn(const std::vector<int>& indices, Eigen::Vector4d* plane,
+                           const Eigen::VectorXd* weights_from) const {
     if (indices.size() < 3) return false;
     Eigen::Vector3d mean;
     Eigen::Matrix3d cov;

@@ -1,5 +1,6 @@
-// Extract() on frames rendered by the simulator at test time (noise on): 3 kitchen views and 3
-// tabletop views are rendered into a temporary folder with the primscene binary, then every
+// Extract() on frames rendered by the simulator at test time (noise on): 3 kitchen views, 3
+// tabletop views and the bench's 10-view tabletop sequence are rendered into a temporary folder
+// with the primscene binary, then every
 // ground-truth surface with >= 500 visible points must be matched (rendered_eval.h) by the default
 // backend in >= kMinMatchedRate of cases. Every backend's figures are printed.
 #include <gtest/gtest.h>
@@ -62,6 +63,11 @@ class RenderedFrames : public ::testing::Test {
                               " --out " + (dir_ / name).string() + " --quiet > " + (dir_ / (std::string(name) + ".log")).string() + " 2>&1";
       ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     }
+    // The bench's tabletop sequence itself (10 views, the extra box and cone, both hands raised).
+    const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + PRIMSCENE_SOURCE_DIR +
+                            "/experiments/configs/tabletop.yaml --out " + (dir_ / "tabletop10").string() + " --quiet > " +
+                            (dir_ / "tabletop10.log").string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static fs::path dir_;
@@ -97,6 +103,18 @@ TEST_F(RenderedFrames, DefaultBackendMatchesSurfaces) {
   }
   ASSERT_GT(all.surfaces, 0);
   EXPECT_GE(all.Rate(), kMinMatchedRate) << all.matched << " / " << all.surfaces;
+}
+
+// The rate on the tabletop alone (the second paper's objects, about 1 m away), over the
+// 230 judged surfaces of the bench's 10-view tabletop sequence: met since 2026-12-17 (cones from all
+// of a part's normals, no background band behind silhouettes, trimmed plane refits: 83.5 -> 96.1 %).
+TEST_F(RenderedFrames, DefaultBackendMatchesTabletopSurfaces) {
+  double ms = 0;
+  const test::MatchCounts m = RunScene(dir_ / "tabletop10", "", &ms);
+  std::printf("[figure] default backend, tabletop (10 views): %d / %d surfaces matched (%.1f %%), %.1f ms per frame\n",
+              m.matched, m.surfaces, 100 * m.Rate(), ms);
+  ASSERT_GT(m.surfaces, 200);
+  EXPECT_GE(m.Rate(), kMinMatchedRate) << m.matched << " / " << m.surfaces;
 }
 
 TEST_F(RenderedFrames, EveryBackendPrintsFigures) {

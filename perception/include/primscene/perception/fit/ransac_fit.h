@@ -61,6 +61,17 @@ struct FitConfig {
                                         // on the 58 kitchen frames it raised the matched-surface rate
                                         // from 66.7 to 67.7 % but lowered the kitchen run's final
                                         // OverlappingIndex from 0.648 to 0.637
+  double plane_trim_sigmas = 3.0;       // a plane's least-squares refit reads only the inliers within
+                                        // this many robust standard deviations (1.4826 x median
+                                        // absolute distance) of the plane it starts from, >= 0 (0 =
+                                        // every inlier): the inlier band (about 1 cm at 1 m) also
+                                        // takes a strip of each face the plane meets at a crease,
+                                        // which tilts a face a few cm wide by 2-3 degrees. 2026-12-17,
+                                        // bench perception organized, kitchen / tabletop (noise on),
+                                        // 0 -> 2 / 2.5 / 3: 65.9 -> 67.0 / 67.0 / 66.8 %, 91.7 -> 95.7 /
+                                        // 96.1 / 96.1 % (labels as segments 96.1 -> 98.7 %), fit
+                                        // about +2 ms per kitchen frame; kitchen run 0.980 / 0.835 /
+                                        // 827 -> (2.5) 0.979 / 0.829 / 837, (3) 0.981 / 0.830 / 849
   int max_refit_points = 400;           // the curved refit uses an even stride of at most this many, >= 10
   double curved_normal_tol_deg = 20.0;  // a curved fit needs min_curved_normal_agreement of its inliers
   double min_curved_normal_agreement = 0.6;  // that have normals within curved_normal_tol_deg [deg] of its
