@@ -1138,18 +1138,23 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       const double top = hypotheses.empty() ? 0 : score(hypotheses.front());
       // Finished in any case: the leading plane, as the mean-weight rule below needs a simpler fit
       // to hold a curved one to (a cylinder laid round a box corner may lead the plane of either
-      // face by more than finish_share); and the cone from the part's normals, whose start's
-      // half-angle the smoothed normals bend by several degrees, so that its score before the
-      // refit says little (gated like the others it was left unfinished on most small cones:
-      // kitchen bench 64.8 -> 65.9 % finished, fit 14.1 -> 17.2 ms per frame).
+      // face by more than finish_share); and, on a part that looks curved (another curved
+      // hypothesis within finish_share of the best), the cone from the part's normals, whose
+      // start's half-angle the smoothed normals bend by several degrees, so that its score before
+      // the refit says little (gated like the others it was left unfinished on most small cones:
+      // kitchen bench 64.8 -> 65.9 % finished; finished on every part instead of curved-looking
+      // ones only, the same matches, the LCCP path's fit 29.7 -> 34.1 ms per frame).
       const Candidate* first_plane = nullptr;
-      for (const auto& c : hypotheses)
-        if (c.type == PrimitiveType::kPlane) {
-          first_plane = &c;
-          break;
-        }
+      bool looks_curved = false;
       for (const auto& c : hypotheses) {
-        const bool always = &c == first_plane || (c.from_normals && c.type == PrimitiveType::kCone);
+        if (c.type == PrimitiveType::kPlane && !first_plane) first_plane = &c;
+        if (c.type != PrimitiveType::kPlane && !(c.type == PrimitiveType::kCone && c.from_normals) &&
+            score(c) >= m.config.finish_share * top)
+          looks_curved = true;
+      }
+      for (const auto& c : hypotheses) {
+        const bool always =
+            &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
         if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r, /*finalize=*/false)) continue;
