@@ -638,6 +638,39 @@ struct PrimitiveFitter::Impl {
     return with_normal == 0 || agree >= config.min_curved_normal_agreement * with_normal;
   }
 
+  // The points of `part` that have a normal, and those normals (double).
+  void PointsWithNormals(const std::vector<int>& part, std::vector<Eigen::Vector3d>* p,
+                         std::vector<Eigen::Vector3d>* n) const {
+    for (int i : part) {
+      const Eigen::Vector3d ni = (*in->normals)[i].getNormalVector3fMap().cast<double>();
+      if (!ni.allFinite()) continue;
+      p->push_back((*xyz)[i].getVector3fMap().cast<double>());
+      n->push_back(ni);
+    }
+  }
+
+  // Where the lines p_j + s n_j, projected along `axis` onto the plane (u, v) across it, meet in
+  // the least-squares sense: the axis point of a surface of revolution, in (u, v) coordinates.
+  // False when the lines are (nearly) parallel.
+  static bool NormalLinesMeet(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& n,
+                              const Eigen::Vector3d& u, const Eigen::Vector3d& v, Eigen::Vector2d* c) {
+    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
+    for (size_t j = 0; j < p.size(); ++j) {
+      Eigen::Vector2d m(n[j].dot(u), n[j].dot(v));
+      const double len = m.norm();
+      if (len < 1e-6) continue;
+      m /= len;
+      const Eigen::Matrix2d P = Eigen::Matrix2d::Identity() - m * m.transpose();
+      const Eigen::Vector2d q(p[j].dot(u), p[j].dot(v));
+      A += P;
+      rhs += P * q;
+    }
+    if (std::abs(A.determinant()) < 1e-9 * std::max(1.0, A.squaredNorm())) return false;
+    *c = A.ldlt().solve(rhs);
+    return true;
+  }
+
   // A cone start (PCL's layout: apex, axis, half-angle) from all of a part's points and normals,
   // not from a minimal sample: on a cone every (outward) normal makes the same angle with the axis, so the
   // axis is the direction in which the normals vary least (the smallest eigenvector of their
@@ -657,12 +690,7 @@ struct PrimitiveFitter::Impl {
   bool ConeFromNormals(const std::vector<int>& part, bool away_from_centroid, Eigen::VectorXf* cone,
                        double* spread) const {
     std::vector<Eigen::Vector3d> p, n;
-    for (int i : part) {
-      const Eigen::Vector3d ni = (*in->normals)[i].getNormalVector3fMap().cast<double>();
-      if (!ni.allFinite()) continue;
-      p.push_back((*xyz)[i].getVector3fMap().cast<double>());
-      n.push_back(ni);
-    }
+    PointsWithNormals(part, &p, &n);
     if (p.size() < 10) return false;
     if (away_from_centroid) {
       Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -682,21 +710,8 @@ struct PrimitiveFitter::Impl {
     *spread = es.eigenvalues()[0] / es.eigenvalues()[1];
     Eigen::Vector3d axis = es.eigenvectors().col(0);
     const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
-    // The axis point across the axis: where the normals' in-plane lines meet.
-    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    for (size_t j = 0; j < p.size(); ++j) {
-      Eigen::Vector2d m(n[j].dot(u), n[j].dot(v));
-      const double len = m.norm();
-      if (len < 1e-6) continue;
-      m /= len;
-      const Eigen::Matrix2d P = Eigen::Matrix2d::Identity() - m * m.transpose();
-      const Eigen::Vector2d q(p[j].dot(u), p[j].dot(v));
-      A += P;
-      rhs += P * q;
-    }
-    if (std::abs(A.determinant()) < 1e-9 * std::max(1.0, A.squaredNorm())) return false;
-    const Eigen::Vector2d c = A.ldlt().solve(rhs);
+    Eigen::Vector2d c;
+    if (!NormalLinesMeet(p, n, u, v, &c)) return false;
     double st = 0, sr = 0, stt = 0, str = 0;
     for (const auto& pj : p) {
       const double t = pj.dot(axis), r = (Eigen::Vector2d(pj.dot(u), pj.dot(v)) - c).norm();
@@ -732,32 +747,16 @@ struct PrimitiveFitter::Impl {
   // when degenerate or outside the radius limits.
   bool CylinderFromNormals(const std::vector<int>& part, Eigen::VectorXf* cylinder) const {
     std::vector<Eigen::Vector3d> p, n;
-    Eigen::Matrix3d moment = Eigen::Matrix3d::Zero();
-    for (int i : part) {
-      const Eigen::Vector3d ni = (*in->normals)[i].getNormalVector3fMap().cast<double>();
-      if (!ni.allFinite()) continue;
-      p.push_back((*xyz)[i].getVector3fMap().cast<double>());
-      n.push_back(ni);
-      moment += ni * ni.transpose();
-    }
+    PointsWithNormals(part, &p, &n);
     if (p.size() < 10) return false;
+    Eigen::Matrix3d moment = Eigen::Matrix3d::Zero();
+    for (const auto& ni : n) moment += ni * ni.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(moment);
     if (es.info() != Eigen::Success) return false;
     const Eigen::Vector3d axis = es.eigenvectors().col(0);
     const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
-    Eigen::Matrix2d A = Eigen::Matrix2d::Zero();
-    Eigen::Vector2d rhs = Eigen::Vector2d::Zero();
-    for (size_t j = 0; j < p.size(); ++j) {
-      Eigen::Vector2d m(n[j].dot(u), n[j].dot(v));
-      const double len = m.norm();
-      if (len < 1e-6) continue;
-      m /= len;
-      const Eigen::Matrix2d P = Eigen::Matrix2d::Identity() - m * m.transpose();
-      A += P;
-      rhs += P * Eigen::Vector2d(p[j].dot(u), p[j].dot(v));
-    }
-    if (std::abs(A.determinant()) < 1e-9 * std::max(1.0, A.squaredNorm())) return false;
-    const Eigen::Vector2d c = A.ldlt().solve(rhs);
+    Eigen::Vector2d c;
+    if (!NormalLinesMeet(p, n, u, v, &c)) return false;
     double radius = 0;
     for (const auto& pj : p) radius += (Eigen::Vector2d(pj.dot(u), pj.dot(v)) - c).norm();
     radius /= static_cast<double>(p.size());

@@ -56,10 +56,7 @@ TEST(Extraction, EdgeCasesGiveStatusNotCrash) {
 
 TEST(Extraction, SingleHugePlane) {
   // A 640 x 480 view of nothing but floor.
-  test::SyntheticScene scene;
-  scene.box_a.half.setZero();
-  scene.box_b.half.setZero();
-  scene.cylinder_radius_m = 0;
+  test::SyntheticScene scene = test::FloorOnly();
   scene.floor_half_m = 100;
   const Eigen::Isometry3d T = test::DefaultCamera();
   const auto cloud = test::RenderScene(scene, T, 640, 480, 0.001, 1);
@@ -106,10 +103,7 @@ TEST(Extraction, SupportsWithoutASupportLeaveTheWallToTheResidualPass) {
 // widens the fit (0.87 degrees, printed as "any border"). The figure with PCL's three-point cone
 // hypotheses (cone_start: sampled) is printed too.
 TEST(Extraction, SmallConeSeenFromOneSide) {
-  test::SyntheticScene scene;
-  scene.box_a.half.setZero();
-  scene.box_b.half.setZero();
-  scene.cylinder_radius_m = 0;
+  test::SyntheticScene scene = test::FloorOnly();
   scene.cone_radius_m = 0.05;
   scene.cone_height_m = 0.12;
   const double half = std::atan(scene.cone_radius_m / scene.cone_height_m);

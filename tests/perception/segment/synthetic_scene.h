@@ -34,6 +34,16 @@ struct SyntheticScene {
   double cone_height_m = 0.12;
 };
 
+// The floor alone (no boxes, no cylinder, no cone): a start for single-object scenes.
+inline SyntheticScene FloorOnly() {
+  SyntheticScene s;
+  s.box_a.half.setZero();
+  s.box_b.half.setZero();
+  s.cylinder_radius_m = 0;
+  s.cone_radius_m = 0;
+  return s;
+}
+
 inline Eigen::Isometry3d LookAt(const Eigen::Vector3d& eye, const Eigen::Vector3d& target) {
   const Eigen::Vector3d z = (target - eye).normalized();
   const Eigen::Vector3d x = z.cross(Eigen::Vector3d::UnitZ()).normalized();
