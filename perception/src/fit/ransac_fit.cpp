@@ -53,6 +53,16 @@ struct ConeTrig {
   }
 };
 
+// A cylinder's or cone's coefficients in PCL's layout: a point (axis point, apex), the axis, and
+// the radius or half-angle.
+Eigen::VectorXf AxialModel(const Eigen::Vector3d& point, const Eigen::Vector3d& axis, double last) {
+  Eigen::VectorXf k(7);
+  k.head<3>() = point.cast<float>();
+  k.segment<3>(3) = axis.cast<float>();
+  k[6] = static_cast<float>(last);
+  return k;
+}
+
 // The refit's linearisation at one model: weighted residuals r (their squared norm is the cost)
 // and the normal equations J^T J, J^T r, the Jacobian in closed form (surface_distance.h).
 struct Linearisation {
@@ -107,9 +117,9 @@ struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
   Eigen::VectorXf coefficients;
   double support = 0;  // inlier fraction of the scoring subset
-  bool from_normals = false;  // a start from all of a part's normals, not a sampled hypothesis
   double score = 0;    // what ranks hypotheses, per scoring point: the MSAC weight (see Evaluate) or,
                        // with scoring normal_weighted, the inlier fraction
+  bool from_normals = false;  // a start from all of a part's normals, not a sampled hypothesis
 };
 
 }  // namespace
@@ -687,10 +697,9 @@ struct PrimitiveFitter::Impl {
   // agree on such parts but flips some on a single view's elongated cone (along its axis the
   // centroid is far off); ConeStart decides.
   // *spread: the normals' smallest variance over their middle one (0 on an exact cone).
-  bool ConeFromNormals(const std::vector<int>& part, bool away_from_centroid, Eigen::VectorXf* cone,
-                       double* spread) const {
-    std::vector<Eigen::Vector3d> p, n;
-    PointsWithNormals(part, &p, &n);
+  // `p`, `n`: a part's points with normals (PointsWithNormals).
+  bool ConeFromNormals(const std::vector<Eigen::Vector3d>& p, std::vector<Eigen::Vector3d> n, bool away_from_centroid,
+                       Eigen::VectorXf* cone, double* spread) const {
     if (p.size() < 10) return false;
     if (away_from_centroid) {
       Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
@@ -702,9 +711,8 @@ struct PrimitiveFitter::Impl {
     Eigen::Vector3d mean_n = Eigen::Vector3d::Zero();
     for (const auto& ni : n) mean_n += ni;
     mean_n /= static_cast<double>(n.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
-    for (const auto& ni : n) cov += (ni - mean_n) * (ni - mean_n).transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(
+        WeightedScatter(n.size(), mean_n, [&](size_t j) { return n[j]; }, [](size_t) { return 1.0; }));
     if (es.info() != Eigen::Success) return false;
     if (!(es.eigenvalues()[1] > 0)) return false;
     *spread = es.eigenvalues()[0] / es.eigenvalues()[1];
@@ -733,10 +741,7 @@ struct PrimitiveFitter::Impl {
     }
     const double h = std::atan(slope);
     if (!(h >= config.min_cone_half_angle_deg * kDegToRad && h <= config.max_cone_half_angle_deg * kDegToRad)) return false;
-    cone->resize(7);
-    cone->head<3>() = apex.cast<float>();
-    cone->segment<3>(3) = axis.cast<float>();
-    (*cone)[6] = static_cast<float>(h);
+    *cone = AxialModel(apex, axis, h);
     return cone->allFinite();
   }
 
@@ -745,13 +750,12 @@ struct PrimitiveFitter::Impl {
   // the direction of their least second moment (orientation does not matter); the axis point is
   // where their lines meet across it, the radius the points' mean distance from that line. False
   // when degenerate or outside the radius limits.
-  bool CylinderFromNormals(const std::vector<int>& part, Eigen::VectorXf* cylinder) const {
-    std::vector<Eigen::Vector3d> p, n;
-    PointsWithNormals(part, &p, &n);
+  bool CylinderFromNormals(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& n,
+                           Eigen::VectorXf* cylinder) const {
     if (p.size() < 10) return false;
-    Eigen::Matrix3d moment = Eigen::Matrix3d::Zero();
-    for (const auto& ni : n) moment += ni * ni.transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(moment);
+    // The second moment: the scatter about zero.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(WeightedScatter(
+        n.size(), Eigen::Vector3d::Zero(), [&](size_t j) { return n[j]; }, [](size_t) { return 1.0; }));
     if (es.info() != Eigen::Success) return false;
     const Eigen::Vector3d axis = es.eigenvectors().col(0);
     const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
@@ -761,25 +765,22 @@ struct PrimitiveFitter::Impl {
     for (const auto& pj : p) radius += (Eigen::Vector2d(pj.dot(u), pj.dot(v)) - c).norm();
     radius /= static_cast<double>(p.size());
     if (!(radius >= config.min_radius_m && radius <= config.max_radius_m)) return false;
-    const Eigen::Vector3d point = c[0] * u + c[1] * v;
-    cylinder->resize(7);
-    cylinder->head<3>() = point.cast<float>();
-    cylinder->segment<3>(3) = axis.cast<float>();
-    (*cylinder)[6] = static_cast<float>(radius);
+    *cylinder = AxialModel(c[0] * u + c[1] * v, axis, radius);
     return cylinder->allFinite();
   }
 
   // An organized cloud is one view, its normals turned towards the sensor: ConeFromNormals as they
   // are. Otherwise, of its two starts the one whose normals lie closer to a cone (the smaller
   // spread). False when there is none.
-  bool ConeStart(const std::vector<int>& part, Eigen::VectorXf* cone) const {
+  bool ConeStart(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& n,
+                 Eigen::VectorXf* cone) const {
     bool found = false;
     double best = INFINITY;
     for (const bool away : {false, true}) {
       if (away && in->organized) break;
       Eigen::VectorXf k;
       double spread = INFINITY;
-      if (!ConeFromNormals(part, away, &k, &spread) || !(spread < best)) continue;
+      if (!ConeFromNormals(p, n, away, &k, &spread) || !(spread < best)) continue;
       best = spread;
       *cone = k;
       found = true;
@@ -899,6 +900,7 @@ struct PrimitiveFitter::Impl {
       next.clear();
       for (int i : frontier) {
         const int u = i % w, v = i / w;
+        const double ri = max_step > 0 ? ((*xyz)[i].getVector3fMap().cast<double>() - sensor).norm() : 0;
         for (int dv = -1; dv <= 1; ++dv)
           for (int du = -1; du <= 1; ++du) {
             const int uu = u + du, vv = v + dv;
@@ -907,10 +909,8 @@ struct PrimitiveFitter::Impl {
             if (mark[static_cast<size_t>(j)] == seen) continue;
             const auto& p = (*xyz)[j];
             if (!std::isfinite(p.x) || std::isfinite((*in->normals)[j].normal_x)) continue;
-            if (max_step > 0) {  // not behind the pixel it grows from: the far side of a depth jump
-              const double ri = ((*xyz)[i].getVector3fMap().cast<double>() - sensor).norm();
-              if ((p.getVector3fMap().cast<double>() - sensor).norm() - ri > max_step * ri * ri) continue;
-            }
+            // Not behind the pixel it grows from: the far side of a depth jump.
+            if (max_step > 0 && (p.getVector3fMap().cast<double>() - sensor).norm() - ri > max_step * ri * ri) continue;
             mark[static_cast<size_t>(j)] = seen;
             next.push_back(j);
             border.push_back(j);
@@ -1095,7 +1095,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       }
     // Starts from all of the part's normals (ConeStart, CylinderFromNormals), scored on the same
     // subset, join the sampled hypotheses.
-    if (try_curved && m.msac) {
+    if (try_curved) {  // direct_cones / direct_cylinders: msac scoring only
       auto add_direct = [&](PrimitiveType type, const Eigen::VectorXf& k) {
         if (!m.Valid(type, k)) return;
         const Impl::Evaluation e = m.Evaluate(type, k, scoring, 0);
@@ -1108,9 +1108,11 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
         c.score = e.value / static_cast<double>(subset.size());
         hypotheses.push_back(std::move(c));
       };
+      std::vector<Eigen::Vector3d> p, n;  // the part's points with normals, for both starts
+      if (m.direct_cones || m.direct_cylinders) m.PointsWithNormals(remaining, &p, &n);
       Eigen::VectorXf k;
-      if (m.direct_cones && model_of(PrimitiveType::kCone) && m.ConeStart(remaining, &k)) add_direct(PrimitiveType::kCone, k);
-      if (m.direct_cylinders && model_of(PrimitiveType::kCylinder) && m.CylinderFromNormals(remaining, &k))
+      if (m.direct_cones && model_of(PrimitiveType::kCone) && m.ConeStart(p, n, &k)) add_direct(PrimitiveType::kCone, k);
+      if (m.direct_cylinders && model_of(PrimitiveType::kCylinder) && m.CylinderFromNormals(p, n, &k))
         add_direct(PrimitiveType::kCylinder, k);
     }
     // Simpler models win unless a complex one has clearly more support.

@@ -55,19 +55,22 @@ class RenderedFrames : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = fs::temp_directory_path() / ("primscene_rendered_frames_" + std::to_string(::getpid()));
     fs::create_directories(dir_);
+    // Renders `config` into dir_/name (log beside it).
+    auto render = [](const std::string& config, const std::string& name) {
+      const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + config + " --out " +
+                              (dir_ / name).string() + " --quiet > " + (dir_ / (name + ".log")).string() + " 2>&1";
+      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    };
     for (const auto& [name, text] : {std::pair{"kitchen", kKitchen}, std::pair{"tabletop", kTabletop}}) {
       std::string yaml = text;
       yaml.replace(yaml.find("MODELS"), 6, PRIMSCENE_MODELS_DIR);
-      std::ofstream(dir_ / (std::string(name) + ".yaml")) << yaml;
-      const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + (dir_ / (std::string(name) + ".yaml")).string() +
-                              " --out " + (dir_ / name).string() + " --quiet > " + (dir_ / (std::string(name) + ".log")).string() + " 2>&1";
-      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+      const fs::path config = dir_ / (std::string(name) + ".yaml");
+      std::ofstream(config) << yaml;
+      render(config.string(), name);
+      if (HasFatalFailure()) return;
     }
     // The bench's tabletop sequence itself (10 views, the extra box and cone, both hands raised).
-    const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + PRIMSCENE_SOURCE_DIR +
-                            "/experiments/configs/tabletop.yaml --out " + (dir_ / "tabletop10").string() + " --quiet > " +
-                            (dir_ / "tabletop10.log").string() + " 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    render(std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/tabletop.yaml", "tabletop10");
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static fs::path dir_;
