@@ -309,30 +309,51 @@ bool RefitModel(Primitive* p) {
 }
 
 Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& pts, double voxel_m) {
-  // Sorting the packed voxel keys orders the voxels as (x, y, z) lexicographically (cell_key.h).
-  struct Item {
+  // One accumulator per occupied voxel, found through an open-addressing table of packed voxel
+  // keys (cell_key.h); points are added in index order. Then only the voxels are sorted by key,
+  // which orders them as (x, y, z) lexicographically: tens of points share a voxel, so this sorts
+  // far fewer items than the points.
+  struct Voxel {
     uint64_t key;
-    Eigen::Index index;
+    Eigen::Vector3d sum;
+    int count;
   };
-  std::vector<Item> items;
-  items.reserve(pts.cols());
+  std::vector<Voxel> voxels;
+  std::vector<int32_t> table(64, 0);  // voxel index + 1 per slot, 0 = empty; size a power of 2
+  auto slot_of = [&](uint64_t key) {
+    const size_t mask = table.size() - 1;
+    size_t h = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & mask;
+    while (table[h] != 0 && voxels[static_cast<size_t>(table[h] - 1)].key != key) h = (h + 1) & mask;
+    return h;
+  };
+  uint64_t last_key = 0;
+  int last = -1;  // the previous point's voxel: neighbouring inliers mostly share one
   for (Eigen::Index i = 0; i < pts.cols(); ++i) {
     if (!pts.col(i).allFinite()) continue;
     auto cell = [&](int a) { return static_cast<int64_t>(std::floor(pts(a, i) / voxel_m)); };
-    items.push_back({PackCellKey(cell(0), cell(1), cell(2)), i});
+    const uint64_t key = PackCellKey(cell(0), cell(1), cell(2));
+    if (last < 0 || key != last_key) {
+      size_t h = slot_of(key);
+      if (table[h] == 0) {
+        voxels.push_back({key, Eigen::Vector3d::Zero(), 0});
+        table[h] = static_cast<int32_t>(voxels.size());
+        if (2 * voxels.size() > table.size()) {  // grow: re-insert every voxel into a table twice the size
+          table.assign(2 * table.size(), 0);
+          for (size_t v = 0; v < voxels.size(); ++v) table[slot_of(voxels[v].key)] = static_cast<int32_t>(v + 1);
+          h = slot_of(key);
+        }
+      }
+      last = table[h] - 1;
+      last_key = key;
+    }
+    Voxel& v = voxels[static_cast<size_t>(last)];
+    v.sum += pts.col(i).cast<double>();
+    ++v.count;
   }
-  std::sort(items.begin(), items.end(),
-            [](const Item& a, const Item& b) { return a.key < b.key || (a.key == b.key && a.index < b.index); });
-  std::vector<Eigen::Vector3f> out;
-  for (size_t s = 0; s < items.size();) {
-    size_t e = s;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    while (e < items.size() && items[e].key == items[s].key) sum += pts.col(items[e++].index).cast<double>();
-    out.push_back((sum / static_cast<double>(e - s)).cast<float>());
-    s = e;
-  }
-  Eigen::Matrix3Xf m(3, out.size());
-  for (size_t i = 0; i < out.size(); ++i) m.col(i) = out[i];
+  std::sort(voxels.begin(), voxels.end(), [](const Voxel& a, const Voxel& b) { return a.key < b.key; });
+  Eigen::Matrix3Xf m(3, voxels.size());
+  for (size_t i = 0; i < voxels.size(); ++i)
+    m.col(static_cast<Eigen::Index>(i)) = (voxels[i].sum / static_cast<double>(voxels[i].count)).cast<float>();
   return m;
 }
 

@@ -3,6 +3,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <limits>
+#include <map>
+#include <random>
 #include <cmath>
 #include <cstdio>
 
@@ -580,6 +584,36 @@ TEST(Fusion, VoxelDownsampleIsBoundedAndOrdered) {
   EXPECT_EQ(d.cols(), a.inliers_world.cols());  // grid spacing 5 cm > voxel: one point per voxel
   EXPECT_TRUE((VoxelDownsample(twice, 0.02).array() == d.array()).all());
   EXPECT_LT(VoxelDownsample(twice, 0.2).cols(), a.inliers_world.cols() / 10);
+}
+
+// Against a plain map of voxels: the same centroids (summed in double in point order), in key
+// order, non-finite points skipped; thousands of voxels, so the hash table grows several times.
+TEST(Fusion, VoxelDownsampleMatchesAMapOfVoxels) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.5f, 1.5f);
+  Eigen::Matrix3Xf pts(3, 20000);
+  for (Eigen::Index i = 0; i < pts.cols(); ++i) pts.col(i) << u(rng), u(rng), 0.2f * u(rng);
+  pts(1, 5) = std::numeric_limits<float>::quiet_NaN();
+  pts(2, 17) = std::numeric_limits<float>::infinity();
+  const double voxel = 0.05;
+  std::map<std::array<int64_t, 3>, std::pair<Eigen::Vector3d, int>> reference;
+  for (Eigen::Index i = 0; i < pts.cols(); ++i) {
+    if (!pts.col(i).allFinite()) continue;
+    std::array<int64_t, 3> cell;
+    for (int a = 0; a < 3; ++a) cell[a] = static_cast<int64_t>(std::floor(pts(a, i) / voxel));
+    auto& [sum, n] = reference.try_emplace(cell, Eigen::Vector3d::Zero(), 0).first->second;
+    sum += pts.col(i).cast<double>();
+    ++n;
+  }
+  const Eigen::Matrix3Xf d = VoxelDownsample(pts, voxel);
+  ASSERT_EQ(d.cols(), static_cast<Eigen::Index>(reference.size()));
+  ASSERT_GT(d.cols(), 4000);
+  Eigen::Index k = 0;
+  for (const auto& [cell, acc] : reference) {
+    const Eigen::Vector3f expected = (acc.first / static_cast<double>(acc.second)).cast<float>();
+    EXPECT_TRUE((d.col(k).array() == expected.array()).all()) << "voxel " << k;
+    ++k;
+  }
 }
 
 TEST(FusionConfig, ReadValidateAndUnknownKeys) {
