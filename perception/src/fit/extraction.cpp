@@ -73,6 +73,7 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     return i;
   };
   const double min_cos = std::cos(config.max_angle_deg * M_PI / 180.0);
+  const double max_sigma_angle = config.max_sigma_angle_deg * M_PI / 180.0;
   auto on_plane = [&](const Primitive& plane, const Primitive& other) {
     const Eigen::Vector3d nrm = plane.PlaneNormal().normalized();
     return std::abs(nrm.dot(other.visual_centroid) + plane.coefficients(3) / plane.PlaneNormal().norm()) <=
@@ -80,7 +81,11 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   };
   auto coplanar = [&](const Primitive& a, const Primitive& b) {
     if (a.type != PrimitiveType::kPlane || b.type != PrimitiveType::kPlane) return false;
-    if (std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized())) < min_cos) return false;
+    const double c = std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized()));
+    // Beyond the fixed angle, the fits' uncertainty may still admit the pair (only computed then).
+    if (c < min_cos && !(config.angle_sigmas > 0 && std::acos(std::min(1.0, c)) <= std::min(max_sigma_angle,
+                                                       config.angle_sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b)))))
+      return false;
     return on_plane(a, b) && on_plane(b, a);
   };
   std::vector<std::pair<int, int>> pairs;
@@ -270,10 +275,10 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   {
     PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
     // A point keeps the segmenter's segment; a residual part only labels the points no segment had.
-    auto fit_segment = [&](const Segment& segment, int k, bool curved) {
+    auto fit_segment = [&](const Segment& segment, int k, bool curved, int min_inliers) {
       for (int i : segment.indices)
         if (pre_segment[i] < 0) pre_segment[i] = k;
-      for (auto& fr : fitter.Fit(segment, k, config.seed, curved)) {
+      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
         fr.primitive.observation_count = 1;
@@ -281,17 +286,17 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
         r.primitives.push_back(std::move(fr.primitive));
       }
     };
-    for (size_t k = 0; k < seg.segments.size(); ++k) fit_segment(seg.segments[k], static_cast<int>(k), true);
+    for (size_t k = 0; k < seg.segments.size(); ++k) fit_segment(seg.segments[k], static_cast<int>(k), true, config.fit.min_inliers);
     if (config.residual.enabled) {
       std::vector<int> rest;
       for (int i : pre.valid)
         if (pre_primitive[i] < 0) rest.push_back(i);
       const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
-                                        std::max(config.residual.min_points, min_points));
+                                        config.residual.min_points);
       for (const auto& part : parts) {
         Segment segment;
         segment.indices = part;
-        fit_segment(segment, r.segment_count + r.residual_segments++, config.residual.curved_models);
+        fit_segment(segment, r.segment_count + r.residual_segments++, config.residual.curved_models, config.residual.min_points);
       }
       r.segment_count += r.residual_segments;
     }

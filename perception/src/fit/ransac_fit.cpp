@@ -834,7 +834,7 @@ struct PrimitiveFitter::Impl {
 
   // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
   bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, const std::vector<int>& candidates,
-                         Model* plane_model, std::mt19937_64& rng, FitResult* out) const {
+                         int min_inliers, Model* plane_model, std::mt19937_64& rng, FitResult* out) const {
     Eigen::Vector4d plane;
     if (!LeastSquaresPlane(remaining, &plane)) plane = hint;
     // A segmenter's plane region can hold a parallel surface a few cm off (a counter top's front
@@ -855,7 +855,7 @@ struct PrimitiveFitter::Impl {
       kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
       inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     }
-    if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
+    if (static_cast<int>(inliers.size()) < min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
     if (!WidePlane(inliers)) return false;
     Store(PrimitiveType::kPlane, kc, std::move(inliers), remaining.size(), out);
@@ -924,7 +924,7 @@ struct PrimitiveFitter::Impl {
 
   // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
   bool Finish(PrimitiveType type, Model& model, const Eigen::VectorXf& k, const std::vector<int>& remaining,
-              const std::vector<int>& candidates, FitResult* out, bool finalize = true) const {
+              const std::vector<int>& candidates, int min_inliers, FitResult* out, bool finalize = true) const {
     if (!Valid(type, k)) return false;
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
     // nappe): PCL's weighted inliers are selected for those alone.
@@ -948,7 +948,7 @@ struct PrimitiveFitter::Impl {
         }
         inliers = GeometricInliers(type, kc, candidates);
       }
-    if (static_cast<int>(inliers.size()) < config.min_inliers) return false;
+    if (static_cast<int>(inliers.size()) < min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
     kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
     if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return false;
@@ -1013,8 +1013,10 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
 
 PrimitiveFitter::~PrimitiveFitter() = default;
 
-std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved) const {
+std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved,
+                                            int min_inliers) const {
   const Impl& m = *impl_;
+  if (min_inliers <= 0) min_inliers = m.config.min_inliers;
   std::vector<FitResult> results;
   if (m.models.empty()) return results;
   // Only points with finite coordinates and normals take part.
@@ -1050,12 +1052,12 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
 
   // A plane the segmenter already found: refine it instead of searching.
   if (segment.hint == PrimitiveType::kPlane && model_of(PrimitiveType::kPlane) &&
-      static_cast<int>(remaining.size()) >= m.config.min_inliers) {
+      static_cast<int>(remaining.size()) >= min_inliers) {
     FitResult r;
     const bool ok = m.config.hinted_planes_final
-                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), model_of(PrimitiveType::kPlane), rng, &r)
+                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng, &r)
                         : m.Finish(PrimitiveType::kPlane, *model_of(PrimitiveType::kPlane), segment.plane.cast<float>(),
-                                   remaining, candidates(), &r);
+                                   remaining, candidates(), min_inliers, &r);
     if (ok) {
       remove(r.indices);
       results.push_back(std::move(r));
@@ -1069,7 +1071,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   const double part_size = static_cast<double>(remaining.size());
   auto enough_left = [&]() {
     const int n = static_cast<int>(remaining.size());
-    if (n < m.config.min_inliers) return false;
+    if (n < min_inliers) return false;
     return results.empty() || static_cast<double>(n) >= m.config.min_leftover_ratio * part_size;
   };
   while (static_cast<int>(results.size()) < m.config.max_primitives_per_segment && enough_left()) {
@@ -1158,7 +1160,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
             &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
-        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &f.r, /*finalize=*/false)) continue;
+        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
@@ -1182,7 +1184,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     } else {
       for (const auto& c : hypotheses) {  // the first that survives its finish
         FitResult r;
-        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, &r)) continue;
+        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, min_inliers, &r)) continue;
         best = std::move(r);
         break;
       }

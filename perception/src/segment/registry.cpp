@@ -237,7 +237,7 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1,
                   "neighbouring points closer than this (times z^2 in m when depth_dependent) join one part");
          f.Bool(&s.depth_dependent, "depth_dependent", "organized: scale that threshold by the squared depth");
-         f.Int(&s.min_points, "min_points", "", 1, kIntMax, "smallest part fitted (preprocessed points)");
+         f.Int(&s.min_points, "min_points", "", 3, kIntMax, "smallest part fitted, and its primitive's fewest inliers (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
        }},
       {"fit.coplanar", "merge a frame's plane primitives that lie on one plane (a wall around cabinets)",
@@ -246,6 +246,9 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.enabled, "enabled", "run this pass");
          f.Double(&s.max_angle_deg, "max_angle_deg", "deg", 0, 90, "normals within this angle");
          f.Double(&s.max_offset_m, "max_offset_m", "m", 0, 1, "each inlier centroid within this of the other's plane");
+         f.Double(&s.angle_sigmas, "angle_sigmas", "", 0, 100,
+                  "... or within this many combined standard deviations of the two fits' normals (0 = off)");
+         f.Double(&s.max_sigma_angle_deg, "max_sigma_angle_deg", "deg", 0, 90, "... but never beyond this angle");
          f.Bool(&s.keep_apart_across_recess, "keep_apart_across_recess",
                 "planes stay apart when the image line between them crosses more recess than occluder");
        }},

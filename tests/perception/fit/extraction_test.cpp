@@ -132,6 +132,47 @@ TEST(Extraction, SmallConeSeenFromOneSide) {
   }
 }
 
+// A die-sized box (2 x 2 x 1.4 cm) on the floor 1.5 m from the sensor: no segment keeps its 62
+// points (segment.organized drops components under min_cluster_points), so only the residual pass
+// can give it a primitive. At 2 px subsampling it is a part of 8-19 preprocessed points:
+// fit.residual.min_points 8 (the default) gives the box a plane of its own, 20 none.
+TEST(Extraction, ResidualPassGivesASmallBoxItsOwnPlane) {
+  test::SyntheticScene scene = test::FloorOnly();
+  scene.box_a = {Eigen::Isometry3d(Eigen::Translation3d(0.1, 0.1, 0.007)), {0.01, 0.01, 0.007}};
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 640, 480, 0.001, 11);
+  for (const int min_points : {8, 20}) {
+    ExtractionConfig config;
+    config.residual.min_points = min_points;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    // Primitives lying mostly on the box, and the box points they hold.
+    std::vector<int> on_box(r.primitives.size(), 0), all(r.primitives.size(), 0);
+    int box_points = 0;
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      const int k = r.point_primitive[i];
+      if ((*cloud)[i].label == test::kBoxA) ++box_points;
+      if (k < 0) continue;
+      ++all[static_cast<size_t>(k)];
+      if ((*cloud)[i].label == test::kBoxA) ++on_box[static_cast<size_t>(k)];
+    }
+    int box_planes = 0, held = 0;
+    for (size_t k = 0; k < all.size(); ++k)
+      if (on_box[k] > all[k] / 2) {
+        ++box_planes;
+        held += on_box[k];
+      }
+    std::printf("[figure] small box, fit.residual.min_points %d: %d box points, %d primitives on it holding %d\n",
+                min_points, box_points, box_planes, held);
+    if (min_points == 8) {
+      EXPECT_GE(box_planes, 1);
+      EXPECT_GE(held, box_points / 2);
+    } else {
+      EXPECT_EQ(box_planes, 0);
+    }
+  }
+}
+
 TEST(Extraction, DeterministicForOneSeed) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();

@@ -24,15 +24,20 @@ struct ResidualConfig {
   bool enabled = true;
   double distance_threshold_m = 0.01;  // neighbour distance [m] (per m^2 of depth when depth_dependent)
   bool depth_dependent = true;
-  int min_points = 20;                 // smallest part fitted (preprocessed points), >= 1; the
-                                       // effective minimum is the larger of this and
-                                       // fit.ransac.min_inliers. Not in the papers. Kitchen run
-                                       // (both keys set alike; Inlier / Overlap / fused primitives /
-                                       // share that is some segment's best match): 50: 0.974 /
+  int min_points = 8;                  // smallest part fitted, and the fewest inliers of its primitive
+                                       // (preprocessed points), >= 3; not fit.ransac.min_inliers,
+                                       // which holds for the segments. Not in the papers. At 2 px
+                                       // subsampling 8 points stand for 32 sensor pixels: 1-4 cm^2 of
+                                       // surface at 1-2 m, a handle's face or a bottle's cap. Kitchen
+                                       // run (Inlier / Overlap / fused primitives / share that is some
+                                       // segment's best match), 2026-12-17, with fit.coplanar's
+                                       // angle_sigmas: 20: 0.981 / 0.827 / 817 / 32 %; 10: 0.981 /
+                                       // 0.853 / 1119 / 25 %; 8: 0.981 / 0.865 / 1234 / 23 %; the gain
+                                       // is on the small surfaces (handles' faces, caps, a pot's
+                                       // rim) that had no primitive of their own. Older sweep (both
+                                       // keys alike, before the normal-based starts): 50: 0.974 /
                                        // 0.730 / 480 / 49 %; 30: 0.977 / 0.782 / 611; 20: 0.983 /
-                                       // 0.808 / 767; 15: 0.981 / 0.821 / 902. At 2 px subsampling
-                                       // a handle face 2 cm wide keeps 20-40 points with normals;
-                                       // below 20 the model grows faster than the index
+                                       // 0.808 / 767; 15: 0.981 / 0.821 / 902
   bool curved_models = false;          // also try cylinders, spheres, cones on the parts (off: the
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
 };
@@ -52,6 +57,15 @@ struct CoplanarConfig {
   bool enabled = true;
   double max_angle_deg = 2.0;   // [deg], [0, 90]
   double max_offset_m = 0.015;  // [m], >= 0
+  // Beyond max_angle_deg, two normals may also differ by angle_sigmas combined standard deviations
+  // of the fits (fusion's PlaneNormalSigma: sqrt(sa^2 + sb^2)), at most max_sigma_angle_deg; 0 =
+  // max_angle_deg alone. The same rule as fusion.tolerances.plane_angle_sigmas: a residual part's
+  // plane from a few dozen points of a handle's face is known to several degrees, and without it
+  // stays apart from the face's own plane in the same frame (2026-12-17, 58 kitchen frames,
+  // `primscene bench perception`, matched surfaces with fit.residual.min_points 8: organized
+  // 66.8 -> 67.4 %; the kitchen run's OverlappingIndex 0.868 -> 0.865).
+  double angle_sigmas = 3.0;            // >= 0
+  double max_sigma_angle_deg = 28.6;    // [deg], [0, 90] (0.5 rad, as fusion's plane_angle_max_rad)
   // Two planes stay apart when the image line between them crosses more recess than occluder (see
   // MergeCoplanar; 2026-12-17, kitchen run OverlappingIndex 0.828 -> 0.831, labels 0.875 -> 0.877).
   // false: only colour edges and a third coplanar plane keep them apart.

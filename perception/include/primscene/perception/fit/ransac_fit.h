@@ -147,8 +147,10 @@ class PrimitiveFitter {
 
   // Iterative fitting: accept the best primitive, remove its inliers, repeat on the rest while
   // enough points remain. `segment_id` seeds the sampling (with `seed`) and tags the primitives.
-  // `curved` false: planes only, whatever the config enables.
-  std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved = true) const;
+  // `curved` false: planes only, whatever the config enables. `min_inliers` > 0 replaces the
+  // config's min_inliers for this call (fit.residual's parts have a minimum of their own).
+  std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved = true,
+                             int min_inliers = 0) const;
 
  private:
   struct Impl;
