@@ -188,6 +188,7 @@ void Read(ConfigReader& r, FusionConfig* c) {
   t.Read("plane_offset_m", &m.plane_offset_m, 0.0);
   t.Read("plane_angle_sigmas", &m.plane_angle_sigmas, 0.0);
   t.Read("plane_angle_max_rad", &m.plane_angle_max_rad, 0.0, M_PI / 2);
+  t.Read("plane_offset_sigmas", &m.plane_offset_sigmas, 0.0);
   t.Read("axis_angle_rad", &m.axis_angle_rad, 0.0, M_PI / 2);
   t.Read("axis_distance_m", &m.axis_distance_m, 0.0);
   t.Read("radius_m", &m.radius_m, 0.0);
@@ -215,6 +216,7 @@ std::vector<std::string> Validate(const FusionConfig& c) {
                              {"plane_offset_m", t.plane_offset_m, INFINITY},
                              {"plane_angle_sigmas", t.plane_angle_sigmas, INFINITY},
                              {"plane_angle_max_rad", t.plane_angle_max_rad, M_PI / 2},
+                             {"plane_offset_sigmas", t.plane_offset_sigmas, INFINITY},
                              {"axis_angle_rad", t.axis_angle_rad, M_PI / 2},
                              {"axis_distance_m", t.axis_distance_m, INFINITY},
                              {"radius_m", t.radius_m, INFINITY},
@@ -274,9 +276,13 @@ bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelT
             angle <= std::min(t.plane_angle_max_rad,
                               t.plane_angle_sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b)))))
         return false;
-      const double da = std::abs(kb.head<3>().dot(a.visual_centroid) + kb[3]);
+      const double da = std::abs(kb.head<3>().dot(a.visual_centroid) + kb[3]);  // a's centroid to b's plane
       const double db = std::abs(ka.head<3>().dot(b.visual_centroid) + ka[3]);
-      return std::max(da, db) <= t.plane_offset_m;
+      if (!(t.plane_offset_sigmas > 0)) return std::max(da, db) <= t.plane_offset_m;
+      // Each plane, evaluated at the other's centroid, errs by its tilt times their distance.
+      const double reach = t.plane_offset_sigmas * (a.visual_centroid - b.visual_centroid).norm();
+      auto tilt = [&](const Primitive& p) { return std::min(PlaneNormalSigma(p), t.plane_angle_max_rad); };
+      return da <= t.plane_offset_m + reach * tilt(b) && db <= t.plane_offset_m + reach * tilt(a);
     }
     case PrimitiveType::kCylinder: {
       const Eigen::Vector3d aa = ka.segment<3>(3).normalized(), ab = kb.segment<3>(3).normalized();

@@ -542,6 +542,29 @@ TEST(Fusion, NoisyStripsMatchWithinTheirNormalsUncertainty) {
                                       FacePatch(1.2, 0.5, 0.5, 0.05, 0.008, 4, -tilt), t));
 }
 
+// plane_offset_sigmas: a noisy strip on a wall, 50 cm from the wall's centroid, its plane 8 degrees
+// off: the wall's centroid lies 6 cm off the strip's plane, which only the strip's uncertainty
+// explains. With the extension they match; off (the default), they do not; a strip 2 cm proud of
+// the wall matches neither way (the wall's own plane is well known).
+TEST(Fusion, PlaneOffsetWithinTheNormalsUncertainty) {
+  const Primitive wall = FacePatch(1.0, 0.5, 0.5, 0.05, 0.008, 7);
+  auto moved = [](Primitive p, double dx, double dy) {
+    p.inliers_world.row(0).array() += static_cast<float>(dx);
+    p.inliers_world.row(1).array() += static_cast<float>(dy);
+    FinalizeGeometry(&p);
+    p.coefficients[3] = -p.coefficients.head<3>().dot(p.visual_centroid);
+    return p;
+  };
+  const Primitive strip = moved(NoisyStrip(1.3, 8 * M_PI / 180, 5), 0, 0.4);
+  ModelTolerances t;
+  EXPECT_EQ(t.plane_offset_sigmas, 0.0);
+  EXPECT_FALSE(CompareModelParameters(wall, strip, t));
+  t.plane_offset_sigmas = 3;
+  EXPECT_TRUE(CompareModelParameters(wall, strip, t));
+  EXPECT_TRUE(CompareModelParameters(strip, wall, t));
+  EXPECT_FALSE(CompareModelParameters(wall, moved(strip, -0.02, 0), t));
+}
+
 TEST(Fusion, RefitRecoversSphereAndCylinder) {
   std::mt19937 rng(7);
   std::normal_distribution<double> noise(0, 0.001);

@@ -115,6 +115,14 @@ struct ModelTolerances {
   double plane_offset_m = 0.005;     // max distance of each one's inlier centroid to the other's plane [m], >= 0
   double plane_angle_sigmas = 3.0;   // >= 0
   double plane_angle_max_rad = 0.5;  // [rad], [0, pi/2] (28.6 deg); never below plane_angle_rad
+  // plane_offset_sigmas (an extension; 0 = plane_offset_m alone): each centroid may also lie off
+  // the other's plane by that many of the other's normal standard deviations (PlaneNormalSigma, at
+  // most plane_angle_max_rad) times the distance between the centroids: a small patch's plane,
+  // known to a few degrees, evaluated at a wall's centroid a metre away errs by centimetres. Kitchen
+  // run, 2026-12-17 (fit.residual.min_points 8), 0 / 1 / 3: OverlappingIndex 0.865 / 0.848 / 0.837,
+  // fused primitives 1234 / 994 / 867: the small faces' planes fuse into their neighbours', so the
+  // model is smaller but the small segments lose their best match. Hence 0.
+  double plane_offset_sigmas = 0.0;  // >= 0
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
   double radius_m = 0.03;            // cylinder / sphere radius difference [m], >= 0
