@@ -282,7 +282,8 @@ bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelT
       // Each plane, evaluated at the other's centroid, errs by its tilt times their distance.
       const double reach = t.plane_offset_sigmas * (a.visual_centroid - b.visual_centroid).norm();
       auto tilt = [&](const Primitive& p) { return std::min(PlaneNormalSigma(p), t.plane_angle_max_rad); };
-      return da <= t.plane_offset_m + reach * tilt(b) && db <= t.plane_offset_m + reach * tilt(a);
+      const double widen = t.plane_offset_m + reach * std::min(tilt(a), tilt(b));
+      return std::max(da, db) <= widen;
     }
     case PrimitiveType::kCylinder: {
       const Eigen::Vector3d aa = ka.segment<3>(3).normalized(), ab = kb.segment<3>(3).normalized();

@@ -542,12 +542,11 @@ TEST(Fusion, NoisyStripsMatchWithinTheirNormalsUncertainty) {
                                       FacePatch(1.2, 0.5, 0.5, 0.05, 0.008, 4, -tilt), t));
 }
 
-// plane_offset_sigmas: a noisy strip on a wall, 50 cm from the wall's centroid, its plane 8 degrees
-// off: the wall's centroid lies 6 cm off the strip's plane, which only the strip's uncertainty
-// explains. With the extension they match; off (the default), they do not; a strip 2 cm proud of
-// the wall matches neither way (the wall's own plane is well known).
+// plane_offset_sigmas: two noisy strips of one face, 50 cm apart, their planes 4 degrees off each
+// way: each centroid lies 3 cm off the other's plane, which only the strips' uncertainty explains.
+// With the extension they match; off (the default) they do not. A well known wall and a strip on
+// it gain nothing (the wall's normal bounds the widening), so the strip's tilted plane still fails.
 TEST(Fusion, PlaneOffsetWithinTheNormalsUncertainty) {
-  const Primitive wall = FacePatch(1.0, 0.5, 0.5, 0.05, 0.008, 7);
   auto moved = [](Primitive p, double dx, double dy) {
     p.inliers_world.row(0).array() += static_cast<float>(dx);
     p.inliers_world.row(1).array() += static_cast<float>(dy);
@@ -555,14 +554,16 @@ TEST(Fusion, PlaneOffsetWithinTheNormalsUncertainty) {
     p.coefficients[3] = -p.coefficients.head<3>().dot(p.visual_centroid);
     return p;
   };
-  const Primitive strip = moved(NoisyStrip(1.3, 8 * M_PI / 180, 5), 0, 0.4);
+  const Primitive a = NoisyStrip(1.0, 4 * M_PI / 180, 5);
+  const Primitive b = moved(NoisyStrip(1.3, -4 * M_PI / 180, 6), 0, 0.4);
   ModelTolerances t;
   EXPECT_EQ(t.plane_offset_sigmas, 0.0);
-  EXPECT_FALSE(CompareModelParameters(wall, strip, t));
+  EXPECT_FALSE(CompareModelParameters(a, b, t));
   t.plane_offset_sigmas = 3;
-  EXPECT_TRUE(CompareModelParameters(wall, strip, t));
-  EXPECT_TRUE(CompareModelParameters(strip, wall, t));
-  EXPECT_FALSE(CompareModelParameters(wall, moved(strip, -0.02, 0), t));
+  EXPECT_TRUE(CompareModelParameters(a, b, t));
+  EXPECT_TRUE(CompareModelParameters(b, a, t));
+  const Primitive wall = FacePatch(1.0, 0.5, 0.5, 0.05, 0.008, 7);
+  EXPECT_FALSE(CompareModelParameters(wall, b, t));
 }
 
 TEST(Fusion, RefitRecoversSphereAndCylinder) {

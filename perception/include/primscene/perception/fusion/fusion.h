@@ -115,13 +115,15 @@ struct ModelTolerances {
   double plane_offset_m = 0.005;     // max distance of each one's inlier centroid to the other's plane [m], >= 0
   double plane_angle_sigmas = 3.0;   // >= 0
   double plane_angle_max_rad = 0.5;  // [rad], [0, pi/2] (28.6 deg); never below plane_angle_rad
-  // plane_offset_sigmas (an extension; 0 = plane_offset_m alone): each centroid may also lie off
-  // the other's plane by that many of the other's normal standard deviations (PlaneNormalSigma, at
-  // most plane_angle_max_rad) times the distance between the centroids: a small patch's plane,
-  // known to a few degrees, evaluated at a wall's centroid a metre away errs by centimetres. Kitchen
-  // run, 2026-12-17 (fit.residual.min_points 8), 0 / 1 / 3: OverlappingIndex 0.865 / 0.848 / 0.837,
-  // fused primitives 1234 / 994 / 867: the small faces' planes fuse into their neighbours', so the
-  // model is smaller but the small segments lose their best match. Hence 0.
+  // plane_offset_sigmas (an extension; 0 = plane_offset_m alone): two planes whose normals are
+  // both uncertain may also lie off each other's plane by that many standard deviations of the
+  // better known normal (PlaneNormalSigma, at most plane_angle_max_rad) times the distance between
+  // their centroids: two patches of a handle's face, each known to a few degrees, 30 cm apart,
+  // err by centimetres at each other's centroid; a patch beside a well known wall gains nothing.
+  // Kitchen run, 2026-12-17 (fit.residual.min_points 8), 0 / 1 / 3: OverlappingIndex 0.865 / 0.857
+  // / 0.851, fused primitives 1234 / 1112 / 1014 (the small segments lose single-view primitives
+  // that matched them best); widened by each plane's own uncertainty instead of the smaller one
+  // (a patch may then fuse into the wall beside it): 0.848 / 994 at 1, 0.837 / 867 at 3. Hence 0.
   double plane_offset_sigmas = 0.0;  // >= 0
   double axis_angle_rad = 0.1745;    // cylinder / cone axis angle [rad], [0, pi/2] (10 deg)
   double axis_distance_m = 0.05;     // max distance of each one's centroid to the other's axis line [m], >= 0
