@@ -121,11 +121,17 @@ int RunExperiment(const RunOptions& options) {
     Read(reader, &settings);
     reader.Finish();
     resolved = reader.Resolved();
-    if (settings.plots && std::system((std::string(kPython) + " -c 'import matplotlib' 2>/dev/null").c_str()) != 0)
+    // The plotting check (a Python start, a third of a second) runs beside the simulator's set-up.
+    std::future<int> matplotlib;
+    if (settings.plots)
+      matplotlib = std::async(std::launch::async, [] {
+        return std::system((std::string(kPython) + " -c 'import matplotlib' 2>/dev/null").c_str());
+      });
+    simulator = std::make_unique<sim::Simulator>(sim_config);
+    if (matplotlib.valid() && matplotlib.get() != 0)
       throw ConfigError("experiment.plots: " + std::string(kPython) +
                         " with matplotlib is needed for fig6/fig7 (scripts/setup.sh installs python3-matplotlib), "
                         "or set experiment.plots: false");
-    simulator = std::make_unique<sim::Simulator>(sim_config);
   } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
     std::fprintf(stderr, "primscene run: %s\n", e.what());
     return kExitSetup;
