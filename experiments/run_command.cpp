@@ -2,6 +2,7 @@
 // -> fuse -> score against the ground truth of the WHOLE trajectory (so the curves rise as the
 // scene is covered, like Fig. 6). Writes results/<name>/ (metrics.csv, fig6.png, fig7.png, the
 // final model, snapshots, config.yaml) and prints a summary table.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -372,11 +373,14 @@ int RunExperiment(const RunOptions& options) {
       std::set<int> best;
       for (const auto& sc : last_metrics.per_segment)
         if (sc.overlap_primitive >= 0) best.insert(sc.overlap_primitive);
-      const size_t fused = loop.memory().size();
+      const auto model = loop.memory().Snapshot();
+      const size_t fused = model.size();
+      const auto once = std::count_if(model.begin(), model.end(), [](const auto& p) { return p.observation_count <= 1; });
+      auto share = [fused](size_t k) { return fused > 0 ? 100.0 * static_cast<double>(k) / static_cast<double>(fused) : 0.0; };
       std::printf("model size: %zu fused primitives, %.2f per ground-truth segment; %zu of them (%.0f %%) are the "
-                  "best IoU match of some segment\n",
+                  "best IoU match of some segment, %zu (%.0f %%) were observed in one view only\n",
                   fused, last_metrics.segments > 0 ? static_cast<double>(fused) / last_metrics.segments : 0.0,
-                  best.size(), fused > 0 ? 100.0 * static_cast<double>(best.size()) / static_cast<double>(fused) : 0.0);
+                  best.size(), share(best.size()), static_cast<size_t>(once), share(static_cast<size_t>(once)));
     }
     std::printf("ms per view: render %.1f, cloud %.1f, preprocess %.1f, segment %.1f, fit %.1f, fuse %.1f, score %.1f\n",
                 sum_render / v, sum_cloud / v, sum_pre / v, sum_seg / v, sum_fit / v, sum_fuse / v, sum_score / v);
