@@ -316,12 +316,13 @@ int RunExperiment(const RunOptions& options) {
                             [&plot_cmd] { return std::system(plot_cmd.c_str()); });
     }
     loop.WriteModel(dir);
+    const std::vector<perception::Primitive> final_model = loop.memory().Snapshot();  // by ascending id
     {
       // Where the final indices come from: one row per ground-truth segment (eqs. 7-9), joined with
       // the simulator's surface table.
       std::map<uint32_t, const sim::Surface*> surfaces;
       for (const auto& surface : simulator->scene().surfaces()) surfaces[surface.label] = &surface;
-      const auto memory = loop.memory().Snapshot();
+      const auto& memory = final_model;
       std::ofstream seg_csv(dir.File("segment_scores.csv"));
       seg_csv.precision(9);
       seg_csv << "label,object,part,type,gt_points,inlier,inlier_primitive_id,overlap,overlap_primitive_id,"
@@ -373,7 +374,7 @@ int RunExperiment(const RunOptions& options) {
       std::set<int> best;
       for (const auto& sc : last_metrics.per_segment)
         if (sc.overlap_primitive >= 0) best.insert(sc.overlap_primitive);
-      const auto model = loop.memory().Snapshot();
+      const auto& model = final_model;
       const size_t fused = model.size();
       const auto once = std::count_if(model.begin(), model.end(), [](const auto& p) { return p.observation_count <= 1; });
       auto share = [fused](size_t k) { return fused > 0 ? 100.0 * static_cast<double>(k) / static_cast<double>(fused) : 0.0; };

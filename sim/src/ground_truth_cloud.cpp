@@ -9,30 +9,13 @@
 
 namespace primscene::sim {
 GroundTruthCloud::GroundTruthCloud(double voxel_m, double min_range_m, double max_range_m)
-    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m), table_(1 << 16, 0), shift_(64 - 16) {}
+    : voxel_m_(voxel_m), min_range_m_(min_range_m), max_range_m_(max_range_m) {}
 
 uint32_t GroundTruthCloud::Find(uint64_t key) {
-  const size_t mask = table_.size() - 1;
-  for (size_t slot = Slot(key);; slot = (slot + 1) & mask) {
-    const uint32_t entry = table_[slot];
-    if (entry == 0) {
-      table_[slot] = static_cast<uint32_t>(voxels_.size()) + 1;
-      voxels_.emplace_back();
-      keys_.push_back(key);
-      if (2 * voxels_.size() > table_.size()) {  // grow: re-insert every key into a table twice the size
-        table_.assign(table_.size() * 2, 0);
-        --shift_;
-        const size_t m = table_.size() - 1;
-        for (size_t i = 0; i < keys_.size(); ++i) {
-          size_t t = Slot(keys_[i]);
-          while (table_[t] != 0) t = (t + 1) & m;
-          table_[t] = static_cast<uint32_t>(i) + 1;
-        }
-      }
-      return static_cast<uint32_t>(voxels_.size()) - 1;
-    }
-    if (keys_[entry - 1] == key) return entry - 1;
-  }
+  bool inserted = false;
+  const uint32_t i = index_.FindOrInsert(key, &inserted);
+  if (inserted) voxels_.emplace_back();
+  return i;
 }
 
 void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const perception::Intrinsics& K,
@@ -73,7 +56,7 @@ void GroundTruthCloud::Add(const cv::Mat& depth, const cv::Mat& labels, const pe
 pcl::PointCloud<pcl::PointXYZL> GroundTruthCloud::ToCloud() const {
   std::vector<std::pair<uint64_t, const Voxel*>> sorted;
   sorted.reserve(voxels_.size());
-  for (size_t i = 0; i < voxels_.size(); ++i) sorted.emplace_back(keys_[i], &voxels_[i]);
+  for (size_t i = 0; i < voxels_.size(); ++i) sorted.emplace_back(index_.keys()[i], &voxels_[i]);
   std::sort(sorted.begin(), sorted.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
   pcl::PointCloud<pcl::PointXYZL> cloud;
   cloud.reserve(sorted.size());

@@ -82,9 +82,9 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   auto coplanar = [&](const Primitive& a, const Primitive& b) {
     if (a.type != PrimitiveType::kPlane || b.type != PrimitiveType::kPlane) return false;
     const double c = std::abs(a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized()));
-    // Beyond the fixed angle, the fits' uncertainty may still admit the pair (only computed then).
-    if (c < min_cos && !(config.angle_sigmas > 0 && std::acos(std::min(1.0, c)) <= std::min(max_sigma_angle,
-                                                       config.angle_sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b)))))
+    // Beyond the fixed angle, the fits' uncertainty may still admit the pair (fusion's rule).
+    if (c < min_cos &&
+        !WithinNormalUncertainty(a, b, std::acos(std::min(1.0, c)), config.angle_sigmas, max_sigma_angle))
       return false;
     return on_plane(a, b) && on_plane(b, a);
   };

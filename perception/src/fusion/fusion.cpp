@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "primscene/perception/core/cell_key.h"
+#include "primscene/perception/core/key_index.h"
 #include "primscene/perception/core/config.h"
 #include "primscene/perception/eval/point_grid.h"
 
@@ -261,6 +262,11 @@ double PlaneNormalSigma(const Primitive& p) {
   return std::sqrt(v[2] * v[1] / static_cast<double>(n)) / gap;
 }
 
+bool WithinNormalUncertainty(const Primitive& a, const Primitive& b, double angle_rad, double sigmas, double max_rad) {
+  if (!(sigmas > 0) || angle_rad > max_rad) return false;  // the cap first: no sigmas needed then
+  return angle_rad <= sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b));
+}
+
 bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& t) {
   if (a.type != b.type) return false;
   const int nc = CoefficientCount(a.type);
@@ -271,10 +277,7 @@ bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelT
       // Beyond the fixed angle, the normals' uncertainty may still admit the pair (taken only then:
       // most pairs that reach this test pass the fixed angle).
       const double angle = AngleUnsigned(ka.head<3>(), kb.head<3>());
-      if (angle > t.plane_angle_rad &&
-          !(t.plane_angle_sigmas > 0 &&
-            angle <= std::min(t.plane_angle_max_rad,
-                              t.plane_angle_sigmas * std::hypot(PlaneNormalSigma(a), PlaneNormalSigma(b)))))
+      if (angle > t.plane_angle_rad && !WithinNormalUncertainty(a, b, angle, t.plane_angle_sigmas, t.plane_angle_max_rad))
         return false;
       const double da = std::abs(kb.head<3>().dot(a.visual_centroid) + kb[3]);  // a's centroid to b's plane
       const double db = std::abs(ka.head<3>().dot(b.visual_centroid) + ka[3]);
@@ -316,51 +319,40 @@ bool RefitModel(Primitive* p) {
 }
 
 Eigen::Matrix3Xf VoxelDownsample(const Eigen::Matrix3Xf& pts, double voxel_m) {
-  // One accumulator per occupied voxel, found through an open-addressing table of packed voxel
-  // keys (cell_key.h); points are added in index order. Then only the voxels are sorted by key,
-  // which orders them as (x, y, z) lexicographically: tens of points share a voxel, so this sorts
-  // far fewer items than the points.
+  // One accumulator per occupied voxel (KeyIndex on packed voxel keys, cell_key.h), points added
+  // in index order; then only the voxels are sorted by key, which orders them as (x, y, z)
+  // lexicographically: tens of points share a voxel, so this sorts far fewer items than the points.
   struct Voxel {
-    uint64_t key;
-    Eigen::Vector3d sum;
-    int count;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
   };
   std::vector<Voxel> voxels;
-  std::vector<int32_t> table(64, 0);  // voxel index + 1 per slot, 0 = empty; size a power of 2
-  auto slot_of = [&](uint64_t key) {
-    const size_t mask = table.size() - 1;
-    size_t h = static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> 32) & mask;
-    while (table[h] != 0 && voxels[static_cast<size_t>(table[h] - 1)].key != key) h = (h + 1) & mask;
-    return h;
-  };
+  KeyIndex index;
   uint64_t last_key = 0;
-  int last = -1;  // the previous point's voxel: neighbouring inliers mostly share one
+  Voxel* last = nullptr;  // the previous point's voxel: neighbouring inliers mostly share one
   for (Eigen::Index i = 0; i < pts.cols(); ++i) {
     if (!pts.col(i).allFinite()) continue;
     auto cell = [&](int a) { return static_cast<int64_t>(std::floor(pts(a, i) / voxel_m)); };
     const uint64_t key = PackCellKey(cell(0), cell(1), cell(2));
-    if (last < 0 || key != last_key) {
-      size_t h = slot_of(key);
-      if (table[h] == 0) {
-        voxels.push_back({key, Eigen::Vector3d::Zero(), 0});
-        table[h] = static_cast<int32_t>(voxels.size());
-        if (2 * voxels.size() > table.size()) {  // grow: re-insert every voxel into a table twice the size
-          table.assign(2 * table.size(), 0);
-          for (size_t v = 0; v < voxels.size(); ++v) table[slot_of(voxels[v].key)] = static_cast<int32_t>(v + 1);
-          h = slot_of(key);
-        }
-      }
-      last = table[h] - 1;
+    if (!last || key != last_key) {
+      bool inserted = false;
+      const uint32_t v = index.FindOrInsert(key, &inserted);
+      if (inserted) voxels.emplace_back();
+      last = &voxels[v];
       last_key = key;
     }
-    Voxel& v = voxels[static_cast<size_t>(last)];
-    v.sum += pts.col(i).cast<double>();
-    ++v.count;
+    last->sum += pts.col(i).cast<double>();
+    ++last->count;
   }
-  std::sort(voxels.begin(), voxels.end(), [](const Voxel& a, const Voxel& b) { return a.key < b.key; });
-  Eigen::Matrix3Xf m(3, voxels.size());
-  for (size_t i = 0; i < voxels.size(); ++i)
-    m.col(static_cast<Eigen::Index>(i)) = (voxels[i].sum / static_cast<double>(voxels[i].count)).cast<float>();
+  std::vector<uint32_t> order(voxels.size());
+  for (size_t v = 0; v < order.size(); ++v) order[v] = static_cast<uint32_t>(v);
+  const auto& keys = index.keys();
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+  Eigen::Matrix3Xf m(3, static_cast<Eigen::Index>(voxels.size()));
+  for (size_t k = 0; k < order.size(); ++k) {
+    const Voxel& v = voxels[order[k]];
+    m.col(static_cast<Eigen::Index>(k)) = (v.sum / static_cast<double>(v.count)).cast<float>();
+  }
   return m;
 }
 

@@ -4,6 +4,8 @@
 #include <random>
 
 #include "primscene/perception/core/primitive.h"
+#include "primscene/perception/core/cell_key.h"
+#include "primscene/perception/core/key_index.h"
 
 namespace primscene::perception {
 namespace {
@@ -108,6 +110,32 @@ TEST(Primitive, GeometricCentroids) {
   cone << 0, 0, 0, 0, 0, 1, M_PI / 4;
   EXPECT_NEAR(DistanceToModel(PrimitiveType::kCone, cone, {1, 0, 1}), 0, 1e-12);
   EXPECT_NEAR(DistanceToModel(PrimitiveType::kCone, cone, {0, 0, 1}), std::sqrt(0.5), 1e-12);
+}
+
+}  // namespace
+}  // namespace primscene::perception
+
+namespace primscene::perception {
+namespace {
+
+// KeyIndex: indices in order of first appearance, the same index on every later look-up, through
+// many doublings of the table (from 2 slots to 2^15).
+TEST(KeyIndex, DenseIndicesInOrderOfFirstAppearance) {
+  KeyIndex index(1);
+  std::vector<uint64_t> keys;
+  for (uint64_t k = 0; k < 10000; ++k) keys.push_back(PackCellKey(static_cast<int64_t>(k % 97) - 40, k / 97, -3));
+  for (size_t i = 0; i < keys.size(); ++i) {
+    bool inserted = false;
+    EXPECT_EQ(index.FindOrInsert(keys[i], &inserted), i);
+    EXPECT_TRUE(inserted);
+  }
+  for (size_t i = keys.size(); i-- > 0;) {
+    bool inserted = true;
+    EXPECT_EQ(index.FindOrInsert(keys[i], &inserted), i);
+    EXPECT_FALSE(inserted);
+  }
+  EXPECT_EQ(index.size(), keys.size());
+  EXPECT_EQ(index.keys(), keys);
 }
 
 }  // namespace

@@ -13,6 +13,8 @@
 #include <limits>
 #include <vector>
 
+#include "primscene/perception/core/key_index.h"
+
 #include "primscene/perception/core/intrinsics.h"
 
 namespace primscene::sim {
@@ -41,16 +43,11 @@ class GroundTruthCloud {
     uint32_t n = 0;
     uint16_t label = 0;  // the first label seen in the voxel (views are added in order)
   };
-  // The voxel of `key`, created empty when new: an open-addressing table (linear probing, at most
-  // half full) of indices into voxels_. In a profile of the kitchen run the std::unordered_map it
-  // replaced took 6.3 % of the samples, this table 4.1 %.
+  // The voxel of `key`, created empty when new (index_ gives voxels their indices).
   uint32_t Find(uint64_t key);
-  size_t Slot(uint64_t key) const { return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_); }
   double voxel_m_, min_range_m_, max_range_m_;
   std::vector<Voxel> voxels_;        // in order of creation
-  std::vector<uint64_t> keys_;       // per voxel
-  std::vector<uint32_t> table_;      // slot -> voxel index + 1, 0 = empty; size a power of two
-  int shift_ = 0;                    // 64 - log2(table_.size())
+  perception::KeyIndex index_{16};   // voxel keys -> indices into voxels_
   std::vector<size_t> history_;
 };
 

@@ -180,6 +180,11 @@ double SurfaceOverlap(const Primitive& a, const Primitive& b, double radius_m);
 // one's figure is the larger). 0 when unknown: not a plane, fewer than 3 inliers, or no spread
 // recorded (a box read from JSON).
 double PlaneNormalSigma(const Primitive& p);
+// The rule behind fusion.tolerances.plane_angle_sigmas and fit.coplanar.angle_sigmas: two planes
+// whose normals lie angle_rad apart still agree when that is within `sigmas` combined standard
+// deviations of their fits (sqrt(sa^2 + sb^2), PlaneNormalSigma) and at most max_rad. False when
+// sigmas <= 0. Each caller tests its fixed tolerance first and asks this only beyond it.
+bool WithinNormalUncertainty(const Primitive& a, const Primitive& b, double angle_rad, double sigmas, double max_rad);
 // compareModelParameters(a, b) with the tolerances above.
 bool CompareModelParameters(const Primitive& a, const Primitive& b, const ModelTolerances& tolerances);
 
