@@ -10,6 +10,7 @@
 #include <fstream>
 #include <future>
 #include <set>
+#include <thread>
 #include <opencv2/imgcodecs.hpp>
 #include <unistd.h>
 
@@ -128,6 +129,9 @@ int RunExperiment(const RunOptions& options) {
       matplotlib = std::async(std::launch::async, [] {
         return std::system((std::string(kPython) + " -c 'import matplotlib' 2>/dev/null").c_str());
       });
+    // Perception reads colour only for its colour edges; without them the colour pass is skipped
+    // per view (snapshots render their own colour image).
+    sim_config.render.rgb = perception_settings.extraction.preprocess.colour_edges.enabled;
     simulator = std::make_unique<sim::Simulator>(sim_config);
     if (matplotlib.valid() && matplotlib.get() != 0)
       throw ConfigError("experiment.plots: " + std::string(kPython) +
@@ -141,7 +145,7 @@ int RunExperiment(const RunOptions& options) {
   const std::string out_dir = options.out_dir.empty() ? "results/" + name : options.out_dir;
   const bool tty = isatty(fileno(stdout));
   try {
-    sim::Simulator& sim = *simulator;  // pass 1 only: pass 2 makes a fresh simulator
+    sim::Simulator& sim = *simulator;
     const size_t n = sim.num_views();
     const auto run_start = Clock::now();
     std::printf("primscene run: %s, %zu views x %d (GL: %s), segmenter %s -> %s\n", name.c_str(), n, settings.repeat,
@@ -151,52 +155,20 @@ int RunExperiment(const RunOptions& options) {
       std::printf("segment.labels: the renderer's surface labels are the segments (a ceiling for fit, fusion and "
                   "metrics, not a method)\n");
 
-    // Pass 1: the ground truth G of the whole trajectory (noise-free label passes).
-    const auto gt_start = Clock::now();
+    // One pass over the views: each is rendered once. Its noise-free depth and labels go into the
+    // ground truth G, its noisy copy to perception. The metrics compare every view's memory to the
+    // G of the whole trajectory (so the curves rise as the scene is covered, like Fig. 6), and G is
+    // whole only after the last view: the first pass's memory states are kept (each primitive
+    // version once) and scored then, on every core. Later passes (experiment.repeat) are scored as
+    // they run.
     sim::GroundTruthCloud gt_voxels = sim::MakeGroundTruthCloud(sim_config);
-    {
-      // Two buffers: view i is voxelised (on a worker with experiment.pipeline) while view i + 1
-      // renders into the other. Views are added in order either way.
-      sim::LabelledDepth ld[2];
-      std::future<void> adding;
-      const perception::Intrinsics K = sim.scene().intrinsics();
-      for (size_t i = 0; i < n; ++i) {
-        Apply(sim.views()[i], &sim.scene());
-        sim::LabelledDepth& buffer = ld[settings.pipeline ? i % 2 : 0];
-        sim.renderer().RenderLabelledDepth(&buffer, false);
-        const Eigen::Isometry3d T = sim.scene().CameraPose();
-        if (adding.valid()) adding.get();
-        auto add = [&gt_voxels, &buffer, K, T] { gt_voxels.Add(buffer.depth_m, buffer.labels, K, T); };
-        if (settings.pipeline) adding = std::async(std::launch::async, add);
-        else add();
-      }
-      if (adding.valid()) adding.get();
-    }
-    const auto gt_cloud = gt_voxels.ToCloud();
-    perception::GroundTruthCloud G;
-    G.points.resize(3, static_cast<Eigen::Index>(gt_cloud.size()));
-    G.labels.resize(gt_cloud.size());
-    for (size_t k = 0; k < gt_cloud.size(); ++k) {
-      G.points.col(static_cast<Eigen::Index>(k)) = gt_cloud.points[k].getVector3fMap();
-      G.labels[k] = gt_cloud.points[k].label;
-    }
-    std::printf("ground truth: %zu points (%.0f mm voxels) on %zu surfaces, %.1f s\n", gt_cloud.size(),
-                1000 * sim_config.export_config.gt_voxel_m, sim.scene().surfaces().size(),
-                Ms(gt_start, Clock::now()) / 1000);
-
-    // Pass 2: render -> perceive -> fuse -> score. Perception reads colour only for its colour edges;
-    // without them the colour pass is skipped per view (snapshots render their own colour image).
-    // A fresh simulator: the same seed gives the same noise whether or not pass 1 ran.
-    sim_config.render.rgb = perception_settings.extraction.preprocess.colour_edges.enabled;
-    simulator.reset();
-    simulator = std::make_unique<sim::Simulator>(sim_config);
+    const perception::Intrinsics K = sim.scene().intrinsics();
     StagingDir dir(out_dir);
     std::filesystem::create_directories(dir.File("snapshots"));
     PerceptionLoop loop(perception_settings);
-    perception::MetricsTracker scorer(G, perception_settings.metrics);
+    std::unique_ptr<perception::MetricsTracker> scorer;  // made once G is whole
+    perception::ModelHistory history;                    // the scored views' memory until then
     // Per-view rows, written once the loop is done (the CSV lives in the staging folder anyway).
-    // Scoring stays on this thread: on two cores a worker thread only competes with llvmpipe's
-    // rasterizer threads (measured: 11.6 s wall against 10.4 s serial, identical metrics).
     struct Row {
       double stamp_s = 0;
       int added = 0, removed = 0, modified = 0, merged = 0;
@@ -210,10 +182,20 @@ int RunExperiment(const RunOptions& options) {
     perception::MetricsResult last_metrics;
     std::map<std::string, int> statuses;
     const size_t total = n * settings.repeat;
-    // View t's perceive -> fuse -> score; touches only the loop, the scorer and last_metrics, so it
-    // may run on a worker while the main thread renders the next view into the other frame.
+    auto progress = [&](const char* what, size_t t, const Row& row, bool indices) {
+      if (!(tty || (t + 1) % 10 == 0 || t + 1 == total)) return;
+      std::printf("%s  %s %3zu/%zu", tty ? "\r" : "", what, t + 1, total);
+      if (indices) std::printf("  inlier %.3f  overlap %.3f", row.inlier, row.overlap);
+      std::printf("  primitives %4zu  +%d -%d ~%d%s", row.primitives, row.added, row.removed, row.modified,
+                  tty ? "   " : "\n");
+      std::fflush(stdout);
+    };
+    // View t's ground truth -> perceive -> fuse -> score (or keep, before G is whole); touches only
+    // G, the loop, the scorer, the history and last_metrics, so it may run on a worker while the
+    // main thread renders the next view into the other frame. Views run in order either way.
     auto perceive = [&](const sim::SimFrame* frame, std::vector<perception::ArmBox> boxes, size_t t,
                         double render_ms) {
+      if (t < n) gt_voxels.Add(frame->ideal.depth_m, frame->ideal.labels, K, frame->T_world_camera_true);
       const auto step = loop.Process(frame->frame, boxes, &frame->labels);
       Row row;
       const auto& fs = step.fusion.stats;
@@ -232,39 +214,66 @@ int RunExperiment(const RunOptions& options) {
       row.fuse_ms = step.fuse_ms;
       row.status = perception::ToString(step.extraction.status);
       row.scored = (t % settings.score_every == 0) || t + 1 == total;
-      if (row.scored) {
+      if (row.scored && scorer) {
         const auto s0 = Clock::now();
-        last_metrics = scorer.Score(loop.memory().Snapshot());
+        last_metrics = scorer->Score(loop.memory().Snapshot());
         row.score_ms = Ms(s0, Clock::now());
         row.inlier = last_metrics.inlier_index;
         row.overlap = last_metrics.overlapping_index;
+      } else if (row.scored) {
+        history.Add(loop.memory().Snapshot());
       }
       return row;
     };
     // On the main thread, once view t's worker is done (and before the next one starts).
     auto record = [&](Row row) {
-      const size_t t = rows.size();
       statuses[row.status]++;
-      if (tty || (t + 1) % 10 == 0 || t + 1 == total) {
-        std::printf("%s  view %3zu/%zu  inlier %.3f  overlap %.3f  primitives %4zu  +%d -%d ~%d%s", tty ? "\r" : "",
-                    t + 1, total, last_metrics.inlier_index, last_metrics.overlapping_index, row.primitives, row.added,
-                    row.removed, row.modified, tty ? "   " : "\n");
-        std::fflush(stdout);
-      }
+      progress(scorer ? "view" : "perceived view", rows.size(), row, scorer != nullptr);
       rows.push_back(std::move(row));
+    };
+    // Once the first pass is perceived: G is whole; score the kept states in order.
+    auto score_first_pass = [&] {
+      if (tty) std::printf("\n");
+      const auto gt_cloud = gt_voxels.ToCloud();
+      perception::GroundTruthCloud G;
+      G.points.resize(3, static_cast<Eigen::Index>(gt_cloud.size()));
+      G.labels.resize(gt_cloud.size());
+      for (size_t k = 0; k < gt_cloud.size(); ++k) {
+        G.points.col(static_cast<Eigen::Index>(k)) = gt_cloud.points[k].getVector3fMap();
+        G.labels[k] = gt_cloud.points[k].label;
+      }
+      std::printf("ground truth: %zu points (%.0f mm voxels) on %zu surfaces; scoring %zu views (%zu primitive "
+                  "versions)\n",
+                  gt_cloud.size(), 1000 * sim_config.export_config.gt_voxel_m, sim.scene().surfaces().size(),
+                  history.size(), history.versions());
+      const int threads = settings.pipeline ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : 1;
+      scorer = std::make_unique<perception::MetricsTracker>(G, perception_settings.metrics, threads);
+      std::vector<double> score_ms;
+      const auto results = scorer->ScoreAll(history, &score_ms);
+      size_t k = 0;
+      for (size_t t = 0; t < rows.size(); ++t) {
+        Row& row = rows[t];
+        if (!row.scored) continue;
+        last_metrics = results[k];
+        row.score_ms = score_ms[k++];
+        row.inlier = last_metrics.inlier_index;
+        row.overlap = last_metrics.overlapping_index;
+        progress("view", t, row, true);
+      }
+      history.Clear();
     };
     sim::SimFrame frames[2];
     std::future<Row> pending;  // after frames: destroyed (joined) first
     for (size_t t = 0; t < total; ++t) {
       const size_t i = t % n;  // later loops revisit the same poses with fresh sensor noise
-      sim::Simulator& s = *simulator;
       sim::SimFrame& frame = frames[settings.pipeline ? t % 2 : 0];  // the worker may still read the other
       const auto t0 = Clock::now();
-      s.Render(i, &frame);
+      sim.Render(i, &frame);
       frame.frame.stamp_s += static_cast<double>(t / n) * n * sim_config.trajectory.period_s;
       frame.frame.index = static_cast<int>(t);
       const double render_ms = Ms(t0, Clock::now());
       if (pending.valid()) record(pending.get());
+      if (t == n) score_first_pass();  // the first pass is perceived: G is whole
       if (settings.pipeline)
         pending = std::async(std::launch::async, perceive, &frame, frame.ArmBoxes(), t, render_ms);
       else
@@ -274,13 +283,14 @@ int RunExperiment(const RunOptions& options) {
         if (pending.valid()) record(pending.get());  // the snapshot shows the memory after view t
         cv::Mat bgr;
         const auto overlays = Overlays(loop.memory().Snapshot());
-        s.renderer().RenderRgb(&bgr, &overlays);
+        sim.renderer().RenderRgb(&bgr, &overlays);
         char file[64];
         std::snprintf(file, sizeof file, "snapshots/view_%03zu.png", t);
         cv::imwrite(dir.File(file), bgr);
       }
     }
     if (pending.valid()) record(pending.get());
+    if (!scorer) score_first_pass();
     std::ofstream csv(dir.File("metrics.csv"));
     csv << "view,stamp_s,inlier_index,overlapping_index,added,removed,modified,merged,primitives,"
            "extracted,render_ms,cloud_ms,preprocess_ms,segment_ms,fit_ms,fuse_ms,score_ms,status\n";

@@ -1,10 +1,13 @@
 #include "primscene/perception/eval/metrics.h"
 
 #include <algorithm>
+#include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <thread>
 #include <unordered_map>
 
 #include "primscene/perception/eval/ground_truth.h"
@@ -323,15 +326,26 @@ struct MetricsTracker::Impl {
   Segments s;
   std::unique_ptr<PointGrid> gt_grid;  // with the segments as groups
   std::map<int, Contribution> cache;  // by primitive id
-  std::vector<int64_t> dense;
-  std::vector<Overlap> dense_overlap;
-  std::vector<int> touched;
-  std::vector<int> stamp;  // per segment, for M(P_j, G_i)
+  // Per-thread working buffers of Compute(), reset after each use.
+  struct Scratch {
+    std::vector<int64_t> dense;
+    std::vector<Overlap> dense_overlap;
+    std::vector<int> touched;
+    std::vector<int> stamp;  // per segment, for M(P_j, G_i)
+  };
 
-  Contribution Compute(const Primitive& prim) {
+  // The scores of one memory state from its primitives' contributions, in memory order.
+  MetricsResult Assemble(const std::vector<const Contribution*>& cs) const;
+
+  // One primitive's contribution; reads only the ground truth, so threads may share it.
+  Contribution Compute(const Primitive& prim, Scratch* w) const {
     Contribution c;
     const double eps = cfg.eps_m;
     const int m = static_cast<int>(s.labels.size());
+    std::vector<int64_t>& dense = w->dense;
+    std::vector<Overlap>& dense_overlap = w->dense_overlap;
+    std::vector<int>& touched = w->touched;
+    std::vector<int>& stamp = w->stamp;
     dense.assign(m, 0);
     // Eq. (7): GT points inside the eps-extended OBB.
     const Obb& b = prim.obb;
@@ -380,7 +394,8 @@ struct MetricsTracker::Impl {
   }
 };
 
-MetricsTracker::MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& config) : impl_(std::make_unique<Impl>()) {
+MetricsTracker::MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& config, int threads)
+    : impl_(std::make_unique<Impl>()), threads_(std::max(1, threads)) {
   impl_->cfg = config;
   impl_->s = Group(gt);
   impl_->gt_grid = std::make_unique<PointGrid>(impl_->s.points, Cell(config), &impl_->s.segment);
@@ -388,35 +403,141 @@ MetricsTracker::MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& 
 
 MetricsTracker::~MetricsTracker() = default;
 
+MetricsResult MetricsTracker::Impl::Assemble(const std::vector<const Contribution*>& cs) const {
+  std::vector<SegmentScore> scores = Blank(s);
+  // Offer in primitive order, as ComputeMetrics does, so ties resolve identically.
+  for (size_t j = 0; j < cs.size(); ++j)
+    for (const auto& [seg, count] : cs[j]->inlier) OfferInlier(&scores[seg], static_cast<int>(j), count);
+  for (size_t j = 0; j < cs.size(); ++j)
+    for (const auto& [seg, count] : cs[j]->overlap)
+      OfferOverlap(&scores[seg], static_cast<int>(j), count, s.sizes[seg] + cs[j]->size);
+  return Finish(s, std::move(scores));
+}
+
 MetricsResult MetricsTracker::Score(const std::vector<Primitive>& ps) {
   Impl& I = *impl_;
-  std::vector<SegmentScore> scores = Blank(I.s);
   recomputed_last_ = 0;
+  // A primitive without an id is keyed by its position and never reused.
+  auto key = [&ps](size_t j) { return ps[j].id >= 0 ? ps[j].id : -1 - static_cast<int>(j); };
   std::map<int, Contribution> next;
+  Impl::Scratch scratch;
   for (size_t j = 0; j < ps.size(); ++j) {
     const uint64_t h = ContentHash(ps[j]);
     auto it = I.cache.find(ps[j].id);
     if (it != I.cache.end() && it->second.hash == h && ps[j].id >= 0) {
       next[ps[j].id] = std::move(it->second);
     } else {
-      Contribution c = I.Compute(ps[j]);
+      Contribution c = I.Compute(ps[j], &scratch);
       c.hash = h;
       ++recomputed_last_;
-      next[ps[j].id >= 0 ? ps[j].id : -1 - static_cast<int>(j)] = std::move(c);
+      next[key(j)] = std::move(c);
     }
   }
   I.cache = std::move(next);
-  // Offer in primitive order, as ComputeMetrics does, so ties resolve identically.
-  for (size_t j = 0; j < ps.size(); ++j) {
-    const Contribution& c = I.cache.at(ps[j].id >= 0 ? ps[j].id : -1 - static_cast<int>(j));
-    for (const auto& [seg, count] : c.inlier) OfferInlier(&scores[seg], static_cast<int>(j), count);
+  std::vector<const Contribution*> contributions;
+  for (size_t j = 0; j < ps.size(); ++j) contributions.push_back(&I.cache.at(key(j)));
+  return I.Assemble(contributions);
+}
+
+std::vector<MetricsResult> MetricsTracker::ScoreAll(const ModelHistory& h, std::vector<double>* view_ms) {
+  using Clock = std::chrono::steady_clock;
+  auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
+  Impl& I = *impl_;
+  const size_t nv = h.versions();
+  // Versions in the tracker's cache (the view before this history) are not computed again.
+  std::vector<Contribution> computed(nv);
+  std::vector<double> compute_ms(nv, 0);
+  std::vector<char> cached(nv, 0);
+  std::vector<size_t> todo;
+  for (size_t k = 0; k < nv; ++k) {
+    const Primitive& p = h.version(k);
+    auto it = p.id >= 0 ? I.cache.find(p.id) : I.cache.end();
+    if (it != I.cache.end() && it->second.hash == h.version_hash(k)) {
+      computed[k] = it->second;
+      cached[k] = 1;
+    } else {
+      todo.push_back(k);
+    }
   }
-  for (size_t j = 0; j < ps.size(); ++j) {
-    const Contribution& c = I.cache.at(ps[j].id >= 0 ? ps[j].id : -1 - static_cast<int>(j));
-    for (const auto& [seg, count] : c.overlap)
-      OfferOverlap(&scores[seg], static_cast<int>(j), count, I.s.sizes[seg] + c.size);
+  // Largest first, taken from a shared counter: the threads finish together. The contributions
+  // do not depend on which thread computes them.
+  std::stable_sort(todo.begin(), todo.end(), [&h](size_t a, size_t b) {
+    return h.version(a).inliers_world.cols() > h.version(b).inliers_world.cols();
+  });
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    Impl::Scratch scratch;
+    for (size_t q; (q = next.fetch_add(1)) < todo.size();) {
+      const size_t k = todo[q];
+      const auto t0 = Clock::now();
+      computed[k] = I.Compute(h.version(k), &scratch);
+      computed[k].hash = h.version_hash(k);
+      compute_ms[k] = ms(t0, Clock::now());
+    }
+  };
+  const int workers = static_cast<int>(std::min<size_t>(static_cast<size_t>(threads_), std::max<size_t>(1, todo.size())));
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+
+  std::vector<MetricsResult> results;
+  if (view_ms) view_ms->assign(h.size(), 0);
+  std::vector<char> shown(nv, 0);
+  for (size_t t = 0; t < h.size(); ++t) {
+    const auto t0 = Clock::now();
+    std::vector<const Contribution*> cs;
+    double first_ms = 0;
+    int recomputed = 0;
+    for (size_t k : h.view(t)) {
+      cs.push_back(&computed[k]);
+      if (!shown[k]) {
+        shown[k] = 1;
+        first_ms += compute_ms[k];
+        recomputed += !cached[k];
+      }
+    }
+    results.push_back(I.Assemble(cs));
+    recomputed_last_ = recomputed;
+    if (view_ms) (*view_ms)[t] = first_ms + ms(t0, Clock::now());
   }
-  return Finish(I.s, std::move(scores));
+  // Continue from the last view, as a sequence of Score() calls would.
+  if (h.size() > 0) {
+    std::map<int, Contribution> cache;
+    const auto& last = h.view(h.size() - 1);
+    for (size_t j = 0; j < last.size(); ++j) {
+      const Primitive& p = h.version(last[j]);
+      cache[p.id >= 0 ? p.id : -1 - static_cast<int>(j)] = std::move(computed[last[j]]);
+    }
+    I.cache = std::move(cache);
+  }
+  return results;
+}
+
+// --- history --------------------------------------------------------------------------------------
+void ModelHistory::Add(std::vector<Primitive> state) {
+  std::vector<size_t> view;
+  view.reserve(state.size());
+  for (auto& p : state) {
+    const uint64_t h = ContentHash(p);
+    if (p.id >= 0) {
+      auto it = latest_.find(p.id);
+      if (it != latest_.end() && versions_[it->second].hash == h) {
+        view.push_back(it->second);
+        continue;
+      }
+      latest_[p.id] = versions_.size();
+    }
+    view.push_back(versions_.size());
+    versions_.push_back({std::move(p), h});
+  }
+  views_.push_back(std::move(view));
+}
+
+void ModelHistory::Clear() {
+  versions_.clear();
+  views_.clear();
+  latest_.clear();
 }
 
 }  // namespace primscene::perception

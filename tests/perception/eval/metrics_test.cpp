@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <random>
 #include <set>
+#include <string>
 
 #include "primscene/perception/eval/ground_truth.h"
 #include "primscene/perception/eval/point_grid.h"
@@ -229,7 +230,14 @@ TEST(Metrics, FromLabelledCloud) {
   EXPECT_EQ(gt.labels, (std::vector<uint32_t>{4}));
 }
 
-TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
+// A ground truth of 8 random planar patches and a memory that evolves over 8 views: each view adds
+// two primitives, changes one stored primitive and sometimes removes one.
+struct Sequence {
+  GroundTruthCloud gt;
+  std::vector<std::vector<Primitive>> views;
+};
+
+Sequence MakeSequence() {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> uni(0, 1);
   std::normal_distribution<double> noise(0, 0.01);
@@ -243,7 +251,8 @@ TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
     parts.emplace_back(p, l);
     surfaces.push_back(p);
   }
-  const GroundTruthCloud gt = Cloud(parts);
+  Sequence seq;
+  seq.gt = Cloud(parts);
   auto jittered = [&](int s, double keep) {
     std::vector<Eigen::Vector3f> pts;
     for (Eigen::Index i = 0; i < surfaces[s].cols(); ++i)
@@ -252,12 +261,9 @@ TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
     for (size_t i = 0; i < pts.size(); ++i) m.col(i) = pts[i];
     return FromPoints(m);
   };
-  MetricsConfig cfg;
-  MetricsTracker tracker(gt, cfg);
   std::vector<Primitive> memory;
   int next_id = 0;
   for (int view = 0; view < 8; ++view) {
-    // Each view: add two primitives, change one stored primitive, sometimes remove one.
     for (int k = 0; k < 2; ++k) {
       memory.push_back(jittered(static_cast<int>(8 * uni(rng)) % 8, 0.5));
       memory.back().id = next_id++;
@@ -269,23 +275,70 @@ TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
       changed.id = id;
     }
     if (view % 3 == 2) memory.erase(memory.begin());
-    const MetricsResult fast = tracker.Score(memory);
-    const MetricsResult full = ComputeMetrics(gt, memory, cfg);
-    EXPECT_EQ(fast.inlier_index, full.inlier_index) << "view " << view;
-    EXPECT_EQ(fast.overlapping_index, full.overlapping_index) << "view " << view;
-    ASSERT_EQ(fast.per_segment.size(), full.per_segment.size());
-    for (size_t i = 0; i < fast.per_segment.size(); ++i) {
-      EXPECT_EQ(fast.per_segment[i].inlier_primitive, full.per_segment[i].inlier_primitive);
-      EXPECT_EQ(fast.per_segment[i].overlap_primitive, full.per_segment[i].overlap_primitive);
-      EXPECT_EQ(fast.per_segment[i].overlap_intersection, full.per_segment[i].overlap_intersection);
-      EXPECT_EQ(fast.per_segment[i].overlap_covered, full.per_segment[i].overlap_covered);
-    }
+    seq.views.push_back(memory);
+  }
+  return seq;
+}
+
+void ExpectSameScores(const MetricsResult& fast, const MetricsResult& full, const std::string& where) {
+  EXPECT_EQ(fast.inlier_index, full.inlier_index) << where;
+  EXPECT_EQ(fast.overlapping_index, full.overlapping_index) << where;
+  ASSERT_EQ(fast.per_segment.size(), full.per_segment.size()) << where;
+  for (size_t i = 0; i < fast.per_segment.size(); ++i) {
+    EXPECT_EQ(fast.per_segment[i].inlier_primitive, full.per_segment[i].inlier_primitive) << where;
+    EXPECT_EQ(fast.per_segment[i].overlap_primitive, full.per_segment[i].overlap_primitive) << where;
+    EXPECT_EQ(fast.per_segment[i].overlap_intersection, full.per_segment[i].overlap_intersection) << where;
+    EXPECT_EQ(fast.per_segment[i].overlap_covered, full.per_segment[i].overlap_covered) << where;
+  }
+}
+
+TEST(MetricsTracker, IncrementalScoresEqualComputeMetricsOverASequence) {
+  const Sequence seq = MakeSequence();
+  MetricsConfig cfg;
+  MetricsTracker tracker(seq.gt, cfg);
+  for (size_t view = 0; view < seq.views.size(); ++view) {
+    ExpectSameScores(tracker.Score(seq.views[view]), ComputeMetrics(seq.gt, seq.views[view], cfg),
+                     "view " + std::to_string(view));
     if (view > 0) {
       EXPECT_LE(tracker.recomputed_last(), 3) << "only new and changed primitives are recomputed";
     }
   }
-  EXPECT_GT(tracker.Score(memory).overlapping_index, 0.0);
+  EXPECT_GT(tracker.Score(seq.views.back()).overlapping_index, 0.0);
   EXPECT_EQ(tracker.recomputed_last(), 0);
+}
+
+// The run keeps the first pass's memory states and scores them once the ground truth is whole.
+TEST(MetricsTracker, ScoringAKeptHistoryEqualsScoringEachViewOnAnyNumberOfThreads) {
+  const Sequence seq = MakeSequence();
+  MetricsConfig cfg;
+  ModelHistory history;
+  size_t stored = 0;
+  for (const auto& view : seq.views) {
+    history.Add(view);
+    stored += view.size();
+  }
+  ASSERT_EQ(history.size(), seq.views.size());
+  // Two new primitives and at most one changed per view: the unchanged ones are held once.
+  EXPECT_LE(history.versions(), 2 * seq.views.size() + seq.views.size());
+  EXPECT_LT(history.versions(), stored);
+  for (int threads : {1, 3}) {
+    MetricsTracker tracker(seq.gt, cfg, threads);
+    std::vector<double> ms;
+    const auto results = tracker.ScoreAll(history, &ms);
+    ASSERT_EQ(results.size(), seq.views.size());
+    ASSERT_EQ(ms.size(), seq.views.size());
+    for (size_t view = 0; view < seq.views.size(); ++view) {
+      ExpectSameScores(results[view], ComputeMetrics(seq.gt, seq.views[view], cfg),
+                       std::to_string(threads) + " threads, view " + std::to_string(view));
+      EXPECT_GE(ms[view], 0.0);
+    }
+    // It continues from the last view: nothing there is computed again.
+    ExpectSameScores(tracker.Score(seq.views.back()), results.back(), "after ScoreAll");
+    EXPECT_EQ(tracker.recomputed_last(), 0);
+  }
+  history.Clear();
+  EXPECT_EQ(history.size(), 0u);
+  EXPECT_EQ(history.versions(), 0u);
 }
 
 }  // namespace

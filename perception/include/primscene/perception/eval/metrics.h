@@ -25,8 +25,9 @@
 #include <Eigen/Core>
 
 #include <cstdint>
-#include <string>
+#include <map>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "primscene/perception/core/primitive.h"
@@ -101,21 +102,52 @@ MetricsResult ComputeMetrics(const GroundTruthCloud& gt, const std::vector<Primi
 MetricsResult ComputeMetricsBruteForce(const GroundTruthCloud& gt, const std::vector<Primitive>& primitives,
                                        const MetricsConfig& config);
 
+// Memory states of a sequence of views, kept to be scored later (the ground truth of a trajectory
+// is whole only after its last view). A primitive that is unchanged between views (same id, same
+// content) is stored once, so the cost follows what changed, not views x memory size.
+class ModelHistory {
+ public:
+  void Add(std::vector<Primitive> state);  // one view's memory, in memory order
+  size_t size() const { return views_.size(); }
+  size_t versions() const { return versions_.size(); }  // distinct primitive versions held
+  const Primitive& version(size_t k) const { return versions_[k].primitive; }
+  uint64_t version_hash(size_t k) const { return versions_[k].hash; }
+  const std::vector<size_t>& view(size_t t) const { return views_.at(t); }  // indices of versions
+  void Clear();
+
+ private:
+  struct Version {
+    Primitive primitive;
+    uint64_t hash = 0;
+  };
+  std::vector<Version> versions_;
+  std::vector<std::vector<size_t>> views_;
+  std::map<int, size_t> latest_;  // primitive id -> its latest version
+};
+
 // The same metrics over a sequence of memory states (one call per view), incremental: the ground
 // truth is grouped and indexed once, and each primitive's contribution (its per-segment counts
 // for eqs. 7 and 11) is cached by id and a content hash, so a view only pays for the primitives
 // that were added or changed since the last call. Score() equals ComputeMetrics() exactly.
 class MetricsTracker {
  public:
-  MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& config);
+  // threads: how many threads ScoreAll() computes contributions on (the results do not depend on it).
+  MetricsTracker(const GroundTruthCloud& gt, const MetricsConfig& config, int threads = 1);
   ~MetricsTracker();
   MetricsResult Score(const std::vector<Primitive>& primitives);
   int recomputed_last() const { return recomputed_last_; }  // primitives recomputed by the last Score()
+
+  // Every view of `history` in order, identical to calling Score() on each, but the contributions
+  // of all its versions are computed first, on the tracker's threads, largest first. A Score()
+  // afterwards continues from the last view. view_ms (optional), per view: the compute time of the
+  // versions it shows first plus its own assembly, i.e. what a Score() call would have spent.
+  std::vector<MetricsResult> ScoreAll(const ModelHistory& history, std::vector<double>* view_ms = nullptr);
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int recomputed_last_ = 0;
+  int threads_ = 1;
 };
 
 }  // namespace primscene::perception
