@@ -376,19 +376,15 @@ struct MetricsTracker::Impl {
       if (o.covered == 0 && o.claimed == 0) touched.push_back(seg);
       return o;
     };
-    gt_grid->ForEachInBox(reach, [&](int g) {
-      if (pred_grid.AnyWithin(s.points.col(g).cast<double>(), eps)) ++count(s.segment[g]).covered;
-    });
+    gt_grid->ForEachInBoxNear(reach, pred_grid, eps, [&](int g) { ++count(s.segment[g]).covered; });
     // |M(P_j, G_i)|: points of P_j with a GT point of G_i within eps.
     stamp.assign(m, -1);
-    for (Eigen::Index q = 0; q < pts.cols(); ++q) {
-      gt_grid->ForEachGroupWithin(
-          pts.col(q).cast<double>(), eps, [&](int seg) { return stamp[seg] == q; },
-          [&](int seg) {
-            stamp[seg] = static_cast<int>(q);
-            ++count(seg).claimed;
-          });
-    }
+    gt_grid->ForEachGroupWithinOf(
+        pred_grid, eps, [&](int q, int seg) { return stamp[seg] == q; },
+        [&](int q, int seg) {
+          stamp[seg] = q;
+          ++count(seg).claimed;
+        });
     c.overlap = Sparse(&dense_overlap, &touched);
     return c;
   }

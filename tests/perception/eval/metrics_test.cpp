@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <random>
 #include <set>
@@ -379,6 +380,61 @@ TEST(PointGrid, RadiusQueriesAgree) {
         });
     EXPECT_EQ(hits, expected);
     EXPECT_EQ(calls, static_cast<int>(expected.size())) << "each group once";
+  }
+}
+
+// The batched queries (cells around the queries looked up once per cell) give exactly the
+// per-point answers, for radii below, at and above the cell size, on a compact cloud (dense
+// buckets) and on one spread over 500 m (hashed buckets). Half the points sit on multiples of the
+// cell size, so that distances of exactly r and points on cell boundaries are among them.
+TEST(PointGrid, BatchedQueriesEqualOneQueryPerPoint) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(0.f, 0.4f);
+  std::uniform_int_distribution<int> step(0, 8);
+  for (const float spread : {0.f, 500.f}) {
+    auto cloud = [&](int n, std::vector<int>* groups) {
+      Eigen::Matrix3Xf p(3, n);
+      for (int i = 0; i < n; ++i) {
+        const float shift = (i % 4 == 3) ? spread : 0.f;
+        if (i % 2)
+          p.col(i) = Eigen::Vector3f(u(rng) + shift, u(rng), 0.3f * u(rng));
+        else
+          p.col(i) = Eigen::Vector3f(0.05f * step(rng) + shift, 0.05f * step(rng), 0.05f * (step(rng) % 3));
+        if (groups) groups->push_back(static_cast<int>(rng() % 5));
+      }
+      return p;
+    };
+    std::vector<int> groups;
+    const Eigen::Matrix3Xf a = cloud(2500, &groups), b = cloud(1200, nullptr);
+    for (const double r : {0.02, 0.05, 0.08}) {
+      const PointGrid ga(a, 0.05, &groups), gb(b, 0.05);
+      const Eigen::AlignedBox3d box(Eigen::Vector3d(0.05, 0.0, 0.0), Eigen::Vector3d(0.3, 0.25, 0.1));
+      std::vector<int> expected, got;
+      ga.ForEachInBox(box, [&](int i) {
+        if (gb.AnyWithin(a.col(i).cast<double>(), r)) expected.push_back(i);
+      });
+      ga.ForEachInBoxNear(box, gb, r, [&](int i) { got.push_back(i); });
+      std::sort(expected.begin(), expected.end());
+      std::sort(got.begin(), got.end());
+      EXPECT_FALSE(expected.empty());
+      EXPECT_EQ(got, expected) << "spread " << spread << " r " << r;
+      // Groups of a within r of each point of b.
+      std::set<std::pair<int, int>> expected_hits, got_hits;
+      for (int q = 0; q < b.cols(); ++q)
+        ga.ForEachGroupWithin(
+            b.col(q).cast<double>(), r, [&](int g) { return expected_hits.count({q, g}) > 0; },
+            [&](int g) { expected_hits.insert({q, g}); });
+      int calls = 0;
+      ga.ForEachGroupWithinOf(
+          gb, r, [&](int q, int g) { return got_hits.count({q, g}) > 0; },
+          [&](int q, int g) {
+            ++calls;
+            got_hits.insert({q, g});
+          });
+      EXPECT_FALSE(expected_hits.empty());
+      EXPECT_EQ(got_hits, expected_hits) << "spread " << spread << " r " << r;
+      EXPECT_EQ(calls, static_cast<int>(expected_hits.size())) << "each (query, group) once";
+    }
   }
 }
 

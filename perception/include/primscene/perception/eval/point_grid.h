@@ -34,6 +34,19 @@ class PointGrid {
   template <typename F>
   void ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const;
 
+  // Batched forms of the radius queries, for many query points at once: the same answers as one
+  // query per point, but the cells around the queries are looked up once per cell of queries, not
+  // once per query point (the queries of one cell share the cells their radii reach).
+  //
+  // f(index) for every point of this grid in `box` (as ForEachInBox) that `other` has a point
+  // within radius_m of (as other.AnyWithin).
+  template <typename F>
+  void ForEachInBoxNear(const Eigen::AlignedBox3d& box, const PointGrid& other, double radius_m, F&& f) const;
+  // For every point q of `queries`, as ForEachGroupWithin(queries' point q, ...) on this grid,
+  // with found(q, g) and hit(q, g). Needs this grid made with groups.
+  template <typename Found, typename Hit>
+  void ForEachGroupWithinOf(const PointGrid& queries, double radius_m, Found&& found, Hit&& hit) const;
+
   double cell_m() const { return cell_m_; }
 
  private:
@@ -73,6 +86,28 @@ class PointGrid {
     return it == cells_.end() ? nullptr : &it->second;
   }
   std::vector<std::pair<uint64_t, std::array<int64_t, 3>>> occupied_;  // for huge box queries
+  // Calls f(bucket) for each occupied cell that overlaps the box.
+  template <typename F>
+  void ForEachBucketInBox(const Eigen::AlignedBox3d& box, F&& f) const;
+  // The buckets of the cells that a ball of radius r around any point of `points` with indices
+  // order[begin, end) reaches: Cell() is monotonic, so the cells from Cell(min - r) to Cell(max + r)
+  // of their bounding box hold every cell each point's own query would visit.
+  void BucketsNear(const Eigen::Matrix3Xf& points, const std::vector<int>& order, int begin, int end, double r,
+                   std::vector<std::pair<int, int>>* out) const {
+    out->clear();
+    Eigen::Vector3d lo = points.col(order[begin]).cast<double>(), hi = lo;
+    for (int k = begin + 1; k < end; ++k) {
+      const Eigen::Vector3d q = points.col(order[k]).cast<double>();
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+    const int64_t x0 = Cell(lo.x() - r), x1 = Cell(hi.x() + r), y0 = Cell(lo.y() - r), y1 = Cell(hi.y() + r),
+                  z0 = Cell(lo.z() - r), z1 = Cell(hi.z() + r);
+    for (int64_t x = x0; x <= x1; ++x)
+      for (int64_t y = y0; y <= y1; ++y)
+        for (int64_t z = z0; z <= z1; ++z)
+          if (const auto* range = Find(x, y, z)) out->push_back(*range);
+  }
 };
 
 // Squared Euclidean distance of two float points, computed in double (shared by fast and brute
@@ -135,23 +170,72 @@ void PointGrid::ForEachGroupWithin(const Eigen::Vector3d& q, double r, Found&& f
 }
 
 template <typename F>
-void PointGrid::ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const {
+void PointGrid::ForEachBucketInBox(const Eigen::AlignedBox3d& box, F&& f) const {
   const int64_t x0 = Cell(box.min().x()), x1 = Cell(box.max().x()), y0 = Cell(box.min().y()),
                 y1 = Cell(box.max().y()), z0 = Cell(box.min().z()), z1 = Cell(box.max().z());
   const double span = double(x1 - x0 + 1) * double(y1 - y0 + 1) * double(z1 - z0 + 1);
-  auto visit = [&](const std::pair<int, int>& range) {
-    for (int k = range.first; k < range.second; ++k) f(order_[k]);
-  };
   if (span > static_cast<double>(occupied_.size())) {
     for (const auto& [key, c] : occupied_)
-      if (c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1 && c[2] >= z0 && c[2] <= z1) visit(cells_.at(key));
+      if (c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1 && c[2] >= z0 && c[2] <= z1) f(cells_.at(key));
     return;
   }
   for (int64_t x = x0; x <= x1; ++x)
     for (int64_t y = y0; y <= y1; ++y)
       for (int64_t z = z0; z <= z1; ++z) {
-        if (const auto* range = Find(x, y, z)) visit(*range);
+        if (const auto* range = Find(x, y, z)) f(*range);
       }
+}
+
+template <typename F>
+void PointGrid::ForEachInBox(const Eigen::AlignedBox3d& box, F&& f) const {
+  ForEachBucketInBox(box, [&](const std::pair<int, int>& range) {
+    for (int k = range.first; k < range.second; ++k) f(order_[k]);
+  });
+}
+
+template <typename F>
+void PointGrid::ForEachInBoxNear(const Eigen::AlignedBox3d& box, const PointGrid& other, double r, F&& f) const {
+  const double r2 = r * r;
+  std::vector<std::pair<int, int>> near;
+  ForEachBucketInBox(box, [&](const std::pair<int, int>& range) {
+    other.BucketsNear(points_, order_, range.first, range.second, r, &near);
+    if (near.empty()) return;
+    for (int k = range.first; k < range.second; ++k) {
+      const Eigen::Vector3d q = points_.col(order_[k]).cast<double>();
+      bool hit = false;
+      for (const auto& [begin, end] : near) {
+        for (int m = begin; m < end && !hit; ++m) hit = other.Within(q, other.order_[m], r2);
+        if (hit) break;
+      }
+      if (hit) f(order_[k]);
+    }
+  });
+}
+
+template <typename Found, typename Hit>
+void PointGrid::ForEachGroupWithinOf(const PointGrid& queries, double r, Found&& found, Hit&& hit) const {
+  const double r2 = r * r;
+  std::vector<std::pair<int, int>> near;
+  for (const auto& [key, c] : queries.occupied_) {
+    const std::pair<int, int>& cell = queries.cells_.at(key);
+    BucketsNear(queries.points_, queries.order_, cell.first, cell.second, r, &near);
+    for (int qk = cell.first; qk < cell.second; ++qk) {
+      const int qi = queries.order_[qk];
+      const Eigen::Vector3d q = queries.points_.col(qi).cast<double>();
+      for (const auto& [begin, end] : near)
+        for (int k = begin; k < end; ++k) {
+          const int g = order_group_[k];
+          if (found(qi, g)) {
+            k = run_end_[k] - 1;  // the rest of g's points in this cell
+            continue;
+          }
+          if (Within(q, order_[k], r2)) {
+            hit(qi, g);
+            k = run_end_[k] - 1;
+          }
+        }
+    }
+  }
 }
 
 }  // namespace primscene::perception
