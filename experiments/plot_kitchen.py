@@ -3,7 +3,11 @@
 (primitives added, removed and modified over views) from a primscene metrics.csv.
 
 usage: plot_kitchen.py METRICS_CSV OUT_DIR
+       plot_kitchen.py --wait
 Writes OUT_DIR/fig6.png and OUT_DIR/fig7.png. Exit code 2 for a missing or malformed CSV.
+With --wait it imports matplotlib first (most of its run time) and then reads METRICS_CSV and
+OUT_DIR, one per line, from stdin: `primscene run` starts it at a low priority before the views
+and hands it the paths at the end. It exits 0 without drawing if stdin closes before both lines.
 """
 import csv
 import os
@@ -30,6 +34,11 @@ def save(fig, ax, ylabel, legend_loc, title, path):
 
 
 def main(argv):
+    if len(argv) == 2 and argv[1] == "--wait":
+        lines = [sys.stdin.readline() for _ in range(2)]
+        if not all(line.endswith("\n") for line in lines):
+            return 0
+        argv = [argv[0]] + [line[:-1] for line in lines]
     if len(argv) != 3:
         print(__doc__, file=sys.stderr)
         return 2

@@ -4,6 +4,7 @@
 // final model, snapshots, config.yaml) and prints a summary table.
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -54,6 +55,38 @@ void Read(ConfigReader& root, ExperimentSettings* s) {
 }
 
 const char* kPython = "/usr/bin/python3";  // Debian's python3-matplotlib lives here
+
+// fig6 / fig7 through plot_kitchen.py. With Start() the script runs from the first view on, at the
+// lowest priority, so that its matplotlib import (about a second) takes the cores' idle time rather
+// than the wall time after the last view; Finish() hands it the paths and waits for it. Without
+// Start(), Finish() runs the script there and then.
+class Plotter {
+ public:
+  ~Plotter() {
+    if (pipe_) pclose(pipe_);  // stdin closes first: the script exits without drawing
+  }
+  void Start() {
+    pipe_ = popen(("nice -n 19 " + std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " --wait").c_str(), "w");
+  }
+  // The exit status of the script (0 = both figures written).
+  int Finish(const std::string& csv, const std::string& out_dir) {
+    if (!pipe_) return std::system(Command(csv, out_dir).c_str());
+    // A script that failed early has closed its stdin: no SIGPIPE, the status says it.
+    void (*previous)(int) = std::signal(SIGPIPE, SIG_IGN);
+    std::fprintf(pipe_, "%s\n%s\n", csv.c_str(), out_dir.c_str());
+    std::fflush(pipe_);
+    const int status = pclose(pipe_);
+    pipe_ = nullptr;
+    std::signal(SIGPIPE, previous);
+    return status;
+  }
+  static std::string Command(const std::string& csv, const std::string& out_dir) {
+    return std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " '" + csv + "' '" + out_dir + "'";
+  }
+
+ private:
+  FILE* pipe_ = nullptr;
+};
 
 std::vector<sim::OverlayShape> Overlays(const std::vector<perception::Primitive>& primitives) {
   std::vector<sim::OverlayShape> out;
@@ -148,6 +181,8 @@ int RunExperiment(const RunOptions& options) {
     sim::Simulator& sim = *simulator;
     const size_t n = sim.num_views();
     const auto run_start = Clock::now();
+    Plotter plotter;  // a failed run closes its stdin: the script then exits without drawing
+    if (settings.plots && settings.pipeline) plotter.Start();
     std::printf("primscene run: %s, %zu views x %d (GL: %s), segmenter %s -> %s\n", name.c_str(), n, settings.repeat,
                 sim.renderer().gl().renderer().c_str(), perception_settings.extraction.segmenter.c_str(),
                 out_dir.c_str());
@@ -315,16 +350,12 @@ int RunExperiment(const RunOptions& options) {
     }
     if (tty) std::printf("\n");
     csv.close();
-    // fig6 / fig7 are drawn by a separate process; with experiment.pipeline it starts now and runs
-    // beside the model export.
-    std::string plot_cmd;
-    std::future<int> plotting;  // after plot_cmd: joined before plot_cmd goes
-    if (settings.plots) {
-      plot_cmd = std::string(kPython) + " " + PRIMSCENE_PLOT_SCRIPT + " '" + dir.File("metrics.csv") + "' '" +
-                 dir.path() + "'";
+    // fig6 / fig7: with experiment.pipeline the plotter (started before the first view) draws
+    // them beside the model export.
+    std::future<int> plotting;
+    if (settings.plots)
       plotting = std::async(settings.pipeline ? std::launch::async : std::launch::deferred,
-                            [&plot_cmd] { return std::system(plot_cmd.c_str()); });
-    }
+                            [&] { return plotter.Finish(dir.File("metrics.csv"), dir.path()); });
     loop.WriteModel(dir);
     const std::vector<perception::Primitive> final_model = loop.memory().Snapshot();  // by ascending id
     {
@@ -349,7 +380,8 @@ int RunExperiment(const RunOptions& options) {
       }
     }
     WriteYamlFile(resolved, dir.File("config.yaml"));
-    if (plotting.valid() && plotting.get() != 0) throw std::runtime_error("plotting failed: " + plot_cmd);
+    if (plotting.valid() && plotting.get() != 0)
+      throw std::runtime_error("plotting failed: " + Plotter::Command(dir.File("metrics.csv"), dir.path()));
     dir.Commit();
     const double wall_s = Ms(run_start, Clock::now()) / 1000;
 

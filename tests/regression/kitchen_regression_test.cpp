@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -44,12 +45,22 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
   fs::remove_all(dir);
   const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen_regression.yaml";
   std::string out;
-  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "a").string(), &out), 0) << out;
+  // With the figures: the pipelined run's plotter starts before the first view and draws them at
+  // the end; the serial run below (plots on in the resolved config) draws them there and then.
+  ASSERT_EQ(RunCli("run " + config + " --out " + (dir / "a").string() + " --set experiment.plots=true", &out), 0)
+      << out;
   // The second run starts from the first one's resolved config (written next to its results), so
   // that file must repeat the run exactly.
   const std::string resolved = (dir / "a" / "config.yaml").string();
   ASSERT_EQ(RunCli("run " + resolved + " --out " + (dir / "b").string() + " --set experiment.pipeline=false", &out), 0)
       << out;
+  for (const char* run : {"a", "b"})
+    for (const char* fig : {"fig6.png", "fig7.png"}) {
+      std::ifstream png(dir / run / fig, std::ios::binary);
+      char magic[8] = {};
+      png.read(magic, 8);
+      EXPECT_EQ(std::string(magic + 1, 3), "PNG") << run << "/" << fig;
+    }
   const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
   ASSERT_EQ(a.size(), 8u);
   ASSERT_EQ(a.size(), b.size());
@@ -108,6 +119,31 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
                 tolerance, entry.at("reason").get<std::string>().c_str());
     EXPECT_NEAR(measured, expected, tolerance) << name << ": " << entry.at("reason").get<std::string>();
   }
+  fs::remove_all(dir);
+}
+
+// plot_kitchen.py --wait (how a pipelined run starts it): the paths come on stdin; a run that fails
+// before the end closes stdin and nothing is drawn; a malformed CSV is exit 2.
+TEST(KitchenRegression, PlotterWaitsForItsPathsOnStdin) {
+  const fs::path dir = fs::temp_directory_path() / "primscene_plotter";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  {
+    std::ofstream csv(dir / "metrics.csv");
+    csv << "view,inlier_index,overlapping_index,added,removed,modified\n0,0.3,0.2,10,0,0\n1,0.5,0.4,5,1,3\n";
+    std::ofstream bad(dir / "bad.csv");
+    bad << "view,inlier_index\n0,0.3\n";
+  }
+  const std::string script = "/usr/bin/python3 " + std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/plot_kitchen.py --wait";
+  auto run = [&](const std::string& input) {
+    return std::system(("printf '" + input + "' | " + script + " > /dev/null 2>&1").c_str());
+  };
+  EXPECT_EQ(run(""), 0);
+  EXPECT_FALSE(fs::exists(dir / "fig6.png")) << "closed stdin: nothing drawn";
+  EXPECT_EQ(run((dir / "metrics.csv").string() + "\\n" + dir.string() + "\\n"), 0);
+  EXPECT_TRUE(fs::exists(dir / "fig6.png"));
+  EXPECT_TRUE(fs::exists(dir / "fig7.png"));
+  EXPECT_NE(run((dir / "bad.csv").string() + "\\n" + dir.string() + "\\n"), 0);
   fs::remove_all(dir);
 }
 
