@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <optional>
 #include <set>
 #include <thread>
 #include <opencv2/imgcodecs.hpp>
@@ -297,6 +298,23 @@ int RunExperiment(const RunOptions& options) {
       }
       history.Clear();
     };
+    // Snapshot: the fused primitives over the scene, drawn from view `view`'s camera. With
+    // experiment.pipeline a snapshot view's memory is taken once its perception is recorded and
+    // drawn while the worker perceives the next view, rather than stopping the pipeline for it.
+    auto draw_snapshot = [&](size_t view, const std::vector<sim::OverlayShape>& overlays) {
+      Apply(sim.views()[view], &sim.scene());  // the next Render() applies its own view
+      cv::Mat bgr;
+      sim.renderer().RenderRgb(&bgr, &overlays);
+      char file[64];
+      std::snprintf(file, sizeof file, "snapshots/view_%03zu.png", view);
+      cv::imwrite(dir.File(file), bgr);
+    };
+    auto is_snapshot_view = [&](size_t t) {
+      return t < n && std::find(settings.snapshot_views.begin(), settings.snapshot_views.end(), static_cast<int>(t)) !=
+                          settings.snapshot_views.end();
+    };
+    constexpr size_t kNoView = static_cast<size_t>(-1);
+    size_t snapshot_due = kNoView;  // a snapshot view still in perception
     sim::SimFrame frames[2];
     std::future<Row> pending;  // after frames: destroyed (joined) first
     for (size_t t = 0; t < total; ++t) {
@@ -308,23 +326,22 @@ int RunExperiment(const RunOptions& options) {
       frame.frame.index = static_cast<int>(t);
       const double render_ms = Ms(t0, Clock::now());
       if (pending.valid()) record(pending.get());
+      std::optional<std::pair<size_t, std::vector<sim::OverlayShape>>> snapshot;  // the memory after view t - 1
+      if (snapshot_due != kNoView) snapshot.emplace(snapshot_due, Overlays(loop.memory().Snapshot()));
+      snapshot_due = kNoView;
       if (t == n) score_first_pass();  // the first pass is perceived: G is whole
       if (settings.pipeline)
         pending = std::async(std::launch::async, perceive, &frame, frame.ArmBoxes(), t, render_ms);
       else
         record(perceive(&frame, frame.ArmBoxes(), t, render_ms));
-      if (t < n && std::find(settings.snapshot_views.begin(), settings.snapshot_views.end(), static_cast<int>(t)) !=
-                       settings.snapshot_views.end()) {
-        if (pending.valid()) record(pending.get());  // the snapshot shows the memory after view t
-        cv::Mat bgr;
-        const auto overlays = Overlays(loop.memory().Snapshot());
-        sim.renderer().RenderRgb(&bgr, &overlays);
-        char file[64];
-        std::snprintf(file, sizeof file, "snapshots/view_%03zu.png", t);
-        cv::imwrite(dir.File(file), bgr);
+      if (snapshot) draw_snapshot(snapshot->first, snapshot->second);
+      if (is_snapshot_view(t)) {
+        if (settings.pipeline) snapshot_due = t;
+        else draw_snapshot(t, Overlays(loop.memory().Snapshot()));
       }
     }
     if (pending.valid()) record(pending.get());
+    if (snapshot_due != kNoView) draw_snapshot(snapshot_due, Overlays(loop.memory().Snapshot()));
     if (!scorer) score_first_pass();
     std::ofstream csv(dir.File("metrics.csv"));
     csv << "view,stamp_s,inlier_index,overlapping_index,added,removed,modified,merged,primitives,"

@@ -13,5 +13,5 @@ trajectory:
     - {view: 4, base: [1.7, 2.3, 90],  neck: [60, 35, 0]}
     - {view: 7, base: [1.7, 2.3, 90],  neck: [-60, 35, 0]}
 experiment:
-  snapshot_views: [3, 7]  # 3: the pipelined run waits for view 3's fusion before drawing it
+  snapshot_views: [3, 7]  # 3: drawn while view 4 is perceived; 7: after the last view
   plots: false

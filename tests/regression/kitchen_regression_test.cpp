@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 
 #include "../sim/sim_test_util.h"
@@ -61,6 +62,17 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
       png.read(magic, 8);
       EXPECT_EQ(std::string(magic + 1, 3), "PNG") << run << "/" << fig;
     }
+  // The snapshots show the memory after their view: the pipelined run takes it once that view's
+  // perception is recorded and draws it while the next view is perceived; the serial one at once.
+  auto bytes = [](const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(f), {});
+  };
+  for (const char* snapshot : {"view_003.png", "view_007.png"}) {
+    const std::string in_a = bytes(dir / "a" / "snapshots" / snapshot);
+    EXPECT_GT(in_a.size(), 1000u) << snapshot;
+    EXPECT_EQ(in_a, bytes(dir / "b" / "snapshots" / snapshot)) << snapshot << " differs between the pipelined and the serial run";
+  }
   const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
   ASSERT_EQ(a.size(), 8u);
   ASSERT_EQ(a.size(), b.size());
