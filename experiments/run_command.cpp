@@ -218,10 +218,13 @@ int RunExperiment(const RunOptions& options) {
     perception::MetricsResult last_metrics;
     std::map<std::string, int> statuses;
     const size_t total = n * settings.repeat;
+    // Every 10th view and the last (every view on a terminal); with experiment.score_every > 1
+    // every scored view.
     auto progress = [&](const char* what, size_t t, const Row& row, bool indices) {
-      if (!(tty || (t + 1) % 10 == 0 || t + 1 == total)) return;
+      const bool shown = indices && settings.score_every > 1 && row.scored;
+      if (!(tty || shown || (t + 1) % 10 == 0 || t + 1 == total)) return;
       std::printf("%s  %s %3zu/%zu", tty ? "\r" : "", what, t + 1, total);
-      if (indices) std::printf("  inlier %.3f  overlap %.3f", row.inlier, row.overlap);
+      if (indices && row.scored) std::printf("  inlier %.3f  overlap %.3f", row.inlier, row.overlap);
       std::printf("  primitives %4zu  +%d -%d ~%d%s", row.primitives, row.added, row.removed, row.modified,
                   tty ? "   " : "\n");
       std::fflush(stdout);
