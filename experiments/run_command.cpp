@@ -20,6 +20,7 @@
 #include "perception_loop.h"
 #include "primitive_mesh.h"
 #include "primscene/perception/core/staging_dir.h"
+#include "primscene/perception/eval/ground_truth.h"
 #include "primscene/sim/ground_truth_cloud.h"
 #include "primscene/sim/sim_error.h"
 #include "primscene/sim/simulator.h"
@@ -273,17 +274,10 @@ int RunExperiment(const RunOptions& options) {
     // Once the first pass is perceived: G is whole; score the kept states in order.
     auto score_first_pass = [&] {
       if (tty) std::printf("\n");
-      const auto gt_cloud = gt_voxels.ToCloud();
-      perception::GroundTruthCloud G;
-      G.points.resize(3, static_cast<Eigen::Index>(gt_cloud.size()));
-      G.labels.resize(gt_cloud.size());
-      for (size_t k = 0; k < gt_cloud.size(); ++k) {
-        G.points.col(static_cast<Eigen::Index>(k)) = gt_cloud.points[k].getVector3fMap();
-        G.labels[k] = gt_cloud.points[k].label;
-      }
+      const perception::GroundTruthCloud G = perception::ToGroundTruth(gt_voxels.ToCloud());
       std::printf("ground truth: %zu points (%.0f mm voxels) on %zu surfaces; scoring %zu views (%zu primitive "
                   "versions)\n",
-                  gt_cloud.size(), 1000 * sim_config.export_config.gt_voxel_m, sim.scene().surfaces().size(),
+                  G.labels.size(), 1000 * sim_config.export_config.gt_voxel_m, sim.scene().surfaces().size(),
                   history.size(), history.versions());
       const int threads = settings.pipeline ? static_cast<int>(std::max(1u, std::thread::hardware_concurrency())) : 1;
       scorer = std::make_unique<perception::MetricsTracker>(G, perception_settings.metrics, threads);

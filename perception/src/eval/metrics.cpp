@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstring>
 #include <map>
+#include <numeric>
 #include <thread>
 #include <unordered_map>
 
@@ -135,7 +136,9 @@ std::vector<std::string> Validate(const MetricsConfig& c) {
   return e;
 }
 
-GroundTruthCloud ToGroundTruth(const LabelledCloud& cloud) {
+namespace {
+template <typename Point>
+GroundTruthCloud ToGroundTruthOf(const pcl::PointCloud<Point>& cloud) {
   GroundTruthCloud gt;
   gt.points.resize(3, static_cast<Eigen::Index>(cloud.size()));
   Eigen::Index k = 0;
@@ -147,6 +150,10 @@ GroundTruthCloud ToGroundTruth(const LabelledCloud& cloud) {
   gt.points.conservativeResize(3, k);
   return gt;
 }
+}  // namespace
+
+GroundTruthCloud ToGroundTruth(const LabelledCloud& cloud) { return ToGroundTruthOf(cloud); }
+GroundTruthCloud ToGroundTruth(const pcl::PointCloud<pcl::PointXYZL>& cloud) { return ToGroundTruthOf(cloud); }
 
 OverlapShortfall SplitOverlapShortfall(const MetricsResult& r, int small_points, double min_share) {
   OverlapShortfall out;
@@ -440,21 +447,10 @@ std::vector<MetricsResult> MetricsTracker::ScoreAll(const ModelHistory& h, std::
   auto ms = [](Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); };
   Impl& I = *impl_;
   const size_t nv = h.versions();
-  // Versions in the tracker's cache (the view before this history) are not computed again.
   std::vector<Contribution> computed(nv);
   std::vector<double> compute_ms(nv, 0);
-  std::vector<char> cached(nv, 0);
-  std::vector<size_t> todo;
-  for (size_t k = 0; k < nv; ++k) {
-    const Primitive& p = h.version(k);
-    auto it = p.id >= 0 ? I.cache.find(p.id) : I.cache.end();
-    if (it != I.cache.end() && it->second.hash == h.version_hash(k)) {
-      computed[k] = it->second;
-      cached[k] = 1;
-    } else {
-      todo.push_back(k);
-    }
-  }
+  std::vector<size_t> todo(nv);
+  std::iota(todo.begin(), todo.end(), size_t{0});
   // Largest first, taken from a shared counter: the threads finish together. The contributions
   // do not depend on which thread computes them.
   std::stable_sort(todo.begin(), todo.end(), [&h](size_t a, size_t b) {
@@ -490,7 +486,7 @@ std::vector<MetricsResult> MetricsTracker::ScoreAll(const ModelHistory& h, std::
       if (!shown[k]) {
         shown[k] = 1;
         first_ms += compute_ms[k];
-        recomputed += !cached[k];
+        ++recomputed;
       }
     }
     results.push_back(I.Assemble(cs));

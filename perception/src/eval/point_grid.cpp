@@ -42,15 +42,15 @@ PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m, const std::v
         run_end_[k] = k + 1 < e && order_group_[k + 1] == order_group_[k] ? run_end_[k + 1] : static_cast<int>(k + 1);
     }
     cells_.emplace(std::get<0>(keyed[s]), std::make_pair(static_cast<int>(s), static_cast<int>(e)));
-    occupied_.emplace_back(std::get<0>(keyed[s]), coords.at(std::get<0>(keyed[s])));
+    occupied_.emplace_back(coords.at(std::get<0>(keyed[s])), std::make_pair(static_cast<int>(s), static_cast<int>(e)));
     s = e;
   }
   if (occupied_.empty()) return;
   // Dense buckets when the box is small. Within it (under 2^21 cells a side) no two cells share a
   // hash key, and cells outside hold no point, so Find answers as the hash map does.
-  std::array<int64_t, 3> hi = occupied_.front().second;
+  std::array<int64_t, 3> hi = occupied_.front().first;
   lo_ = hi;
-  for (const auto& [key, c] : occupied_)
+  for (const auto& [c, range] : occupied_)
     for (int a = 0; a < 3; ++a) {
       lo_[a] = std::min(lo_[a], c[a]);
       hi[a] = std::max(hi[a], c[a]);
@@ -63,8 +63,8 @@ PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m, const std::v
   constexpr double kMaxDenseCells = 4.0 * 1024 * 1024;
   if (cells > kMaxDenseCells || cells > 64.0 * static_cast<double>(occupied_.size())) return;
   dense_.assign(static_cast<size_t>(cells), {0, 0});
-  for (const auto& [key, c] : occupied_)
-    dense_[static_cast<size_t>(((c[0] - lo_[0]) * dim_[1] + (c[1] - lo_[1])) * dim_[2] + (c[2] - lo_[2]))] = cells_.at(key);
+  for (const auto& [c, range] : occupied_)
+    dense_[static_cast<size_t>(((c[0] - lo_[0]) * dim_[1] + (c[1] - lo_[1])) * dim_[2] + (c[2] - lo_[2]))] = range;
 }
 
 }  // namespace primscene::perception

@@ -137,9 +137,9 @@ class MetricsTracker {
   MetricsResult Score(const std::vector<Primitive>& primitives);
   int recomputed_last() const { return recomputed_last_; }  // primitives recomputed by the last Score()
 
-  // Every view of `history` in order, identical to calling Score() on each, but the contributions
-  // of all its versions are computed first, on the tracker's threads, largest first. A Score()
-  // afterwards continues from the last view. view_ms (optional), per view: the compute time of the
+  // Every view of `history` in order, identical to calling Score() on each from a fresh tracker,
+  // but the contributions of all its versions are computed first, on the tracker's threads,
+  // largest first. A Score() afterwards continues from the last view. view_ms (optional), per view: the compute time of the
   // versions it shows first plus its own assembly, i.e. what a Score() call would have spent.
   std::vector<MetricsResult> ScoreAll(const ModelHistory& history, std::vector<double>* view_ms = nullptr);
 

@@ -85,7 +85,8 @@ class PointGrid {
     const auto it = cells_.find(Key(x, y, z));
     return it == cells_.end() ? nullptr : &it->second;
   }
-  std::vector<std::pair<uint64_t, std::array<int64_t, 3>>> occupied_;  // for huge box queries
+  // Every occupied cell: its coordinates and bucket (huge box queries, whole-grid passes).
+  std::vector<std::pair<std::array<int64_t, 3>, std::pair<int, int>>> occupied_;
   // Calls f(bucket) for each occupied cell that overlaps the box.
   template <typename F>
   void ForEachBucketInBox(const Eigen::AlignedBox3d& box, F&& f) const;
@@ -175,8 +176,8 @@ void PointGrid::ForEachBucketInBox(const Eigen::AlignedBox3d& box, F&& f) const 
                 y1 = Cell(box.max().y()), z0 = Cell(box.min().z()), z1 = Cell(box.max().z());
   const double span = double(x1 - x0 + 1) * double(y1 - y0 + 1) * double(z1 - z0 + 1);
   if (span > static_cast<double>(occupied_.size())) {
-    for (const auto& [key, c] : occupied_)
-      if (c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1 && c[2] >= z0 && c[2] <= z1) f(cells_.at(key));
+    for (const auto& [c, range] : occupied_)
+      if (c[0] >= x0 && c[0] <= x1 && c[1] >= y0 && c[1] <= y1 && c[2] >= z0 && c[2] <= z1) f(range);
     return;
   }
   for (int64_t x = x0; x <= x1; ++x)
@@ -216,8 +217,7 @@ template <typename Found, typename Hit>
 void PointGrid::ForEachGroupWithinOf(const PointGrid& queries, double r, Found&& found, Hit&& hit) const {
   const double r2 = r * r;
   std::vector<std::pair<int, int>> near;
-  for (const auto& [key, c] : queries.occupied_) {
-    const std::pair<int, int>& cell = queries.cells_.at(key);
+  for (const auto& [coords, cell] : queries.occupied_) {
     BucketsNear(queries.points_, queries.order_, cell.first, cell.second, r, &near);
     for (int qk = cell.first; qk < cell.second; ++qk) {
       const int qi = queries.order_[qk];
