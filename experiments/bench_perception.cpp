@@ -3,7 +3,9 @@
 // total, the matched-surface rate against the simulator's labels, the judged surfaces' mean best
 // IoU with one primitive (merged parts lower it; the matched rate does not see them), and each
 // backend's speed relative to segment.lccp. The segment.labels row (ground-truth parts) bounds what
-// any segmentation can give the fit.
+// any segmentation can give the fit. The last lines bound what any method can give the normal test:
+// the judged plane surfaces whose own points (the labels' pixels, exactly) have a least-squares
+// plane, plain or trimmed, within the tolerance of the truth (VisibleShapes).
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
 #include <algorithm>
 #include <cmath>
@@ -66,6 +68,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     int split = 0, wrong_type = 0, off_parameters = 0;
     int failed_frames = 0;  // extraction status not ok
     int width_judged[4] = {0, 0, 0, 0}, width_matched[4] = {0, 0, 0, 0};  // by kWidthBins
+    // The judged plane surfaces, and those whose own points' least-squares plane (VisibleShapes)
+    // is within the normal tolerance: what the frames' noise allows, whatever the method.
+    int planes[4] = {0, 0, 0, 0}, planes_own_ok[4] = {0, 0, 0, 0}, planes_trimmed_ok[4] = {0, 0, 0, 0};
   };
   // Judged surfaces by their visible width (VisibleWidths): most misses are strips a few cm wide.
   constexpr double kWidthBins[4] = {0, 0.03, 0.06, 0.12};  // lower edges [m]
@@ -76,6 +81,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     while (b + 1 < kBins && w >= kWidthBins[b + 1]) ++b;
     return b;
   };
+  const perception::SurfaceMatchConfig kMatch;  // the rule: 500 points, half of them, 2 deg, 5 mm
   std::map<std::string, Row> rows;
   try {
     for (const std::string& backend : backends) {
@@ -110,8 +116,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         std::vector<uint32_t> labels(f.labels.total());
         for (int v = 0; v < f.labels.rows; ++v)
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
-        const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth);
-        const auto widths = perception::VisibleWidths(labels, *cloud);
+        const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, kMatch);
+        const auto shapes = perception::VisibleShapes(labels, *cloud);
         row.pre += r.preprocess_ms;
         row.seg += r.segment_ms;
         row.fit += r.fit_ms;
@@ -123,10 +129,21 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           // The visible width is capped by the face's narrow side: a sink's 1 cm rim, seen all
           // round, spreads its points over 0.5 m.
           const double narrow_m = narrow_side.at(s.label);
-          const double width_m = narrow_m > 0 ? std::min(narrow_m, widths.at(s.label)) : widths.at(s.label);
+          const perception::VisibleShape& shape = shapes.at(s.label);
+          const double width_m = narrow_m > 0 ? std::min(narrow_m, shape.width_m) : shape.width_m;
           const int bin = width_bin(width_m);
           ++row.width_judged[bin];
           row.width_matched[bin] += s.matched ? 1 : 0;
+          const perception::SurfaceTruth& t = truth.at(s.label);
+          if (t.type == perception::PrimitiveType::kPlane) {
+            ++row.planes[bin];
+            auto within = [&](const Eigen::Vector3d& nrm) {
+              const double c = std::abs(nrm.dot(t.normal.normalized()));
+              return std::acos(std::min(1.0, c)) <= kMatch.max_normal_deg * M_PI / 180 ? 1 : 0;
+            };
+            row.planes_own_ok[bin] += within(shape.plane_normal);
+            row.planes_trimmed_ok[bin] += within(shape.trimmed_plane_normal);
+          }
           if (s.matched) continue;
           const char* why = "parameters";
           if (s.best_count < 0.5 * s.points) {
@@ -202,6 +219,30 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       std::printf(" %20s", cell);
     }
     std::printf("\n");
+  }
+  // The frames' own limit (the same noisy frames for every backend: the first row's counts).
+  {
+    const Row& r = rows[backends.front()];
+    std::printf("judged plane surfaces whose own points' plane is within %.0f deg of the truth (what the frames' noise "
+                "allows the normal test, whatever the method)\n",
+                kMatch.max_normal_deg);
+    auto print = [&](const char* name, const int* ok) {
+      std::printf("%-24s", name);
+      int planes = 0, good = 0;
+      for (int b = 0; b < kBins; ++b) {
+        char cell[48];
+        std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)", r.planes[b] ? 100.0 * ok[b] / r.planes[b] : 0.0, ok[b],
+                      r.planes[b]);
+        std::printf(" %20s", cell);
+        planes += r.planes[b];
+        good += ok[b];
+      }
+      const int reachable = r.judged - (planes - good);
+      std::printf("   all %d/%d; matched rate if every other surface matched: %.1f%% (%d/%d)\n", good, planes,
+                  r.judged ? 100.0 * reachable / r.judged : 0.0, reachable, r.judged);
+    };
+    print("least squares", r.planes_own_ok);
+    print("trimmed least squares", r.planes_trimmed_ok);
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");

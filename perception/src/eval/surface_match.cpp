@@ -69,39 +69,77 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
   return result;
 }
 
-std::map<uint32_t, double> VisibleWidths(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud) {
-  // Shifted sums per label (about the label's first point, which keeps the second moments of a
-  // surface metres from the origin well conditioned).
-  struct Moments {
-    Eigen::Vector3d origin = Eigen::Vector3d::Zero(), sum = Eigen::Vector3d::Zero();
-    Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-    int n = 0;
-  };
-  std::map<uint32_t, Moments> moments;
+namespace {
+
+// Least-squares plane of points[i] for the i with keep[i] (all when keep is empty): centroid and
+// covariance about a shifted origin (the first point: well conditioned metres from the origin).
+struct PlaneFit {
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero();
+  Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // ascending
+  int n = 0;
+};
+PlaneFit FitPlane(const std::vector<Eigen::Vector3d>& points, const std::vector<uint8_t>& keep) {
+  PlaneFit f;
+  if (points.empty()) return f;
+  const Eigen::Vector3d origin = points.front();
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!keep.empty() && !keep[i]) continue;
+    const Eigen::Vector3d d = points[i] - origin;
+    sum += d;
+    outer += d * d.transpose();
+    ++f.n;
+  }
+  if (f.n < 3) return f;
+  const Eigen::Vector3d mean = sum / f.n;
+  const Eigen::Matrix3d cov = outer / f.n - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+  f.centroid = origin + mean;
+  f.normal = eig.eigenvectors().col(0);
+  f.eigenvalues = eig.eigenvalues().cwiseMax(0.0);
+  return f;
+}
+
+}  // namespace
+
+std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
+                                               double trim_sigmas) {
+  std::map<uint32_t, std::vector<Eigen::Vector3d>> points;
   const size_t n = std::min(point_labels.size(), cloud.size());
   for (size_t i = 0; i < n; ++i) {
     const auto& p = cloud[i];
     if (point_labels[i] == 0 || !std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
-    Moments& m = moments[point_labels[i]];
-    const Eigen::Vector3d x = p.getVector3fMap().cast<double>();
-    if (m.n == 0) m.origin = x;
-    const Eigen::Vector3d d = x - m.origin;
-    m.sum += d;
-    m.outer += d * d.transpose();
-    ++m.n;
+    points[point_labels[i]].push_back(p.getVector3fMap().cast<double>());
   }
-  std::map<uint32_t, double> widths;
-  for (const auto& [label, m] : moments) {
-    double width = 0;
-    if (m.n >= 3) {
-      const Eigen::Vector3d mean = m.sum / m.n;
-      const Eigen::Matrix3d cov = m.outer / m.n - mean * mean.transpose();
-      const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov, Eigen::EigenvaluesOnly).eigenvalues();
-      width = std::sqrt(12.0 * std::max(0.0, ev(1)));  // ascending: ev(1) is the middle one
+  std::map<uint32_t, VisibleShape> shapes;
+  std::vector<double> dist;
+  std::vector<uint8_t> keep;
+  for (const auto& [label, pts] : points) {
+    VisibleShape& shape = shapes[label];
+    shape.points = static_cast<int>(pts.size());
+    PlaneFit f = FitPlane(pts, {});
+    if (f.n < 3) continue;
+    shape.width_m = std::sqrt(12.0 * f.eigenvalues(1));
+    shape.plane_normal = shape.trimmed_plane_normal = f.normal;
+    if (trim_sigmas <= 0) continue;
+    // Trimmed refits: keep the points within trim_sigmas robust standard deviations (1.4826 x the
+    // median absolute distance) of the current plane, refit, three times.
+    for (int round = 0; round < 3; ++round) {
+      dist.resize(pts.size());
+      for (size_t i = 0; i < pts.size(); ++i) dist[i] = std::abs(f.normal.dot(pts[i] - f.centroid));
+      std::vector<double> sorted = dist;
+      std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+      const double limit = trim_sigmas * 1.4826 * sorted[sorted.size() / 2];
+      keep.assign(pts.size(), 0);
+      for (size_t i = 0; i < pts.size(); ++i) keep[i] = dist[i] <= limit ? 1 : 0;
+      const PlaneFit g = FitPlane(pts, keep);
+      if (g.n < 3) break;
+      f = g;
     }
-    widths[label] = width;
+    shape.trimmed_plane_normal = f.normal;
   }
-  return widths;
+  return shapes;
 }
 
 }  // namespace primscene::perception

@@ -99,7 +99,7 @@ TEST(MatchSurfaces, EmptyInput) {
   EXPECT_EQ(r.Rate(), 0.0);
 }
 
-TEST(VisibleWidths, StripWidthFromTheMiddleEigenvalue) {
+TEST(VisibleShapes, StripWidthFromTheMiddleEigenvalueAndNormalFromTheSmallest) {
   // Label 2: a vertical strip 0.5 m long and 0.04 m high, 3 m from the origin, seen as a 101 x 21
   // grid (a uniform strip: sqrt(12 * lambda_2) is its height up to the grid's discreteness).
   // Label 3: a 0.3 x 0.2 m patch tilted 30 degrees. Label 4: two points. NaN points and label 0
@@ -121,12 +121,42 @@ TEST(VisibleWidths, StripWidthFromTheMiddleEigenvalue) {
   add(4, Eigen::Vector3f(1, 0, 0));
   add(2, Eigen::Vector3f(NAN, 0, 0));
   add(0, Eigen::Vector3f(3, 0, 5));
-  const auto w = VisibleWidths(labels, cloud);
-  ASSERT_EQ(w.size(), 3u);
+  const auto s = VisibleShapes(labels, cloud);
+  ASSERT_EQ(s.size(), 3u);
   // A grid of k + 1 samples over a side of length L has variance L^2 (k + 2) / (12 k).
-  EXPECT_NEAR(w.at(2), 0.04 * std::sqrt(22.0 / 20), 1e-5);
-  EXPECT_NEAR(w.at(3), 0.2 * std::sqrt(42.0 / 40), 1e-5);
-  EXPECT_EQ(w.at(4), 0.0);
+  EXPECT_NEAR(s.at(2).width_m, 0.04 * std::sqrt(22.0 / 20), 1e-5);
+  EXPECT_NEAR(s.at(3).width_m, 0.2 * std::sqrt(42.0 / 40), 1e-5);
+  EXPECT_EQ(s.at(4).width_m, 0.0);
+  EXPECT_EQ(s.at(2).points, 101 * 21);  // the NaN point is not counted
+  EXPECT_EQ(s.at(4).points, 2);
+  // The least-squares planes: x = 3 for the strip, a x b for the tilted patch; none for two points.
+  EXPECT_NEAR(std::abs(s.at(2).plane_normal.x()), 1.0, 1e-9);
+  EXPECT_NEAR(std::abs(s.at(3).plane_normal.dot(a.cross(b).normalized().cast<double>())), 1.0, 1e-6);
+  EXPECT_EQ(s.at(4).plane_normal, Eigen::Vector3d::Zero());
+}
+
+TEST(VisibleShapes, TrimmedPlaneDropsOutliersThatTiltTheLeastSquaresPlane) {
+  // A 0.2 x 0.2 m patch on z = 1 with +-1 mm of alternating offsets, and a row of 40 strays 10 cm
+  // above one edge (a depth edge's pixels on the surface's label): they tilt the least-squares
+  // plane by degrees; the trimmed refit leaves them out.
+  LabelledCloud cloud;
+  std::vector<uint32_t> labels;
+  auto add = [&](float x, float y, float z) {
+    LabelledPoint p;
+    p.getVector3fMap() = Eigen::Vector3f(x, y, z);
+    cloud.push_back(p);
+    labels.push_back(7);
+  };
+  for (int i = 0; i <= 40; ++i)
+    for (int j = 0; j <= 40; ++j) add(0.005f * i, 0.005f * j, 1.0f + ((i + j) % 2 ? 0.001f : -0.001f));
+  for (int j = 0; j < 40; ++j) add(0.2f, 0.005f * j, 1.1f);
+  const auto untrimmed = VisibleShapes(labels, cloud, 0).at(7);
+  const auto trimmed = VisibleShapes(labels, cloud).at(7);
+  auto tilt_deg = [](const Eigen::Vector3d& n) { return std::acos(std::min(1.0, std::abs(n.z()))) * 180 / M_PI; };
+  EXPECT_GT(tilt_deg(untrimmed.plane_normal), 2.0);
+  EXPECT_EQ(untrimmed.trimmed_plane_normal, untrimmed.plane_normal);  // 0 sigmas: no trimming
+  EXPECT_EQ(trimmed.plane_normal, untrimmed.plane_normal);
+  EXPECT_LT(tilt_deg(trimmed.trimmed_plane_normal), 0.1);
 }
 
 }  // namespace

@@ -61,12 +61,28 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
                                  const std::vector<Primitive>& primitives,
                                  const std::map<uint32_t, SurfaceTruth>& truth, const SurfaceMatchConfig& config = {});
 
-// Each labelled surface's visible width in a frame: sqrt(12 * lambda_2), lambda_2 the middle
-// eigenvalue of the covariance of its finite points in `cloud` (point i has label point_labels[i];
-// label 0 is skipped). A uniformly seen strip of width w has lambda_2 = w^2 / 12, so this is the
-// width of the part the sensor saw: a plinth's 2 cm above the floor where the cabinet hides the
-// rest, a handle's 2 cm face; for a curved surface, the chord across its narrower visible side.
-// Surfaces with fewer than 3 finite points get 0.
-std::map<uint32_t, double> VisibleWidths(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud);
+// What the sensor saw of each labelled surface in one frame, from the covariance of its finite
+// points in `cloud` (point i has label point_labels[i]; label 0 is skipped):
+// - width_m = sqrt(12 * lambda_2), lambda_2 the middle eigenvalue. A uniformly seen strip of width
+//   w has lambda_2 = w^2 / 12, so this is the width of the part the sensor saw: a plinth's 2 cm
+//   above the floor where the cabinet hides the rest, a handle's 2 cm face; for a curved surface,
+//   the chord across its narrower visible side.
+// - plane_normal: the eigenvector of the smallest eigenvalue, the least-squares plane of the
+//   surface's own points. For a plane surface, its angle to the true normal is what the frame's
+//   data allow a fit that knew the surface's points exactly (no segmentation, no normals, no
+//   outlier rejection): the sensor's noise alone.
+// - trimmed_plane_normal: the same plane refitted three times on the points within trim_sigmas
+//   robust standard deviations (1.4826 x the median absolute distance) of the last one (0: no
+//   trimming, the least-squares normal): a fit that may also drop the outliers (a depth edge's
+//   pixels, the lateral noise's strays across a crease).
+// Surfaces with fewer than 3 finite points get width 0 and zero normals.
+struct VisibleShape {
+  int points = 0;  // finite points
+  double width_m = 0;
+  Eigen::Vector3d plane_normal = Eigen::Vector3d::Zero();          // unit, either sign
+  Eigen::Vector3d trimmed_plane_normal = Eigen::Vector3d::Zero();  // unit, either sign
+};
+std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
+                                               double trim_sigmas = 2.5);
 
 }  // namespace primscene::perception
