@@ -71,6 +71,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // The judged plane surfaces, and those whose own points' least-squares plane (VisibleShapes)
     // is within the normal tolerance: what the frames' noise allows, whatever the method.
     int planes[4] = {0, 0, 0, 0}, planes_own_ok[4] = {0, 0, 0, 0}, planes_trimmed_ok[4] = {0, 0, 0, 0};
+    // The judged surfaces the noise allows (every non-plane, and the planes whose own least-squares
+    // plane passes), and how many of those the backend matched.
+    int attainable = 0, attainable_matched = 0;
   };
   // Judged surfaces by their visible width (VisibleWidths): most misses are strips a few cm wide.
   constexpr double kWidthBins[4] = {0, 0.03, 0.06, 0.12};  // lower edges [m]
@@ -135,14 +138,20 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           ++row.width_judged[bin];
           row.width_matched[bin] += s.matched ? 1 : 0;
           const perception::SurfaceTruth& t = truth.at(s.label);
-          if (t.type == perception::PrimitiveType::kPlane) {
+          const bool plane = t.type == perception::PrimitiveType::kPlane;
+          auto within = [&](const Eigen::Vector3d& nrm) {
+            const double c = std::abs(nrm.dot(t.normal.normalized()));
+            return std::acos(std::min(1.0, c)) <= kMatch.max_normal_deg * M_PI / 180 ? 1 : 0;
+          };
+          const int own_ok = plane ? within(shape.plane_normal) : 0;
+          if (plane) {
             ++row.planes[bin];
-            auto within = [&](const Eigen::Vector3d& nrm) {
-              const double c = std::abs(nrm.dot(t.normal.normalized()));
-              return std::acos(std::min(1.0, c)) <= kMatch.max_normal_deg * M_PI / 180 ? 1 : 0;
-            };
-            row.planes_own_ok[bin] += within(shape.plane_normal);
+            row.planes_own_ok[bin] += own_ok;
             row.planes_trimmed_ok[bin] += within(shape.trimmed_plane_normal);
+          }
+          if (!plane || own_ok) {
+            ++row.attainable;
+            row.attainable_matched += s.matched ? 1 : 0;
           }
           if (s.matched) continue;
           const char* why = "parameters";
@@ -173,10 +182,10 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           }
           std::printf(
               "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "
-              "%.2f -> %s\n",
+              "%.2f -> %s%s\n",
               backend.c_str(), i, why, s.label, perception::ToString(gt.type), gt.object.c_str(), gt.part.c_str(),
               gt.radius_m, narrow_m, width_m, s.points, s.points ? static_cast<double>(s.best_count) / s.points : 0.0,
-              got.c_str());
+              got.c_str(), plane ? (own_ok ? " (own plane within tolerance)" : " (own plane off)") : "");
         }
       }
       std::fprintf(stderr, "  %s done\n", backend.c_str());
@@ -243,6 +252,13 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     };
     print("least squares", r.planes_own_ok);
     print("trimmed least squares", r.planes_trimmed_ok);
+    std::printf("matched among the judged surfaces the noise allows (every non-plane; the planes whose own "
+                "least-squares plane passes):\n");
+    for (const std::string& backend : backends) {
+      const Row& b = rows[backend];
+      std::printf("%-24s %.1f%% (%d/%d)\n", backend.c_str(),
+                  b.attainable ? 100.0 * b.attainable_matched / b.attainable : 0.0, b.attainable_matched, b.attainable);
+    }
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");
