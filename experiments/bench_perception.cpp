@@ -247,8 +247,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         good += ok[b];
       }
       const int reachable = r.judged - (planes - good);
-      std::printf("   all %d/%d; matched rate if every other surface matched: %.1f%% (%d/%d)\n", good, planes,
-                  r.judged ? 100.0 * reachable / r.judged : 0.0, reachable, r.judged);
+      std::printf("   all %.1f%% (%d/%d); matched rate if every other surface matched: %.1f%% (%d/%d)\n",
+                  planes ? 100.0 * good / planes : 0.0, good, planes, r.judged ? 100.0 * reachable / r.judged : 0.0,
+                  reachable, r.judged);
     };
     print("least squares", r.planes_own_ok);
     print("trimmed least squares", r.planes_trimmed_ok);

@@ -400,35 +400,84 @@ TEST_F(PerceptionCli, EveryBackendGivesTheSameResultInTwoProcesses) {
     EXPECT_EQ(ReadFile(e.path()), ReadFile(dir_ / "k_b" / "segments" / e.path().filename())) << e.path();
 }
 
+// Every "(a/b)" pair on a line.
+std::vector<std::pair<int, int>> Counts(const std::string& line) {
+  std::vector<std::pair<int, int>> pairs;
+  for (size_t at = line.find('('); at != std::string::npos; at = line.find('(', at + 1)) {
+    int a = 0, b = 0;
+    if (std::sscanf(line.c_str() + at, "(%d/%d)", &a, &b) == 2) pairs.emplace_back(a, b);
+  }
+  return pairs;
+}
+
 TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
-  // The width table partitions the judged surfaces: its cells add up to the main row's counts.
+  // The width table partitions the judged surfaces: its cells add up to the main row's counts. So
+  // do the judged planes of the noise's limit (the least-squares line), and its "matched if every
+  // other surface matched" is the judged count less the planes whose own plane is off; the last
+  // row counts those the backend matched among them.
   std::string out;
   const auto c = WriteConfig(Config());
   ASSERT_EQ(RunCli("bench perception --config " + c.string() + " --backend segment.organized --frames 2", &out), 0) << out;
-  auto counts = [](const std::string& line) {  // every "(matched/judged)" pair on the line
-    std::vector<std::pair<int, int>> pairs;
-    for (size_t at = line.find('('); at != std::string::npos; at = line.find('(', at + 1)) {
-      int a = 0, b = 0;
-      if (std::sscanf(line.c_str() + at, "(%d/%d)", &a, &b) == 2) pairs.emplace_back(a, b);
-    }
-    return pairs;
-  };
   std::vector<std::vector<std::pair<int, int>>> rows;
+  std::vector<std::pair<int, int>> least_squares, trimmed;
   std::istringstream lines(out);
-  for (std::string line; std::getline(lines, line);)
-    if (line.rfind("segment.organized ", 0) == 0) rows.push_back(counts(line));
-  ASSERT_EQ(rows.size(), 2u) << out;
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("segment.organized ", 0) == 0) rows.push_back(Counts(line));
+    if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
+    if (line.rfind("trimmed least squares ", 0) == 0) trimmed = Counts(line);
+  }
+  ASSERT_EQ(rows.size(), 3u) << out;
   ASSERT_EQ(rows[0].size(), 1u) << out;
   ASSERT_EQ(rows[1].size(), 4u) << out;
+  ASSERT_EQ(rows[2].size(), 1u) << out;
+  const auto [matched_all, judged_all] = rows[0][0];
   int matched = 0, judged = 0;
   for (const auto& [m, n] : rows[1]) {
     EXPECT_LE(m, n);
     matched += m;
     judged += n;
   }
-  EXPECT_GT(rows[0][0].second, 0) << out;
-  EXPECT_EQ(matched, rows[0][0].first) << out;
-  EXPECT_EQ(judged, rows[0][0].second) << out;
+  EXPECT_GT(judged_all, 0) << out;
+  EXPECT_EQ(matched, matched_all) << out;
+  EXPECT_EQ(judged, judged_all) << out;
+  for (const auto* line : {&least_squares, &trimmed}) {
+    ASSERT_EQ(line->size(), 4u + 2u) << out;  // four width cells, "all ok/planes", "(reachable/judged)"
+    int ok = 0, planes = 0;
+    for (int b = 0; b < 4; ++b) {
+      EXPECT_LE((*line)[b].first, (*line)[b].second) << out;
+      EXPECT_LE((*line)[b].second, rows[1][b].second) << "planes are among the judged surfaces\n" << out;
+      ok += (*line)[b].first;
+      planes += (*line)[b].second;
+    }
+    EXPECT_EQ((*line)[4], std::make_pair(ok, planes)) << out;
+    EXPECT_EQ((*line)[5], std::make_pair(judged_all - (planes - ok), judged_all)) << out;
+  }
+  EXPECT_GT(least_squares[4].second, 0) << "the test scene's judged surfaces include planes\n" << out;
+  const auto [attainable_matched, attainable] = rows[2][0];
+  EXPECT_EQ(attainable, least_squares[5].first) << out;
+  EXPECT_LE(attainable_matched, attainable) << out;
+  EXPECT_LE(attainable_matched, matched_all) << out;
+  EXPECT_GE(attainable_matched, matched_all - (judged_all - attainable)) << out;
+}
+
+// Without sensor noise every judged plane's own points lie on its plane: the noise's limit admits
+// them all (a wrong truth normal or a wrong eigenvector would not).
+TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEveryPlaneOfANoiseFreeFrame) {
+  std::string out;
+  const auto c = WriteConfig(Config());
+  ASSERT_EQ(RunCli("bench perception --config " + c.string() +
+                       " --backend segment.organized --frames 2 --set sensor.noise.enabled=false",
+                   &out),
+            0)
+      << out;
+  std::vector<std::pair<int, int>> least_squares;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);)
+    if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
+  ASSERT_EQ(least_squares.size(), 6u) << out;
+  EXPECT_GT(least_squares[4].second, 0) << out;
+  EXPECT_EQ(least_squares[4].first, least_squares[4].second) << out;
+  EXPECT_EQ(least_squares[5].first, least_squares[5].second) << out;
 }
 
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
