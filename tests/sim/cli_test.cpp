@@ -295,6 +295,14 @@ class PerceptionCli : public Cli {
     EXPECT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "seq").string(), &out), 0) << out;
     return dir_ / "seq";
   }
+  // `bench perception` on the noisy test scene with `args`; its output, and a failure when it does
+  // not exit 0.
+  std::string Bench(const std::string& args) {
+    std::string out;
+    const auto c = WriteConfig(Config());
+    EXPECT_EQ(RunCli("bench perception --config " + c.string() + " " + args, &out), 0) << out;
+    return out;
+  }
 };
 
 TEST_F(PerceptionCli, FuseTurnsAWallSeenFromSeveralPosesIntoOnePlane) {
@@ -415,9 +423,7 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   // do the judged planes of the noise's limit (the least-squares line), and its "matched if every
   // other surface matched" is the judged count less the planes whose own plane is off; the last
   // row counts those the backend matched among them.
-  std::string out;
-  const auto c = WriteConfig(Config());
-  ASSERT_EQ(RunCli("bench perception --config " + c.string() + " --backend segment.organized --frames 2", &out), 0) << out;
+  const std::string out = Bench("--backend segment.organized --frames 2");
   std::vector<std::vector<std::pair<int, int>>> rows;
   std::vector<std::pair<int, int>> least_squares, trimmed;
   std::istringstream lines(out);
@@ -463,13 +469,7 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
 // Without sensor noise every judged plane's own points lie on its plane: the noise's limit admits
 // them all (a wrong truth normal or a wrong eigenvector would not).
 TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEveryPlaneOfANoiseFreeFrame) {
-  std::string out;
-  const auto c = WriteConfig(Config());
-  ASSERT_EQ(RunCli("bench perception --config " + c.string() +
-                       " --backend segment.organized --frames 2 --set sensor.noise.enabled=false",
-                   &out),
-            0)
-      << out;
+  const std::string out = Bench("--backend segment.organized --frames 2 --set sensor.noise.enabled=false");
   std::vector<std::pair<int, int>> least_squares;
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);)
@@ -483,13 +483,7 @@ TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEveryPlaneOfANoiseFreeFrame) {
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
 // judged as for a real backend, and the row is marked as a ceiling.
 TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {
-  std::string out;
-  const auto c = WriteConfig(Config());
-  ASSERT_EQ(RunCli("bench perception --config " + c.string() +
-                       " --backend segment.organized --backend segment.labels --frames 2",
-                   &out),
-            0)
-      << out;
+  const std::string out = Bench("--backend segment.organized --backend segment.labels --frames 2");
   std::map<std::string, std::pair<int, int>> judged_and_failed;  // backend -> (judged, frames not ok)
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
