@@ -71,8 +71,11 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // The judged plane surfaces, and those whose own points' least-squares plane (VisibleShapes)
     // is within the normal tolerance: what the frames' noise allows, whatever the method.
     int planes[4] = {0, 0, 0, 0}, planes_own_ok[4] = {0, 0, 0, 0}, planes_trimmed_ok[4] = {0, 0, 0, 0};
-    // The judged surfaces the noise allows (every non-plane, and the planes whose own least-squares
-    // plane passes), and how many of those the backend matched.
+    // The judged cylinders and spheres, and those whose own points' radius, fitted across the true
+    // axis (OwnRadii), is within the radius tolerance.
+    int round[4] = {0, 0, 0, 0}, round_own_ok[4] = {0, 0, 0, 0};
+    // The judged surfaces the noise allows (the planes and round surfaces that pass as above, every
+    // cone), and how many of those the backend matched.
     int attainable = 0, attainable_matched = 0;
   };
   // Judged surfaces by their visible width (VisibleWidths): most misses are strips a few cm wide.
@@ -97,7 +100,13 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       // thin strips such as a board's edge or a handle's face are where most misses sit.
       std::map<uint32_t, double> narrow_side;
       for (const auto& s : sim.scene().surfaces()) {
-        truth[s.label] = {s.type, s.normal, s.radius_m, s.half_angle_rad};
+        perception::SurfaceTruth& t = truth[s.label];
+        t.type = s.type;
+        t.normal = s.normal;
+        t.radius_m = s.radius_m;
+        t.half_angle_rad = s.half_angle_rad;
+        t.axis = s.axis;
+        t.center = s.type == perception::PrimitiveType::kCylinder ? s.axis_start : s.center;
         surfaces[s.label] = &s;
         narrow_side[s.label] =
             s.outline.size() >= 4 ? std::min((s.outline[1] - s.outline[0]).norm(), (s.outline[2] - s.outline[1]).norm()) : 0;
@@ -121,6 +130,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
         const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, kMatch);
         const auto shapes = perception::VisibleShapes(labels, *cloud);
+        const auto own_radii = perception::OwnRadii(labels, *cloud, truth, kMatch.min_points);
         row.pre += r.preprocess_ms;
         row.seg += r.segment_ms;
         row.fit += r.fit_ms;
@@ -143,13 +153,20 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             const double c = std::abs(nrm.dot(t.normal.normalized()));
             return std::acos(std::min(1.0, c)) <= kMatch.max_normal_deg * M_PI / 180 ? 1 : 0;
           };
-          const int own_ok = plane ? within(shape.plane_normal) : 0;
+          const bool round = t.type == perception::PrimitiveType::kCylinder || t.type == perception::PrimitiveType::kSphere;
+          int own_ok = 1;  // cones: not checked
           if (plane) {
+            own_ok = within(shape.plane_normal);
             ++row.planes[bin];
             row.planes_own_ok[bin] += own_ok;
             row.planes_trimmed_ok[bin] += within(shape.trimmed_plane_normal);
+          } else if (round) {
+            const auto radius = own_radii.find(s.label);
+            own_ok = radius != own_radii.end() && std::abs(radius->second - t.radius_m) <= kMatch.max_radius_m ? 1 : 0;
+            ++row.round[bin];
+            row.round_own_ok[bin] += own_ok;
           }
-          if (!plane || own_ok) {
+          if (own_ok) {
             ++row.attainable;
             row.attainable_matched += s.matched ? 1 : 0;
           }
@@ -185,7 +202,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
               "%.2f -> %s%s\n",
               backend.c_str(), i, why, s.label, perception::ToString(gt.type), gt.object.c_str(), gt.part.c_str(),
               gt.radius_m, narrow_m, width_m, s.points, s.points ? static_cast<double>(s.best_count) / s.points : 0.0,
-              got.c_str(), plane ? (own_ok ? " (own plane within tolerance)" : " (own plane off)") : "");
+              got.c_str(), plane ? (own_ok ? " (own plane within tolerance)" : " (own plane off)")
+                              : round ? (own_ok ? " (own radius within tolerance)" : " (own radius off)") : "");
         }
       }
       std::fprintf(stderr, "  %s done\n", backend.c_str());
@@ -253,8 +271,27 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     };
     print("least squares", r.planes_own_ok);
     print("trimmed least squares", r.planes_trimmed_ok);
-    std::printf("matched among the judged surfaces the noise allows (every non-plane; the planes whose own "
-                "least-squares plane passes):\n");
+    std::printf("judged cylinders and spheres whose own points' radius (fitted across the true axis) is within %.0f mm "
+                "of the truth\n%-24s",
+                kMatch.max_radius_m * 1000, "");
+    int round = 0, round_ok = 0, planes = 0, planes_ok = 0;
+    for (int b = 0; b < kBins; ++b) {
+      char cell[48];
+      std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)", r.round[b] ? 100.0 * r.round_own_ok[b] / r.round[b] : 0.0,
+                    r.round_own_ok[b], r.round[b]);
+      std::printf(" %20s", cell);
+      round += r.round[b];
+      round_ok += r.round_own_ok[b];
+      planes += r.planes[b];
+      planes_ok += r.planes_own_ok[b];
+    }
+    const int reachable = r.judged - (planes - planes_ok) - (round - round_ok);
+    std::printf("   all %.1f%% (%d/%d)\nmatched rate if every other surface matched (planes by least squares, cylinders "
+                "and spheres by radius): %.1f%% (%d/%d)\n",
+                round ? 100.0 * round_ok / round : 0.0, round_ok, round, r.judged ? 100.0 * reachable / r.judged : 0.0,
+                reachable, r.judged);
+    std::printf("matched among the judged surfaces the noise allows (the planes and the cylinders and spheres that pass "
+                "above, every cone):\n");
     for (const std::string& backend : backends) {
       const Row& b = rows[backend];
       std::printf("%-24s %.1f%% (%d/%d)\n", backend.c_str(),

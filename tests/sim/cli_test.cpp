@@ -425,12 +425,14 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   // row counts those the backend matched among them.
   const std::string out = Bench("--backend segment.organized --frames 2");
   std::vector<std::vector<std::pair<int, int>>> rows;
-  std::vector<std::pair<int, int>> least_squares, trimmed;
+  std::vector<std::pair<int, int>> least_squares, trimmed, round, reachable;
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
     if (line.rfind("segment.organized ", 0) == 0) rows.push_back(Counts(line));
     if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
     if (line.rfind("trimmed least squares ", 0) == 0) trimmed = Counts(line);
+    if (line.rfind("judged cylinders and spheres ", 0) == 0 && std::getline(lines, line)) round = Counts(line);
+    if (line.rfind("matched rate if every other surface matched ", 0) == 0) reachable = Counts(line);
   }
   ASSERT_EQ(rows.size(), 3u) << out;
   ASSERT_EQ(rows[0].size(), 1u) << out;
@@ -459,25 +461,42 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
     EXPECT_EQ((*line)[5], std::make_pair(judged_all - (planes - ok), judged_all)) << out;
   }
   EXPECT_GT(least_squares[4].second, 0) << "the test scene's judged surfaces include planes\n" << out;
+  ASSERT_EQ(round.size(), 4u + 1u) << out;
+  int round_ok = 0, round_judged = 0;
+  for (int b = 0; b < 4; ++b) {
+    EXPECT_LE(round[b].first, round[b].second) << out;
+    EXPECT_LE(round[b].second + least_squares[b].second, rows[1][b].second) << out;
+    round_ok += round[b].first;
+    round_judged += round[b].second;
+  }
+  EXPECT_EQ(round[4], std::make_pair(round_ok, round_judged)) << out;
+  EXPECT_GT(round_judged, 0) << "the test scene's judged surfaces include round ones\n" << out;
+  ASSERT_EQ(reachable.size(), 1u) << out;
+  EXPECT_EQ(reachable[0], std::make_pair(least_squares[5].first - (round_judged - round_ok), judged_all)) << out;
   const auto [attainable_matched, attainable] = rows[2][0];
-  EXPECT_EQ(attainable, least_squares[5].first) << out;
+  EXPECT_EQ(attainable, reachable[0].first) << out;
   EXPECT_LE(attainable_matched, attainable) << out;
   EXPECT_LE(attainable_matched, matched_all) << out;
   EXPECT_GE(attainable_matched, matched_all - (judged_all - attainable)) << out;
 }
 
-// Without sensor noise every judged plane's own points lie on its plane: the noise's limit admits
-// them all (a wrong truth normal or a wrong eigenvector would not).
-TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEveryPlaneOfANoiseFreeFrame) {
+// Without sensor noise every judged plane's own points lie on its plane and every cylinder's and
+// sphere's on its surface: the noise's limit admits them all (a wrong truth normal, a wrong
+// eigenvector or a wrong radius fit would not).
+TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEverySurfaceOfANoiseFreeFrame) {
   const std::string out = Bench("--backend segment.organized --frames 2 --set sensor.noise.enabled=false");
-  std::vector<std::pair<int, int>> least_squares;
+  std::vector<std::pair<int, int>> least_squares, reachable;
   std::istringstream lines(out);
-  for (std::string line; std::getline(lines, line);)
+  for (std::string line; std::getline(lines, line);) {
     if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
+    if (line.rfind("matched rate if every other surface matched ", 0) == 0) reachable = Counts(line);
+  }
   ASSERT_EQ(least_squares.size(), 6u) << out;
   EXPECT_GT(least_squares[4].second, 0) << out;
   EXPECT_EQ(least_squares[4].first, least_squares[4].second) << out;
   EXPECT_EQ(least_squares[5].first, least_squares[5].second) << out;
+  ASSERT_EQ(reachable.size(), 1u) << out;
+  EXPECT_EQ(reachable[0].first, reachable[0].second) << "the round surfaces' radii too\n" << out;
 }
 
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are

@@ -142,4 +142,60 @@ std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& poin
   return shapes;
 }
 
+std::map<uint32_t, double> OwnRadii(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
+                                    const std::map<uint32_t, SurfaceTruth>& truth, int min_points) {
+  std::map<uint32_t, std::vector<Eigen::Vector3d>> points;
+  const size_t n = std::min(point_labels.size(), cloud.size());
+  for (size_t i = 0; i < n; ++i) {
+    const auto& p = cloud[i];
+    const auto t = truth.find(point_labels[i]);
+    if (t == truth.end() || (t->second.type != PrimitiveType::kCylinder && t->second.type != PrimitiveType::kSphere))
+      continue;
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) continue;
+    points[point_labels[i]].push_back(p.getVector3fMap().cast<double>());
+  }
+  std::map<uint32_t, double> radii;
+  for (const auto& [label, pts] : points) {
+    if (static_cast<int>(pts.size()) < std::max(3, min_points)) continue;
+    const SurfaceTruth& t = truth.at(label);
+    const bool cylinder = t.type == PrimitiveType::kCylinder;
+    // Coordinates: a cylinder's points in the plane across its axis (2D, about the truth's axis
+    // point), a sphere's about its true centre; unknowns x = (centre offset, radius).
+    Eigen::Vector3d u = Eigen::Vector3d::UnitX(), v = Eigen::Vector3d::UnitY();
+    if (cylinder) {
+      const Eigen::Vector3d a = t.axis.normalized();
+      u = a.unitOrthogonal();
+      v = a.cross(u);
+    }
+    std::vector<Eigen::Vector3d> q;  // relative coordinates (z = 0 for a cylinder)
+    q.reserve(pts.size());
+    for (const auto& x : pts) {
+      const Eigen::Vector3d d = x - t.center;
+      q.emplace_back(cylinder ? Eigen::Vector3d(d.dot(u), d.dot(v), 0) : d);
+    }
+    Eigen::Vector4d x = Eigen::Vector4d::Zero();  // centre offset (x, y; and z for a sphere), radius x(3)
+    x(3) = t.radius_m;
+    for (int it = 0; it < 50; ++it) {
+      Eigen::Matrix4d JtJ = Eigen::Matrix4d::Zero();
+      Eigen::Vector4d Jtr = Eigen::Vector4d::Zero();
+      for (const auto& qi : q) {
+        const Eigen::Vector3d d = qi - x.head<3>();
+        const double len = d.norm();
+        if (!(len > 0)) continue;
+        Eigen::Vector4d g;  // gradient of len - r (its third entry 0 for a cylinder: d.z() = 0)
+        g << -d / len, -1;
+        JtJ += g * g.transpose();
+        Jtr += g * (len - x(3));
+      }
+      if (cylinder) JtJ(2, 2) = 1;  // the unused coordinate: no step
+      const Eigen::Vector4d step = JtJ.ldlt().solve(-Jtr);
+      if (!step.allFinite()) break;
+      x += step;
+      if (step.norm() < 1e-9) break;
+    }
+    if (std::isfinite(x(3)) && x(3) > 0) radii[label] = x(3);
+  }
+  return radii;
+}
+
 }  // namespace primscene::perception

@@ -159,5 +159,54 @@ TEST(VisibleShapes, TrimmedPlaneDropsOutliersThatTiltTheLeastSquaresPlane) {
   EXPECT_LT(tilt_deg(trimmed.trimmed_plane_normal), 0.1);
 }
 
+TEST(OwnRadii, FitsTheRadiusOfACylinderArcAcrossItsAxisAndOfASphereCap) {
+  // Label 5: a 90-degree arc of a cylinder of radius 0.05 m about the axis (1, 1, 0) through
+  // (0.5, 0, 1), with +-2 mm alternating radial offsets (mean zero: the fit's radius is the mean);
+  // the truth's axis point is 0.3 m along the axis from the arc and its radius 0.06 m, so the fit
+  // has to move. Label 6: a sphere cap, radius 0.04 m about (0, 2, 1), the truth's centre 5 mm
+  // off. Label 7: a cylinder with two points (too few); label 8: a plane (not fitted).
+  LabelledCloud cloud;
+  std::vector<uint32_t> labels;
+  auto add = [&](uint32_t label, const Eigen::Vector3d& x) {
+    LabelledPoint p;
+    p.getVector3fMap() = x.cast<float>();
+    cloud.push_back(p);
+    labels.push_back(label);
+  };
+  const Eigen::Vector3d axis = Eigen::Vector3d(1, 1, 0).normalized(), origin(0.5, 0, 1);
+  const Eigen::Vector3d u = axis.unitOrthogonal(), v = axis.cross(u);
+  int k = 0;
+  for (int i = 0; i <= 30; ++i)
+    for (int j = 0; j <= 20; ++j, ++k) {
+      const double a = M_PI / 2 * i / 30, r = 0.05 + (k % 2 ? 0.002 : -0.002);
+      add(5, origin + 0.01 * j * axis + r * (std::cos(a) * u + std::sin(a) * v));
+    }
+  const Eigen::Vector3d centre(0, 2, 1);
+  for (int i = 0; i <= 20; ++i)
+    for (int j = 0; j < 36; ++j) {
+      const double polar = 0.6 * i / 20, azimuth = 2 * M_PI * j / 36;
+      add(6, centre + 0.04 * Eigen::Vector3d(std::sin(polar) * std::cos(azimuth), std::sin(polar) * std::sin(azimuth),
+                                             -std::cos(polar)));
+    }
+  add(7, Eigen::Vector3d(0, 0, 0));
+  add(7, Eigen::Vector3d(0, 0, 1));
+  for (int i = 0; i < 10; ++i) add(8, Eigen::Vector3d(i, 0, 0));
+  std::map<uint32_t, SurfaceTruth> truth;
+  truth[5].type = PrimitiveType::kCylinder;
+  truth[5].axis = axis;
+  truth[5].center = origin + 0.3 * axis;
+  truth[5].radius_m = 0.06;
+  truth[6].type = PrimitiveType::kSphere;
+  truth[6].center = centre + Eigen::Vector3d(0.005, 0, 0);
+  truth[6].radius_m = 0.04;
+  truth[7] = truth[5];
+  truth[8].type = PrimitiveType::kPlane;
+  const auto r = OwnRadii(labels, cloud, truth);
+  ASSERT_EQ(r.size(), 2u);
+  EXPECT_NEAR(r.at(5), 0.05, 2e-4);
+  EXPECT_NEAR(r.at(6), 0.04, 1e-5);
+  EXPECT_TRUE(OwnRadii(labels, cloud, truth, 1000).empty());  // both below min_points
+}
+
 }  // namespace
 }  // namespace primscene::perception

@@ -25,6 +25,8 @@ struct SurfaceTruth {
   Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // plane normal (either sign)
   double radius_m = 0;                               // cylinder / sphere radius
   double half_angle_rad = 0;                         // cone
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();    // cylinder: unit axis (OwnRadii only)
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // cylinder: a point on the axis; sphere: centre
 };
 
 struct SurfaceMatchConfig {
@@ -84,5 +86,14 @@ struct VisibleShape {
 };
 std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
                                                double trim_sigmas = 2.5);
+
+// The radius of a geometric least-squares fit (Gauss-Newton on point-to-surface distances) to
+// exactly the finite points of each cylinder and sphere surface of `truth` that has at least
+// `min_points` of them, starting at the truth: a cylinder's circle across its TRUE axis (the axis's
+// position and the radius free), a sphere's centre and radius. With the axis given, this asks less
+// of the data than a fit must: a radius this fit misses, no method finds from the frame alone.
+// Surfaces whose fit diverges (a non-finite or non-positive radius) are left out.
+std::map<uint32_t, double> OwnRadii(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
+                                    const std::map<uint32_t, SurfaceTruth>& truth, int min_points = 3);
 
 }  // namespace primscene::perception
