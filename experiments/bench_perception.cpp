@@ -90,6 +90,10 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const perception::SurfaceMatchConfig kMatch;  // the rule: 500 points, half of them, 2 deg, 5 mm
   std::map<std::string, Row> rows;
   try {
+    // The frames' own shapes (widths, own planes and radii) depend on the frames alone, which are the
+    // same for every backend: computed with the first backend, kept for the others.
+    std::vector<std::map<uint32_t, perception::VisibleShape>> shapes_of_frame;
+    std::vector<std::map<uint32_t, double>> radii_of_frame;
     for (const std::string& backend : backends) {
       sim::Simulator sim(sim_config);  // same seed: the same noisy frames for every backend
       perception::ExtractionConfig cfg = base.extraction;
@@ -129,8 +133,12 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         for (int v = 0; v < f.labels.rows; ++v)
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
         const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, kMatch);
-        const auto shapes = perception::VisibleShapes(labels, *cloud);
-        const auto own_radii = perception::OwnRadii(labels, *cloud, truth, kMatch.min_points);
+        if (shapes_of_frame.size() <= i) {
+          shapes_of_frame.push_back(perception::VisibleShapes(labels, *cloud));
+          radii_of_frame.push_back(perception::OwnRadii(labels, *cloud, truth, kMatch.min_points));
+        }
+        const auto& shapes = shapes_of_frame[i];
+        const auto& own_radii = radii_of_frame[i];
         row.pre += r.preprocess_ms;
         row.seg += r.segment_ms;
         row.fit += r.fit_ms;
