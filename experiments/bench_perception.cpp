@@ -3,9 +3,10 @@
 // total, the matched-surface rate against the simulator's labels, the judged surfaces' mean best
 // IoU with one primitive (merged parts lower it; the matched rate does not see them), and each
 // backend's speed relative to segment.lccp. The segment.labels row (ground-truth parts) bounds what
-// any segmentation can give the fit. The last lines bound what any method can give the normal test:
-// the judged plane surfaces whose own points (the labels' pixels, exactly) have a least-squares
-// plane, plain or trimmed, within the tolerance of the truth (VisibleShapes).
+// any segmentation can give the fit. The last lines bound what any method can give the parameter
+// tests: the judged plane surfaces whose own points (the labels' pixels, exactly) have a
+// least-squares plane, plain or trimmed, within the tolerance of the truth (VisibleShapes), and the
+// cylinders and spheres whose own points' radius, fitted across the true axis, is (OwnRadii).
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
 #include <algorithm>
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <iterator>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 #include <map>
 
@@ -78,7 +80,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // cone), and how many of those the backend matched.
     int attainable = 0, attainable_matched = 0;
   };
-  // Judged surfaces by their visible width (VisibleWidths): most misses are strips a few cm wide.
+  // Judged surfaces by their visible width (VisibleShapes): most misses are strips a few cm wide.
   constexpr double kWidthBins[4] = {0, 0.03, 0.06, 0.12};  // lower edges [m]
   constexpr const char* kWidthNames[4] = {"< 3 cm", "3-6 cm", "6-12 cm", ">= 12 cm"};
   constexpr int kBins = static_cast<int>(std::size(kWidthBins));
@@ -227,16 +229,31 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
               options.config.c_str(), sim_config.noise.enabled ? "on" : "off");
   std::printf("%-24s %11s %9s %8s %9s %17s %9s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
               "matched/judged", "mean IoU", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
+  // "x% (ok/n)", the form of every rate below.
+  auto rate = [](int ok, int n) {
+    char cell[48];
+    std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)", n ? 100.0 * ok / n : 0.0, ok, n);
+    return std::string(cell);
+  };
+  // One cell per width bin (ok[b] of n[b]); the sums of both.
+  auto print_bins = [&](const int* ok, const int* n) {
+    std::pair<int, int> sum{0, 0};
+    for (int b = 0; b < kBins; ++b) {
+      std::printf(" %20s", rate(ok[b], n[b]).c_str());
+      sum.first += ok[b];
+      sum.second += n[b];
+    }
+    return sum;
+  };
   for (const std::string& backend : backends) {
     const Row& r = rows[backend];
     const double k = 1.0 / std::max(1, r.frames);
     const double total = (r.pre + r.seg + r.fit) * k;
-    char rate[48], ratio[16] = "-";
-    std::snprintf(rate, sizeof rate, "%.1f%% (%d/%d)", r.judged ? 100.0 * r.matched / r.judged : 0.0, r.matched, r.judged);
+    char ratio[16] = "-";
     if (have_lccp && total > 0) std::snprintf(ratio, sizeof ratio, "%.2fx", lccp_total / total);
     std::printf("%-24s %11.1f %9.1f %8.1f %9.1f %17s %9.3f %14s   %5d / %d / %d %17d\n", backend.c_str(), r.pre * k,
-                r.seg * k, r.fit * k, total, rate, r.judged ? r.iou_sum / r.judged : 0.0, ratio, r.split, r.wrong_type,
-                r.off_parameters, r.failed_frames);
+                r.seg * k, r.fit * k, total, rate(r.matched, r.judged).c_str(), r.judged ? r.iou_sum / r.judged : 0.0,
+                ratio, r.split, r.wrong_type, r.off_parameters, r.failed_frames);
   }
   std::printf("matched rate by the judged surface's visible width in its frame (sqrt(12 x middle eigenvalue of its "
               "points' covariance), at most a plane face's narrow side)\n");
@@ -246,13 +263,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   for (const std::string& backend : backends) {
     const Row& r = rows[backend];
     std::printf("%-24s", backend.c_str());
-    for (int b = 0; b < kBins; ++b) {
-      char cell[48];
-      std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)",
-                    r.width_judged[b] ? 100.0 * r.width_matched[b] / r.width_judged[b] : 0.0, r.width_matched[b],
-                    r.width_judged[b]);
-      std::printf(" %20s", cell);
-    }
+    print_bins(r.width_matched, r.width_judged);
     std::printf("\n");
   }
   // The frames' own limit (the same noisy frames for every backend: the first row's counts).
@@ -261,50 +272,26 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     std::printf("judged plane surfaces whose own points' plane is within %.0f deg of the truth (what the frames' noise "
                 "allows the normal test, whatever the method)\n",
                 kMatch.max_normal_deg);
-    auto print = [&](const char* name, const int* ok) {
+    int planes_off = 0;  // by least squares
+    for (const auto& [name, ok] : {std::pair{"least squares", r.planes_own_ok},
+                                   std::pair{"trimmed least squares", r.planes_trimmed_ok}}) {
       std::printf("%-24s", name);
-      int planes = 0, good = 0;
-      for (int b = 0; b < kBins; ++b) {
-        char cell[48];
-        std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)", r.planes[b] ? 100.0 * ok[b] / r.planes[b] : 0.0, ok[b],
-                      r.planes[b]);
-        std::printf(" %20s", cell);
-        planes += r.planes[b];
-        good += ok[b];
-      }
-      const int reachable = r.judged - (planes - good);
-      std::printf("   all %.1f%% (%d/%d); matched rate if every other surface matched: %.1f%% (%d/%d)\n",
-                  planes ? 100.0 * good / planes : 0.0, good, planes, r.judged ? 100.0 * reachable / r.judged : 0.0,
-                  reachable, r.judged);
-    };
-    print("least squares", r.planes_own_ok);
-    print("trimmed least squares", r.planes_trimmed_ok);
+      const auto [good, planes] = print_bins(ok, r.planes);
+      if (ok == r.planes_own_ok) planes_off = planes - good;
+      std::printf("   all %s; matched rate if every other surface matched: %s\n", rate(good, planes).c_str(),
+                  rate(r.judged - (planes - good), r.judged).c_str());
+    }
     std::printf("judged cylinders and spheres whose own points' radius (fitted across the true axis) is within %.0f mm "
                 "of the truth\n%-24s",
                 kMatch.max_radius_m * 1000, "");
-    int round = 0, round_ok = 0, planes = 0, planes_ok = 0;
-    for (int b = 0; b < kBins; ++b) {
-      char cell[48];
-      std::snprintf(cell, sizeof cell, "%.1f%% (%d/%d)", r.round[b] ? 100.0 * r.round_own_ok[b] / r.round[b] : 0.0,
-                    r.round_own_ok[b], r.round[b]);
-      std::printf(" %20s", cell);
-      round += r.round[b];
-      round_ok += r.round_own_ok[b];
-      planes += r.planes[b];
-      planes_ok += r.planes_own_ok[b];
-    }
-    const int reachable = r.judged - (planes - planes_ok) - (round - round_ok);
-    std::printf("   all %.1f%% (%d/%d)\nmatched rate if every other surface matched (planes by least squares, cylinders "
-                "and spheres by radius): %.1f%% (%d/%d)\n",
-                round ? 100.0 * round_ok / round : 0.0, round_ok, round, r.judged ? 100.0 * reachable / r.judged : 0.0,
-                reachable, r.judged);
+    const auto [round_ok, round] = print_bins(r.round_own_ok, r.round);
+    std::printf("   all %s\nmatched rate if every other surface matched (planes by least squares, cylinders and "
+                "spheres by radius): %s\n",
+                rate(round_ok, round).c_str(), rate(r.judged - planes_off - (round - round_ok), r.judged).c_str());
     std::printf("matched among the judged surfaces the noise allows (the planes and the cylinders and spheres that pass "
                 "above, every cone):\n");
-    for (const std::string& backend : backends) {
-      const Row& b = rows[backend];
-      std::printf("%-24s %.1f%% (%d/%d)\n", backend.c_str(),
-                  b.attainable ? 100.0 * b.attainable_matched / b.attainable : 0.0, b.attainable_matched, b.attainable);
-    }
+    for (const std::string& backend : backends)
+      std::printf("%-24s %s\n", backend.c_str(), rate(rows[backend].attainable_matched, rows[backend].attainable).c_str());
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "primscene/perception/core/scatter.h"
+
 namespace primscene::perception {
 
 SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, const std::vector<int>& point_primitive,
@@ -72,7 +74,7 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
 namespace {
 
 // Least-squares plane of points[i] for the i with keep[i] (all when keep is empty): centroid and
-// covariance about a shifted origin (the first point: well conditioned metres from the origin).
+// the eigen decomposition of the covariance (WeightedScatter, 0/1 weights).
 struct PlaneFit {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::Zero();
   Eigen::Vector3d eigenvalues = Eigen::Vector3d::Zero();  // ascending
@@ -80,22 +82,17 @@ struct PlaneFit {
 };
 PlaneFit FitPlane(const std::vector<Eigen::Vector3d>& points, const std::vector<uint8_t>& keep) {
   PlaneFit f;
-  if (points.empty()) return f;
-  const Eigen::Vector3d origin = points.front();
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < points.size(); ++i) {
-    if (!keep.empty() && !keep[i]) continue;
-    const Eigen::Vector3d d = points[i] - origin;
-    sum += d;
-    outer += d * d.transpose();
-    ++f.n;
-  }
+  auto weight = [&](size_t i) { return keep.empty() || keep[i] ? 1.0 : 0.0; };
+  for (size_t i = 0; i < points.size(); ++i)
+    if (weight(i) > 0) {
+      f.centroid += points[i];
+      ++f.n;
+    }
   if (f.n < 3) return f;
-  const Eigen::Vector3d mean = sum / f.n;
-  const Eigen::Matrix3d cov = outer / f.n - mean * mean.transpose();
+  f.centroid /= f.n;
+  const Eigen::Matrix3d cov =
+      WeightedScatter(points.size(), f.centroid, [&](size_t i) { return points[i]; }, weight) / f.n;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
-  f.centroid = origin + mean;
   f.normal = eig.eigenvectors().col(0);
   f.eigenvalues = eig.eigenvalues().cwiseMax(0.0);
   return f;
@@ -128,9 +125,7 @@ std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& poin
     for (int round = 0; round < 3; ++round) {
       dist.resize(pts.size());
       for (size_t i = 0; i < pts.size(); ++i) dist[i] = std::abs(f.normal.dot(pts[i] - f.centroid));
-      std::vector<double> sorted = dist;
-      std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-      const double limit = trim_sigmas * 1.4826 * sorted[sorted.size() / 2];
+      const double limit = TrimLimit(trim_sigmas, dist);
       keep.assign(pts.size(), 0);
       for (size_t i = 0; i < pts.size(); ++i) keep[i] = dist[i] <= limit ? 1 : 0;
       const PlaneFit g = FitPlane(pts, keep);

@@ -801,10 +801,7 @@ struct PrimitiveFitter::Impl {
       std::vector<double> distance;
       distance.reserve(indices.size());
       for (int i : indices) distance.push_back(std::abs(a.dot((*xyz)[i].getVector3fMap().cast<double>()) + offset));
-      std::vector<double> sorted = distance;
-      const auto middle = sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2);
-      std::nth_element(sorted.begin(), middle, sorted.end());
-      const double limit = config.plane_trim_sigmas * 1.4826 * *middle;
+      const double limit = TrimLimit(config.plane_trim_sigmas, distance);
       std::vector<int> kept;
       kept.reserve(indices.size());
       for (size_t j = 0; j < indices.size(); ++j)

@@ -4,7 +4,9 @@
 
 #include <Eigen/Core>
 
+#include <algorithm>
 #include <cstddef>
+#include <vector>
 
 namespace primscene::perception {
 
@@ -27,6 +29,16 @@ Eigen::Matrix3d WeightedScatter(size_t n, const Eigen::Vector3d& mean, PointAt&&
   Eigen::Matrix3d scatter;
   scatter << c00, c10, c20, c10, c11, c21, c20, c21, c22;
   return scatter;
+}
+
+// The trim limit of a robust refit: `sigmas` robust standard deviations of `distances` (absolute
+// point-to-model distances), the standard deviation estimated as 1.4826 x their median (the
+// consistent estimator for Gaussian noise). `distances` is taken by value: nth_element reorders it.
+// Non-empty input.
+inline double TrimLimit(double sigmas, std::vector<double> distances) {
+  const auto middle = distances.begin() + static_cast<std::ptrdiff_t>(distances.size() / 2);
+  std::nth_element(distances.begin(), middle, distances.end());
+  return sigmas * 1.4826 * *middle;
 }
 
 }  // namespace primscene::perception
