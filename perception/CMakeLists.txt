@@ -12,6 +12,7 @@ add_library(primscene_perception
   src/segment/organized.cpp
   src/segment/labels.cpp
   src/segment/lccp.cpp
+  src/segment/supervoxels.cpp
   src/segment/clustering.cpp
   src/segment/registry.cpp
   src/fit/ransac_fit.cpp

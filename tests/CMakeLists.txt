@@ -49,6 +49,7 @@ primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS prims
 # floor mix floor and box (purity 0.65 / 0.67, the test asks 0.8).
 primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
+primscene_add_test(supervoxels_test perception/segment/supervoxels_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(preprocess_test perception/preprocess/preprocess_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(organized_normals_test perception/preprocess/organized_normals_test.cpp LIBS primscene::perception LABELS unit)

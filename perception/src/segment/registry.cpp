@@ -136,6 +136,9 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.use_sanity_criterion, "use_sanity_criterion", "sanity criterion on singular edges");
          f.Int(&s.min_segment_size, "min_segment_size", "", 0, kIntMax, "LCCP merges smaller segments (supervoxels)");
          f.Int(&s.min_points, "min_points", "", 1, kIntMax, "segments with fewer points are dropped");
+         f.Choice(&s.supervoxels, "supervoxels", {"own", "pcl"},
+                  "own = PCL's supervoxel algorithm rewritten over flat arrays (same supervoxels, faster); pcl = "
+                  "SupervoxelClustering itself");
        }},
       {"segment.region_growing", "normal-based region growing (kd-tree)",
        [](Fields& f, ExtractionConfig& c) {
@@ -308,6 +311,8 @@ std::vector<std::string> Validate(const LccpConfig& c) {
   std::vector<std::string> e;
   if (c.seed_resolution_m <= c.voxel_resolution_m)
     e.push_back("segment.lccp: seed_resolution_m must be larger than voxel_resolution_m");
+  if (c.use_supervoxel_refinement && c.supervoxels == "own")
+    e.push_back("segment.lccp: use_supervoxel_refinement needs supervoxels: pcl (the own supervoxels have no refinement)");
   return e;
 }
 std::vector<std::string> Validate(const RegionGrowingConfig& c) {

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <unistd.h>
 
+#include "../segment/supervoxels_compare.h"
 #include "rendered_eval.h"
 
 namespace primscene::perception {
@@ -186,6 +187,48 @@ TEST_F(RenderedFrames, OwnPlaneRegionsArePcls) {
   std::printf("[figure] own plane regions equal PCL's: %d frames x 5 variants, %d plane segments\n", frames, planes);
   EXPECT_EQ(frames, 6);  // 3 kitchen and 3 tabletop views
   EXPECT_GT(planes, 5 * 10);
+}
+
+// segment.lccp's own supervoxels (ExtractSupervoxels) are PCL's SupervoxelClustering to the bit on
+// every rendered frame: the same labels, centroids, normals, adjacency and per-point labels, for
+// segment.lccp's resolutions, PCL's example ones, PCL's own voxel normals, and fine voxels with
+// colour in the distance (where PCL's min_points rule thins the seeds).
+TEST_F(RenderedFrames, OwnSupervoxelsArePcls) {
+  struct Variant {
+    const char* name;
+    float voxel, seed, colour;
+    bool normals;
+  };
+  const Variant variants[] = {{"segment.lccp's resolutions", 0.0125f, 0.05f, 0.f, true},
+                              {"PCL's example resolutions", 0.0075f, 0.03f, 0.f, true},
+                              {"PCL's voxel normals", 0.0125f, 0.05f, 0.f, false},
+                              {"fine voxels, colour", 0.005f, 0.05f, 0.2f, true}};
+  int frames = 0;
+  size_t supervoxels = 0;
+  for (const char* scene : {"kitchen", "tabletop"}) {
+    const TumSequence seq = TumSequence::Open((dir_ / scene).string());
+    for (size_t i = 0; i < seq.size(); ++i) {
+      cv::Mat labels;
+      const RgbdFrame frame = seq.Load(i, &labels);
+      const LabelledCloud::Ptr cloud = MakeOrganizedCloud(frame, &labels);
+      const PreprocessedCloud pre = Preprocess(*cloud, frame.T_world_camera, {}, ExtractionConfig().preprocess);
+      for (const Variant& v : variants) {
+        const SupervoxelInput in = SupervoxelInputOf(pre, v.normals);
+        SupervoxelParams p;
+        p.voxel_resolution = v.voxel;
+        p.seed_resolution = v.seed;
+        p.color_importance = v.colour;
+        const Supervoxels own = ExtractSupervoxels(*in.cloud, in.normals.get(), p);
+        const Supervoxels pcl = ExtractSupervoxelsPcl(in.cloud, in.normals, p);
+        test::ExpectSameSupervoxels(own, pcl, std::string(scene) + " frame " + std::to_string(i) + ", " + v.name);
+        supervoxels += own.clusters.size();
+      }
+      ++frames;
+    }
+  }
+  std::printf("[figure] own supervoxels equal PCL's: %d frames x 4 variants, %zu supervoxels\n", frames, supervoxels);
+  EXPECT_EQ(frames, 6);  // 3 kitchen and 3 tabletop views
+  EXPECT_GT(supervoxels, 6u * 4 * 100);
 }
 
 }  // namespace

@@ -59,6 +59,9 @@ struct LccpConfig {
   bool use_sanity_criterion = true;       // PCL's example: false (see above)
   int min_segment_size = 0;   // LCCP merges segments smaller than this many supervoxels, >= 0
   int min_points = 30;        // segments with fewer points are dropped, >= 1
+  // own: ExtractSupervoxels (supervoxels.h), PCL's result over flat arrays; pcl: PCL's
+  // SupervoxelClustering itself (needed for use_supervoxel_refinement).
+  std::string supervoxels = "own";
 };
 
 // segment.region_growing: normal-based region growing (PCL RegionGrowing, tutorial values).

@@ -1,0 +1,59 @@
+// Supervoxels (VCCS, Papon et al. 2013) for segment.lccp, in two implementations with one output:
+// PCL 1.13's SupervoxelClustering itself, and the same algorithm over flat arrays
+// (ExtractSupervoxels). The flat one reproduces PCL's result exactly, float for float (the same
+// octree keys and leaf order, seeds, expansion order and arithmetic; rendered_frames_test
+// compares the two on rendered frames), and avoids PCL's octree, its per-leaf neighbour lists and
+// its std::set per supervoxel, which take most of the LCCP path's time. It covers what segment.lccp
+// uses: no single-camera transform, no refinement passes.
+#pragma once
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/segmentation/supervoxel_clustering.h>
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "primscene/perception/preprocess/preprocess.h"
+
+namespace primscene::perception {
+
+struct SupervoxelParams {
+  float voxel_resolution = 0.0125f;  // [m], > 0
+  float seed_resolution = 0.05f;     // [m], > voxel_resolution
+  float color_importance = 0.f;
+  float spatial_importance = 1.f;
+  float normal_importance = 4.f;
+  bool refine = false;  // two refinement passes (PCL's implementation only)
+};
+
+struct Supervoxels {
+  using Point = pcl::PointXYZRGBA;
+  bool ok = true;
+  std::string reason;  // why ok is false
+  // Label -> supervoxel; only centroid_ and normal_ are filled (all that LCCP reads): voxels_ and
+  // normals_ stay empty.
+  std::map<std::uint32_t, pcl::Supervoxel<Point>::Ptr> clusters;
+  std::multimap<std::uint32_t, std::uint32_t> adjacency;  // label -> neighbouring label, both ways
+  std::vector<std::uint32_t> point_label;                 // per input point; 0: in no supervoxel
+};
+
+// segment.lccp's input: the valid points of `in` (NaNs stripped) with their colours and, when
+// `with_normals` and `in` has them, their preprocessed normals (null otherwise).
+struct SupervoxelInput {
+  pcl::PointCloud<Supervoxels::Point>::Ptr cloud;
+  pcl::PointCloud<pcl::Normal>::Ptr normals;
+};
+SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals);
+
+// `normals`: one per point, averaged per voxel (PCL's setNormalCloud); null: PCL's own estimate
+// (a plane through each voxel's neighbours and theirs). Points must be finite (others get label 0).
+Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
+                               const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params);
+// The same through pcl::SupervoxelClustering (the reference; refinement only here).
+Supervoxels ExtractSupervoxelsPcl(const pcl::PointCloud<Supervoxels::Point>::ConstPtr& cloud,
+                                  const pcl::PointCloud<pcl::Normal>::ConstPtr& normals, const SupervoxelParams& params);
+
+}  // namespace primscene::perception

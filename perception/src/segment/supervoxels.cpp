@@ -1,0 +1,554 @@
+// ExtractSupervoxels: PCL 1.13's SupervoxelClustering (segmentation/impl/supervoxel_clustering.hpp,
+// octree/impl/octree_pointcloud*.hpp) step for step over flat arrays. What must match PCL, and how:
+// - Voxels: the adjacency octree's box is the points' bounding box, centred in a cube of 2^depth
+//   voxels (OctreePointCloud::getKeyBitSize); a point's key is floor((p - min) / resolution) in
+//   double. Voxels are numbered in the octree's depth-first leaf order, which is the Morton order
+//   of their keys with x the most significant bit of each level. Centroids, colours and normals
+//   are float sums in input order, divided as PCL divides them.
+// - Neighbours: the 27 keys around a voxel (itself included), dx, dy, dz from -1 to 1.
+// - Seeds: PCL's seed octree grows its box point by point from the first voxel centroid
+//   (adoptBoundingBoxToPoint); the centres of its occupied cells, in depth-first order, each pick
+//   their nearest voxel centroid (FLANN's float distance; an exact tie, which PCL's kd-tree breaks
+//   in its own order, is taken by the lower voxel number here), kept when more than PCL's
+//   min_points centroids lie strictly within half a seed spacing (FLANN's radius test).
+// - Expansion: 1.8 x seed / voxel resolution minus one rounds; in each, every supervoxel in label
+//   order claims the neighbours of its voxels (in voxel order) that are nearer to its centroid
+//   than to their owner's (voxelDataDistance), then the emptied ones go and the others' centroids
+//   are recomputed. The first round measures from a zero centroid, as PCL's does. A voxel two
+//   seeds chose stays in the first seed's voxel set too (PCL's std::set) without being owned.
+#include "primscene/perception/segment/supervoxels.h"
+
+#include <pcl/common/point_tests.h>
+#include <pcl/features/normal_3d.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace primscene::perception {
+namespace {
+
+constexpr float kFloatEps = std::numeric_limits<float>::epsilon();  // PCL's minValue
+constexpr unsigned kMaxDepth = 21;  // 3 x 21 key bits in a 64-bit Morton code
+
+using Key = std::array<uint32_t, 3>;
+
+// An octree's geometry as OctreePointCloud keeps it.
+struct OctreeBox {
+  double min[3] = {0, 0, 0}, max[3] = {0, 0, 0};
+  double resolution = 1;
+  unsigned depth = 0;
+
+  Key KeyOf(const float p[3]) const {
+    Key k;
+    for (int a = 0; a < 3; ++a) k[a] = static_cast<uint32_t>((p[a] - min[a]) / resolution);
+    return k;
+  }
+  uint32_t MaxKey() const { return (1u << depth) - 1u; }
+
+  // getKeyBitSize on an empty octree: the depth whose cube covers the box, the box centred in it.
+  void Fit() {
+    uint32_t max_voxels = 2;
+    for (int a = 0; a < 3; ++a)
+      max_voxels = std::max(max_voxels, static_cast<uint32_t>(std::ceil((max[a] - min[a] - kFloatEps) / resolution)));
+    depth = static_cast<unsigned>(std::min<double>(32, std::ceil(std::log2(max_voxels) - kFloatEps)));
+    const double side = static_cast<double>(1u << depth) * resolution;
+    for (int a = 0; a < 3; ++a) {
+      const double oversize = (side - (max[a] - min[a])) / 2.0;
+      if (oversize > kFloatEps) {
+        min[a] -= oversize;
+        max[a] += oversize;
+      }
+    }
+  }
+
+  // adoptBoundingBoxToPoint: the first point centres a two-voxel cube; a point outside doubles
+  // the cube towards it until it fits.
+  void Adopt(const float p[3], bool* defined) {
+    while (true) {
+      bool outside = !*defined, upper[3];
+      for (int a = 0; a < 3; ++a) {
+        upper[a] = p[a] >= max[a];
+        outside = outside || p[a] < min[a] || upper[a];
+      }
+      if (!outside) return;
+      if (!*defined) {
+        for (int a = 0; a < 3; ++a) {
+          min[a] = p[a] - resolution / 2;
+          max[a] = p[a] + resolution / 2;
+        }
+        Fit();
+        *defined = true;
+        continue;
+      }
+      const double side = static_cast<double>(1u << depth) * resolution;
+      for (int a = 0; a < 3; ++a)
+        if (!upper[a]) min[a] -= side;
+      ++depth;
+      const double len = static_cast<double>(1u << depth) * resolution - kFloatEps;
+      for (int a = 0; a < 3; ++a) max[a] = min[a] + len;
+    }
+  }
+};
+
+// The key's bits interleaved, x y z from the highest level down: sorting by it is the octree's
+// depth-first order.
+uint64_t Spread(uint32_t v) {
+  uint64_t x = v & 0x1fffffu;
+  x = (x | x << 32) & 0x1f00000000ffffULL;
+  x = (x | x << 16) & 0x1f0000ff0000ffULL;
+  x = (x | x << 8) & 0x100f00f00f00f00fULL;
+  x = (x | x << 4) & 0x10c30c30c30c30c3ULL;
+  x = (x | x << 2) & 0x1249249249249249ULL;
+  return x;
+}
+uint64_t Morton(const Key& k) { return Spread(k[0]) << 2 | Spread(k[1]) << 1 | Spread(k[2]); }
+
+// Morton code -> index, open addressing (codes are < 2^63, so ~0 marks an empty slot).
+class CodeIndex {
+ public:
+  explicit CodeIndex(size_t most) {  // at most `most` codes: the table stays at most half full
+    size_t cap = 16;
+    while (cap < 2 * most) cap *= 2;
+    codes_.assign(cap, kEmpty);
+    values_.assign(cap, -1);
+  }
+  int& operator[](uint64_t code) {  // inserted as -1 when new
+    size_t s = Slot(code);
+    while (codes_[s] != code && codes_[s] != kEmpty) s = (s + 1) & (codes_.size() - 1);
+    codes_[s] = code;
+    return values_[s];
+  }
+  int Find(uint64_t code) const {
+    for (size_t s = Slot(code);; s = (s + 1) & (codes_.size() - 1)) {
+      if (codes_[s] == code) return values_[s];
+      if (codes_[s] == kEmpty) return -1;
+    }
+  }
+
+ private:
+  static constexpr uint64_t kEmpty = ~0ULL;
+  size_t Slot(uint64_t c) const {
+    c ^= c >> 33;
+    c *= 0xff51afd7ed558ccdULL;
+    c ^= c >> 33;
+    return static_cast<size_t>(c) & (codes_.size() - 1);
+  }
+  std::vector<uint64_t> codes_;
+  std::vector<int> values_;
+};
+
+// SupervoxelClustering::VoxelData, the fields the algorithm reads.
+struct Voxel {
+  Eigen::Vector3f xyz = Eigen::Vector3f::Zero(), rgb = Eigen::Vector3f::Zero();
+  Eigen::Vector4f normal = Eigen::Vector4f::Zero();
+  float curvature = 0;
+};
+
+// Neighbours of each voxel (itself included) within 1 in every key, in PCL's order.
+struct Adjacency {
+  std::vector<int> offset, neighbour;  // CSR: voxel v's are neighbour[offset[v] .. offset[v + 1])
+};
+Adjacency Neighbours(const std::vector<Key>& keys, const CodeIndex& index, uint32_t max_key) {
+  Adjacency adj;
+  adj.offset.reserve(keys.size() + 1);
+  adj.neighbour.reserve(keys.size() * 10);
+  adj.offset.push_back(0);
+  for (const Key& k : keys) {
+    // The spread bits of key - 1, key, key + 1 on each axis (PCL's bounds: none below 0 or above
+    // the octree's largest key).
+    uint64_t spread[3][3];
+    int first[3], last[3];
+    for (int a = 0; a < 3; ++a) {
+      first[a] = k[a] > 0 ? 0 : 1;
+      last[a] = k[a] == max_key ? 1 : 2;
+      for (int d = first[a]; d <= last[a]; ++d) spread[a][d] = Spread(k[a] + d - 1) << (2 - a);
+    }
+    for (int dx = first[0]; dx <= last[0]; ++dx)
+      for (int dy = first[1]; dy <= last[1]; ++dy)
+        for (int dz = first[2]; dz <= last[2]; ++dz) {
+          const int n = index.Find(spread[0][dx] | spread[1][dy] | spread[2][dz]);
+          if (n >= 0) adj.neighbour.push_back(n);
+        }
+    adj.offset.push_back(static_cast<int>(adj.neighbour.size()));
+  }
+  return adj;
+}
+
+// SupervoxelHelper: a label, a centroid and the voxel set (sorted voxel numbers).
+struct Helper {
+  uint32_t label = 0;
+  Voxel centroid;  // zero until the first update, as in PCL
+  std::vector<int> voxels;
+};
+
+void Erase(std::vector<int>* sorted, int v) {
+  const auto it = std::lower_bound(sorted->begin(), sorted->end(), v);
+  if (it != sorted->end() && *it == v) sorted->erase(it);
+}
+
+float SquaredDistance(const float q[3], const Eigen::Vector3f& p) {  // FLANN's L2_Simple
+  float d = 0;
+  for (int a = 0; a < 3; ++a) {
+    const float diff = q[a] - p[a];
+    d += diff * diff;
+  }
+  return d;
+}
+
+uint32_t PackRgb(const Eigen::Vector3f& rgb) {
+  return static_cast<uint32_t>(rgb[0]) << 16 | static_cast<uint32_t>(rgb[1]) << 8 | static_cast<uint32_t>(rgb[2]);
+}
+
+}  // namespace
+
+SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals) {
+  SupervoxelInput out;
+  out.cloud.reset(new pcl::PointCloud<Supervoxels::Point>);
+  out.cloud->reserve(in.valid.size());
+  for (int i : in.valid) {  // NaNs stripped: only finite points reach the voxels
+    const auto& p = (*in.cloud)[i];
+    Supervoxels::Point q;
+    q.x = p.x;
+    q.y = p.y;
+    q.z = p.z;
+    q.r = p.r;
+    q.g = p.g;
+    q.b = p.b;
+    q.a = 255;
+    out.cloud->push_back(q);
+  }
+  out.cloud->width = static_cast<std::uint32_t>(out.cloud->size());
+  out.cloud->height = 1;
+  out.cloud->is_dense = true;
+  if (!with_normals || !in.normals) return out;
+  // The preprocessed normals, averaged per voxel, instead of PCL's estimate over each voxel's
+  // neighbours' neighbours (the larger part of PCL's supervoxel time). PCL sums the 4-vector
+  // normal_x, normal_y, normal_z, data_n[3] per voxel and normalises it: the padding must be 0 (the
+  // normal estimators leave it uninitialised).
+  out.normals.reset(new pcl::PointCloud<pcl::Normal>);
+  out.normals->reserve(in.valid.size());
+  for (int i : in.valid) {
+    const auto& src = (*in.normals)[i];
+    pcl::Normal n(src.normal_x, src.normal_y, src.normal_z);
+    n.data_n[3] = 0.f;
+    n.curvature = std::isfinite(src.curvature) ? src.curvature : 0.f;
+    out.normals->push_back(n);
+  }
+  return out;
+}
+
+Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
+                               const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params) {
+  Supervoxels out;
+  out.point_label.assign(cloud.size(), 0);
+  auto fail = [&](std::string why) {
+    out.ok = false;
+    out.reason = "supervoxels: " + std::move(why);
+    return out;
+  };
+  if (normals && normals->size() != cloud.size()) return fail("normal cloud size differs from the cloud's");
+  if (params.refine) return fail("refinement passes need PCL's implementation (segment.lccp.supervoxels: pcl)");
+
+  // The adjacency octree's box: the finite points' bounding box.
+  float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  size_t finite = 0;
+  for (const auto& p : cloud) {
+    if (!pcl::isFinite(p)) continue;
+    ++finite;
+    const float c[3] = {p.x, p.y, p.z};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
+    }
+  }
+  if (finite == 0) return fail("no finite points");
+  OctreeBox box;
+  box.resolution = params.voxel_resolution;
+  for (int a = 0; a < 3; ++a) {
+    box.min[a] = lo[a];
+    box.max[a] = hi[a];
+  }
+  box.Fit();
+  if (box.depth > kMaxDepth) return fail("the cloud spans more than 2^21 voxels");
+
+  // Voxels in first-seen order, then renumbered in Morton (PCL's leaf) order.
+  CodeIndex index(finite);
+  std::vector<int> point_voxel(cloud.size(), -1);
+  std::vector<uint64_t> codes;
+  std::vector<Key> seen_keys;
+  uint64_t last_code = ~0ULL;
+  int last_voxel = -1;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud[i];
+    if (!pcl::isFinite(p)) continue;
+    const float c[3] = {p.x, p.y, p.z};
+    const Key k = box.KeyOf(c);
+    const uint64_t code = Morton(k);
+    if (code != last_code) {  // neighbouring points mostly share a voxel
+      int& v = index[code];
+      if (v < 0) {
+        v = static_cast<int>(codes.size());
+        codes.push_back(code);
+        seen_keys.push_back(k);
+      }
+      last_code = code;
+      last_voxel = v;
+    }
+    point_voxel[i] = last_voxel;
+  }
+  const size_t n = codes.size();
+  std::vector<int> by_code(n);
+  std::iota(by_code.begin(), by_code.end(), 0);
+  std::sort(by_code.begin(), by_code.end(), [&](int a, int b) { return codes[a] < codes[b]; });
+  std::vector<int> rank(n);
+  std::vector<Key> keys(n);
+  CodeIndex voxel_of(n);  // sized for the voxels, not the points: the neighbour lookups stay in cache
+  for (size_t r = 0; r < n; ++r) {
+    rank[by_code[r]] = static_cast<int>(r);
+    keys[r] = seen_keys[by_code[r]];
+    voxel_of[codes[by_code[r]]] = static_cast<int>(r);
+  }
+  for (int& v : point_voxel)
+    if (v >= 0) v = rank[v];
+
+  std::vector<Voxel> voxels(n);
+  std::vector<uint32_t> count(n, 0);
+  for (size_t i = 0; i < cloud.size(); ++i) {  // OctreePointCloudAdjacencyContainer::addPoint
+    if (point_voxel[i] < 0) continue;
+    const auto& p = cloud[i];
+    Voxel& v = voxels[point_voxel[i]];
+    ++count[point_voxel[i]];
+    v.xyz[0] += p.x;
+    v.xyz[1] += p.y;
+    v.xyz[2] += p.z;
+    v.rgb[0] += static_cast<float>(p.r);
+    v.rgb[1] += static_cast<float>(p.g);
+    v.rgb[2] += static_cast<float>(p.b);
+  }
+  for (size_t v = 0; v < n; ++v) {  // computeData
+    const float c = static_cast<float>(count[v]);
+    for (int a = 0; a < 3; ++a) voxels[v].rgb[a] /= c;
+    for (int a = 0; a < 3; ++a) voxels[v].xyz[a] /= c;
+  }
+  const Adjacency adj = Neighbours(keys, voxel_of, box.MaxKey());
+
+  // Voxel normals (computeVoxelData).
+  pcl::PointCloud<Supervoxels::Point> centroids;
+  centroids.resize(n);
+  for (size_t v = 0; v < n; ++v) {
+    auto& c = centroids[v];
+    c.rgba = PackRgb(voxels[v].rgb);
+    c.x = voxels[v].xyz[0];
+    c.y = voxels[v].xyz[1];
+    c.z = voxels[v].xyz[2];
+  }
+  if (normals) {
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      if (point_voxel[i] < 0) continue;
+      Voxel& v = voxels[point_voxel[i]];
+      v.normal += (*normals)[i].getNormalVector4fMap();
+      v.curvature += (*normals)[i].curvature;
+    }
+    for (size_t v = 0; v < n; ++v) {
+      voxels[v].normal.normalize();
+      voxels[v].curvature /= static_cast<float>(count[v]);
+    }
+  } else {
+    pcl::Indices around;
+    for (size_t v = 0; v < n; ++v) {  // a plane through the voxel's neighbours and theirs
+      around.clear();
+      around.push_back(static_cast<int>(v));
+      for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
+        const int u = adj.neighbour[k];
+        around.push_back(u);
+        for (int m = adj.offset[u]; m < adj.offset[u + 1]; ++m) around.push_back(adj.neighbour[m]);
+      }
+      pcl::computePointNormal(centroids, around, voxels[v].normal, voxels[v].curvature);
+      pcl::flipNormalTowardsViewpoint(centroids[v], 0.0f, 0.0f, 0.0f, voxels[v].normal);
+      voxels[v].normal[3] = 0.0f;
+      voxels[v].normal.normalize();
+    }
+  }
+
+  // Seeds (selectInitialSupervoxelSeeds): PCL's seed octree over the centroids.
+  OctreeBox seed_box;
+  seed_box.resolution = params.seed_resolution;
+  bool defined = false;
+  for (size_t v = 0; v < n; ++v) {
+    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
+    seed_box.Adopt(c, &defined);
+  }
+  if (seed_box.depth > kMaxDepth) return fail("the cloud spans more than 2^21 seed cells");
+  std::vector<uint64_t> cell_code(n);
+  std::vector<Key> cell_key(n);
+  for (size_t v = 0; v < n; ++v) {
+    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
+    cell_key[v] = seed_box.KeyOf(c);
+    cell_code[v] = Morton(cell_key[v]);
+  }
+  std::vector<int> in_cell(n);  // voxels grouped by cell, cells in Morton order
+  std::iota(in_cell.begin(), in_cell.end(), 0);
+  std::stable_sort(in_cell.begin(), in_cell.end(), [&](int a, int b) { return cell_code[a] < cell_code[b]; });
+  std::vector<int> cell_start;  // cell c holds in_cell[cell_start[c] .. cell_start[c + 1])
+  CodeIndex cells(n);
+  for (size_t r = 0; r < n; ++r)
+    if (r == 0 || cell_code[in_cell[r]] != cell_code[in_cell[r - 1]]) {
+      cells[cell_code[in_cell[r]]] = static_cast<int>(cell_start.size());
+      cell_start.push_back(static_cast<int>(r));
+    }
+  cell_start.push_back(static_cast<int>(n));
+  // Calls f(voxel) for every voxel in the cells within 1 of `k`.
+  const uint32_t max_cell = seed_box.MaxKey();
+  auto around_cell = [&](const Key& k, auto&& f) {
+    for (int dx = k[0] > 0 ? -1 : 0; dx <= (k[0] == max_cell ? 0 : 1); ++dx)
+      for (int dy = k[1] > 0 ? -1 : 0; dy <= (k[1] == max_cell ? 0 : 1); ++dy)
+        for (int dz = k[2] > 0 ? -1 : 0; dz <= (k[2] == max_cell ? 0 : 1); ++dz) {
+          const int c = cells.Find(Morton({k[0] + dx, k[1] + dy, k[2] + dz}));
+          if (c < 0) continue;
+          for (int r = cell_start[c]; r < cell_start[c + 1]; ++r) f(in_cell[r]);
+        }
+  };
+  const float search_radius = 0.5f * params.seed_resolution;
+  const float min_points = 0.05f * search_radius * search_radius * 3.1415926536f /
+                           (params.voxel_resolution * params.voxel_resolution);
+  const float radius_sq = static_cast<float>(static_cast<double>(search_radius) * static_cast<double>(search_radius));
+  std::vector<int> seeds;
+  for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
+    // The cell's centre; its nearest centroid lies in it or a neighbouring cell (a cell further
+    // off is more than a cell's width away, its own centroids at most half a diagonal).
+    const Key& k = cell_key[in_cell[cell_start[c]]];
+    float centre[3];
+    for (int a = 0; a < 3; ++a)
+      centre[a] = static_cast<float>((static_cast<double>(k[a]) + 0.5f) * seed_box.resolution + seed_box.min[a]);
+    int nearest = -1;
+    float best = std::numeric_limits<float>::max();
+    around_cell(k, [&](int v) {
+      const float d = SquaredDistance(centre, voxels[v].xyz);
+      if (d < best || (d == best && v < nearest)) {
+        best = d;
+        nearest = v;
+      }
+    });
+    const float q[3] = {voxels[nearest].xyz[0], voxels[nearest].xyz[1], voxels[nearest].xyz[2]};
+    int within = 0;  // the radius is half a cell: the neighbouring cells hold every candidate
+    around_cell(cell_key[nearest], [&](int v) { within += SquaredDistance(q, voxels[v].xyz) < radius_sq; });
+    if (static_cast<float>(within) > min_points) seeds.push_back(nearest);
+  }
+
+  // Expansion.
+  std::vector<Helper> helpers(seeds.size());
+  std::vector<int> owner(n, -1);
+  std::vector<float> distance(n, std::numeric_limits<float>::max());
+  for (size_t h = 0; h < seeds.size(); ++h) {  // createSupervoxelHelpers, addLeaf
+    helpers[h].label = static_cast<uint32_t>(h + 1);
+    helpers[h].voxels.push_back(seeds[h]);
+    owner[seeds[h]] = static_cast<int>(h);
+  }
+  const float seed_res = params.seed_resolution;
+  auto voxel_distance = [&](const Voxel& a, const Voxel& b) {  // voxelDataDistance
+    const float spatial = (a.xyz - b.xyz).norm() / seed_res;
+    const float colour = (a.rgb - b.rgb).norm() / 255.0f;
+    const float cos_angle = 1.0f - std::abs(a.normal.dot(b.normal));
+    return cos_angle * params.normal_importance + colour * params.color_importance + spatial * params.spatial_importance;
+  };
+  std::vector<int> alive(helpers.size());
+  std::iota(alive.begin(), alive.end(), 0);
+  std::vector<int> claimed, merged;
+  const int rounds = static_cast<int>(1.8f * params.seed_resolution / params.voxel_resolution);
+  for (int round = 1; round < rounds; ++round) {
+    for (int h : alive) {  // SupervoxelHelper::expand
+      Helper& self = helpers[static_cast<size_t>(h)];
+      claimed.clear();
+      for (int v : self.voxels)
+        for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
+          const int u = adj.neighbour[k];
+          if (owner[u] == h) continue;
+          const float d = voxel_distance(self.centroid, voxels[u]);
+          if (d < distance[u]) {
+            distance[u] = d;
+            if (owner[u] >= 0) Erase(&helpers[static_cast<size_t>(owner[u])].voxels, u);
+            owner[u] = h;
+            claimed.push_back(u);
+          }
+        }
+      std::sort(claimed.begin(), claimed.end());
+      merged.clear();
+      std::set_union(self.voxels.begin(), self.voxels.end(), claimed.begin(), claimed.end(), std::back_inserter(merged));
+      self.voxels.swap(merged);
+    }
+    std::vector<int> still;
+    for (int h : alive) {  // the emptied go, the others' centroids move (updateCentroid)
+      Helper& self = helpers[static_cast<size_t>(h)];
+      if (self.voxels.empty()) continue;
+      still.push_back(h);
+      Voxel& c = self.centroid;
+      c.normal = Eigen::Vector4f::Zero();
+      c.xyz = Eigen::Vector3f::Zero();
+      c.rgb = Eigen::Vector3f::Zero();
+      for (int v : self.voxels) {
+        c.normal += voxels[v].normal;
+        c.xyz += voxels[v].xyz;
+        c.rgb += voxels[v].rgb;
+      }
+      c.normal.normalize();
+      c.xyz /= static_cast<float>(self.voxels.size());
+      c.rgb /= static_cast<float>(self.voxels.size());
+    }
+    alive.swap(still);
+  }
+
+  // Outputs (makeSupervoxels, getSupervoxelAdjacency, getLabeledCloud).
+  std::vector<uint32_t> labels_near;
+  for (int h : alive) {
+    const Helper& self = helpers[static_cast<size_t>(h)];
+    auto sv = std::make_shared<pcl::Supervoxel<Supervoxels::Point>>();
+    sv->centroid_.x = self.centroid.xyz[0];
+    sv->centroid_.y = self.centroid.xyz[1];
+    sv->centroid_.z = self.centroid.xyz[2];
+    sv->centroid_.rgba = PackRgb(self.centroid.rgb);
+    sv->normal_.normal_x = self.centroid.normal[0];
+    sv->normal_.normal_y = self.centroid.normal[1];
+    sv->normal_.normal_z = self.centroid.normal[2];
+    sv->normal_.curvature = self.centroid.curvature;
+    out.clusters[self.label] = sv;
+    labels_near.clear();
+    for (int v : self.voxels)
+      for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
+        const int o = owner[adj.neighbour[k]];
+        if (o >= 0 && o != h) labels_near.push_back(helpers[static_cast<size_t>(o)].label);
+      }
+    std::sort(labels_near.begin(), labels_near.end());
+    labels_near.erase(std::unique(labels_near.begin(), labels_near.end()), labels_near.end());
+    for (uint32_t l : labels_near) out.adjacency.emplace(self.label, l);
+  }
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const int v = point_voxel[i];
+    if (v >= 0 && owner[v] >= 0) out.point_label[i] = helpers[static_cast<size_t>(owner[v])].label;
+  }
+  return out;
+}
+
+Supervoxels ExtractSupervoxelsPcl(const pcl::PointCloud<Supervoxels::Point>::ConstPtr& cloud,
+                                  const pcl::PointCloud<pcl::Normal>::ConstPtr& normals, const SupervoxelParams& params) {
+  Supervoxels out;
+  pcl::SupervoxelClustering<Supervoxels::Point> super(params.voxel_resolution, params.seed_resolution);
+  super.setUseSingleCameraTransform(false);  // world-frame cloud: no camera-at-origin transform
+  super.setInputCloud(cloud);
+  super.setColorImportance(params.color_importance);
+  super.setSpatialImportance(params.spatial_importance);
+  super.setNormalImportance(params.normal_importance);
+  if (normals) super.setNormalCloud(normals);
+  super.extract(out.clusters);
+  if (params.refine) super.refineSupervoxels(2, out.clusters);
+  super.getSupervoxelAdjacency(out.adjacency);
+  const pcl::PointCloud<pcl::PointXYZL>::Ptr labelled = super.getLabeledCloud();  // per input point
+  out.point_label.assign(cloud->size(), 0);
+  for (size_t i = 0; i < labelled->size() && i < cloud->size(); ++i) out.point_label[i] = (*labelled)[i].label;
+  return out;
+}
+
+}  // namespace primscene::perception

@@ -1,0 +1,130 @@
+// ExtractSupervoxels (segment.lccp's own supervoxels) against PCL's SupervoxelClustering on
+// analytic clouds: the analytic tabletop, and sparse random clouds, whose isolated voxels, seeds
+// thinned by PCL's min_points rule and seed cells that pick the same voxel exercise the corners of
+// PCL's algorithm. The rendered frames' comparison is in rendered_frames_test.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <random>
+#include <string>
+
+#include "primscene/perception/preprocess/preprocess.h"
+#include "primscene/perception/segment/supervoxels.h"
+#include "supervoxels_compare.h"
+#include "synthetic_scene.h"
+
+namespace primscene::perception {
+namespace {
+
+using Cloud = pcl::PointCloud<Supervoxels::Point>;
+
+SupervoxelParams Params(float voxel, float seed, float colour = 0.f) {
+  SupervoxelParams p;
+  p.voxel_resolution = voxel;
+  p.seed_resolution = seed;
+  p.color_importance = colour;
+  return p;
+}
+
+void Compare(const SupervoxelInput& in, const SupervoxelParams& p, const std::string& where, size_t* supervoxels) {
+  const Supervoxels own = ExtractSupervoxels(*in.cloud, in.normals.get(), p);
+  const Supervoxels pcl = ExtractSupervoxelsPcl(in.cloud, in.normals, p);
+  test::ExpectSameSupervoxels(own, pcl, where);
+  *supervoxels += own.clusters.size();
+}
+
+TEST(OwnSupervoxels, ArePclsOnTheAnalyticTabletop) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 7);
+  PreprocessConfig config;
+  config.subsample.step_px = 1;
+  const PreprocessedCloud pre = Preprocess(*cloud, T, {}, config);
+  size_t supervoxels = 0;
+  for (bool normals : {true, false}) {
+    const SupervoxelInput in = SupervoxelInputOf(pre, normals);
+    ASSERT_EQ(in.normals != nullptr, normals);
+    const std::string with = normals ? "input normals" : "PCL's voxel normals";
+    Compare(in, Params(0.0125f, 0.05f), "segment.lccp's resolutions, " + with, &supervoxels);
+    Compare(in, Params(0.0075f, 0.03f), "PCL's example resolutions, " + with, &supervoxels);
+    Compare(in, Params(0.004f, 0.05f, 0.5f), "fine voxels, colour, " + with, &supervoxels);
+  }
+  std::printf("[figure] own supervoxels equal PCL's on the analytic tabletop: 6 variants, %zu supervoxels\n",
+              supervoxels);
+  EXPECT_GT(supervoxels, 6u * 50);
+}
+
+TEST(OwnSupervoxels, ArePclsOnSparseRandomClouds) {
+  std::mt19937_64 rng(11);
+  size_t supervoxels = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    std::uniform_real_distribution<float> coord(-0.2f + 0.01f * trial, 0.25f);
+    std::uniform_int_distribution<int> channel(0, 255);
+    std::normal_distribution<float> tilt(0.f, 0.3f);
+    const SupervoxelInput in{Cloud::Ptr(new Cloud), pcl::PointCloud<pcl::Normal>::Ptr(new pcl::PointCloud<pcl::Normal>)};
+    const int points = 100 + 40 * trial;
+    for (int i = 0; i < points; ++i) {
+      Supervoxels::Point p;
+      p.x = coord(rng);
+      p.y = coord(rng);
+      p.z = coord(rng) * 0.5f;
+      p.r = static_cast<std::uint8_t>(channel(rng));
+      p.g = static_cast<std::uint8_t>(channel(rng));
+      p.b = static_cast<std::uint8_t>(channel(rng));
+      in.cloud->push_back(p);
+      pcl::Normal n(tilt(rng), tilt(rng), 1.f);
+      n.data_n[3] = 0.f;
+      if (i % 17 == 0) n.normal_x = std::numeric_limits<float>::quiet_NaN();  // a voxel with no normal
+      in.normals->push_back(n);
+    }
+    const std::string where = "random cloud " + std::to_string(trial);
+    Compare(in, Params(0.0125f, 0.05f, 0.1f), where + ", input normals", &supervoxels);
+    const SupervoxelInput bare{in.cloud, nullptr};
+    Compare(bare, Params(0.02f, 0.06f), where + ", PCL's voxel normals", &supervoxels);
+  }
+  std::printf("[figure] own supervoxels equal PCL's on 20 sparse random clouds x 2 variants: %zu supervoxels\n",
+              supervoxels);
+  EXPECT_GT(supervoxels, 40u);
+}
+
+TEST(OwnSupervoxels, BadInputIsAReasonNotACrash) {
+  const Cloud empty;
+  Supervoxels s = ExtractSupervoxels(empty, nullptr, Params(0.0125f, 0.05f));
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.reason.find("no finite points"), std::string::npos) << s.reason;
+
+  Cloud nan_only;
+  Supervoxels::Point p;
+  p.x = p.y = p.z = std::numeric_limits<float>::quiet_NaN();
+  nan_only.push_back(p);
+  s = ExtractSupervoxels(nan_only, nullptr, Params(0.0125f, 0.05f));
+  EXPECT_FALSE(s.ok);
+  ASSERT_EQ(s.point_label.size(), 1u);
+  EXPECT_EQ(s.point_label[0], 0u);
+
+  Cloud one;
+  p.x = p.y = p.z = 0.5f;
+  one.push_back(p);
+  one.push_back(p);  // two points, one voxel, one supervoxel
+  s = ExtractSupervoxels(one, nullptr, Params(0.0125f, 0.05f));
+  ASSERT_TRUE(s.ok) << s.reason;
+  EXPECT_EQ(s.clusters.size(), 1u);
+  EXPECT_TRUE(s.adjacency.empty());
+  EXPECT_EQ(s.point_label, (std::vector<std::uint32_t>{1, 1}));
+
+  pcl::PointCloud<pcl::Normal> short_normals;
+  s = ExtractSupervoxels(one, &short_normals, Params(0.0125f, 0.05f));
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.reason.find("normal cloud size"), std::string::npos) << s.reason;
+
+  SupervoxelParams refine = Params(0.0125f, 0.05f);
+  refine.refine = true;
+  s = ExtractSupervoxels(one, nullptr, refine);
+  EXPECT_FALSE(s.ok);
+  EXPECT_NE(s.reason.find("supervoxels: pcl"), std::string::npos) << s.reason;
+}
+
+}  // namespace
+}  // namespace primscene::perception
