@@ -30,7 +30,8 @@ struct Segmentation {
 // segment.lccp: supervoxels + locally convex connected patches (Stein et al. 2014); defaults of
 // PCL's example_lccp_segmentation except the two resolutions, tuned on the 58 kitchen frames
 // (`primscene bench perception --backend segment.lccp --set perception.segment.lccp....`, noise on,
-// 320 x 240 after preprocess.subsample): voxel / seed 0.0075 / 0.03 m (PCL's) 295 ms per frame and
+// 320 x 240 after preprocess.subsample; times with PCL's supervoxels, before the own ones):
+// voxel / seed 0.0075 / 0.03 m (PCL's) 295 ms per frame and
 // 57.3 % matched surfaces; 0.01 / 0.04 228 ms, 59.1 %; 0.0125 / 0.05 158 ms, 60.8 %; 0.015 / 0.06
 // 130 ms, 61.0 %. At 2 m the subsampled points are 7.6 mm apart, so PCL's 7.5 mm voxels hold
 // single points there; the seed stays 4 voxels, as in PCL's example. On the small analytic
