@@ -140,6 +140,37 @@ class CodeIndex {
   std::vector<int> values_;
 };
 
+// Voxel numbers by Morton code in bricks of 4 x 4 x 4 voxels (the code's low 6 bits): a hash
+// lookup per brick, an array index within it. A voxel's 27 neighbour keys span at most 8 bricks,
+// so the neighbour search mostly stays in one brick's 256 bytes.
+class BrickIndex {
+ public:
+  BrickIndex(const std::vector<uint64_t>& sorted_codes) : bricks_(sorted_codes.size()) {
+    for (size_t v = 0; v < sorted_codes.size(); ++v) {
+      int& b = bricks_[sorted_codes[v] >> 6];
+      if (b < 0) {
+        b = static_cast<int>(cells_.size() / 64);
+        cells_.resize(cells_.size() + 64, -1);
+      }
+      cells_[static_cast<size_t>(b) * 64 + (sorted_codes[v] & 63)] = static_cast<int>(v);
+    }
+  }
+  int Find(uint64_t code) const {  // -1: no voxel there
+    const uint64_t brick = code >> 6;
+    if (brick != last_brick_) {
+      last_brick_ = brick;
+      last_index_ = bricks_.Find(brick);
+    }
+    return last_index_ < 0 ? -1 : cells_[static_cast<size_t>(last_index_) * 64 + (code & 63)];
+  }
+
+ private:
+  CodeIndex bricks_;
+  std::vector<int> cells_;
+  mutable uint64_t last_brick_ = ~0ULL;
+  mutable int last_index_ = -1;
+};
+
 // SupervoxelClustering::VoxelData, the fields the algorithm reads.
 struct Voxel {
   Eigen::Vector3f xyz = Eigen::Vector3f::Zero(), rgb = Eigen::Vector3f::Zero();
@@ -151,10 +182,10 @@ struct Voxel {
 struct Adjacency {
   std::vector<int> offset, neighbour;  // CSR: voxel v's are neighbour[offset[v] .. offset[v + 1])
 };
-Adjacency Neighbours(const std::vector<Key>& keys, const CodeIndex& index, uint32_t max_key) {
+Adjacency Neighbours(const std::vector<Key>& keys, const BrickIndex& index, uint32_t max_key) {
   Adjacency adj;
   adj.offset.reserve(keys.size() + 1);
-  adj.neighbour.reserve(keys.size() * 10);
+  adj.neighbour.reserve(keys.size() * 16);
   adj.offset.push_back(0);
   for (const Key& k : keys) {
     // The spread bits of key - 1, key, key + 1 on each axis (PCL's bounds: none below 0 or above
@@ -306,11 +337,11 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
   std::sort(by_code.begin(), by_code.end(), [&](int a, int b) { return codes[a] < codes[b]; });
   std::vector<int> rank(n);
   std::vector<Key> keys(n);
-  CodeIndex voxel_of(n);  // sized for the voxels, not the points: the neighbour lookups stay in cache
+  std::vector<uint64_t> sorted_codes(n);
   for (size_t r = 0; r < n; ++r) {
     rank[by_code[r]] = static_cast<int>(r);
     keys[r] = seen_keys[by_code[r]];
-    voxel_of[codes[by_code[r]]] = static_cast<int>(r);
+    sorted_codes[r] = codes[by_code[r]];
   }
   for (int& v : point_voxel)
     if (v >= 0) v = rank[v];
@@ -334,7 +365,7 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
     for (int a = 0; a < 3; ++a) voxels[v].rgb[a] /= c;
     for (int a = 0; a < 3; ++a) voxels[v].xyz[a] /= c;
   }
-  const Adjacency adj = Neighbours(keys, voxel_of, box.MaxKey());
+  const Adjacency adj = Neighbours(keys, BrickIndex(sorted_codes), box.MaxKey());
 
   // Voxel normals (computeVoxelData).
   pcl::PointCloud<Supervoxels::Point> centroids;
@@ -449,11 +480,14 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
     owner[seeds[h]] = static_cast<int>(h);
   }
   const float seed_res = params.seed_resolution;
-  auto voxel_distance = [&](const Voxel& a, const Voxel& b) {  // voxelDataDistance
+  // voxelDataDistance. Without colour importance its term is +0 (colours are finite), and adding
+  // it changes no comparison: it is left out.
+  const bool colour_counts = params.color_importance != 0.f;
+  auto voxel_distance = [&](const Voxel& a, const Voxel& b) {
     const float spatial = (a.xyz - b.xyz).norm() / seed_res;
-    const float colour = (a.rgb - b.rgb).norm() / 255.0f;
     const float cos_angle = 1.0f - std::abs(a.normal.dot(b.normal));
-    return cos_angle * params.normal_importance + colour * params.color_importance + spatial * params.spatial_importance;
+    const float colour = colour_counts ? (a.rgb - b.rgb).norm() / 255.0f * params.color_importance : 0.f;
+    return cos_angle * params.normal_importance + colour + spatial * params.spatial_importance;
   };
   std::vector<int> alive(helpers.size());
   std::iota(alive.begin(), alive.end(), 0);
