@@ -26,6 +26,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <string>
 
 namespace primscene::perception {
 namespace {
@@ -145,7 +146,7 @@ class CodeIndex {
 // so the neighbour search mostly stays in one brick's 256 bytes.
 class BrickIndex {
  public:
-  BrickIndex(const std::vector<uint64_t>& sorted_codes) : bricks_(sorted_codes.size()) {
+  explicit BrickIndex(const std::vector<uint64_t>& sorted_codes) : bricks_(sorted_codes.size()) {
     for (size_t v = 0; v < sorted_codes.size(); ++v) {
       int& b = bricks_[sorted_codes[v] >> 6];
       if (b < 0) {
@@ -155,7 +156,7 @@ class BrickIndex {
       cells_[static_cast<size_t>(b) * 64 + (sorted_codes[v] & 63)] = static_cast<int>(v);
     }
   }
-  int Find(uint64_t code) const {  // -1: no voxel there
+  int Find(uint64_t code) {  // -1: no voxel there; remembers the last brick
     const uint64_t brick = code >> 6;
     if (brick != last_brick_) {
       last_brick_ = brick;
@@ -167,8 +168,8 @@ class BrickIndex {
  private:
   CodeIndex bricks_;
   std::vector<int> cells_;
-  mutable uint64_t last_brick_ = ~0ULL;
-  mutable int last_index_ = -1;
+  uint64_t last_brick_ = ~0ULL;
+  int last_index_ = -1;
 };
 
 // SupervoxelClustering::VoxelData, the fields the algorithm reads.
@@ -178,23 +179,144 @@ struct Voxel {
   float curvature = 0;
 };
 
+float SquaredDistance(const float q[3], const Eigen::Vector3f& p) {  // FLANN's L2_Simple
+  float d = 0;
+  for (int a = 0; a < 3; ++a) {
+    const float diff = q[a] - p[a];
+    d += diff * diff;
+  }
+  return d;
+}
+
+uint32_t PackRgb(const Eigen::Vector3f& rgb) {  // VoxelData::getPoint's rgba
+  return static_cast<uint32_t>(rgb[0]) << 16 | static_cast<uint32_t>(rgb[1]) << 8 | static_cast<uint32_t>(rgb[2]);
+}
+
+// The adjacency octree's leaves: voxels in PCL's leaf order, with their keys, and each input
+// point's voxel (-1: not finite).
+struct VoxelGrid {
+  std::vector<Voxel> voxels;
+  std::vector<Key> keys;
+  std::vector<uint64_t> codes;  // Morton codes, ascending
+  std::vector<uint32_t> points;  // per voxel
+  std::vector<int> point_voxel;
+  uint32_t max_key = 0;
+};
+
+// Voxels with their centroids and mean colours (addPointsFromInputCloud, addPoint, computeData);
+// false with `why` when there is nothing to voxelise.
+bool Voxelise(const pcl::PointCloud<Supervoxels::Point>& cloud, double resolution, VoxelGrid* grid, std::string* why) {
+  // The box: the finite points' bounding box.
+  float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  size_t finite = 0;
+  for (const auto& p : cloud) {
+    if (!pcl::isFinite(p)) continue;
+    ++finite;
+    const float c[3] = {p.x, p.y, p.z};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
+    }
+  }
+  if (finite == 0) {
+    *why = "no finite points";
+    return false;
+  }
+  OctreeBox box;
+  box.resolution = resolution;
+  for (int a = 0; a < 3; ++a) {
+    box.min[a] = lo[a];
+    box.max[a] = hi[a];
+  }
+  box.Fit();
+  if (box.depth > kMaxDepth) {
+    *why = "the cloud spans more than 2^21 voxels";
+    return false;
+  }
+  grid->max_key = box.MaxKey();
+
+  // Voxels in first-seen order, then renumbered in Morton (PCL's leaf) order.
+  CodeIndex index(finite);
+  grid->point_voxel.assign(cloud.size(), -1);
+  std::vector<uint64_t> codes;
+  std::vector<Key> seen_keys;
+  uint64_t last_code = ~0ULL;
+  int last_voxel = -1;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const auto& p = cloud[i];
+    if (!pcl::isFinite(p)) continue;
+    const float c[3] = {p.x, p.y, p.z};
+    const Key k = box.KeyOf(c);
+    const uint64_t code = Morton(k);
+    if (code != last_code) {  // neighbouring points mostly share a voxel
+      int& v = index[code];
+      if (v < 0) {
+        v = static_cast<int>(codes.size());
+        codes.push_back(code);
+        seen_keys.push_back(k);
+      }
+      last_code = code;
+      last_voxel = v;
+    }
+    grid->point_voxel[i] = last_voxel;
+  }
+  const size_t n = codes.size();
+  std::vector<int> by_code(n);
+  std::iota(by_code.begin(), by_code.end(), 0);
+  std::sort(by_code.begin(), by_code.end(), [&](int a, int b) { return codes[a] < codes[b]; });
+  std::vector<int> rank(n);
+  grid->keys.resize(n);
+  grid->codes.resize(n);
+  for (size_t r = 0; r < n; ++r) {
+    rank[by_code[r]] = static_cast<int>(r);
+    grid->keys[r] = seen_keys[by_code[r]];
+    grid->codes[r] = codes[by_code[r]];
+  }
+  for (int& v : grid->point_voxel)
+    if (v >= 0) v = rank[v];
+
+  grid->voxels.assign(n, Voxel());
+  grid->points.assign(n, 0);
+  for (size_t i = 0; i < cloud.size(); ++i) {  // OctreePointCloudAdjacencyContainer::addPoint
+    const int k = grid->point_voxel[i];
+    if (k < 0) continue;
+    const auto& p = cloud[i];
+    Voxel& v = grid->voxels[static_cast<size_t>(k)];
+    ++grid->points[static_cast<size_t>(k)];
+    v.xyz[0] += p.x;
+    v.xyz[1] += p.y;
+    v.xyz[2] += p.z;
+    v.rgb[0] += static_cast<float>(p.r);
+    v.rgb[1] += static_cast<float>(p.g);
+    v.rgb[2] += static_cast<float>(p.b);
+  }
+  for (size_t v = 0; v < n; ++v) {  // computeData
+    const float c = static_cast<float>(grid->points[v]);
+    for (int a = 0; a < 3; ++a) grid->voxels[v].rgb[a] /= c;
+    for (int a = 0; a < 3; ++a) grid->voxels[v].xyz[a] /= c;
+  }
+  return true;
+}
+
 // Neighbours of each voxel (itself included) within 1 in every key, in PCL's order.
 struct Adjacency {
   std::vector<int> offset, neighbour;  // CSR: voxel v's are neighbour[offset[v] .. offset[v + 1])
 };
-Adjacency Neighbours(const std::vector<Key>& keys, const BrickIndex& index, uint32_t max_key) {
+Adjacency Neighbours(const VoxelGrid& grid) {
+  BrickIndex index(grid.codes);
   Adjacency adj;
-  adj.offset.reserve(keys.size() + 1);
-  adj.neighbour.reserve(keys.size() * 16);
+  adj.offset.reserve(grid.keys.size() + 1);
+  adj.neighbour.reserve(grid.keys.size() * 16);
   adj.offset.push_back(0);
-  for (const Key& k : keys) {
+  for (const Key& k : grid.keys) {
     // The spread bits of key - 1, key, key + 1 on each axis (PCL's bounds: none below 0 or above
     // the octree's largest key).
     uint64_t spread[3][3];
     int first[3], last[3];
     for (int a = 0; a < 3; ++a) {
       first[a] = k[a] > 0 ? 0 : 1;
-      last[a] = k[a] == max_key ? 1 : 2;
+      last[a] = k[a] == grid.max_key ? 1 : 2;
       for (int d = first[a]; d <= last[a]; ++d) spread[a][d] = Spread(k[a] + d - 1) << (2 - a);
     }
     for (int dx = first[0]; dx <= last[0]; ++dx)
@@ -206,6 +328,122 @@ Adjacency Neighbours(const std::vector<Key>& keys, const BrickIndex& index, uint
     adj.offset.push_back(static_cast<int>(adj.neighbour.size()));
   }
   return adj;
+}
+
+// Voxel normals (computeVoxelData): the points' normals summed and normalised, or without them
+// a plane through the voxel's neighbours and theirs (the centroids).
+void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& adj, VoxelGrid* grid) {
+  std::vector<Voxel>& voxels = grid->voxels;
+  const size_t n = voxels.size();
+  if (normals) {
+    for (size_t i = 0; i < normals->size(); ++i) {
+      if (grid->point_voxel[i] < 0) continue;
+      Voxel& v = voxels[static_cast<size_t>(grid->point_voxel[i])];
+      v.normal += (*normals)[i].getNormalVector4fMap();
+      v.curvature += (*normals)[i].curvature;
+    }
+    for (size_t v = 0; v < n; ++v) {
+      voxels[v].normal.normalize();
+      voxels[v].curvature /= static_cast<float>(grid->points[v]);
+    }
+    return;
+  }
+  pcl::PointCloud<Supervoxels::Point> centroids;
+  centroids.resize(n);
+  for (size_t v = 0; v < n; ++v) {
+    auto& c = centroids[v];
+    c.rgba = PackRgb(voxels[v].rgb);
+    c.x = voxels[v].xyz[0];
+    c.y = voxels[v].xyz[1];
+    c.z = voxels[v].xyz[2];
+  }
+  pcl::Indices around;
+  for (size_t v = 0; v < n; ++v) {
+    around.clear();
+    around.push_back(static_cast<int>(v));
+    for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
+      const int u = adj.neighbour[k];
+      around.push_back(u);
+      for (int m = adj.offset[u]; m < adj.offset[u + 1]; ++m) around.push_back(adj.neighbour[m]);
+    }
+    pcl::computePointNormal(centroids, around, voxels[v].normal, voxels[v].curvature);
+    pcl::flipNormalTowardsViewpoint(centroids[v], 0.0f, 0.0f, 0.0f, voxels[v].normal);
+    voxels[v].normal[3] = 0.0f;
+    voxels[v].normal.normalize();
+  }
+}
+
+// selectInitialSupervoxelSeeds: PCL's seed octree over the voxel centroids; the seed voxels in
+// label order (one voxel may come twice). False with `why` when the seed octree would be too deep.
+bool SelectSeeds(const std::vector<Voxel>& voxels, const SupervoxelParams& params, std::vector<int>* seeds,
+                 std::string* why) {
+  const size_t n = voxels.size();
+  OctreeBox seed_box;
+  seed_box.resolution = params.seed_resolution;
+  bool defined = false;
+  for (size_t v = 0; v < n; ++v) {
+    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
+    seed_box.Adopt(c, &defined);
+  }
+  if (seed_box.depth > kMaxDepth) {
+    *why = "the cloud spans more than 2^21 seed cells";
+    return false;
+  }
+  std::vector<uint64_t> cell_code(n);
+  std::vector<Key> cell_key(n);
+  for (size_t v = 0; v < n; ++v) {
+    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
+    cell_key[v] = seed_box.KeyOf(c);
+    cell_code[v] = Morton(cell_key[v]);
+  }
+  std::vector<int> in_cell(n);  // voxels grouped by cell, cells in Morton order
+  std::iota(in_cell.begin(), in_cell.end(), 0);
+  std::stable_sort(in_cell.begin(), in_cell.end(), [&](int a, int b) { return cell_code[a] < cell_code[b]; });
+  std::vector<int> cell_start;  // cell c holds in_cell[cell_start[c] .. cell_start[c + 1])
+  CodeIndex cells(n);
+  for (size_t r = 0; r < n; ++r)
+    if (r == 0 || cell_code[in_cell[r]] != cell_code[in_cell[r - 1]]) {
+      cells[cell_code[in_cell[r]]] = static_cast<int>(cell_start.size());
+      cell_start.push_back(static_cast<int>(r));
+    }
+  cell_start.push_back(static_cast<int>(n));
+  // Calls f(voxel) for every voxel in the cells within 1 of `k`.
+  const uint32_t max_cell = seed_box.MaxKey();
+  auto around_cell = [&](const Key& k, auto&& f) {
+    for (int dx = k[0] > 0 ? -1 : 0; dx <= (k[0] == max_cell ? 0 : 1); ++dx)
+      for (int dy = k[1] > 0 ? -1 : 0; dy <= (k[1] == max_cell ? 0 : 1); ++dy)
+        for (int dz = k[2] > 0 ? -1 : 0; dz <= (k[2] == max_cell ? 0 : 1); ++dz) {
+          const int c = cells.Find(Morton({k[0] + dx, k[1] + dy, k[2] + dz}));
+          if (c < 0) continue;
+          for (int r = cell_start[c]; r < cell_start[c + 1]; ++r) f(in_cell[r]);
+        }
+  };
+  const float search_radius = 0.5f * params.seed_resolution;
+  const float min_points = 0.05f * search_radius * search_radius * 3.1415926536f /
+                           (params.voxel_resolution * params.voxel_resolution);
+  const float radius_sq = static_cast<float>(static_cast<double>(search_radius) * static_cast<double>(search_radius));
+  for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
+    // The cell's centre; its nearest centroid lies in it or a neighbouring cell (a cell further
+    // off is more than a cell's width away, its own centroids at most half a diagonal).
+    const Key& k = cell_key[in_cell[cell_start[c]]];
+    float centre[3];
+    for (int a = 0; a < 3; ++a)
+      centre[a] = static_cast<float>((static_cast<double>(k[a]) + 0.5f) * seed_box.resolution + seed_box.min[a]);
+    int nearest = -1;
+    float best = std::numeric_limits<float>::max();
+    around_cell(k, [&](int v) {
+      const float d = SquaredDistance(centre, voxels[v].xyz);
+      if (d < best || (d == best && v < nearest)) {
+        best = d;
+        nearest = v;
+      }
+    });
+    const float q[3] = {voxels[nearest].xyz[0], voxels[nearest].xyz[1], voxels[nearest].xyz[2]};
+    int within = 0;  // the radius is half a cell: the neighbouring cells hold every candidate
+    around_cell(cell_key[nearest], [&](int v) { within += SquaredDistance(q, voxels[v].xyz) < radius_sq; });
+    if (static_cast<float>(within) > min_points) seeds->push_back(nearest);
+  }
+  return true;
 }
 
 // SupervoxelHelper: a label, a centroid and the voxel set (sorted voxel numbers).
@@ -220,17 +458,76 @@ void Erase(std::vector<int>* sorted, int v) {
   if (it != sorted->end() && *it == v) sorted->erase(it);
 }
 
-float SquaredDistance(const float q[3], const Eigen::Vector3f& p) {  // FLANN's L2_Simple
-  float d = 0;
-  for (int a = 0; a < 3; ++a) {
-    const float diff = q[a] - p[a];
-    d += diff * diff;
+// createSupervoxelHelpers and expandSupervoxels: the supervoxels left (indices into `helpers`, in
+// label order); `owner` gets each voxel's helper (-1 none).
+std::vector<int> Expand(const std::vector<Voxel>& voxels, const Adjacency& adj, const std::vector<int>& seeds,
+                        const SupervoxelParams& params, std::vector<Helper>* helpers, std::vector<int>* owner) {
+  const size_t n = voxels.size();
+  helpers->assign(seeds.size(), Helper());
+  owner->assign(n, -1);
+  std::vector<float> distance(n, std::numeric_limits<float>::max());
+  for (size_t h = 0; h < seeds.size(); ++h) {  // addLeaf
+    (*helpers)[h].label = static_cast<uint32_t>(h + 1);
+    (*helpers)[h].voxels.push_back(seeds[h]);
+    (*owner)[seeds[h]] = static_cast<int>(h);
   }
-  return d;
-}
-
-uint32_t PackRgb(const Eigen::Vector3f& rgb) {
-  return static_cast<uint32_t>(rgb[0]) << 16 | static_cast<uint32_t>(rgb[1]) << 8 | static_cast<uint32_t>(rgb[2]);
+  // voxelDataDistance. Without colour importance its term is +0 (colours are finite), and adding
+  // it changes no comparison: it is left out.
+  const float seed_res = params.seed_resolution;
+  const bool colour_counts = params.color_importance != 0.f;
+  auto voxel_distance = [&](const Voxel& a, const Voxel& b) {
+    const float spatial = (a.xyz - b.xyz).norm() / seed_res;
+    const float cos_angle = 1.0f - std::abs(a.normal.dot(b.normal));
+    const float colour = colour_counts ? (a.rgb - b.rgb).norm() / 255.0f * params.color_importance : 0.f;
+    return cos_angle * params.normal_importance + colour + spatial * params.spatial_importance;
+  };
+  std::vector<int> alive(helpers->size());
+  std::iota(alive.begin(), alive.end(), 0);
+  std::vector<int> claimed, merged, still;
+  const int rounds = static_cast<int>(1.8f * params.seed_resolution / params.voxel_resolution);
+  for (int round = 1; round < rounds; ++round) {
+    for (int h : alive) {  // SupervoxelHelper::expand
+      Helper& self = (*helpers)[static_cast<size_t>(h)];
+      claimed.clear();
+      for (int v : self.voxels)
+        for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
+          const int u = adj.neighbour[k];
+          int& o = (*owner)[u];
+          if (o == h) continue;
+          const float d = voxel_distance(self.centroid, voxels[u]);
+          if (d < distance[u]) {
+            distance[u] = d;
+            if (o >= 0) Erase(&(*helpers)[static_cast<size_t>(o)].voxels, u);
+            o = h;
+            claimed.push_back(u);
+          }
+        }
+      std::sort(claimed.begin(), claimed.end());
+      merged.clear();
+      std::set_union(self.voxels.begin(), self.voxels.end(), claimed.begin(), claimed.end(), std::back_inserter(merged));
+      self.voxels.swap(merged);
+    }
+    still.clear();
+    for (int h : alive) {  // the emptied go, the others' centroids move (updateCentroid)
+      Helper& self = (*helpers)[static_cast<size_t>(h)];
+      if (self.voxels.empty()) continue;
+      still.push_back(h);
+      Voxel& c = self.centroid;
+      c.normal = Eigen::Vector4f::Zero();
+      c.xyz = Eigen::Vector3f::Zero();
+      c.rgb = Eigen::Vector3f::Zero();
+      for (int v : self.voxels) {
+        c.normal += voxels[v].normal;
+        c.xyz += voxels[v].xyz;
+        c.rgb += voxels[v].rgb;
+      }
+      c.normal.normalize();
+      c.xyz /= static_cast<float>(self.voxels.size());
+      c.rgb /= static_cast<float>(self.voxels.size());
+    }
+    alive.swap(still);
+  }
+  return alive;
 }
 
 }  // namespace
@@ -275,265 +572,23 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
                                const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params) {
   Supervoxels out;
   out.point_label.assign(cloud.size(), 0);
-  auto fail = [&](std::string why) {
+  std::string why;
+  auto fail = [&](const std::string& reason) {
     out.ok = false;
-    out.reason = "supervoxels: " + std::move(why);
+    out.reason = "supervoxels: " + reason;
     return out;
   };
   if (normals && normals->size() != cloud.size()) return fail("normal cloud size differs from the cloud's");
   if (params.refine) return fail("refinement passes need PCL's implementation (segment.lccp.supervoxels: pcl)");
-
-  // The adjacency octree's box: the finite points' bounding box.
-  float lo[3] = {std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
-  float hi[3] = {-lo[0], -lo[1], -lo[2]};
-  size_t finite = 0;
-  for (const auto& p : cloud) {
-    if (!pcl::isFinite(p)) continue;
-    ++finite;
-    const float c[3] = {p.x, p.y, p.z};
-    for (int a = 0; a < 3; ++a) {
-      lo[a] = std::min(lo[a], c[a]);
-      hi[a] = std::max(hi[a], c[a]);
-    }
-  }
-  if (finite == 0) return fail("no finite points");
-  OctreeBox box;
-  box.resolution = params.voxel_resolution;
-  for (int a = 0; a < 3; ++a) {
-    box.min[a] = lo[a];
-    box.max[a] = hi[a];
-  }
-  box.Fit();
-  if (box.depth > kMaxDepth) return fail("the cloud spans more than 2^21 voxels");
-
-  // Voxels in first-seen order, then renumbered in Morton (PCL's leaf) order.
-  CodeIndex index(finite);
-  std::vector<int> point_voxel(cloud.size(), -1);
-  std::vector<uint64_t> codes;
-  std::vector<Key> seen_keys;
-  uint64_t last_code = ~0ULL;
-  int last_voxel = -1;
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    const auto& p = cloud[i];
-    if (!pcl::isFinite(p)) continue;
-    const float c[3] = {p.x, p.y, p.z};
-    const Key k = box.KeyOf(c);
-    const uint64_t code = Morton(k);
-    if (code != last_code) {  // neighbouring points mostly share a voxel
-      int& v = index[code];
-      if (v < 0) {
-        v = static_cast<int>(codes.size());
-        codes.push_back(code);
-        seen_keys.push_back(k);
-      }
-      last_code = code;
-      last_voxel = v;
-    }
-    point_voxel[i] = last_voxel;
-  }
-  const size_t n = codes.size();
-  std::vector<int> by_code(n);
-  std::iota(by_code.begin(), by_code.end(), 0);
-  std::sort(by_code.begin(), by_code.end(), [&](int a, int b) { return codes[a] < codes[b]; });
-  std::vector<int> rank(n);
-  std::vector<Key> keys(n);
-  std::vector<uint64_t> sorted_codes(n);
-  for (size_t r = 0; r < n; ++r) {
-    rank[by_code[r]] = static_cast<int>(r);
-    keys[r] = seen_keys[by_code[r]];
-    sorted_codes[r] = codes[by_code[r]];
-  }
-  for (int& v : point_voxel)
-    if (v >= 0) v = rank[v];
-
-  std::vector<Voxel> voxels(n);
-  std::vector<uint32_t> count(n, 0);
-  for (size_t i = 0; i < cloud.size(); ++i) {  // OctreePointCloudAdjacencyContainer::addPoint
-    if (point_voxel[i] < 0) continue;
-    const auto& p = cloud[i];
-    Voxel& v = voxels[point_voxel[i]];
-    ++count[point_voxel[i]];
-    v.xyz[0] += p.x;
-    v.xyz[1] += p.y;
-    v.xyz[2] += p.z;
-    v.rgb[0] += static_cast<float>(p.r);
-    v.rgb[1] += static_cast<float>(p.g);
-    v.rgb[2] += static_cast<float>(p.b);
-  }
-  for (size_t v = 0; v < n; ++v) {  // computeData
-    const float c = static_cast<float>(count[v]);
-    for (int a = 0; a < 3; ++a) voxels[v].rgb[a] /= c;
-    for (int a = 0; a < 3; ++a) voxels[v].xyz[a] /= c;
-  }
-  const Adjacency adj = Neighbours(keys, BrickIndex(sorted_codes), box.MaxKey());
-
-  // Voxel normals (computeVoxelData).
-  pcl::PointCloud<Supervoxels::Point> centroids;
-  centroids.resize(n);
-  for (size_t v = 0; v < n; ++v) {
-    auto& c = centroids[v];
-    c.rgba = PackRgb(voxels[v].rgb);
-    c.x = voxels[v].xyz[0];
-    c.y = voxels[v].xyz[1];
-    c.z = voxels[v].xyz[2];
-  }
-  if (normals) {
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      if (point_voxel[i] < 0) continue;
-      Voxel& v = voxels[point_voxel[i]];
-      v.normal += (*normals)[i].getNormalVector4fMap();
-      v.curvature += (*normals)[i].curvature;
-    }
-    for (size_t v = 0; v < n; ++v) {
-      voxels[v].normal.normalize();
-      voxels[v].curvature /= static_cast<float>(count[v]);
-    }
-  } else {
-    pcl::Indices around;
-    for (size_t v = 0; v < n; ++v) {  // a plane through the voxel's neighbours and theirs
-      around.clear();
-      around.push_back(static_cast<int>(v));
-      for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
-        const int u = adj.neighbour[k];
-        around.push_back(u);
-        for (int m = adj.offset[u]; m < adj.offset[u + 1]; ++m) around.push_back(adj.neighbour[m]);
-      }
-      pcl::computePointNormal(centroids, around, voxels[v].normal, voxels[v].curvature);
-      pcl::flipNormalTowardsViewpoint(centroids[v], 0.0f, 0.0f, 0.0f, voxels[v].normal);
-      voxels[v].normal[3] = 0.0f;
-      voxels[v].normal.normalize();
-    }
-  }
-
-  // Seeds (selectInitialSupervoxelSeeds): PCL's seed octree over the centroids.
-  OctreeBox seed_box;
-  seed_box.resolution = params.seed_resolution;
-  bool defined = false;
-  for (size_t v = 0; v < n; ++v) {
-    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
-    seed_box.Adopt(c, &defined);
-  }
-  if (seed_box.depth > kMaxDepth) return fail("the cloud spans more than 2^21 seed cells");
-  std::vector<uint64_t> cell_code(n);
-  std::vector<Key> cell_key(n);
-  for (size_t v = 0; v < n; ++v) {
-    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
-    cell_key[v] = seed_box.KeyOf(c);
-    cell_code[v] = Morton(cell_key[v]);
-  }
-  std::vector<int> in_cell(n);  // voxels grouped by cell, cells in Morton order
-  std::iota(in_cell.begin(), in_cell.end(), 0);
-  std::stable_sort(in_cell.begin(), in_cell.end(), [&](int a, int b) { return cell_code[a] < cell_code[b]; });
-  std::vector<int> cell_start;  // cell c holds in_cell[cell_start[c] .. cell_start[c + 1])
-  CodeIndex cells(n);
-  for (size_t r = 0; r < n; ++r)
-    if (r == 0 || cell_code[in_cell[r]] != cell_code[in_cell[r - 1]]) {
-      cells[cell_code[in_cell[r]]] = static_cast<int>(cell_start.size());
-      cell_start.push_back(static_cast<int>(r));
-    }
-  cell_start.push_back(static_cast<int>(n));
-  // Calls f(voxel) for every voxel in the cells within 1 of `k`.
-  const uint32_t max_cell = seed_box.MaxKey();
-  auto around_cell = [&](const Key& k, auto&& f) {
-    for (int dx = k[0] > 0 ? -1 : 0; dx <= (k[0] == max_cell ? 0 : 1); ++dx)
-      for (int dy = k[1] > 0 ? -1 : 0; dy <= (k[1] == max_cell ? 0 : 1); ++dy)
-        for (int dz = k[2] > 0 ? -1 : 0; dz <= (k[2] == max_cell ? 0 : 1); ++dz) {
-          const int c = cells.Find(Morton({k[0] + dx, k[1] + dy, k[2] + dz}));
-          if (c < 0) continue;
-          for (int r = cell_start[c]; r < cell_start[c + 1]; ++r) f(in_cell[r]);
-        }
-  };
-  const float search_radius = 0.5f * params.seed_resolution;
-  const float min_points = 0.05f * search_radius * search_radius * 3.1415926536f /
-                           (params.voxel_resolution * params.voxel_resolution);
-  const float radius_sq = static_cast<float>(static_cast<double>(search_radius) * static_cast<double>(search_radius));
+  VoxelGrid grid;
+  if (!Voxelise(cloud, params.voxel_resolution, &grid, &why)) return fail(why);
+  const Adjacency adj = Neighbours(grid);
+  VoxelNormals(normals, adj, &grid);
   std::vector<int> seeds;
-  for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
-    // The cell's centre; its nearest centroid lies in it or a neighbouring cell (a cell further
-    // off is more than a cell's width away, its own centroids at most half a diagonal).
-    const Key& k = cell_key[in_cell[cell_start[c]]];
-    float centre[3];
-    for (int a = 0; a < 3; ++a)
-      centre[a] = static_cast<float>((static_cast<double>(k[a]) + 0.5f) * seed_box.resolution + seed_box.min[a]);
-    int nearest = -1;
-    float best = std::numeric_limits<float>::max();
-    around_cell(k, [&](int v) {
-      const float d = SquaredDistance(centre, voxels[v].xyz);
-      if (d < best || (d == best && v < nearest)) {
-        best = d;
-        nearest = v;
-      }
-    });
-    const float q[3] = {voxels[nearest].xyz[0], voxels[nearest].xyz[1], voxels[nearest].xyz[2]};
-    int within = 0;  // the radius is half a cell: the neighbouring cells hold every candidate
-    around_cell(cell_key[nearest], [&](int v) { within += SquaredDistance(q, voxels[v].xyz) < radius_sq; });
-    if (static_cast<float>(within) > min_points) seeds.push_back(nearest);
-  }
-
-  // Expansion.
-  std::vector<Helper> helpers(seeds.size());
-  std::vector<int> owner(n, -1);
-  std::vector<float> distance(n, std::numeric_limits<float>::max());
-  for (size_t h = 0; h < seeds.size(); ++h) {  // createSupervoxelHelpers, addLeaf
-    helpers[h].label = static_cast<uint32_t>(h + 1);
-    helpers[h].voxels.push_back(seeds[h]);
-    owner[seeds[h]] = static_cast<int>(h);
-  }
-  const float seed_res = params.seed_resolution;
-  // voxelDataDistance. Without colour importance its term is +0 (colours are finite), and adding
-  // it changes no comparison: it is left out.
-  const bool colour_counts = params.color_importance != 0.f;
-  auto voxel_distance = [&](const Voxel& a, const Voxel& b) {
-    const float spatial = (a.xyz - b.xyz).norm() / seed_res;
-    const float cos_angle = 1.0f - std::abs(a.normal.dot(b.normal));
-    const float colour = colour_counts ? (a.rgb - b.rgb).norm() / 255.0f * params.color_importance : 0.f;
-    return cos_angle * params.normal_importance + colour + spatial * params.spatial_importance;
-  };
-  std::vector<int> alive(helpers.size());
-  std::iota(alive.begin(), alive.end(), 0);
-  std::vector<int> claimed, merged;
-  const int rounds = static_cast<int>(1.8f * params.seed_resolution / params.voxel_resolution);
-  for (int round = 1; round < rounds; ++round) {
-    for (int h : alive) {  // SupervoxelHelper::expand
-      Helper& self = helpers[static_cast<size_t>(h)];
-      claimed.clear();
-      for (int v : self.voxels)
-        for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
-          const int u = adj.neighbour[k];
-          if (owner[u] == h) continue;
-          const float d = voxel_distance(self.centroid, voxels[u]);
-          if (d < distance[u]) {
-            distance[u] = d;
-            if (owner[u] >= 0) Erase(&helpers[static_cast<size_t>(owner[u])].voxels, u);
-            owner[u] = h;
-            claimed.push_back(u);
-          }
-        }
-      std::sort(claimed.begin(), claimed.end());
-      merged.clear();
-      std::set_union(self.voxels.begin(), self.voxels.end(), claimed.begin(), claimed.end(), std::back_inserter(merged));
-      self.voxels.swap(merged);
-    }
-    std::vector<int> still;
-    for (int h : alive) {  // the emptied go, the others' centroids move (updateCentroid)
-      Helper& self = helpers[static_cast<size_t>(h)];
-      if (self.voxels.empty()) continue;
-      still.push_back(h);
-      Voxel& c = self.centroid;
-      c.normal = Eigen::Vector4f::Zero();
-      c.xyz = Eigen::Vector3f::Zero();
-      c.rgb = Eigen::Vector3f::Zero();
-      for (int v : self.voxels) {
-        c.normal += voxels[v].normal;
-        c.xyz += voxels[v].xyz;
-        c.rgb += voxels[v].rgb;
-      }
-      c.normal.normalize();
-      c.xyz /= static_cast<float>(self.voxels.size());
-      c.rgb /= static_cast<float>(self.voxels.size());
-    }
-    alive.swap(still);
-  }
+  if (!SelectSeeds(grid.voxels, params, &seeds, &why)) return fail(why);
+  std::vector<Helper> helpers;
+  std::vector<int> owner;
+  const std::vector<int> alive = Expand(grid.voxels, adj, seeds, params, &helpers, &owner);
 
   // Outputs (makeSupervoxels, getSupervoxelAdjacency, getLabeledCloud).
   std::vector<uint32_t> labels_near;
@@ -560,7 +615,7 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
     for (uint32_t l : labels_near) out.adjacency.emplace(self.label, l);
   }
   for (size_t i = 0; i < cloud.size(); ++i) {
-    const int v = point_voxel[i];
+    const int v = grid.point_voxel[i];
     if (v >= 0 && owner[v] >= 0) out.point_label[i] = helpers[static_cast<size_t>(owner[v])].label;
   }
   return out;
