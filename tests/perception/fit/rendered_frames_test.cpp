@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <unistd.h>
 
 #include "../segment/supervoxels_compare.h"
@@ -74,6 +75,21 @@ class RenderedFrames : public ::testing::Test {
     render(std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/tabletop.yaml", "tabletop10");
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
+  // Calls f(scene, frame index, frame, its organized cloud) on the 3 kitchen and 3 tabletop views;
+  // returns how many it saw.
+  static int ForEachTestFrame(
+      const std::function<void(const char*, size_t, const RgbdFrame&, const LabelledCloud&)>& f) {
+    int frames = 0;
+    for (const char* scene : {"kitchen", "tabletop"}) {
+      const TumSequence seq = TumSequence::Open((dir_ / scene).string());
+      for (size_t i = 0; i < seq.size(); ++i, ++frames) {
+        cv::Mat labels;
+        const RgbdFrame frame = seq.Load(i, &labels);
+        f(scene, i, frame, *MakeOrganizedCloud(frame, &labels));
+      }
+    }
+    return frames;
+  }
   static fs::path dir_;
 };
 fs::path RenderedFrames::dir_;
@@ -148,42 +164,36 @@ TEST_F(RenderedFrames, OwnPlaneRegionsArePcls) {
                               {"no refinement", true, false, true, 90, 800},
                               {"normal check, edges do not stop", true, true, false, 45, 800},
                               {"small planes", true, true, true, 90, 50}};
-  int frames = 0, planes = 0;
-  for (const char* scene : {"kitchen", "tabletop"}) {
-    const TumSequence seq = TumSequence::Open((dir_ / scene).string());
-    for (size_t i = 0; i < seq.size(); ++i) {
-      cv::Mat labels;
-      const RgbdFrame frame = seq.Load(i, &labels);
-      const LabelledCloud::Ptr cloud = MakeOrganizedCloud(frame, &labels);
-      for (const Variant& v : variants) {
-        ExtractionConfig config;
-        config.preprocess.colour_edges.enabled = v.colour_edges;
-        const PreprocessedCloud pre = Preprocess(*cloud, frame.T_world_camera, {}, config.preprocess);
-        OrganizedConfig own = config.organized;
-        own.refine_planes = v.refine;
-        own.refine_stops_at_colour_edges = v.stops_at_edges;
-        own.refine_max_normal_deg = v.refine_max_normal_deg;
-        own.min_plane_points = v.min_plane_points;
-        OrganizedConfig pcl_config = own;
-        own.plane_regions = "own";
-        pcl_config.plane_regions = "pcl";
-        const Segmentation a = SegmentOrganized(pre, own), b = SegmentOrganized(pre, pcl_config);
-        ASSERT_TRUE(a.ok && b.ok) << scene << " " << i << " " << v.name;
-        ASSERT_EQ(a.segments.size(), b.segments.size()) << scene << " frame " << i << ", " << v.name;
-        for (size_t k = 0; k < a.segments.size(); ++k) {
-          const Segment& x = a.segments[k];
-          const Segment& y = b.segments[k];
-          EXPECT_EQ(x.hint, y.hint) << scene << " frame " << i << ", " << v.name << ", segment " << k;
-          EXPECT_TRUE(x.indices == y.indices) << scene << " frame " << i << ", " << v.name << ", segment " << k << ": "
-                                              << x.indices.size() << " vs " << y.indices.size() << " pixels";
-          EXPECT_TRUE(x.plane == y.plane) << scene << " frame " << i << ", " << v.name << ", segment " << k << ": "
-                                          << x.plane.transpose() << " vs " << y.plane.transpose();
-          planes += x.hint == PrimitiveType::kPlane;
-        }
+  int planes = 0;
+  const int frames = ForEachTestFrame([&](const char* scene, size_t i, const RgbdFrame& frame,
+                                          const LabelledCloud& cloud) {
+    for (const Variant& v : variants) {
+      ExtractionConfig config;
+      config.preprocess.colour_edges.enabled = v.colour_edges;
+      const PreprocessedCloud pre = Preprocess(cloud, frame.T_world_camera, {}, config.preprocess);
+      OrganizedConfig own = config.organized;
+      own.refine_planes = v.refine;
+      own.refine_stops_at_colour_edges = v.stops_at_edges;
+      own.refine_max_normal_deg = v.refine_max_normal_deg;
+      own.min_plane_points = v.min_plane_points;
+      OrganizedConfig pcl_config = own;
+      own.plane_regions = "own";
+      pcl_config.plane_regions = "pcl";
+      const Segmentation a = SegmentOrganized(pre, own), b = SegmentOrganized(pre, pcl_config);
+      ASSERT_TRUE(a.ok && b.ok) << scene << " " << i << " " << v.name;
+      ASSERT_EQ(a.segments.size(), b.segments.size()) << scene << " frame " << i << ", " << v.name;
+      for (size_t k = 0; k < a.segments.size(); ++k) {
+        const Segment& x = a.segments[k];
+        const Segment& y = b.segments[k];
+        EXPECT_EQ(x.hint, y.hint) << scene << " frame " << i << ", " << v.name << ", segment " << k;
+        EXPECT_TRUE(x.indices == y.indices) << scene << " frame " << i << ", " << v.name << ", segment " << k << ": "
+                                            << x.indices.size() << " vs " << y.indices.size() << " pixels";
+        EXPECT_TRUE(x.plane == y.plane) << scene << " frame " << i << ", " << v.name << ", segment " << k << ": "
+                                        << x.plane.transpose() << " vs " << y.plane.transpose();
+        planes += x.hint == PrimitiveType::kPlane;
       }
-      ++frames;
     }
-  }
+  });
   std::printf("[figure] own plane regions equal PCL's: %d frames x 5 variants, %d plane segments\n", frames, planes);
   EXPECT_EQ(frames, 6);  // 3 kitchen and 3 tabletop views
   EXPECT_GT(planes, 5 * 10);
@@ -203,29 +213,22 @@ TEST_F(RenderedFrames, OwnSupervoxelsArePcls) {
                               {"PCL's example resolutions", 0.0075f, 0.03f, 0.f, true},
                               {"PCL's voxel normals", 0.0125f, 0.05f, 0.f, false},
                               {"fine voxels, colour", 0.005f, 0.05f, 0.2f, true}};
-  int frames = 0;
   size_t supervoxels = 0;
-  for (const char* scene : {"kitchen", "tabletop"}) {
-    const TumSequence seq = TumSequence::Open((dir_ / scene).string());
-    for (size_t i = 0; i < seq.size(); ++i) {
-      cv::Mat labels;
-      const RgbdFrame frame = seq.Load(i, &labels);
-      const LabelledCloud::Ptr cloud = MakeOrganizedCloud(frame, &labels);
-      const PreprocessedCloud pre = Preprocess(*cloud, frame.T_world_camera, {}, ExtractionConfig().preprocess);
-      for (const Variant& v : variants) {
-        const SupervoxelInput in = SupervoxelInputOf(pre, v.normals);
-        SupervoxelParams p;
-        p.voxel_resolution = v.voxel;
-        p.seed_resolution = v.seed;
-        p.color_importance = v.colour;
-        const Supervoxels own = ExtractSupervoxels(*in.cloud, in.normals.get(), p);
-        const Supervoxels pcl = ExtractSupervoxelsPcl(in.cloud, in.normals, p);
-        test::ExpectSameSupervoxels(own, pcl, std::string(scene) + " frame " + std::to_string(i) + ", " + v.name);
-        supervoxels += own.clusters.size();
-      }
-      ++frames;
+  const int frames = ForEachTestFrame([&](const char* scene, size_t i, const RgbdFrame& frame,
+                                          const LabelledCloud& cloud) {
+    const PreprocessedCloud pre = Preprocess(cloud, frame.T_world_camera, {}, ExtractionConfig().preprocess);
+    for (const Variant& v : variants) {
+      const SupervoxelInput in = SupervoxelInputOf(pre, v.normals);
+      SupervoxelParams p;
+      p.voxel_resolution = v.voxel;
+      p.seed_resolution = v.seed;
+      p.color_importance = v.colour;
+      const Supervoxels own = ExtractSupervoxels(*in.cloud, in.normals.get(), p);
+      const Supervoxels pcl = ExtractSupervoxelsPcl(in.cloud, in.normals, p);
+      test::ExpectSameSupervoxels(own, pcl, std::string(scene) + " frame " + std::to_string(i) + ", " + v.name);
+      supervoxels += own.clusters.size();
     }
-  }
+  });
   std::printf("[figure] own supervoxels equal PCL's: %d frames x 4 variants, %zu supervoxels\n", frames, supervoxels);
   EXPECT_EQ(frames, 6);  // 3 kitchen and 3 tabletop views
   EXPECT_GT(supervoxels, 6u * 4 * 100);
