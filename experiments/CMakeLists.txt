@@ -10,6 +10,7 @@ add_executable(primscene
   fuse_command.cpp
   stages_command.cpp
   bench_perception.cpp
+  bench_supervoxels.cpp
 )
 find_package(assimp REQUIRED)
 target_compile_definitions(primscene PRIVATE

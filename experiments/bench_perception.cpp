@@ -20,6 +20,7 @@
 
 #include <opencv2/core/utility.hpp>
 
+#include "bench_config.h"
 #include "commands.h"
 #include "perception_loop.h"
 #include "primscene/perception/core/labelled_cloud.h"
@@ -37,16 +38,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   cv::setNumThreads(1);
   sim::SimConfig sim_config;
   PerceptionSettings base;
-  try {
-    ConfigReader reader = OpenConfig(options.config, options.overrides);
-    Read(reader, &sim_config);
-    Read(reader, sim_config.seed, &base);
-    reader.Raw("experiment");  // the experiment runner's own section is not used here
-    reader.Finish();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "primscene bench perception: %s\n", e.what());
-    return kExitSetup;
-  }
+  if (!ReadBenchConfig("primscene bench perception", options.config, options.overrides, &sim_config, &base)) return kExitSetup;
   // The segmentation stages of the registry, in its order; --backend picks among them.
   std::vector<std::string> known;
   for (const auto& stage : perception::AllStages())

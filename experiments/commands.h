@@ -62,4 +62,11 @@ struct BenchPerceptionOptions {
 };
 int RunBenchPerception(const BenchPerceptionOptions& options);
 
+struct BenchSupervoxelsOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  int frames = 58;
+};
+int RunBenchSupervoxels(const BenchSupervoxelsOptions& options);
+
 }  // namespace primscene::cli

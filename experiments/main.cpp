@@ -68,6 +68,13 @@ int main(int argc, char** argv) {
   bench_perception_cmd->add_option("--frames", bench_perception.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
   bench_perception_cmd->add_option("--backend", bench_perception.backends, "only these segmentation stages (repeatable)");
   bench_perception_cmd->add_flag("--details", bench_perception.details, "list every unmatched surface");
+  BenchSupervoxelsOptions bench_supervoxels;
+  bench_supervoxels.config = PRIMSCENE_DEFAULT_CONFIG;
+  auto* bench_supervoxels_cmd =
+      bench_cmd->add_subcommand("supervoxels", "segment.lccp's supervoxels: own and PCL's, ms per frame, identical?");
+  bench_supervoxels_cmd->add_option("--config", bench_supervoxels.config, "experiment config")->capture_default_str();
+  bench_supervoxels_cmd->add_option("--set", bench_supervoxels.overrides, "override a config value");
+  bench_supervoxels_cmd->add_option("--frames", bench_supervoxels.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
   int fusion_frames = 60;
   auto* bench_fusion_cmd = bench_cmd->add_subcommand("fusion", "Fusion time per frame with 10^3, 10^4, 10^5 stored primitives");
   bench_fusion_cmd->add_option("--frames", fusion_frames, "timed frames")->capture_default_str()->check(CLI::PositiveNumber);
@@ -81,6 +88,7 @@ int main(int argc, char** argv) {
   if (stages_cmd->parsed()) return RunStages();
   if (bench_perception_cmd->parsed()) return RunBenchPerception(bench_perception);
   if (bench_fusion_cmd->parsed()) return RunBenchFusion(fusion_frames);
+  if (bench_supervoxels_cmd->parsed()) return RunBenchSupervoxels(bench_supervoxels);
   if (render_cmd->parsed()) return RunRender(render);
   if (run_cmd->parsed()) return RunExperiment(run);
   if (bench_render_cmd->parsed()) return RunBenchRender(bench_render);

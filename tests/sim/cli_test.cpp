@@ -558,6 +558,24 @@ TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   EXPECT_FALSE(fs::exists(dir_ / "o"));
   EXPECT_EQ(RunCli("bench perception --config " + c.string() + " --backend segment.magic --frames 1", &out), 2);
   EXPECT_NE(out.find("segment.magic"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("bench supervoxels --config " + c.string() + " --set perception.segment.lccp.voxel_size=1", &out), 2);
+  EXPECT_NE(out.find("perception.segment.lccp.voxel_size"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("bench supervoxels --config " + c.string() +
+                       " --set perception.segment.lccp.use_supervoxel_refinement=true --set perception.segment.lccp.supervoxels=pcl",
+                   &out),
+            2);
+  EXPECT_NE(out.find("use_supervoxel_refinement"), std::string::npos) << out;
+}
+
+// `bench supervoxels` times both supervoxel implementations on the same frames and checks that
+// their results are the same to the bit on every one.
+TEST_F(PerceptionCli, BenchSupervoxelsFindsBothImplementationsIdentical) {
+  std::string out;
+  const auto c = WriteConfig(Config());
+  ASSERT_EQ(RunCli("bench supervoxels --config " + c.string() + " --frames 2", &out), 0) << out;
+  EXPECT_NE(out.find("identical results: 2 / 2 frames"), std::string::npos) << out;
+  EXPECT_NE(out.find("own (flat arrays)"), std::string::npos) << out;
+  EXPECT_NE(out.find("pcl (SupervoxelClustering)"), std::string::npos) << out;
 }
 
 }  // namespace

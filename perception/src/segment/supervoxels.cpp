@@ -621,6 +621,26 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
   return out;
 }
 
+std::string SupervoxelDifference(const Supervoxels& a, const Supervoxels& b) {
+  if (a.ok != b.ok) return a.ok ? "only the first failed" : "only the second failed";
+  if (a.clusters.size() != b.clusters.size())
+    return std::to_string(a.clusters.size()) + " vs " + std::to_string(b.clusters.size()) + " supervoxels";
+  auto same = [](float x, float y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+  for (auto x = a.clusters.begin(), y = b.clusters.begin(); x != a.clusters.end(); ++x, ++y) {
+    if (x->first != y->first) return "label " + std::to_string(x->first) + " vs " + std::to_string(y->first);
+    const auto& p = *x->second;
+    const auto& q = *y->second;
+    if (!same(p.centroid_.x, q.centroid_.x) || !same(p.centroid_.y, q.centroid_.y) || !same(p.centroid_.z, q.centroid_.z))
+      return "supervoxel " + std::to_string(x->first) + ": another centroid";
+    if (!same(p.normal_.normal_x, q.normal_.normal_x) || !same(p.normal_.normal_y, q.normal_.normal_y) ||
+        !same(p.normal_.normal_z, q.normal_.normal_z))
+      return "supervoxel " + std::to_string(x->first) + ": another normal";
+  }
+  if (a.adjacency != b.adjacency) return "another adjacency";
+  if (a.point_label != b.point_label) return "other point labels";
+  return "";
+}
+
 Supervoxels ExtractSupervoxelsPcl(const pcl::PointCloud<Supervoxels::Point>::ConstPtr& cloud,
                                   const pcl::PointCloud<pcl::Normal>::ConstPtr& normals, const SupervoxelParams& params) {
   Supervoxels out;

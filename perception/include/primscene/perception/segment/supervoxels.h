@@ -56,4 +56,8 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
 Supervoxels ExtractSupervoxelsPcl(const pcl::PointCloud<Supervoxels::Point>::ConstPtr& cloud,
                                   const pcl::PointCloud<pcl::Normal>::ConstPtr& normals, const SupervoxelParams& params);
 
+// "" when `a` and `b` are the same to the bit (labels, centroids, normals, NaN equal to NaN,
+// adjacency, every point's label); otherwise the first difference, in words.
+std::string SupervoxelDifference(const Supervoxels& a, const Supervoxels& b);
+
 }  // namespace primscene::perception
