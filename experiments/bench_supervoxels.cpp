@@ -32,10 +32,7 @@ int RunBenchSupervoxels(const BenchSupervoxelsOptions& options) {
   params.color_importance = static_cast<float>(lccp.color_importance);
   params.spatial_importance = static_cast<float>(lccp.spatial_importance);
   params.normal_importance = static_cast<float>(lccp.normal_importance);
-  if (lccp.use_supervoxel_refinement) {
-    std::fprintf(stderr, "primscene bench supervoxels: segment.lccp.use_supervoxel_refinement has no own version\n");
-    return kExitSetup;
-  }
+  params.refine = lccp.use_supervoxel_refinement;
   using Clock = std::chrono::steady_clock;
   auto ms_since = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -84,10 +81,11 @@ int RunBenchSupervoxels(const BenchSupervoxelsOptions& options) {
     return kExitFailure;
   }
   if (frames == 0) return kExitFailure;
-  std::printf("primscene bench supervoxels: %d frames of %s, voxel %.4g m, seed %.4g m, %s normals, %.0f points and "
-              "%.0f supervoxels per frame\n",
+  std::printf("primscene bench supervoxels: %d frames of %s, voxel %.4g m, seed %.4g m, %s normals%s, %.0f points "
+              "and %.0f supervoxels per frame\n",
               frames, options.config.c_str(), lccp.voxel_resolution_m, lccp.seed_resolution_m,
-              lccp.use_input_normals ? "input" : "PCL's voxel", static_cast<double>(points) / frames,
+              lccp.use_input_normals ? "input" : "PCL's voxel", params.refine ? ", refined" : "",
+              static_cast<double>(points) / frames,
               static_cast<double>(supervoxels) / frames);
   std::printf("%-28s %12s %14s\n", "implementation", "ms per frame", "speed vs pcl");
   std::printf("%-28s %12.1f %13.2fx\n", "own (flat arrays)", own_ms / frames, pcl_ms / own_ms);

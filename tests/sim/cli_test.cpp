@@ -560,11 +560,8 @@ TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   EXPECT_NE(out.find("segment.magic"), std::string::npos) << out;
   EXPECT_EQ(RunCli("bench supervoxels --config " + c.string() + " --set perception.segment.lccp.voxel_size=1", &out), 2);
   EXPECT_NE(out.find("perception.segment.lccp.voxel_size"), std::string::npos) << out;
-  EXPECT_EQ(RunCli("bench supervoxels --config " + c.string() +
-                       " --set perception.segment.lccp.use_supervoxel_refinement=true --set perception.segment.lccp.supervoxels=pcl",
-                   &out),
-            2);
-  EXPECT_NE(out.find("use_supervoxel_refinement"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("bench supervoxels --config " + (dir_ / "nope.yaml").string(), &out), 2);
+  EXPECT_NE(out.find("nope.yaml"), std::string::npos) << out;
 }
 
 // `bench supervoxels` times both supervoxel implementations on the same frames and checks that

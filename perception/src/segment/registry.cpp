@@ -311,8 +311,6 @@ std::vector<std::string> Validate(const LccpConfig& c) {
   std::vector<std::string> e;
   if (c.seed_resolution_m <= c.voxel_resolution_m)
     e.push_back("segment.lccp: seed_resolution_m must be larger than voxel_resolution_m");
-  if (c.use_supervoxel_refinement && c.supervoxels == "own")
-    e.push_back("segment.lccp: use_supervoxel_refinement needs supervoxels: pcl (the own supervoxels have no refinement)");
   return e;
 }
 std::vector<std::string> Validate(const RegionGrowingConfig& c) {

@@ -8,18 +8,23 @@
 // - Neighbours: the 27 keys around a voxel (itself included), dx, dy, dz from -1 to 1.
 // - Seeds: PCL's seed octree grows its box point by point from the first voxel centroid
 //   (adoptBoundingBoxToPoint); the centres of its occupied cells, in depth-first order, each pick
-//   their nearest voxel centroid (FLANN's float distance; an exact tie, which PCL's kd-tree breaks
-//   in its own order, is taken by the lower voxel number here), kept when more than PCL's
-//   min_points centroids lie strictly within half a seed spacing (FLANN's radius test).
+//   their nearest voxel centroid, kept when more than PCL's min_points centroids lie within half a
+//   seed spacing. These searches, and the refinement's reseeding, use PCL's own kd-tree over the
+//   same centroid cloud, so that a tie in distance (common when reseeding: a two-voxel
+//   supervoxel's centroid lies halfway between them) goes the same way.
 // - Expansion: 1.8 x seed / voxel resolution minus one rounds; in each, every supervoxel in label
 //   order claims the neighbours of its voxels (in voxel order) that are nearer to its centroid
 //   than to their owner's (voxelDataDistance), then the emptied ones go and the others' centroids
 //   are recomputed. The first round measures from a zero centroid, as PCL's does. A voxel two
 //   seeds chose stays in the first seed's voxel set too (PCL's std::set) without being owned.
+// - Refinement (refineSupervoxels(2)): twice, every voxel's normal from a plane through its
+//   supervoxel's part of its neighbourhood, then each supervoxel restarts from the voxel nearest
+//   its centroid and grows again from that centroid.
 #include "primscene/perception/segment/supervoxels.h"
 
 #include <pcl/common/point_tests.h>
 #include <pcl/features/normal_3d.h>
+#include <pcl/search/kdtree.h>
 
 #include <algorithm>
 #include <array>
@@ -179,15 +184,6 @@ struct Voxel {
   float curvature = 0;
 };
 
-float SquaredDistance(const float q[3], const Eigen::Vector3f& p) {  // FLANN's L2_Simple
-  float d = 0;
-  for (int a = 0; a < 3; ++a) {
-    const float diff = q[a] - p[a];
-    d += diff * diff;
-  }
-  return d;
-}
-
 uint32_t PackRgb(const Eigen::Vector3f& rgb) {  // VoxelData::getPoint's rgba
   return static_cast<uint32_t>(rgb[0]) << 16 | static_cast<uint32_t>(rgb[1]) << 8 | static_cast<uint32_t>(rgb[2]);
 }
@@ -330,6 +326,20 @@ Adjacency Neighbours(const VoxelGrid& grid) {
   return adj;
 }
 
+// PCL's voxel_centroid_cloud_.
+pcl::PointCloud<Supervoxels::Point> CentroidCloud(const std::vector<Voxel>& voxels) {
+  pcl::PointCloud<Supervoxels::Point> centroids;
+  centroids.resize(voxels.size());
+  for (size_t v = 0; v < voxels.size(); ++v) {
+    auto& c = centroids[v];
+    c.rgba = PackRgb(voxels[v].rgb);
+    c.x = voxels[v].xyz[0];
+    c.y = voxels[v].xyz[1];
+    c.z = voxels[v].xyz[2];
+  }
+  return centroids;
+}
+
 // Voxel normals (computeVoxelData): the points' normals summed and normalised, or without them
 // a plane through the voxel's neighbours and theirs (the centroids).
 void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& adj, VoxelGrid* grid) {
@@ -348,15 +358,7 @@ void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& 
     }
     return;
   }
-  pcl::PointCloud<Supervoxels::Point> centroids;
-  centroids.resize(n);
-  for (size_t v = 0; v < n; ++v) {
-    auto& c = centroids[v];
-    c.rgba = PackRgb(voxels[v].rgb);
-    c.x = voxels[v].xyz[0];
-    c.y = voxels[v].xyz[1];
-    c.z = voxels[v].xyz[2];
-  }
+  const pcl::PointCloud<Supervoxels::Point> centroids = CentroidCloud(voxels);
   pcl::Indices around;
   for (size_t v = 0; v < n; ++v) {
     around.clear();
@@ -373,77 +375,55 @@ void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& 
   }
 }
 
-// selectInitialSupervoxelSeeds: PCL's seed octree over the voxel centroids; the seed voxels in
-// label order (one voxel may come twice). False with `why` when the seed octree would be too deep.
-bool SelectSeeds(const std::vector<Voxel>& voxels, const SupervoxelParams& params, std::vector<int>* seeds,
-                 std::string* why) {
-  const size_t n = voxels.size();
-  OctreeBox seed_box;
-  seed_box.resolution = params.seed_resolution;
+// The centres of PCL's seed octree's occupied cells (seed resolution, over the voxel centroids),
+// in its depth-first order; false when the octree would be too deep.
+bool SeedCellCentres(const std::vector<Voxel>& voxels, double resolution, std::vector<std::array<float, 3>>* centres) {
+  OctreeBox box;
+  box.resolution = resolution;
   bool defined = false;
-  for (size_t v = 0; v < n; ++v) {
-    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
-    seed_box.Adopt(c, &defined);
+  for (const Voxel& v : voxels) box.Adopt(v.xyz.data(), &defined);
+  if (box.depth > kMaxDepth) return false;
+  std::vector<std::pair<uint64_t, Key>> cells;
+  cells.reserve(voxels.size());
+  for (const Voxel& v : voxels) {
+    const Key k = box.KeyOf(v.xyz.data());
+    cells.emplace_back(Morton(k), k);
   }
-  if (seed_box.depth > kMaxDepth) {
-    *why = "the cloud spans more than 2^21 seed cells";
-    return false;
+  std::sort(cells.begin(), cells.end(), [](const auto& x, const auto& y) { return x.first < y.first; });
+  cells.erase(std::unique(cells.begin(), cells.end(), [](const auto& x, const auto& y) { return x.first == y.first; }),
+              cells.end());
+  centres->clear();
+  for (const auto& [code, k] : cells) {  // genLeafNodeCenterFromOctreeKey
+    std::array<float, 3> c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = static_cast<float>((static_cast<double>(k[a]) + 0.5f) * box.resolution + box.min[a]);
+    centres->push_back(c);
   }
-  std::vector<uint64_t> cell_code(n);
-  std::vector<Key> cell_key(n);
-  for (size_t v = 0; v < n; ++v) {
-    const float c[3] = {voxels[v].xyz[0], voxels[v].xyz[1], voxels[v].xyz[2]};
-    cell_key[v] = seed_box.KeyOf(c);
-    cell_code[v] = Morton(cell_key[v]);
-  }
-  std::vector<int> in_cell(n);  // voxels grouped by cell, cells in Morton order
-  std::iota(in_cell.begin(), in_cell.end(), 0);
-  std::stable_sort(in_cell.begin(), in_cell.end(), [&](int a, int b) { return cell_code[a] < cell_code[b]; });
-  std::vector<int> cell_start;  // cell c holds in_cell[cell_start[c] .. cell_start[c + 1])
-  CodeIndex cells(n);
-  for (size_t r = 0; r < n; ++r)
-    if (r == 0 || cell_code[in_cell[r]] != cell_code[in_cell[r - 1]]) {
-      cells[cell_code[in_cell[r]]] = static_cast<int>(cell_start.size());
-      cell_start.push_back(static_cast<int>(r));
-    }
-  cell_start.push_back(static_cast<int>(n));
-  // Calls f(voxel) for every voxel in the cells within 1 of `k`.
-  const uint32_t max_cell = seed_box.MaxKey();
-  auto around_cell = [&](const Key& k, auto&& f) {
-    for (int dx = k[0] > 0 ? -1 : 0; dx <= (k[0] == max_cell ? 0 : 1); ++dx)
-      for (int dy = k[1] > 0 ? -1 : 0; dy <= (k[1] == max_cell ? 0 : 1); ++dy)
-        for (int dz = k[2] > 0 ? -1 : 0; dz <= (k[2] == max_cell ? 0 : 1); ++dz) {
-          const int c = cells.Find(Morton({k[0] + dx, k[1] + dy, k[2] + dz}));
-          if (c < 0) continue;
-          for (int r = cell_start[c]; r < cell_start[c + 1]; ++r) f(in_cell[r]);
-        }
-  };
+  return true;
+}
+
+// selectInitialSupervoxelSeeds: each occupied cell's centre picks its nearest centroid, kept when
+// more than PCL's min_points centroids lie within half a seed spacing. The searches go through
+// PCL's kd-tree over the same centroid cloud, as PCL's do (FLANN breaks a tie in distance by its
+// traversal order). The seed voxels in label order (one voxel may come twice).
+std::vector<int> SelectSeeds(const std::vector<std::array<float, 3>>& centres, pcl::search::KdTree<Supervoxels::Point>& tree,
+                             const SupervoxelParams& params) {
   const float search_radius = 0.5f * params.seed_resolution;
   const float min_points = 0.05f * search_radius * search_radius * 3.1415926536f /
                            (params.voxel_resolution * params.voxel_resolution);
-  const float radius_sq = static_cast<float>(static_cast<double>(search_radius) * static_cast<double>(search_radius));
-  for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
-    // The cell's centre; its nearest centroid lies in it or a neighbouring cell (a cell further
-    // off is more than a cell's width away, its own centroids at most half a diagonal).
-    const Key& k = cell_key[in_cell[cell_start[c]]];
-    float centre[3];
-    for (int a = 0; a < 3; ++a)
-      centre[a] = static_cast<float>((static_cast<double>(k[a]) + 0.5f) * seed_box.resolution + seed_box.min[a]);
-    int nearest = -1;
-    float best = std::numeric_limits<float>::max();
-    around_cell(k, [&](int v) {
-      const float d = SquaredDistance(centre, voxels[v].xyz);
-      if (d < best || (d == best && v < nearest)) {
-        best = d;
-        nearest = v;
-      }
-    });
-    const float q[3] = {voxels[nearest].xyz[0], voxels[nearest].xyz[1], voxels[nearest].xyz[2]};
-    int within = 0;  // the radius is half a cell: the neighbouring cells hold every candidate
-    around_cell(cell_key[nearest], [&](int v) { within += SquaredDistance(q, voxels[v].xyz) < radius_sq; });
-    if (static_cast<float>(within) > min_points) seeds->push_back(nearest);
+  pcl::Indices nearest(1), neighbours;
+  std::vector<float> distance(1), sqr_distances;
+  std::vector<int> seeds;
+  for (const auto& c : centres) {
+    Supervoxels::Point q;
+    q.x = c[0];
+    q.y = c[1];
+    q.z = c[2];
+    tree.nearestKSearch(q, 1, nearest, distance);
+    const int within = tree.radiusSearch(nearest[0], search_radius, neighbours, sqr_distances);
+    if (within > min_points) seeds.push_back(nearest[0]);
   }
-  return true;
+  return seeds;
 }
 
 // SupervoxelHelper: a label, a centroid and the voxel set (sorted voxel numbers).
@@ -458,19 +438,36 @@ void Erase(std::vector<int>* sorted, int v) {
   if (it != sorted->end() && *it == v) sorted->erase(it);
 }
 
-// createSupervoxelHelpers and expandSupervoxels: the supervoxels left (indices into `helpers`, in
-// label order); `owner` gets each voxel's helper (-1 none).
-std::vector<int> Expand(const std::vector<Voxel>& voxels, const Adjacency& adj, const std::vector<int>& seeds,
-                        const SupervoxelParams& params, std::vector<Helper>* helpers, std::vector<int>* owner) {
-  const size_t n = voxels.size();
-  helpers->assign(seeds.size(), Helper());
-  owner->assign(n, -1);
-  std::vector<float> distance(n, std::numeric_limits<float>::max());
-  for (size_t h = 0; h < seeds.size(); ++h) {  // addLeaf
-    (*helpers)[h].label = static_cast<uint32_t>(h + 1);
-    (*helpers)[h].voxels.push_back(seeds[h]);
-    (*owner)[seeds[h]] = static_cast<int>(h);
+// The supervoxels while they grow: helpers (label h + 1 at index h), the live ones in label
+// order, and each voxel's owner (-1 none) and distance to it.
+struct Growth {
+  std::vector<Helper> helpers;
+  std::vector<int> alive;
+  std::vector<int> owner;
+  std::vector<float> distance;
+};
+
+// createSupervoxelHelpers: one helper per seed, holding its seed voxel (addLeaf).
+Growth StartGrowth(size_t voxels, const std::vector<int>& seeds) {
+  Growth g;
+  g.helpers.resize(seeds.size());
+  g.owner.assign(voxels, -1);
+  g.distance.assign(voxels, std::numeric_limits<float>::max());
+  for (size_t h = 0; h < seeds.size(); ++h) {
+    g.helpers[h].label = static_cast<uint32_t>(h + 1);
+    g.helpers[h].voxels.push_back(seeds[h]);
+    g.owner[seeds[h]] = static_cast<int>(h);
+    g.alive.push_back(static_cast<int>(h));
   }
+  return g;
+}
+
+// expandSupervoxels: rounds of claiming, dropping the emptied and moving the centroids.
+void Expand(const std::vector<Voxel>& voxels, const Adjacency& adj, const SupervoxelParams& params, Growth* g) {
+  std::vector<Helper>* helpers = &g->helpers;
+  std::vector<int>* owner = &g->owner;
+  std::vector<float>& distance = g->distance;
+  std::vector<int>& alive = g->alive;
   // voxelDataDistance. Without colour importance its term is +0 (colours are finite), and adding
   // it changes no comparison: it is left out.
   const float seed_res = params.seed_resolution;
@@ -481,8 +478,6 @@ std::vector<int> Expand(const std::vector<Voxel>& voxels, const Adjacency& adj, 
     const float colour = colour_counts ? (a.rgb - b.rgb).norm() / 255.0f * params.color_importance : 0.f;
     return cos_angle * params.normal_importance + colour + spatial * params.spatial_importance;
   };
-  std::vector<int> alive(helpers->size());
-  std::iota(alive.begin(), alive.end(), 0);
   std::vector<int> claimed, merged, still;
   const int rounds = static_cast<int>(1.8f * params.seed_resolution / params.voxel_resolution);
   for (int round = 1; round < rounds; ++round) {
@@ -527,7 +522,54 @@ std::vector<int> Expand(const std::vector<Voxel>& voxels, const Adjacency& adj, 
     }
     alive.swap(still);
   }
-  return alive;
+}
+
+// refineSupervoxels' passes: each voxel's normal from a plane through its own supervoxel's part
+// of its neighbourhood (refineNormals), every supervoxel emptied and restarted from the voxel
+// nearest to its centroid (reseedSupervoxels), and grown again.
+void Refine(const Adjacency& adj, const pcl::PointCloud<Supervoxels::Point>& centroids,
+            pcl::search::KdTree<Supervoxels::Point>& tree, const SupervoxelParams& params, std::vector<Voxel>* voxels,
+            Growth* g) {
+  pcl::Indices nearest(1);
+  std::vector<float> distance(1);
+  pcl::Indices around;
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int h : g->alive)
+      for (int v : g->helpers[static_cast<size_t>(h)].voxels) {
+        around.clear();
+        around.push_back(v);
+        for (int k = adj.offset[v]; k < adj.offset[v + 1]; ++k) {
+          const int u = adj.neighbour[k];
+          if (g->owner[u] != h) continue;
+          around.push_back(u);
+          for (int m = adj.offset[u]; m < adj.offset[u + 1]; ++m)
+            if (g->owner[adj.neighbour[m]] == h) around.push_back(adj.neighbour[m]);
+        }
+        Voxel& x = (*voxels)[static_cast<size_t>(v)];
+        pcl::computePointNormal(centroids, around, x.normal, x.curvature);
+        pcl::flipNormalTowardsViewpoint(centroids[static_cast<size_t>(v)], 0.0f, 0.0f, 0.0f, x.normal);
+        x.normal[3] = 0.0f;
+        x.normal.normalize();
+      }
+    for (int h : g->alive)  // removeAllLeaves
+      for (int v : g->helpers[static_cast<size_t>(h)].voxels) {
+        g->owner[v] = -1;
+        g->distance[v] = std::numeric_limits<float>::max();
+      }
+    for (int h : g->alive) {
+      Helper& self = g->helpers[static_cast<size_t>(h)];
+      self.voxels.clear();
+      Supervoxels::Point q;
+      q.x = self.centroid.xyz[0];
+      q.y = self.centroid.xyz[1];
+      q.z = self.centroid.xyz[2];
+      tree.nearestKSearch(q, 1, nearest, distance);
+      const int seed = nearest[0];
+      self.voxels.push_back(seed);
+      g->owner[seed] = h;
+    }
+    Expand(*voxels, adj, params, g);
+  }
 }
 
 }  // namespace
@@ -579,16 +621,23 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
     return out;
   };
   if (normals && normals->size() != cloud.size()) return fail("normal cloud size differs from the cloud's");
-  if (params.refine) return fail("refinement passes need PCL's implementation (segment.lccp.supervoxels: pcl)");
   VoxelGrid grid;
   if (!Voxelise(cloud, params.voxel_resolution, &grid, &why)) return fail(why);
   const Adjacency adj = Neighbours(grid);
   VoxelNormals(normals, adj, &grid);
-  std::vector<int> seeds;
-  if (!SelectSeeds(grid.voxels, params, &seeds, &why)) return fail(why);
-  std::vector<Helper> helpers;
-  std::vector<int> owner;
-  const std::vector<int> alive = Expand(grid.voxels, adj, seeds, params, &helpers, &owner);
+  std::vector<std::array<float, 3>> centres;
+  if (!SeedCellCentres(grid.voxels, params.seed_resolution, &centres))
+    return fail("the cloud spans more than 2^21 seed cells");
+  const pcl::PointCloud<Supervoxels::Point>::Ptr centroids(
+      new pcl::PointCloud<Supervoxels::Point>(CentroidCloud(grid.voxels)));  // positions stay
+  pcl::search::KdTree<Supervoxels::Point> tree;
+  tree.setInputCloud(centroids);
+  Growth growth = StartGrowth(grid.voxels.size(), SelectSeeds(centres, tree, params));
+  Expand(grid.voxels, adj, params, &growth);
+  if (params.refine) Refine(adj, *centroids, tree, params, &grid.voxels, &growth);
+  const std::vector<Helper>& helpers = growth.helpers;
+  const std::vector<int>& owner = growth.owner;
+  const std::vector<int>& alive = growth.alive;
 
   // Outputs (makeSupervoxels, getSupervoxelAdjacency, getLabeledCloud).
   std::vector<uint32_t> labels_near;

@@ -201,18 +201,19 @@ TEST_F(RenderedFrames, OwnPlaneRegionsArePcls) {
 
 // segment.lccp's own supervoxels (ExtractSupervoxels) are PCL's SupervoxelClustering to the bit on
 // every rendered frame: the same labels, centroids, normals, adjacency and per-point labels, for
-// segment.lccp's resolutions, PCL's example ones, PCL's own voxel normals, and fine voxels with
-// colour in the distance (where PCL's min_points rule thins the seeds).
+// segment.lccp's resolutions, PCL's example ones, PCL's own voxel normals, fine voxels with colour
+// in the distance (where PCL's min_points rule thins the seeds), and refinement passes.
 TEST_F(RenderedFrames, OwnSupervoxelsArePcls) {
   struct Variant {
     const char* name;
     float voxel, seed, colour;
-    bool normals;
+    bool normals, refine;
   };
-  const Variant variants[] = {{"segment.lccp's resolutions", 0.0125f, 0.05f, 0.f, true},
-                              {"PCL's example resolutions", 0.0075f, 0.03f, 0.f, true},
-                              {"PCL's voxel normals", 0.0125f, 0.05f, 0.f, false},
-                              {"fine voxels, colour", 0.005f, 0.05f, 0.2f, true}};
+  const Variant variants[] = {{"segment.lccp's resolutions", 0.0125f, 0.05f, 0.f, true, false},
+                              {"PCL's example resolutions", 0.0075f, 0.03f, 0.f, true, false},
+                              {"PCL's voxel normals", 0.0125f, 0.05f, 0.f, false, false},
+                              {"fine voxels, colour", 0.005f, 0.05f, 0.2f, true, false},
+                              {"refined", 0.0125f, 0.05f, 0.f, true, true}};
   size_t supervoxels = 0;
   const int frames = ForEachTestFrame([&](const char* scene, size_t i, const RgbdFrame& frame,
                                           const LabelledCloud& cloud) {
@@ -223,15 +224,16 @@ TEST_F(RenderedFrames, OwnSupervoxelsArePcls) {
       p.voxel_resolution = v.voxel;
       p.seed_resolution = v.seed;
       p.color_importance = v.colour;
+      p.refine = v.refine;
       const Supervoxels own = ExtractSupervoxels(*in.cloud, in.normals.get(), p);
       const Supervoxels pcl = ExtractSupervoxelsPcl(in.cloud, in.normals, p);
       test::ExpectSameSupervoxels(own, pcl, std::string(scene) + " frame " + std::to_string(i) + ", " + v.name);
       supervoxels += own.clusters.size();
     }
   });
-  std::printf("[figure] own supervoxels equal PCL's: %d frames x 4 variants, %zu supervoxels\n", frames, supervoxels);
+  std::printf("[figure] own supervoxels equal PCL's: %d frames x 5 variants, %zu supervoxels\n", frames, supervoxels);
   EXPECT_EQ(frames, 6);  // 3 kitchen and 3 tabletop views
-  EXPECT_GT(supervoxels, 6u * 4 * 100);
+  EXPECT_GT(supervoxels, 6u * 5 * 100);
 }
 
 }  // namespace

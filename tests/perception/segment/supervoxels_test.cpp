@@ -20,11 +20,12 @@ namespace {
 
 using Cloud = pcl::PointCloud<Supervoxels::Point>;
 
-SupervoxelParams Params(float voxel, float seed, float colour = 0.f) {
+SupervoxelParams Params(float voxel, float seed, float colour = 0.f, bool refine = false) {
   SupervoxelParams p;
   p.voxel_resolution = voxel;
   p.seed_resolution = seed;
   p.color_importance = colour;
+  p.refine = refine;
   return p;
 }
 
@@ -50,10 +51,11 @@ TEST(OwnSupervoxels, ArePclsOnTheAnalyticTabletop) {
     Compare(in, Params(0.0125f, 0.05f), "segment.lccp's resolutions, " + with, &supervoxels);
     Compare(in, Params(0.0075f, 0.03f), "PCL's example resolutions, " + with, &supervoxels);
     Compare(in, Params(0.004f, 0.05f, 0.5f), "fine voxels, colour, " + with, &supervoxels);
+    Compare(in, Params(0.0125f, 0.05f, 0.f, true), "refined, " + with, &supervoxels);
   }
-  std::printf("[figure] own supervoxels equal PCL's on the analytic tabletop: 6 variants, %zu supervoxels\n",
+  std::printf("[figure] own supervoxels equal PCL's on the analytic tabletop: 8 variants, %zu supervoxels\n",
               supervoxels);
-  EXPECT_GT(supervoxels, 6u * 50);
+  EXPECT_GT(supervoxels, 8u * 50);
 }
 
 TEST(OwnSupervoxels, ArePclsOnSparseRandomClouds) {
@@ -83,8 +85,9 @@ TEST(OwnSupervoxels, ArePclsOnSparseRandomClouds) {
     Compare(in, Params(0.0125f, 0.05f, 0.1f), where + ", input normals", &supervoxels);
     const SupervoxelInput bare{in.cloud, nullptr};
     Compare(bare, Params(0.02f, 0.06f), where + ", PCL's voxel normals", &supervoxels);
+    Compare(in, Params(0.0125f, 0.04f, 0.f, true), where + ", refined", &supervoxels);
   }
-  std::printf("[figure] own supervoxels equal PCL's on 20 sparse random clouds x 2 variants: %zu supervoxels\n",
+  std::printf("[figure] own supervoxels equal PCL's on 20 sparse random clouds x 3 variants: %zu supervoxels\n",
               supervoxels);
   EXPECT_GT(supervoxels, 40u);
 }
@@ -119,11 +122,9 @@ TEST(OwnSupervoxels, BadInputIsAReasonNotACrash) {
   EXPECT_FALSE(s.ok);
   EXPECT_NE(s.reason.find("normal cloud size"), std::string::npos) << s.reason;
 
-  SupervoxelParams refine = Params(0.0125f, 0.05f);
-  refine.refine = true;
-  s = ExtractSupervoxels(one, nullptr, refine);
-  EXPECT_FALSE(s.ok);
-  EXPECT_NE(s.reason.find("supervoxels: pcl"), std::string::npos) << s.reason;
+  s = ExtractSupervoxels(one, nullptr, Params(0.0125f, 0.05f, 0.f, true));  // refined: still one
+  ASSERT_TRUE(s.ok) << s.reason;
+  EXPECT_EQ(s.clusters.size(), 1u);
 }
 
 }  // namespace

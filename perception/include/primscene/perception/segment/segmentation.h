@@ -61,7 +61,7 @@ struct LccpConfig {
   int min_segment_size = 0;   // LCCP merges segments smaller than this many supervoxels, >= 0
   int min_points = 30;        // segments with fewer points are dropped, >= 1
   // own: ExtractSupervoxels (supervoxels.h), PCL's result over flat arrays; pcl: PCL's
-  // SupervoxelClustering itself (needed for use_supervoxel_refinement).
+  // SupervoxelClustering itself.
   std::string supervoxels = "own";
 };
 

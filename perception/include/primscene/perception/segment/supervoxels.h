@@ -4,7 +4,7 @@
 // octree keys and leaf order, seeds, expansion order and arithmetic; rendered_frames_test
 // compares the two on rendered frames), and avoids PCL's octree, its per-leaf neighbour lists and
 // its std::set per supervoxel, which take most of the LCCP path's time. It covers what segment.lccp
-// uses: no single-camera transform, no refinement passes.
+// uses, refinement passes included; not PCL's single-camera transform.
 #pragma once
 
 #include <pcl/point_cloud.h>
@@ -26,7 +26,7 @@ struct SupervoxelParams {
   float color_importance = 0.f;
   float spatial_importance = 1.f;
   float normal_importance = 4.f;
-  bool refine = false;  // two refinement passes (PCL's implementation only)
+  bool refine = false;  // PCL's refineSupervoxels(2): normals from each supervoxel, reseeded, grown again
 };
 
 struct Supervoxels {
@@ -52,7 +52,7 @@ SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals
 // (a plane through each voxel's neighbours and theirs). Points must be finite (others get label 0).
 Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
                                const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params);
-// The same through pcl::SupervoxelClustering (the reference; refinement only here).
+// The same through pcl::SupervoxelClustering (the reference).
 Supervoxels ExtractSupervoxelsPcl(const pcl::PointCloud<Supervoxels::Point>::ConstPtr& cloud,
                                   const pcl::PointCloud<pcl::Normal>::ConstPtr& normals, const SupervoxelParams& params);
 
