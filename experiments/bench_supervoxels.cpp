@@ -26,13 +26,7 @@ int RunBenchSupervoxels(const BenchSupervoxelsOptions& options) {
   PerceptionSettings base;
   if (!ReadBenchConfig("primscene bench supervoxels", options.config, options.overrides, &sim_config, &base)) return kExitSetup;
   const perception::LccpConfig& lccp = base.extraction.lccp;
-  perception::SupervoxelParams params;
-  params.voxel_resolution = static_cast<float>(lccp.voxel_resolution_m);
-  params.seed_resolution = static_cast<float>(lccp.seed_resolution_m);
-  params.color_importance = static_cast<float>(lccp.color_importance);
-  params.spatial_importance = static_cast<float>(lccp.spatial_importance);
-  params.normal_importance = static_cast<float>(lccp.normal_importance);
-  params.refine = lccp.use_supervoxel_refinement;
+  const perception::SupervoxelParams params = perception::SupervoxelParamsOf(lccp);
   using Clock = std::chrono::steady_clock;
   auto ms_since = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();

@@ -18,13 +18,7 @@ Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config) 
     return out;
   }
   const SupervoxelInput input = SupervoxelInputOf(in, config.use_input_normals);
-  SupervoxelParams params;
-  params.voxel_resolution = static_cast<float>(config.voxel_resolution_m);
-  params.seed_resolution = static_cast<float>(config.seed_resolution_m);
-  params.color_importance = static_cast<float>(config.color_importance);
-  params.spatial_importance = static_cast<float>(config.spatial_importance);
-  params.normal_importance = static_cast<float>(config.normal_importance);
-  params.refine = config.use_supervoxel_refinement;
+  const SupervoxelParams params = SupervoxelParamsOf(config);
   Supervoxels sv = config.supervoxels == "pcl" ? ExtractSupervoxelsPcl(input.cloud, input.normals, params)
                                                : ExtractSupervoxels(*input.cloud, input.normals.get(), params);
   if (!sv.ok) {

@@ -574,6 +574,17 @@ void Refine(const Adjacency& adj, const pcl::PointCloud<Supervoxels::Point>& cen
 
 }  // namespace
 
+SupervoxelParams SupervoxelParamsOf(const LccpConfig& config) {
+  SupervoxelParams params;
+  params.voxel_resolution = static_cast<float>(config.voxel_resolution_m);
+  params.seed_resolution = static_cast<float>(config.seed_resolution_m);
+  params.color_importance = static_cast<float>(config.color_importance);
+  params.spatial_importance = static_cast<float>(config.spatial_importance);
+  params.normal_importance = static_cast<float>(config.normal_importance);
+  params.refine = config.use_supervoxel_refinement;
+  return params;
+}
+
 SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals) {
   SupervoxelInput out;
   out.cloud.reset(new pcl::PointCloud<Supervoxels::Point>);

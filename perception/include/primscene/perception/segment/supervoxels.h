@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "primscene/perception/preprocess/preprocess.h"
+#include "primscene/perception/segment/segmentation.h"
 
 namespace primscene::perception {
 
@@ -28,6 +29,9 @@ struct SupervoxelParams {
   float normal_importance = 4.f;
   bool refine = false;  // PCL's refineSupervoxels(2): normals from each supervoxel, reseeded, grown again
 };
+
+// segment.lccp's supervoxel values, as PCL takes them (float).
+SupervoxelParams SupervoxelParamsOf(const LccpConfig& config);
 
 struct Supervoxels {
   using Point = pcl::PointXYZRGBA;
