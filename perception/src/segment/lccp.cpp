@@ -43,16 +43,14 @@ Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config) 
   lccp.setMinSegmentSize(static_cast<unsigned>(config.min_segment_size));
   lccp.segment();
 
-  // LCCP's relabelCloud, on the per-point labels.
-  pcl::PointCloud<pcl::PointXYZL> labelled;
-  labelled.resize(sv.point_label.size());
-  for (size_t k = 0; k < labelled.size(); ++k) labelled[k].label = sv.point_label[k];
-  lccp.relabelCloud(labelled);
+  // Each point's segment: its supervoxel's (what LCCP's relabelCloud gives a labelled cloud).
+  std::map<std::uint32_t, std::uint32_t> segment_of;
+  lccp.getSupervoxelToSegmentMap(segment_of);
   std::map<std::uint32_t, std::vector<int>> by_label;
-  for (size_t k = 0; k < labelled.size() && k < in.valid.size(); ++k) {
-    const std::uint32_t l = labelled[k].label;
-    if (l == 0) continue;  // not in any supervoxel
-    by_label[l].push_back(in.valid[k]);
+  for (size_t k = 0; k < sv.point_label.size() && k < in.valid.size(); ++k) {
+    const auto it = segment_of.find(sv.point_label[k]);
+    if (it == segment_of.end() || it->second == 0) continue;  // not in any supervoxel
+    by_label[it->second].push_back(in.valid[k]);
   }
   for (auto& [label, indices] : by_label) {
     if (static_cast<int>(indices.size()) < config.min_points) continue;

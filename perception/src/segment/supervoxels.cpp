@@ -341,8 +341,9 @@ pcl::PointCloud<Supervoxels::Point> CentroidCloud(const std::vector<Voxel>& voxe
 }
 
 // Voxel normals (computeVoxelData): the points' normals summed and normalised, or without them
-// a plane through the voxel's neighbours and theirs (the centroids).
-void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& adj, VoxelGrid* grid) {
+// a plane through the voxel's neighbours and theirs (`centroids`, the voxels' CentroidCloud).
+void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& adj,
+                  const pcl::PointCloud<Supervoxels::Point>& centroids, VoxelGrid* grid) {
   std::vector<Voxel>& voxels = grid->voxels;
   const size_t n = voxels.size();
   if (normals) {
@@ -358,7 +359,6 @@ void VoxelNormals(const pcl::PointCloud<pcl::Normal>* normals, const Adjacency& 
     }
     return;
   }
-  const pcl::PointCloud<Supervoxels::Point> centroids = CentroidCloud(voxels);
   pcl::Indices around;
   for (size_t v = 0; v < n; ++v) {
     around.clear();
@@ -635,12 +635,14 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
   VoxelGrid grid;
   if (!Voxelise(cloud, params.voxel_resolution, &grid, &why)) return fail(why);
   const Adjacency adj = Neighbours(grid);
-  VoxelNormals(normals, adj, &grid);
+  // The centroids (PCL's voxel_centroid_cloud_) for the normals without input ones, the seeds'
+  // kd-tree and the refinement: positions only, which nothing changes from here on.
+  const pcl::PointCloud<Supervoxels::Point>::Ptr centroids(
+      new pcl::PointCloud<Supervoxels::Point>(CentroidCloud(grid.voxels)));
+  VoxelNormals(normals, adj, *centroids, &grid);
   std::vector<std::array<float, 3>> centres;
   if (!SeedCellCentres(grid.voxels, params.seed_resolution, &centres))
     return fail("the cloud spans more than 2^21 seed cells");
-  const pcl::PointCloud<Supervoxels::Point>::Ptr centroids(
-      new pcl::PointCloud<Supervoxels::Point>(CentroidCloud(grid.voxels)));  // positions stay
   pcl::search::KdTree<Supervoxels::Point> tree;
   tree.setInputCloud(centroids);
   Growth growth = StartGrowth(grid.voxels.size(), SelectSeeds(centres, tree, params));
