@@ -30,6 +30,26 @@
 #include "primscene/sim/simulator.h"
 
 namespace primscene::cli {
+namespace {
+
+// Two extractions of one frame agree: the same status, per-point segments and primitives, and the
+// primitives' types, coefficients and inliers to the bit.
+bool SameExtraction(const perception::ExtractionResult& a, const perception::ExtractionResult& b) {
+  if (a.status != b.status || a.point_segment != b.point_segment || a.point_primitive != b.point_primitive ||
+      a.primitives.size() != b.primitives.size())
+    return false;
+  for (size_t k = 0; k < a.primitives.size(); ++k) {
+    const auto& p = a.primitives[k];
+    const auto& q = b.primitives[k];
+    if (p.type != q.type || p.coefficients.size() != q.coefficients.size() ||
+        p.inliers_world.cols() != q.inliers_world.cols() || p.coefficients != q.coefficients ||
+        p.inliers_world != q.inliers_world)
+      return false;
+  }
+  return true;
+}
+
+}  // namespace
 
 int RunBenchPerception(const BenchPerceptionOptions& options) {
   // The targets are per core: OpenCV (the colour edges' Canny and dilation) would otherwise spread
@@ -116,7 +136,18 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         sim.Render(i, &f);
         // Only segment.labels reads the labels; every other backend gets a cloud without them.
         const auto cloud = perception::MakeOrganizedCloud(f.frame, perception::ReadsPointLabels(backend) ? &f.labels : nullptr);
-        const auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
+        auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
+        // --repeat: the stage times are this frame's minimum over the runs (a noisy machine's slow
+        // spells last seconds, longer than a frame); every run must give the same primitives.
+        for (int run = 1; run < options.repeat; ++run) {
+          const auto again = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
+          if (!SameExtraction(r, again))
+            throw std::runtime_error(backend + " view " + std::to_string(i) + ": run " + std::to_string(run + 1) +
+                                     " gave other primitives than the first (not deterministic)");
+          r.preprocess_ms = std::min(r.preprocess_ms, again.preprocess_ms);
+          r.segment_ms = std::min(r.segment_ms, again.segment_ms);
+          r.fit_ms = std::min(r.fit_ms, again.fit_ms);
+        }
         // A frame without primitives is a result (its surfaces count as unmatched), not an error.
         if (r.status != perception::ExtractionStatus::kOk) {
           ++row.failed_frames;
@@ -217,8 +248,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const bool have_lccp = rows.count("segment.lccp") > 0;
   const Row lccp = have_lccp ? rows.at("segment.lccp") : Row{};
   const double lccp_total = (lccp.pre + lccp.seg + lccp.fit) / std::max(1, lccp.frames);
-  std::printf("primscene bench perception: %d frames of %s (noise %s), ms per frame (mean)\n", rows[backends.front()].frames,
-              options.config.c_str(), sim_config.noise.enabled ? "on" : "off");
+  std::printf("primscene bench perception: %d frames of %s (noise %s), ms per frame (mean%s)\n",
+              rows[backends.front()].frames, options.config.c_str(), sim_config.noise.enabled ? "on" : "off",
+              options.repeat > 1 ? (" of each frame's minimum over " + std::to_string(options.repeat) + " runs").c_str() : "");
   std::printf("%-24s %11s %9s %8s %9s %17s %9s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
               "matched/judged", "mean IoU", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
   // "x% (ok/n)", the form of every rate below.

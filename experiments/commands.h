@@ -59,6 +59,9 @@ struct BenchPerceptionOptions {
   int frames = 58;  // views of the trajectory used (from the start)
   std::vector<std::string> backends;  // empty: every registered segmentation backend
   bool details = false;               // print every unmatched surface
+  // Each frame's extraction runs this many times; its stage times are the minimum over the runs
+  // (the rest of a run is the same: the repeats must give identical primitives, or the bench fails).
+  int repeat = 1;
 };
 int RunBenchPerception(const BenchPerceptionOptions& options);
 

@@ -68,6 +68,11 @@ int main(int argc, char** argv) {
   bench_perception_cmd->add_option("--frames", bench_perception.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
   bench_perception_cmd->add_option("--backend", bench_perception.backends, "only these segmentation stages (repeatable)");
   bench_perception_cmd->add_flag("--details", bench_perception.details, "list every unmatched surface");
+  bench_perception_cmd
+      ->add_option("--repeat", bench_perception.repeat,
+                   "runs per frame; stage times are each frame's minimum over them (steadier on a noisy machine)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100));
   BenchSupervoxelsOptions bench_supervoxels;
   bench_supervoxels.config = PRIMSCENE_DEFAULT_CONFIG;
   auto* bench_supervoxels_cmd =

@@ -499,6 +499,27 @@ TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEverySurfaceOfANoiseFreeFrame) {
   EXPECT_EQ(reachable[0].first, reachable[0].second) << "the round surfaces' radii too\n" << out;
 }
 
+// --repeat runs each frame's extraction again (it would fail were the runs to differ) and keeps each
+// frame's fastest stage times: the counts are those of a single run, and the header says so.
+TEST_F(PerceptionCli, BenchRepeatGivesTheSameCountsAndSaysSo) {
+  auto main_row = [](const std::string& out) {
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);)
+      if (line.rfind("segment.organized ", 0) == 0) return Counts(line);
+    return std::vector<std::pair<int, int>>{};
+  };
+  const std::string once = Bench("--backend segment.organized --frames 2");
+  const std::string twice = Bench("--backend segment.organized --frames 2 --repeat 2");
+  ASSERT_EQ(main_row(once).size(), 1u) << once;
+  EXPECT_GT(main_row(once)[0].second, 0) << once;
+  EXPECT_EQ(main_row(once), main_row(twice)) << once << twice;
+  EXPECT_EQ(once.find("minimum over"), std::string::npos) << once;
+  EXPECT_NE(twice.find("mean of each frame's minimum over 2 runs"), std::string::npos) << twice;
+  std::string out;
+  EXPECT_NE(RunCli("bench perception --config " + WriteConfig(Config()).string() + " --repeat 0", &out), 0);
+  EXPECT_NE(out.find("--repeat"), std::string::npos) << out;
+}
+
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
 // judged as for a real backend, and the row is marked as a ceiling.
 TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {
