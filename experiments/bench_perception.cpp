@@ -229,6 +229,21 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             else if (p.type == perception::PrimitiveType::kCone && p.coefficients.size() == 7)
               std::snprintf(extra, sizeof extra, " half=%.2f deg", p.coefficients(6) * 180 / M_PI);
             got += extra;
+            // What the best primitive holds: its pixels' three most frequent surfaces (a plane tilted
+            // by a parallel face it took in, a cylinder laid over two faces of a box).
+            std::map<uint32_t, int> holds;
+            for (size_t j = 0; j < labels.size(); ++j)
+              if (r.point_primitive[j] == s.best_primitive) ++holds[labels[j]];
+            std::vector<std::pair<int, uint32_t>> most;
+            for (const auto& [label, count] : holds) most.emplace_back(-count, label);
+            std::sort(most.begin(), most.end());
+            got += ", holding";
+            for (size_t k = 0; k < std::min<size_t>(3, most.size()); ++k) {
+              const auto it = surfaces.find(most[k].second);
+              got += (k ? ", " : " ") + std::to_string(-most[k].first) + " px of " +
+                     (it == surfaces.end() ? std::string("no surface")
+                                           : it->second->object + "/" + it->second->part);
+            }
           }
           std::printf(
               "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "

@@ -520,6 +520,35 @@ TEST_F(PerceptionCli, BenchRepeatGivesTheSameCountsAndSaysSo) {
   EXPECT_NE(out.find("--repeat"), std::string::npos) << out;
 }
 
+// --details lists each miss with what its best primitive holds: the pixel counts of its three most
+// frequent surfaces, largest first.
+TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
+  const std::string out = Bench("--backend segment.organized --frames 2 --details");
+  int misses = 0, with_best = 0;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("  segment.organized view ", 0) != 0) continue;
+    ++misses;
+    const size_t at = line.find("-> ");
+    ASSERT_NE(at, std::string::npos) << line;
+    if (line.compare(at, 7, "-> none") == 0) continue;
+    ++with_best;
+    const size_t holding = line.find(", holding ");
+    ASSERT_NE(holding, std::string::npos) << line;
+    std::vector<int> counts;
+    for (size_t k = holding; (k = line.find(" px of ", k)) != std::string::npos; k += 7) {
+      size_t start = line.rfind(' ', k - 1) + 1;
+      counts.push_back(std::stoi(line.substr(start, k - start)));
+    }
+    ASSERT_GE(counts.size(), 1u) << line;
+    ASSERT_LE(counts.size(), 3u) << line;
+    EXPECT_TRUE(std::is_sorted(counts.rbegin(), counts.rend())) << line;
+    EXPECT_GT(counts.front(), 0) << line;
+  }
+  EXPECT_GT(with_best, 0) << "the noisy test scene has misses with a best primitive\n" << out;
+  EXPECT_GE(misses, with_best);
+}
+
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
 // judged as for a real backend, and the row is marked as a ceiling.
 TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {
