@@ -2,6 +2,7 @@
 // folder; the same config and seed give identical bytes; the TUM output reads back unchanged.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <cstdio>
 #include <fstream>
