@@ -245,6 +245,21 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
                                            : it->second->object + "/" + it->second->part);
             }
           }
+          // Where the surface's own pixels went: the primitives holding most of them, and how many
+          // no primitive holds (depth-edge bands without normals, fits that left them out).
+          std::map<int, int> spread;
+          for (size_t j = 0; j < labels.size(); ++j)
+            if (labels[j] == s.label) ++spread[r.point_primitive[j]];
+          std::vector<std::pair<int, int>> parts;  // (-count, primitive)
+          for (const auto& [prim, count] : spread)
+            if (prim >= 0) parts.emplace_back(-count, prim);
+          std::sort(parts.begin(), parts.end());
+          got += "; its pixels:";
+          for (size_t k = 0; k < std::min<size_t>(3, parts.size()); ++k)
+            got += (k ? ", " : " ") + std::to_string(-parts[k].first) + " in " +
+                   perception::ToString(r.primitives[static_cast<size_t>(parts[k].second)].type) + " " +
+                   std::to_string(parts[k].second);
+          got += (parts.empty() ? " " : ", ") + std::to_string(spread.count(-1) ? spread.at(-1) : 0) + " in none";
           std::printf(
               "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "
               "%.2f -> %s%s\n",

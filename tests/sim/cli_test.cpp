@@ -546,6 +546,31 @@ TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
     EXPECT_TRUE(std::is_sorted(counts.rbegin(), counts.rend())) << line;
     EXPECT_GT(counts.front(), 0) << line;
   }
+  // ... and where the surface's own pixels went: at most three primitives, largest first, and the
+  // pixels no primitive holds; together no more than the surface's pixels.
+  std::istringstream again(out);
+  int spreads = 0;
+  for (std::string line; std::getline(again, line);) {
+    if (line.rfind("  segment.organized view ", 0) != 0) continue;
+    const size_t its = line.find("; its pixels: ");
+    if (line.find("-> none") != std::string::npos) continue;
+    ASSERT_NE(its, std::string::npos) << line;
+    ++spreads;
+    int points = 0;
+    ASSERT_EQ(std::sscanf(line.c_str() + line.find(" m) ") + 4, "%d pts", &points), 1) << line;
+    std::vector<int> held;
+    for (size_t k = its + 13; (k = line.find(" in ", k)) != std::string::npos; k += 4) {
+      const size_t start = line.rfind(' ', k - 1) + 1;
+      held.push_back(std::stoi(line.substr(start, k - start)));
+    }
+    ASSERT_GE(held.size(), 1u) << line;  // "N in none" at least
+    ASSERT_LE(held.size(), 4u) << line;
+    EXPECT_TRUE(std::is_sorted(held.rbegin() + 1, held.rend())) << line;  // the primitives, largest first
+    int sum = 0;
+    for (int h : held) sum += h;
+    EXPECT_LE(sum, points) << line;
+  }
+  EXPECT_EQ(spreads, with_best) << out;
   EXPECT_GT(with_best, 0) << "the noisy test scene has misses with a best primitive\n" << out;
   EXPECT_GE(misses, with_best);
 }
