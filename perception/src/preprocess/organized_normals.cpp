@@ -10,65 +10,32 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-// Summed-area tables of the two central-difference images (along rows, dx, and along columns, dy),
-// in double, as one array of (dx, dy) pairs so that a window's four corners are four reads. Each
-// table is the usual one: per row, the running sum of the row (a non-finite difference counts as
-// zero) added to the entry above. The vectors carry a fourth component, always 0, so that Eigen
-// does the arithmetic two or four lanes at a time; the three real components see exactly the
-// operations of the scalar sums.
-class GradientIntegrals {
+// Summed-area table of a 3-vector image given by pixel(u, v); non-finite entries count as zero.
+class IntegralImage3 {
  public:
-  struct Entry {
-    Eigen::Vector4d dx, dy;
-  };
-  // p: the points (fourth component 0), w x h, row-major. The differences are zero on the outer
-  // rows and columns (PCL's rule), where the window is clamped.
-  GradientIntegrals(int w, int h, const std::vector<Eigen::Vector4f, Eigen::aligned_allocator<Eigen::Vector4f>>& p)
-      : w_(w), sum_(static_cast<size_t>(w + 1) * (h + 1)) {
-    const Entry zero{Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero()};
-    for (int u = 0; u <= w; ++u) sum_[static_cast<size_t>(u)] = zero;
+  template <typename Pixel>
+  IntegralImage3(int w, int h, Pixel&& pixel) : w_(w), sum_(static_cast<size_t>(w + 1) * (h + 1)) {
+    for (int u = 0; u <= w; ++u) At(u, 0).setZero();
     for (int v = 0; v < h; ++v) {
-      const Entry* above = &sum_[static_cast<size_t>(v) * (w + 1)];
-      Entry* row = &sum_[static_cast<size_t>(v + 1) * (w + 1)];
-      row[0] = zero;
-      // On the outer rows every difference is zero: the sums above carry down. (Adding a zero
-      // difference changes no sum: none of them is ever -0.)
-      if (v == 0 || v + 1 == h) {
-        for (int u = 0; u < w; ++u) row[u + 1] = above[u + 1];
-        continue;
-      }
-      Eigen::Vector4d run_x = Eigen::Vector4d::Zero(), run_y = Eigen::Vector4d::Zero();
-      const Eigen::Vector4f* pr = &p[static_cast<size_t>(v) * w];
-      row[1] = above[1];  // u = 0
-      for (int u = 1; u + 1 < w; ++u) {
-        const Eigen::Vector4f dx = 0.5f * (pr[u + 1] - pr[u - 1]);
-        const Eigen::Vector4f dy = 0.5f * (pr[u + w] - pr[u - w]);
-        if (dx.head<3>().allFinite()) run_x += dx.cast<double>();
-        if (dy.head<3>().allFinite()) run_y += dy.cast<double>();
-        row[u + 1].dx = above[u + 1].dx + run_x;
-        row[u + 1].dy = above[u + 1].dy + run_y;
-      }
-      if (w > 1) {  // u = w - 1: the running sums carry on unchanged
-        row[w].dx = above[w].dx + run_x;
-        row[w].dy = above[w].dy + run_y;
+      Eigen::Vector3d row = Eigen::Vector3d::Zero();
+      At(0, v + 1).setZero();
+      for (int u = 0; u < w; ++u) {
+        const Eigen::Vector3f x = pixel(u, v);
+        if (x.allFinite()) row += x.cast<double>();
+        At(u + 1, v + 1) = At(u + 1, v) + row;
       }
     }
   }
-  // Sums over the pixels [u0, u1] x [v0, v1] (inclusive).
-  void Sum(int u0, int v0, int u1, int v1, Eigen::Vector3d* gx, Eigen::Vector3d* gy) const {
-    const Entry& a = At(u1 + 1, v1 + 1);
-    const Entry& b = At(u0, v1 + 1);
-    const Entry& c = At(u1 + 1, v0);
-    const Entry& d = At(u0, v0);
-    const Eigen::Vector4d sx = a.dx - b.dx - c.dx + d.dx, sy = a.dy - b.dy - c.dy + d.dy;
-    *gx = sx.head<3>();
-    *gy = sy.head<3>();
+  // Sum over the pixels [u0, u1] x [v0, v1] (inclusive).
+  Eigen::Vector3d Sum(int u0, int v0, int u1, int v1) const {
+    return At(u1 + 1, v1 + 1) - At(u0, v1 + 1) - At(u1 + 1, v0) + At(u0, v0);
   }
 
  private:
-  const Entry& At(int u, int v) const { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
+  Eigen::Vector3d& At(int u, int v) { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
+  const Eigen::Vector3d& At(int u, int v) const { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
   int w_;
-  std::vector<Entry, Eigen::aligned_allocator<Entry>> sum_;
+  std::vector<Eigen::Vector3d> sum_;
 };
 
 // Chamfer distance transform (1 along rows and columns, 1.4 diagonally) of `dist` (0 at the
@@ -111,22 +78,20 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
                               const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals) {
   const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
   const size_t n = cloud.size();
-  pcl::Normal unknown;
-  unknown.normal_x = unknown.normal_y = unknown.normal_z = unknown.curvature = kNaN;
-  normals->points.assign(n, unknown);
+  normals->resize(n);
   normals->width = cloud.width;
   normals->height = cloud.height;
   normals->is_dense = false;
+  for (auto& nn : normals->points) nn.normal_x = nn.normal_y = nn.normal_z = nn.curvature = kNaN;
   if (n == 0 || static_cast<size_t>(w) * h != n) return;
 
   const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
   const Eigen::Vector3f axis = T_world_sensor.rotation().col(2).cast<float>();
-  std::vector<Eigen::Vector4f, Eigen::aligned_allocator<Eigen::Vector4f>> p(n);
+  std::vector<Eigen::Vector3f> p(n);
   std::vector<float> depth(n);
   for (size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3f x = cloud[i].getVector3fMap();
-    p[i] = Eigen::Vector4f(x.x(), x.y(), x.z(), 0.f);
-    depth[i] = x.allFinite() ? (x - eye).dot(axis) : kNaN;
+    p[i] = cloud[i].getVector3fMap();
+    depth[i] = p[i].allFinite() ? (p[i] - eye).dot(axis) : kNaN;
   }
 
   // Depth edges: both pixels of a jump, and every invalid pixel, are edge pixels. The nearer pixel
@@ -170,7 +135,14 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
 
   // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
   // columns (as in PCL), where the window below is clamped.
-  const GradientIntegrals sums(w, h, p);
+  auto central = [&](size_t step) {  // step 1: along the row; w: along the column
+    return [&p, step, w, h](int u, int v) -> Eigen::Vector3f {
+      if (u == 0 || v == 0 || u + 1 == w || v + 1 == h) return Eigen::Vector3f::Zero();
+      const size_t i = static_cast<size_t>(v) * w + u;
+      return 0.5f * (p[i + step] - p[i - step]);
+    };
+  };
+  const IntegralImage3 sum_dx(w, h, central(1)), sum_dy(w, h, central(static_cast<size_t>(w)));
 
   // Mean gradients over PCL's window: s x s pixels from floor(s / 2) before the pixel, s the
   // window size limited by the distance to the nearest edge; the differences then reach at most
@@ -189,13 +161,12 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       const int size_px = static_cast<int>(s), half = size_px / 2;
       const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
       const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);
-      Eigen::Vector3d gx, gy;
-      sums.Sum(u0, v0, u1, v1, &gx, &gy);
+      const Eigen::Vector3d gx = sum_dx.Sum(u0, v0, u1, v1), gy = sum_dy.Sum(u0, v0, u1, v1);
       Eigen::Vector3d normal = gy.cross(gx);
       const double norm = normal.norm();
       if (!(norm > 0)) continue;
       normal /= norm;
-      if (normal.dot((eye - p[i].head<3>()).cast<double>()) < 0) normal = -normal;
+      if (normal.dot((eye - p[i]).cast<double>()) < 0) normal = -normal;
       auto& out = (*normals)[i];
       out.getNormalVector3fMap() = normal.cast<float>();
       out.curvature = 0;
