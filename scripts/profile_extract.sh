@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Instructions per frame of each perception stage (valgrind's callgrind, inclusive counts) on the
+# first N kitchen frames: the steady measure of the extractor's work on a machine whose timings of
+# one build move by 15-35 %. Renders the kitchen once (kitchen58.yaml, noise on), keeps N frames
+# of it as a TUM folder and runs `primscene extract` on them under callgrind (about 3 s per frame).
+# Usage: scripts/profile_extract.sh [N (default 8)] [--set KEY=VALUE ...]   (passed to extract)
+# Example: scripts/profile_extract.sh 8 --set perception.segmenter=segment.lccp
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+frames=8
+if [ $# -gt 0 ] && [[ "$1" =~ ^[0-9]+$ ]]; then
+  frames=$1
+  shift
+fi
+if [ "$frames" -lt 1 ]; then
+  echo "profile_extract: N must be at least 1" >&2
+  exit 2
+fi
+
+scripts/setup.sh >/dev/null
+if ! command -v valgrind >/dev/null || ! command -v callgrind_annotate >/dev/null; then
+  SUDO=""
+  if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
+  echo "profile_extract: installing valgrind"
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends valgrind >/dev/null
+fi
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+scripts/build.sh >"$work/build.log" 2>&1 || { cat "$work/build.log" >&2; exit 1; }
+export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
+build/bin/primscene render experiments/configs/kitchen58.yaml --quiet --out "$work/tum" >/dev/null
+# The first N frames: TumSequence takes its frames from depth.txt.
+{ grep '^#' "$work/tum/depth.txt" || true; grep -v '^#' "$work/tum/depth.txt" | head -n "$frames"; } >"$work/depth.txt"
+mv "$work/depth.txt" "$work/tum/depth.txt"
+kept=$(grep -vc '^#' "$work/tum/depth.txt")
+
+# One OpenCV thread (as the benches): a thread pool makes the colour edges' count vary from run to run.
+OPENCV_FOR_THREADS_NUM=1 valgrind --tool=callgrind --callgrind-out-file="$work/callgrind.out" \
+  build/bin/primscene extract "$work/tum" --out "$work/out" "$@" >"$work/extract.log" 2>&1 ||
+  { rc=$?; grep -v '^==' "$work/extract.log" >&2; exit "$rc"; }  # extract's own exit status (2: setup)
+
+echo "profile_extract: instructions per frame (callgrind, inclusive), $kept kitchen frames${*:+, extract $*}"
+callgrind_annotate --inclusive=yes "$work/callgrind.out" 2>/dev/null | awk -v n="$kept" '
+  BEGIN {
+    # stage name -> a pattern of its function (demangled; the binary has no line info)
+    k = 0
+    name[++k] = "Extract (total)";                  pat[k] = "perception::Extract\\(pcl::"
+    name[++k] = "  preprocess";                     pat[k] = "perception::Preprocess\\(pcl::"
+    name[++k] = "    normals (organized)";          pat[k] = "perception::OrganizedGradientNormals\\("
+    name[++k] = "    colour edges (Canny)";         pat[k] = "cv::Canny\\("
+    name[++k] = "  segment";                        pat[k] = "perception::Segment[A-Za-z]+\\(primscene::perception::PreprocessedCloud"
+    name[++k] = "    plane regions (organized)";    pat[k] = "PlaneRegionsOwn\\("
+    name[++k] = "    supervoxels (lccp)";           pat[k] = "perception::ExtractSupervoxels\\("
+    name[++k] = "  fit";                            pat[k] = "PrimitiveFitter::Fit\\("
+    name[++k] = "    segmenter planes finished";    pat[k] = "FinishHintedPlane\\("
+    name[++k] = "    hypotheses finished";          pat[k] = "PrimitiveFitter::Impl::Finish\\("
+    name[++k] = "      geometric refit";            pat[k] = "GeometricRefit\\("
+    name[++k] = "    box and centroids";            pat[k] = "perception::FinalizeGeometry\\("
+    name[++k] = "  coplanar merge";                 pat[k] = "MergeCoplanar\\("
+    stages = k
+  }
+  {
+    for (i = 1; i <= stages; ++i)
+      if (!(i in count) && $0 ~ pat[i]) {
+        c = $1
+        gsub(",", "", c)
+        count[i] = c
+      }
+  }
+  END {
+    for (i = 1; i <= stages; ++i)
+      if (i in count) printf "%-34s %10.1f M\n", name[i], count[i] / n / 1e6
+  }'
