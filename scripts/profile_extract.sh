@@ -41,24 +41,29 @@ OPENCV_FOR_THREADS_NUM=1 valgrind --tool=callgrind --callgrind-out-file="$work/c
   { rc=$?; grep -v '^==' "$work/extract.log" >&2; exit "$rc"; }  # extract's own exit status (2: setup)
 
 echo "profile_extract: instructions per frame (callgrind, inclusive), $kept kitchen frames${*:+, extract $*}"
-callgrind_annotate --inclusive=yes "$work/callgrind.out" 2>/dev/null | awk -v n="$kept" '
+# The stages, as: printed name | a pattern of its function (demangled; the binary has no line info).
+cat >"$work/stages" <<'STAGES'
+Extract (total)|perception::Extract\(pcl::
+  preprocess|perception::Preprocess\(pcl::
+    normals (organized)|perception::OrganizedGradientNormals\(
+    colour edges (Canny)|cv::Canny\(
+  segment|perception::Segment[A-Za-z]+\(primscene::perception::PreprocessedCloud
+    plane regions (organized)|PlaneRegionsOwn\(
+    supervoxels (lccp)|perception::ExtractSupervoxels\(
+  fit|PrimitiveFitter::Fit\(
+    segmenter planes finished|FinishHintedPlane\(
+    hypotheses finished|PrimitiveFitter::Impl::Finish\(
+      geometric refit|GeometricRefit\(
+    box and centroids|perception::FinalizeGeometry\(
+  coplanar merge|MergeCoplanar\(
+STAGES
+callgrind_annotate --inclusive=yes "$work/callgrind.out" 2>/dev/null | awk -v n="$kept" -v list="$work/stages" '
   BEGIN {
-    # stage name -> a pattern of its function (demangled; the binary has no line info)
-    k = 0
-    name[++k] = "Extract (total)";                  pat[k] = "perception::Extract\\(pcl::"
-    name[++k] = "  preprocess";                     pat[k] = "perception::Preprocess\\(pcl::"
-    name[++k] = "    normals (organized)";          pat[k] = "perception::OrganizedGradientNormals\\("
-    name[++k] = "    colour edges (Canny)";         pat[k] = "cv::Canny\\("
-    name[++k] = "  segment";                        pat[k] = "perception::Segment[A-Za-z]+\\(primscene::perception::PreprocessedCloud"
-    name[++k] = "    plane regions (organized)";    pat[k] = "PlaneRegionsOwn\\("
-    name[++k] = "    supervoxels (lccp)";           pat[k] = "perception::ExtractSupervoxels\\("
-    name[++k] = "  fit";                            pat[k] = "PrimitiveFitter::Fit\\("
-    name[++k] = "    segmenter planes finished";    pat[k] = "FinishHintedPlane\\("
-    name[++k] = "    hypotheses finished";          pat[k] = "PrimitiveFitter::Impl::Finish\\("
-    name[++k] = "      geometric refit";            pat[k] = "GeometricRefit\\("
-    name[++k] = "    box and centroids";            pat[k] = "perception::FinalizeGeometry\\("
-    name[++k] = "  coplanar merge";                 pat[k] = "MergeCoplanar\\("
-    stages = k
+    while ((getline line < list) > 0) {
+      split(line, f, "|")
+      name[++stages] = f[1]
+      pat[stages] = f[2]
+    }
   }
   {
     for (i = 1; i <= stages; ++i)
