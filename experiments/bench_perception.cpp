@@ -49,6 +49,15 @@ bool SameExtraction(const perception::ExtractionResult& a, const perception::Ext
   return true;
 }
 
+// The (at most) three largest of `counts` (key -> count), largest first, ties by key.
+template <typename Key>
+std::vector<std::pair<Key, int>> LargestThree(const std::map<Key, int>& counts) {
+  std::vector<std::pair<Key, int>> all(counts.begin(), counts.end());
+  std::stable_sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  if (all.size() > 3) all.resize(3);
+  return all;
+}
+
 }  // namespace
 
 int RunBenchPerception(const BenchPerceptionOptions& options) {
@@ -158,6 +167,11 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         for (int v = 0; v < f.labels.rows; ++v)
           for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
         const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, kMatch);
+        // --details: pixels per (surface label, primitive), counted once per frame; each miss reads
+        // what its best primitive holds and where its own pixels went from it.
+        std::map<std::pair<uint32_t, int>, int> label_primitive;
+        if (options.details)
+          for (size_t j = 0; j < labels.size(); ++j) ++label_primitive[{labels[j], r.point_primitive[j]}];
         if (shapes_of_frame.size() <= i) {
           shapes_of_frame.push_back(perception::VisibleShapes(labels, *cloud));
           radii_of_frame.push_back(perception::OwnRadii(labels, *cloud, truth, kMatch.min_points));
@@ -232,34 +246,27 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             // What the best primitive holds: its pixels' three most frequent surfaces (a plane tilted
             // by a parallel face it took in, a cylinder laid over two faces of a box).
             std::map<uint32_t, int> holds;
-            for (size_t j = 0; j < labels.size(); ++j)
-              if (r.point_primitive[j] == s.best_primitive) ++holds[labels[j]];
-            std::vector<std::pair<int, uint32_t>> most;
-            for (const auto& [label, count] : holds) most.emplace_back(-count, label);
-            std::sort(most.begin(), most.end());
-            got += ", holding";
-            for (size_t k = 0; k < std::min<size_t>(3, most.size()); ++k) {
-              const auto it = surfaces.find(most[k].second);
-              got += (k ? ", " : " ") + std::to_string(-most[k].first) + " px of " +
-                     (it == surfaces.end() ? std::string("no surface")
-                                           : it->second->object + "/" + it->second->part);
+            for (const auto& [key, count] : label_primitive)
+              if (key.second == s.best_primitive) holds[key.first] = count;
+            const char* separator = ", holding ";
+            for (const auto& [label, count] : LargestThree(holds)) {
+              const auto it = surfaces.find(label);
+              got += separator + std::to_string(count) + " px of " +
+                     (it == surfaces.end() ? std::string("no surface") : it->second->object + "/" + it->second->part);
+              separator = ", ";
             }
           }
           // Where the surface's own pixels went: the primitives holding most of them, and how many
           // no primitive holds (depth-edge bands without normals, fits that left them out).
           std::map<int, int> spread;
-          for (size_t j = 0; j < labels.size(); ++j)
-            if (labels[j] == s.label) ++spread[r.point_primitive[j]];
-          std::vector<std::pair<int, int>> parts;  // (-count, primitive)
-          for (const auto& [prim, count] : spread)
-            if (prim >= 0) parts.emplace_back(-count, prim);
-          std::sort(parts.begin(), parts.end());
+          int in_none = 0;
+          for (const auto& [key, count] : label_primitive)
+            if (key.first == s.label) (key.second >= 0 ? spread[key.second] : in_none) = count;
           got += "; its pixels:";
-          for (size_t k = 0; k < std::min<size_t>(3, parts.size()); ++k)
-            got += (k ? ", " : " ") + std::to_string(-parts[k].first) + " in " +
-                   perception::ToString(r.primitives[static_cast<size_t>(parts[k].second)].type) + " " +
-                   std::to_string(parts[k].second);
-          got += (parts.empty() ? " " : ", ") + std::to_string(spread.count(-1) ? spread.at(-1) : 0) + " in none";
+          for (const auto& [prim, count] : LargestThree(spread))
+            got += " " + std::to_string(count) + " in " + perception::ToString(r.primitives[static_cast<size_t>(prim)].type) +
+                   " " + std::to_string(prim) + ",";
+          got += " " + std::to_string(in_none) + " in none";
           std::printf(
               "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "
               "%.2f -> %s%s\n",

@@ -23,6 +23,8 @@ if ! command -v valgrind >/dev/null || ! command -v callgrind_annotate >/dev/nul
   SUDO=""
   if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
   echo "profile_extract: installing valgrind"
+  # setup.sh refreshes the package lists only when it installs something: refresh them here too.
+  $SUDO apt-get update -qq
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends valgrind >/dev/null
 fi
 work=$(mktemp -d)
