@@ -46,14 +46,15 @@ bool Obb::Intersects(const Obb& other, double eps_m) const {
   return true;
 }
 
-Obb Obb::FromPoints(const Eigen::Matrix3Xf& points) {
+namespace {
+
+// The PCA box of `points` (non-empty) about their `mean`: a pass for the scatter, one for the
+// extents; `visit(x)` sees each point (as double) in the second pass, so a caller can fold its
+// own per-point sums into it instead of reading the points again.
+template <typename Visit>
+Obb BoxAbout(const Eigen::Matrix3Xf& points, const Eigen::Vector3d& mean, Visit&& visit) {
   Obb box;
   const Eigen::Index n = points.cols();
-  if (n == 0) return box;
-  // Three passes over the points, none of them copied: mean, scatter, extents.
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (Eigen::Index j = 0; j < n; ++j) mean += points.col(j).cast<double>();
-  mean /= static_cast<double>(n);
   Eigen::Matrix3d cov = WeightedScatter(
       static_cast<size_t>(n), mean,
       [&](size_t j) { return Eigen::Vector3d(points.col(static_cast<Eigen::Index>(j)).cast<double>()); },
@@ -68,15 +69,50 @@ Obb Obb::FromPoints(const Eigen::Matrix3Xf& points) {
   const Eigen::Matrix3d Rt = R.transpose();
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
   for (Eigen::Index j = 0; j < n; ++j) {
-    const Eigen::Vector3d local = Rt * (points.col(j).cast<double>() - mean);
+    const Eigen::Vector3d x = points.col(j).cast<double>();
+    const Eigen::Vector3d local = Rt * (x - mean);
     lo = lo.cwiseMin(local);
     hi = hi.cwiseMax(local);
+    visit(x);
   }
   box.rotation = R;
   box.centre = mean + R * (0.5 * (lo + hi));
   box.half_extents_m = 0.5 * (hi - lo);
   box.variance_m2 = Eigen::Vector3d(eig.eigenvalues()[2], eig.eigenvalues()[1], eig.eigenvalues()[0]).cwiseMax(0.0);
   return box;
+}
+
+// The mean of the points, summed in order (as every centroid here).
+Eigen::Vector3d Mean(const Eigen::Matrix3Xf& points) {
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (Eigen::Index j = 0; j < points.cols(); ++j) mean += points.col(j).cast<double>();
+  return mean / static_cast<double>(points.cols());
+}
+
+bool Axial(PrimitiveType type) { return type == PrimitiveType::kCylinder || type == PrimitiveType::kCone; }
+
+// GeometricCentroid from the inliers' mean and, for a cylinder or cone, the range [lo, hi] of
+// their positions along the axis.
+Eigen::Vector3d CentroidFrom(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& mean, double lo,
+                             double hi) {
+  if (k.size() != CoefficientCount(type) || k.size() == 0) return mean;
+  switch (type) {
+    case PrimitiveType::kSphere: return k.head<3>();
+    case PrimitiveType::kPlane: {
+      const Eigen::Vector3d n = k.head<3>();
+      return mean - (n.dot(mean) + k[3]) * n;
+    }
+    case PrimitiveType::kCylinder:
+    case PrimitiveType::kCone: return k.head<3>() + 0.5 * (lo + hi) * k.segment<3>(3);
+    default: return mean;
+  }
+}
+
+}  // namespace
+
+Obb Obb::FromPoints(const Eigen::Matrix3Xf& points) {
+  if (points.cols() == 0) return Obb();
+  return BoxAbout(points, Mean(points), [](const Eigen::Vector3d&) {});
 }
 
 int CoefficientCount(PrimitiveType type) {
@@ -146,37 +182,51 @@ ModelDistance::ModelDistance(PrimitiveType type, const Eigen::VectorXd& k)
 }
 
 Eigen::Vector3d GeometricCentroid(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& inliers) {
-  const Eigen::Vector3d mean =
-      inliers.cols() > 0 ? Eigen::Vector3d(inliers.cast<double>().rowwise().mean()) : Eigen::Vector3d::Zero();
-  if (k.size() != CoefficientCount(type) || k.size() == 0) return mean;
-  switch (type) {
-    case PrimitiveType::kSphere: return k.head<3>();
-    case PrimitiveType::kPlane: {
-      const Eigen::Vector3d n = k.head<3>();
-      return mean - (n.dot(mean) + k[3]) * n;
-    }
-    case PrimitiveType::kCylinder:
-    case PrimitiveType::kCone: {
-      const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3);
-      if (inliers.cols() == 0) return o;
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      for (Eigen::Index i = 0; i < inliers.cols(); ++i) {
-        const double t = (inliers.col(i).cast<double>() - o).dot(a);
-        lo = std::min(lo, t);
-        hi = std::max(hi, t);
-      }
-      return o + 0.5 * (lo + hi) * a;
-    }
-    default: return mean;
+  if (inliers.cols() == 0) {
+    if (Axial(type) && k.size() == CoefficientCount(type)) return k.head<3>();
+    return CentroidFrom(type, k, Eigen::Vector3d::Zero(), 0, 0);
   }
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  if (Axial(type) && k.size() == CoefficientCount(type)) {
+    const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3);
+    for (Eigen::Index i = 0; i < inliers.cols(); ++i) {
+      const double t = (inliers.col(i).cast<double>() - o).dot(a);
+      lo = std::min(lo, t);
+      hi = std::max(hi, t);
+    }
+  }
+  return CentroidFrom(type, k, Mean(inliers), lo, hi);
 }
 
+// The box, both centroids and the RMS distance in three passes over the inliers: their mean
+// (the visual centroid and the box's centre of scatter), the scatter, and one pass for the box's
+// extents, the RMS sum and the axial range, each summed in the order of the separate functions.
 void FinalizeGeometry(Primitive* p) {
-  p->obb = Obb::FromPoints(p->inliers_world);
-  p->visual_centroid =
-      p->inliers_world.cols() > 0 ? Eigen::Vector3d(p->inliers_world.cast<double>().rowwise().mean()) : Eigen::Vector3d::Zero();
-  p->geometric_centroid = GeometricCentroid(p->type, p->coefficients, p->inliers_world);
-  p->rms_error_m = RmsDistance(p->type, p->coefficients, p->inliers_world);
+  const Eigen::Matrix3Xf& points = p->inliers_world;
+  if (points.cols() == 0) {
+    p->obb = Obb();
+    p->visual_centroid = Eigen::Vector3d::Zero();
+    p->geometric_centroid = GeometricCentroid(p->type, p->coefficients, points);
+    p->rms_error_m = 0;
+    return;
+  }
+  const Eigen::Vector3d mean = Mean(points);
+  const ModelDistance distance(p->type, p->coefficients);
+  const bool axial = Axial(p->type) && p->coefficients.size() == CoefficientCount(p->type);
+  const Eigen::Vector3d o = axial ? Eigen::Vector3d(p->coefficients.head<3>()) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d a = axial ? Eigen::Vector3d(p->coefficients.segment<3>(3)) : Eigen::Vector3d::Zero();
+  double sq = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  p->obb = BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
+    const double d = distance(x);
+    sq += d * d;
+    if (!axial) return;
+    const double t = (x - o).dot(a);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  });
+  p->visual_centroid = mean;
+  p->geometric_centroid = CentroidFrom(p->type, p->coefficients, mean, lo, hi);
+  p->rms_error_m = std::sqrt(sq / static_cast<double>(points.cols()));
 }
 
 }  // namespace primscene::perception

@@ -112,6 +112,49 @@ TEST(Primitive, GeometricCentroids) {
   EXPECT_NEAR(DistanceToModel(PrimitiveType::kCone, cone, {0, 0, 1}), std::sqrt(0.5), 1e-12);
 }
 
+
+// FinalizeGeometry folds the box, both centroids and the RMS into three passes: each field is
+// still exactly what its own function gives, for every type, on noisy points and on none.
+TEST(Primitive, FinalizeGeometryEqualsTheSeparateFunctions) {
+  std::mt19937_64 rng(11);
+  std::normal_distribution<float> noise(0.f, 0.01f);
+  Eigen::Matrix3Xf pts(3, 500);
+  for (int i = 0; i < pts.cols(); ++i)
+    pts.col(i) = Eigen::Vector3f(0.3f * std::cos(0.01f * i), 0.3f * std::sin(0.01f * i), 0.002f * i) +
+                 Eigen::Vector3f(noise(rng), noise(rng), noise(rng));
+  Eigen::VectorXd plane(4), cyl(7), sph(4), cone(7), wrong(3);
+  plane << 0, 0.6, 0.8, -0.2;
+  cyl << 0.01, -0.02, 0.5, 0, 0, 1, 0.3;
+  sph << 0.1, 0.2, 0.3, 0.4;
+  cone << 0, 0, -0.4, 0, 0, 1, 0.6;
+  wrong << 1, 2, 3;
+  const std::vector<std::pair<PrimitiveType, Eigen::VectorXd>> models = {{PrimitiveType::kPlane, plane},
+                                                                          {PrimitiveType::kCylinder, cyl},
+                                                                          {PrimitiveType::kSphere, sph},
+                                                                          {PrimitiveType::kCone, cone},
+                                                                          {PrimitiveType::kCylinder, wrong}};
+  for (const Eigen::Index n : {Eigen::Index{500}, Eigen::Index{1}, Eigen::Index{0}})
+    for (const auto& [type, k] : models) {
+      Primitive p;
+      p.type = type;
+      p.coefficients = k;
+      p.inliers_world = pts.leftCols(n);
+      FinalizeGeometry(&p);
+      const Obb box = Obb::FromPoints(p.inliers_world);
+      const std::string what = std::string(ToString(type)) + " with " + std::to_string(k.size()) +
+                               " coefficients, " + std::to_string(n) + " points";
+      EXPECT_EQ(p.obb.centre, box.centre) << what;
+      EXPECT_EQ(p.obb.rotation, box.rotation) << what;
+      EXPECT_EQ(p.obb.half_extents_m, box.half_extents_m) << what;
+      EXPECT_EQ(p.obb.variance_m2, box.variance_m2) << what;
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (Eigen::Index j = 0; j < n; ++j) mean += pts.col(j).cast<double>();
+      if (n > 0) mean /= static_cast<double>(n);
+      EXPECT_EQ(p.visual_centroid, mean) << what;
+      EXPECT_EQ(p.geometric_centroid, GeometricCentroid(type, k, p.inliers_world)) << what;
+      EXPECT_EQ(p.rms_error_m, RmsDistance(type, k, p.inliers_world)) << what;
+    }
+}
 }  // namespace
 }  // namespace primscene::perception
 
