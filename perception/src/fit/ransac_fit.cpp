@@ -281,16 +281,32 @@ struct PrimitiveFitter::Impl {
     size_t count = 0;
   };
   Evaluation Evaluate(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
+    // The loop is instantiated per type and rule (EvaluateAs): a switch per point cost a third of
+    // the scoring's time in mispredicted branches.
+    switch (type) {
+      case PrimitiveType::kPlane:
+        return msac ? EvaluateAs<PrimitiveType::kPlane, true>(k, s, beat) : EvaluateAs<PrimitiveType::kPlane, false>(k, s, beat);
+      case PrimitiveType::kSphere:
+        return msac ? EvaluateAs<PrimitiveType::kSphere, true>(k, s, beat) : EvaluateAs<PrimitiveType::kSphere, false>(k, s, beat);
+      case PrimitiveType::kCylinder:
+        return msac ? EvaluateAs<PrimitiveType::kCylinder, true>(k, s, beat)
+                    : EvaluateAs<PrimitiveType::kCylinder, false>(k, s, beat);
+      default:
+        return msac ? EvaluateAs<PrimitiveType::kCone, true>(k, s, beat) : EvaluateAs<PrimitiveType::kCone, false>(k, s, beat);
+    }
+  }
+  template <PrimitiveType kType, bool kMsac>
+  Evaluation EvaluateAs(const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
     const float thr = static_cast<float>(config.distance_threshold_m);
     const float w = static_cast<float>(config.normal_distance_weight);
     const float min_cos = static_cast<float>(std::cos(config.max_normal_angle_deg * kDegToRad));
     Eigen::Vector3f c = Eigen::Vector3f::Zero(), a = Eigen::Vector3f::UnitZ();
     float r = 0, cos_h = 1, sin_h = 0;
-    if (type == PrimitiveType::kPlane) {
+    if constexpr (kType == PrimitiveType::kPlane) {
       const float norm = k.head<3>().norm();
       a = k.head<3>() / norm;
       r = k[3] / norm;
-    } else if (type == PrimitiveType::kSphere) {
+    } else if constexpr (kType == PrimitiveType::kSphere) {
       c = k.head<3>();
       r = k[3];
     } else {
@@ -312,53 +328,45 @@ struct PrimitiveFitter::Impl {
       float d = 0;
       Eigen::Vector3f sn;
       float wj = w;
-      switch (type) {
-        case PrimitiveType::kPlane:
-          d = std::abs(a.dot(p) + r);
-          sn = a;
-          wj = w * (1.f - s.curvature[j]);
-          break;
-        case PrimitiveType::kSphere: {
-          const Eigen::Vector3f q = p - c;
-          const float len = q.norm();
-          d = std::abs(len - r);
-          sn = q / std::max(len, 1e-12f);
-          break;
-        }
-        case PrimitiveType::kCylinder: {
-          const Eigen::Vector3f q = p - c, radial = q - q.dot(a) * a;
-          const float len = radial.norm();
-          d = std::abs(len - r);
-          sn = radial / std::max(len, 1e-12f);
-          break;
-        }
-        default: {  // cone: apex c, axis a, half-angle h (either nappe)
-          const Eigen::Vector3f q = p - c;
-          const float t = q.dot(a);
-          const Eigen::Vector3f radial = q - t * a;
-          const float len = radial.norm();
-          d = std::abs(len * cos_h - std::abs(t) * sin_h);
-          const float sign = t >= 0 ? 1.f : -1.f;
-          sn = cos_h * radial / std::max(len, 1e-12f) - sign * sin_h * a;
-          break;
-        }
+      if constexpr (kType == PrimitiveType::kPlane) {
+        d = std::abs(a.dot(p) + r);
+        sn = a;
+        wj = w * (1.f - s.curvature[j]);
+      } else if constexpr (kType == PrimitiveType::kSphere) {
+        const Eigen::Vector3f q = p - c;
+        const float len = q.norm();
+        d = std::abs(len - r);
+        sn = q / std::max(len, 1e-12f);
+      } else if constexpr (kType == PrimitiveType::kCylinder) {
+        const Eigen::Vector3f q = p - c, radial = q - q.dot(a) * a;
+        const float len = radial.norm();
+        d = std::abs(len - r);
+        sn = radial / std::max(len, 1e-12f);
+      } else {  // cone: apex c, axis a, half-angle h (either nappe)
+        const Eigen::Vector3f q = p - c;
+        const float t = q.dot(a);
+        const Eigen::Vector3f radial = q - t * a;
+        const float len = radial.norm();
+        d = std::abs(len * cos_h - std::abs(t) * sin_h);
+        const float sign = t >= 0 ? 1.f : -1.f;
+        sn = cos_h * radial / std::max(len, 1e-12f) - sign * sin_h * a;
       }
-      if (msac) {
+      if constexpr (kMsac) {
         const float band = s.band[j];
         if (d > band || std::abs(s.n[j].dot(sn)) < min_cos) continue;
         const float x = d / band;
         value += 1.f - x * x;
         ++e.count;
-        continue;
-      }
-      const float euclid = (1.f - wj) * d;
-      if (euclid > thr) continue;
-      const float cosang = std::min(1.f, std::abs(s.n[j].dot(sn)));
-      const float one_minus = 1.f - cosang;
-      const float angle = std::sqrt(2.f * one_minus) * (1.f + one_minus / 12.f);
-      if (wj * angle + euclid <= thr) {
-        value += 1;
-        ++e.count;
+      } else {
+        const float euclid = (1.f - wj) * d;
+        if (euclid > thr) continue;
+        const float cosang = std::min(1.f, std::abs(s.n[j].dot(sn)));
+        const float one_minus = 1.f - cosang;
+        const float angle = std::sqrt(2.f * one_minus) * (1.f + one_minus / 12.f);
+        if (wj * angle + euclid <= thr) {
+          value += 1;
+          ++e.count;
+        }
       }
     }
     e.value = value;
