@@ -101,12 +101,15 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   const int w = static_cast<int>(pre.cloud->width);
   if (use_edges) {
     contacts = CountContacts(pre, *pre_primitive);
-    for (size_t i = 0; i < pre_primitive->size(); ++i) {
-      const int k = (*pre_primitive)[i];
-      if (k < 0) continue;
-      pixel_mean[static_cast<size_t>(k)] += Eigen::Vector2d(static_cast<double>(static_cast<int>(i) % w),
-                                                            static_cast<double>(static_cast<int>(i) / w));
-      ++pixel_count[static_cast<size_t>(k)];
+    const int h = static_cast<int>(pre.cloud->height);
+    for (int v = 0; v < h; ++v) {  // by row and column: a division per pixel was half this loop's time
+      const int* row = &(*pre_primitive)[static_cast<size_t>(v) * w];
+      for (int u = 0; u < w; ++u) {
+        const int k = row[u];
+        if (k < 0) continue;
+        pixel_mean[static_cast<size_t>(k)] += Eigen::Vector2d(static_cast<double>(u), static_cast<double>(v));
+        ++pixel_count[static_cast<size_t>(k)];
+      }
     }
     for (size_t k = 0; k < n; ++k)
       if (pixel_count[k] > 0) pixel_mean[k] /= pixel_count[k];

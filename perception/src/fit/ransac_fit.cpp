@@ -536,15 +536,62 @@ struct PrimitiveFitter::Impl {
       }
       return inliers;
     }
-    for (int i : candidates) {
-      const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-      if (distance(p) > Band(p)) continue;
-      const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-      if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p, trig.c, trig.s))) < min_cos)
-        continue;  // border points have none
-      inliers.push_back(i);
+    if (k.size() != CoefficientCount(type)) return inliers;  // ModelDistance: infinitely far
+    switch (type) {
+      case PrimitiveType::kSphere: CurvedInliers<PrimitiveType::kSphere>(k, trig, candidates, &inliers); break;
+      case PrimitiveType::kCylinder: CurvedInliers<PrimitiveType::kCylinder>(k, trig, candidates, &inliers); break;
+      case PrimitiveType::kCone: CurvedInliers<PrimitiveType::kCone>(k, trig, candidates, &inliers); break;
+      default:
+        for (int i : candidates) {
+          const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
+          if (distance(p) > Band(p)) continue;
+          const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
+          if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p, trig.c, trig.s))) < min_cos)
+            continue;  // border points have none
+          inliers.push_back(i);
+        }
     }
     return inliers;
+  }
+  // GeometricInliers' loop for one curved type: ModelDistance's and SurfaceNormal's expressions
+  // written out, so a point's radial vector is formed once and no switch runs per point.
+  template <PrimitiveType kType>
+  void CurvedInliers(const Eigen::VectorXd& k, const ConeTrig& trig, const std::vector<int>& candidates,
+                     std::vector<int>* inliers) const {
+    const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
+    const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
+    const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
+    const Eigen::Vector3d o = k.head<3>();
+    const Eigen::Vector3d axis = kType == PrimitiveType::kSphere ? Eigen::Vector3d::Zero() : Eigen::Vector3d(k.segment<3>(3));
+    const double radius = kType == PrimitiveType::kSphere ? k[3] : kType == PrimitiveType::kCylinder ? k[6] : 0;
+    for (int i : candidates) {
+      const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
+      const Eigen::Vector3d v = p - o;
+      double distance;
+      Eigen::Vector3d radial;  // cylinder, cone: v without its axial part
+      if constexpr (kType == PrimitiveType::kSphere) {
+        distance = std::abs(v.norm() - radius);
+      } else if constexpr (kType == PrimitiveType::kCylinder) {
+        radial = v - v.dot(axis) * axis;
+        distance = std::abs(radial.norm() - radius);
+      } else {
+        const double t = v.dot(axis);
+        radial = v - t * axis;
+        const double r = radial.norm();
+        const double along = t * trig.c + r * trig.s;
+        distance = along < 0 ? v.norm() : std::abs(r * trig.c - t * trig.s);
+      }
+      if (distance > Band(p)) continue;
+      const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
+      if (n.allFinite()) {  // border points have none
+        Eigen::Vector3d surface;
+        if constexpr (kType == PrimitiveType::kSphere) surface = v.normalized();
+        else if constexpr (kType == PrimitiveType::kCylinder) surface = radial.normalized();
+        else surface = (trig.c * radial.normalized() - trig.s * axis).normalized();
+        if (std::abs(n.dot(surface)) < min_cos) continue;
+      }
+      inliers->push_back(i);
+    }
   }
 
   // MSAC weight of a point about a model (canonical layout): 1 - (d / band)^2 within the band, 0
