@@ -254,13 +254,20 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     }
     out.normals->width = out.cloud->width;
     out.normals->height = out.cloud->height;
-    for (size_t i = 0; i < n; ++i) {
+  }
+  // The valid points (finite, with a normal when there are normals), their normals turned towards
+  // the sensor on the way.
+  out.valid.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const LabelledPoint& p = (*out.cloud)[i];
+    if (!Finite(p)) continue;
+    if (out.normals) {
       auto& nn = (*out.normals)[i];
-      if (!std::isfinite(nn.normal_x) || !Finite((*out.cloud)[i])) continue;
+      if (!std::isfinite(nn.normal_x)) continue;
       if (!std::isfinite(nn.curvature)) nn.curvature = 0;
-      if (nn.getNormalVector3fMap().dot(c - (*out.cloud)[i].getVector3fMap()) < 0)
-        nn.getNormalVector3fMap() *= -1.f;
+      if (nn.getNormalVector3fMap().dot(c - p.getVector3fMap()) < 0) nn.getNormalVector3fMap() *= -1.f;
     }
+    out.valid.push_back(static_cast<int>(i));
   }
   // 6. Colour edges at the input's resolution, marked on the processed point of their block.
   if (colour_edges) {
@@ -277,12 +284,6 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       for (int u = 0; u < w; ++u)
         if (row[u]) marks[u / s] = 1;
     }
-  }
-  out.valid.reserve(n);
-  for (size_t i = 0; i < n; ++i) {
-    if (!Finite((*out.cloud)[i])) continue;
-    if (out.normals && !std::isfinite((*out.normals)[i].normal_x)) continue;
-    out.valid.push_back(static_cast<int>(i));
   }
   return out;
 }
