@@ -21,8 +21,10 @@ using Model = pcl::SampleConsensusModel<pcl::PointXYZ>;
 constexpr double kDegToRad = M_PI / 180.0;
 // The curved refit stops once a step lowers the squared-distance cost by less than this share
 // (the RMS by about half of it). At 1e-10 the 4,333 refits over the 58 kitchen frames ran 11.5
-// iterations each, mostly to the cap; at 1e-4 7.7, with the bench's matched rate unchanged.
-constexpr double kRefitConvergedShare = 1e-4;
+// iterations each, mostly to the cap; at 1e-4 7.7, with the bench's matched rate unchanged. At
+// 1e-3 (2026-12-21) the refits' instructions fell by 14 % against 1e-4 (32.2M -> 27.8M per
+// kitchen frame), the kitchen's and the tabletop's matched surfaces unchanged (906 / 1345, 221 / 230).
+constexpr double kRefitConvergedShare = 1e-3;
 constexpr int kRefitRounds = 2;  // refit -> re-select inliers, twice: the band moves with the model
 
 uint64_t SplitMix64(uint64_t x) {
