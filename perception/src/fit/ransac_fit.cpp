@@ -517,7 +517,10 @@ struct PrimitiveFitter::Impl {
   // Geometric inliers: distance to the surface within the band and a loose normal check. PCL's
   // weighted distance, used for scoring hypotheses, drops points whose estimated normals are poor
   // (thin parts, borders) although they lie on the surface; these would bias the centroids.
-  std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates) const {
+  // `plane_distances` (planes only): each inlier's distance to the plane, in the inliers' order
+  // (the trimmed refit about this plane reads them instead of computing them again).
+  std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates,
+                                    std::vector<double>* plane_distances = nullptr) const {
     std::vector<int> inliers;
     inliers.reserve(candidates.size());
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
@@ -529,12 +532,18 @@ struct PrimitiveFitter::Impl {
       // The same tests, with the plane's normal taken once (most calls are planes).
       const Eigen::Vector3d a = k.head<3>();
       const double offset = k[3];
+      if (plane_distances) {
+        plane_distances->clear();
+        plane_distances->reserve(candidates.size());
+      }
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-        if (std::abs(a.dot(p) + offset) > Band(p)) continue;  // ModelDistance's plane rule
+        const double d = std::abs(a.dot(p) + offset);
+        if (d > Band(p)) continue;  // ModelDistance's plane rule
         const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
         if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;
         inliers.push_back(i);
+        if (plane_distances) plane_distances->push_back(d);
       }
       return inliers;
     }
@@ -849,15 +858,20 @@ struct PrimitiveFitter::Impl {
   // With `weights_from` (a plane in our layout, the refit's start): with config.plane_trim_sigmas,
   // only the points within that many robust standard deviations (1.4826 x the median absolute
   // distance) of it, when at least half remain; with config.robust_refit, each point weighted by
-  // its Tukey weight about it.
+  // its Tukey weight about it. `distances`: the points' distances to `weights_from` when the caller
+  // has them (GeometricInliers' plane_distances), else computed here.
   bool LeastSquaresPlane(const std::vector<int>& indices, Eigen::Vector4d* plane,
-                         const Eigen::VectorXd* weights_from = nullptr) const {
+                         const Eigen::VectorXd* weights_from = nullptr, const std::vector<double>* distances = nullptr) const {
     if (weights_from && config.plane_trim_sigmas > 0 && indices.size() >= 10) {
-      const Eigen::Vector3d a = weights_from->head<3>();
-      const double offset = (*weights_from)[3];
-      std::vector<double> distance;
-      distance.reserve(indices.size());
-      for (int i : indices) distance.push_back(std::abs(a.dot((*xyz)[i].getVector3fMap().cast<double>()) + offset));
+      std::vector<double> computed;
+      if (!distances || distances->size() != indices.size()) {
+        const Eigen::Vector3d a = weights_from->head<3>();
+        const double offset = (*weights_from)[3];
+        computed.reserve(indices.size());
+        for (int i : indices) computed.push_back(std::abs(a.dot((*xyz)[i].getVector3fMap().cast<double>()) + offset));
+        distances = &computed;
+      }
+      const std::vector<double>& distance = *distances;
       const double limit = TrimLimit(config.plane_trim_sigmas, distance);
       std::vector<int> kept;
       kept.reserve(indices.size());
@@ -904,8 +918,9 @@ struct PrimitiveFitter::Impl {
         plane = c.coefficients.cast<double>();
     }
     Eigen::VectorXd kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), remaining);
-    std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
-    if (config.refit && LeastSquaresPlane(inliers, &plane, &kc)) {
+    std::vector<double> distances;
+    std::vector<int> inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates, &distances);
+    if (config.refit && LeastSquaresPlane(inliers, &plane, &kc, &distances)) {
       kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
       inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     }
@@ -990,17 +1005,18 @@ struct PrimitiveFitter::Impl {
       first.assign(weighted.begin(), weighted.end());
     }
     Eigen::VectorXd kc = Canonical(type, k, first);
-    std::vector<int> inliers = GeometricInliers(type, kc, candidates);
+    std::vector<double> distances;  // planes: the inliers' distances to kc
+    std::vector<int> inliers = GeometricInliers(type, kc, candidates, &distances);
     if (config.refit)
       for (int round = 0; round < kRefitRounds; ++round) {
         if (type == PrimitiveType::kPlane) {
           Eigen::Vector4d plane;
-          if (!LeastSquaresPlane(inliers, &plane, &kc)) break;
+          if (!LeastSquaresPlane(inliers, &plane, &kc, &distances)) break;
           kc = Canonical(type, plane.cast<float>(), inliers);
         } else if (!GeometricRefit(type, inliers, &kc)) {
           break;
         }
-        inliers = GeometricInliers(type, kc, candidates);
+        inliers = GeometricInliers(type, kc, candidates, &distances);
       }
     if (static_cast<int>(inliers.size()) < min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
@@ -1113,12 +1129,13 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
                         : m.Finish(PrimitiveType::kPlane, *model_of(PrimitiveType::kPlane), segment.plane.cast<float>(),
                                    remaining, candidates(), min_inliers, &r);
     if (ok) {
-      remove(r.indices);
-      results.push_back(std::move(r));
-      if (m.config.hinted_planes_final) {
-        for (auto& fr : results) fr.primitive.segment_id = segment_id;
+      if (m.config.hinted_planes_final) {  // nothing else is fitted here: `remaining` is not read again
+        r.primitive.segment_id = segment_id;
+        results.push_back(std::move(r));
         return results;
       }
+      remove(r.indices);
+      results.push_back(std::move(r));
     }
   }
 
