@@ -1,14 +1,16 @@
 #!/usr/bin/env bash
-# Instructions per frame of each perception stage (valgrind's callgrind, inclusive counts) on the
-# first N kitchen frames: the steady measure of the extractor's work on a machine whose timings of
-# one build move by 15-35 %. Renders the kitchen once (kitchen58.yaml, noise on), keeps N frames
-# of it as a TUM folder and runs `primscene extract` on them under callgrind (about 3 s per frame).
-# Usage: scripts/profile_extract.sh [N (default 8)] [--set KEY=VALUE ...]   (passed to extract)
-# Example: scripts/profile_extract.sh 8 --set perception.segmenter=segment.lccp
+# Instructions per frame of each perception stage (valgrind's callgrind, inclusive counts) on N
+# kitchen frames spread evenly over the 58: the steady measure of the extractor's work on a
+# machine whose timings of one build move by 15-35 %. Renders the kitchen once (kitchen58.yaml,
+# noise on), keeps N of its frames as a TUM folder and runs `primscene extract` on them under
+# callgrind (about 3 s per frame). The frames are spread because the trajectory's views differ:
+# its first 8 frames ran 207.0M per frame, all 58 230.6M, every third (20) 234.0M.
+# Usage: scripts/profile_extract.sh [N (default 20)] [--set KEY=VALUE ...]   (passed to extract)
+# Example: scripts/profile_extract.sh 20 --set perception.segmenter=segment.lccp
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-frames=8
+frames=20
 if [ $# -gt 0 ] && [[ "$1" =~ ^[0-9]+$ ]]; then
   frames=$1
   shift
@@ -32,8 +34,13 @@ trap 'rm -rf "$work"' EXIT
 scripts/build.sh >"$work/build.log" 2>&1 || { cat "$work/build.log" >&2; exit 1; }
 export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
 build/bin/primscene render experiments/configs/kitchen58.yaml --quiet --out "$work/tum" >/dev/null
-# The first N frames: TumSequence takes its frames from depth.txt.
-{ grep '^#' "$work/tum/depth.txt" || true; grep -v '^#' "$work/tum/depth.txt" | head -n "$frames"; } >"$work/depth.txt"
+# N frames, the first of each of N equal runs of the sequence (all of them when N >= its length):
+# TumSequence takes its frames from depth.txt.
+total=$(grep -vc '^#' "$work/tum/depth.txt")
+{
+  grep '^#' "$work/tum/depth.txt" || true
+  grep -v '^#' "$work/tum/depth.txt" | awk -v n="$frames" -v t="$total" 'n >= t || int((NR - 1) * n / t) != int((NR - 2) * n / t) || NR == 1'
+} >"$work/depth.txt"
 mv "$work/depth.txt" "$work/tum/depth.txt"
 kept=$(grep -vc '^#' "$work/tum/depth.txt")
 
