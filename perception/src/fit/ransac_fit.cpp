@@ -1041,8 +1041,10 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
   if (!cloud.cloud || !cloud.normals) return;
-  m.xyz->resize(cloud.cloud->size());
-  for (size_t i = 0; i < cloud.cloud->size(); ++i) (*m.xyz)[i].getVector3fMap() = (*cloud.cloud)[i].getVector3fMap();
+  m.xyz->points.reserve(cloud.cloud->size());
+  for (const auto& p : cloud.cloud->points) m.xyz->points.emplace_back(p.x, p.y, p.z);
+  m.xyz->width = static_cast<uint32_t>(m.xyz->size());
+  m.xyz->height = 1;
   if (cloud.organized && config.border_px > 0 && cloud.cloud->height >= 2) {
     const int width = static_cast<int>(cloud.cloud->width), height = static_cast<int>(cloud.cloud->height);
     m.near_band.assign(cloud.cloud->size(), 0);

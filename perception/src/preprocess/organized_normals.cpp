@@ -78,11 +78,12 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
                               const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals) {
   const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
   const size_t n = cloud.size();
-  normals->resize(n);
+  pcl::Normal none;  // one fill, not a zeroing resize and a second pass
+  none.normal_x = none.normal_y = none.normal_z = none.curvature = kNaN;
+  normals->points.assign(n, none);
   normals->width = cloud.width;
   normals->height = cloud.height;
   normals->is_dense = false;
-  for (auto& nn : normals->points) nn.normal_x = nn.normal_y = nn.normal_z = nn.curvature = kNaN;
   if (n == 0 || static_cast<size_t>(w) * h != n) return;
 
   const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();

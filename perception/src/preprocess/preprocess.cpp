@@ -108,9 +108,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     // arm boxes, so a removed point takes none) and turned grey, while they are in the cache.
     const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
     const int ws = (w + s - 1) / s, hs = (h + s - 1) / s;
-    out.cloud->resize(static_cast<size_t>(ws) * hs);
-    out.cloud->width = ws;
-    out.cloud->height = hs;
+    out.cloud->points.reserve(static_cast<size_t>(ws) * hs);  // taken block by block below
     const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
     const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
     // The squared map-back distance of each block of the row (negative: its point is not finite),
@@ -119,10 +117,9 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     std::vector<int> block_col(static_cast<size_t>(w));
     for (int u = 0; u < w; ++u) block_col[static_cast<size_t>(u)] = u / s;
     for (int bv = 0; bv < hs; ++bv) {
-      LabelledPoint* blocks = &(*out.cloud)[static_cast<size_t>(bv) * ws];
       for (int bu = 0; bu < ws; ++bu) {
-        LabelledPoint& b = blocks[bu];
-        b = input[static_cast<size_t>(bv * s) * w + static_cast<size_t>(bu * s)];
+        out.cloud->points.push_back(input[static_cast<size_t>(bv * s) * w + static_cast<size_t>(bu * s)]);
+        LabelledPoint& b = out.cloud->points.back();
         crop_and_arm(b);
         float& max_d2 = block_max_d2[static_cast<size_t>(bu)];
         max_d2 = -1.f;
@@ -130,6 +127,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         const float max_d = d0 + k2 * (b.getVector3fMap() - c).squaredNorm();
         max_d2 = max_d * max_d;
       }
+      const LabelledPoint* blocks = &(*out.cloud)[static_cast<size_t>(bv) * ws];
       for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) {
         const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
         int* out_row = &out.from_input[static_cast<size_t>(v) * w];
@@ -144,6 +142,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         if (colour_edges) grey_row(v);
       }
     }
+    out.cloud->width = static_cast<uint32_t>(ws);
+    out.cloud->height = static_cast<uint32_t>(hs);
   } else {
     *out.cloud = input;
     for (size_t i = 0; i < out.cloud->size(); ++i) {
