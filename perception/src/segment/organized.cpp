@@ -319,27 +319,25 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   const Eigen::Matrix3f R_sw = T_sw.linear();
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
   pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
-  // Built point by point (no zeroing resize first).
-  xyz->points.reserve(in.cloud->size());
-  normals->points.reserve(in.cloud->size());
+  xyz->resize(in.cloud->size());
+  xyz->width = in.cloud->width;
+  xyz->height = in.cloud->height;
+  xyz->is_dense = false;
+  normals->resize(in.cloud->size());
+  normals->width = in.cloud->width;
+  normals->height = in.cloud->height;
   for (size_t i = 0; i < in.cloud->size(); ++i) {
     const auto& n = (*in.normals)[i];
-    pcl::PointXYZ x;
-    pcl::Normal q;
+    auto& q = (*normals)[i];
     q.curvature = n.curvature;
     if (!std::isfinite(n.normal_x) || !std::isfinite((*in.cloud)[i].x)) {
-      x.x = x.y = x.z = NAN;
+      (*xyz)[i].x = (*xyz)[i].y = (*xyz)[i].z = NAN;
       q.normal_x = q.normal_y = q.normal_z = NAN;
-    } else {
-      x.getVector3fMap() = T_sw * (*in.cloud)[i].getVector3fMap();
-      q.getNormalVector3fMap() = R_sw * n.getNormalVector3fMap();
+      continue;
     }
-    xyz->points.push_back(x);
-    normals->points.push_back(q);
+    (*xyz)[i].getVector3fMap() = T_sw * (*in.cloud)[i].getVector3fMap();
+    q.getNormalVector3fMap() = R_sw * n.getNormalVector3fMap();
   }
-  xyz->width = normals->width = in.cloud->width;
-  xyz->height = normals->height = in.cloud->height;
-  xyz->is_dense = false;
 
   const std::vector<uint8_t>* edges = in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr;
   const PlaneRegions planes = config.plane_regions == "pcl" ? PlaneRegionsPcl(xyz, normals, edges, config)
