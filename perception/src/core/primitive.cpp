@@ -89,7 +89,22 @@ Eigen::Vector3d Mean(const Eigen::Matrix3Xf& points) {
   return mean / static_cast<double>(points.cols());
 }
 
-bool Axial(PrimitiveType type) { return type == PrimitiveType::kCylinder || type == PrimitiveType::kCone; }
+// A cylinder or cone with its 7 coefficients.
+bool Axial(PrimitiveType type, const Eigen::VectorXd& k) {
+  return (type == PrimitiveType::kCylinder || type == PrimitiveType::kCone) && k.size() == CoefficientCount(type);
+}
+
+// The range [lo, hi] of points' positions along an axial model's axis, one point at a time.
+struct AxialSpan {
+  explicit AxialSpan(const Eigen::VectorXd& k) : o(k.head<3>()), a(k.segment<3>(3)) {}
+  void Add(const Eigen::Vector3d& x) {
+    const double t = (x - o).dot(a);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  Eigen::Vector3d o, a;
+  double lo = std::numeric_limits<double>::infinity(), hi = -std::numeric_limits<double>::infinity();
+};
 
 // GeometricCentroid from the inliers' mean and, for a cylinder or cone, the range [lo, hi] of
 // their positions along the axis.
@@ -182,20 +197,12 @@ ModelDistance::ModelDistance(PrimitiveType type, const Eigen::VectorXd& k)
 }
 
 Eigen::Vector3d GeometricCentroid(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Matrix3Xf& inliers) {
-  if (inliers.cols() == 0) {
-    if (Axial(type) && k.size() == CoefficientCount(type)) return k.head<3>();
-    return CentroidFrom(type, k, Eigen::Vector3d::Zero(), 0, 0);
-  }
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  if (Axial(type) && k.size() == CoefficientCount(type)) {
-    const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3);
-    for (Eigen::Index i = 0; i < inliers.cols(); ++i) {
-      const double t = (inliers.col(i).cast<double>() - o).dot(a);
-      lo = std::min(lo, t);
-      hi = std::max(hi, t);
-    }
-  }
-  return CentroidFrom(type, k, Mean(inliers), lo, hi);
+  const bool axial = Axial(type, k);
+  if (inliers.cols() == 0) return axial ? Eigen::Vector3d(k.head<3>()) : CentroidFrom(type, k, Eigen::Vector3d::Zero(), 0, 0);
+  if (!axial) return CentroidFrom(type, k, Mean(inliers), 0, 0);
+  AxialSpan span(k);
+  for (Eigen::Index i = 0; i < inliers.cols(); ++i) span.Add(inliers.col(i).cast<double>());
+  return CentroidFrom(type, k, Mean(inliers), span.lo, span.hi);
 }
 
 // The box, both centroids and the RMS distance in three passes over the inliers: their mean
@@ -212,20 +219,16 @@ void FinalizeGeometry(Primitive* p) {
   }
   const Eigen::Vector3d mean = Mean(points);
   const ModelDistance distance(p->type, p->coefficients);
-  const bool axial = Axial(p->type) && p->coefficients.size() == CoefficientCount(p->type);
-  const Eigen::Vector3d o = axial ? Eigen::Vector3d(p->coefficients.head<3>()) : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d a = axial ? Eigen::Vector3d(p->coefficients.segment<3>(3)) : Eigen::Vector3d::Zero();
-  double sq = 0, lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const bool axial = Axial(p->type, p->coefficients);
+  AxialSpan span(axial ? p->coefficients : Eigen::VectorXd::Zero(7));
+  double sq = 0;
   p->obb = BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
     const double d = distance(x);
     sq += d * d;
-    if (!axial) return;
-    const double t = (x - o).dot(a);
-    lo = std::min(lo, t);
-    hi = std::max(hi, t);
+    if (axial) span.Add(x);
   });
   p->visual_centroid = mean;
-  p->geometric_centroid = CentroidFrom(p->type, p->coefficients, mean, lo, hi);
+  p->geometric_centroid = CentroidFrom(p->type, p->coefficients, mean, span.lo, span.hi);
   p->rms_error_m = std::sqrt(sq / static_cast<double>(points.cols()));
 }
 

@@ -499,18 +499,28 @@ struct PrimitiveFitter::Impl {
   static Eigen::Vector3d SurfaceNormal(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
                                        double cos_h, double sin_h) {
     switch (type) {
-      case PrimitiveType::kPlane: return k.head<3>();
-      case PrimitiveType::kSphere: return (p - k.head<3>()).normalized();
-      case PrimitiveType::kCylinder: {
-        const Eigen::Vector3d a = k.segment<3>(3), v = p - k.head<3>();
-        return (v - v.dot(a) * a).normalized();
-      }
-      case PrimitiveType::kCone: {
-        const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
-        const Eigen::Vector3d radial = (v - v.dot(d) * d).normalized();
-        return (cos_h * radial - sin_h * d).normalized();
-      }
+      case PrimitiveType::kPlane: return SurfaceNormalAs<PrimitiveType::kPlane>(k, p, cos_h, sin_h);
+      case PrimitiveType::kSphere: return SurfaceNormalAs<PrimitiveType::kSphere>(k, p, cos_h, sin_h);
+      case PrimitiveType::kCylinder: return SurfaceNormalAs<PrimitiveType::kCylinder>(k, p, cos_h, sin_h);
+      case PrimitiveType::kCone: return SurfaceNormalAs<PrimitiveType::kCone>(k, p, cos_h, sin_h);
       default: return Eigen::Vector3d::Zero();
+    }
+  }
+  // The same for a type known at compile time (a loop over many points then has no dispatch).
+  template <PrimitiveType T>
+  static Eigen::Vector3d SurfaceNormalAs(const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h, double sin_h) {
+    if constexpr (T == PrimitiveType::kPlane) {
+      return k.head<3>();
+    } else if constexpr (T == PrimitiveType::kSphere) {
+      return (p - k.head<3>()).normalized();
+    } else if constexpr (T == PrimitiveType::kCylinder) {
+      const Eigen::Vector3d a = k.segment<3>(3), v = p - k.head<3>();
+      return (v - v.dot(a) * a).normalized();
+    } else {
+      static_assert(T == PrimitiveType::kCone);
+      const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
+      const Eigen::Vector3d radial = (v - v.dot(d) * d).normalized();
+      return (cos_h * radial - sin_h * d).normalized();
     }
   }
 
@@ -549,58 +559,26 @@ struct PrimitiveFitter::Impl {
     }
     if (k.size() != CoefficientCount(type)) return inliers;  // ModelDistance: infinitely far
     switch (type) {
-      case PrimitiveType::kSphere: CurvedInliers<PrimitiveType::kSphere>(k, trig, candidates, &inliers); break;
-      case PrimitiveType::kCylinder: CurvedInliers<PrimitiveType::kCylinder>(k, trig, candidates, &inliers); break;
-      case PrimitiveType::kCone: CurvedInliers<PrimitiveType::kCone>(k, trig, candidates, &inliers); break;
-      default:
-        for (int i : candidates) {
-          const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-          if (distance(p) > Band(p)) continue;
-          const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-          if (n.allFinite() && std::abs(n.dot(SurfaceNormal(type, k, p, trig.c, trig.s))) < min_cos)
-            continue;  // border points have none
-          inliers.push_back(i);
-        }
+      case PrimitiveType::kSphere: CurvedInliers<PrimitiveType::kSphere>(k, distance, trig, candidates, &inliers); break;
+      case PrimitiveType::kCylinder: CurvedInliers<PrimitiveType::kCylinder>(k, distance, trig, candidates, &inliers); break;
+      case PrimitiveType::kCone: CurvedInliers<PrimitiveType::kCone>(k, distance, trig, candidates, &inliers); break;
+      default: break;  // no other model type has coefficients
     }
     return inliers;
   }
-  // GeometricInliers' loop for one curved type: ModelDistance's and SurfaceNormal's expressions
-  // written out, so a point's radial vector is formed once and no switch runs per point.
-  template <PrimitiveType kType>
-  void CurvedInliers(const Eigen::VectorXd& k, const ConeTrig& trig, const std::vector<int>& candidates,
-                     std::vector<int>* inliers) const {
+  // GeometricInliers' loop for one curved type, with no dispatch per point.
+  template <PrimitiveType T>
+  void CurvedInliers(const Eigen::VectorXd& k, const ModelDistance& distance, const ConeTrig& trig,
+                     const std::vector<int>& candidates, std::vector<int>* inliers) const {
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
-    const Eigen::Vector3d o = k.head<3>();
-    const Eigen::Vector3d axis = kType == PrimitiveType::kSphere ? Eigen::Vector3d::Zero() : Eigen::Vector3d(k.segment<3>(3));
-    const double radius = kType == PrimitiveType::kSphere ? k[3] : kType == PrimitiveType::kCylinder ? k[6] : 0;
     for (int i : candidates) {
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-      const Eigen::Vector3d v = p - o;
-      double distance;
-      Eigen::Vector3d radial;  // cylinder, cone: v without its axial part
-      if constexpr (kType == PrimitiveType::kSphere) {
-        distance = std::abs(v.norm() - radius);
-      } else if constexpr (kType == PrimitiveType::kCylinder) {
-        radial = v - v.dot(axis) * axis;
-        distance = std::abs(radial.norm() - radius);
-      } else {
-        const double t = v.dot(axis);
-        radial = v - t * axis;
-        const double r = radial.norm();
-        const double along = t * trig.c + r * trig.s;
-        distance = along < 0 ? v.norm() : std::abs(r * trig.c - t * trig.s);
-      }
-      if (distance > Band(p)) continue;
+      if (distance.At<T>(p) > Band(p)) continue;
       const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-      if (n.allFinite()) {  // border points have none
-        Eigen::Vector3d surface;
-        if constexpr (kType == PrimitiveType::kSphere) surface = v.normalized();
-        else if constexpr (kType == PrimitiveType::kCylinder) surface = radial.normalized();
-        else surface = (trig.c * radial.normalized() - trig.s * axis).normalized();
-        if (std::abs(n.dot(surface)) < min_cos) continue;
-      }
+      if (n.allFinite() && std::abs(n.dot(SurfaceNormalAs<T>(k, p, trig.c, trig.s))) < min_cos)
+        continue;  // border points have none
       inliers->push_back(i);
     }
   }

@@ -84,6 +84,10 @@ class ModelDistance {
  public:
   ModelDistance(PrimitiveType type, const Eigen::VectorXd& coefficients);
   double operator()(const Eigen::Vector3d& p) const;
+  // The same for a type known at compile time, which must be the model's, with valid
+  // coefficients: a loop over many points then carries no per-point dispatch. operator() calls it.
+  template <PrimitiveType T>
+  double At(const Eigen::Vector3d& p) const;
 
  private:
   PrimitiveType type_;
@@ -93,23 +97,33 @@ class ModelDistance {
 };
 
 // Inline: the fit's inner loops call it once per point.
+template <PrimitiveType T>
+inline double ModelDistance::At(const Eigen::Vector3d& p) const {
+  if constexpr (T == PrimitiveType::kPlane) {
+    return std::abs(a_.dot(p) + s_);
+  } else if constexpr (T == PrimitiveType::kSphere) {
+    return std::abs((p - a_).norm() - s_);
+  } else if constexpr (T == PrimitiveType::kCylinder) {
+    const Eigen::Vector3d v = p - a_;
+    return std::abs((v - v.dot(b_) * b_).norm() - s_);
+  } else {
+    static_assert(T == PrimitiveType::kCone);
+    const Eigen::Vector3d v = p - a_;
+    const double t = v.dot(b_), r = (v - t * b_).norm();
+    // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
+    const double along = t * cos_h_ + r * sin_h_;
+    if (along < 0) return v.norm();
+    return std::abs(r * cos_h_ - t * sin_h_);
+  }
+}
+
 inline double ModelDistance::operator()(const Eigen::Vector3d& p) const {
   if (!valid_) return std::numeric_limits<double>::infinity();
   switch (type_) {
-    case PrimitiveType::kPlane: return std::abs(a_.dot(p) + s_);
-    case PrimitiveType::kSphere: return std::abs((p - a_).norm() - s_);
-    case PrimitiveType::kCylinder: {
-      const Eigen::Vector3d v = p - a_;
-      return std::abs((v - v.dot(b_) * b_).norm() - s_);
-    }
-    default: {  // cone
-      const Eigen::Vector3d v = p - a_;
-      const double t = v.dot(b_), r = (v - t * b_).norm();
-      // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
-      const double along = t * cos_h_ + r * sin_h_;
-      if (along < 0) return v.norm();
-      return std::abs(r * cos_h_ - t * sin_h_);
-    }
+    case PrimitiveType::kPlane: return At<PrimitiveType::kPlane>(p);
+    case PrimitiveType::kSphere: return At<PrimitiveType::kSphere>(p);
+    case PrimitiveType::kCylinder: return At<PrimitiveType::kCylinder>(p);
+    default: return At<PrimitiveType::kCone>(p);
   }
 }
 
