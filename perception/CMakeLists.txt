@@ -6,6 +6,7 @@ add_library(primscene_perception
   src/core/staging_dir.cpp
   src/io/tum_reader.cpp
   src/core/primitive.cpp
+  src/core/scatter.cpp
   src/io/cloud_io.cpp
   src/preprocess/preprocess.cpp
   src/preprocess/organized_normals.cpp

@@ -41,6 +41,7 @@ if(PRIMSCENE_BUILD_SIM)
 endif()
 # --- perception front end (issue 3) -----------------------------------------------------------
 primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(scatter_test perception/core/scatter_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(surface_distance_test perception/fit/surface_distance_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)

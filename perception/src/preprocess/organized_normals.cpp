@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <vector>
 
 namespace primscene::perception {
@@ -11,18 +12,31 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // Summed-area table of a 3-vector image given by pixel(u, v); non-finite entries count as zero.
+// Flat doubles, each row's running sums held in locals: kept in an Eigen vector on the stack they
+// made every pixel wait on the last one's store (a quarter of the normals' time). The same
+// additions in the same order as the plain form, so the same sums to the bit.
 class IntegralImage3 {
  public:
   template <typename Pixel>
-  IntegralImage3(int w, int h, Pixel&& pixel) : w_(w), sum_(static_cast<size_t>(w + 1) * (h + 1)) {
-    for (int u = 0; u <= w; ++u) At(u, 0).setZero();
+  IntegralImage3(int w, int h, Pixel&& pixel)
+      : stride_(3 * (static_cast<size_t>(w) + 1)), sum_(new double[stride_ * (static_cast<size_t>(h) + 1)]) {
+    std::fill(sum_.get(), sum_.get() + stride_, 0.0);
     for (int v = 0; v < h; ++v) {
-      Eigen::Vector3d row = Eigen::Vector3d::Zero();
-      At(0, v + 1).setZero();
+      const double* above = &sum_[static_cast<size_t>(v) * stride_];
+      double* out = &sum_[static_cast<size_t>(v + 1) * stride_];
+      out[0] = out[1] = out[2] = 0;
+      double rx = 0, ry = 0, rz = 0;
       for (int u = 0; u < w; ++u) {
         const Eigen::Vector3f x = pixel(u, v);
-        if (x.allFinite()) row += x.cast<double>();
-        At(u + 1, v + 1) = At(u + 1, v) + row;
+        if (x.allFinite()) {
+          rx += static_cast<double>(x[0]);
+          ry += static_cast<double>(x[1]);
+          rz += static_cast<double>(x[2]);
+        }
+        const size_t k = 3 * (static_cast<size_t>(u) + 1);
+        out[k] = above[k] + rx;
+        out[k + 1] = above[k + 1] + ry;
+        out[k + 2] = above[k + 2] + rz;
       }
     }
   }
@@ -32,10 +46,11 @@ class IntegralImage3 {
   }
 
  private:
-  Eigen::Vector3d& At(int u, int v) { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
-  const Eigen::Vector3d& At(int u, int v) const { return sum_[static_cast<size_t>(v) * (w_ + 1) + u]; }
-  int w_;
-  std::vector<Eigen::Vector3d> sum_;
+  Eigen::Map<const Eigen::Vector3d> At(int u, int v) const {
+    return Eigen::Map<const Eigen::Vector3d>(&sum_[static_cast<size_t>(v) * stride_ + 3 * static_cast<size_t>(u)]);
+  }
+  size_t stride_;  // doubles per row: 3 (w + 1)
+  std::unique_ptr<double[]> sum_;  // (h + 1) rows; row 0 and each row's first entry are 0
 };
 
 // Chamfer distance transform (1 along rows and columns, 1.4 diagonally) of `dist` (0 at the

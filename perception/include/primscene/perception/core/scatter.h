@@ -31,14 +31,19 @@ Eigen::Matrix3d WeightedScatter(size_t n, const Eigen::Vector3d& mean, PointAt&&
   return scatter;
 }
 
+// The k-th smallest of `values` (k < size), the element std::nth_element would put at k: the same
+// value, found without reordering or copying the input. A histogram over [0, max] narrows the
+// search to one bucket, and nth_element runs on that bucket's few values only: a plane refit's
+// median distance over 10^4 inliers took 5 % of the organized path's time by nth_element on a
+// copy. Inputs with negative or non-finite values go to nth_element on a copy.
+double NthSmallest(const std::vector<double>& values, size_t k);
+
 // The trim limit of a robust refit: `sigmas` robust standard deviations of `distances` (absolute
 // point-to-model distances), the standard deviation estimated as 1.4826 x their median (the
-// consistent estimator for Gaussian noise). `distances` is taken by value: nth_element reorders it.
+// consistent estimator for Gaussian noise), the median being the element of rank size / 2.
 // Non-empty input.
-inline double TrimLimit(double sigmas, std::vector<double> distances) {
-  const auto middle = distances.begin() + static_cast<std::ptrdiff_t>(distances.size() / 2);
-  std::nth_element(distances.begin(), middle, distances.end());
-  return sigmas * 1.4826 * *middle;
+inline double TrimLimit(double sigmas, const std::vector<double>& distances) {
+  return sigmas * 1.4826 * NthSmallest(distances, distances.size() / 2);
 }
 
 }  // namespace primscene::perception
