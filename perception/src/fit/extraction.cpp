@@ -101,18 +101,26 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   const int w = static_cast<int>(pre.cloud->width);
   if (use_edges) {
     contacts = CountContacts(pre, *pre_primitive);
+    // Summed run by run of one primitive along a row, in integers (exact, as the double sums of
+    // integers were): adding each pixel to its primitive's sum in memory made every pixel wait on
+    // the last one's store.
+    std::vector<int64_t> sum_u(n, 0), sum_v(n, 0);
     const int h = static_cast<int>(pre.cloud->height);
-    for (int v = 0; v < h; ++v) {  // by row and column: a division per pixel was half this loop's time
+    for (int v = 0; v < h; ++v) {
       const int* row = &(*pre_primitive)[static_cast<size_t>(v) * w];
-      for (int u = 0; u < w; ++u) {
-        const int k = row[u];
+      for (int u = 0; u < w;) {
+        const int k = row[u], first = u;
+        while (u < w && row[u] == k) ++u;
         if (k < 0) continue;
-        pixel_mean[static_cast<size_t>(k)] += Eigen::Vector2d(static_cast<double>(u), static_cast<double>(v));
-        ++pixel_count[static_cast<size_t>(k)];
+        const int64_t length = u - first;
+        sum_u[static_cast<size_t>(k)] += length * (first + u - 1) / 2;  // first + ... + (u - 1)
+        sum_v[static_cast<size_t>(k)] += length * v;
+        pixel_count[static_cast<size_t>(k)] += static_cast<int>(length);
       }
     }
     for (size_t k = 0; k < n; ++k)
-      if (pixel_count[k] > 0) pixel_mean[k] /= pixel_count[k];
+      if (pixel_count[k] > 0)
+        pixel_mean[k] = Eigen::Vector2d(static_cast<double>(sum_u[k]), static_cast<double>(sum_v[k])) / pixel_count[k];
   }
   // What the image line between the two pixel centroids crosses outside the two planes: pixels of a
   // third plane coplanar with `a` (anywhere on the line), and, between the last pixel of `a` and

@@ -181,7 +181,7 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       Eigen::Vector3d normal = gy.cross(gx);
       const double norm = normal.norm();
       if (!(norm > 0)) continue;
-      normal /= norm;
+      normal *= 1.0 / norm;  // one division, not three
       if (normal.dot((eye - p[i]).cast<double>()) < 0) normal = -normal;
       auto& out = (*normals)[i];
       out.getNormalVector3fMap() = normal.cast<float>();

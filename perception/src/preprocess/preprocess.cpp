@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -281,8 +282,12 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     for (int v = 0; v < h; ++v) {
       const uint8_t* row = edges.ptr<uint8_t>(v);
       uint8_t* marks = &out.colour_edge[static_cast<size_t>((v / s) * ws)];
-      for (int u = 0; u < w; ++u)
-        if (row[u]) marks[u / s] = 1;
+      // Block column by block column (Canny writes 0 or 255): no division per pixel.
+      for (int bu = 0, u = 0; bu < ws; ++bu) {
+        uint8_t any = 0;
+        for (const int end = std::min(w, u + s); u < end; ++u) any |= row[u];
+        marks[bu] |= static_cast<uint8_t>(any != 0);
+      }
     }
   }
   return out;

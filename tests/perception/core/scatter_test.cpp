@@ -22,13 +22,15 @@ void ExpectSameForRanks(const std::vector<double>& v, const char* what) {
   const size_t n = v.size();
   for (size_t k : {size_t{0}, size_t{1}, n / 4, n / 2, n / 2 + 1, (3 * n) / 4, n - 2, n - 1}) {
     if (k >= n) continue;
-    EXPECT_EQ(NthSmallest(v, k), ByNthElement(v, k)) << what << ", n = " << n << ", k = " << k;
+    const double got = NthSmallest(v, k), want = ByNthElement(v, k);
+    if (std::isnan(want)) EXPECT_TRUE(std::isnan(got)) << what << ", n = " << n << ", k = " << k;
+    else EXPECT_EQ(got, want) << what << ", n = " << n << ", k = " << k;
   }
 }
 
 TEST(NthSmallest, EqualsNthElementOnDistancesLikeTheRefits) {
   std::mt19937_64 rng(7);
-  for (size_t n : {1, 2, 63, 64, 65, 1000, 20000}) {
+  for (size_t n : {1, 2, 127, 128, 129, 131, 1000, 20001}) {
     std::normal_distribution<double> noise(0, 0.002);
     std::vector<double> d(n);
     for (auto& x : d) x = std::abs(noise(rng));  // half-normal, as |point - plane|
@@ -51,6 +53,13 @@ TEST(NthSmallest, ConstantZeroNegativeAndNonFiniteInputs) {
   std::vector<double> with_inf(500, 1.0);
   with_inf[3] = std::numeric_limits<double>::infinity();
   ExpectSameForRanks(with_inf, "an infinity");
+  std::vector<double> with_nan(500, 2.0);
+  with_nan[0] = with_nan[250] = std::numeric_limits<double>::quiet_NaN();
+  ExpectSameForRanks(with_nan, "NaNs");
+  std::vector<double> subnormal(500, 0.0);
+  subnormal[7] = std::numeric_limits<double>::denorm_min();
+  subnormal[8] = 2 * std::numeric_limits<double>::denorm_min();
+  ExpectSameForRanks(subnormal, "a subnormal maximum");
 }
 
 TEST(NthSmallest, LeavesItsInputAsItWas) {
