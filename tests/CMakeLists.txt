@@ -44,6 +44,7 @@ primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primsc
 primscene_add_test(scatter_test perception/core/scatter_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(surface_distance_test perception/fit/surface_distance_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(weighted_inliers_test perception/fit/weighted_inliers_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
 # Open (issue 3): on the analytic tabletop LCCP gives each object its segments (coverage 0.96 / 0.96 / 0.88 with
 # the sanity criterion; 0.00 for both boxes without it), but two small segments along the boxes' contact with the

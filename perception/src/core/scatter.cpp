@@ -50,22 +50,28 @@ double NthSmallest(const std::vector<double>& values, size_t k) {
   auto bucket = [&](double v) {
     return static_cast<uint16_t>(std::min(static_cast<int32_t>(kBuckets) - 1, static_cast<int32_t>(v * scale)));
   };
-  thread_local std::vector<uint16_t> ids;
-  ids.resize(n);
+  thread_local std::vector<uint16_t> id_store;
+  id_store.resize(n);
+  uint16_t* const ids = id_store.data();
   uint32_t count[4][kBuckets] = {};
   for (j = 0; j + 4 <= n; j += 4)
     for (int l = 0; l < 4; ++l) ++count[l][ids[j + l] = bucket(values[j + l])];
   for (; j < n; ++j) ++count[0][ids[j] = bucket(values[j])];
   uint16_t b = 0;
-  size_t before = 0;
+  size_t before = 0, in_b = 0;
   for (;; ++b) {
-    const size_t in_b = static_cast<size_t>(count[0][b]) + count[1][b] + count[2][b] + count[3][b];
+    in_b = static_cast<size_t>(count[0][b]) + count[1][b] + count[2][b] + count[3][b];
     if (before + in_b > k) break;
     before += in_b;
   }
-  std::vector<double> in_bucket;
-  for (j = 0; j < n; ++j)
-    if (ids[j] == b) in_bucket.push_back(values[j]);
+  // The bucket's values, without a branch per value: each is written, and kept when it belongs.
+  std::vector<double> in_bucket(in_b + 1);
+  size_t taken = 0;
+  for (j = 0; j < n; ++j) {
+    in_bucket[taken] = values[j];
+    taken += ids[j] == b;
+  }
+  in_bucket.pop_back();
   const auto rank = in_bucket.begin() + static_cast<std::ptrdiff_t>(k - before);
   std::nth_element(in_bucket.begin(), rank, in_bucket.end());
   return *rank;

@@ -13,6 +13,7 @@
 
 #include "primscene/perception/core/scatter.h"
 #include "primscene/perception/fit/surface_distance.h"
+#include "primscene/perception/fit/weighted_inliers.h"
 
 namespace primscene::perception {
 namespace {
@@ -152,6 +153,7 @@ struct PrimitiveFitter::Impl {
   bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
   bool sampled_cylinders = true, direct_cylinders = true;  // config.cylinder_start
   Eigen::Vector3d sensor;
+  double min_cone_angle = 0, max_cone_angle = 0;  // [rad], as the cone model was given them
   const PreprocessedCloud* in = nullptr;
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
   // Models hold per-call index state: one fitter must not be used from two threads at once.
@@ -532,29 +534,38 @@ struct PrimitiveFitter::Impl {
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates,
                                     std::vector<double>* plane_distances = nullptr) const {
     std::vector<int> inliers;
-    inliers.reserve(candidates.size());
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
     const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
     if (type == PrimitiveType::kPlane && k.size() == 4) {
-      // The same tests, with the plane's normal taken once (most calls are planes).
-      const Eigen::Vector3d a = k.head<3>();
-      const double offset = k[3];
+      // The same tests, with the plane's normal taken once (most calls are planes). The model, the
+      // band's terms and the sensor are copied into locals and the results written through plain
+      // pointers: with push_back the compiler reloaded them from memory at every point, as the
+      // vectors' stores might have changed them.
+      const Eigen::Vector3d a = k.head<3>(), eye = sensor;
+      const double offset = k[3], band0 = config.distance_threshold_m, band2 = config.distance_threshold_per_m2;
+      inliers.resize(candidates.size());
+      int* out = inliers.data();
+      double* out_distance = nullptr;
       if (plane_distances) {
-        plane_distances->clear();
-        plane_distances->reserve(candidates.size());
+        plane_distances->resize(candidates.size());
+        out_distance = plane_distances->data();
       }
+      size_t m = 0;
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
-        if (d > Band(p)) continue;  // ModelDistance's plane rule
+        if (d > band0 + band2 * (p - eye).squaredNorm()) continue;  // Band(p), ModelDistance's plane rule
         const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
         if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;
-        inliers.push_back(i);
-        if (plane_distances) plane_distances->push_back(d);
+        out[m] = i;
+        if (out_distance) out_distance[m] = d;
+        ++m;
       }
+      inliers.resize(m);
+      if (plane_distances) plane_distances->resize(m);
       return inliers;
     }
     if (k.size() != CoefficientCount(type)) return inliers;  // ModelDistance: infinitely far
@@ -566,21 +577,30 @@ struct PrimitiveFitter::Impl {
     }
     return inliers;
   }
-  // GeometricInliers' loop for one curved type, with no dispatch per point.
+  // GeometricInliers' loop for one curved type, with no dispatch per point (locals and plain
+  // pointers as in the plane's loop).
   template <PrimitiveType T>
-  void CurvedInliers(const Eigen::VectorXd& k, const ModelDistance& distance, const ConeTrig& trig,
+  void CurvedInliers(const Eigen::VectorXd& k, const ModelDistance& model_distance, const ConeTrig& trig,
                      const std::vector<int>& candidates, std::vector<int>* inliers) const {
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
+    const ModelDistance distance = model_distance;
+    const double cos_h = trig.c, sin_h = trig.s;
+    const Eigen::Vector3d eye = sensor;
+    const double band0 = config.distance_threshold_m, band2 = config.distance_threshold_per_m2;
+    inliers->resize(candidates.size());
+    int* out = inliers->data();
+    size_t m = 0;
     for (int i : candidates) {
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-      if (distance.At<T>(p) > Band(p)) continue;
+      if (distance.At<T>(p) > band0 + band2 * (p - eye).squaredNorm()) continue;  // Band(p)
       const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-      if (n.allFinite() && std::abs(n.dot(SurfaceNormalAs<T>(k, p, trig.c, trig.s))) < min_cos)
+      if (n.allFinite() && std::abs(n.dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos)
         continue;  // border points have none
-      inliers->push_back(i);
+      out[m++] = i;
     }
+    inliers->resize(m);
   }
 
   // MSAC weight of a point about a model (canonical layout): 1 - (d / band)^2 within the band, 0
@@ -970,18 +990,18 @@ struct PrimitiveFitter::Impl {
   }
 
   // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
-  bool Finish(PrimitiveType type, Model& model, const Eigen::VectorXf& k, const std::vector<int>& remaining,
+  bool Finish(PrimitiveType type, const Eigen::VectorXf& k, const std::vector<int>& remaining,
               const std::vector<int>& candidates, int min_inliers, FitResult* out, bool finalize = true) const {
     if (!Valid(type, k)) return false;
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
     // nappe): PCL's weighted inliers are selected for those alone.
+    // PCL's own selectWithinDistance gives the same inliers (weighted_inliers.h), as
+    // does its validity rule, replicated here: Valid has passed, so only a cone's half-angle past
+    // pi / 2 (Valid folds it back) can make PCL's isModelValid refuse the model.
     std::vector<int> first;
-    if (type == PrimitiveType::kCylinder || type == PrimitiveType::kCone) {
-      model.setIndices(remaining);
-      pcl::Indices weighted;
-      model.selectWithinDistance(k, config.distance_threshold_m, weighted);
-      first.assign(weighted.begin(), weighted.end());
-    }
+    if (type == PrimitiveType::kCylinder || (type == PrimitiveType::kCone && k[6] >= min_cone_angle && k[6] <= max_cone_angle))
+      first = NormalWeightedInliers(type, *xyz, *in->normals, k, remaining, config.distance_threshold_m,
+                                    config.normal_distance_weight);
     Eigen::VectorXd kc = Canonical(type, k, first);
     std::vector<double> distances;  // planes: the inliers' distances to kc
     std::vector<int> inliers = GeometricInliers(type, kc, candidates, &distances);
@@ -1016,6 +1036,8 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.sampled_cylinders = config.cylinder_start != "normals" || !m.msac;
   m.direct_cylinders = m.msac && config.cylinder_start != "sampled";
   m.sensor = sensor_position_world;
+  m.min_cone_angle = config.min_cone_half_angle_deg * kDegToRad;
+  m.max_cone_angle = config.max_cone_half_angle_deg * kDegToRad;
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
   if (!cloud.cloud || !cloud.normals) return;
@@ -1106,7 +1128,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     FitResult r;
     const bool ok = m.config.hinted_planes_final
                         ? m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng, &r)
-                        : m.Finish(PrimitiveType::kPlane, *model_of(PrimitiveType::kPlane), segment.plane.cast<float>(),
+                        : m.Finish(PrimitiveType::kPlane, segment.plane.cast<float>(),
                                    remaining, candidates(), min_inliers, &r);
     if (ok) {
       if (m.config.hinted_planes_final) {  // nothing else is fitted here: `remaining` is not read again
@@ -1211,7 +1233,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
             &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
-        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;
+        if (!m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
@@ -1235,7 +1257,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     } else {
       for (const auto& c : hypotheses) {  // the first that survives its finish
         FitResult r;
-        if (!m.Finish(c.type, *model_of(c.type), c.coefficients, remaining, pool, min_inliers, &r)) continue;
+        if (!m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &r)) continue;
         best = std::move(r);
         break;
       }

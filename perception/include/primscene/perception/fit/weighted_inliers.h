@@ -1,0 +1,29 @@
+// PCL's normal-weighted inliers of a cylinder or a cone (SampleConsensusModelCylinder and
+// SampleConsensusModelCone::selectWithinDistance, PCL 1.13), computed the same way but quicker.
+// PrimitiveFitter reads them for a curved hypothesis's canonical form (its axis extent, its nappe).
+#pragma once
+
+#include <Eigen/Core>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include <vector>
+
+#include "primscene/perception/core/primitive_type.h"
+
+namespace primscene::perception {
+
+// The points of `indices` whose PCL distance to the model `k` (PCL's layout: point, axis,
+// radius or half-angle; the type kCylinder or kCone) is below `threshold`: (1 - weight) times the
+// point's distance to the surface plus weight times the angle between its normal and the surface
+// normal [rad]. The same float and double arithmetic in the same Eigen expressions as PCL's loop,
+// so the same inliers in the same order; but the angle goes through acos only when bounds on it
+// cannot decide: sqrt(2 (1 - c)) <= acos(c) <= (pi / 2) sqrt(1 - c) for c = |cos| in [0, 1]. In
+// PCL's loop acos took a third of the time, and the loop itself half of a curved finish's time
+// outside the refit. Model validity (PCL's isModelValid: radius or opening-angle limits) is the
+// caller's: an invalid model makes PCL return no inliers.
+std::vector<int> NormalWeightedInliers(PrimitiveType type, const pcl::PointCloud<pcl::PointXYZ>& points,
+                                       const pcl::PointCloud<pcl::Normal>& normals, const Eigen::VectorXf& k,
+                                       const std::vector<int>& indices, double threshold, double weight);
+
+}  // namespace primscene::perception

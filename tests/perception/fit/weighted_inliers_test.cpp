@@ -1,0 +1,125 @@
+// NormalWeightedInliers against PCL's own SampleConsensusModelCylinder / Cone::selectWithinDistance:
+// the same inliers, in the same order, for models near and off noisy cylinders and cones whose
+// normals straddle the angle limit (and some that point inwards), so that both the bounds and
+// the exact acos path decide points.
+#include "primscene/perception/fit/weighted_inliers.h"
+
+#include <gtest/gtest.h>
+
+#include <pcl/sample_consensus/sac_model_cone.h>
+#include <pcl/sample_consensus/sac_model_cylinder.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <memory>
+#include <random>
+#include <vector>
+
+namespace primscene::perception {
+namespace {
+
+constexpr double kThreshold = 0.006, kWeight = 0.1;  // fit.ransac's defaults
+
+struct Scene {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr points{new pcl::PointCloud<pcl::PointXYZ>};
+  pcl::PointCloud<pcl::Normal>::Ptr normals{new pcl::PointCloud<pcl::Normal>};
+  std::vector<int> all;
+};
+
+// A cylinder (radius 0.05) or a cone (half-angle 0.4 rad) along z through (0.1, -0.2, 1), sampled
+// with 2 mm noise; each normal the true one turned by up to 0.12 rad (the weighted angle limit is
+// 0.06 rad), a tenth of them flipped; plus clutter round it.
+Scene MakeScene(PrimitiveType type, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> noise(0, 0.002);
+  Scene s;
+  const Eigen::Vector3d base(0.1, -0.2, 1.0);
+  for (int j = 0; j < 4000; ++j) {
+    const double phi = 2 * M_PI * u(rng), t = 0.02 + 0.2 * u(rng);
+    const Eigen::Vector3d radial(std::cos(phi), std::sin(phi), 0);
+    Eigen::Vector3d p, n;
+    if (type == PrimitiveType::kCylinder) {
+      p = base + t * Eigen::Vector3d::UnitZ() + 0.05 * radial;
+      n = radial;
+    } else {
+      const double h = 0.4;
+      p = base + t * Eigen::Vector3d::UnitZ() + t * std::tan(h) * radial;
+      n = (std::cos(h) * radial - std::sin(h) * Eigen::Vector3d::UnitZ()).normalized();
+    }
+    if (j % 10 == 9) p = base + Eigen::Vector3d(u(rng) - 0.5, u(rng) - 0.5, u(rng)) * 0.4;  // clutter
+    p += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    const Eigen::Vector3d turn_axis = n.unitOrthogonal();
+    n = Eigen::AngleAxisd(0.12 * u(rng), Eigen::AngleAxisd(2 * M_PI * u(rng), n) * turn_axis) * n;
+    if (j % 10 == 3) n = -n;
+    pcl::PointXYZ q;
+    q.getVector3fMap() = p.cast<float>();
+    pcl::Normal m;
+    m.getNormalVector3fMap() = n.cast<float>();
+    m.curvature = 0;
+    s.points->push_back(q);
+    s.normals->push_back(m);
+    s.all.push_back(j);
+  }
+  return s;
+}
+
+template <typename PclModel>
+void ExpectSameAsPcl(PrimitiveType type, const Scene& s, const Eigen::VectorXf& k, int* total_inliers) {
+  PclModel model(s.points);
+  model.setInputNormals(s.normals);
+  model.setNormalDistanceWeight(kWeight);
+  model.setIndices(s.all);
+  pcl::Indices pcl_inliers;
+  model.selectWithinDistance(k, kThreshold, pcl_inliers);
+  const std::vector<int> ours = NormalWeightedInliers(type, *s.points, *s.normals, k, s.all, kThreshold, kWeight);
+  ASSERT_EQ(ours.size(), pcl_inliers.size()) << "model " << k.transpose();
+  for (size_t j = 0; j < ours.size(); ++j) ASSERT_EQ(ours[j], pcl_inliers[j]) << "model " << k.transpose();
+  *total_inliers += static_cast<int>(ours.size());
+}
+
+TEST(NormalWeightedInliers, SameAsPclForCylinders) {
+  std::mt19937_64 rng(11);
+  const Scene s = MakeScene(PrimitiveType::kCylinder, rng);
+  std::normal_distribution<double> off(0, 1);
+  int total = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const double spread = trial < 20 ? 0.002 : 0.02;  // near the true model, then off it
+    Eigen::VectorXf k(7);
+    const Eigen::Vector3f axis = (Eigen::Vector3d::UnitZ() + spread * Eigen::Vector3d(off(rng), off(rng), off(rng))).normalized().cast<float>();
+    k << static_cast<float>(0.1 + spread * off(rng)), static_cast<float>(-0.2 + spread * off(rng)),
+        static_cast<float>(1.0 + off(rng) * 0.05), axis, static_cast<float>(0.05 + spread * off(rng));
+    ExpectSameAsPcl<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>(PrimitiveType::kCylinder, s, k, &total);
+  }
+  EXPECT_GT(total, 10000);  // about half of the 3,600 surface points are inliers of the near models
+}
+
+TEST(NormalWeightedInliers, SameAsPclForCones) {
+  std::mt19937_64 rng(12);
+  const Scene s = MakeScene(PrimitiveType::kCone, rng);
+  std::normal_distribution<double> off(0, 1);
+  int total = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    const double spread = trial < 20 ? 0.002 : 0.02;
+    Eigen::VectorXf k(7);
+    Eigen::Vector3f axis = (Eigen::Vector3d::UnitZ() + spread * Eigen::Vector3d(off(rng), off(rng), off(rng))).normalized().cast<float>();
+    if (trial % 4 == 1) axis = -axis;  // PCL's cones may point either way
+    k << static_cast<float>(0.1 + spread * off(rng)), static_cast<float>(-0.2 + spread * off(rng)),
+        static_cast<float>(1.0 + spread * off(rng)), axis, static_cast<float>(0.4 + 2 * spread * off(rng));
+    ExpectSameAsPcl<pcl::SampleConsensusModelCone<pcl::PointXYZ, pcl::Normal>>(PrimitiveType::kCone, s, k, &total);
+  }
+  EXPECT_GT(total, 10000);
+}
+
+TEST(NormalWeightedInliers, OtherTypesAndBadCoefficientsGiveNone) {
+  std::mt19937_64 rng(13);
+  const Scene s = MakeScene(PrimitiveType::kCylinder, rng);
+  Eigen::VectorXf k(7);
+  k << 0.1f, -0.2f, 1.0f, 0.f, 0.f, 1.f, 0.05f;
+  EXPECT_TRUE(NormalWeightedInliers(PrimitiveType::kPlane, *s.points, *s.normals, k, s.all, kThreshold, kWeight).empty());
+  EXPECT_TRUE(NormalWeightedInliers(PrimitiveType::kCylinder, *s.points, *s.normals, Eigen::VectorXf::Zero(4), s.all,
+                                    kThreshold, kWeight).empty());
+  EXPECT_FALSE(NormalWeightedInliers(PrimitiveType::kCylinder, *s.points, *s.normals, k, s.all, kThreshold, kWeight).empty());
+}
+
+}  // namespace
+}  // namespace primscene::perception
