@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <deque>
 #include <limits>
 #include <random>
 
@@ -120,28 +119,40 @@ std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const 
     }
     return (pa - pb).squaredNorm() < t * t;
   };
-  std::deque<int> queue;
+  // Flood fills from the candidates in their order, each part's pixels tagged with its number
+  // (the part's own list, in the order they were reached, is the fill's queue); then one raster
+  // pass collects each kept part's pixels, ascending, with no sort (a sort per part took a third
+  // of this function's time).
+  std::vector<int> part_of(in.cloud->size(), -1), reached;
+  std::vector<int> kept_slot;  // per part: its place in `parts`, or -1 when too small
+  int kept = 0;
   for (int seed : candidates) {
     if (seed < 0 || seed >= static_cast<int>(open.size()) || !open[seed]) continue;
-    std::vector<int> part{seed};
+    const int id = static_cast<int>(kept_slot.size());
+    reached.assign(1, seed);
     open[seed] = 0;
-    queue.assign(1, seed);
-    while (!queue.empty()) {
-      const int i = queue.front();
-      queue.pop_front();
+    for (size_t q = 0; q < reached.size(); ++q) {
+      const int i = reached[q];
+      part_of[static_cast<size_t>(i)] = id;
       const int u = i % w, v = i / w;
       const int next[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1, v + 1 < h ? i + w : -1};
       for (int j : next)
         if (j >= 0 && open[j] && joined(i, j)) {
           open[j] = 0;
-          part.push_back(j);
-          queue.push_back(j);
+          reached.push_back(j);
         }
     }
-    if (static_cast<int>(part.size()) >= min_points) {
-      std::sort(part.begin(), part.end());
-      parts.push_back(std::move(part));
+    const bool keep = static_cast<int>(reached.size()) >= min_points;
+    kept_slot.push_back(keep ? kept++ : -1);
+    if (keep) {
+      parts.emplace_back();
+      parts.back().reserve(reached.size());
     }
+  }
+  for (size_t i = 0; i < part_of.size(); ++i) {
+    const int id = part_of[i];
+    if (id >= 0 && kept_slot[static_cast<size_t>(id)] >= 0)
+      parts[static_cast<size_t>(kept_slot[static_cast<size_t>(id)])].push_back(static_cast<int>(i));
   }
   return parts;
 }
