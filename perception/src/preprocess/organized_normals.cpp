@@ -166,9 +166,15 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   const float size = static_cast<float>(params.smoothing_size_px);
   const float min_near = static_cast<float>(params.min_edge_distance_px);
   const float min_far = static_cast<float>(params.min_far_edge_distance_px);
-  for (int v = 0; v < h; ++v)
+  // Row by row in two passes: the window sums and their cross product first, then the square
+  // roots, divisions and orientation, whose latency held up every pixel when both were one loop
+  // (a third of this function's time); the second pass's pixels do not wait on each other.
+  std::vector<Eigen::Vector3d> row_normal(static_cast<size_t>(w));
+  std::vector<double> row_norm2(static_cast<size_t>(w));
+  for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
+      row_norm2[static_cast<size_t>(u)] = 0;  // no normal
       // The nearest edge pixel decides the pixel's side (and threshold); the window, the distance
       // to the nearest edge pixel of either kind (0, 1, 1.4, 2, ...), never reaches over one.
       const float edge = std::min(near_dist[i], far_dist[i]);
@@ -178,15 +184,21 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
       const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);
       const Eigen::Vector3d gx = sum_dx.Sum(u0, v0, u1, v1), gy = sum_dy.Sum(u0, v0, u1, v1);
-      Eigen::Vector3d normal = gy.cross(gx);
-      const double norm = normal.norm();
+      const Eigen::Vector3d normal = gy.cross(gx);
+      row_normal[static_cast<size_t>(u)] = normal;
+      row_norm2[static_cast<size_t>(u)] = normal.squaredNorm();
+    }
+    for (int u = 0; u < w; ++u) {
+      const double norm = std::sqrt(row_norm2[static_cast<size_t>(u)]);  // Eigen's norm()
       if (!(norm > 0)) continue;
-      normal *= 1.0 / norm;  // one division, not three
+      const size_t i = static_cast<size_t>(v) * w + u;
+      Eigen::Vector3d normal = row_normal[static_cast<size_t>(u)] * (1.0 / norm);  // one division, not three
       if (normal.dot((eye - p[i]).cast<double>()) < 0) normal = -normal;
       auto& out = (*normals)[i];
       out.getNormalVector3fMap() = normal.cast<float>();
       out.curvature = 0;
     }
+  }
 }
 
 }  // namespace primscene::perception
