@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -11,7 +12,8 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-// Summed-area table of a 3-vector image given by pixel(u, v); non-finite entries count as zero.
+// Summed-area table of a 3-vector image given by pixel(u, v, &x), which returns false for an entry
+// that counts as zero (not finite).
 // Flat doubles, each row's running sums held in locals: kept in an Eigen vector on the stack they
 // made every pixel wait on the last one's store (a quarter of the normals' time). The same
 // additions in the same order as the plain form, so the same sums to the bit.
@@ -27,8 +29,8 @@ class IntegralImage3 {
       out[0] = out[1] = out[2] = 0;
       double rx = 0, ry = 0, rz = 0;
       for (int u = 0; u < w; ++u) {
-        const Eigen::Vector3f x = pixel(u, v);
-        if (x.allFinite()) {
+        Eigen::Vector3f x;
+        if (pixel(u, v, &x)) {
           rx += static_cast<double>(x[0]);
           ry += static_cast<double>(x[1]);
           rz += static_cast<double>(x[2]);
@@ -105,9 +107,11 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   const Eigen::Vector3f axis = T_world_sensor.rotation().col(2).cast<float>();
   std::vector<Eigen::Vector3f> p(n);
   std::vector<float> depth(n);
+  std::vector<uint8_t> finite(n);
   for (size_t i = 0; i < n; ++i) {
     p[i] = cloud[i].getVector3fMap();
-    depth[i] = p[i].allFinite() ? (p[i] - eye).dot(axis) : kNaN;
+    finite[i] = p[i].allFinite();
+    depth[i] = finite[i] ? (p[i] - eye).dot(axis) : kNaN;
   }
 
   // Depth edges: both pixels of a jump, and every invalid pixel, are edge pixels. The nearer pixel
@@ -150,12 +154,19 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   ChamferDistance(w, h, &far_dist);
 
   // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
-  // columns (as in PCL), where the window below is clamped.
+  // columns (as in PCL), where the window below is clamped. A difference is finite exactly when
+  // both its points are (coordinates in metres do not overflow), which the flags tell without
+  // testing its three components.
   auto central = [&](size_t step) {  // step 1: along the row; w: along the column
-    return [&p, step, w, h](int u, int v) -> Eigen::Vector3f {
-      if (u == 0 || v == 0 || u + 1 == w || v + 1 == h) return Eigen::Vector3f::Zero();
+    return [&p, &finite, step, w, h](int u, int v, Eigen::Vector3f* x) {
+      if (u == 0 || v == 0 || u + 1 == w || v + 1 == h) {
+        x->setZero();
+        return true;
+      }
       const size_t i = static_cast<size_t>(v) * w + u;
-      return 0.5f * (p[i + step] - p[i - step]);
+      if (!(finite[i + step] & finite[i - step])) return false;
+      *x = 0.5f * (p[i + step] - p[i - step]);
+      return true;
     };
   };
   const IntegralImage3 sum_dx(w, h, central(1)), sum_dy(w, h, central(static_cast<size_t>(w)));
