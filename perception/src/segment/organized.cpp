@@ -160,12 +160,18 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
   const float distance_threshold = static_cast<float>(config.distance_threshold_m);
   const float cos_threshold = std::cos(static_cast<float>(config.angular_threshold_deg * M_PI / 180.0));
   // PlaneCoefficientComparator (depth-dependent), no pixel on a colour edge joining anything.
-  auto joins = [&](size_t a, size_t b) {
-    if (edges && ((*edges)[a] || (*edges)[b])) return false;
-    const float z = xyz[a].z;  // the depth; a is always a finite pixel
+  // Plain pointers: through the vectors, the loops below reloaded each one's data from memory at
+  // every pixel (the label and run stores might have changed them, for all the compiler knew).
+  const uint8_t* const edge = edges ? edges->data() : nullptr;
+  const float* const pd = plane_d.data();
+  const pcl::PointXYZ* const pt = xyz.points.data();
+  const pcl::Normal* const nr = normals.points.data();
+  auto joins = [=](size_t a, size_t b) {
+    if (edge && (edge[a] || edge[b])) return false;
+    const float z = pt[a].z;  // the depth; a is always a finite pixel
     const float threshold = distance_threshold * (z * z);
-    return std::fabs(plane_d[a] - plane_d[b]) < threshold &&
-           normals[a].getNormalVector3fMap().dot(normals[b].getNormalVector3fMap()) > cos_threshold;
+    return std::fabs(pd[a] - pd[b]) < threshold &&
+           nr[a].getNormalVector3fMap().dot(nr[b].getNormalVector3fMap()) > cos_threshold;
   };
 
   constexpr unsigned kInvalid = std::numeric_limits<unsigned>::max();
@@ -174,36 +180,37 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
     while (run_root[r] != r) r = run_root[r];
     return r;
   };
+  unsigned* const lab = label.data();
   auto new_run = [&](size_t i) {
-    label[i] = static_cast<unsigned>(run_root.size());
-    run_root.push_back(label[i]);
+    lab[i] = static_cast<unsigned>(run_root.size());
+    run_root.push_back(lab[i]);
   };
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
-      if (!std::isfinite(xyz[i].x)) continue;
+      if (!std::isfinite(pt[i].x)) continue;
       if (v == 0) {
-        if (u > 0 && joins(i, i - 1)) label[i] = label[i - 1];
+        if (u > 0 && joins(i, i - 1)) lab[i] = lab[i - 1];
         else new_run(i);
         continue;
       }
       const size_t up = i - static_cast<size_t>(w);
       if (u == 0) {
-        if (joins(i, up)) label[i] = label[up];
+        if (joins(i, up)) lab[i] = lab[up];
         else new_run(i);
         continue;
       }
-      if (joins(i, i - 1)) label[i] = label[i - 1];
+      if (joins(i, i - 1)) lab[i] = lab[i - 1];
       if (joins(i, up)) {
-        if (label[i] == kInvalid) {
-          label[i] = label[up];
-        } else if (label[up] != kInvalid) {
-          const unsigned a = root_of(label[i]), b = root_of(label[up]);
+        if (lab[i] == kInvalid) {
+          lab[i] = lab[up];
+        } else if (lab[up] != kInvalid) {
+          const unsigned a = root_of(lab[i]), b = root_of(lab[up]);
           if (a < b) run_root[b] = a;
           else run_root[a] = b;
         }
       }
-      if (label[i] == kInvalid) new_run(i);
+      if (lab[i] == kInvalid) new_run(i);
     }
   // Runs to regions, numbered in the order of their first pixel.
   std::vector<unsigned> region_of_run(run_root.size());
