@@ -10,6 +10,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 
 #include "primscene/perception/preprocess/organized_normals.h"
@@ -282,12 +284,17 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     for (int v = 0; v < h; ++v) {
       const uint8_t* row = edges.ptr<uint8_t>(v);
       uint8_t* marks = &out.colour_edge[static_cast<size_t>((v / s) * ws)];
-      // Block column by block column (Canny writes 0 or 255): no division per pixel.
-      for (int bu = 0, u = 0; bu < ws; ++bu) {
-        uint8_t any = 0;
-        for (const int end = std::min(w, u + s); u < end; ++u) any |= row[u];
-        marks[bu] |= static_cast<uint8_t>(any != 0);
+      // Eight pixels at a time: most runs of eight hold no edge pixel and are passed over whole.
+      int u = 0;
+      for (; u + 8 <= w; u += 8) {
+        uint64_t word;
+        std::memcpy(&word, row + u, sizeof word);
+        if (word == 0) continue;
+        for (int j = u; j < u + 8; ++j)
+          if (row[j]) marks[j / s] = 1;
       }
+      for (; u < w; ++u)
+        if (row[u]) marks[u / s] = 1;
     }
   }
   return out;
