@@ -172,6 +172,9 @@ struct PrimitiveFitter::Impl {
   // Organized clouds: pixels with a band pixel (finite, no normal) among their 8 neighbours; only
   // those start a segment's border growth (BorderPoints).
   std::vector<char> near_band;
+  // Per point: finite coordinates and a finite normal, the points Fit works on (one byte test per
+  // segment point instead of four floats read through the clouds).
+  std::vector<uint8_t> usable;
 
   bool Valid(PrimitiveType type, const Eigen::VectorXf& k) const {
     if (!k.allFinite()) return false;
@@ -959,9 +962,11 @@ struct PrimitiveFitter::Impl {
     const double max_step = config.border_max_step_per_m2;
     std::vector<int> frontier, next;
     const uint32_t seen = NewMarks();
+    uint32_t* const marks = mark.data();  // plain pointers: see GeometricInliers
+    const char* const band = near_band.data();
     for (int i : segment) {
-      mark[static_cast<size_t>(i)] = seen;
-      if (near_band[static_cast<size_t>(i)]) frontier.push_back(i);  // the others reach no band pixel
+      marks[static_cast<size_t>(i)] = seen;
+      if (band[static_cast<size_t>(i)]) frontier.push_back(i);  // the others reach no band pixel
     }
     for (int step = 0; step < config.border_px && !frontier.empty(); ++step) {
       next.clear();
@@ -1043,6 +1048,11 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   if (!cloud.cloud || !cloud.normals) return;
   m.xyz->points.reserve(cloud.cloud->size());
   for (const auto& p : cloud.cloud->points) m.xyz->points.emplace_back(p.x, p.y, p.z);
+  m.usable.resize(cloud.cloud->size());
+  for (size_t i = 0; i < m.usable.size(); ++i) {
+    const auto& p = (*m.xyz)[i];
+    m.usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite((*cloud.normals)[i].normal_x);
+  }
   m.xyz->width = static_cast<uint32_t>(m.xyz->size());
   m.xyz->height = 1;
   if (cloud.organized && config.border_px > 0 && cloud.cloud->height >= 2) {
@@ -1094,12 +1104,10 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   // Only points with finite coordinates and normals take part.
   std::vector<int> remaining;
   remaining.reserve(segment.indices.size());
-  for (int i : segment.indices) {
-    if (i < 0 || i >= static_cast<int>(m.xyz->size())) continue;
-    const auto& n = (*m.in->normals)[i];
-    const auto& p = (*m.xyz)[i];
-    if (std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(n.normal_x)) remaining.push_back(i);
-  }
+  const uint8_t* const usable = m.usable.data();
+  const int size = static_cast<int>(m.usable.size());
+  for (int i : segment.indices)
+    if (i >= 0 && i < size && usable[i]) remaining.push_back(i);
   std::mt19937_64 rng(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(segment_id) + 1)));
   const std::vector<int> border = m.BorderPoints(remaining);
   auto candidates = [&]() {
