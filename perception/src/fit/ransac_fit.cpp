@@ -98,15 +98,25 @@ void AccumulateNormalEquations(const SurfaceGradient& surface, const std::vector
     l->r[static_cast<Eigen::Index>(i)] = ri;
   }
   double upper[kDof * (kDof + 1) / 2] = {}, jtr[kDof] = {};
-  for (size_t i = 0; i < n; ++i) {
-    const double* g = &rows[i * kDof];
-    const double ri = l->r[static_cast<Eigen::Index>(i)];
-    int m = 0;
-    for (int a = 0; a < kDof; ++a) {
-      jtr[a] += ri * g[a];
-      for (int b = a; b < kDof; ++b) upper[m++] += g[a] * g[b];
+  // The cone's in two passes over the rows, each summing the entries of some rows of J^T J (and
+  // their J^T r terms): in one pass its 27 sums did not fit the registers, and those kept in
+  // memory made every point wait on their last store (the cone's sums 15 % quicker in two; the
+  // cylinder's 20 were slower in two). Each sum is still taken in point order.
+  const double* const r = l->r.data();
+  auto sum_rows = [&](int a0, int a1) {
+    for (size_t i = 0; i < n; ++i) {
+      const double* g = &rows[i * kDof];
+      const double ri = r[i];
+      for (int a = a0; a < a1; ++a) {
+        jtr[a] += ri * g[a];
+        int m = a * kDof - a * (a - 1) / 2;  // upper's index of (a, a)
+        for (int b = a; b < kDof; ++b) upper[m++] += g[a] * g[b];
+      }
     }
-  }
+  };
+  constexpr int kSplit = kDof == 6 ? 2 : kDof;
+  sum_rows(0, kSplit);
+  if (kSplit < kDof) sum_rows(kSplit, kDof);
   l->JtJ.setZero();
   l->Jtr.setZero();
   int m = 0;
