@@ -185,6 +185,9 @@ struct PrimitiveFitter::Impl {
   // Per point: finite coordinates and a finite normal, the points Fit works on (one byte test per
   // segment point instead of four floats read through the clouds).
   std::vector<uint8_t> usable;
+  // Per point: the final inlier band at its range, Band(p), taken once per cloud instead of in every
+  // inlier test of every hypothesis.
+  std::vector<double> band_of;
 
   bool Valid(PrimitiveType type, const Eigen::VectorXf& k) const {
     if (!k.allFinite()) return false;
@@ -269,7 +272,7 @@ struct PrimitiveFitter::Impl {
       s.p.push_back((*xyz)[i].getVector3fMap());
       s.n.push_back((*in->normals)[i].getNormalVector3fMap());
       s.curvature.push_back((*in->normals)[i].curvature);
-      s.band.push_back(static_cast<float>(Band(s.p.back().cast<double>())));
+      s.band.push_back(static_cast<float>(band_of[static_cast<size_t>(i)]));
     }
     return s;
   }
@@ -553,12 +556,13 @@ struct PrimitiveFitter::Impl {
     const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
     if (type == PrimitiveType::kPlane && k.size() == 4) {
-      // The same tests, with the plane's normal taken once (most calls are planes). The model, the
-      // band's terms and the sensor are copied into locals and the results written through plain
-      // pointers: with push_back the compiler reloaded them from memory at every point, as the
-      // vectors' stores might have changed them.
-      const Eigen::Vector3d a = k.head<3>(), eye = sensor;
-      const double offset = k[3], band0 = config.distance_threshold_m, band2 = config.distance_threshold_per_m2;
+      // The same tests, with the plane's normal taken once (most calls are planes). The model is
+      // copied into locals and the results written through plain pointers: with push_back the
+      // compiler reloaded them from memory at every point, as the vectors' stores might have
+      // changed them.
+      const Eigen::Vector3d a = k.head<3>();
+      const double offset = k[3];
+      const double* const bands = band_of.data();
       inliers.resize(candidates.size());
       int* out = inliers.data();
       double* out_distance = nullptr;
@@ -570,7 +574,7 @@ struct PrimitiveFitter::Impl {
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
-        if (d > band0 + band2 * (p - eye).squaredNorm()) continue;  // Band(p), ModelDistance's plane rule
+        if (d > bands[i]) continue;  // ModelDistance's plane rule
         const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
         if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;
         out[m] = i;
@@ -600,14 +604,13 @@ struct PrimitiveFitter::Impl {
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
     const ModelDistance distance = model_distance;
     const double cos_h = trig.c, sin_h = trig.s;
-    const Eigen::Vector3d eye = sensor;
-    const double band0 = config.distance_threshold_m, band2 = config.distance_threshold_per_m2;
+    const double* const bands = band_of.data();
     inliers->resize(candidates.size());
     int* out = inliers->data();
     size_t m = 0;
     for (int i : candidates) {
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-      if (distance.At<T>(p) > band0 + band2 * (p - eye).squaredNorm()) continue;  // Band(p)
+      if (distance.At<T>(p) > bands[i]) continue;
       const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
       if (n.allFinite() && std::abs(n.dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos)
         continue;  // border points have none
@@ -634,7 +637,10 @@ struct PrimitiveFitter::Impl {
   double MsacValue(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     double value = 0;
     const ModelDistance distance(type, k);
-    for (int i : inliers) value += MsacWeight(distance, (*xyz)[i].getVector3fMap().cast<double>());
+    for (int i : inliers) {
+      const double x = distance((*xyz)[i].getVector3fMap().cast<double>()) / band_of[static_cast<size_t>(i)];
+      value += std::max(0.0, 1.0 - x * x);  // MsacWeight
+    }
     return value;
   }
 
@@ -1058,6 +1064,8 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   if (!cloud.cloud || !cloud.normals) return;
   m.xyz->points.reserve(cloud.cloud->size());
   for (const auto& p : cloud.cloud->points) m.xyz->points.emplace_back(p.x, p.y, p.z);
+  m.band_of.resize(cloud.cloud->size());
+  for (size_t i = 0; i < m.band_of.size(); ++i) m.band_of[i] = m.Band((*m.xyz)[i].getVector3fMap().cast<double>());
   m.usable.resize(cloud.cloud->size());
   for (size_t i = 0; i < m.usable.size(); ++i) {
     const auto& p = (*m.xyz)[i];
