@@ -445,6 +445,7 @@ struct PrimitiveFitter::Impl {
     const size_t stride = std::max<size_t>(1, indices.size() / static_cast<size_t>(config.max_refit_points));
     std::vector<Eigen::Vector3d> pts;
     std::vector<double> sqrt_w;  // robust_refit: square roots of the Tukey weights at the start
+    pts.reserve((indices.size() + stride - 1) / stride);
     for (size_t j = 0; j < indices.size(); j += stride) {
       pts.push_back((*xyz)[indices[j]].getVector3fMap().cast<double>());
     }
@@ -734,6 +735,8 @@ struct PrimitiveFitter::Impl {
   // The points of `part` that have a normal, and those normals (double).
   void PointsWithNormals(const std::vector<int>& part, std::vector<Eigen::Vector3d>* p,
                          std::vector<Eigen::Vector3d>* n) const {
+    p->reserve(p->size() + part.size());
+    n->reserve(n->size() + part.size());
     for (int i : part) {
       const Eigen::Vector3d ni = (*in->normals)[i].getNormalVector3fMap().cast<double>();
       if (!ni.allFinite()) continue;
@@ -1062,13 +1065,14 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
   if (!cloud.cloud || !cloud.normals) return;
-  m.xyz->points.reserve(cloud.cloud->size());
-  for (const auto& p : cloud.cloud->points) m.xyz->points.emplace_back(p.x, p.y, p.z);
-  m.band_of.resize(cloud.cloud->size());
-  for (size_t i = 0; i < m.band_of.size(); ++i) m.band_of[i] = m.Band((*m.xyz)[i].getVector3fMap().cast<double>());
-  m.usable.resize(cloud.cloud->size());
-  for (size_t i = 0; i < m.usable.size(); ++i) {
-    const auto& p = (*m.xyz)[i];
+  const size_t n = cloud.cloud->size();
+  m.xyz->points.reserve(n);
+  m.band_of.resize(n);
+  m.usable.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    const auto& p = (*cloud.cloud)[i];
+    m.xyz->points.emplace_back(p.x, p.y, p.z);
+    m.band_of[i] = m.Band(m.xyz->points.back().getVector3fMap().cast<double>());
     m.usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite((*cloud.normals)[i].normal_x);
   }
   m.xyz->width = static_cast<uint32_t>(m.xyz->size());
