@@ -77,36 +77,37 @@ void ExpectSameAsPcl(PrimitiveType type, const Scene& s, const Eigen::VectorXf& 
   *total_inliers += static_cast<int>(ours.size());
 }
 
-TEST(NormalWeightedInliers, SameAsPclForCylinders) {
-  std::mt19937_64 rng(11);
-  const Scene s = MakeScene(PrimitiveType::kCylinder, rng);
+// 40 models in PCL's layout about the scene's true one: the first 20 near it (2 mm, 2 mrad), the
+// rest off it (2 cm, 20 mrad). The cylinder's axis point may lie anywhere along the axis; every
+// fourth cone's axis points the other way, as PCL's cones may.
+template <typename PclModel>
+int CompareOnModelsAbout(PrimitiveType type, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  const Scene s = MakeScene(type, rng);
   std::normal_distribution<double> off(0, 1);
+  const bool cone = type == PrimitiveType::kCone;
   int total = 0;
   for (int trial = 0; trial < 40; ++trial) {
-    const double spread = trial < 20 ? 0.002 : 0.02;  // near the true model, then off it
+    const double spread = trial < 20 ? 0.002 : 0.02;
+    Eigen::Vector3f axis =
+        (Eigen::Vector3d::UnitZ() + spread * Eigen::Vector3d(off(rng), off(rng), off(rng))).normalized().cast<float>();
+    if (cone && trial % 4 == 1) axis = -axis;
     Eigen::VectorXf k(7);
-    const Eigen::Vector3f axis = (Eigen::Vector3d::UnitZ() + spread * Eigen::Vector3d(off(rng), off(rng), off(rng))).normalized().cast<float>();
     k << static_cast<float>(0.1 + spread * off(rng)), static_cast<float>(-0.2 + spread * off(rng)),
-        static_cast<float>(1.0 + off(rng) * 0.05), axis, static_cast<float>(0.05 + spread * off(rng));
-    ExpectSameAsPcl<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>(PrimitiveType::kCylinder, s, k, &total);
+        static_cast<float>(1.0 + (cone ? spread : 0.05) * off(rng)), axis,
+        static_cast<float>(cone ? 0.4 + 2 * spread * off(rng) : 0.05 + spread * off(rng));
+    ExpectSameAsPcl<PclModel>(type, s, k, &total);
   }
+  return total;
+}
+
+TEST(NormalWeightedInliers, SameAsPclForCylinders) {
+  const int total = CompareOnModelsAbout<pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal>>(PrimitiveType::kCylinder, 11);
   EXPECT_GT(total, 10000);  // about half of the 3,600 surface points are inliers of the near models
 }
 
 TEST(NormalWeightedInliers, SameAsPclForCones) {
-  std::mt19937_64 rng(12);
-  const Scene s = MakeScene(PrimitiveType::kCone, rng);
-  std::normal_distribution<double> off(0, 1);
-  int total = 0;
-  for (int trial = 0; trial < 40; ++trial) {
-    const double spread = trial < 20 ? 0.002 : 0.02;
-    Eigen::VectorXf k(7);
-    Eigen::Vector3f axis = (Eigen::Vector3d::UnitZ() + spread * Eigen::Vector3d(off(rng), off(rng), off(rng))).normalized().cast<float>();
-    if (trial % 4 == 1) axis = -axis;  // PCL's cones may point either way
-    k << static_cast<float>(0.1 + spread * off(rng)), static_cast<float>(-0.2 + spread * off(rng)),
-        static_cast<float>(1.0 + spread * off(rng)), axis, static_cast<float>(0.4 + 2 * spread * off(rng));
-    ExpectSameAsPcl<pcl::SampleConsensusModelCone<pcl::PointXYZ, pcl::Normal>>(PrimitiveType::kCone, s, k, &total);
-  }
+  const int total = CompareOnModelsAbout<pcl::SampleConsensusModelCone<pcl::PointXYZ, pcl::Normal>>(PrimitiveType::kCone, 12);
   EXPECT_GT(total, 10000);
 }
 
