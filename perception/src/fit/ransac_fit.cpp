@@ -1018,10 +1018,10 @@ struct PrimitiveFitter::Impl {
               const std::vector<int>& candidates, int min_inliers, FitResult* out, bool finalize = true) const {
     if (!Valid(type, k)) return false;
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
-    // nappe): PCL's weighted inliers are selected for those alone.
-    // PCL's own selectWithinDistance gives the same inliers (weighted_inliers.h), as
-    // does its validity rule, replicated here: Valid has passed, so only a cone's half-angle past
-    // pi / 2 (Valid folds it back) can make PCL's isModelValid refuse the model.
+    // nappe): PCL's normal-weighted inliers are selected for those alone, by NormalWeightedInliers
+    // (the same inliers as PCL's selectWithinDistance). PCL's validity rule is replicated here:
+    // Valid has passed, so only a cone's half-angle outside PCL's limits (Valid folds a half-angle
+    // past pi / 2 back first) makes PCL refuse the model and select nothing.
     std::vector<int> first;
     if (type == PrimitiveType::kCylinder || (type == PrimitiveType::kCone && k[6] >= min_cone_angle && k[6] <= max_cone_angle))
       first = NormalWeightedInliers(type, *xyz, *in->normals, k, remaining, config.distance_threshold_m,
