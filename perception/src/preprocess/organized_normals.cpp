@@ -203,7 +203,7 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       const double norm = std::sqrt(row_norm2[static_cast<size_t>(u)]);  // Eigen's norm()
       if (!(norm > 0)) continue;
       const size_t i = static_cast<size_t>(v) * w + u;
-      Eigen::Vector3d normal = row_normal[static_cast<size_t>(u)] * (1.0 / norm);  // one division, not three
+      Eigen::Vector3d normal = row_normal[static_cast<size_t>(u)] / norm;
       if (normal.dot((eye - p[i]).cast<double>()) < 0) normal = -normal;
       auto& out = (*normals)[i];
       out.getNormalVector3fMap() = normal.cast<float>();
