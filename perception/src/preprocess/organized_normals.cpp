@@ -122,31 +122,34 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   const float factor = static_cast<float>(params.max_depth_change_factor);
   const float far = static_cast<float>(w + h);
   std::vector<float> near_dist(n, far), far_dist(n, far);
-  auto jump = [&](size_t a, size_t b) {
-    const float da = depth[a], db = depth[b];
-    return std::isfinite(da) && std::isfinite(db) && std::abs(da - db) > 2.f * factor * (std::abs(da) + 1.f);
+  // The finite flags and plain pointers: a pixel's depth is finite exactly when its point is.
+  const uint8_t* const ok = finite.data();
+  const float* const dep = depth.data();
+  float* const near_d = near_dist.data();
+  float* const far_d = far_dist.data();
+  auto jump = [=](size_t a, size_t b) {  // a is a finite pixel
+    const float da = dep[a], db = dep[b];
+    return ok[b] && std::abs(da - db) > 2.f * factor * (std::abs(da) + 1.f);
   };
   // With one threshold for both kinds (PCL's rule) the kinds need not be told apart: every edge
   // pixel goes into far_dist, near_dist stays `far`, and one distance transform is saved.
   const bool two_kinds = params.min_edge_distance_px != params.min_far_edge_distance_px;
-  auto mark_jump = [&](size_t a, size_t b) {
+  auto mark_jump = [=](size_t a, size_t b) {
     if (!jump(a, b)) return;
-    (two_kinds && depth[a] < depth[b] ? near_dist[a] : far_dist[a]) = 0;
-    (two_kinds && depth[b] < depth[a] ? near_dist[b] : far_dist[b]) = 0;
+    (two_kinds && dep[a] < dep[b] ? near_d[a] : far_d[a]) = 0;
+    (two_kinds && dep[b] < dep[a] ? near_d[b] : far_d[b]) = 0;
   };
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
-      if (!std::isfinite(depth[i])) {
-        far_dist[i] = 0;
+      if (!ok[i]) {
+        far_d[i] = 0;
         continue;
       }
       // A valid pixel next to an invalid one: PCL's rule counts the pair as a jump; the valid
       // pixel is then an edge pixel of the far kind (nothing occludes it that the sensor saw).
-      if (u + 1 < w && !std::isfinite(depth[i + 1])) far_dist[i] = 0;
-      if (v + 1 < h && !std::isfinite(depth[i + w])) far_dist[i] = 0;
-      if (u > 0 && !std::isfinite(depth[i - 1])) far_dist[i] = 0;
-      if (v > 0 && !std::isfinite(depth[i - w])) far_dist[i] = 0;
+      if ((u + 1 < w && !ok[i + 1]) || (v + 1 < h && !ok[i + w]) || (u > 0 && !ok[i - 1]) || (v > 0 && !ok[i - w]))
+        far_d[i] = 0;
       if (u + 1 < w) mark_jump(i, i + 1);
       if (v + 1 < h) mark_jump(i, i + w);
     }
