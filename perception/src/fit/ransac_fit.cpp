@@ -163,7 +163,7 @@ struct PrimitiveFitter::Impl {
   bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
   bool sampled_cylinders = true, direct_cylinders = true;  // config.cylinder_start
   Eigen::Vector3d sensor;
-  double min_cone_angle = 0, max_cone_angle = 0;  // [rad], as the cone model was given them
+  AxialModelLimits axial_limits;  // as the PCL cylinder and cone models were given them
   const PreprocessedCloud* in = nullptr;
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz;
   // Models hold per-call index state: one fitter must not be used from two threads at once.
@@ -598,12 +598,11 @@ struct PrimitiveFitter::Impl {
   // GeometricInliers' loop for one curved type, with no dispatch per point (locals and plain
   // pointers as in the plane's loop).
   template <PrimitiveType T>
-  void CurvedInliers(const Eigen::VectorXd& k, const ModelDistance& model_distance, const ConeTrig& trig,
+  void CurvedInliers(const Eigen::VectorXd& k, const ModelDistance& distance, const ConeTrig& trig,
                      const std::vector<int>& candidates, std::vector<int>* inliers) const {
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
-    const ModelDistance distance = model_distance;
     const double cos_h = trig.c, sin_h = trig.s;
     const double* const bands = band_of.data();
     inliers->resize(candidates.size());
@@ -622,15 +621,16 @@ struct PrimitiveFitter::Impl {
 
   // MSAC weight of a point about a model (canonical layout): 1 - (d / band)^2 within the band, 0
   // outside (Evaluate's rule, in double).
-  double MsacWeight(const ModelDistance& distance, const Eigen::Vector3d& p) const {
-    const double x = distance(p) / Band(p);
+  // `band`: Band(p), or the point's entry of band_of.
+  static double MsacWeight(const ModelDistance& distance, const Eigen::Vector3d& p, double band) {
+    const double x = distance(p) / band;
     return std::max(0.0, 1.0 - x * x);
   }
 
   // Tukey's biweight, the MSAC weight squared: points near the band's edge (a handle's root, the
   // next face's first pixels) then hardly pull a refit.
   double TukeyWeight(const ModelDistance& distance, const Eigen::Vector3d& p) const {
-    const double t = MsacWeight(distance, p);
+    const double t = MsacWeight(distance, p, Band(p));
     return t * t;
   }
 
@@ -638,10 +638,8 @@ struct PrimitiveFitter::Impl {
   double MsacValue(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     double value = 0;
     const ModelDistance distance(type, k);
-    for (int i : inliers) {
-      const double x = distance((*xyz)[i].getVector3fMap().cast<double>()) / band_of[static_cast<size_t>(i)];
-      value += std::max(0.0, 1.0 - x * x);  // MsacWeight
-    }
+    for (int i : inliers)
+      value += MsacWeight(distance, (*xyz)[i].getVector3fMap().cast<double>(), band_of[static_cast<size_t>(i)]);
     return value;
   }
 
@@ -1019,13 +1017,11 @@ struct PrimitiveFitter::Impl {
     if (!Valid(type, k)) return false;
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
     // nappe): PCL's normal-weighted inliers are selected for those alone, by NormalWeightedInliers
-    // (the same inliers as PCL's selectWithinDistance). PCL's validity rule is replicated here:
-    // Valid has passed, so only a cone's half-angle outside PCL's limits (Valid folds a half-angle
-    // past pi / 2 back first) makes PCL refuse the model and select nothing.
+    // (the same inliers as PCL's selectWithinDistance, with the limits the PCL models were given).
     std::vector<int> first;
-    if (type == PrimitiveType::kCylinder || (type == PrimitiveType::kCone && k[6] >= min_cone_angle && k[6] <= max_cone_angle))
+    if (type == PrimitiveType::kCylinder || type == PrimitiveType::kCone)
       first = NormalWeightedInliers(type, *xyz, *in->normals, k, remaining, config.distance_threshold_m,
-                                    config.normal_distance_weight);
+                                    config.normal_distance_weight, axial_limits);
     Eigen::VectorXd kc = Canonical(type, k, first);
     std::vector<double> distances;  // planes: the inliers' distances to kc
     std::vector<int> inliers = GeometricInliers(type, kc, candidates, &distances);
@@ -1060,8 +1056,8 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.sampled_cylinders = config.cylinder_start != "normals" || !m.msac;
   m.direct_cylinders = m.msac && config.cylinder_start != "sampled";
   m.sensor = sensor_position_world;
-  m.min_cone_angle = config.min_cone_half_angle_deg * kDegToRad;
-  m.max_cone_angle = config.max_cone_half_angle_deg * kDegToRad;
+  m.axial_limits = {config.min_radius_m, config.max_radius_m, config.min_cone_half_angle_deg * kDegToRad,
+                    config.max_cone_half_angle_deg * kDegToRad};
   m.in = &cloud;
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
   if (!cloud.cloud || !cloud.normals) return;
@@ -1109,10 +1105,10 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
         ->setRadiusLimits(config.min_radius_m, config.max_radius_m);
   if (config.fit_cylinders)
     add(PrimitiveType::kCylinder, std::make_shared<pcl::SampleConsensusModelCylinder<Xyz, N>>(m.xyz, pcl::Indices{}))
-        ->setRadiusLimits(config.min_radius_m, config.max_radius_m);
+        ->setRadiusLimits(m.axial_limits.min_radius_m, m.axial_limits.max_radius_m);
   if (config.fit_cones)
     add(PrimitiveType::kCone, std::make_shared<pcl::SampleConsensusModelCone<Xyz, N>>(m.xyz, pcl::Indices{}))
-        ->setMinMaxOpeningAngle(config.min_cone_half_angle_deg * kDegToRad, config.max_cone_half_angle_deg * kDegToRad);
+        ->setMinMaxOpeningAngle(m.axial_limits.min_half_angle_rad, m.axial_limits.max_half_angle_rad);
 }
 
 PrimitiveFitter::~PrimitiveFitter() = default;

@@ -33,9 +33,14 @@ double ClampedCosine(const Eigen::Vector4f& a, const Eigen::Vector4f& b) {
 
 std::vector<int> NormalWeightedInliers(PrimitiveType type, const pcl::PointCloud<pcl::PointXYZ>& points,
                                        const pcl::PointCloud<pcl::Normal>& normals, const Eigen::VectorXf& k,
-                                       const std::vector<int>& indices, double threshold, double weight) {
+                                       const std::vector<int>& indices, double threshold, double weight,
+                                       const AxialModelLimits& limits) {
   std::vector<int> inliers;
   if (k.size() != 7 || (type != PrimitiveType::kCylinder && type != PrimitiveType::kCone)) return inliers;
+  // PCL's isModelValid: k[6] (float) against the limits (double).
+  const double lo = type == PrimitiveType::kCone ? limits.min_half_angle_rad : limits.min_radius_m;
+  const double hi = type == PrimitiveType::kCone ? limits.max_half_angle_rad : limits.max_radius_m;
+  if (k[6] < lo || k[6] > hi) return inliers;
   inliers.reserve(indices.size());
   const Eigen::Vector4f line_pt(k[0], k[1], k[2], 0.0f);  // the cone's apex
   const Eigen::Vector4f line_dir(k[3], k[4], k[5], 0.0f);

@@ -111,6 +111,47 @@ TEST(NormalWeightedInliers, SameAsPclForCones) {
   EXPECT_GT(total, 10000);
 }
 
+// A model outside the limits PCL's model was given gets no inliers from either; inside, the same.
+TEST(NormalWeightedInliers, LimitsRefuseModelsAsPclDoes) {
+  std::mt19937_64 rng(14);
+  const Scene cylinder = MakeScene(PrimitiveType::kCylinder, rng), cone = MakeScene(PrimitiveType::kCone, rng);
+  Eigen::VectorXf kc(7), kn(7);
+  kc << 0.1f, -0.2f, 1.0f, 0.f, 0.f, 1.f, 0.05f;
+  kn << 0.1f, -0.2f, 1.0f, 0.f, 0.f, 1.f, 0.4f;
+  for (const double min_limit : {0.01, 0.06}) {  // the cylinder's radius 0.05 inside, then below
+    pcl::SampleConsensusModelCylinder<pcl::PointXYZ, pcl::Normal> model(cylinder.points);
+    model.setInputNormals(cylinder.normals);
+    model.setNormalDistanceWeight(kWeight);
+    model.setIndices(cylinder.all);
+    model.setRadiusLimits(min_limit, 0.5);
+    pcl::Indices pcl_inliers;
+    model.selectWithinDistance(kc, kThreshold, pcl_inliers);
+    AxialModelLimits limits;
+    limits.min_radius_m = min_limit;
+    limits.max_radius_m = 0.5;
+    const auto ours = NormalWeightedInliers(PrimitiveType::kCylinder, *cylinder.points, *cylinder.normals, kc,
+                                            cylinder.all, kThreshold, kWeight, limits);
+    EXPECT_EQ(std::vector<int>(pcl_inliers.begin(), pcl_inliers.end()), ours) << "min radius " << min_limit;
+    EXPECT_EQ(ours.empty(), min_limit > 0.05);
+  }
+  for (const double max_limit : {1.0, 0.3}) {  // the cone's half-angle 0.4 inside, then above
+    pcl::SampleConsensusModelCone<pcl::PointXYZ, pcl::Normal> model(cone.points);
+    model.setInputNormals(cone.normals);
+    model.setNormalDistanceWeight(kWeight);
+    model.setIndices(cone.all);
+    model.setMinMaxOpeningAngle(0.1, max_limit);
+    pcl::Indices pcl_inliers;
+    model.selectWithinDistance(kn, kThreshold, pcl_inliers);
+    AxialModelLimits limits;
+    limits.min_half_angle_rad = 0.1;
+    limits.max_half_angle_rad = max_limit;
+    const auto ours =
+        NormalWeightedInliers(PrimitiveType::kCone, *cone.points, *cone.normals, kn, cone.all, kThreshold, kWeight, limits);
+    EXPECT_EQ(std::vector<int>(pcl_inliers.begin(), pcl_inliers.end()), ours) << "max half-angle " << max_limit;
+    EXPECT_EQ(ours.empty(), max_limit < 0.4);
+  }
+}
+
 TEST(NormalWeightedInliers, OtherTypesAndBadCoefficientsGiveNone) {
   std::mt19937_64 rng(13);
   const Scene s = MakeScene(PrimitiveType::kCylinder, rng);

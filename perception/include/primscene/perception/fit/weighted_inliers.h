@@ -7,11 +7,18 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <limits>
 #include <vector>
 
 #include "primscene/perception/core/primitive_type.h"
 
 namespace primscene::perception {
+
+// PCL's model limits (setRadiusLimits, setMinMaxOpeningAngle); the defaults are PCL's: none.
+struct AxialModelLimits {
+  double min_radius_m = -std::numeric_limits<double>::max(), max_radius_m = std::numeric_limits<double>::max();
+  double min_half_angle_rad = -std::numeric_limits<double>::max(), max_half_angle_rad = std::numeric_limits<double>::max();
+};
 
 // The points of `indices` whose PCL distance to the model `k` (PCL's layout: point, axis,
 // radius or half-angle; the type kCylinder or kCone) is below `threshold`: (1 - weight) times the
@@ -20,10 +27,11 @@ namespace primscene::perception {
 // so the same inliers in the same order; but the angle goes through acos only when bounds on it
 // cannot decide: sqrt(2 (1 - c)) <= acos(c) <= (pi / 2) sqrt(1 - c) for c = |cos| in [0, 1]. In
 // PCL's loop acos took a third of the time, and the loop itself half of a curved finish's time
-// outside the refit. Model validity (PCL's isModelValid: radius or opening-angle limits) is the
-// caller's: an invalid model makes PCL return no inliers.
+// outside the refit. A model PCL's isModelValid refuses (wrong size, k[6] outside `limits`) gets
+// no inliers, as from PCL. (PCL's axis constraint, which nothing here sets, is not replicated.)
 std::vector<int> NormalWeightedInliers(PrimitiveType type, const pcl::PointCloud<pcl::PointXYZ>& points,
                                        const pcl::PointCloud<pcl::Normal>& normals, const Eigen::VectorXf& k,
-                                       const std::vector<int>& indices, double threshold, double weight);
+                                       const std::vector<int>& indices, double threshold, double weight,
+                                       const AxialModelLimits& limits = {});
 
 }  // namespace primscene::perception
