@@ -100,6 +100,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // The judged surfaces the noise allows (the planes and round surfaces that pass as above, every
     // cone), and how many of those the backend matched.
     int attainable = 0, attainable_matched = 0;
+    perception::FitCounts fit_counts;  // the fit's hypotheses, summed over the frames (one run each)
   };
   // Judged surfaces by their visible width (VisibleShapes): most misses are strips a few cm wide.
   constexpr double kWidthBins[4] = {0, 0.03, 0.06, 0.12};  // lower edges [m]
@@ -181,6 +182,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         row.pre += r.preprocess_ms;
         row.seg += r.segment_ms;
         row.fit += r.fit_ms;
+        row.fit_counts += r.fit_counts;
         row.judged += m.judged;
         row.matched += m.matched;
         row.iou_sum += m.iou_sum;
@@ -353,6 +355,27 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
                 "above, every cone):\n");
     for (const std::string& backend : backends)
       std::printf("%-24s %s\n", backend.c_str(), rate(rows[backend].attainable_matched, rows[backend].attainable).c_str());
+  }
+  // Where the fit's time goes: the hypotheses it finished (inliers selected and refitted), those the
+  // finish rejected, and those kept, per frame.
+  std::printf("fit hypotheses per frame, by type: finished (rejected for support / for shape) kept\n");
+  std::printf("%-24s", "backend");
+  const perception::PrimitiveType kFitted[] = {perception::PrimitiveType::kPlane, perception::PrimitiveType::kCylinder,
+                                               perception::PrimitiveType::kSphere, perception::PrimitiveType::kCone};
+  for (const auto t : kFitted) std::printf(" %28s", perception::ToString(t));
+  std::printf("\n");
+  for (const std::string& backend : backends) {
+    const Row& r = rows[backend];
+    const double k = r.frames > 0 ? 1.0 / r.frames : 0;
+    std::printf("%-24s", backend.c_str());
+    for (const auto t : kFitted) {
+      const auto i = static_cast<size_t>(t);
+      char cell[64];
+      std::snprintf(cell, sizeof cell, "%.1f (%.1f / %.1f) %.1f", r.fit_counts.finished[i] * k,
+                    r.fit_counts.rejected_support[i] * k, r.fit_counts.rejected_shape[i] * k, r.fit_counts.kept[i] * k);
+      std::printf(" %28s", cell);
+    }
+    std::printf("\n");
   }
   std::printf("targets: segment.organized <= 15 ms total, segment.lccp <= 200 ms, fast path's matched rate within 5 "
               "points of lccp's\n");

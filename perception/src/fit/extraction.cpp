@@ -289,7 +289,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     auto fit_segment = [&](const Segment& segment, int k, bool curved, int min_inliers) {
       for (int i : segment.indices)
         if (pre_segment[i] < 0) pre_segment[i] = k;
-      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers)) {
+      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers, &r.fit_counts)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
         fr.primitive.observation_count = 1;

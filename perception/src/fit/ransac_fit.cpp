@@ -158,6 +158,8 @@ std::vector<std::string> Validate(const FitConfig& c) {
 }
 
 struct PrimitiveFitter::Impl {
+  // Why a finish rejected its hypothesis (FitCounts).
+  enum class Rejection { kNone, kSupport, kShape };
   FitConfig config;
   bool msac = true;  // config.scoring == "msac", resolved once
   bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
@@ -920,7 +922,8 @@ struct PrimitiveFitter::Impl {
 
   // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
   bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, const std::vector<int>& candidates,
-                         int min_inliers, Model* plane_model, std::mt19937_64& rng, FitResult* out) const {
+                         int min_inliers, Model* plane_model, std::mt19937_64& rng, FitResult* out,
+                         Rejection* why) const {
     Eigen::Vector4d plane;
     if (!LeastSquaresPlane(remaining, &plane)) plane = hint;
     // A segmenter's plane region can hold a parallel surface a few cm off (a counter top's front
@@ -942,9 +945,12 @@ struct PrimitiveFitter::Impl {
       kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
       inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     }
+    *why = Rejection::kSupport;
     if (static_cast<int>(inliers.size()) < min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
+    *why = Rejection::kShape;
     if (!WidePlane(inliers)) return false;
+    *why = Rejection::kNone;
     Store(PrimitiveType::kPlane, kc, std::move(inliers), remaining.size(), out);
     return true;
   }
@@ -1013,7 +1019,9 @@ struct PrimitiveFitter::Impl {
 
   // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
   bool Finish(PrimitiveType type, const Eigen::VectorXf& k, const std::vector<int>& remaining,
-              const std::vector<int>& candidates, int min_inliers, FitResult* out, bool finalize = true) const {
+              const std::vector<int>& candidates, int min_inliers, FitResult* out, Rejection* why,
+              bool finalize = true) const {
+    *why = Rejection::kShape;
     if (!Valid(type, k)) return false;
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
     // nappe): PCL's normal-weighted inliers are selected for those alone, by NormalWeightedInliers
@@ -1036,14 +1044,27 @@ struct PrimitiveFitter::Impl {
         }
         inliers = GeometricInliers(type, kc, candidates, &distances);
       }
+    *why = Rejection::kSupport;
     if (static_cast<int>(inliers.size()) < min_inliers) return false;
     if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
+    *why = Rejection::kShape;
     kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
     if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return false;
+    *why = Rejection::kNone;
     Store(type, kc, std::move(inliers), remaining.size(), out, finalize);
     return true;
   }
 };
+
+FitCounts& FitCounts::operator+=(const FitCounts& o) {
+  for (int t = 0; t < kTypes; ++t) {
+    finished[t] += o.finished[t];
+    rejected_support[t] += o.rejected_support[t];
+    rejected_shape[t] += o.rejected_shape[t];
+    kept[t] += o.kept[t];
+  }
+  return *this;
+}
 
 PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Vector3d& sensor_position_world,
                                  const FitConfig& config)
@@ -1114,8 +1135,20 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
 PrimitiveFitter::~PrimitiveFitter() = default;
 
 std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved,
-                                            int min_inliers) const {
+                                            int min_inliers, FitCounts* counts) const {
   const Impl& m = *impl_;
+  using Rejection = Impl::Rejection;
+  // One finished hypothesis of `type`, rejected for `why` (kNone: it passed its finish).
+  auto count_finish = [&](PrimitiveType type, Rejection why) {
+    if (!counts) return;
+    const auto t = static_cast<size_t>(type);
+    ++counts->finished[t];
+    if (why == Rejection::kSupport) ++counts->rejected_support[t];
+    if (why == Rejection::kShape) ++counts->rejected_shape[t];
+  };
+  auto count_kept = [&](PrimitiveType type) {
+    if (counts) ++counts->kept[static_cast<size_t>(type)];
+  };
   if (min_inliers <= 0) min_inliers = m.config.min_inliers;
   std::vector<FitResult> results;
   if (m.models.empty()) return results;
@@ -1152,11 +1185,14 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   if (segment.hint == PrimitiveType::kPlane && model_of(PrimitiveType::kPlane) &&
       static_cast<int>(remaining.size()) >= min_inliers) {
     FitResult r;
+    Rejection why = Rejection::kNone;
     const bool ok = m.config.hinted_planes_final
-                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng, &r)
+                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng, &r, &why)
                         : m.Finish(PrimitiveType::kPlane, segment.plane.cast<float>(),
-                                   remaining, candidates(), min_inliers, &r);
+                                   remaining, candidates(), min_inliers, &r, &why);
+    count_finish(PrimitiveType::kPlane, why);
     if (ok) {
+      count_kept(PrimitiveType::kPlane);
       if (m.config.hinted_planes_final) {  // nothing else is fitted here: `remaining` is not read again
         r.primitive.segment_id = segment_id;
         results.push_back(std::move(r));
@@ -1259,7 +1295,10 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
             &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
-        if (!m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;
+        Rejection why = Rejection::kNone;
+        const bool ok = m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, &why, /*finalize=*/false);
+        count_finish(c.type, why);
+        if (!ok) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
@@ -1283,12 +1322,16 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     } else {
       for (const auto& c : hypotheses) {  // the first that survives its finish
         FitResult r;
-        if (!m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &r)) continue;
+        Rejection why = Rejection::kNone;
+        const bool ok = m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &r, &why);
+        count_finish(c.type, why);
+        if (!ok) continue;
         best = std::move(r);
         break;
       }
     }
     if (!best) break;
+    count_kept(best->primitive.type);
     remove(best->indices);
     results.push_back(std::move(*best));
   }

@@ -39,7 +39,7 @@ void Add(LabelledCloud* c, const Eigen::Vector3d& p, std::mt19937_64& rng) {
 }
 
 std::vector<FitResult> FitAll(const LabelledCloud& cloud, const Eigen::Vector3d& sensor, FitConfig fit = {},
-                              uint64_t seed = 7) {
+                              uint64_t seed = 7, FitCounts* counts = nullptr) {
   PreprocessConfig pc;
   pc.normals.method = "kdtree";
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -48,7 +48,7 @@ std::vector<FitResult> FitAll(const LabelledCloud& cloud, const Eigen::Vector3d&
   Segment seg;
   seg.indices = pre.valid;
   PrimitiveFitter fitter(pre, sensor, fit);
-  return fitter.Fit(seg, 0, seed);
+  return fitter.Fit(seg, 0, seed, true, 0, counts);
 }
 
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -202,6 +202,50 @@ TEST(RansacFit, MsacScoringKeepsCurvedModelsOffABoxCorner) {
   ASSERT_GE(r.size(), 2u);
   EXPECT_EQ(r[0].primitive.type, PrimitiveType::kPlane) << types;
   EXPECT_EQ(r[1].primitive.type, PrimitiveType::kPlane) << types;
+}
+
+// FitCounts: on the box corner the curved hypotheses are finished and rejected (the corner's
+// cylinders and cones fail the normal-agreement test), the two planes are kept; counting changes
+// no result.
+TEST(RansacFit, CountsSayHowTheHypothesesEnded) {
+  std::mt19937_64 rng(12);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> across(0, 0.07), along(0, 0.2);
+  for (int i = 0; i < 1600; ++i) {
+    const double s = across(rng), t = along(rng);
+    Add(&cloud, i % 2 ? Eigen::Vector3d(s, 0, t) : Eigen::Vector3d(0, s, t), rng);
+  }
+  const Eigen::Vector3d sensor(1.0, 1.0, 0.4);
+  FitCounts counts;
+  const auto r = FitAll(cloud, sensor, {}, 7, &counts);
+  const auto uncounted = FitAll(cloud, sensor);
+  ASSERT_EQ(r.size(), uncounted.size());
+  for (size_t j = 0; j < r.size(); ++j) {
+    EXPECT_EQ(r[j].indices, uncounted[j].indices);
+    EXPECT_EQ(r[j].primitive.coefficients, uncounted[j].primitive.coefficients);
+  }
+  long kept = 0, curved_finished = 0, curved_rejected = 0;
+  for (int t = 0; t < FitCounts::kTypes; ++t) {
+    std::printf("[figure] type %s: finished %ld, rejected for support %ld, for shape %ld, kept %ld\n",
+                ToString(static_cast<PrimitiveType>(t)), counts.finished[t], counts.rejected_support[t],
+                counts.rejected_shape[t], counts.kept[t]);
+    EXPECT_LE(counts.kept[t] + counts.rejected_support[t] + counts.rejected_shape[t], counts.finished[t]);
+    kept += counts.kept[t];
+    if (t > static_cast<int>(PrimitiveType::kPlane)) {
+      curved_finished += counts.finished[t];
+      curved_rejected += counts.rejected_support[t] + counts.rejected_shape[t];
+    }
+  }
+  EXPECT_EQ(kept, static_cast<long>(r.size()));
+  long planes = 0;
+  for (const auto& f : r) planes += f.primitive.type == PrimitiveType::kPlane;
+  EXPECT_EQ(counts.kept[static_cast<size_t>(PrimitiveType::kPlane)], planes);
+  EXPECT_GE(planes, 2);
+  EXPECT_GT(curved_finished, 0);
+  EXPECT_GT(curved_rejected, 0);
+  FitCounts twice = counts;
+  twice += counts;
+  for (int t = 0; t < FitCounts::kTypes; ++t) EXPECT_EQ(twice.finished[t], 2 * counts.finished[t]);
 }
 
 TEST(RansacFit, SphereKnownAnswer) {

@@ -105,6 +105,7 @@ struct ExtractionResult {
   int residual_segments = 0;              // of those, residual parts (the last ids)
   int valid_points = 0;                   // after preprocessing
   double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
+  FitCounts fit_counts;                   // how the fit's hypotheses ended (all segments and parts)
   ExtractionStatus status = ExtractionStatus::kOk;
   std::string reason;                     // why status != kOk; empty otherwise
 };

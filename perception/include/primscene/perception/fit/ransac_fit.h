@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -134,6 +135,18 @@ struct FitResult {
   std::vector<int> indices;
 };
 
+// How the fit's hypotheses ended, per primitive type (index: the PrimitiveType's value): where the
+// fit's time goes and what its gates reject, for tuning. A hypothesis is finished when its inliers
+// are selected and refitted (Finish; a segmenter's plane counts as a plane hypothesis); the finish
+// rejects it for support (fewer than min_inliers or min_inlier_ratio after the refit) or for its
+// shape (an invalid model, a narrow plane, or a curved fit failing the arc, radius-extent or
+// normal-agreement tests); a finished fit the ranking keeps becomes a primitive.
+struct FitCounts {
+  static constexpr int kTypes = 5;
+  std::array<long, kTypes> finished{}, rejected_support{}, rejected_shape{}, kept{};
+  FitCounts& operator+=(const FitCounts& o);
+};
+
 // Fits primitives to segments of one preprocessed cloud (world frame, with normals). Builds the
 // sample-consensus models once per cloud. Deterministic: a segment's sampling depends only on the
 // seed and the segment's position, so segments could be fitted in parallel.
@@ -149,8 +162,9 @@ class PrimitiveFitter {
   // enough points remain. `segment_id` seeds the sampling (with `seed`) and tags the primitives.
   // `curved` false: planes only, whatever the config enables. `min_inliers` > 0 replaces the
   // config's min_inliers for this call (fit.residual's parts have a minimum of their own).
+  // `counts`, when given, adds this segment's hypotheses (FitCounts); the results do not depend on it.
   std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved = true,
-                             int min_inliers = 0) const;
+                             int min_inliers = 0, FitCounts* counts = nullptr) const;
 
  private:
   struct Impl;
