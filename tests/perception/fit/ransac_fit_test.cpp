@@ -51,6 +51,18 @@ std::vector<FitResult> FitAll(const LabelledCloud& cloud, const Eigen::Vector3d&
   return fitter.Fit(seg, 0, seed, true, 0, counts);
 }
 
+// Two 7 x 20 cm faces of a box meeting at a convex corner (the planes y = 0 and x = 0), 1600 points.
+LabelledCloud BoxCorner() {
+  std::mt19937_64 rng(12);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> across(0, 0.07), along(0, 0.2);
+  for (int i = 0; i < 1600; ++i) {
+    const double s = across(rng), t = along(rng);
+    Add(&cloud, i % 2 ? Eigen::Vector3d(s, 0, t) : Eigen::Vector3d(0, s, t), rng);
+  }
+  return cloud;
+}
+
 double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   return std::acos(std::min(1.0, std::abs(a.normalized().dot(b.normalized())))) * 180.0 / M_PI;
 }
@@ -187,13 +199,7 @@ TEST(RansacFit, MsacFindsASmallCylinderUnderSmoothedNormals) {
 // ... and the finished fits' mean weight keeps a curved model off a box's corner: two faces 7 cm
 // wide meeting at 90 degrees give each face a plane, not one cylinder or cone round the edge.
 TEST(RansacFit, MsacScoringKeepsCurvedModelsOffABoxCorner) {
-  std::mt19937_64 rng(12);
-  LabelledCloud cloud;
-  std::uniform_real_distribution<double> across(0, 0.07), along(0, 0.2);
-  for (int i = 0; i < 1600; ++i) {
-    const double s = across(rng), t = along(rng);
-    Add(&cloud, i % 2 ? Eigen::Vector3d(s, 0, t) : Eigen::Vector3d(0, s, t), rng);  // faces y = 0 and x = 0
-  }
+  const LabelledCloud cloud = BoxCorner();
   const auto r = FitAll(cloud, Eigen::Vector3d(1.0, 1.0, 0.4));
   ASSERT_FALSE(r.empty());
   std::string types;
@@ -208,13 +214,7 @@ TEST(RansacFit, MsacScoringKeepsCurvedModelsOffABoxCorner) {
 // cylinders and cones fail the normal-agreement test), the two planes are kept; counting changes
 // no result.
 TEST(RansacFit, CountsSayHowTheHypothesesEnded) {
-  std::mt19937_64 rng(12);
-  LabelledCloud cloud;
-  std::uniform_real_distribution<double> across(0, 0.07), along(0, 0.2);
-  for (int i = 0; i < 1600; ++i) {
-    const double s = across(rng), t = along(rng);
-    Add(&cloud, i % 2 ? Eigen::Vector3d(s, 0, t) : Eigen::Vector3d(0, s, t), rng);
-  }
+  const LabelledCloud cloud = BoxCorner();
   const Eigen::Vector3d sensor(1.0, 1.0, 0.4);
   FitCounts counts;
   const auto r = FitAll(cloud, sensor, {}, 7, &counts);
