@@ -427,8 +427,13 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   const std::string out = Bench("--backend segment.organized --frames 2");
   std::vector<std::vector<std::pair<int, int>>> rows;
   std::vector<std::pair<int, int>> least_squares, trimmed, round, reachable;
+  std::string hypotheses;  // the fit's hypotheses' row (FitCounts), after its two header lines
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("fit hypotheses per frame", 0) == 0 && std::getline(lines, line) && std::getline(lines, line)) {
+      hypotheses = line;
+      continue;
+    }
     if (line.rfind("segment.organized ", 0) == 0) rows.push_back(Counts(line));
     if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
     if (line.rfind("trimmed least squares ", 0) == 0) trimmed = Counts(line);
@@ -479,6 +484,21 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   EXPECT_LE(attainable_matched, attainable) << out;
   EXPECT_LE(attainable_matched, matched_all) << out;
   EXPECT_GE(attainable_matched, matched_all - (judged_all - attainable)) << out;
+  // Per type (plane, cylinder, sphere, cone): "finished (rejected for support / for shape) kept",
+  // per frame; the rejected and the kept are among the finished, and planes are kept.
+  ASSERT_EQ(hypotheses.rfind("segment.organized ", 0), 0u) << out;
+  std::istringstream cells(hypotheses.substr(std::string("segment.organized").size()));
+  for (int t = 0; t < 4; ++t) {
+    double finished = -1, support = -1, shape = -1, kept = -1;
+    char open = 0, slash = 0, close = 0;
+    ASSERT_TRUE(cells >> finished >> open >> support >> slash >> shape >> close >> kept) << hypotheses;
+    EXPECT_EQ(std::string() + open + slash + close, "(/)") << hypotheses;
+    EXPECT_GE(support, 0) << hypotheses;
+    EXPECT_GE(shape, 0) << hypotheses;
+    EXPECT_GE(kept, 0) << hypotheses;
+    EXPECT_LE(support + shape + kept, finished + 0.15) << hypotheses;  // three rounded to 0.1
+    if (t == 0) EXPECT_GT(kept, 0) << hypotheses;
+  }
 }
 
 // Without sensor noise every judged plane's own points lie on its plane and every cylinder's and
