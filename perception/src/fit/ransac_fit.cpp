@@ -74,17 +74,25 @@ struct Linearisation {
   Eigen::Matrix<double, 6, 1> Jtr;
 };
 
-// One pass over `pts` (weights `sqrt_w`, or 1 when null) for a model of type T: r, and the sums
-// of g g^T and r g over the points' gradient rows g, row by row; only J^T J's upper triangle is
-// summed (each entry's sum in point order, so the result is the full product's to the bit), and
-// the n x dof Jacobian is never stored. r must have pts.size() entries.
+// The refit's unknowns for a model of type T (LocalDof).
 template <PrimitiveType T>
-void AccumulateNormalEquations(const SurfaceGradient& surface, const std::vector<Eigen::Vector3d>& pts,
-                               const std::vector<double>* sqrt_w, Linearisation* l) {
-  constexpr int kDof = T == PrimitiveType::kSphere ? 4 : T == PrimitiveType::kCylinder ? 5 : 6;
-  // Two passes: the rows first (no dependence between points, so the square roots and divisions of
-  // several points overlap), then the sums, in point order.
-  thread_local std::vector<double> rows;
+constexpr int RefitDof() {
+  return T == PrimitiveType::kSphere ? 4 : T == PrimitiveType::kCylinder ? 5 : 6;
+}
+
+// The gradient rows (n x RefitDof, row-major) of the last LineariseResiduals call on this thread,
+// for SumNormalEquations: a trial step's sums are needed only when the step is accepted and is not
+// the refit's last, so they are taken after its cost has been compared.
+thread_local std::vector<double> t_refit_rows;
+
+// One pass over `pts` (weights `sqrt_w`, or 1 when null) for a model of type T: the weighted
+// residuals r and each point's gradient row g (in t_refit_rows). r must have pts.size() entries.
+// No dependence between points, so the square roots and divisions of several points overlap.
+template <PrimitiveType T>
+void LineariseResiduals(const SurfaceGradient& surface, const std::vector<Eigen::Vector3d>& pts,
+                        const std::vector<double>* sqrt_w, Linearisation* l) {
+  constexpr int kDof = RefitDof<T>();
+  std::vector<double>& rows = t_refit_rows;
   const size_t n = pts.size();
   rows.resize(n * kDof);
   for (size_t i = 0; i < n; ++i) {
@@ -97,6 +105,17 @@ void AccumulateNormalEquations(const SurfaceGradient& surface, const std::vector
     }
     l->r[static_cast<Eigen::Index>(i)] = ri;
   }
+}
+
+// The normal equations of the last LineariseResiduals pass (whose residuals `l` holds): the sums
+// of g g^T and r g over the rows, in point order; only J^T J's upper triangle is summed (each
+// entry's sum in point order, so the result is the full product's to the bit), and the n x dof
+// Jacobian is never formed.
+template <PrimitiveType T>
+void SumNormalEquations(Linearisation* l) {
+  constexpr int kDof = RefitDof<T>();
+  const std::vector<double>& rows = t_refit_rows;
+  const size_t n = static_cast<size_t>(l->r.size());
   double upper[kDof * (kDof + 1) / 2] = {}, jtr[kDof] = {};
   // The cone's in two passes over the rows, each summing the entries of some rows of J^T J (and
   // their J^T r terms): in one pass its 27 sums did not fit the registers, and those kept in
@@ -459,29 +478,33 @@ struct PrimitiveFitter::Impl {
     // The normal equations at most 6 x 6 (LocalDof), on the stack.
     using Normal = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
     using Step = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
-    // A trial step is evaluated by one pass (AccumulateNormalEquations), so an accepted step's pass
-    // is also the next iteration's linearisation; only a rejected step's sums are wasted.
+    // A trial step is evaluated by one pass (LineariseResiduals) and, when it is accepted and is
+    // not the last, its rows' sums (SumNormalEquations) are the next iteration's normal equations:
+    // a rejected step costs no sums, nor does the final one.
     const bool weighted = config.robust_refit;  // else every weight is 1 and sqrt_w is empty
     auto linearise = [&](const Eigen::VectorXd& c, Linearisation* l) {
       l->r.resize(n);
       const double cos_h = type == PrimitiveType::kCone ? std::cos(c[6]) : 1;
       const double sin_h = type == PrimitiveType::kCone ? std::sin(c[6]) : 0;
       const SurfaceGradient surface(type, c, cos_h, sin_h);
+      const std::vector<double>* w = weighted ? &sqrt_w : nullptr;
       switch (type) {
-        case PrimitiveType::kSphere:
-          AccumulateNormalEquations<PrimitiveType::kSphere>(surface, pts, weighted ? &sqrt_w : nullptr, l);
-          break;
-        case PrimitiveType::kCylinder:
-          AccumulateNormalEquations<PrimitiveType::kCylinder>(surface, pts, weighted ? &sqrt_w : nullptr, l);
-          break;
-        default:
-          AccumulateNormalEquations<PrimitiveType::kCone>(surface, pts, weighted ? &sqrt_w : nullptr, l);
-          break;
+        case PrimitiveType::kSphere: LineariseResiduals<PrimitiveType::kSphere>(surface, pts, w, l); break;
+        case PrimitiveType::kCylinder: LineariseResiduals<PrimitiveType::kCylinder>(surface, pts, w, l); break;
+        default: LineariseResiduals<PrimitiveType::kCone>(surface, pts, w, l); break;
+      }
+    };
+    auto sum = [&](Linearisation* l) {  // the rows of the last linearise call
+      switch (type) {
+        case PrimitiveType::kSphere: SumNormalEquations<PrimitiveType::kSphere>(l); break;
+        case PrimitiveType::kCylinder: SumNormalEquations<PrimitiveType::kCylinder>(l); break;
+        default: SumNormalEquations<PrimitiveType::kCone>(l); break;
       }
     };
     Eigen::VectorXd cur = *k;
     Linearisation at, trial;
     linearise(cur, &at);
+    sum(&at);
     double cost = at.r.squaredNorm(), lambda = 1e-3;
     for (int it = 0; it < config.refit_iterations; ++it) {
       const Normal JtJ = at.JtJ.topLeftCorner(dof, dof);
@@ -497,6 +520,7 @@ struct PrimitiveFitter::Impl {
         const double c2 = trial.r.squaredNorm();
         if (c2 < cost) {
           const bool small = cost - c2 < kRefitConvergedShare * cost || delta.norm() < 1e-8;
+          if (!small && it + 1 < config.refit_iterations) sum(&trial);  // else no iteration reads it
           cur = next;
           std::swap(at, trial);
           cost = c2;
