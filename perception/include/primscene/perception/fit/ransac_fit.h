@@ -142,7 +142,7 @@ struct FitResult {
 // shape (an invalid model, a narrow plane, or a curved fit failing the arc, radius-extent or
 // normal-agreement tests); a finished fit the ranking keeps becomes a primitive.
 struct FitCounts {
-  static constexpr int kTypes = 5;
+  static constexpr int kTypes = static_cast<int>(PrimitiveType::kCone) + 1;  // kNone .. kCone
   std::array<long, kTypes> finished{}, rejected_support{}, rejected_shape{}, kept{};
   FitCounts& operator+=(const FitCounts& o);
 };
