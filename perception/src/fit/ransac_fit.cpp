@@ -179,6 +179,11 @@ std::vector<std::string> Validate(const FitConfig& c) {
 struct PrimitiveFitter::Impl {
   // Why a finish rejected its hypothesis (FitCounts).
   enum class Rejection { kNone, kSupport, kShape };
+  // A finish's `return false`, with its reason.
+  static bool Rejected(Rejection reason, Rejection* why) {
+    *why = reason;
+    return false;
+  }
   FitConfig config;
   bool msac = true;  // config.scoring == "msac", resolved once
   bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
@@ -944,6 +949,12 @@ struct PrimitiveFitter::Impl {
     return plane->allFinite();
   }
 
+  // A finished fit's support: at least min_inliers inliers, and min_inlier_ratio of the part.
+  bool Supported(const std::vector<int>& inliers, const std::vector<int>& remaining, int min_inliers) const {
+    return static_cast<int>(inliers.size()) >= min_inliers &&
+           static_cast<double>(inliers.size()) >= config.min_inlier_ratio * static_cast<double>(remaining.size());
+  }
+
   // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
   bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, const std::vector<int>& candidates,
                          int min_inliers, Model* plane_model, std::mt19937_64& rng, FitResult* out,
@@ -969,11 +980,8 @@ struct PrimitiveFitter::Impl {
       kc = Canonical(PrimitiveType::kPlane, plane.cast<float>(), inliers);
       inliers = GeometricInliers(PrimitiveType::kPlane, kc, candidates);
     }
-    *why = Rejection::kSupport;
-    if (static_cast<int>(inliers.size()) < min_inliers) return false;
-    if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
-    *why = Rejection::kShape;
-    if (!WidePlane(inliers)) return false;
+    if (!Supported(inliers, remaining, min_inliers)) return Rejected(Rejection::kSupport, why);
+    if (!WidePlane(inliers)) return Rejected(Rejection::kShape, why);
     *why = Rejection::kNone;
     Store(PrimitiveType::kPlane, kc, std::move(inliers), remaining.size(), out);
     return true;
@@ -1045,8 +1053,7 @@ struct PrimitiveFitter::Impl {
   bool Finish(PrimitiveType type, const Eigen::VectorXf& k, const std::vector<int>& remaining,
               const std::vector<int>& candidates, int min_inliers, FitResult* out, Rejection* why,
               bool finalize = true) const {
-    *why = Rejection::kShape;
-    if (!Valid(type, k)) return false;
+    if (!Valid(type, k)) return Rejected(Rejection::kShape, why);
     // Only a cylinder's and a cone's canonical form depends on the inliers (the axis extent, the
     // nappe): PCL's normal-weighted inliers are selected for those alone, by NormalWeightedInliers
     // (the same inliers as PCL's selectWithinDistance, with the limits the PCL models were given).
@@ -1068,12 +1075,9 @@ struct PrimitiveFitter::Impl {
         }
         inliers = GeometricInliers(type, kc, candidates, &distances);
       }
-    *why = Rejection::kSupport;
-    if (static_cast<int>(inliers.size()) < min_inliers) return false;
-    if (static_cast<double>(inliers.size()) < config.min_inlier_ratio * static_cast<double>(remaining.size())) return false;
-    *why = Rejection::kShape;
+    if (!Supported(inliers, remaining, min_inliers)) return Rejected(Rejection::kSupport, why);
     kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
-    if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return false;
+    if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return Rejected(Rejection::kShape, why);
     *why = Rejection::kNone;
     Store(type, kc, std::move(inliers), remaining.size(), out, finalize);
     return true;
@@ -1173,6 +1177,14 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   auto count_kept = [&](PrimitiveType type) {
     if (counts) ++counts->kept[static_cast<size_t>(type)];
   };
+  // Impl::Finish on the part, counted.
+  auto finish = [&](PrimitiveType type, const Eigen::VectorXf& k, const std::vector<int>& part,
+                    const std::vector<int>& pool, int least, FitResult* r, bool finalize) {
+    Rejection why = Rejection::kNone;
+    const bool ok = m.Finish(type, k, part, pool, least, r, &why, finalize);
+    count_finish(type, why);
+    return ok;
+  };
   if (min_inliers <= 0) min_inliers = m.config.min_inliers;
   std::vector<FitResult> results;
   if (m.models.empty()) return results;
@@ -1209,12 +1221,15 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   if (segment.hint == PrimitiveType::kPlane && model_of(PrimitiveType::kPlane) &&
       static_cast<int>(remaining.size()) >= min_inliers) {
     FitResult r;
-    Rejection why = Rejection::kNone;
-    const bool ok = m.config.hinted_planes_final
-                        ? m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng, &r, &why)
-                        : m.Finish(PrimitiveType::kPlane, segment.plane.cast<float>(),
-                                   remaining, candidates(), min_inliers, &r, &why);
-    count_finish(PrimitiveType::kPlane, why);
+    bool ok = false;
+    if (m.config.hinted_planes_final) {
+      Rejection why = Rejection::kNone;
+      ok = m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng,
+                               &r, &why);
+      count_finish(PrimitiveType::kPlane, why);
+    } else {
+      ok = finish(PrimitiveType::kPlane, segment.plane.cast<float>(), remaining, candidates(), min_inliers, &r, true);
+    }
     if (ok) {
       count_kept(PrimitiveType::kPlane);
       if (m.config.hinted_planes_final) {  // nothing else is fitted here: `remaining` is not read again
@@ -1319,10 +1334,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
             &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
-        Rejection why = Rejection::kNone;
-        const bool ok = m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, &why, /*finalize=*/false);
-        count_finish(c.type, why);
-        if (!ok) continue;
+        if (!finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;
         const double v = m.MsacValue(f.r.primitive.type, f.r.primitive.coefficients, f.r.indices);
         f.mean = v / static_cast<double>(std::max<size_t>(1, f.r.indices.size()));
         f.value = v / (1.0 + margin * ExtraDof(c.type));
@@ -1346,10 +1358,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     } else {
       for (const auto& c : hypotheses) {  // the first that survives its finish
         FitResult r;
-        Rejection why = Rejection::kNone;
-        const bool ok = m.Finish(c.type, c.coefficients, remaining, pool, min_inliers, &r, &why);
-        count_finish(c.type, why);
-        if (!ok) continue;
+        if (!finish(c.type, c.coefficients, remaining, pool, min_inliers, &r, /*finalize=*/true)) continue;
         best = std::move(r);
         break;
       }
