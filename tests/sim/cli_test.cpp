@@ -497,7 +497,9 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
     EXPECT_GE(shape, 0) << hypotheses;
     EXPECT_GE(kept, 0) << hypotheses;
     EXPECT_LE(support + shape + kept, finished + 0.15) << hypotheses;  // three rounded to 0.1
-    if (t == 0) EXPECT_GT(kept, 0) << hypotheses;
+    if (t == 0) {
+      EXPECT_GT(kept, 0) << hypotheses;  // the planes
+    }
   }
 }
 

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "primscene/perception/core/scatter.h"
 
@@ -222,11 +223,29 @@ void FinalizeGeometry(Primitive* p) {
   const bool axial = Axial(p->type, p->coefficients);
   AxialSpan span(axial ? p->coefficients : Eigen::VectorXd::Zero(7));
   double sq = 0;
-  p->obb = BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
-    const double d = distance(x);
-    sq += d * d;
-    if (axial) span.Add(x);
-  });
+  // The box pass with the model's distance for its type, chosen once, not at every point.
+  auto box_with = [&](auto type) {
+    constexpr PrimitiveType kType = decltype(type)::value;
+    return BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
+      const double d = distance.At<kType>(x);
+      sq += d * d;
+      if constexpr (kType == PrimitiveType::kCylinder || kType == PrimitiveType::kCone) span.Add(x);
+    });
+  };
+  const bool valid = p->coefficients.size() == CoefficientCount(p->type) && p->coefficients.size() > 0;
+  switch (valid ? p->type : PrimitiveType::kNone) {
+    case PrimitiveType::kPlane: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kPlane>()); break;
+    case PrimitiveType::kSphere: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kSphere>()); break;
+    case PrimitiveType::kCylinder:
+      p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kCylinder>());
+      break;
+    case PrimitiveType::kCone: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kCone>()); break;
+    default:  // no model: every distance infinite (ModelDistance's rule)
+      p->obb = BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
+        const double d = distance(x);
+        sq += d * d;
+      });
+  }
   p->visual_centroid = mean;
   p->geometric_centroid = CentroidFrom(p->type, p->coefficients, mean, span.lo, span.hi);
   p->rms_error_m = std::sqrt(sq / static_cast<double>(points.cols()));
