@@ -1111,28 +1111,38 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.xyz.reset(new pcl::PointCloud<pcl::PointXYZ>);
   if (!cloud.cloud || !cloud.normals) return;
   const size_t n = cloud.cloud->size();
-  m.xyz->points.reserve(n);
+  m.xyz->points.resize(n);  // (0, 0, 0) and the fourth coordinate 1, as PointXYZ(x, y, z) has it
   m.band_of.resize(n);
   m.usable.resize(n);
+  // Plain pointers and locals: through the members, the loop reloaded them at every point.
+  const LabelledPoint* const in_points = cloud.cloud->points.data();
+  const pcl::Normal* const in_normals = cloud.normals->points.data();
+  pcl::PointXYZ* const out_points = m.xyz->points.data();
+  double* const bands = m.band_of.data();
+  uint8_t* const usable = m.usable.data();
   for (size_t i = 0; i < n; ++i) {
-    const auto& p = (*cloud.cloud)[i];
-    m.xyz->points.emplace_back(p.x, p.y, p.z);
-    m.band_of[i] = m.Band(m.xyz->points.back().getVector3fMap().cast<double>());
-    m.usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite((*cloud.normals)[i].normal_x);
+    const LabelledPoint& p = in_points[i];
+    pcl::PointXYZ& q = out_points[i];
+    q.x = p.x;
+    q.y = p.y;
+    q.z = p.z;
+    bands[i] = m.Band(q.getVector3fMap().cast<double>());
+    usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(in_normals[i].normal_x);
   }
   m.xyz->width = static_cast<uint32_t>(m.xyz->size());
   m.xyz->height = 1;
   if (cloud.organized && config.border_px > 0 && cloud.cloud->height >= 2) {
     const int width = static_cast<int>(cloud.cloud->width), height = static_cast<int>(cloud.cloud->height);
-    m.near_band.assign(cloud.cloud->size(), 0);
+    m.near_band.assign(n, 0);
+    char* const near = m.near_band.data();
     for (int v = 0; v < height; ++v)
       for (int u = 0; u < width; ++u) {
         const size_t i = static_cast<size_t>(v) * width + u;
-        if (!std::isfinite((*cloud.cloud)[i].x) || std::isfinite((*cloud.normals)[i].normal_x)) continue;
+        if (!std::isfinite(in_points[i].x) || std::isfinite(in_normals[i].normal_x)) continue;
         for (int dv = -1; dv <= 1; ++dv)
           for (int du = -1; du <= 1; ++du) {
             const int uu = u + du, vv = v + dv;
-            if (uu >= 0 && vv >= 0 && uu < width && vv < height) m.near_band[static_cast<size_t>(vv) * width + uu] = 1;
+            if (uu >= 0 && vv >= 0 && uu < width && vv < height) near[static_cast<size_t>(vv) * width + uu] = 1;
           }
       }
   }
