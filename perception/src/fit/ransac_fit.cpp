@@ -211,6 +211,9 @@ struct PrimitiveFitter::Impl {
   // Per point: finite coordinates and a finite normal, the points Fit works on (one byte test per
   // segment point instead of four floats read through the clouds).
   std::vector<uint8_t> usable;
+  // Per point: all three normal components finite (a border point has none): the inlier tests'
+  // normal check, read as a byte instead of tested on the converted normal at every test.
+  std::vector<uint8_t> has_normal;
   // Per point: the final inlier band at its range, Band(p), taken once per cloud instead of in every
   // inlier test of every hypothesis.
   std::vector<double> band_of;
@@ -602,13 +605,13 @@ struct PrimitiveFitter::Impl {
         plane_distances->resize(candidates.size());
         out_distance = plane_distances->data();
       }
+      const uint8_t* const with_normal = has_normal.data();
       size_t m = 0;
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
         if (d > bands[i]) continue;  // ModelDistance's plane rule
-        const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-        if (n.allFinite() && std::abs(n.dot(a)) < min_cos) continue;
+        if (with_normal[i] && std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(a)) < min_cos) continue;
         out[m] = i;
         if (out_distance) out_distance[m] = d;
         ++m;
@@ -636,15 +639,16 @@ struct PrimitiveFitter::Impl {
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
     const double cos_h = trig.c, sin_h = trig.s;
     const double* const bands = band_of.data();
+    const uint8_t* const with_normal = has_normal.data();
     inliers->resize(candidates.size());
     int* out = inliers->data();
     size_t m = 0;
     for (int i : candidates) {
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
       if (distance.At<T>(p) > bands[i]) continue;
-      const Eigen::Vector3d n = normals[i].getNormalVector3fMap().cast<double>();
-      if (n.allFinite() && std::abs(n.dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos)
-        continue;  // border points have none
+      if (with_normal[i] &&  // border points have none
+          std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos)
+        continue;
       out[m++] = i;
     }
     inliers->resize(m);
@@ -1114,12 +1118,14 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.xyz->points.resize(n);  // (0, 0, 0) and the fourth coordinate 1, as PointXYZ(x, y, z) has it
   m.band_of.resize(n);
   m.usable.resize(n);
+  m.has_normal.resize(n);
   // Plain pointers and locals: through the members, the loop reloaded them at every point.
   const LabelledPoint* const in_points = cloud.cloud->points.data();
   const pcl::Normal* const in_normals = cloud.normals->points.data();
   pcl::PointXYZ* const out_points = m.xyz->points.data();
   double* const bands = m.band_of.data();
   uint8_t* const usable = m.usable.data();
+  uint8_t* const has_normal = m.has_normal.data();
   for (size_t i = 0; i < n; ++i) {
     const LabelledPoint& p = in_points[i];
     pcl::PointXYZ& q = out_points[i];
@@ -1128,6 +1134,7 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
     q.z = p.z;
     bands[i] = m.Band(q.getVector3fMap().cast<double>());
     usable[i] = std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z) && std::isfinite(in_normals[i].normal_x);
+    has_normal[i] = in_normals[i].getNormalVector3fMap().allFinite();  // as the converted normal's test
   }
   m.xyz->width = static_cast<uint32_t>(m.xyz->size());
   m.xyz->height = 1;
