@@ -146,6 +146,11 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         sim.Render(i, &f);
         // Only segment.labels reads the labels; every other backend gets a cloud without them.
         const auto cloud = perception::MakeOrganizedCloud(f.frame, perception::ReadsPointLabels(backend) ? &f.labels : nullptr);
+        // The first frame once untimed first: the process's first extraction pays its start-up
+        // (the heap grown page by page, about 30 ms on this machine), which would otherwise land
+        // in whichever backend runs first (its 58-frame mean +0.5 ms). The same rendered frame, so
+        // the simulator's noise draws stay those of every other run.
+        if (i == 0) perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
         auto r = perception::Extract(*cloud, f.frame.T_world_camera, f.ArmBoxes(), cfg, f.frame.stamp_s);
         // --repeat: the stage times are this frame's minimum over the runs (a noisy machine's slow
         // spells last seconds, longer than a frame); every run must give the same primitives.
@@ -287,7 +292,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const bool have_lccp = rows.count("segment.lccp") > 0;
   const Row lccp = have_lccp ? rows.at("segment.lccp") : Row{};
   const double lccp_total = (lccp.pre + lccp.seg + lccp.fit) / std::max(1, lccp.frames);
-  std::printf("primscene bench perception: %d frames of %s (noise %s), ms per frame (mean%s)\n",
+  std::printf("primscene bench perception: %d frames of %s (noise %s), ms per frame (mean%s; each backend after one "
+              "untimed extraction)\n",
               rows[backends.front()].frames, options.config.c_str(), sim_config.noise.enabled ? "on" : "off",
               options.repeat > 1 ? (" of each frame's minimum over " + std::to_string(options.repeat) + " runs").c_str() : "");
   std::printf("%-24s %11s %9s %8s %9s %17s %9s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
