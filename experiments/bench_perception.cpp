@@ -114,19 +114,26 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const perception::SurfaceMatchConfig kMatch;  // the rule: 500 points, half of them, 2 deg, 5 mm
   std::map<std::string, Row> rows;
   try {
+    // The scene's surfaces, the same in every simulator made from sim_config: the truth the matches
+    // are judged against, and each plane face's narrow side (the smaller side of its first
+    // rectangle; 0 for other surfaces): thin strips such as a board's edge or a handle's face are
+    // where most misses sit.
+    std::map<uint32_t, perception::SurfaceTruth> truth;
+    std::map<uint32_t, sim::Surface> surfaces;
+    std::map<uint32_t, double> narrow_side;
     // The frames' own shapes (widths, own planes and radii) depend on the frames alone, which are the
-    // same for every backend: computed with the first backend, kept for the others.
+    // same for every backend: taken in a pass of their own before any backend is timed (between a
+    // backend's timed extractions their work slowed its preprocessing by 0.2-0.4 ms a frame).
     std::vector<std::map<uint32_t, perception::VisibleShape>> shapes_of_frame;
     std::vector<std::map<uint32_t, double>> radii_of_frame;
-    for (const std::string& backend : backends) {
-      sim::Simulator sim(sim_config);  // same seed: the same noisy frames for every backend
-      perception::ExtractionConfig cfg = base.extraction;
-      cfg.segmenter = backend;
-      std::map<uint32_t, perception::SurfaceTruth> truth;
-      std::map<uint32_t, const sim::Surface*> surfaces;
-      // A plane face's narrow side (the smaller side of its first rectangle), 0 for other surfaces:
-      // thin strips such as a board's edge or a handle's face are where most misses sit.
-      std::map<uint32_t, double> narrow_side;
+    auto labels_of = [](const sim::SimFrame& f) {
+      std::vector<uint32_t> labels(f.labels.total());
+      for (int v = 0; v < f.labels.rows; ++v)
+        for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
+      return labels;
+    };
+    {
+      sim::Simulator sim(sim_config);  // same seed: the same noisy frames as every backend's
       for (const auto& s : sim.scene().surfaces()) {
         perception::SurfaceTruth& t = truth[s.label];
         t.type = s.type;
@@ -135,10 +142,24 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         t.half_angle_rad = s.half_angle_rad;
         t.axis = s.axis;
         t.center = s.type == perception::PrimitiveType::kCylinder ? s.axis_start : s.center;
-        surfaces[s.label] = &s;
+        surfaces[s.label] = s;
         narrow_side[s.label] =
             s.outline.size() >= 4 ? std::min((s.outline[1] - s.outline[0]).norm(), (s.outline[2] - s.outline[1]).norm()) : 0;
       }
+      sim::SimFrame f;
+      const size_t n = std::min<size_t>(options.frames, sim.num_views());
+      for (size_t i = 0; i < n; ++i) {
+        sim.Render(i, &f);
+        const auto cloud = perception::MakeOrganizedCloud(f.frame, nullptr);
+        const std::vector<uint32_t> labels = labels_of(f);
+        shapes_of_frame.push_back(perception::VisibleShapes(labels, *cloud));
+        radii_of_frame.push_back(perception::OwnRadii(labels, *cloud, truth, kMatch.min_points));
+      }
+    }
+    for (const std::string& backend : backends) {
+      sim::Simulator sim(sim_config);  // same seed: the same noisy frames for every backend
+      perception::ExtractionConfig cfg = base.extraction;
+      cfg.segmenter = backend;
       Row& row = rows[backend];
       sim::SimFrame f;
       const size_t n = std::min<size_t>(options.frames, sim.num_views());
@@ -169,19 +190,13 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           if (r.status != perception::ExtractionStatus::kNoPrimitives)
             std::fprintf(stderr, "  %s view %zu: %s\n", backend.c_str(), i, r.reason.c_str());
         }
-        std::vector<uint32_t> labels(f.labels.total());
-        for (int v = 0; v < f.labels.rows; ++v)
-          for (int u = 0; u < f.labels.cols; ++u) labels[static_cast<size_t>(v) * f.labels.cols + u] = f.labels.at<uint16_t>(v, u);
+        const std::vector<uint32_t> labels = labels_of(f);
         const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, kMatch);
         // --details: pixels per (surface label, primitive), counted once per frame; each miss reads
         // what its best primitive holds and where its own pixels went from it.
         std::map<std::pair<uint32_t, int>, int> label_primitive;
         if (options.details)
           for (size_t j = 0; j < labels.size(); ++j) ++label_primitive[{labels[j], r.point_primitive[j]}];
-        if (shapes_of_frame.size() <= i) {
-          shapes_of_frame.push_back(perception::VisibleShapes(labels, *cloud));
-          radii_of_frame.push_back(perception::OwnRadii(labels, *cloud, truth, kMatch.min_points));
-        }
         const auto& shapes = shapes_of_frame[i];
         const auto& own_radii = radii_of_frame[i];
         row.pre += r.preprocess_ms;
@@ -236,7 +251,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             ++row.off_parameters;
           }
           if (!options.details) continue;
-          const sim::Surface& gt = *surfaces.at(s.label);
+          const sim::Surface& gt = surfaces.at(s.label);
           std::string got = "none";
           if (s.best_primitive >= 0) {
             const auto& p = r.primitives[s.best_primitive];
@@ -259,7 +274,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             for (const auto& [label, count] : LargestThree(holds)) {
               const auto it = surfaces.find(label);
               got += separator + std::to_string(count) + " px of " +
-                     (it == surfaces.end() ? std::string("no surface") : it->second->object + "/" + it->second->part);
+                     (it == surfaces.end() ? std::string("no surface") : it->second.object + "/" + it->second.part);
               separator = ", ";
             }
           }
