@@ -326,26 +326,25 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   const Eigen::Matrix3f R_sw = T_sw.linear();
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
   pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
-  // Each point and normal constructed once, in place (a resize would zero them all first).
-  const size_t size = in.cloud->size();
-  xyz->points.reserve(size);
-  normals->points.reserve(size);
-  for (size_t i = 0; i < size; ++i) {
+  xyz->resize(in.cloud->size());
+  xyz->width = in.cloud->width;
+  xyz->height = in.cloud->height;
+  xyz->is_dense = false;
+  normals->resize(in.cloud->size());
+  normals->width = in.cloud->width;
+  normals->height = in.cloud->height;
+  for (size_t i = 0; i < in.cloud->size(); ++i) {
     const auto& n = (*in.normals)[i];
-    pcl::PointXYZ& p = xyz->points.emplace_back();
-    pcl::Normal& q = normals->points.emplace_back();
+    auto& q = (*normals)[i];
     q.curvature = n.curvature;
     if (!std::isfinite(n.normal_x) || !std::isfinite((*in.cloud)[i].x)) {
-      p.x = p.y = p.z = NAN;
+      (*xyz)[i].x = (*xyz)[i].y = (*xyz)[i].z = NAN;
       q.normal_x = q.normal_y = q.normal_z = NAN;
       continue;
     }
-    p.getVector3fMap() = T_sw * (*in.cloud)[i].getVector3fMap();
+    (*xyz)[i].getVector3fMap() = T_sw * (*in.cloud)[i].getVector3fMap();
     q.getNormalVector3fMap() = R_sw * n.getNormalVector3fMap();
   }
-  xyz->width = normals->width = in.cloud->width;
-  xyz->height = normals->height = in.cloud->height;
-  xyz->is_dense = false;
 
   const std::vector<uint8_t>* edges = in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr;
   const PlaneRegions planes = config.plane_regions == "pcl" ? PlaneRegionsPcl(xyz, normals, edges, config)
