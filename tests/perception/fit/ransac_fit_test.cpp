@@ -148,8 +148,9 @@ TEST(RansacFit, CylinderKnownAnswer) {
 // (each at three quarters of its true angle, as a wide window across a small object gives). The
 // inlier band at that range (12.75 mm) holds nearly all of it for a plane laid through its middle;
 // the truncated quadratic of the finished fits must still pick the cylinder, at the right radius.
-// (On the kitchen frames the counted score lost such bottles to planes: see the README's
-// perception figures; this analytic case does not reproduce that loss, both rules pass it.)
+// (On the kitchen frames the counted score lost such bottles to planes: see the perception
+// figures in experiments/MEASUREMENTS.md; this analytic case does not reproduce that loss, both
+// rules pass it.)
 TEST(RansacFit, MsacFindsASmallCylinderUnderSmoothedNormals) {
   std::mt19937_64 rng(11);
   const Eigen::Vector3d a = Eigen::Vector3d::UnitZ(), toward = Eigen::Vector3d::UnitX();

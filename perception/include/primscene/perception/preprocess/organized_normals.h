@@ -7,7 +7,7 @@
 // border the window is clamped instead of the image being mirrored. PCL's mirror path calls a
 // std::function per pixel and took most of a frame's preprocessing (about 9 of 10.5 ms per
 // 320 x 240 frame); this takes about 2 ms. OrganizedNormals.AgreesWithPclIntegralImageNormals
-// compares the two; the figures of both on the kitchen run are in the README.
+// compares the two; the figures of both on the kitchen run are in experiments/MEASUREMENTS.md.
 #pragma once
 
 #include <Eigen/Geometry>

@@ -107,7 +107,7 @@ struct OrganizedConfig {
   // its distance to the plane's model is below refine_distance_m + refine_distance_per_m2 * z^2
   // (z its depth; the sensor's noise grows with z^2), its normal is within refine_max_normal_deg of
   // the plane's, and the neighbour it is reached from is not on a colour edge. Kitchen figures in
-  // the README.
+  // experiments/MEASUREMENTS.md.
   double refine_distance_m = 0.01;        // [m], >= 0
   double refine_distance_per_m2 = 0.005;  // [1/m], >= 0
   double refine_max_normal_deg = 90;      // [deg], 90 = any normal
