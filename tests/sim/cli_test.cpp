@@ -543,6 +543,28 @@ TEST_F(PerceptionCli, BenchRepeatGivesTheSameCountsAndSaysSo) {
   EXPECT_NE(out.find("--repeat"), std::string::npos) << out;
 }
 
+// A backend's figures do not depend on the backends run before it (each has its own simulator, the
+// frames' own shapes are taken once before any backend): the organized row and the noise-limit
+// lines are the same alone and after the labels backend.
+TEST_F(PerceptionCli, BenchGivesEachBackendTheSameFramesWhateverRunsFirst) {
+  auto rows_of = [](const std::string& out) {
+    std::vector<std::vector<std::pair<int, int>>> rows;
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);)
+      if (line.rfind("segment.organized ", 0) == 0 || line.rfind("least squares ", 0) == 0 ||
+          line.rfind("matched rate if every other surface matched ", 0) == 0)
+        rows.push_back(Counts(line));
+    return rows;
+  };
+  const std::string alone = Bench("--backend segment.organized --frames 2");
+  const std::string second = Bench("--backend segment.labels --backend segment.organized --frames 2");
+  const auto a = rows_of(alone), b = rows_of(second);
+  ASSERT_GE(a.size(), 4u) << alone;  // main row, width row, noise-limit lines, the allowed row
+  ASSERT_FALSE(a[0].empty()) << alone;
+  EXPECT_GT(a[0][0].second, 0) << alone;
+  EXPECT_EQ(a, b) << alone << second;
+}
+
 // --details lists each miss with what its best primitive holds: the pixel counts of its three most
 // frequent surfaces, largest first.
 TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
