@@ -232,8 +232,7 @@ void FinalizeGeometry(Primitive* p) {
       if constexpr (kType == PrimitiveType::kCylinder || kType == PrimitiveType::kCone) span.Add(x);
     });
   };
-  const bool valid = p->coefficients.size() == CoefficientCount(p->type) && p->coefficients.size() > 0;
-  switch (valid ? p->type : PrimitiveType::kNone) {
+  switch (distance.valid() ? p->type : PrimitiveType::kNone) {
     case PrimitiveType::kPlane: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kPlane>()); break;
     case PrimitiveType::kSphere: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kSphere>()); break;
     case PrimitiveType::kCylinder:

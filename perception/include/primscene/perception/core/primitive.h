@@ -84,6 +84,8 @@ class ModelDistance {
  public:
   ModelDistance(PrimitiveType type, const Eigen::VectorXd& coefficients);
   double operator()(const Eigen::Vector3d& p) const;
+  // Whether the coefficients are a model of the type (else every distance is infinite).
+  bool valid() const { return valid_; }
   // The same for a type known at compile time, which must be the model's, with valid
   // coefficients: a loop over many points then carries no per-point dispatch. operator() calls it.
   template <PrimitiveType T>
