@@ -619,6 +619,29 @@ TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
   EXPECT_GE(misses, with_best);
 }
 
+// The pot on the kitchen's cooktop (a cylinder, r = 0.1 m, with a flat top) in the first three views
+// of kitchen58.yaml: with fit.ransac.refit_first_with_normals (the default) its refit starts from
+// the inliers with normals, so the points of its top's rim (border points, accepted on their
+// distance alone) no longer hold it too thin. Without it, view 2's pot was refitted to r = 0.091 m,
+// and missed.
+TEST_F(PerceptionCli, BenchFitsThePotAtItsRadiusDespiteItsTopsRim) {
+  std::string out;
+  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
+  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 3 --details", &out), 0)
+      << out;
+  int judged = 0;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("segment.organized ", 0) == 0 && judged == 0) {
+      int matched = 0;
+      const size_t open = line.find('(');
+      if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged);
+    }
+    EXPECT_EQ(line.find("pot/side"), std::string::npos) << line;
+  }
+  EXPECT_GT(judged, 0) << out;
+}
+
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
 // judged as for a real backend, and the row is marked as a ceiling.
 TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {

@@ -1053,6 +1053,24 @@ struct PrimitiveFitter::Impl {
     return border;
   }
 
+  // The points a curved model's first refit reads: with config.refit_first_with_normals, only the
+  // inliers that have a normal (the ones the normal test vetted) when they are at least half of
+  // them; otherwise all. A border point (BorderPoints) is accepted on its distance alone, and the
+  // band of a start that is too thin takes border points of the next face: a pot's flat top, at its
+  // rim, lies within the band of a cylinder 2 cm too thin, and those few points (15 of 494
+  // in one kitchen view), at the end of a 120 degree arc, hold the least-squares radius there (the
+  // pot, r = 0.1 m, refitted to 0.081 -> 0.087 -> 0.091 m in two rounds). The later rounds read
+  // every inlier again. On a small cylinder most inliers are border points, and its normal-bearing
+  // arc alone is too narrow to refit: those keep all their points from the start.
+  std::vector<int> FirstRefitPoints(const std::vector<int>& inliers) const {
+    if (!config.refit_first_with_normals) return inliers;
+    std::vector<int> with_normals;
+    with_normals.reserve(inliers.size());
+    for (int i : inliers)
+      if (has_normal[static_cast<size_t>(i)]) with_normals.push_back(i);
+    return 2 * with_normals.size() >= inliers.size() ? with_normals : inliers;
+  }
+
   // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
   bool Finish(PrimitiveType type, const Eigen::VectorXf& k, const std::vector<int>& remaining,
               const std::vector<int>& candidates, int min_inliers, FitResult* out, Rejection* why,
@@ -1074,7 +1092,7 @@ struct PrimitiveFitter::Impl {
           Eigen::Vector4d plane;
           if (!LeastSquaresPlane(inliers, &plane, &kc, &distances)) break;
           kc = Canonical(type, plane.cast<float>(), inliers);
-        } else if (!GeometricRefit(type, inliers, &kc)) {
+        } else if (!GeometricRefit(type, round == 0 ? FirstRefitPoints(inliers) : inliers, &kc)) {
           break;
         }
         inliers = GeometricInliers(type, kc, candidates, &distances);

@@ -228,6 +228,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.border_max_step_per_m2, "border_max_step_per_m2", "1/m", 0, 10,
                   "organized: ... each at most this times range^2 behind the pixel it grew from (0 = any)");
          f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
+         f.Bool(&s.refit_first_with_normals, "refit_first_with_normals",
+                "curved refit: first round on the inliers with normals when they are at least half");
          f.Choice(&s.cone_start, "cone_start", {"sampled", "normals", "both"},
                   "cone hypotheses: sampled = PCL's three-point cones; normals = one from all of a part's normals (msac)");
          f.Choice(&s.cylinder_start, "cylinder_start", {"sampled", "normals", "both"},

@@ -89,6 +89,13 @@ struct FitConfig {
                                         // (labels as segments 91.3 -> 93.5 % at 0.02); kitchen run
                                         // 0.979 / 0.833 / 846 -> 0.980 / 0.834 / 827
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
+  bool refit_first_with_normals = true;  // a curved model's first refit reads only its inliers with
+                                        // normals when they are at least half of them, not the
+                                        // border points as well (PrimitiveFitter: FirstRefitPoints).
+                                        // 2026-12-23, bench perception (noise on), kitchen / tabletop
+                                        // matched, false -> true: organized 906 -> 915 / 221 -> 223,
+                                        // labels as segments 938 -> 941 / 226 -> 226; kitchen run
+                                        // 0.981 / 0.865 / 1236 -> 0.981 / 0.865 / 1242
   // Where the cone and cylinder hypotheses come from: sampled = PCL's models, a minimal sample of
   // points with their normals per hypothesis (three for a cone, two for a cylinder); normals = one
   // hypothesis from all of the part's points and normals (PrimitiveFitter: ConeStart,
