@@ -128,9 +128,11 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   // count), what lies there relative to `a`'s plane as seen from the sensor: `in_front`, points
   // nearer than the plane by more than max_offset_m (an occluder: a cabinet in front of a wall);
   // `behind`, points beyond it by more than that (a recess: the carcass seen through the gap
-  // between two doors) or points of another, non-coplanar primitive within it (the 4 cm top face
-  // of the lower fridge door seen through the gap below the upper one). Unassigned points on the
-  // plane and invalid points count as neither.
+  // between two doors) or points of another, non-coplanar primitive within it on its far side (the
+  // 4 cm top face of the lower fridge door seen through the gap below the upper one). Unassigned
+  // points on the plane, invalid points, and another primitive's points within it on the sensor's
+  // side (the foot of an object standing on a counter top: a kettle's base between two parts of
+  // the top kept them apart as a recess) count as neither.
   struct Between {
     int coplanar = 0, behind = 0, in_front = 0;
   };
@@ -160,7 +162,7 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
       if (k == a || k == b || !pcl::isFinite(x)) continue;
       const double s = side(x.getVector3fMap().cast<double>()) * (sensor_positive ? 1 : -1);  // > 0: in front
       if (s > config.max_offset_m) ++out.in_front;
-      else if (s < -config.max_offset_m || k >= 0) ++out.behind;
+      else if (s < -config.max_offset_m || (k >= 0 && s < 0)) ++out.behind;
     }
     return out;
   };

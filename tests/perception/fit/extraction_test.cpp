@@ -310,6 +310,38 @@ TEST(Coplanar, KeepsFrontsApartAcrossARecess) {
   }
 }
 
+// A wall 2 m in front of the sensor with a dark board leaning on it between columns 148 and 172: a
+// plane tilted by about 4 degrees, touching the wall at its left edge and 12 mm in front of it at
+// its right. The line between the two wall parts crosses only the board, all of it on the sensor's
+// side of the wall and within fit.coplanar.max_offset_m: the foot of something standing on (or
+// against) the plane, not a recess, so the two parts are one wall. (Points of another primitive
+// within the band count as a recess only beyond the plane, as the top face of a lower fridge door
+// seen through the gap under the upper one: KeepsFrontsApartAcrossARecess keeps that rule.)
+TEST(Coplanar, MergesAWallAroundTheFootOfSomethingLeaningOnIt) {
+  const int w = kFrontalW, h = kFrontalH;
+  auto board = [](int u) { return u >= 148 && u < 172; };
+  const LabelledCloud cloud = FrontalCloud(
+      5, [&](int u) { return board(u) ? 2.0 - 0.012 * (u - 148) / 23.0 : 2.0; },
+      [&](int u, LabelledPoint* p) { board(u) ? Paint(p, 60, 50, 45) : Paint(p, 230, 225, 210); });
+  const ExtractionConfig config;
+  const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+  const int left = r.point_primitive[static_cast<size_t>(h / 2) * w + 60];
+  const int right = r.point_primitive[static_cast<size_t>(h / 2) * w + 260];
+  const int on_board = r.point_primitive[static_cast<size_t>(h / 2) * w + 164];
+  ASSERT_GE(left, 0);
+  ASSERT_GE(right, 0);
+  ASSERT_GE(on_board, 0);
+  EXPECT_NE(on_board, left) << "the board is a primitive of its own";
+  EXPECT_EQ(left, right) << "the wall's two parts are one primitive";
+  int walls = 0;
+  for (const auto& p : r.primitives)
+    if (p.type == PrimitiveType::kPlane && std::abs(p.PlaneNormal().normalized().z()) > 0.999 &&
+        std::abs(std::abs(p.coefficients(3) / p.PlaneNormal().norm()) - 2.0) < 0.01)
+      ++walls;
+  EXPECT_EQ(walls, 1);
+}
+
 // Three coplanar fronts 2 m in front of the sensor, oak with a 1 px light gap line between them
 // (a 4 mm gap: no depth edge, only a colour one; one line on a column the 2 px subsampling skips).
 // With colour edges, segment.organized and fit.coplanar keep three front planes: the neighbours
