@@ -168,10 +168,22 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   };
   // A single stray pixel on that line does not separate them.
   constexpr int kMinPixelsBetween = 2;
+  // Fewer contacts than this do not make two planes fragments of one face (2026-12-23: with 2 or 8,
+  // the side of drawer_w3 in the regression views, results/reference/kitchen_regression.json,
+  // fused into another plane, IoU 1.0 -> 0.47; from 16 on it stays apart; bench perception,
+  // organized / lccp kitchen matched, 918 / 905 with 2, 917 / 903 with 16; the 58-view kitchen
+  // run's OverlappingIndex 0.867 with 2, 0.868 with 16).
+  constexpr int kMinTouchingPairs = 16;
   auto kept_apart = [&](int i, int j) {
     if (!use_edges) return false;
     const auto it = contacts.find(ContactKey(i, j));  // i < j
     if (it != contacts.end() && it->second.across > it->second.plain) return true;
+    // Two that meet without an edge along kMinTouchingPairs pixel pairs or more are fragments of
+    // one face, whatever the line between their centroids crosses: two pieces of a counter top's
+    // 4 cm front, touching at 22 pairs, were kept apart as across a recess by 4 pixels of a third
+    // piece on that line, a small plane tilted beyond the coplanar tolerance whose points lay 1-5
+    // mm behind theirs.
+    if (it != contacts.end() && it->second.plain >= kMinTouchingPairs) return false;
     if (pixel_count[static_cast<size_t>(i)] == 0 || pixel_count[static_cast<size_t>(j)] == 0) return false;
     const Between on_line = between(i, j);
     if (on_line.coplanar >= kMinPixelsBetween) return true;

@@ -342,6 +342,38 @@ TEST(Coplanar, MergesAWallAroundTheFootOfSomethingLeaningOnIt) {
   EXPECT_EQ(walls, 1);
 }
 
+// A wall 2 m in front of the sensor, one colour, given as three labelled parts (segment.labels):
+// the left half, the right half, and a 20 x 20 px facet where they meet in the middle rows, tilted
+// by about 4 degrees and up to 1 cm behind the wall. The halves touch above and below the facet
+// without a colour edge: fragments of one face, so fit.coplanar merges them, although the line
+// between their centroids crosses only the facet, another primitive within the band on the far
+// side, which counts as a recess between two planes that do not touch.
+TEST(Coplanar, MergesTouchingFragmentsWhateverTheirCentroidLineCrosses) {
+  const int w = kFrontalW, h = kFrontalH;
+  auto facet = [](int u, int v) { return u >= 150 && u < 170 && v >= 110 && v < 130; };
+  LabelledCloud cloud = FrontalCloud(6, [](int) { return 2.0; }, [](int, LabelledPoint* p) { Paint(p, 200, 190, 170); });
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      LabelledPoint& p = cloud[static_cast<size_t>(v) * w + u];
+      p.label = u < w / 2 ? 1 : 2;
+      if (!facet(u, v)) continue;
+      p.label = 3;
+      p.getVector3fMap() *= static_cast<float>((2.0 + 0.01 * (u - 150) / 19.0) / 2.0);  // along its ray
+    }
+  ExtractionConfig config;
+  config.segmenter = "segment.labels";
+  const ExtractionResult r = Extract(cloud, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+  const int left = r.point_primitive[static_cast<size_t>(h / 2) * w + 60];
+  const int right = r.point_primitive[static_cast<size_t>(h / 2) * w + 260];
+  const int on_facet = r.point_primitive[static_cast<size_t>(120) * w + 166];
+  ASSERT_GE(left, 0);
+  ASSERT_GE(right, 0);
+  ASSERT_GE(on_facet, 0);
+  EXPECT_NE(on_facet, left) << "the facet is a primitive of its own";
+  EXPECT_EQ(left, right) << "the two halves are one primitive";
+}
+
 // Three coplanar fronts 2 m in front of the sensor, oak with a 1 px light gap line between them
 // (a 4 mm gap: no depth edge, only a colour one; one line on a column the 2 px subsampling skips).
 // With colour edges, segment.organized and fit.coplanar keep three front planes: the neighbours
