@@ -62,7 +62,7 @@ std::unordered_map<uint64_t, Contacts> CountContacts(const PreprocessedCloud& pr
 // when the stretch of that line between them crosses more recess than occluder (the two fridge
 // doors, 2 cm apart, with the lower one's top face and the carcass between them). A wall seen on both sides of
 // a cabinet (the line crosses the cabinet, in front of the wall) and fragments of one face (they
-// meet without an edge) are still merged.
+// meet without an edge, at kMinTouchingPairs pixel pairs or more) are still merged.
 void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, std::vector<Primitive>* primitives,
                    std::vector<int>* pre_primitive) {
   const size_t n = primitives->size();

@@ -1054,21 +1054,22 @@ struct PrimitiveFitter::Impl {
   }
 
   // The points a curved model's first refit reads: with config.refit_first_with_normals, only the
-  // inliers that have a normal (the ones the normal test vetted) when they are at least half of
-  // them; otherwise all. A border point (BorderPoints) is accepted on its distance alone, and the
-  // band of a start that is too thin takes border points of the next face: a pot's flat top, at its
-  // rim, lies within the band of a cylinder 2 cm too thin, and those few points (15 of 494
-  // in one kitchen view), at the end of a 120 degree arc, hold the least-squares radius there (the
-  // pot, r = 0.1 m, refitted to 0.081 -> 0.087 -> 0.091 m in two rounds). The later rounds read
-  // every inlier again. On a small cylinder most inliers are border points, and its normal-bearing
-  // arc alone is too narrow to refit: those keep all their points from the start.
-  std::vector<int> FirstRefitPoints(const std::vector<int>& inliers) const {
+  // inliers that have a normal (the ones the normal test vetted), gathered in `with_normals`, when
+  // they are at least half of them; otherwise all. A border point (BorderPoints) is accepted on
+  // its distance alone, and the band of a start that is too thin takes border points of the next
+  // face: a pot's flat top, at its rim, lies within the band of a cylinder 2 cm too thin, and
+  // those few points (15 of 494 in one kitchen view), at the end of a 120 degree arc, hold the
+  // least-squares radius there (the pot, r = 0.1 m, refitted to 0.081 -> 0.087 -> 0.091 m in two
+  // rounds). The later rounds read every inlier again. On a small cylinder most inliers are border
+  // points, and its normal-bearing arc alone is too narrow to refit: those keep all their points
+  // from the start.
+  const std::vector<int>& FirstRefitPoints(const std::vector<int>& inliers, std::vector<int>* with_normals) const {
     if (!config.refit_first_with_normals) return inliers;
-    std::vector<int> with_normals;
-    with_normals.reserve(inliers.size());
+    with_normals->clear();
+    with_normals->reserve(inliers.size());
     for (int i : inliers)
-      if (has_normal[static_cast<size_t>(i)]) with_normals.push_back(i);
-    return 2 * with_normals.size() >= inliers.size() ? with_normals : inliers;
+      if (has_normal[static_cast<size_t>(i)]) with_normals->push_back(i);
+    return 2 * with_normals->size() >= inliers.size() ? *with_normals : inliers;
   }
 
   // `candidates`: `remaining` plus the segment's border points without normals (see BorderPoints).
@@ -1086,13 +1087,14 @@ struct PrimitiveFitter::Impl {
     Eigen::VectorXd kc = Canonical(type, k, first);
     std::vector<double> distances;  // planes: the inliers' distances to kc
     std::vector<int> inliers = GeometricInliers(type, kc, candidates, &distances);
+    std::vector<int> with_normals;  // FirstRefitPoints' list
     if (config.refit)
       for (int round = 0; round < kRefitRounds; ++round) {
         if (type == PrimitiveType::kPlane) {
           Eigen::Vector4d plane;
           if (!LeastSquaresPlane(inliers, &plane, &kc, &distances)) break;
           kc = Canonical(type, plane.cast<float>(), inliers);
-        } else if (!GeometricRefit(type, round == 0 ? FirstRefitPoints(inliers) : inliers, &kc)) {
+        } else if (!GeometricRefit(type, round == 0 ? FirstRefitPoints(inliers, &with_normals) : inliers, &kc)) {
           break;
         }
         inliers = GeometricInliers(type, kc, candidates, &distances);
