@@ -223,27 +223,25 @@ void FinalizeGeometry(Primitive* p) {
   const bool axial = Axial(p->type, p->coefficients);
   AxialSpan span(axial ? p->coefficients : Eigen::VectorXd::Zero(7));
   double sq = 0;
-  // The box pass with the model's distance for its type, chosen once, not at every point.
+  // The box pass with the model's distance for its type, chosen once, not at every point (kNone:
+  // no valid model, ModelDistance's own dispatch, every distance infinite).
   auto box_with = [&](auto type) {
     constexpr PrimitiveType kType = decltype(type)::value;
     return BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
-      const double d = distance.At<kType>(x);
+      double d;
+      if constexpr (kType == PrimitiveType::kNone) d = distance(x);
+      else d = distance.At<kType>(x);
       sq += d * d;
       if constexpr (kType == PrimitiveType::kCylinder || kType == PrimitiveType::kCone) span.Add(x);
     });
   };
-  switch (distance.valid() ? p->type : PrimitiveType::kNone) {
-    case PrimitiveType::kPlane: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kPlane>()); break;
-    case PrimitiveType::kSphere: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kSphere>()); break;
-    case PrimitiveType::kCylinder:
-      p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kCylinder>());
-      break;
-    case PrimitiveType::kCone: p->obb = box_with(std::integral_constant<PrimitiveType, PrimitiveType::kCone>()); break;
-    default:  // no model: every distance infinite (ModelDistance's rule)
-      p->obb = BoxAbout(points, mean, [&](const Eigen::Vector3d& x) {
-        const double d = distance(x);
-        sq += d * d;
-      });
+  using P = PrimitiveType;
+  switch (distance.valid() ? p->type : P::kNone) {
+    case P::kPlane: p->obb = box_with(std::integral_constant<P, P::kPlane>()); break;
+    case P::kSphere: p->obb = box_with(std::integral_constant<P, P::kSphere>()); break;
+    case P::kCylinder: p->obb = box_with(std::integral_constant<P, P::kCylinder>()); break;
+    case P::kCone: p->obb = box_with(std::integral_constant<P, P::kCone>()); break;
+    default: p->obb = box_with(std::integral_constant<P, P::kNone>());
   }
   p->visual_centroid = mean;
   p->geometric_centroid = CentroidFrom(p->type, p->coefficients, mean, span.lo, span.hi);

@@ -1039,7 +1039,7 @@ struct PrimitiveFitter::Impl {
             const int j = vv * w + uu;
             if (mark[static_cast<size_t>(j)] == seen) continue;
             const auto& p = (*xyz)[j];
-            if (!std::isfinite(p.x) || std::isfinite((*in->normals)[j].normal_x)) continue;
+            if (!std::isfinite(p.x) || has_normal[static_cast<size_t>(j)]) continue;
             // Not behind the pixel it grows from: the far side of a depth jump.
             if (max_step > 0 && (p.getVector3fMap().cast<double>() - sensor).norm() - ri > max_step * ri * ri) continue;
             mark[static_cast<size_t>(j)] = seen;
@@ -1165,7 +1165,7 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
     for (int v = 0; v < height; ++v)
       for (int u = 0; u < width; ++u) {
         const size_t i = static_cast<size_t>(v) * width + u;
-        if (!std::isfinite(in_points[i].x) || std::isfinite(in_normals[i].normal_x)) continue;
+        if (!std::isfinite(in_points[i].x) || has_normal[i]) continue;  // a border point has none
         for (int dv = -1; dv <= 1; ++dv)
           for (int du = -1; du <= 1; ++du) {
             const int uu = u + du, vv = v + dv;
