@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "primscene/perception/preprocess/organized_normals.h"
 
@@ -114,35 +115,75 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     out.cloud->points.reserve(static_cast<size_t>(ws) * hs);  // taken block by block below
     const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
     const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
-    // The squared map-back distance of each block of the row (negative: its point is not finite),
-    // and each column's block column, so the per-pixel loop does no division.
-    std::vector<float> block_max_d2(static_cast<size_t>(ws));
-    std::vector<int> block_col(static_cast<size_t>(w));
-    for (int u = 0; u < w; ++u) block_col[static_cast<size_t>(u)] = u / s;
+    // Per block of the row: the squared map-back distance and the block mean's squared distance
+    // (both negative when its point is not finite, or the mean's when there is no block mean), the
+    // mean's running sums (x, y, z and the count) and the count of its mapped pixels that are too
+    // far for the mean, to which each input row adds once.
+    std::vector<float> block_max_d2(static_cast<size_t>(ws)), block_mean_d2(static_cast<size_t>(ws));
+    std::vector<Eigen::Vector4f> block_sum(static_cast<size_t>(ws), Eigen::Vector4f::Zero());
+    std::vector<float> block_too_far(static_cast<size_t>(ws), 0.f);
+    const float m0 = static_cast<float>(config.subsample.mean_distance_m);
+    const float mk2 = static_cast<float>(config.subsample.mean_per_m2);
+    // One input row's map-back and block sums; `step` is s, a compile-time constant for s = 2.
+    auto map_row = [&](auto step, int bv, const LabelledPoint* in_row, int* out_row, const LabelledPoint* blocks) {
+      const int st = step;
+      for (int bu = 0; bu < ws; ++bu) {
+        const float max_d2 = block_max_d2[static_cast<size_t>(bu)];
+        const float mean_d2 = block_mean_d2[static_cast<size_t>(bu)];
+        const float ax = blocks[bu].x, ay = blocks[bu].y, az = blocks[bu].z;
+        const int index = max_d2 >= 0 ? bv * ws + bu : -1;
+        const int u0 = bu * st, n = std::min(st, w - u0);
+        // Without a branch: which pixels join the mean is noise, so a branch would often mispredict.
+        // A non-finite pixel fails both comparisons (NaN or infinite distance).
+        float sx = 0, sy = 0, sz = 0, count = 0, mapped = 0;
+        for (int k = 0; k < n; ++k) {
+          const float x = in_row[u0 + k].x, y = in_row[u0 + k].y, z = in_row[u0 + k].z;
+          const float d2 = (x - ax) * (x - ax) + (y - ay) * (y - ay) + (z - az) * (z - az);
+          out_row[u0 + k] = d2 <= max_d2 ? index : -1;
+          const bool join = d2 <= mean_d2;
+          sx += join ? x : 0.f;
+          sy += join ? y : 0.f;
+          sz += join ? z : 0.f;
+          count += join ? 1.f : 0.f;
+          mapped += d2 <= max_d2 ? 1.f : 0.f;
+        }
+        block_sum[static_cast<size_t>(bu)] += Eigen::Vector4f(sx, sy, sz, count);
+        block_too_far[static_cast<size_t>(bu)] += mapped - count;
+      }
+    };
     for (int bv = 0; bv < hs; ++bv) {
       for (int bu = 0; bu < ws; ++bu) {
         out.cloud->points.push_back(input[static_cast<size_t>(bv * s) * w + static_cast<size_t>(bu * s)]);
         LabelledPoint& b = out.cloud->points.back();
         crop_and_arm(b);
         float& max_d2 = block_max_d2[static_cast<size_t>(bu)];
-        max_d2 = -1.f;
+        float& mean_d2 = block_mean_d2[static_cast<size_t>(bu)];
+        max_d2 = mean_d2 = -1.f;
         if (!Finite(b)) continue;
-        const float max_d = d0 + k2 * (b.getVector3fMap() - c).squaredNorm();
+        const float range2 = (b.getVector3fMap() - c).squaredNorm();
+        const float max_d = d0 + k2 * range2;
         max_d2 = max_d * max_d;
+        const float mean_d = m0 + mk2 * range2;
+        if (config.subsample.block_mean) mean_d2 = std::min(mean_d * mean_d, max_d2);
       }
-      const LabelledPoint* blocks = &(*out.cloud)[static_cast<size_t>(bv) * ws];
+      LabelledPoint* blocks = &(*out.cloud)[static_cast<size_t>(bv) * ws];
       for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) {
         const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
         int* out_row = &out.from_input[static_cast<size_t>(v) * w];
-        for (int u = 0; u < w; ++u) {
-          const int bu = block_col[static_cast<size_t>(u)];
-          const float max_d2 = block_max_d2[static_cast<size_t>(bu)];
-          // A non-finite input point fails the comparison (NaN or infinite distance).
-          out_row[u] = max_d2 >= 0 && (in_row[u].getVector3fMap() - blocks[bu].getVector3fMap()).squaredNorm() <= max_d2
-                           ? bv * ws + bu
-                           : -1;
-        }
+        if (s == 2) map_row(std::integral_constant<int, 2>{}, bv, in_row, out_row, blocks);
+        else map_row(s, bv, in_row, out_row, blocks);
         if (colour_edges) grey_row(v);
+      }
+      // The block's point is the mean of its pixels (its own among them) when every pixel that maps
+      // back to it is near enough: all or none, since a mean of the pixels that happen to be near
+      // its first one would take more of those whose noise pulls them towards it, and so flatten a
+      // surface seen at a slant (tabletop box_1/-x: 5.8 deg off with such a mean in view 5).
+      for (int bu = 0; bu < ws; ++bu) {
+        Eigen::Vector4f& sum = block_sum[static_cast<size_t>(bu)];
+        float& too_far = block_too_far[static_cast<size_t>(bu)];
+        if (sum.w() > 1 && too_far == 0) blocks[bu].getVector3fMap() = sum.head<3>() / sum.w();
+        sum.setZero();
+        too_far = 0;
       }
     }
     out.cloud->width = static_cast<uint32_t>(ws);

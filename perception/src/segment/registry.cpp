@@ -42,13 +42,16 @@ const std::vector<StageDef>& Stages() {
          c.seed = static_cast<uint64_t>(seed);
          f.Choice(&c.segmenter, "segmenter", kSegmenters, "part segmentation backend");
        }},
-      {"preprocess.subsample", "keep every step-th pixel of an organized cloud in each direction",
+      {"preprocess.subsample", "one point per step x step block of an organized cloud (its first pixel, or the mean of its pixels near it)",
        [](Fields& f, ExtractionConfig& c) {
          auto& s = c.preprocess.subsample;
          f.Int(&s.step_px, "step_px", "px", 1, 16, "subsampling step; 1 = off");
          f.Double(&s.map_back_distance_m, "map_back_distance_m", "m", 0, 1,
                   "an input pixel takes its block's labels only within this distance");
          f.Double(&s.map_back_per_m2, "map_back_per_m2", "1/m", 0, 1, "... plus this times the squared range");
+         f.Bool(&s.block_mean, "block_mean", "each block's point is the mean of its pixels near its first one");
+         f.Double(&s.mean_distance_m, "mean_distance_m", "m", 0, 1, "a pixel joins its block's mean within this distance");
+         f.Double(&s.mean_per_m2, "mean_per_m2", "1/m", 0, 1, "... plus this times the squared range");
        }},
       {"preprocess.crop_sphere", "keep points within a (semi-)sphere around the sensor",
        [](Fields& f, ExtractionConfig& c) {

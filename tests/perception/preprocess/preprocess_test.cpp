@@ -54,6 +54,43 @@ TEST(Preprocess, CropArmBoxesSubsampleAndNormals) {
   EXPECT_EQ(half.cloud->height, 15u);
 }
 
+// The block mean at step 2 on a wall at 1 m with the sensor's pixel spacing there (2 mm): a block
+// whose pixels all lie within the mean's distance of its first one (1 cm at 1 m) becomes their
+// mean (the wall's depth noise, here +-4 mm per pixel, averages out; a NaN pixel is left out); a
+// block with one pixel 1.5 cm behind keeps its first pixel, all or none, though that pixel still
+// maps back to it (2.5 cm); a block whose first pixel is NaN stays NaN. With block_mean off each
+// block is its first pixel, and the map-back is the same.
+TEST(Preprocess, BlockMeanAveragesSmoothBlocksOnly) {
+  LabelledCloud c = Wall(40, 30, 0.002f);
+  for (int v = 0; v < 30; ++v)
+    for (int u = 0; u < 40; ++u) c[v * 40 + u].z += ((u + v) % 2 ? 0.004f : -0.004f);
+  c[1 * 40 + 1].x = c[1 * 40 + 1].y = c[1 * 40 + 1].z = NAN;  // block (0, 0): three finite pixels
+  c[0 * 40 + 5].z += 0.015f;                                   // block (2, 0): one pixel behind
+  c[2 * 40 + 4].x = c[2 * 40 + 4].y = c[2 * 40 + 4].z = NAN;  // block (2, 1): its first pixel NaN
+  PreprocessConfig config;
+  config.subsample.step_px = 2;
+  ASSERT_TRUE(config.subsample.block_mean);  // the default
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(out.cloud->width, 20u);
+  auto block = [](const PreprocessedCloud& o, int bu, int bv) -> Eigen::Vector3f {
+    return (*o.cloud)[bv * 20 + bu].getVector3fMap();
+  };
+  auto pixel = [&](int u, int v) -> Eigen::Vector3f { return c[v * 40 + u].getVector3fMap(); };
+  EXPECT_LT((block(out, 0, 0) - (pixel(0, 0) + pixel(1, 0) + pixel(0, 1)) / 3.f).norm(), 1e-6f);
+  const Eigen::Vector3f mean = (pixel(10, 10) + pixel(11, 10) + pixel(10, 11) + pixel(11, 11)) / 4.f;
+  EXPECT_LT((block(out, 5, 5) - mean).norm(), 1e-6f);
+  EXPECT_NEAR(block(out, 5, 5).z(), 1.0f, 1e-6f);
+  EXPECT_LT((block(out, 2, 0) - pixel(4, 0)).norm(), 1e-7f);
+  EXPECT_EQ(out.from_input[0 * 40 + 5], 2) << "the pixel behind maps back to its block";
+  EXPECT_FALSE(std::isfinite(block(out, 2, 1).z()));
+  EXPECT_EQ(out.from_input[2 * 40 + 5], -1);
+  config.subsample.block_mean = false;
+  const auto first = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  EXPECT_LT((block(first, 5, 5) - pixel(10, 10)).norm(), 1e-7f);
+  EXPECT_LT((block(first, 0, 0) - pixel(0, 0)).norm(), 1e-7f);
+  EXPECT_EQ(first.from_input, out.from_input);
+}
+
 TEST(Preprocess, ArmBoxesRemoveExactlyThePointsInsideRotatedBoxes) {
   // A 1 m x 1 m plane of 5 mm spacing at z = 1, three boxes: two rotated ones across it, one far
   // off. A point goes exactly when it lies in a box grown by the margin (its own frame's test).

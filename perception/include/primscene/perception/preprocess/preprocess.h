@@ -23,12 +23,22 @@ struct ArmBox {
   Eigen::Vector3d half_extents_m = Eigen::Vector3d::Zero();       // >= 0 [m]
 };
 
-// preprocess.subsample: keep every step-th pixel of an organized cloud in each direction.
+// preprocess.subsample: one point per step x step block of an organized cloud (its first pixel, or the
+// mean of the block's pixels near it).
 struct SubsampleConfig {
   int step_px = 2;                     // 1 = off, >= 1
   double map_back_distance_m = 0.02;   // an input pixel inherits its block's result only within this
                                        // [m], >= 0 ...
   double map_back_per_m2 = 0.005;      // ... plus this times the squared range [1/m], >= 0 (depth noise)
+  // Each block's point is the mean of its pixels when every pixel that maps back to it lies within
+  // mean_distance_m + mean_per_m2 x range^2 of the block's first pixel (else, and without it, that
+  // pixel alone): a quarter of the depth noise's variance at step 2, which also shrinks the noise's
+  // bias on least-squares normals, without averaging across a depth edge. Bench (2026-12-23):
+  // kitchen organized 917 -> 968 / 1345 matched, labels 941 -> 1047; tabletop organized 223 -> 225
+  // / 230. A mean of just the pixels within the distance: 959 and 222 (it flattens slanted faces).
+  bool block_mean = true;
+  double mean_distance_m = 0.005;  // [m], >= 0
+  double mean_per_m2 = 0.005;     // [1/m], >= 0 (the depth noise grows with the squared range)
 };
 // preprocess.crop_sphere: keep points within radius_m of the sensor (and in front of it).
 struct CropSphereConfig {
