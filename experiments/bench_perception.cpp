@@ -92,7 +92,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     int failed_frames = 0;  // extraction status not ok
     int width_judged[4] = {0, 0, 0, 0}, width_matched[4] = {0, 0, 0, 0};  // by kWidthBins
     // The judged plane surfaces, and those whose own points' least-squares plane (VisibleShapes)
-    // is within the normal tolerance: what the frames' noise allows, whatever the method.
+    // is within the normal tolerance: what the frames' noise allows a least-squares fit of the raw
+    // pixels (not a bound: averaging the pixels first, preprocess.subsample.block_mean, also
+    // shrinks the noise's bias on the normal, and perfect parts matched more than this allows).
     int planes[4] = {0, 0, 0, 0}, planes_own_ok[4] = {0, 0, 0, 0}, planes_trimmed_ok[4] = {0, 0, 0, 0};
     // The judged cylinders and spheres, and those whose own points' radius, fitted across the true
     // axis (OwnRadii), is within the radius tolerance.
@@ -354,7 +356,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   {
     const Row& r = rows[backends.front()];
     std::printf("judged plane surfaces whose own points' plane is within %.0f deg of the truth (what the frames' noise "
-                "allows the normal test, whatever the method)\n",
+                "allows a least-squares fit of the raw pixels; averaging them first can do better)\n",
                 kMatch.max_normal_deg);
     int planes_off = 0;  // by least squares
     for (const auto& [name, ok] : {std::pair{"least squares", r.planes_own_ok},

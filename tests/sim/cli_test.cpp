@@ -619,15 +619,16 @@ TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
   EXPECT_GE(misses, with_best);
 }
 
-// The pot on the kitchen's cooktop (a cylinder, r = 0.1 m, with a flat top) in the first 11 views
-// of kitchen58.yaml: with fit.ransac.refit_first_with_normals (the default) its refit starts from
-// the inliers with normals, so the points of its top's rim (border points, accepted on their
-// distance alone) no longer hold it too thin. Without it, view 10's pot is refitted to r = 0.087 m,
-// and missed (and before preprocess.subsample.block_mean, view 2's, to r = 0.091 m).
-TEST_F(PerceptionCli, BenchFitsThePotAtItsRadiusDespiteItsTopsRim) {
+// The pot and the kettle on the kitchen's counter (cylinders, r = 0.1 and 0.08 m, each with a flat
+// top) in the first 20 views of kitchen58.yaml: with fit.ransac.refit_first_with_normals (the
+// default) a curved refit starts from the inliers with normals, so the points of a top's rim
+// (border points, accepted on their distance alone) no longer hold it too thin. Without it, view
+// 19's kettle is refitted to r = 0.074 m, and missed (before preprocess.subsample.block_mean and
+// the narrower band, view 2's pot was, to r = 0.091 m).
+TEST_F(PerceptionCli, BenchFitsThePotAndTheKettleDespiteTheirTopsRims) {
   std::string out;
   const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
-  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 11 --details", &out), 0)
+  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 20 --details", &out), 0)
       << out;
   int judged = 0;
   std::istringstream lines(out);
@@ -637,9 +638,10 @@ TEST_F(PerceptionCli, BenchFitsThePotAtItsRadiusDespiteItsTopsRim) {
       const size_t open = line.find('(');
       if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged);
     }
-    // An unmatched surface's line names it as "label N TYPE NAME (": other lines may name the pot
-    // as a surface another primitive holds pixels of.
+    // An unmatched surface's line names it as "label N TYPE NAME (": other lines may name them as
+    // surfaces another primitive holds pixels of.
     EXPECT_EQ(line.find(" cylinder pot/side ("), std::string::npos) << line;
+    EXPECT_EQ(line.find(" cylinder kettle/side ("), std::string::npos) << line;
   }
   EXPECT_GT(judged, 0) << out;
 }

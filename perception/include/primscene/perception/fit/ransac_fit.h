@@ -28,8 +28,14 @@ struct FitConfig {
   double distance_threshold_m = 0.006;  // inlier band [m], > 0: hypotheses are scored with PCL's
                                         // normal-weighted distance, final inliers geometrically
                                         // (3 sigma of the Xtion's axial noise at 1 m, Nguyen 2012)
-  double distance_threshold_per_m2 = 0.003;  // final inliers: the band grows by this times the squared
-                                        // range to the sensor [1/m], >= 0 (depth noise grows with z^2)
+  double distance_threshold_per_m2 = 0.001;  // final inliers: the band grows by this times the squared
+                                        // range to the sensor [1/m], >= 0 (depth noise grows with z^2):
+                                        // 1 cm at 2 m, about 3 sigma of the kitchen's depth noise
+                                        // after preprocess.subsample.block_mean (which halves it).
+                                        // Bench, block mean on (2026-12-23), 0.003 -> 0.0015 ->
+                                        // 0.001 -> 0.0005: kitchen organized 967 -> 989 -> 997 -> 995
+                                        // / 1345, labels 1051 -> 1081 -> 1081 -> 1059; tabletop
+                                        // 222 -> 222 -> 224 -> 224 / 230; fit +2 % at 0.001
   std::string scoring = "msac";         // how hypotheses are ranked: msac = the final inlier rule
                                         // (band at the point's range, normal within
                                         // max_normal_angle_deg) with the truncated quadratic weight

@@ -34,8 +34,10 @@ struct SubsampleConfig {
   // mean_distance_m + mean_per_m2 x range^2 of the block's first pixel (else, and without it, that
   // pixel alone): a quarter of the depth noise's variance at step 2, which also shrinks the noise's
   // bias on least-squares normals, without averaging across a depth edge. Bench (2026-12-23):
-  // kitchen organized 917 -> 968 / 1345 matched, labels 941 -> 1047; tabletop organized 223 -> 225
-  // / 230. A mean of just the pixels within the distance: 959 and 222 (it flattens slanted faces).
+  // kitchen organized 917 -> 967 / 1345 matched, labels 941 -> 1051; tabletop organized 223 -> 222
+  // / 230; kitchen run OverlappingIndex 0.868 -> 0.864. At 1 cm + 5 mm/m^2: 968, tabletop 225, but
+  // OverlappingIndex 0.851 (recesses of 2-3 cm between drawer fronts, seen at 2 m, averaged away);
+  // a mean of just the pixels within 1 cm + 5 mm/m^2: 959 and 222 (it flattens slanted faces).
   bool block_mean = true;
   double mean_distance_m = 0.005;  // [m], >= 0
   double mean_per_m2 = 0.005;     // [1/m], >= 0 (the depth noise grows with the squared range)
