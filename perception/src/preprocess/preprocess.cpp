@@ -106,85 +106,78 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   };
 
   if (s > 1) {
-    // 1. Organized subsampling, one row of blocks at a time: its points are taken, cropped and
-    // filtered, then the block's input rows are mapped back to them (each input point's processed
-    // point: its block's point within the map-back distance, -1 otherwise; after the crop and the
-    // arm boxes, so a removed point takes none) and turned grey, while they are in the cache.
+    // 1. Organized subsampling, one block at a time: its first pixel is taken, cropped and
+    // filtered, then the block's pixels are mapped back to it (each input point's processed point:
+    // its block's point within the map-back distance, -1 otherwise; after the crop and the arm
+    // boxes, so a removed point takes none) and, with the block mean, averaged into it. A row of
+    // blocks' input rows are then turned grey while they are in the cache.
     const int w = static_cast<int>(input.width), h = static_cast<int>(input.height);
     const int ws = (w + s - 1) / s, hs = (h + s - 1) / s;
-    out.cloud->points.reserve(static_cast<size_t>(ws) * hs);  // taken block by block below
+    out.cloud->points.resize(static_cast<size_t>(ws) * hs);  // every point is written below
     const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
     const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
-    // Per block of the row: the squared map-back distance and the block mean's squared distance
-    // (both negative when its point is not finite, or the mean's when there is no block mean), the
-    // mean's running sums (x, y, z and the count) and the count of its mapped pixels that are too
-    // far for the mean, to which each input row adds once.
-    std::vector<float> block_max_d2(static_cast<size_t>(ws)), block_mean_d2(static_cast<size_t>(ws));
-    std::vector<Eigen::Vector4f> block_sum(static_cast<size_t>(ws), Eigen::Vector4f::Zero());
-    std::vector<float> block_too_far(static_cast<size_t>(ws), 0.f);
+    const bool block_mean = config.subsample.block_mean;
     const float m0 = static_cast<float>(config.subsample.mean_distance_m);
     const float mk2 = static_cast<float>(config.subsample.mean_per_m2);
-    // One input row's map-back and block sums; `step` is s, a compile-time constant for s = 2.
-    auto map_row = [&](auto step, int bv, const LabelledPoint* in_row, int* out_row, const LabelledPoint* blocks) {
+    // One row of blocks; `step` is s, a compile-time constant for s = 2.
+    auto block_row = [&](auto step, int bv) {
       const int st = step;
+      const int rows = std::min(st, h - bv * st);
       for (int bu = 0; bu < ws; ++bu) {
-        const float max_d2 = block_max_d2[static_cast<size_t>(bu)];
-        const float mean_d2 = block_mean_d2[static_cast<size_t>(bu)];
-        const float ax = blocks[bu].x, ay = blocks[bu].y, az = blocks[bu].z;
-        const int index = max_d2 >= 0 ? bv * ws + bu : -1;
-        const int u0 = bu * st, n = std::min(st, w - u0);
-        // Without a branch: which pixels join the mean is noise, so a branch would often mispredict.
-        // A non-finite pixel fails both comparisons (NaN or infinite distance).
-        float sx = 0, sy = 0, sz = 0, count = 0, mapped = 0;
-        for (int k = 0; k < n; ++k) {
-          const float x = in_row[u0 + k].x, y = in_row[u0 + k].y, z = in_row[u0 + k].z;
-          const float d2 = (x - ax) * (x - ax) + (y - ay) * (y - ay) + (z - az) * (z - az);
-          out_row[u0 + k] = d2 <= max_d2 ? index : -1;
-          const bool join = d2 <= mean_d2;
-          sx += join ? x : 0.f;
-          sy += join ? y : 0.f;
-          sz += join ? z : 0.f;
-          count += join ? 1.f : 0.f;
-          mapped += d2 <= max_d2 ? 1.f : 0.f;
+        const int u0 = bu * st, cols = std::min(st, w - u0);
+        const size_t first = static_cast<size_t>(bv * st) * w + static_cast<size_t>(u0);
+        LabelledPoint& b = (*out.cloud)[static_cast<size_t>(bv) * ws + bu];
+        b = input[first];
+        crop_and_arm(b);
+        // Negative when the block's point is not finite (or, the mean's, without the block mean):
+        // every pixel then fails the comparisons, as a non-finite pixel always does.
+        float max_d2 = -1.f, mean_d2 = -1.f;
+        if (Finite(b)) {
+          const float range2 = (b.getVector3fMap() - c).squaredNorm();
+          const float max_d = d0 + k2 * range2, mean_d = m0 + mk2 * range2;
+          max_d2 = max_d * max_d;
+          if (block_mean) mean_d2 = std::min(mean_d * mean_d, max_d2);
         }
-        block_sum[static_cast<size_t>(bu)] += Eigen::Vector4f(sx, sy, sz, count);
-        block_too_far[static_cast<size_t>(bu)] += mapped - count;
+        const int index = max_d2 >= 0 ? bv * ws + bu : -1;
+        const float ax = b.x, ay = b.y, az = b.z;
+        // Without a branch: which pixels join the mean is noise, so a branch would often mispredict.
+        // Summed row by row, then the rows' sums.
+        float sx = 0, sy = 0, sz = 0, count = 0, mapped = 0;
+        for (int r = 0; r < rows; ++r) {
+          const LabelledPoint* in = &input[first + static_cast<size_t>(r) * w];
+          int* map = &out.from_input[first + static_cast<size_t>(r) * w];
+          float rx = 0, ry = 0, rz = 0;
+          for (int k = 0; k < cols; ++k) {
+            const float x = in[k].x, y = in[k].y, z = in[k].z;
+            const float d2 = (x - ax) * (x - ax) + (y - ay) * (y - ay) + (z - az) * (z - az);
+            map[k] = d2 <= max_d2 ? index : -1;
+            const bool join = d2 <= mean_d2;
+            rx += join ? x : 0.f;
+            ry += join ? y : 0.f;
+            rz += join ? z : 0.f;
+            count += join ? 1.f : 0.f;
+            mapped += d2 <= max_d2 ? 1.f : 0.f;
+          }
+          sx += rx;
+          sy += ry;
+          sz += rz;
+        }
+        // The block's point is the mean of its pixels (its own among them) when every pixel that
+        // maps back to it is near enough: all or none, since a mean of the pixels that happen to be
+        // near its first one would take more of those whose noise pulls them towards it, and so
+        // flatten a surface seen at a slant (tabletop box_1/-x: 5.8 deg off with such a mean).
+        if (count > 1 && count == mapped) {
+          b.x = sx / count;
+          b.y = sy / count;
+          b.z = sz / count;
+        }
       }
     };
     for (int bv = 0; bv < hs; ++bv) {
-      for (int bu = 0; bu < ws; ++bu) {
-        out.cloud->points.push_back(input[static_cast<size_t>(bv * s) * w + static_cast<size_t>(bu * s)]);
-        LabelledPoint& b = out.cloud->points.back();
-        crop_and_arm(b);
-        float& max_d2 = block_max_d2[static_cast<size_t>(bu)];
-        float& mean_d2 = block_mean_d2[static_cast<size_t>(bu)];
-        max_d2 = mean_d2 = -1.f;
-        if (!Finite(b)) continue;
-        const float range2 = (b.getVector3fMap() - c).squaredNorm();
-        const float max_d = d0 + k2 * range2;
-        max_d2 = max_d * max_d;
-        const float mean_d = m0 + mk2 * range2;
-        if (config.subsample.block_mean) mean_d2 = std::min(mean_d * mean_d, max_d2);
-      }
-      LabelledPoint* blocks = &(*out.cloud)[static_cast<size_t>(bv) * ws];
-      for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) {
-        const LabelledPoint* in_row = &input[static_cast<size_t>(v) * w];
-        int* out_row = &out.from_input[static_cast<size_t>(v) * w];
-        if (s == 2) map_row(std::integral_constant<int, 2>{}, bv, in_row, out_row, blocks);
-        else map_row(s, bv, in_row, out_row, blocks);
-        if (colour_edges) grey_row(v);
-      }
-      // The block's point is the mean of its pixels (its own among them) when every pixel that maps
-      // back to it is near enough: all or none, since a mean of the pixels that happen to be near
-      // its first one would take more of those whose noise pulls them towards it, and so flatten a
-      // surface seen at a slant (tabletop box_1/-x: 5.8 deg off with such a mean in view 5).
-      for (int bu = 0; bu < ws; ++bu) {
-        Eigen::Vector4f& sum = block_sum[static_cast<size_t>(bu)];
-        float& too_far = block_too_far[static_cast<size_t>(bu)];
-        if (sum.w() > 1 && too_far == 0) blocks[bu].getVector3fMap() = sum.head<3>() / sum.w();
-        sum.setZero();
-        too_far = 0;
-      }
+      if (s == 2) block_row(std::integral_constant<int, 2>{}, bv);
+      else block_row(s, bv);
+      if (colour_edges)
+        for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) grey_row(v);
     }
     out.cloud->width = static_cast<uint32_t>(ws);
     out.cloud->height = static_cast<uint32_t>(hs);
