@@ -32,8 +32,9 @@ struct SubsampleConfig {
   double map_back_per_m2 = 0.005;      // ... plus this times the squared range [1/m], >= 0 (depth noise)
   // Each block's point is the mean of its pixels when every pixel that maps back to it lies within
   // mean_distance_m + mean_per_m2 x range^2 of the block's first pixel (else, and without it, that
-  // pixel alone): a quarter of the depth noise's variance at step 2, which also shrinks the noise's
-  // bias on least-squares normals, without averaging across a depth edge. Bench (2026-12-23):
+  // pixel alone; its colour and label stay the first pixel's): a quarter of the depth noise's
+  // variance at step 2, which also shrinks the noise's bias on least-squares normals, without
+  // averaging across a depth edge. Bench (2026-12-23):
   // kitchen organized 917 -> 967 / 1345 matched, labels 941 -> 1051; tabletop organized 223 -> 222
   // / 230; kitchen run OverlappingIndex 0.868 -> 0.864. At 1 cm + 5 mm/m^2: 968, tabletop 225, but
   // OverlappingIndex 0.851 (recesses of 2-3 cm between drawer fronts, seen at 2 m, averaged away);
