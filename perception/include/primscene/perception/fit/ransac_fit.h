@@ -119,10 +119,14 @@ struct FitConfig {
   std::string cone_start = "normals";      // sampled | normals | both
   std::string cylinder_start = "both";     // sampled | normals | both
   // Cheap paths and guards against fitting curved models to fragments:
-  bool hinted_plane_ransac = true;      // a segmenter's plane starts from a plane RANSAC over its
+  bool hinted_plane_ransac = false;     // a segmenter's plane starts from a plane RANSAC over its
                                         // region when that has more support than the region's
                                         // least-squares plane (a parallel surface a few cm off
-                                        // tilts the latter)
+                                        // tilts the latter). Off since the block mean (2026-12-23):
+                                        // the same 997 / 1345 kitchen and 224 / 230 tabletop
+                                        // surfaces matched (supports 939 -> 940), the regression
+                                        // run's metrics the same, organized total B / A 0.980-0.986
+                                        // side by side (fit 8.7 -> 8.5 ms)
   bool hinted_planes_final = true;      // a plane the segmenter found is refined by least squares and
                                         // ends the segment (no RANSAC over curved models on it)
   double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring
