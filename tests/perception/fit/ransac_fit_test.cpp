@@ -324,6 +324,42 @@ TEST(RansacFit, IterativeFindsTwoPlanes) {
   EXPECT_LT(AngleDeg(r[1].primitive.PlaneNormal(), Eigen::Vector3d::UnitY()), kNormalTolDeg);
 }
 
+// fit.ransac.hinted_plane_ransac (off by default since the block mean): a segmenter's plane region
+// that also holds a parallel surface 3 cm off (a counter top's 4 cm front edge over the drawer
+// fronts below it, 30 % of the points, along one side) tilts the region's least-squares plane; with
+// the option, a plane RANSAC over the region starts the fit from the dominant surface instead.
+TEST(RansacFit, HintedPlaneRansacFindsTheDominantSurfaceOfARegion) {
+  std::mt19937_64 rng(9);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> s(-0.2, 0.2), edge(0.12, 0.2);
+  for (int i = 0; i < 3000; ++i) {
+    if (i % 10 < 3) Add(&cloud, {edge(rng), s(rng), 1.03}, rng);  // the parallel surface
+    else Add(&cloud, {s(rng), s(rng), 1.0}, rng);
+  }
+  PreprocessConfig pc;
+  pc.normals.method = "kdtree";
+  const Eigen::Vector3d sensor(0, 0, 0);
+  const PreprocessedCloud pre = Preprocess(cloud, Eigen::Isometry3d::Identity(), {}, pc);
+  Segment seg;
+  seg.indices = pre.valid;
+  seg.hint = PrimitiveType::kPlane;
+  seg.plane = Eigen::Vector4d(0, 0, -1, 1);
+  auto normal_error = [&](bool ransac) {
+    FitConfig fit;
+    fit.hinted_plane_ransac = ransac;
+    const auto r = PrimitiveFitter(pre, sensor, fit).Fit(seg, 0, 5);
+    EXPECT_FALSE(r.empty());
+    if (r.empty()) return 90.0;
+    EXPECT_EQ(r[0].primitive.type, PrimitiveType::kPlane);
+    return AngleDeg(r[0].primitive.PlaneNormal(), Eigen::Vector3d::UnitZ());
+  };
+  const double with = normal_error(true), without = normal_error(false);
+  std::printf("[figure] hinted plane with a parallel surface 3 cm off: normal error %.2f deg with the region's "
+              "plane RANSAC, %.2f deg without\n", with, without);
+  EXPECT_LT(with, kNormalTolDeg);
+  EXPECT_GT(without, with);
+}
+
 TEST(RansacFit, TooFewPointsGiveNothing) {
   std::mt19937_64 rng(6);
   LabelledCloud cloud;
