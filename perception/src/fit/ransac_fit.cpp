@@ -253,7 +253,7 @@ struct PrimitiveFitter::Impl {
         lo = std::min(lo, t);
         hi = std::max(hi, t);
       }
-      k.head<3>() = o + 0.5 * (lo + hi) * a;
+      if (lo <= hi) k.head<3>() = o + 0.5 * (lo + hi) * a;  // no inliers: the axis point stays
       k.segment<3>(3) = a;
     } else if (type == PrimitiveType::kCone) {
       Eigen::Vector3d d = k.segment<3>(3).normalized();
@@ -585,6 +585,7 @@ struct PrimitiveFitter::Impl {
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates,
                                     std::vector<double>* plane_distances = nullptr) const {
     std::vector<int> inliers;
+    if (!k.allFinite()) return inliers;  // a NaN distance would pass every band test below
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;

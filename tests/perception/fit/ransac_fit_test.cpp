@@ -360,6 +360,36 @@ TEST(RansacFit, HintedPlaneRansacFindsTheDominantSurfaceOfARegion) {
   EXPECT_GT(without, with);
 }
 
+// A cylinder hypothesis none of whose points passes PCL's normal-weighted inlier test (which the
+// cylinder's axis extent is first taken from) is still finished on the geometric inliers: here the
+// cylinder starts from the part's normals (no sample point lies on it), the PCL band
+// (distance_threshold_m) is far below the noise and the geometric band 5 mm at 1 m. The axis
+// extent of no points once made the cylinder's axis point NaN, and the fit a plane.
+TEST(RansacFit, CylinderWithoutPclInliersIsStillFinished) {
+  std::mt19937_64 rng(2);
+  const Eigen::Vector3d a = Eigen::Vector3d(0.2, 0.1, 1.0).normalized(), base(0.1, -0.1, 0.3);
+  const double radius = 0.05, height = 0.2;
+  Eigen::Vector3d u, v;
+  Basis(a, &u, &v);
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> th(-2.1, 2.1), h(0, height);
+  for (int i = 0; i < 3000; ++i) {
+    const double t = th(rng);
+    Add(&cloud, base + h(rng) * a + radius * (std::cos(t) * u + std::sin(t) * v), rng);
+  }
+  FitConfig fit;
+  fit.cylinder_start = "normals";  // a sampled cylinder passes through its sample, its own inlier
+  fit.distance_threshold_m = 1e-9;
+  fit.distance_threshold_per_m2 = 0.005;
+  const auto r = FitAll(cloud, base + 0.5 * height * a + 1.0 * u, fit);
+  ASSERT_FALSE(r.empty());
+  const Primitive& p = r[0].primitive;
+  ASSERT_EQ(p.type, PrimitiveType::kCylinder) << ToString(p.type);
+  ASSERT_TRUE(p.coefficients.allFinite());
+  std::printf("[figure] cylinder without PCL inliers: radius %.4f m, %zu inliers\n", p.Radius(), r[0].indices.size());
+  EXPECT_LT(std::abs(p.Radius() - radius) / radius, kRadiusTolRel);
+}
+
 TEST(RansacFit, TooFewPointsGiveNothing) {
   std::mt19937_64 rng(6);
   LabelledCloud cloud;
