@@ -646,6 +646,31 @@ TEST_F(PerceptionCli, BenchFitsThePotAndTheKettleDespiteTheirTopsRims) {
   EXPECT_GT(judged, 0) << out;
 }
 
+// The oil bottle (a cylinder, r = 0.03 m) in view 22 of kitchen58.yaml: the organized segmenter's
+// part is its middle, 92 points with normals, beside 190 normal-less border points that hold its
+// curvature. Scored on the middle, the plane led the cylinder from the normals (0.72 against 0.47)
+// and the cylinder was not refitted; with fit.ransac.border_finish_ratio it is, over the border too,
+// and wins. (Its refit also needed a cylinder whose first, PCL-style inliers are none to keep its
+// axis point: it had become NaN.) With the ratio 0 the bottle is missed, as a plane.
+TEST_F(PerceptionCli, BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature) {
+  std::string out;
+  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
+  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 23 --details", &out), 0)
+      << out;
+  int judged = 0;
+  std::istringstream lines(out);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("segment.organized ", 0) == 0 && judged == 0) {
+      int matched = 0;
+      const size_t open = line.find('(');
+      if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged);
+    }
+    const bool view_22 = line.find(" view 22: ") != std::string::npos;
+    EXPECT_FALSE(view_22 && line.find(" cylinder bottle_oil/side (") != std::string::npos) << line;
+  }
+  EXPECT_GT(judged, 0) << out;
+}
+
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
 // judged as for a real backend, and the row is marked as a ceiling.
 TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {

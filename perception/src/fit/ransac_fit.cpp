@@ -1367,9 +1367,17 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
             score(c) >= m.config.finish_share * top)
           looks_curved = true;
       }
+      // A part whose normal-less border outnumbers its points enough (border_finish_ratio): the
+      // scores above miss its silhouette, so each type's leading hypothesis is finished as well.
+      const bool edge_dominated = m.config.border_finish_ratio > 0 &&
+          static_cast<double>(border.size()) >= m.config.border_finish_ratio * static_cast<double>(remaining.size());
+      std::array<bool, FitCounts::kTypes> type_seen{};
       for (const auto& c : hypotheses) {
+        const bool first_of_type = !type_seen[static_cast<size_t>(c.type)];
+        type_seen[static_cast<size_t>(c.type)] = true;
         const bool always =
-            &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone);
+            &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone) ||
+            (edge_dominated && first_of_type);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
         if (!finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;

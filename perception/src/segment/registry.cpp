@@ -230,6 +230,8 @@ const std::vector<StageDef>& Stages() {
          f.Int(&s.border_px, "border_px", "px", 0, 100, "organized: normal-less edge points this close may join");
          f.Double(&s.border_max_step_per_m2, "border_max_step_per_m2", "1/m", 0, 10,
                   "organized: ... each at most this times range^2 behind the pixel it grew from (0 = any)");
+         f.Double(&s.border_finish_ratio, "border_finish_ratio", "", 0, 1000,
+                  "organized: parts with this many border points per own point finish every type's best hypothesis (0 = off)");
          f.Int(&s.refit_iterations, "refit_iterations", "", 1, 1000, "Levenberg-Marquardt iterations of the refit");
          f.Bool(&s.refit_first_with_normals, "refit_first_with_normals",
                 "curved refit: first round on the inliers with normals when they are at least half");

@@ -150,7 +150,8 @@ TEST(RansacFit, CylinderKnownAnswer) {
 // the truncated quadratic of the finished fits must still pick the cylinder, at the right radius.
 // (On the kitchen frames the counted score lost such bottles to planes: see the perception
 // figures in experiments/MEASUREMENTS.md; this analytic case does not reproduce that loss, both
-// rules pass it.)
+// rules pass it. Some of the kitchen's bottles were lost for their normal-less edge bands, which
+// the scores do not read: PerceptionCli.BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature.)
 TEST(RansacFit, MsacFindsASmallCylinderUnderSmoothedNormals) {
   std::mt19937_64 rng(11);
   const Eigen::Vector3d a = Eigen::Vector3d::UnitZ(), toward = Eigen::Vector3d::UnitX();

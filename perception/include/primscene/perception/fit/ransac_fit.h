@@ -94,6 +94,21 @@ struct FitConfig {
                                         // 64.7 / 64.5 % and 89.1 / 86.1 / 88.7 / 90.4 / 90.9 / 90.0 %
                                         // (labels as segments 91.3 -> 93.5 % at 0.02); kitchen run
                                         // 0.979 / 0.833 / 846 -> 0.980 / 0.834 / 827
+  double border_finish_ratio = 0.5;     // organized clouds: on a part with at least this many
+                                        // border points (above) per point of its own, the leading
+                                        // hypothesis of every model type is finished (refit over the
+                                        // part and its border, then ranked), not only those within
+                                        // finish_share of the best score, >= 0 (0 = off). The scores
+                                        // read the points with normals, the flat-looking middle of a
+                                        // small cylinder whose edge bands hold its curvature: a
+                                        // bottle's plane led its cylinder there 0.85 to 0.55 and the
+                                        // cylinder was never refitted. 2026-12-23, bench perception
+                                        // (noise on), kitchen matched, 0 -> 0.5: organized 997 ->
+                                        // 1000 / 1345 (two oil bottles and an orange; 1 -> 999, 2 ->
+                                        // 997), LCCP 985 -> 985, Euclidean 879 -> 876, supports 940
+                                        // -> 942, labels 1081 -> 1081; tabletop organized 224 -> 224
+                                        // / 230, LCCP 216 -> 217; organized total B / A
+                                        // 1.014-1.034 side by side (fit 8.6 -> 8.8-9.0 ms)
   int refit_iterations = 15;            // Levenberg-Marquardt iterations per refit, >= 1
   bool refit_first_with_normals = true;  // a curved model's first refit reads only its inliers with
                                         // normals when they are at least half of them, not the
