@@ -304,6 +304,29 @@ class PerceptionCli : public Cli {
     EXPECT_EQ(RunCli("bench perception --config " + c.string() + " " + args, &out), 0) << out;
     return out;
   }
+  // `bench perception --details` of segment.organized on the first `frames` views of
+  // kitchen58.yaml: its lines, and in `judged` the surfaces it judged (0 when its row is missing).
+  std::vector<std::string> KitchenDetails(int frames, int* judged) {
+    std::string out;
+    const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
+    EXPECT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames " +
+                         std::to_string(frames) + " --details",
+                     &out),
+              0)
+        << out;
+    *judged = 0;
+    std::vector<std::string> lines;
+    std::istringstream in(out);
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("segment.organized ", 0) == 0 && *judged == 0) {
+        int matched = 0;
+        const size_t open = line.find('(');
+        if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, judged);
+      }
+      lines.push_back(line);
+    }
+    return lines;
+  }
 };
 
 TEST_F(PerceptionCli, FuseTurnsAWallSeenFromSeveralPosesIntoOnePlane) {
@@ -626,24 +649,14 @@ TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
 // 19's kettle is refitted to r = 0.074 m, and missed (before preprocess.subsample.block_mean and
 // the narrower band, view 2's pot was, to r = 0.091 m).
 TEST_F(PerceptionCli, BenchFitsThePotAndTheKettleDespiteTheirTopsRims) {
-  std::string out;
-  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
-  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 20 --details", &out), 0)
-      << out;
   int judged = 0;
-  std::istringstream lines(out);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.rfind("segment.organized ", 0) == 0 && judged == 0) {
-      int matched = 0;
-      const size_t open = line.find('(');
-      if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged);
-    }
+  for (const std::string& line : KitchenDetails(20, &judged)) {
     // An unmatched surface's line names it as "label N TYPE NAME (": other lines may name them as
     // surfaces another primitive holds pixels of.
     EXPECT_EQ(line.find(" cylinder pot/side ("), std::string::npos) << line;
     EXPECT_EQ(line.find(" cylinder kettle/side ("), std::string::npos) << line;
   }
-  EXPECT_GT(judged, 0) << out;
+  EXPECT_GT(judged, 0);
 }
 
 // The oil bottle (a cylinder, r = 0.03 m) in view 22 of kitchen58.yaml: the organized segmenter's
@@ -653,22 +666,12 @@ TEST_F(PerceptionCli, BenchFitsThePotAndTheKettleDespiteTheirTopsRims) {
 // and wins. (Its refit also needed a cylinder whose first, PCL-style inliers are none to keep its
 // axis point: it had become NaN.) With the ratio 0 the bottle is missed, as a plane.
 TEST_F(PerceptionCli, BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature) {
-  std::string out;
-  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
-  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 23 --details", &out), 0)
-      << out;
   int judged = 0;
-  std::istringstream lines(out);
-  for (std::string line; std::getline(lines, line);) {
-    if (line.rfind("segment.organized ", 0) == 0 && judged == 0) {
-      int matched = 0;
-      const size_t open = line.find('(');
-      if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged);
-    }
+  for (const std::string& line : KitchenDetails(23, &judged)) {
     const bool view_22 = line.find(" view 22: ") != std::string::npos;
     EXPECT_FALSE(view_22 && line.find(" cylinder bottle_oil/side (") != std::string::npos) << line;
   }
-  EXPECT_GT(judged, 0) << out;
+  EXPECT_GT(judged, 0);
 }
 
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are

@@ -118,25 +118,37 @@ TEST(RansacFit, NarrowStripIsRejectedByThePlaneAspectCheck) {
   EXPECT_EQ(r[0].primitive.type, PrimitiveType::kPlane);
 }
 
-TEST(RansacFit, CylinderKnownAnswer) {
-  std::mt19937_64 rng(2);
-  const Eigen::Vector3d a = Eigen::Vector3d(0.2, 0.1, 1.0).normalized(), base(0.1, -0.1, 0.3);
-  const double radius = 0.05, height = 0.2;
-  Eigen::Vector3d u, v;
-  Basis(a, &u, &v);
+// A tilted cylinder (r = 5 cm, 20 cm long), 3000 points on a 240 degree arc facing `facing`
+// (the sensor is 1 m that way from the middle of its axis), noise sigma 2 mm.
+struct CylinderArc {
+  Eigen::Vector3d axis = Eigen::Vector3d(0.2, 0.1, 1.0).normalized(), base{0.1, -0.1, 0.3}, facing;
+  double radius = 0.05, height = 0.2;
   LabelledCloud cloud;
-  std::uniform_real_distribution<double> th(-2.1, 2.1), h(0, height);  // a 240 degree arc facing u
-  for (int i = 0; i < 3000; ++i) {
-    const double t = th(rng);
-    Add(&cloud, base + h(rng) * a + radius * (std::cos(t) * u + std::sin(t) * v), rng);
+  CylinderArc() {
+    std::mt19937_64 rng(2);
+    Eigen::Vector3d v;
+    Basis(axis, &facing, &v);
+    std::uniform_real_distribution<double> th(-2.1, 2.1), h(0, height);
+    for (int i = 0; i < 3000; ++i) {
+      const double t = th(rng);
+      Add(&cloud, base + h(rng) * axis + radius * (std::cos(t) * facing + std::sin(t) * v), rng);
+    }
   }
-  const auto r = FitAll(cloud, base + 0.5 * height * a + 1.0 * u);
+  Eigen::Vector3d Middle() const { return base + 0.5 * height * axis; }
+  Eigen::Vector3d Sensor() const { return Middle() + 1.0 * facing; }
+};
+
+TEST(RansacFit, CylinderKnownAnswer) {
+  const CylinderArc arc;
+  const Eigen::Vector3d a = arc.axis;
+  const double radius = arc.radius;
+  const auto r = FitAll(arc.cloud, arc.Sensor());
   ASSERT_FALSE(r.empty());
   const Primitive& p = r[0].primitive;
   ASSERT_EQ(p.type, PrimitiveType::kCylinder) << ToString(p.type);
   const double rerr = std::abs(p.Radius() - radius) / radius;
   const double aerr = AngleDeg(p.Axis(), a);
-  const double cerr = (p.geometric_centroid - (base + 0.5 * height * a)).norm();
+  const double cerr = (p.geometric_centroid - arc.Middle()).norm();
   std::printf("[figure] cylinder: radius %.4f m (error %.2f %%), axis error %.3f deg, centroid error %.2f mm\n",
               p.Radius(), rerr * 100, aerr, cerr * 1e3);
   EXPECT_LT(rerr, kRadiusTolRel);
@@ -367,28 +379,18 @@ TEST(RansacFit, HintedPlaneRansacFindsTheDominantSurfaceOfARegion) {
 // (distance_threshold_m) is far below the noise and the geometric band 5 mm at 1 m. The axis
 // extent of no points once made the cylinder's axis point NaN, and the fit a plane.
 TEST(RansacFit, CylinderWithoutPclInliersIsStillFinished) {
-  std::mt19937_64 rng(2);
-  const Eigen::Vector3d a = Eigen::Vector3d(0.2, 0.1, 1.0).normalized(), base(0.1, -0.1, 0.3);
-  const double radius = 0.05, height = 0.2;
-  Eigen::Vector3d u, v;
-  Basis(a, &u, &v);
-  LabelledCloud cloud;
-  std::uniform_real_distribution<double> th(-2.1, 2.1), h(0, height);
-  for (int i = 0; i < 3000; ++i) {
-    const double t = th(rng);
-    Add(&cloud, base + h(rng) * a + radius * (std::cos(t) * u + std::sin(t) * v), rng);
-  }
+  const CylinderArc arc;
   FitConfig fit;
   fit.cylinder_start = "normals";  // a sampled cylinder passes through its sample, its own inlier
   fit.distance_threshold_m = 1e-9;
   fit.distance_threshold_per_m2 = 0.005;
-  const auto r = FitAll(cloud, base + 0.5 * height * a + 1.0 * u, fit);
+  const auto r = FitAll(arc.cloud, arc.Sensor(), fit);
   ASSERT_FALSE(r.empty());
   const Primitive& p = r[0].primitive;
   ASSERT_EQ(p.type, PrimitiveType::kCylinder) << ToString(p.type);
   ASSERT_TRUE(p.coefficients.allFinite());
   std::printf("[figure] cylinder without PCL inliers: radius %.4f m, %zu inliers\n", p.Radius(), r[0].indices.size());
-  EXPECT_LT(std::abs(p.Radius() - radius) / radius, kRadiusTolRel);
+  EXPECT_LT(std::abs(p.Radius() - arc.radius) / arc.radius, kRadiusTolRel);
 }
 
 TEST(RansacFit, TooFewPointsGiveNothing) {
