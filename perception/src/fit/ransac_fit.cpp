@@ -715,16 +715,21 @@ struct PrimitiveFitter::Impl {
 
   // Thin strips of planes (box edges, leftovers) admit cylinders and cones of any radius: demand
   // that the inliers go some way round the axis and that the radius is not larger than they are.
-  bool PlausibleShape(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
-    if (type == PrimitiveType::kPlane) return WidePlane(inliers);
-    if (type != PrimitiveType::kCylinder && type != PrimitiveType::kCone && type != PrimitiveType::kSphere) return true;
+  // The diagonal of the points' axis-aligned box (-inf for none).
+  double BoxDiagonal(const std::vector<int>& points) const {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
-    for (int i : inliers) {
+    for (int i : points) {
       const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-    const double extent = (hi - lo).norm();  // diagonal of the axis-aligned box
+    return points.empty() ? -INFINITY : (hi - lo).norm();
+  }
+
+  bool PlausibleShape(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
+    if (type == PrimitiveType::kPlane) return WidePlane(inliers);
+    if (type != PrimitiveType::kCylinder && type != PrimitiveType::kCone && type != PrimitiveType::kSphere) return true;
+    const double extent = BoxDiagonal(inliers);
     if (type == PrimitiveType::kSphere) return k[3] <= extent && NormalsAgree(type, k, inliers);
     const Eigen::Vector3d o = k.head<3>(), a = k.segment<3>(3).normalized();
     Eigen::Vector3d u = a.unitOrthogonal(), v = a.cross(u);
@@ -1372,7 +1377,17 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       const bool edge_dominated = m.config.border_finish_ratio > 0 &&
           static_cast<double>(border.size()) >= m.config.border_finish_ratio * static_cast<double>(remaining.size());
       std::array<bool, FitCounts::kTypes> type_seen{};
+      // skip_wider_than_part: a sphere or cylinder hypothesis wider than the whole pool (the part
+      // and its border: the diagonal of their box) fails PlausibleShape's radius test unless its
+      // refit shrinks it below its inliers' extent; such hypotheses are not finished.
+      const double pool_extent = m.BoxDiagonal(pool);
+      auto too_wide = [&](const Candidate& c) {
+        if (c.type == PrimitiveType::kSphere) return c.coefficients[3] > pool_extent;
+        if (c.type == PrimitiveType::kCylinder) return c.coefficients[6] > pool_extent;
+        return false;
+      };
       for (const auto& c : hypotheses) {
+        if (m.config.skip_wider_than_part && too_wide(c)) continue;
         const bool first_of_type = !type_seen[static_cast<size_t>(c.type)];
         type_seen[static_cast<size_t>(c.type)] = true;
         const bool always =

@@ -220,6 +220,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.min_plane_aspect, "min_plane_aspect", "", 0, 1000,
                   "planes: in-plane spread must be this many times the thickness (strips are rejected)");
          f.Bool(&s.robust_refit, "robust_refit", "refit weights inliers by Tukey's biweight about the start model");
+         f.Bool(&s.skip_wider_than_part, "skip_wider_than_part",
+                "spheres and cylinders wider than their part (box diagonal) are not refitted");
          f.Double(&s.min_arc_deg, "min_arc_deg", "deg", 0, 360, "cylinder / cone inliers must cover this arc");
          f.Double(&s.plane_trim_sigmas, "plane_trim_sigmas", "", 0, 100,
                   "plane refit: only inliers within this many robust sigmas of the start plane (0 = all)");

@@ -262,6 +262,39 @@ TEST(RansacFit, CountsSayHowTheHypothesesEnded) {
   for (int t = 0; t < FitCounts::kTypes; ++t) EXPECT_EQ(twice.finished[t], 2 * counts.finished[t]);
 }
 
+// fit.ransac.skip_wider_than_part: a sphere or cylinder hypothesis wider than its whole part is
+// not finished (its refit would have to shrink it below the part's extent to pass the shape
+// test). A 20 x 20 cm patch of a sphere of radius 0.35 m (its box's diagonal 0.28 m) is too
+// curved for a plane to take at once, and its sphere hypotheses are mostly wider than it: with
+// the option fewer are finished, and the primitives are the same.
+TEST(RansacFit, HypothesesWiderThanTheirPartAreNotFinished) {
+  std::mt19937_64 rng(13);
+  const double radius = 0.35;
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> s(-0.1, 0.1);
+  for (int i = 0; i < 2000; ++i) {
+    const double x = s(rng), y = s(rng);
+    Add(&cloud, {x, y, std::sqrt(radius * radius - x * x - y * y) - radius}, rng);  // the cap's top at 0
+  }
+  auto fit_with = [&](bool skip, FitCounts* counts) {
+    FitConfig fit;
+    fit.skip_wider_than_part = skip;
+    return FitAll(cloud, {0, 0, 1}, fit, 7, counts);
+  };
+  FitCounts with_counts, without_counts;
+  const auto with = fit_with(true, &with_counts), without = fit_with(false, &without_counts);
+  const auto sphere = static_cast<size_t>(PrimitiveType::kSphere);
+  std::printf("[figure] 0.35 m sphere, 20 cm patch: %zu primitives; sphere hypotheses finished %ld with the "
+              "option, %ld without\n", with.size(), with_counts.finished[sphere], without_counts.finished[sphere]);
+  ASSERT_FALSE(with.empty());
+  EXPECT_LT(with_counts.finished[sphere], without_counts.finished[sphere]);
+  ASSERT_EQ(with.size(), without.size());
+  for (size_t j = 0; j < with.size(); ++j) {
+    EXPECT_EQ(with[j].primitive.type, without[j].primitive.type);
+    EXPECT_EQ(with[j].indices, without[j].indices);
+  }
+}
+
 TEST(RansacFit, SphereKnownAnswer) {
   std::mt19937_64 rng(3);
   const Eigen::Vector3d c(-0.1, 0.2, 0.4);

@@ -155,6 +155,16 @@ struct FitConfig {
                                         // spread across the plane, >= 0. 0 = off, the default: in the
                                         // kitchen run, 2 cut the primitives added after coverage from
                                         // 115 to 80 but lowered OverlappingIndex from 0.623 to 0.589
+  bool skip_wider_than_part = true;     // a sphere or cylinder hypothesis whose radius exceeds the
+                                        // diagonal of its part's box (with the border points) is
+                                        // not finished: the shape test (min_arc_deg's radius-extent
+                                        // rule) would reject it unless the refit shrank it that far.
+                                        // 2026-12-23, bench perception (noise on), kitchen organized:
+                                        // spheres finished per frame 15.6 -> 7.8 (13.1 -> 5.4
+                                        // rejected for shape), cylinders 24.9 -> 22.6, the same 1000
+                                        // / 1345 matched; LCCP spheres 28.8 -> 12.6, fit 13.6 -> 12.9
+                                        // ms; supports 942 -> 941, tabletop LCCP 217 -> 216, the other
+                                        // rows the same; organized total B / A 0.980-0.993 side by side
   double min_arc_deg = 90.0;            // cylinder / cone inliers must cover this arc around the axis
                                         // [deg], [0, 360]; and their radius must not exceed the
                                         // inliers' largest extent (thin strips of planes are rejected)
