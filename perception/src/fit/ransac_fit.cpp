@@ -715,7 +715,7 @@ struct PrimitiveFitter::Impl {
 
   // Thin strips of planes (box edges, leftovers) admit cylinders and cones of any radius: demand
   // that the inliers go some way round the axis and that the radius is not larger than they are.
-  // The diagonal of the points' axis-aligned box (-inf for none).
+  // The diagonal of the points' axis-aligned box (0 for none).
   double BoxDiagonal(const std::vector<int>& points) const {
     Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
     for (int i : points) {
@@ -723,7 +723,7 @@ struct PrimitiveFitter::Impl {
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
-    return points.empty() ? -INFINITY : (hi - lo).norm();
+    return points.empty() ? 0.0 : (hi - lo).norm();
   }
 
   bool PlausibleShape(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
@@ -1380,7 +1380,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       // skip_wider_than_part: a sphere or cylinder hypothesis wider than the whole pool (the part
       // and its border: the diagonal of their box) fails PlausibleShape's radius test unless its
       // refit shrinks it below its inliers' extent; such hypotheses are not finished.
-      const double pool_extent = m.BoxDiagonal(pool);
+      const double pool_extent = m.config.skip_wider_than_part ? m.BoxDiagonal(pool) : 0.0;
       auto too_wide = [&](const Candidate& c) {
         if (c.type == PrimitiveType::kSphere) return c.coefficients[3] > pool_extent;
         if (c.type == PrimitiveType::kCylinder) return c.coefficients[6] > pool_extent;
