@@ -674,6 +674,19 @@ TEST_F(PerceptionCli, BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature) {
   EXPECT_GT(judged, 0);
 }
 
+// apple_3 (a sphere, r = 0.04 m) in view 2 of kitchen58.yaml is a residual part (fit.residual:
+// planes only by default) whose normal-less edge band outnumbers its points; with
+// fit.residual.curved_border_ratio such a part is fitted with curved models too, and the apple is
+// matched. With the ratio 0 it is split among planes.
+TEST_F(PerceptionCli, BenchFitsAnAppleLeftToTheResidualPass) {
+  int judged = 0;
+  for (const std::string& line : KitchenDetails(3, &judged)) {
+    const bool view_2 = line.find(" view 2: ") != std::string::npos;
+    EXPECT_FALSE(view_2 && line.find(" sphere apple_3/sphere (") != std::string::npos) << line;
+  }
+  EXPECT_GT(judged, 0);
+}
+
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
 // judged as for a real backend, and the row is marked as a ceiling.
 TEST_F(PerceptionCli, BenchRunsTheLabelsCeilingOnTheSameSurfaces) {

@@ -300,10 +300,10 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   {
     PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
     // A point keeps the segmenter's segment; a residual part only labels the points no segment had.
-    auto fit_segment = [&](const Segment& segment, int k, bool curved, int min_inliers) {
+    auto fit_segment = [&](const Segment& segment, int k, bool curved, int min_inliers, double curved_border_ratio) {
       for (int i : segment.indices)
         if (pre_segment[i] < 0) pre_segment[i] = k;
-      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers, &r.fit_counts)) {
+      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers, &r.fit_counts, curved_border_ratio)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
         fr.primitive.observation_count = 1;
@@ -311,7 +311,8 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
         r.primitives.push_back(std::move(fr.primitive));
       }
     };
-    for (size_t k = 0; k < seg.segments.size(); ++k) fit_segment(seg.segments[k], static_cast<int>(k), true, config.fit.min_inliers);
+    for (size_t k = 0; k < seg.segments.size(); ++k)
+      fit_segment(seg.segments[k], static_cast<int>(k), true, config.fit.min_inliers, 0);
     if (config.residual.enabled) {
       std::vector<int> rest;
       for (int i : pre.valid)
@@ -321,7 +322,8 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       for (const auto& part : parts) {
         Segment segment;
         segment.indices = part;
-        fit_segment(segment, r.segment_count + r.residual_segments++, config.residual.curved_models, config.residual.min_points);
+        fit_segment(segment, r.segment_count + r.residual_segments++, config.residual.curved_models, config.residual.min_points,
+                    config.residual.curved_border_ratio);
       }
       r.segment_count += r.residual_segments;
     }

@@ -1206,7 +1206,7 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
 PrimitiveFitter::~PrimitiveFitter() = default;
 
 std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved,
-                                            int min_inliers, FitCounts* counts) const {
+                                            int min_inliers, FitCounts* counts, double curved_border_ratio) const {
   const Impl& m = *impl_;
   using Rejection = Impl::Rejection;
   // One finished hypothesis of `type`, rejected for `why` (kNone: it passed its finish).
@@ -1240,6 +1240,9 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (i >= 0 && i < size && usable[i]) remaining.push_back(i);
   std::mt19937_64 rng(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(segment_id) + 1)));
   const std::vector<int> border = m.BorderPoints(remaining);
+  if (!curved && curved_border_ratio > 0 &&
+      static_cast<double>(border.size()) >= curved_border_ratio * static_cast<double>(remaining.size()))
+    curved = true;
   auto candidates = [&]() {
     std::vector<int> c = remaining;
     c.insert(c.end(), border.begin(), border.end());

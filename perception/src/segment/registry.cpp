@@ -251,6 +251,8 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.depth_dependent, "depth_dependent", "organized: scale that threshold by the squared depth");
          f.Int(&s.min_points, "min_points", "", 3, kIntMax, "smallest part fitted, and its primitive's fewest inliers (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
+         f.Double(&s.curved_border_ratio, "curved_border_ratio", "", 0, 1000,
+                  "organized: ... and on parts with this many border points per own point even so (0 = never)");
        }},
       {"fit.coplanar", "merge a frame's plane primitives that lie on one plane (a wall around cabinets)",
        [](Fields& f, ExtractionConfig& c) {

@@ -40,6 +40,14 @@ struct ResidualConfig {
                                        // 0.808 / 767; 15: 0.981 / 0.821 / 902
   bool curved_models = false;          // also try cylinders, spheres, cones on the parts (off: the
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
+  double curved_border_ratio = 1.0;    // ... but on an organized part with at least this many
+                                       // normal-less border points (fit.ransac.border_px) per point
+                                       // of its own, curved models are tried all the same, >= 0 (0 =
+                                       // never): a small object's middle beside its edge bands.
+                                       // 2026-12-23, bench perception (noise on), kitchen organized
+                                       // 1000 -> 1003 / 1345 (apple_3 in views 2 and 42, the kettle
+                                       // in view 41; 0.5: 1003 with more curved fits finished),
+                                       // tabletop 224 -> 224 / 230
 };
 
 // fit.coplanar: plane primitives of one frame on one plane (normals within max_angle_deg, each

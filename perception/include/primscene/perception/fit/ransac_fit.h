@@ -202,11 +202,13 @@ class PrimitiveFitter {
 
   // Iterative fitting: accept the best primitive, remove its inliers, repeat on the rest while
   // enough points remain. `segment_id` seeds the sampling (with `seed`) and tags the primitives.
-  // `curved` false: planes only, whatever the config enables. `min_inliers` > 0 replaces the
-  // config's min_inliers for this call (fit.residual's parts have a minimum of their own).
-  // `counts`, when given, adds this segment's hypotheses (FitCounts); the results do not depend on it.
+  // `curved` false: planes only, whatever the config enables, unless `curved_border_ratio` > 0
+  // and the segment has at least that many border points (FitConfig::border_px) per point of its
+  // own. `min_inliers` > 0 replaces the config's min_inliers for this call (fit.residual's parts
+  // have a minimum of their own). `counts`, when given, adds this segment's hypotheses
+  // (FitCounts); the results do not depend on it.
   std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved = true,
-                             int min_inliers = 0, FitCounts* counts = nullptr) const;
+                             int min_inliers = 0, FitCounts* counts = nullptr, double curved_border_ratio = 0) const;
 
  private:
   struct Impl;
