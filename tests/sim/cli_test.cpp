@@ -305,8 +305,11 @@ class PerceptionCli : public Cli {
     return out;
   }
   // `bench perception --details` of segment.organized on the first `frames` views of
-  // kitchen58.yaml: its lines, and in `judged` the surfaces it judged (0 when its row is missing).
-  std::vector<std::string> KitchenDetails(int frames, int* judged) {
+  // kitchen58.yaml: the lines that list one of `surfaces` (each as "TYPE NAME", e.g. "cylinder
+  // pot/side") as unmatched, in view `view` only when it is >= 0. Fails the test when the bench
+  // fails or judges nothing. An unmatched surface's line names it as "label N TYPE NAME (": other
+  // lines may name it as a surface another primitive holds pixels of.
+  std::vector<std::string> UnmatchedInKitchen(int frames, const std::vector<std::string>& surfaces, int view = -1) {
     std::string out;
     const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
     EXPECT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames " +
@@ -314,18 +317,21 @@ class PerceptionCli : public Cli {
                      &out),
               0)
         << out;
-    *judged = 0;
-    std::vector<std::string> lines;
+    int judged = 0;
+    std::vector<std::string> unmatched;
     std::istringstream in(out);
     for (std::string line; std::getline(in, line);) {
-      if (line.rfind("segment.organized ", 0) == 0 && *judged == 0) {
+      if (line.rfind("segment.organized ", 0) == 0 && judged == 0) {
         int matched = 0;
         const size_t open = line.find('(');
-        if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, judged);
+        if (open != std::string::npos) std::sscanf(line.c_str() + open, "(%d/%d)", &matched, &judged);
       }
-      lines.push_back(line);
+      if (view >= 0 && line.find(" view " + std::to_string(view) + ": ") == std::string::npos) continue;
+      for (const std::string& surface : surfaces)
+        if (line.find(" " + surface + " (") != std::string::npos) unmatched.push_back(line);
     }
-    return lines;
+    EXPECT_GT(judged, 0) << out;
+    return unmatched;
   }
 };
 
@@ -649,14 +655,8 @@ TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
 // 19's kettle is refitted to r = 0.074 m, and missed (before preprocess.subsample.block_mean and
 // the narrower band, view 2's pot was, to r = 0.091 m).
 TEST_F(PerceptionCli, BenchFitsThePotAndTheKettleDespiteTheirTopsRims) {
-  int judged = 0;
-  for (const std::string& line : KitchenDetails(20, &judged)) {
-    // An unmatched surface's line names it as "label N TYPE NAME (": other lines may name them as
-    // surfaces another primitive holds pixels of.
-    EXPECT_EQ(line.find(" cylinder pot/side ("), std::string::npos) << line;
-    EXPECT_EQ(line.find(" cylinder kettle/side ("), std::string::npos) << line;
-  }
-  EXPECT_GT(judged, 0);
+  for (const std::string& line : UnmatchedInKitchen(20, {"cylinder pot/side", "cylinder kettle/side"}))
+    ADD_FAILURE() << line;
 }
 
 // The oil bottle (a cylinder, r = 0.03 m) in view 22 of kitchen58.yaml: the organized segmenter's
@@ -666,12 +666,7 @@ TEST_F(PerceptionCli, BenchFitsThePotAndTheKettleDespiteTheirTopsRims) {
 // and wins. (Its refit also needed a cylinder whose first, PCL-style inliers are none to keep its
 // axis point: it had become NaN.) With the ratio 0 the bottle is missed, as a plane.
 TEST_F(PerceptionCli, BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature) {
-  int judged = 0;
-  for (const std::string& line : KitchenDetails(23, &judged)) {
-    const bool view_22 = line.find(" view 22: ") != std::string::npos;
-    EXPECT_FALSE(view_22 && line.find(" cylinder bottle_oil/side (") != std::string::npos) << line;
-  }
-  EXPECT_GT(judged, 0);
+  for (const std::string& line : UnmatchedInKitchen(23, {"cylinder bottle_oil/side"}, 22)) ADD_FAILURE() << line;
 }
 
 // apple_3 (a sphere, r = 0.04 m) in view 2 of kitchen58.yaml is a residual part (fit.residual:
@@ -679,12 +674,7 @@ TEST_F(PerceptionCli, BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature) {
 // fit.residual.curved_border_ratio such a part is fitted with curved models too, and the apple is
 // matched. With the ratio 0 it is split among planes.
 TEST_F(PerceptionCli, BenchFitsAnAppleLeftToTheResidualPass) {
-  int judged = 0;
-  for (const std::string& line : KitchenDetails(3, &judged)) {
-    const bool view_2 = line.find(" view 2: ") != std::string::npos;
-    EXPECT_FALSE(view_2 && line.find(" sphere apple_3/sphere (") != std::string::npos) << line;
-  }
-  EXPECT_GT(judged, 0);
+  for (const std::string& line : UnmatchedInKitchen(3, {"sphere apple_3/sphere"}, 2)) ADD_FAILURE() << line;
 }
 
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are
