@@ -1240,9 +1240,12 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (i >= 0 && i < size && usable[i]) remaining.push_back(i);
   std::mt19937_64 rng(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(segment_id) + 1)));
   const std::vector<int> border = m.BorderPoints(remaining);
-  if (!curved && curved_border_ratio > 0 &&
-      static_cast<double>(border.size()) >= curved_border_ratio * static_cast<double>(remaining.size()))
-    curved = true;
+  // At least `ratio` (> 0) border points per point of the part as it stands: its normal-less edge
+  // band, which the hypotheses' scores do not read, dominates it.
+  auto edge_dominated = [&](double ratio) {
+    return ratio > 0 && static_cast<double>(border.size()) >= ratio * static_cast<double>(remaining.size());
+  };
+  if (!curved && edge_dominated(curved_border_ratio)) curved = true;
   auto candidates = [&]() {
     std::vector<int> c = remaining;
     c.insert(c.end(), border.begin(), border.end());
@@ -1375,10 +1378,9 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
             score(c) >= m.config.finish_share * top)
           looks_curved = true;
       }
-      // A part whose normal-less border outnumbers its points enough (border_finish_ratio): the
-      // scores above miss its silhouette, so each type's leading hypothesis is finished as well.
-      const bool edge_dominated = m.config.border_finish_ratio > 0 &&
-          static_cast<double>(border.size()) >= m.config.border_finish_ratio * static_cast<double>(remaining.size());
+      // On an edge-dominated part (border_finish_ratio) the scores above miss its silhouette, so
+      // each type's leading hypothesis is finished as well.
+      const bool finish_each_type = edge_dominated(m.config.border_finish_ratio);
       std::array<bool, FitCounts::kTypes> type_seen{};
       // skip_wider_than_part: a sphere or cylinder hypothesis wider than the whole pool (the part
       // and its border: the diagonal of their box) fails PlausibleShape's radius test unless its
@@ -1395,7 +1397,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
         type_seen[static_cast<size_t>(c.type)] = true;
         const bool always =
             &c == first_plane || (looks_curved && c.from_normals && c.type == PrimitiveType::kCone) ||
-            (edge_dominated && first_of_type);
+            (finish_each_type && first_of_type);
         if (score(c) < m.config.finish_share * top && !always) continue;  // too far behind to win
         Finished f;
         if (!finish(c.type, c.coefficients, remaining, pool, min_inliers, &f.r, /*finalize=*/false)) continue;
