@@ -30,6 +30,7 @@ add_library(primscene_perception
   src/eval/surface_match.cpp
   src/eval/point_grid.cpp
   src/eval/metrics.cpp
+  src/eval/noise_bound.cpp
 )
 add_library(primscene::perception ALIAS primscene_perception)
 set_target_properties(primscene_perception PROPERTIES EXPORT_NAME perception)

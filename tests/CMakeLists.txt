@@ -71,6 +71,7 @@ primscene_add_test(fusion_test perception/fusion/fusion_test.cpp LIBS primscene:
 primscene_add_test(fusion_index_test perception/fusion/fusion_index_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(metrics_test perception/eval/metrics_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(surface_match_test perception/eval/surface_match_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(noise_bound_test perception/eval/noise_bound_test.cpp LIBS primscene::perception LABELS unit)
 # --- metric regression against results/reference/ --------------------------------------------
 if(PRIMSCENE_BUILD_SIM)
   primscene_add_test(kitchen_regression_test regression/kitchen_regression_test.cpp LIBS primscene::sim LABELS regression)

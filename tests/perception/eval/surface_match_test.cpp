@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <random>
 
 namespace primscene::perception {
 namespace {
@@ -157,6 +159,48 @@ TEST(VisibleShapes, TrimmedPlaneDropsOutliersThatTiltTheLeastSquaresPlane) {
   EXPECT_EQ(untrimmed.trimmed_plane_normal, untrimmed.plane_normal);  // 0 sigmas: no trimming
   EXPECT_EQ(trimmed.plane_normal, untrimmed.plane_normal);
   EXPECT_LT(tilt_deg(trimmed.trimmed_plane_normal), 0.1);
+}
+
+TEST(VisibleShapes, InverseRangePlaneIsUnbiasedWhereTheNoiseRunsAlongTheRays) {
+  // A strip 2 cm wide and 40 cm long, 2 m from the sensor at the origin and turned 60 deg from
+  // facing it about its long side (a handle's face, a plinth seen from above), 20000 points with
+  // 6 mm Gaussian noise along their rays (a structured-light sensor at 2 m). The orthogonal
+  // least-squares plane takes the noise's scatter along the rays for the surface's own and tilts
+  // by tens of degrees; the fit in inverse range stays within a fraction of one.
+  const double turn = 60 * M_PI / 180;
+  const Eigen::Vector3d n(std::sin(turn), 0, -std::cos(turn));  // facing the sensor, 60 deg off
+  const Eigen::Vector3d across(std::cos(turn), 0, std::sin(turn)), along(0, 1, 0), centre(0, 0, 2);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> unit(-0.5, 0.5);
+  std::normal_distribution<double> noise(0, 0.006);
+  LabelledCloud cloud;
+  std::vector<uint32_t> labels;
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 20000; ++i) {
+    const Eigen::Vector3d x = centre + 0.02 * unit(rng) * across + 0.4 * unit(rng) * along;
+    const Eigen::Vector3d noisy = x + noise(rng) * x.normalized();
+    LabelledPoint p;
+    p.getVector3fMap() = noisy.cast<float>();
+    cloud.push_back(p);
+    labels.push_back(9);
+    points.push_back(noisy);
+  }
+  const Eigen::Vector3d sensor = Eigen::Vector3d::Zero();
+  const VisibleShape shape = VisibleShapes(labels, cloud, 0, &sensor).at(9);
+  auto off_deg = [&](const Eigen::Vector3d& m) { return std::acos(std::min(1.0, std::abs(m.dot(n)))) * 180 / M_PI; };
+  EXPECT_GT(off_deg(shape.plane_normal), 10.0);
+  EXPECT_LT(off_deg(shape.range_plane_normal), 0.5);
+  std::printf("strip 2 cm x 40 cm at 2 m, turned 60 deg: orthogonal fit %.2f deg off, inverse range %.3f deg\n",
+              off_deg(shape.plane_normal), off_deg(shape.range_plane_normal));
+  // The plane itself, n . x = d with n away from the sensor: through the strip's centre.
+  const Eigen::Vector4d plane = InverseRangePlane(points, sensor);
+  EXPECT_NEAR(plane.head<3>().norm(), 1.0, 1e-12);
+  EXPECT_GT(plane.head<3>().dot(centre), 0);
+  EXPECT_NEAR(plane.head<3>().dot(centre), plane(3), 0.001);
+  // Without a sensor centre there is none; points in one line (rays in one plane) fix no plane.
+  EXPECT_EQ(VisibleShapes(labels, cloud, 0).at(9).range_plane_normal, Eigen::Vector3d::Zero());
+  EXPECT_EQ(InverseRangePlane({{0, 0, 1}, {0.1, 0, 1}, {0.2, 0, 1}, {0.3, 0, 1}}, sensor), Eigen::Vector4d::Zero());
+  EXPECT_EQ(InverseRangePlane({{0, 0, 1}, {0.1, 0, 1}}, sensor), Eigen::Vector4d::Zero());
 }
 
 TEST(OwnRadii, FitsTheRadiusOfACylinderArcAcrossItsAxisAndOfASphereCap) {

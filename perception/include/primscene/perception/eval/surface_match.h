@@ -77,15 +77,29 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
 //   robust standard deviations (1.4826 x the median absolute distance) of the last one (0: no
 //   trimming, the least-squares normal): a fit that may also drop the outliers (a depth edge's
 //   pixels, the lateral noise's strays across a crease).
+// - range_plane_normal (with `sensor_centre`, the sensor's position in the cloud's frame): the
+//   plane fitted by linear least squares in inverse range, m . t_i = 1 / r_i for each point's unit
+//   ray t_i and range r_i from the sensor (m = n / h, InverseRangePlane). A structured-light
+//   sensor's depth noise lies along the ray, with about the same spread in disparity (1 / range) at
+//   every range: in those terms the rays are exact and only 1 / r_i is noisy, so this fit is
+//   unbiased, where the orthogonal fit above tilts a strip hardly wider than the noise towards the
+//   rays (its scatter adds the noise along them).
 // Surfaces with fewer than 3 finite points get width 0 and zero normals.
 struct VisibleShape {
   int points = 0;  // finite points
   double width_m = 0;
   Eigen::Vector3d plane_normal = Eigen::Vector3d::Zero();          // unit, either sign
   Eigen::Vector3d trimmed_plane_normal = Eigen::Vector3d::Zero();  // unit, either sign
+  Eigen::Vector3d range_plane_normal = Eigen::Vector3d::Zero();   // unit, either sign; zero without sensor_centre
 };
 std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
-                                               double trim_sigmas = 2.5);
+                                               double trim_sigmas = 2.5,
+                                               const Eigen::Vector3d* sensor_centre = nullptr);
+
+// The plane n . x = d through points seen from `sensor_centre`, fitted in inverse range (see
+// VisibleShape::range_plane_normal): returns (n, d), n unit and facing away from the sensor, or
+// zeros when the points do not fix a plane (fewer than 3, in one line, or one at the centre).
+Eigen::Vector4d InverseRangePlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_centre);
 
 // The radius of a geometric least-squares fit (Gauss-Newton on point-to-surface distances) to
 // exactly the finite points of each cylinder and sphere surface of `truth` that has at least
