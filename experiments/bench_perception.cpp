@@ -3,12 +3,16 @@
 // total, the matched-surface rate against the simulator's labels, the judged surfaces' mean best
 // IoU with one primitive (merged parts lower it; the matched rate does not see them), and each
 // backend's speed relative to segment.lccp. The segment.labels row (ground-truth parts) bounds what
-// any segmentation can give the fit. The last lines bound what any method can give the parameter
-// tests: the judged plane surfaces whose own points (the labels' pixels, exactly) have a
-// least-squares plane, plain or trimmed, within the tolerance of the truth (VisibleShapes), and the
-// cylinders and spheres whose own points' radius, fitted across the true axis, is (OwnRadii).
+// any segmentation can give the fit. The last lines read the frames' own data for the parameter
+// tests: the judged plane surfaces whose own points (the labels' pixels, exactly) have a plane
+// within the tolerance of the truth, fitted by orthogonal least squares, plain or trimmed, and by
+// least squares in inverse range (VisibleShapes); the share of them that an efficient unbiased
+// estimator would fit within the tolerance, from the Cramér-Rao bound under the sensor model's
+// noise (PlaneNormalChances); and the cylinders and spheres whose own points' radius, fitted
+// across the true axis, is within its tolerance (OwnRadii).
 // primscene bench fusion: Algorithm 1's cost per frame with 10^3, 10^4 and 10^5 stored primitives.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <iterator>
@@ -17,6 +21,7 @@
 #include <utility>
 #include <vector>
 #include <map>
+#include <memory>
 
 #include <opencv2/core/utility.hpp>
 
@@ -24,9 +29,11 @@
 #include "commands.h"
 #include "perception_loop.h"
 #include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/eval/noise_bound.h"
 #include "primscene/perception/eval/surface_match.h"
 #include "primscene/perception/fusion/bench_fusion.h"
 #include "primscene/perception/segment/registry.h"
+#include "primscene/sim/sensor_model.h"
 #include "primscene/sim/simulator.h"
 
 namespace primscene::cli {
@@ -56,6 +63,81 @@ std::vector<std::pair<Key, int>> LargestThree(const std::map<Key, int>& counts) 
   std::stable_sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
   if (all.size() > 3) all.resize(3);
   return all;
+}
+
+// E[k^2] for k = round(x), x ~ N(0, sigma^2): the variance of a lateral shift of round(N(0, sigma_L)) px.
+double RoundedGaussianVariance(double sigma) {
+  if (!(sigma > 0)) return 0;
+  double sum = 0;
+  auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (sigma * std::sqrt(2.0))); };
+  for (int k = 1; k <= 10 + static_cast<int>(10 * sigma); ++k) sum += 2.0 * k * k * (cdf(k + 0.5) - cdf(k - 0.5));
+  return sum;
+}
+
+// For each plane surface of `surfaces` with at least `min_points` valid pixels in frame f: the
+// chance that an efficient unbiased estimator of its plane from exactly those pixels (at full
+// resolution) gets the normal within tol_rad of the truth, from the Cramér-Rao bound on the
+// ranges along the pixels' rays (PlaneTiltCovariance, at the true camera pose). [0]: the sensor's
+// axial noise alone, sigma_z(z, incidence): a bound, since the quantisation and the lateral shifts
+// that follow only take information away (to first order: a shifted pixel reads a neighbour's
+// range). [1]: with their variances added as Gaussian noise, an estimate: the quantisation's
+// step^2 / 12 and the lateral shift's E[round(N(0, sigma_L))^2] times the plane's depth slope
+// [m/px] squared, in u and in v. Both take the shifts for zero-mean, which they are not at the
+// surface's image boundary: only a shift from inside brings its label outside, with a depth of
+// the inside, which pulls a narrow strip's fit towards facing the sensor (with the shifts off, the
+// inverse-range row above comes within a few points of this one).
+std::map<uint32_t, std::array<double, 2>> PlaneNormalChances(const sim::SimFrame& f,
+                                                             const std::map<uint32_t, sim::Surface>& surfaces,
+                                                             const sim::SensorModel& sensor, int min_points,
+                                                             double tol_rad) {
+  struct Pixels {
+    std::vector<Eigen::Vector3d> rays;
+    std::vector<double> sigma[2];
+  };
+  std::map<uint32_t, Pixels> pixels;
+  const perception::Intrinsics& K = f.frame.K;
+  const Eigen::Matrix3d R = f.T_world_camera_true.rotation();
+  const Eigen::Vector3d c = f.T_world_camera_true.translation();
+  const bool lateral = sensor.config().lateral_enabled, quantised = sensor.config().quantisation_enabled;
+  for (int v = 0; v < f.labels.rows; ++v)
+    for (int u = 0; u < f.labels.cols; ++u) {
+      const uint32_t label = f.labels.at<uint16_t>(v, u);
+      const auto it = surfaces.find(label);
+      if (it == surfaces.end() || it->second.type != perception::PrimitiveType::kPlane ||
+          !std::isfinite(f.frame.depth_m.at<float>(v, u)))
+        continue;
+      const sim::Surface& s = it->second;
+      // The pixel's ray (z = 1 in the camera) and the true plane in the camera: n_c . x = h.
+      const Eigen::Vector3d ray((u - K.cx_px) / K.fx_px, (v - K.cy_px) / K.fy_px, 1.0);
+      const Eigen::Vector3d n_c = R.transpose() * s.normal;
+      const double h = s.offset_m - s.normal.dot(c), facing = n_c.dot(ray);
+      const double z = h / facing;  // the true depth along the optical axis
+      if (!(z > 0) || !std::isfinite(z)) continue;
+      const double cos_incidence = std::min(1.0, std::abs(facing) / ray.norm());
+      const double axial = sensor.AxialSigma(z, std::acos(cos_incidence));
+      double variance = axial * axial;
+      if (quantised) variance += std::pow(sensor.QuantisationStep(z), 2) / 12;
+      if (lateral) {
+        const double dz_du = -z * n_c.x() / (K.fx_px * facing), dz_dv = -z * n_c.y() / (K.fy_px * facing);
+        const double shift_variance = RoundedGaussianVariance(sensor.LateralSigmaPx(std::acos(cos_incidence)));
+        variance += shift_variance * (dz_du * dz_du + dz_dv * dz_dv);
+      }
+      Pixels& p = pixels[label];
+      p.rays.push_back(R * ray.normalized());
+      // Range = z |ray|: its sigma is the depth's times |ray|.
+      p.sigma[0].push_back(axial * ray.norm());
+      p.sigma[1].push_back(std::sqrt(variance) * ray.norm());
+    }
+  std::map<uint32_t, std::array<double, 2>> chances;
+  for (const auto& [label, p] : pixels) {
+    if (static_cast<int>(p.rays.size()) < min_points) continue;
+    const sim::Surface& s = surfaces.at(label);
+    const double h = s.offset_m - s.normal.dot(c);
+    for (int j = 0; j < 2; ++j)
+      chances[label][j] =
+          perception::ProbabilityWithinRadius(perception::PlaneTiltCovariance(p.rays, p.sigma[j], s.normal, h), tol_rad);
+  }
+  return chances;
 }
 
 }  // namespace
@@ -96,9 +178,13 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // pixels (not a bound: averaging the pixels first, preprocess.subsample.block_mean, also
     // shrinks the noise's bias on the normal, and perfect parts matched more than this allows).
     int planes[4] = {0, 0, 0, 0}, planes_own_ok[4] = {0, 0, 0, 0}, planes_trimmed_ok[4] = {0, 0, 0, 0};
+    int planes_range_ok[4] = {0, 0, 0, 0};  // by least squares in inverse range
     // The judged cylinders and spheres, and those whose own points' radius, fitted across the true
     // axis (OwnRadii), is within the radius tolerance.
     int round[4] = {0, 0, 0, 0}, round_own_ok[4] = {0, 0, 0, 0};
+    // The judged planes' expected count that an efficient unbiased estimator would fit within the
+    // normal tolerance (PlaneNormalChances): [0] axial noise alone (a bound), [1] all the noise.
+    double planes_chance[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
     // The judged surfaces the noise allows (the planes and round surfaces that pass as above, every
     // cone), and how many of those the backend matched.
     int attainable = 0, attainable_matched = 0;
@@ -128,6 +214,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // backend's timed extractions their work slowed its preprocessing by 0.2-0.4 ms a frame).
     std::vector<std::map<uint32_t, perception::VisibleShape>> shapes_of_frame;
     std::vector<std::map<uint32_t, double>> radii_of_frame;
+    std::vector<std::map<uint32_t, std::array<double, 2>>> chances_of_frame;
     auto labels_of = [](const sim::SimFrame& f) {
       std::vector<uint32_t> labels(f.labels.total());
       for (int v = 0; v < f.labels.rows; ++v)
@@ -150,12 +237,19 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
       }
       sim::SimFrame f;
       const size_t n = std::min<size_t>(options.frames, sim.num_views());
+      // The sensor's noise model, for its sigmas only (its random numbers are not drawn).
+      std::unique_ptr<sim::SensorModel> sensor;
       for (size_t i = 0; i < n; ++i) {
         sim.Render(i, &f);
         const auto cloud = perception::MakeOrganizedCloud(f.frame, nullptr);
         const std::vector<uint32_t> labels = labels_of(f);
-        shapes_of_frame.push_back(perception::VisibleShapes(labels, *cloud));
+        const Eigen::Vector3d centre = f.frame.T_world_camera.translation();
+        shapes_of_frame.push_back(perception::VisibleShapes(labels, *cloud, 2.5, &centre));
         radii_of_frame.push_back(perception::OwnRadii(labels, *cloud, truth, kMatch.min_points));
+        if (!sim_config.noise.enabled) continue;
+        if (!sensor) sensor = std::make_unique<sim::SensorModel>(sim_config.noise, f.frame.K, sim_config.seed);
+        chances_of_frame.push_back(
+            PlaneNormalChances(f, surfaces, *sensor, kMatch.min_points, kMatch.max_normal_deg * M_PI / 180));
       }
     }
     for (const std::string& backend : backends) {
@@ -231,6 +325,12 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             ++row.planes[bin];
             row.planes_own_ok[bin] += own_ok;
             row.planes_trimmed_ok[bin] += within(shape.trimmed_plane_normal);
+            row.planes_range_ok[bin] += within(shape.range_plane_normal);
+            if (i < chances_of_frame.size()) {
+              const auto chance = chances_of_frame[i].find(s.label);
+              for (int j = 0; j < 2 && chance != chances_of_frame[i].end(); ++j)
+                row.planes_chance[j][bin] += chance->second[j];
+            }
           } else if (round) {
             const auto radius = own_radii.find(s.label);
             own_ok = radius != own_radii.end() && std::abs(radius->second - t.radius_m) <= kMatch.max_radius_m ? 1 : 0;
@@ -355,17 +455,42 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   // The frames' own limit (the same noisy frames for every backend: the first row's counts).
   {
     const Row& r = rows[backends.front()];
-    std::printf("judged plane surfaces whose own points' plane is within %.0f deg of the truth (what the frames' noise "
-                "allows a least-squares fit of the raw pixels; averaging them first can do better)\n",
+    std::printf("judged plane surfaces whose own points' plane is within %.0f deg of the truth (what a fit of the raw "
+                "pixels gets: orthogonal least squares, plain or trimmed, or least squares in inverse range from the "
+                "sensor)\n",
                 kMatch.max_normal_deg);
     int planes_off = 0;  // by least squares
     for (const auto& [name, ok] : {std::pair{"least squares", r.planes_own_ok},
-                                   std::pair{"trimmed least squares", r.planes_trimmed_ok}}) {
+                                   std::pair{"trimmed least squares", r.planes_trimmed_ok},
+                                   std::pair{"inverse-range least squares", r.planes_range_ok}}) {
       std::printf("%-24s", name);
       const auto [good, planes] = print_bins(ok, r.planes);
       if (ok == r.planes_own_ok) planes_off = planes - good;
       std::printf("   all %s; matched rate if every other surface matched: %s\n", rate(good, planes).c_str(),
                   rate(r.judged - (planes - good), r.judged).c_str());
+    }
+    if (sim_config.noise.enabled) {
+      std::printf("judged plane surfaces an efficient unbiased estimator would fit within %.0f deg, expected (the "
+                  "Cramer-Rao bound of a plane from each surface's valid pixels at full resolution: any segmentation, "
+                  "any fit without a prior on the normal)\n",
+                  kMatch.max_normal_deg);
+      for (int j = 0; j < 2; ++j) {
+        std::printf("%-24s", j == 0 ? "axial noise (bound)" : "all the sensor's noise");
+        double expected = 0;
+        int planes = 0;
+        for (int b = 0; b < kBins; ++b) {
+          char cell[48];
+          const double share = r.planes[b] ? 100.0 * r.planes_chance[j][b] / r.planes[b] : 0.0;
+          std::snprintf(cell, sizeof cell, "%.1f%% (%.0f/%d)", share, r.planes_chance[j][b], r.planes[b]);
+          std::printf(" %20s", cell);
+          expected += r.planes_chance[j][b];
+          planes += r.planes[b];
+        }
+        std::printf("   all %.1f%% (%.0f/%d); matched rate if every other surface matched: %.1f%% (%.0f/%d)\n",
+                    planes ? 100.0 * expected / planes : 0.0, expected, planes,
+                    r.judged ? 100.0 * (r.judged - planes + expected) / r.judged : 0.0, r.judged - planes + expected,
+                    r.judged);
+      }
     }
     std::printf("judged cylinders and spheres whose own points' radius (fitted across the true axis) is within %.0f mm "
                 "of the truth\n%-24s",
