@@ -462,7 +462,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     int planes_off = 0;  // by least squares
     for (const auto& [name, ok] : {std::pair{"least squares", r.planes_own_ok},
                                    std::pair{"trimmed least squares", r.planes_trimmed_ok},
-                                   std::pair{"inverse-range least squares", r.planes_range_ok}}) {
+                                   std::pair{"in inverse range", r.planes_range_ok}}) {
       std::printf("%-24s", name);
       const auto [good, planes] = print_bins(ok, r.planes);
       if (ok == r.planes_own_ok) planes_off = planes - good;

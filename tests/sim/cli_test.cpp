@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -450,12 +451,13 @@ std::vector<std::pair<int, int>> Counts(const std::string& line) {
 
 TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   // The width table partitions the judged surfaces: its cells add up to the main row's counts. So
-  // do the judged planes of the noise's limit (the least-squares line), and its "matched if every
+  // do the judged planes of the noise's limit (the least-squares lines), and its "matched if every
   // other surface matched" is the judged count less the planes whose own plane is off; the last
-  // row counts those the backend matched among them.
+  // row counts those the backend matched among them. The Cramér-Rao lines count the same planes,
+  // their expected counts (rounded) within them, the bound's at least the estimate's.
   const std::string out = Bench("--backend segment.organized --frames 2");
   std::vector<std::vector<std::pair<int, int>>> rows;
-  std::vector<std::pair<int, int>> least_squares, trimmed, round, reachable;
+  std::vector<std::pair<int, int>> least_squares, trimmed, inverse_range, bound, estimate, round, reachable;
   std::string hypotheses;  // the fit's hypotheses' row (FitCounts), after its two header lines
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
@@ -466,6 +468,9 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
     if (line.rfind("segment.organized ", 0) == 0) rows.push_back(Counts(line));
     if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
     if (line.rfind("trimmed least squares ", 0) == 0) trimmed = Counts(line);
+    if (line.rfind("in inverse range ", 0) == 0) inverse_range = Counts(line);
+    if (line.rfind("axial noise (bound) ", 0) == 0) bound = Counts(line);
+    if (line.rfind("all the sensor's noise ", 0) == 0) estimate = Counts(line);
     if (line.rfind("judged cylinders and spheres ", 0) == 0 && std::getline(lines, line)) round = Counts(line);
     if (line.rfind("matched rate if every other surface matched ", 0) == 0) reachable = Counts(line);
   }
@@ -483,12 +488,13 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   EXPECT_GT(judged_all, 0) << out;
   EXPECT_EQ(matched, matched_all) << out;
   EXPECT_EQ(judged, judged_all) << out;
-  for (const auto* line : {&least_squares, &trimmed}) {
+  for (const auto* line : {&least_squares, &trimmed, &inverse_range}) {
     ASSERT_EQ(line->size(), 4u + 2u) << out;  // four width cells, "all ok/planes", "(reachable/judged)"
     int ok = 0, planes = 0;
     for (int b = 0; b < 4; ++b) {
       EXPECT_LE((*line)[b].first, (*line)[b].second) << out;
       EXPECT_LE((*line)[b].second, rows[1][b].second) << "planes are among the judged surfaces\n" << out;
+      EXPECT_EQ((*line)[b].second, least_squares[b].second) << "the same planes\n" << out;
       ok += (*line)[b].first;
       planes += (*line)[b].second;
     }
@@ -496,6 +502,21 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
     EXPECT_EQ((*line)[5], std::make_pair(judged_all - (planes - ok), judged_all)) << out;
   }
   EXPECT_GT(least_squares[4].second, 0) << "the test scene's judged surfaces include planes\n" << out;
+  ASSERT_EQ(bound.size(), 4u + 2u) << out;
+  ASSERT_EQ(estimate.size(), 4u + 2u) << out;
+  for (const auto* line : {&bound, &estimate}) {
+    int expected = 0;  // the cells' rounded counts; the "all" cell rounds their real sum
+    for (int b = 0; b < 4; ++b) {
+      EXPECT_EQ((*line)[b].second, least_squares[b].second) << out;
+      EXPECT_LE((*line)[b].first, (*line)[b].second) << out;
+      expected += (*line)[b].first;
+    }
+    EXPECT_EQ((*line)[4].second, least_squares[4].second) << out;
+    EXPECT_LE(std::abs((*line)[4].first - expected), 2) << out;
+    EXPECT_EQ((*line)[5].second, judged_all) << out;
+    EXPECT_LE(std::abs((*line)[5].first - (judged_all - least_squares[4].second + (*line)[4].first)), 1) << out;
+  }
+  for (int b = 0; b < 4 + 2; ++b) EXPECT_GE(bound[b].first, estimate[b].first) << "more noise, lower odds\n" << out;
   ASSERT_EQ(round.size(), 4u + 1u) << out;
   int round_ok = 0, round_judged = 0;
   for (int b = 0; b < 4; ++b) {
@@ -537,18 +558,61 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
 // eigenvector or a wrong radius fit would not).
 TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEverySurfaceOfANoiseFreeFrame) {
   const std::string out = Bench("--backend segment.organized --frames 2 --set sensor.noise.enabled=false");
-  std::vector<std::pair<int, int>> least_squares, reachable;
+  std::vector<std::pair<int, int>> least_squares, inverse_range, reachable;
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
     if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
+    if (line.rfind("in inverse range ", 0) == 0) inverse_range = Counts(line);
     if (line.rfind("matched rate if every other surface matched ", 0) == 0) reachable = Counts(line);
   }
   ASSERT_EQ(least_squares.size(), 6u) << out;
   EXPECT_GT(least_squares[4].second, 0) << out;
   EXPECT_EQ(least_squares[4].first, least_squares[4].second) << out;
   EXPECT_EQ(least_squares[5].first, least_squares[5].second) << out;
+  ASSERT_EQ(inverse_range.size(), 6u) << out;
+  EXPECT_EQ(inverse_range[4], least_squares[4]) << "a wrong ray or range would tilt it\n" << out;
+  // Without noise there is no bound to give.
+  EXPECT_EQ(out.find("Cramer-Rao"), std::string::npos) << out;
   ASSERT_EQ(reachable.size(), 1u) << out;
   EXPECT_EQ(reachable[0].first, reachable[0].second) << "the round surfaces' radii too\n" << out;
+}
+
+// On the kitchen's first two views, where judged planes include strips a few cm wide: the
+// Cramér-Rao bound (axial noise) gives them better odds than the estimate with all the sensor's
+// noise, neither is a certainty, and the raw pixels' least-squares planes fall well short of both
+// (their bias, not the noise's spread). Without the lateral shifts (whose one-sided shifts at a
+// surface's border flatten a strip) the fit in inverse range comes up to the estimate (73.7 ->
+// 100 % of these 56-57 planes when written).
+TEST_F(PerceptionCli, BenchCramerRaoRowsOnTheKitchensStrips) {
+  // The "all x%" share of the row starting with `name`, -1 if there is none.
+  auto all_share = [](const std::string& out, const std::string& name) {
+    std::istringstream lines(out);
+    for (std::string line; std::getline(lines, line);) {
+      const size_t at = line.find("   all ");
+      double share = -1;
+      if (line.rfind(name + " ", 0) == 0 && at != std::string::npos && std::sscanf(line.c_str() + at, "   all %lf%%", &share) == 1)
+        return share;
+    }
+    return -1.0;
+  };
+  const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
+  std::string out, without_shifts;
+  ASSERT_EQ(RunCli("bench perception --config " + config + " --backend segment.labels --frames 2", &out), 0) << out;
+  ASSERT_EQ(RunCli("bench perception --config " + config +
+                       " --backend segment.labels --frames 2 --set sensor.noise.lateral_enabled=false",
+                   &without_shifts),
+            0)
+      << without_shifts;
+  const double bound = all_share(out, "axial noise (bound)"), estimate = all_share(out, "all the sensor's noise");
+  const double least_squares = all_share(out, "least squares");
+  ASSERT_GE(least_squares, 0) << out;
+  EXPECT_GT(bound, estimate) << out;
+  EXPECT_LT(bound, 100.0) << out;
+  EXPECT_GT(estimate, least_squares + 10) << out;
+  const double inverse_range = all_share(out, "in inverse range");
+  EXPECT_LT(inverse_range, estimate - 10) << out;
+  EXPECT_GE(all_share(without_shifts, "in inverse range"), all_share(without_shifts, "all the sensor's noise") - 3)
+      << without_shifts;
 }
 
 // --repeat runs each frame's extraction again (it would fail were the runs to differ) and keeps each
