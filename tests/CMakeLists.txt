@@ -59,8 +59,8 @@ primscene_add_test(cloud_io_test perception/io/cloud_io_test.cpp LIBS primscene:
 if(PRIMSCENE_BUILD_SIM)
   # Renders its frames with the primscene binary at test time (about 2 s on llvmpipe).
   # Open (issue 3): 95 % matched surfaces on rendered kitchen and tabletop frames together; measured
-  # 78.3 % on 2026-12-17 (kitchen 67.4 %, tabletop 96.5 %; 70.4 % before that day). The tabletop
-  # alone meets it (DefaultBackendMatchesTabletopSurfaces, not open).
+  # 83.6 % on 2026-12-24 (kitchen 74.7 %, tabletop 98.2 %; 78.3 % on 2026-12-17, 70.4 % before).
+  # The tabletop alone meets it (DefaultBackendMatchesTabletopSurfaces, not open).
   primscene_add_test(rendered_frames_test perception/fit/rendered_frames_test.cpp LIBS primscene::perception LABELS render
     OPEN "RenderedFrames.DefaultBackendMatchesSurfaces")
   add_dependencies(rendered_frames_test primscene)

@@ -306,15 +306,16 @@ class PerceptionCli : public Cli {
     return out;
   }
   // `bench perception --details` of segment.organized on the first `frames` views of
-  // kitchen58.yaml: the lines that list one of `surfaces` (each as "TYPE NAME", e.g. "cylinder
+  // kitchen58.yaml (and `extra` options): the lines that list one of `surfaces` (each as "TYPE NAME", e.g. "cylinder
   // pot/side") as unmatched, in view `view` only when it is >= 0. Fails the test when the bench
   // fails or judges nothing. An unmatched surface's line names it as "label N TYPE NAME (": other
   // lines may name it as a surface another primitive holds pixels of.
-  std::vector<std::string> UnmatchedInKitchen(int frames, const std::vector<std::string>& surfaces, int view = -1) {
+  std::vector<std::string> UnmatchedInKitchen(int frames, const std::vector<std::string>& surfaces, int view = -1,
+                                              const std::string& extra = "") {
     std::string out;
     const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/kitchen58.yaml";
     EXPECT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames " +
-                         std::to_string(frames) + " --details",
+                         std::to_string(frames) + " --details " + extra,
                      &out),
               0)
         << out;
@@ -739,6 +740,28 @@ TEST_F(PerceptionCli, BenchFitsTheOilBottleWhoseEdgesHoldItsCurvature) {
 // matched. With the ratio 0 it is split among planes.
 TEST_F(PerceptionCli, BenchFitsAnAppleLeftToTheResidualPass) {
   for (const std::string& line : UnmatchedInKitchen(3, {"sphere apple_3/sphere"}, 2)) ADD_FAILURE() << line;
+}
+
+// Narrow faces, a few pixels of the subsampled grid: the drawer_w3 handle's 2 cm front (views 1
+// and 2) and the cutting board's 2 cm edge (view 0). Their 10 px normals lean across their creases;
+// with the fine normals (preprocess.normals.fine_smoothing_size_px 3, the default) their planes
+// take their points and they are matched, without them (0) they are not.
+TEST_F(PerceptionCli, BenchFitsNarrowFacesWithFineNormals) {
+  // The lines of `unmatched` that name one of the three (view, face) pairs.
+  auto ours = [](const std::vector<std::string>& unmatched) {
+    const std::vector<std::pair<int, std::string>> pairs = {
+        {0, "plane cutting_board/+x"}, {1, "plane drawer_w3_handle/+x"}, {2, "plane drawer_w3_handle/+x"}};
+    std::vector<std::string> found;
+    for (const std::string& line : unmatched)
+      for (const auto& [view, face] : pairs)
+        if (line.find(" view " + std::to_string(view) + ": ") != std::string::npos && line.find(" " + face + " (") != std::string::npos)
+          found.push_back(line);
+    return found;
+  };
+  const std::vector<std::string> faces = {"plane drawer_w3_handle/+x", "plane cutting_board/+x"};
+  for (const std::string& line : ours(UnmatchedInKitchen(3, faces))) ADD_FAILURE() << line;
+  const auto without = ours(UnmatchedInKitchen(3, faces, -1, "--set perception.preprocess.normals.fine_smoothing_size_px=0"));
+  EXPECT_EQ(without.size(), 3u) << "each of the three unmatched without fine normals";
 }
 
 // segment.labels gets the frames' labels (only it): every frame is segmented, the same surfaces are

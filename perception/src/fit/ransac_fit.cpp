@@ -607,12 +607,30 @@ struct PrimitiveFitter::Impl {
         out_distance = plane_distances->data();
       }
       const uint8_t* const with_normal = has_normal.data();
+      // With fine normals (FitConfig::fine_normal_veto_deg): the veto, and the fine normal's
+      // second chance for a point whose smoothed normal fails.
+      const Eigen::Vector3f* const fine = in->fine_normals.size() == points.size() ? in->fine_normals.data() : nullptr;
+      // Squared cosines against squared lengths (the fine normals are not normalised).
+      const double veto_cos = std::cos(config.fine_normal_veto_deg * kDegToRad);
+      const double veto_cos2 = config.fine_normal_veto_deg > 0 ? veto_cos * veto_cos : -1.0;
+      const double min_cos2 = min_cos * min_cos;
       size_t m = 0;
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
         if (d > bands[i]) continue;  // ModelDistance's plane rule
-        if (with_normal[i] && std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(a)) < min_cos) continue;
+        if (with_normal[i]) {
+          const bool smoothed_ok = std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(a)) >= min_cos;
+          const Eigen::Vector3d f = fine ? Eigen::Vector3d(fine[i].cast<double>()) : Eigen::Vector3d::Zero();
+          const double f2 = f.squaredNorm();
+          if (f2 > 0) {
+            const double c = f.dot(a);
+            if (c * c < veto_cos2 * f2) continue;
+            if (!smoothed_ok && c * c < min_cos2 * f2) continue;
+          } else if (!smoothed_ok) {  // no fine normal: the smoothed one decides
+            continue;
+          }
+        }
         out[m] = i;
         if (out_distance) out_distance[m] = d;
         ++m;

@@ -92,7 +92,8 @@ void ChamferDistance(int w, int h, std::vector<float>* distance) {
 }  // namespace
 
 void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
-                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals) {
+                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals,
+                              std::vector<Eigen::Vector3f>* fine_normals) {
   const int w = static_cast<int>(cloud.width), h = static_cast<int>(cloud.height);
   const size_t n = cloud.size();
   pcl::Normal none;  // one fill, not a zeroing resize and a second pass
@@ -101,6 +102,8 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   normals->width = cloud.width;
   normals->height = cloud.height;
   normals->is_dense = false;
+  const bool fine = fine_normals != nullptr && params.fine_smoothing_size_px > 0;
+  if (fine) fine_normals->assign(n, Eigen::Vector3f::Zero());
   if (n == 0 || static_cast<size_t>(w) * h != n) return;
 
   const Eigen::Vector3f eye = T_world_sensor.translation().cast<float>();
@@ -178,13 +181,24 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   // window size limited by the distance to the nearest edge; the differences then reach at most
   // floor(s / 2) + 1 <= s pixels from the centre, never across an edge.
   const float size = static_cast<float>(params.smoothing_size_px);
+  const float fine_size = static_cast<float>(params.fine_smoothing_size_px);
   const float min_near = static_cast<float>(params.min_edge_distance_px);
   const float min_far = static_cast<float>(params.min_far_edge_distance_px);
+  // The (unnormalised) normal of the s px window at (u, v): s px from s/2 px before the pixel.
+  auto window_normal = [&](int u, int v, float s) {
+    const int size_px = static_cast<int>(s), half = size_px / 2;
+    const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
+    const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);
+    const Eigen::Vector3d gx = sum_dx.Sum(u0, v0, u1, v1), gy = sum_dy.Sum(u0, v0, u1, v1);
+    return Eigen::Vector3d(gy.cross(gx));
+  };
   // Row by row in two passes: the window sums and their cross product first, then the square
   // roots, divisions and orientation, whose latency held up every pixel when both were one loop
-  // (a third of this function's time); the second pass's pixels do not wait on each other.
+  // (a third of this function's time); the second pass's pixels do not wait on each other. The
+  // fine window's normals are stored as they come (unnormalised).
   std::vector<Eigen::Vector3d> row_normal(static_cast<size_t>(w));
   std::vector<double> row_norm2(static_cast<size_t>(w));
+  Eigen::Vector3f* const fine_out = fine ? fine_normals->data() : nullptr;
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
@@ -194,13 +208,10 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       const float edge = std::min(near_dist[i], far_dist[i]);
       if (!(edge > (near_dist[i] <= far_dist[i] ? min_near : min_far)) || edge < 1.f) continue;
       const float s = std::min(edge, size);
-      const int size_px = static_cast<int>(s), half = size_px / 2;
-      const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
-      const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);
-      const Eigen::Vector3d gx = sum_dx.Sum(u0, v0, u1, v1), gy = sum_dy.Sum(u0, v0, u1, v1);
-      const Eigen::Vector3d normal = gy.cross(gx);
+      const Eigen::Vector3d normal = window_normal(u, v, s);
       row_normal[static_cast<size_t>(u)] = normal;
       row_norm2[static_cast<size_t>(u)] = normal.squaredNorm();
+      if (fine_out) fine_out[i] = window_normal(u, v, std::min(s, fine_size)).cast<float>();
     }
     for (int u = 0; u < w; ++u) {
       const double norm = std::sqrt(row_norm2[static_cast<size_t>(u)]);  // Eigen's norm()

@@ -235,7 +235,8 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       params.smoothing_size_px = config.normals.smoothing_size_px;
       params.min_edge_distance_px = config.normals.min_edge_distance_px;
       params.min_far_edge_distance_px = config.normals.min_far_edge_distance_px;
-      OrganizedGradientNormals(*out.cloud, T_world_sensor, params, out.normals.get());
+      params.fine_smoothing_size_px = config.normals.fine_smoothing_size_px;
+      OrganizedGradientNormals(*out.cloud, T_world_sensor, params, out.normals.get(), &out.fine_normals);
     } else if (out.organized && method == "integral_image") {
       // Integral-image normals use depth (z) for their smoothing: compute in the sensor frame.
       pcl::PointCloud<pcl::PointXYZ>::Ptr sensor(new pcl::PointCloud<pcl::PointXYZ>);

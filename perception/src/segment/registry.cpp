@@ -83,6 +83,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.max_depth_change_factor, "max_depth_change_factor", "m", 1e-4, 1,
                   "organized: depth change that stops smoothing");
          f.Double(&s.smoothing_size_px, "smoothing_size_px", "px", 1, 100, "organized: smoothing window");
+         f.Double(&s.fine_smoothing_size_px, "fine_smoothing_size_px", "px", 0, 100,
+                  "gradient: a finer window's normals for the fit's plane inlier test (0 = none)");
          f.Double(&s.min_edge_distance_px, "min_edge_distance_px", "px", 0, 100,
                   "gradient: pixels this close to an occluder's edge (nearer side of a depth jump) get no normal (2 = PCL's rule)");
          f.Double(&s.min_far_edge_distance_px, "min_far_edge_distance_px", "px", 0, 100,
@@ -198,6 +200,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.normal_distance_weight, "normal_distance_weight", "", 0, 1,
                   "normal_weighted: weight of the normal angle [rad]");
          f.Double(&s.max_normal_angle_deg, "max_normal_angle_deg", "deg", 0, 90, "final inliers: normal vs surface normal");
+         f.Double(&s.fine_normal_veto_deg, "fine_normal_veto_deg", "deg", 0, 90,
+                  "planes' final inliers, with fine normals: a point whose fine normal is further off is out (0 = no veto)");
          f.Int(&s.max_iterations, "max_iterations", "", 1, 1000000, "hypotheses per model type and round");
          f.Double(&s.probability, "probability", "", 0.5, 0.999999, "adaptive stopping probability");
          f.Int(&s.max_sample_points, "max_sample_points", "", 10, kIntMax, "hypotheses are scored on this many points");

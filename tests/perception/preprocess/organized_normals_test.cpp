@@ -163,6 +163,55 @@ TEST(OrganizedNormals, PixelsNextToADepthEdgeGetNormalsFromTheirOwnSide) {
   }
 }
 
+// A noise-free crease seen from the origin: a wall at z = 1 m left of column 40 and, from it on, a
+// face turning away at atan(1.5) = 56.3 deg (z = 1 + 1.5 x), the depth continuous across. The 10
+// px window of a pixel 2-3 px right of the crease reaches over it and leans its normal towards
+// the wall (7-12 deg); a 3 px window stays on the face and gives its normal exactly. Its normals
+// (fine_normals) are written unnormalised, at the pixels that have a normal, zero elsewhere.
+TEST(OrganizedNormals, FineWindowKeepsANarrowFaceNextToACrease) {
+  const int w = 70, h = 40;
+  const double k = 1.5;
+  LabelledCloud cloud;
+  cloud.width = w;
+  cloud.height = h;
+  cloud.resize(static_cast<size_t>(w) * h);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const double ray_x = (u - 40) / 100.0, ray_y = (v - 20) / 100.0;
+      const double z = u < 40 ? 1.0 : 1.0 / (1.0 - k * ray_x);
+      auto& p = cloud[static_cast<size_t>(v) * w + u];
+      p.x = static_cast<float>(z * ray_x);
+      p.y = static_cast<float>(z * ray_y);
+      p.z = static_cast<float>(z);
+    }
+  cloud[0].x = cloud[0].y = cloud[0].z = NAN;  // an invalid pixel: no normal of either kind
+  const Eigen::Vector3f face = Eigen::Vector3f(static_cast<float>(k), 0, -1).normalized();
+  OrganizedNormalsParams params;
+  params.fine_smoothing_size_px = 3;
+  pcl::PointCloud<pcl::Normal> normals;
+  std::vector<Eigen::Vector3f> fine;
+  OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &normals, &fine);
+  ASSERT_EQ(fine.size(), cloud.size());
+  for (int u = 42; u <= 43; ++u) {
+    const size_t i = static_cast<size_t>(20) * w + u;
+    ASSERT_TRUE(std::isfinite(normals[i].normal_x));
+    EXPECT_GT(AngleDeg(normals[i].getNormalVector3fMap(), face), 5.0) << "u " << u;
+    ASSERT_GT(fine[i].norm(), 0.f);
+    EXPECT_LT(AngleDeg(fine[i], face), 0.01) << "u " << u;
+  }
+  for (size_t i = 0; i < cloud.size(); ++i)
+    EXPECT_EQ(fine[i].norm() > 0, std::isfinite(normals[i].normal_x)) << "pixel " << i;
+  // The same normals with and without the fine ones; none asked for, none written.
+  pcl::PointCloud<pcl::Normal> alone;
+  OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &alone);
+  for (size_t i = 0; i < cloud.size(); ++i)
+    if (std::isfinite(alone[i].normal_x)) EXPECT_EQ(alone[i].getNormalVector3fMap(), normals[i].getNormalVector3fMap());
+  std::vector<Eigen::Vector3f> untouched;
+  params.fine_smoothing_size_px = 0;
+  OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &alone, &untouched);
+  EXPECT_TRUE(untouched.empty());
+}
+
 TEST(OrganizedNormals, InvalidPixelsAndEmptyClouds) {
   LabelledCloud cloud;
   pcl::PointCloud<pcl::Normal> normals;

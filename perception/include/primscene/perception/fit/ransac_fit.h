@@ -47,6 +47,14 @@ struct FitConfig {
                                         // matched rate on the 58 kitchen frames as finishing all)
   double normal_distance_weight = 0.1;  // normal_weighted: weight of the normal angle [rad], [0, 1]
   double max_normal_angle_deg = 45.0;   // final inliers: point normal vs surface normal [deg]
+  // With the cloud's fine normals (preprocess.normals.fine_smoothing_size_px), a plane's final
+  // inlier test reads both: a point whose fine normal is more than this off the plane's is out
+  // (a neighbouring face's point, whose smoothed normal leans towards the plane), and one whose
+  // smoothed normal fails max_normal_angle_deg is in when its fine normal passes it (a narrow
+  // face's own point, whose smoothed normal leans away). [deg], [0, 90]; 0: no veto. Kitchen
+  // organized matched with fine normals of 3 px: veto 0 (the second rule alone) 1007, 45: 1041,
+  // 50: 1046, 55: 1038, 60: 1042, 70: 1022; the veto alone (60): 1025.
+  double fine_normal_veto_deg = 50.0;
   int max_iterations = 100;             // RANSAC hypotheses per model type and round, >= 1
   double probability = 0.99;            // adaptive stop: P(at least one all-inlier sample), (0, 1)
   int max_sample_points = 300;          // hypotheses are scored on a seeded subset of this size, >= 10

@@ -14,6 +14,8 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
+#include <vector>
+
 #include "primscene/perception/core/labelled_cloud.h"
 
 namespace primscene::perception {
@@ -34,12 +36,18 @@ struct OrganizedNormalsParams {
   // wide between an occluder and a crease (a plinth under a cabinet) then has normals.
   double min_edge_distance_px = 2.0;
   double min_far_edge_distance_px = 2.0;
+  // A second, finer window edge [px] for `fine_normals` (0: none), shrunk near edges as the first:
+  // from the same integral images, it costs one more pair of box sums per pixel.
+  double fine_smoothing_size_px = 0.0;
 };
 
 // `cloud` organized (width x height), world frame, NaN where invalid. Writes one normal per pixel
 // to `normals` (world frame, unit, facing the sensor at T_world_sensor's origin, curvature 0; NaN
-// where invalid or too close to a depth edge).
+// where invalid or too close to a depth edge), and with params.fine_smoothing_size_px > 0 and
+// `fine_normals` given, the finer window's normals at the same pixels, unnormalised and of either
+// sign (zero elsewhere): their tests compare |n . a| with cos(angle) |n|.
 void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
-                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals);
+                              const OrganizedNormalsParams& params, pcl::PointCloud<pcl::Normal>* normals,
+                              std::vector<Eigen::Vector3f>* fine_normals = nullptr);
 
 }  // namespace primscene::perception

@@ -71,6 +71,13 @@ struct NormalsConfig {
   std::string integral_method = "average_3d_gradient";
   double max_depth_change_factor = 0.02;  // organized: depth jump that breaks smoothing [m]
   double smoothing_size_px = 10.0;        // organized: smoothing window [px]
+  // gradient: a second, finer window [px] whose normals (PreprocessedCloud::fine_normals) the
+  // fit's plane inlier test reads beside the first's (FitConfig::fine_normal_veto_deg); 0: none.
+  // A face 2-3 cm wide seen from 1-3 m is a few pixels of the subsampled grid: the 10 px window
+  // turns its normals towards its neighbours across its creases, so its points fail its plane's
+  // normal test and pass its neighbour's. Kitchen (bench perception) matched, organized / lccp /
+  // labels: 0: 1003 / 985 / 1081; 3 px: 1046 / 1025 / 1121 (see FitConfig for the rule).
+  double fine_smoothing_size_px = 3.0;
   // gradient: pixels this close to an edge pixel get no normal [px] (PCL's rule: 2 for both kinds;
   // see OrganizedNormalsParams): min_edge_distance_px on an occluder's side of a depth jump,
   // min_far_edge_distance_px on the far side and next to invalid pixels. Below 1 a strip 2-3 px
@@ -130,6 +137,9 @@ struct PreprocessedCloud {
   int removed_by_crop = 0;
   int removed_by_arm = 0;
   std::vector<uint8_t> colour_edge;  // per point: 1 on a colour edge; empty when the step did not run
+  // Per point, the normal of the finer window normals.fine_smoothing_size_px (gradient normals
+  // only): unnormalised, of either sign, zero where there is none; empty without them.
+  std::vector<Eigen::Vector3f> fine_normals;
 };
 
 // Runs the enabled steps in the order subsample, crop, arm boxes, voxel grid, normals, colour edges.
