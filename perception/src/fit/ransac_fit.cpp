@@ -582,13 +582,40 @@ struct PrimitiveFitter::Impl {
   // (thin parts, borders) although they lie on the surface; these would bias the centroids.
   // `plane_distances` (planes only): each inlier's distance to the plane, in the inliers' order
   // (the trimmed refit about this plane reads them instead of computing them again).
+  // The final inliers' normal test of a point that has a normal, against the model's unit
+  // surface normal there: within max_normal_angle_deg. With the cloud's fine normals
+  // (FitConfig::fine_normal_veto_deg) the fine normal may pass it instead, and a fine normal more
+  // than fine_normal_veto_deg off fails the point whatever its smoothed normal. The fine normals are
+  // unnormalised: squared cosines against their squared lengths.
+  struct NormalTest {
+    explicit NormalTest(const Impl& m)
+        : normals(m.in->normals->points.data()),
+          fine(m.in->fine_normals.size() == m.xyz->size() ? m.in->fine_normals.data() : nullptr),
+          min_cos(std::cos(m.config.max_normal_angle_deg * kDegToRad)),
+          min_cos2(min_cos * min_cos),
+          veto_cos2(m.config.fine_normal_veto_deg > 0
+                        ? std::pow(std::cos(m.config.fine_normal_veto_deg * kDegToRad), 2)
+                        : -1.0) {}
+    bool operator()(int i, const Eigen::Vector3d& surface) const {
+      const bool smoothed_ok = std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(surface)) >= min_cos;
+      if (!fine) return smoothed_ok;
+      const Eigen::Vector3d f = fine[i].cast<double>();
+      const double f2 = f.squaredNorm();
+      if (!(f2 > 0)) return smoothed_ok;  // no fine normal: the smoothed one decides
+      const double c = f.dot(surface);
+      if (c * c < veto_cos2 * f2) return false;
+      return smoothed_ok || c * c >= min_cos2 * f2;
+    }
+    const pcl::Normal* normals;
+    const Eigen::Vector3f* fine;
+    double min_cos, min_cos2, veto_cos2;
+  };
+
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates,
                                     std::vector<double>* plane_distances = nullptr) const {
     std::vector<int> inliers;
     if (!k.allFinite()) return inliers;  // a NaN distance would pass every band test below
-    const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
-    const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
     const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
     if (type == PrimitiveType::kPlane && k.size() == 4) {
@@ -607,30 +634,13 @@ struct PrimitiveFitter::Impl {
         out_distance = plane_distances->data();
       }
       const uint8_t* const with_normal = has_normal.data();
-      // With fine normals (FitConfig::fine_normal_veto_deg): the veto, and the fine normal's
-      // second chance for a point whose smoothed normal fails.
-      const Eigen::Vector3f* const fine = in->fine_normals.size() == points.size() ? in->fine_normals.data() : nullptr;
-      // Squared cosines against squared lengths (the fine normals are not normalised).
-      const double veto_cos = std::cos(config.fine_normal_veto_deg * kDegToRad);
-      const double veto_cos2 = config.fine_normal_veto_deg > 0 ? veto_cos * veto_cos : -1.0;
-      const double min_cos2 = min_cos * min_cos;
+      const NormalTest normal_ok(*this);
       size_t m = 0;
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
         if (d > bands[i]) continue;  // ModelDistance's plane rule
-        if (with_normal[i]) {
-          const bool smoothed_ok = std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(a)) >= min_cos;
-          const Eigen::Vector3d f = fine ? Eigen::Vector3d(fine[i].cast<double>()) : Eigen::Vector3d::Zero();
-          const double f2 = f.squaredNorm();
-          if (f2 > 0) {
-            const double c = f.dot(a);
-            if (c * c < veto_cos2 * f2) continue;
-            if (!smoothed_ok && c * c < min_cos2 * f2) continue;
-          } else if (!smoothed_ok) {  // no fine normal: the smoothed one decides
-            continue;
-          }
-        }
+        if (with_normal[i] && !normal_ok(i, a)) continue;
         out[m] = i;
         if (out_distance) out_distance[m] = d;
         ++m;
