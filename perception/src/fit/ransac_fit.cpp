@@ -577,16 +577,12 @@ struct PrimitiveFitter::Impl {
     }
   }
 
-  // Geometric inliers: distance to the surface within the band and a loose normal check. PCL's
-  // weighted distance, used for scoring hypotheses, drops points whose estimated normals are poor
-  // (thin parts, borders) although they lie on the surface; these would bias the centroids.
-  // `plane_distances` (planes only): each inlier's distance to the plane, in the inliers' order
-  // (the trimmed refit about this plane reads them instead of computing them again).
   // The final inliers' normal test of a point that has a normal, against the model's unit
   // surface normal there: within max_normal_angle_deg. With the cloud's fine normals
   // (FitConfig::fine_normal_veto_deg) the fine normal may pass it instead, and a fine normal more
   // than fine_normal_veto_deg off fails the point whatever its smoothed normal. The fine normals are
-  // unnormalised: squared cosines against their squared lengths.
+  // unnormalised: squared cosines against their squared lengths. Planes' inliers only: on the
+  // curved models' the same rule gained nothing (kitchen organized 1046 either way, labels -2).
   struct NormalTest {
     explicit NormalTest(const Impl& m)
         : normals(m.in->normals->points.data()),
@@ -611,6 +607,11 @@ struct PrimitiveFitter::Impl {
     double min_cos, min_cos2, veto_cos2;
   };
 
+  // Geometric inliers: distance to the surface within the band and a loose normal check. PCL's
+  // weighted distance, used for scoring hypotheses, drops points whose estimated normals are poor
+  // (thin parts, borders) although they lie on the surface; these would bias the centroids.
+  // `plane_distances` (planes only): each inlier's distance to the plane, in the inliers' order
+  // (the trimmed refit about this plane reads them instead of computing them again).
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates,
                                     std::vector<double>* plane_distances = nullptr) const {
     std::vector<int> inliers;
