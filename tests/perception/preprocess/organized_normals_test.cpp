@@ -93,20 +93,26 @@ TEST(OrganizedNormals, AgreesWithPclIntegralImageNormals) {
 
 // Two noise-free walls facing the sensor at the origin, z = 1 m left of image column 40 and 1.5 m
 // from it on.
-LabelledCloud TwoWalls(int w, int h) {
+// A w x h cloud seen from the origin through pixels (u, v) on the rays ((u - 40) / 100,
+// (v - 20) / 100, 1), at depth depth_of_column(u).
+template <typename DepthOfColumn>
+LabelledCloud Columns(int w, int h, DepthOfColumn&& depth_of_column) {
   LabelledCloud cloud;
   cloud.width = w;
   cloud.height = h;
   cloud.resize(static_cast<size_t>(w) * h);
   for (int v = 0; v < h; ++v)
     for (int u = 0; u < w; ++u) {
-      const float z = u < 40 ? 1.0f : 1.5f;
+      const float z = depth_of_column(u);
       auto& p = cloud[static_cast<size_t>(v) * w + u];
       p.x = z * (u - 40) / 100.f;
       p.y = z * (v - 20) / 100.f;
       p.z = z;
     }
   return cloud;
+}
+LabelledCloud TwoWalls(int w, int h) {
+  return Columns(w, h, [](int u) { return u < 40 ? 1.0f : 1.5f; });
 }
 
 // Two noise-free walls facing the sensor, 0.5 m apart in depth, meeting at image column 40: the
@@ -171,19 +177,9 @@ TEST(OrganizedNormals, PixelsNextToADepthEdgeGetNormalsFromTheirOwnSide) {
 TEST(OrganizedNormals, FineWindowKeepsANarrowFaceNextToACrease) {
   const int w = 70, h = 40;
   const double k = 1.5;
-  LabelledCloud cloud;
-  cloud.width = w;
-  cloud.height = h;
-  cloud.resize(static_cast<size_t>(w) * h);
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const double ray_x = (u - 40) / 100.0, ray_y = (v - 20) / 100.0;
-      const double z = u < 40 ? 1.0 : 1.0 / (1.0 - k * ray_x);
-      auto& p = cloud[static_cast<size_t>(v) * w + u];
-      p.x = static_cast<float>(z * ray_x);
-      p.y = static_cast<float>(z * ray_y);
-      p.z = static_cast<float>(z);
-    }
+  LabelledCloud cloud = Columns(w, h, [k](int u) {
+    return u < 40 ? 1.0f : static_cast<float>(1.0 / (1.0 - k * (u - 40) / 100.0));
+  });
   cloud[0].x = cloud[0].y = cloud[0].z = NAN;  // an invalid pixel: no normal of either kind
   const Eigen::Vector3f face = Eigen::Vector3f(static_cast<float>(k), 0, -1).normalized();
   OrganizedNormalsParams params;
@@ -204,8 +200,11 @@ TEST(OrganizedNormals, FineWindowKeepsANarrowFaceNextToACrease) {
   // The same normals with and without the fine ones; none asked for, none written.
   pcl::PointCloud<pcl::Normal> alone;
   OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &alone);
-  for (size_t i = 0; i < cloud.size(); ++i)
-    if (std::isfinite(alone[i].normal_x)) EXPECT_EQ(alone[i].getNormalVector3fMap(), normals[i].getNormalVector3fMap());
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    if (std::isfinite(alone[i].normal_x)) {
+      EXPECT_EQ(alone[i].getNormalVector3fMap(), normals[i].getNormalVector3fMap()) << "pixel " << i;
+    }
+  }
   std::vector<Eigen::Vector3f> untouched;
   params.fine_smoothing_size_px = 0;
   OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &alone, &untouched);
