@@ -66,11 +66,16 @@ std::vector<std::pair<Key, int>> LargestThree(const std::map<Key, int>& counts) 
 }
 
 // E[k^2] for k = round(x), x ~ N(0, sigma^2): the variance of a lateral shift of round(N(0, sigma_L)) px.
+// Summed over k up to 8 sigma + 1 (the mass beyond is below 1e-15), each cdf taken once.
 double RoundedGaussianVariance(double sigma) {
   if (!(sigma > 0)) return 0;
-  double sum = 0;
   auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (sigma * std::sqrt(2.0))); };
-  for (int k = 1; k <= 10 + static_cast<int>(10 * sigma); ++k) sum += 2.0 * k * k * (cdf(k + 0.5) - cdf(k - 0.5));
+  double sum = 0, below = cdf(0.5);
+  for (int k = 1; k - 0.5 <= 8 * sigma + 1; ++k) {
+    const double above = cdf(k + 0.5);
+    sum += 2.0 * k * k * (above - below);
+    below = above;
+  }
   return sum;
 }
 
@@ -99,6 +104,21 @@ std::map<uint32_t, std::array<double, 2>> PlaneNormalChances(const sim::SimFrame
   const Eigen::Matrix3d R = f.T_world_camera_true.rotation();
   const Eigen::Vector3d c = f.T_world_camera_true.translation();
   const bool lateral = sensor.config().lateral_enabled, quantised = sensor.config().quantisation_enabled;
+  // RoundedGaussianVariance tabulated every 0.001 px up to 4 px (sigma_L is 0.8-1.1 px at the
+  // model's default incidences) and interpolated: its erfc sums per pixel took a third of this.
+  constexpr double kStep = 1e-3;
+  static const std::vector<double> table = [] {
+    std::vector<double> t(4001);
+    for (size_t j = 0; j < t.size(); ++j) t[j] = RoundedGaussianVariance(static_cast<double>(j) * kStep);
+    return t;
+  }();
+  auto shift_variance_of = [&](double sigma) {
+    const double x = sigma / kStep;
+    if (!(x >= 0) || x >= static_cast<double>(table.size() - 1)) return RoundedGaussianVariance(sigma);
+    const size_t j = static_cast<size_t>(x);
+    const double w = x - static_cast<double>(j);
+    return (1 - w) * table[j] + w * table[j + 1];
+  };
   for (int v = 0; v < f.labels.rows; ++v)
     for (int u = 0; u < f.labels.cols; ++u) {
       const uint32_t label = f.labels.at<uint16_t>(v, u);
@@ -108,18 +128,18 @@ std::map<uint32_t, std::array<double, 2>> PlaneNormalChances(const sim::SimFrame
         continue;
       const sim::Surface& s = it->second;
       // The pixel's ray (z = 1 in the camera) and the true plane in the camera: n_c . x = h.
-      const Eigen::Vector3d ray((u - K.cx_px) / K.fx_px, (v - K.cy_px) / K.fy_px, 1.0);
+      const Eigen::Vector3d ray = K.Backproject(u, v, 1.0);
       const Eigen::Vector3d n_c = R.transpose() * s.normal;
       const double h = s.offset_m - s.normal.dot(c), facing = n_c.dot(ray);
       const double z = h / facing;  // the true depth along the optical axis
       if (!(z > 0) || !std::isfinite(z)) continue;
-      const double cos_incidence = std::min(1.0, std::abs(facing) / ray.norm());
-      const double axial = sensor.AxialSigma(z, std::acos(cos_incidence));
+      const double incidence = std::acos(std::min(1.0, std::abs(facing) / ray.norm()));
+      const double axial = sensor.AxialSigma(z, incidence);
       double variance = axial * axial;
       if (quantised) variance += std::pow(sensor.QuantisationStep(z), 2) / 12;
       if (lateral) {
         const double dz_du = -z * n_c.x() / (K.fx_px * facing), dz_dv = -z * n_c.y() / (K.fy_px * facing);
-        const double shift_variance = RoundedGaussianVariance(sensor.LateralSigmaPx(std::acos(cos_incidence)));
+        const double shift_variance = shift_variance_of(sensor.LateralSigmaPx(incidence));
         variance += shift_variance * (dz_du * dz_du + dz_dv * dz_dv);
       }
       Pixels& p = pixels[label];
