@@ -7,7 +7,6 @@ add_library(primscene_perception
   src/io/tum_reader.cpp
   src/core/primitive.cpp
   src/core/scatter.cpp
-  src/core/inverse_range_plane.cpp
   src/io/cloud_io.cpp
   src/preprocess/preprocess.cpp
   src/preprocess/organized_normals.cpp
@@ -21,7 +20,6 @@ add_library(primscene_perception
   src/fit/surface_distance.cpp
   src/fit/weighted_inliers.cpp
   src/fit/extraction.cpp
-  src/fit/lateral_shift.cpp
   src/graph/frustum.cpp
   src/graph/scene_graph.cpp
   src/fusion/aabb_grid.cpp

@@ -335,8 +335,6 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     r.point_segment[i] = pre_segment[j];
     r.point_primitive[i] = pre_primitive[j];
   }
-  r.lateral_shift_refits =
-      CorrectPlanesForLateralShift(cloud_world, T_world_sensor, r.point_primitive, config.lateral_shift, &r.primitives);
   r.fit_ms = MsSince(t0);
   if (r.primitives.empty()) {
     r.status = ExtractionStatus::kNoPrimitives;

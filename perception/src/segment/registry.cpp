@@ -270,18 +270,6 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.keep_apart_across_recess, "keep_apart_across_recess",
                 "planes stay apart when the image line between them crosses more recess than occluder");
        }},
-      {"fit.lateral_shift", "plane fits corrected for the sensor's lateral shifts at a surface's image border (organized clouds)",
-       [](Fields& f, ExtractionConfig& c) {
-         auto& s = c.lateral_shift;
-         f.Bool(&s.enabled, "enabled", "run this pass");
-         f.Double(&s.sigma_a_px, "sigma_a_px", "px", 0, 10, "lateral noise sigma_L = a + b theta / (pi/2 - theta): a");
-         f.Double(&s.sigma_b_px, "sigma_b_px", "px", 0, 10, "... b");
-         f.Double(&s.max_width_m, "max_width_m", "m", 0, 100, "only planes whose box's middle extent is below this (0 = every plane)");
-         f.Int(&s.mask_window_px, "mask_window_px", "px", 1, 31, "majority window that estimates the surface's own pixels");
-         f.Double(&s.max_change_deg, "max_change_deg", "deg", 0, 90, "a refit further than this from the fitted plane is not kept");
-         f.Double(&s.trim_sigmas, "trim_sigmas", "", 0, 100, "robust standard deviations kept in each trimmed round (0 = no trimming)");
-         f.Int(&s.min_pixels, "min_pixels", "", 3, kIntMax, "planes with fewer input pixels stay as fitted");
-       }},
   };
   return stages;
 }

@@ -15,7 +15,6 @@
 #include <map>
 #include <vector>
 
-#include "primscene/perception/core/inverse_range_plane.h"
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/core/primitive.h"
 
@@ -97,6 +96,10 @@ std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& poin
                                                double trim_sigmas = 2.5,
                                                const Eigen::Vector3d* sensor_centre = nullptr);
 
+// The plane n . x = d through points seen from `sensor_centre`, fitted in inverse range (see
+// VisibleShape::range_plane_normal): returns (n, d), n unit and facing away from the sensor, or
+// zeros when the points do not fix a plane (fewer than 3, in one line, or one at the centre).
+Eigen::Vector4d InverseRangePlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_centre);
 
 // The radius of a geometric least-squares fit (Gauss-Newton on point-to-surface distances) to
 // exactly the finite points of each cylinder and sphere surface of `truth` that has at least

@@ -10,7 +10,6 @@
 #include "primscene/perception/core/config.h"
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/core/primitive.h"
-#include "primscene/perception/fit/lateral_shift.h"
 #include "primscene/perception/fit/ransac_fit.h"
 #include "primscene/perception/preprocess/preprocess.h"
 #include "primscene/perception/segment/segmentation.h"
@@ -95,7 +94,6 @@ struct ExtractionConfig {
   FitConfig fit;
   ResidualConfig residual;
   CoplanarConfig coplanar;
-  LateralShiftConfig lateral_shift;
   uint64_t seed = 1;  // drives every random choice (fit sampling, support RANSAC)
 };
 // One message per problem (cross-field checks; ranges are checked when reading).
@@ -114,7 +112,6 @@ struct ExtractionResult {
   int segment_count = 0;                  // the segmenter's segments plus the residual parts
   int residual_segments = 0;              // of those, residual parts (the last ids)
   int valid_points = 0;                   // after preprocessing
-  int lateral_shift_refits = 0;           // planes refitted by fit.lateral_shift
   double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
   FitCounts fit_counts;                   // how the fit's hypotheses ended (all segments and parts)
   ExtractionStatus status = ExtractionStatus::kOk;
