@@ -6,7 +6,8 @@
 // any segmentation can give the fit. The last lines read the frames' own data for the parameter
 // tests: the judged plane surfaces whose own points (the labels' pixels, exactly) have a plane
 // within the tolerance of the truth, fitted by orthogonal least squares, plain or trimmed, and by
-// least squares in inverse range (VisibleShapes); the share of them that an efficient unbiased
+// least squares in inverse range (VisibleShapes), and in inverse range with the sensor's lateral
+// shifts modelled (ShiftAwarePlaneNormals); the share of them that an efficient unbiased
 // estimator would fit within the tolerance, from the Cramér-Rao bound under the sensor model's
 // noise (PlaneNormalChances); and the cylinders and spheres whose own points' radius, fitted
 // across the true axis, is within its tolerance (OwnRadii).
@@ -77,6 +78,114 @@ double RoundedGaussianVariance(double sigma) {
     below = above;
   }
   return sum;
+}
+
+// P(round(x) = k), x ~ N(0, sigma^2), for k = 0..3 (the same for -k): a lateral shift's mass, to
+// 3 px (beyond, at most 0.4 % of it for sigma_L up to 1.2 px), tabulated every 0.001 px to 4 px.
+std::array<double, 4> RoundedGaussianMass(double sigma) {
+  auto exact = [](double s) {
+    std::array<double, 4> p{};
+    if (!(s > 0)) {
+      p[0] = 1;
+      return p;
+    }
+    auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (s * std::sqrt(2.0))); };
+    for (int k = 0; k < 4; ++k) p[static_cast<size_t>(k)] = cdf(k + 0.5) - cdf(k - 0.5);
+    return p;
+  };
+  constexpr double kStep = 1e-3;
+  static const std::vector<std::array<double, 4>> table = [&] {
+    std::vector<std::array<double, 4>> t(4001);
+    for (size_t j = 0; j < t.size(); ++j) t[j] = exact(static_cast<double>(j) * kStep);
+    return t;
+  }();
+  const double x = sigma / kStep;
+  if (!(x >= 0) || x >= static_cast<double>(table.size() - 1)) return exact(sigma);
+  return table[static_cast<size_t>(std::lround(x))];
+}
+
+// Each label's majority of a label image: a pixel keeps a label when more than half of its
+// (2 r + 1)^2 window (clipped to the image) holds it, else 0. The lateral shifts make a surface's
+// labelled border ragged (a pixel outside takes the label from a source inside, one inside loses
+// it to a source outside); the majority is nearer its true outline.
+cv::Mat MajorityLabels(const cv::Mat& labels, int r) {
+  cv::Mat out(labels.size(), CV_16UC1, cv::Scalar(0));
+  const int W = labels.cols, H = labels.rows;
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      // Boyer-Moore's vote finds the only label that can hold more than half; then its count.
+      uint16_t candidate = 0;
+      int lead = 0, area = 0;
+      for (int b = std::max(0, v - r); b <= std::min(H - 1, v + r); ++b)
+        for (int a = std::max(0, u - r); a <= std::min(W - 1, u + r); ++a, ++area) {
+          const uint16_t l = labels.at<uint16_t>(b, a);
+          if (lead == 0) candidate = l, lead = 1;
+          else lead += l == candidate ? 1 : -1;
+        }
+      int count = 0;
+      for (int b = std::max(0, v - r); b <= std::min(H - 1, v + r); ++b)
+        for (int a = std::max(0, u - r); a <= std::min(W - 1, u + r); ++a) count += labels.at<uint16_t>(b, a) == candidate;
+      if (2 * count > area) out.at<uint16_t>(v, u) = candidate;
+    }
+  return out;
+}
+
+// For each plane surface with at least `min_points` valid labelled pixels in frame f: the normal of
+// its pixels fitted in inverse range (perception::InverseRangePlane) after each pixel's ray is moved
+// to its expected source, p + E[delta | the source shows the surface], delta = round(N(0, sigma_L))
+// in u and in v (the sensor model's lateral shift, sigma_L at the pixel's true incidence; a source
+// beyond the image is clamped to its edge, as the sensor's is). A pixel shows its source's depth
+// along its own ray; at the surface's image border only the sources on the surface keep the label,
+// so the border reads depths from further in and the strip's slope comes out flat: with the shift
+// modelled it does not. The surface's pixels, for the expectation: [0] the 5 px majority of the
+// frame's labels (MajorityLabels: what the data tell), [1] the noise-free labels (the model's own
+// limit). Empty when the sensor's lateral shifts are off.
+std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const sim::SimFrame& f,
+                                                                         const std::map<uint32_t, sim::Surface>& surfaces,
+                                                                         const sim::SensorModel& sensor, int min_points) {
+  std::map<uint32_t, std::array<Eigen::Vector3d, 2>> normals;
+  if (!sensor.config().lateral_enabled) return normals;
+  constexpr int kReach = 3;
+  const perception::Intrinsics& K = f.frame.K;
+  const Eigen::Matrix3d R = f.T_world_camera_true.rotation();
+  const Eigen::Isometry3d& T = f.frame.T_world_camera;  // the reported pose, as the cloud's
+  const int W = f.labels.cols, H = f.labels.rows;
+  const cv::Mat majority = MajorityLabels(f.labels, 2);
+  const std::array<const cv::Mat*, 2> masks = {&majority, &f.ideal.labels};
+  std::map<uint32_t, std::array<std::vector<Eigen::Vector3d>, 2>> points;
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const uint16_t label = f.labels.at<uint16_t>(v, u);
+      const auto it = surfaces.find(label);
+      const float z = f.frame.depth_m.at<float>(v, u);
+      if (it == surfaces.end() || it->second.type != perception::PrimitiveType::kPlane || !std::isfinite(z)) continue;
+      const Eigen::Vector3d ray = K.Backproject(u, v, 1.0);
+      const double incidence =
+          std::acos(std::min(1.0, std::abs((R.transpose() * it->second.normal).dot(ray)) / ray.norm()));
+      const std::array<double, 4> mass = RoundedGaussianMass(sensor.LateralSigmaPx(incidence));
+      for (size_t m = 0; m < masks.size(); ++m) {
+        double sum = 0, su = 0, sv = 0;
+        for (int b = -kReach; b <= kReach; ++b) {
+          const int vv = std::clamp(v + b, 0, H - 1);
+          for (int a = -kReach; a <= kReach; ++a) {
+            const int uu = std::clamp(u + a, 0, W - 1);
+            if (masks[m]->at<uint16_t>(vv, uu) != label) continue;
+            const double weight = mass[static_cast<size_t>(std::abs(a))] * mass[static_cast<size_t>(std::abs(b))];
+            sum += weight;
+            su += weight * (uu - u);
+            sv += weight * (vv - v);
+          }
+        }
+        const double du = sum > 0 ? su / sum : 0, dv = sum > 0 ? sv / sum : 0;
+        points[label][m].push_back(T * K.Backproject(u + du, v + dv, z));
+      }
+    }
+  for (const auto& [label, p] : points) {
+    if (static_cast<int>(p[0].size()) < min_points) continue;
+    for (size_t m = 0; m < masks.size(); ++m)
+      normals[label][m] = perception::InverseRangePlane(p[m], T.translation()).head<3>();
+  }
+  return normals;
 }
 
 // For each plane surface of `surfaces` with at least `min_points` valid pixels in frame f: the
@@ -199,6 +308,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // shrinks the noise's bias on the normal, and perfect parts matched more than this allows).
     int planes[4] = {0, 0, 0, 0}, planes_own_ok[4] = {0, 0, 0, 0}, planes_trimmed_ok[4] = {0, 0, 0, 0};
     int planes_range_ok[4] = {0, 0, 0, 0};  // by least squares in inverse range
+    // ... in inverse range with the lateral shifts modelled (ShiftAwarePlaneNormals): [0] the labels'
+    // majority, [1] the noise-free labels as the surface's pixels.
+    int planes_shift_ok[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
     // The judged cylinders and spheres, and those whose own points' radius, fitted across the true
     // axis (OwnRadii), is within the radius tolerance.
     int round[4] = {0, 0, 0, 0}, round_own_ok[4] = {0, 0, 0, 0};
@@ -235,6 +347,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     std::vector<std::map<uint32_t, perception::VisibleShape>> shapes_of_frame;
     std::vector<std::map<uint32_t, double>> radii_of_frame;
     std::vector<std::map<uint32_t, std::array<double, 2>>> chances_of_frame;
+    std::vector<std::map<uint32_t, std::array<Eigen::Vector3d, 2>>> shift_aware_of_frame;
     auto labels_of = [](const sim::SimFrame& f) {
       std::vector<uint32_t> labels(f.labels.total());
       for (int v = 0; v < f.labels.rows; ++v)
@@ -270,6 +383,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         if (!sensor) sensor = std::make_unique<sim::SensorModel>(sim_config.noise, f.frame.K, sim_config.seed);
         chances_of_frame.push_back(
             PlaneNormalChances(f, surfaces, *sensor, kMatch.min_points, kMatch.max_normal_deg * M_PI / 180));
+        shift_aware_of_frame.push_back(ShiftAwarePlaneNormals(f, surfaces, *sensor, kMatch.min_points));
       }
     }
     for (const std::string& backend : backends) {
@@ -346,6 +460,11 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
             row.planes_own_ok[bin] += own_ok;
             row.planes_trimmed_ok[bin] += within(shape.trimmed_plane_normal);
             row.planes_range_ok[bin] += within(shape.range_plane_normal);
+            if (i < shift_aware_of_frame.size()) {
+              const auto aware = shift_aware_of_frame[i].find(s.label);
+              for (int j = 0; j < 2 && aware != shift_aware_of_frame[i].end(); ++j)
+                row.planes_shift_ok[j][bin] += within(aware->second[static_cast<size_t>(j)]);
+            }
             if (i < chances_of_frame.size()) {
               const auto chance = chances_of_frame[i].find(s.label);
               for (int j = 0; j < 2 && chance != chances_of_frame[i].end(); ++j)
@@ -475,14 +594,24 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   // The frames' own limit (the same noisy frames for every backend: the first row's counts).
   {
     const Row& r = rows[backends.front()];
+    const bool shifts = sim_config.noise.enabled && sim_config.noise.lateral_enabled;
     std::printf("judged plane surfaces whose own points' plane is within %.0f deg of the truth (what a fit of the raw "
                 "pixels gets: orthogonal least squares, plain or trimmed, or least squares in inverse range from the "
-                "sensor)\n",
-                kMatch.max_normal_deg);
+                "sensor%s)\n",
+                kMatch.max_normal_deg,
+                shifts ? "; shift-aware: in inverse range, each pixel's ray moved by its expected lateral shift given "
+                         "that its source shows the surface, the surface's pixels the 5 px majority of its labels or "
+                         "its noise-free labels"
+                       : "");
     int planes_off = 0;  // by least squares
-    for (const auto& [name, ok] : {std::pair{"least squares", r.planes_own_ok},
-                                   std::pair{"trimmed least squares", r.planes_trimmed_ok},
-                                   std::pair{"in inverse range", r.planes_range_ok}}) {
+    std::vector<std::pair<const char*, const int*>> fits = {{"least squares", r.planes_own_ok},
+                                                            {"trimmed least squares", r.planes_trimmed_ok},
+                                                            {"in inverse range", r.planes_range_ok}};
+    if (shifts) {
+      fits.emplace_back("shift-aware (majority)", r.planes_shift_ok[0]);
+      fits.emplace_back("shift-aware (noise-free)", r.planes_shift_ok[1]);
+    }
+    for (const auto& [name, ok] : fits) {
       std::printf("%-24s", name);
       const auto [good, planes] = print_bins(ok, r.planes);
       if (ok == r.planes_own_ok) planes_off = planes - good;

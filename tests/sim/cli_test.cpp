@@ -455,10 +455,12 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   // do the judged planes of the noise's limit (the least-squares lines), and its "matched if every
   // other surface matched" is the judged count less the planes whose own plane is off; the last
   // row counts those the backend matched among them. The Cramér-Rao lines count the same planes,
-  // their expected counts (rounded) within them, the bound's at least the estimate's.
+  // their expected counts (rounded) within them, the bound's at least the estimate's. The
+  // shift-aware fits (the scene's sensor shifts laterally) count the same planes too.
   const std::string out = Bench("--backend segment.organized --frames 2");
   std::vector<std::vector<std::pair<int, int>>> rows;
-  std::vector<std::pair<int, int>> least_squares, trimmed, inverse_range, bound, estimate, round, reachable;
+  std::vector<std::pair<int, int>> least_squares, trimmed, inverse_range, shift_majority, shift_noise_free, bound,
+      estimate, round, reachable;
   std::string hypotheses;  // the fit's hypotheses' row (FitCounts), after its two header lines
   std::istringstream lines(out);
   for (std::string line; std::getline(lines, line);) {
@@ -470,6 +472,8 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
     if (line.rfind("least squares ", 0) == 0) least_squares = Counts(line);
     if (line.rfind("trimmed least squares ", 0) == 0) trimmed = Counts(line);
     if (line.rfind("in inverse range ", 0) == 0) inverse_range = Counts(line);
+    if (line.rfind("shift-aware (majority) ", 0) == 0) shift_majority = Counts(line);
+    if (line.rfind("shift-aware (noise-free) ", 0) == 0) shift_noise_free = Counts(line);
     if (line.rfind("axial noise (bound) ", 0) == 0) bound = Counts(line);
     if (line.rfind("all the sensor's noise ", 0) == 0) estimate = Counts(line);
     if (line.rfind("judged cylinders and spheres ", 0) == 0 && std::getline(lines, line)) round = Counts(line);
@@ -489,7 +493,7 @@ TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
   EXPECT_GT(judged_all, 0) << out;
   EXPECT_EQ(matched, matched_all) << out;
   EXPECT_EQ(judged, judged_all) << out;
-  for (const auto* line : {&least_squares, &trimmed, &inverse_range}) {
+  for (const auto* line : {&least_squares, &trimmed, &inverse_range, &shift_majority, &shift_noise_free}) {
     ASSERT_EQ(line->size(), 4u + 2u) << out;  // four width cells, "all ok/planes", "(reachable/judged)"
     int ok = 0, planes = 0;
     for (int b = 0; b < 4; ++b) {
@@ -572,8 +576,9 @@ TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEverySurfaceOfANoiseFreeFrame) {
   EXPECT_EQ(least_squares[5].first, least_squares[5].second) << out;
   ASSERT_EQ(inverse_range.size(), 6u) << out;
   EXPECT_EQ(inverse_range[4], least_squares[4]) << "a wrong ray or range would tilt it\n" << out;
-  // Without noise there is no bound to give.
+  // Without noise there is no bound to give, and no shift to model.
   EXPECT_EQ(out.find("Cramer-Rao"), std::string::npos) << out;
+  EXPECT_EQ(out.find("shift-aware"), std::string::npos) << out;
   ASSERT_EQ(reachable.size(), 1u) << out;
   EXPECT_EQ(reachable[0].first, reachable[0].second) << "the round surfaces' radii too\n" << out;
 }
@@ -583,7 +588,9 @@ TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEverySurfaceOfANoiseFreeFrame) {
 // noise, neither is a certainty, and the raw pixels' least-squares planes fall well short of both
 // (their bias, not the noise's spread). Without the lateral shifts (whose one-sided shifts at a
 // surface's border flatten a strip) the fit in inverse range comes up to the estimate (73.7 ->
-// 100 % of these 56-57 planes when written).
+// 100 % of these 56-57 planes when written); with them, modelled, nearly so: the shift-aware fit
+// with the noise-free labels as the surfaces' pixels 96.5 %, with the labels' majority 91.2 %, on
+// 2026-12-24. Without the shifts there are no shift-aware rows.
 TEST_F(PerceptionCli, BenchCramerRaoRowsOnTheKitchensStrips) {
   // The "all x%" share of the row starting with `name`, -1 if there is none.
   auto all_share = [](const std::string& out, const std::string& name) {
@@ -614,6 +621,11 @@ TEST_F(PerceptionCli, BenchCramerRaoRowsOnTheKitchensStrips) {
   EXPECT_LT(inverse_range, estimate - 10) << out;
   EXPECT_GE(all_share(without_shifts, "in inverse range"), all_share(without_shifts, "all the sensor's noise") - 3)
       << without_shifts;
+  const double aware = all_share(out, "shift-aware (majority)"), aware_ideal = all_share(out, "shift-aware (noise-free)");
+  EXPECT_GT(aware, inverse_range + 10) << out;
+  EXPECT_GE(aware_ideal, aware) << out;
+  EXPECT_GE(aware_ideal, estimate - 5) << out;
+  EXPECT_EQ(without_shifts.find("shift-aware"), std::string::npos) << without_shifts;
 }
 
 // --repeat runs each frame's extraction again (it would fail were the runs to differ) and keeps each
