@@ -25,6 +25,7 @@
 #include <memory>
 
 #include <opencv2/core/utility.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "bench_config.h"
 #include "commands.h"
@@ -104,28 +105,45 @@ std::array<double, 4> RoundedGaussianMass(double sigma) {
   return table[static_cast<size_t>(std::lround(x))];
 }
 
+// The pixels of a label image whose (2 r + 1)^2 window (the image's edge replicated) holds their
+// own label only: where the window's smallest and largest labels agree.
+cv::Mat UniformWindows(const cv::Mat& labels, int r) {
+  const cv::Mat kernel = cv::Mat::ones(2 * r + 1, 2 * r + 1, CV_8U);
+  cv::Mat lo, hi;
+  cv::erode(labels, lo, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::dilate(labels, hi, kernel, cv::Point(-1, -1), 1, cv::BORDER_REPLICATE);
+  cv::Mat uniform = lo == hi;
+  return uniform;
+}
+
 // Each label's majority of a label image: a pixel keeps a label when more than half of its
 // (2 r + 1)^2 window (clipped to the image) holds it, else 0. The lateral shifts make a surface's
 // labelled border ragged (a pixel outside takes the label from a source inside, one inside loses
 // it to a source outside); the majority is nearer its true outline.
 cv::Mat MajorityLabels(const cv::Mat& labels, int r) {
-  cv::Mat out(labels.size(), CV_16UC1, cv::Scalar(0));
+  cv::Mat out = labels.clone();  // a window of one label keeps it
+  const cv::Mat uniform = UniformWindows(labels, r);
   const int W = labels.cols, H = labels.rows;
   for (int v = 0; v < H; ++v)
     for (int u = 0; u < W; ++u) {
+      if (uniform.at<uint8_t>(v, u)) continue;
+      const int v0 = std::max(0, v - r), v1 = std::min(H - 1, v + r), u0 = std::max(0, u - r), u1 = std::min(W - 1, u + r);
       // Boyer-Moore's vote finds the only label that can hold more than half; then its count.
       uint16_t candidate = 0;
-      int lead = 0, area = 0;
-      for (int b = std::max(0, v - r); b <= std::min(H - 1, v + r); ++b)
-        for (int a = std::max(0, u - r); a <= std::min(W - 1, u + r); ++a, ++area) {
-          const uint16_t l = labels.at<uint16_t>(b, a);
-          if (lead == 0) candidate = l, lead = 1;
-          else lead += l == candidate ? 1 : -1;
+      int lead = 0;
+      for (int b = v0; b <= v1; ++b) {
+        const uint16_t* row = labels.ptr<uint16_t>(b);
+        for (int a = u0; a <= u1; ++a) {
+          if (lead == 0) candidate = row[a], lead = 1;
+          else lead += row[a] == candidate ? 1 : -1;
         }
+      }
       int count = 0;
-      for (int b = std::max(0, v - r); b <= std::min(H - 1, v + r); ++b)
-        for (int a = std::max(0, u - r); a <= std::min(W - 1, u + r); ++a) count += labels.at<uint16_t>(b, a) == candidate;
-      if (2 * count > area) out.at<uint16_t>(v, u) = candidate;
+      for (int b = v0; b <= v1; ++b) {
+        const uint16_t* row = labels.ptr<uint16_t>(b);
+        for (int a = u0; a <= u1; ++a) count += row[a] == candidate;
+      }
+      out.at<uint16_t>(v, u) = 2 * count > (v1 - v0 + 1) * (u1 - u0 + 1) ? candidate : 0;
     }
   return out;
 }
@@ -152,6 +170,8 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
   const int W = f.labels.cols, H = f.labels.rows;
   const cv::Mat majority = MajorityLabels(f.labels, 2);
   const std::array<const cv::Mat*, 2> masks = {&majority, &f.ideal.labels};
+  // A pixel whose sources within reach all show its label has no expected shift.
+  const std::array<cv::Mat, 2> uniform = {UniformWindows(majority, kReach), UniformWindows(f.ideal.labels, kReach)};
   std::map<uint32_t, std::array<std::vector<Eigen::Vector3d>, 2>> points;
   for (int v = 0; v < H; ++v)
     for (int u = 0; u < W; ++u) {
@@ -164,6 +184,10 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
           std::acos(std::min(1.0, std::abs((R.transpose() * it->second.normal).dot(ray)) / ray.norm()));
       const std::array<double, 4> mass = RoundedGaussianMass(sensor.LateralSigmaPx(incidence));
       for (size_t m = 0; m < masks.size(); ++m) {
+        if (uniform[m].at<uint8_t>(v, u) && masks[m]->at<uint16_t>(v, u) == label) {
+          points[label][m].push_back(T * K.Backproject(u, v, z));
+          continue;
+        }
         double sum = 0, su = 0, sv = 0;
         for (int b = -kReach; b <= kReach; ++b) {
           const int vv = std::clamp(v + b, 0, H - 1);
