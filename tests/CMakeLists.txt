@@ -46,9 +46,10 @@ primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS prims
 primscene_add_test(surface_distance_test perception/fit/surface_distance_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(weighted_inliers_test perception/fit/weighted_inliers_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
-# Open (issue 3): on the analytic tabletop LCCP gives each object its segments (coverage 0.96 / 0.96 / 0.88 with
-# the sanity criterion; 0.00 for both boxes without it), but two small segments along the boxes' contact with the
-# floor mix floor and box (purity 0.65 / 0.67, the test asks 0.8).
+# Open (issue 3): on the analytic tabletop LCCP gives each object its segments (coverage 0.96 / 0.96 / 0.95 with
+# the sanity criterion; 0.00 for both boxes without it), but small segments along the objects' contact with the
+# floor mix floor and object (2026-12-24: four, purity 0.55 / 0.62 / 0.72 / 0.80; two at 0.65 / 0.67 before
+# preprocess.normals' edge distances went from 2 to 0.5 px; the test asks 0.8).
 primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(supervoxels_test perception/segment/supervoxels_test.cpp LIBS primscene::perception LABELS unit)
@@ -59,7 +60,8 @@ primscene_add_test(cloud_io_test perception/io/cloud_io_test.cpp LIBS primscene:
 if(PRIMSCENE_BUILD_SIM)
   # Renders its frames with the primscene binary at test time (about 2 s on llvmpipe).
   # Open (issue 3): 95 % matched surfaces on rendered kitchen and tabletop frames together; measured
-  # 83.6 % on 2026-12-24 (kitchen 74.7 %, tabletop 98.2 %; 78.3 % on 2026-12-17, 70.4 % before).
+  # 84.2 % on 2026-12-24 (kitchen 77.9 %, tabletop 94.7 %; 83.6 % with PCL's normal edge distances,
+  # kitchen 74.7 %, tabletop 98.2 %; 78.3 % on 2026-12-17, 70.4 % before).
   # The tabletop alone meets it (DefaultBackendMatchesTabletopSurfaces, not open).
   primscene_add_test(rendered_frames_test perception/fit/rendered_frames_test.cpp LIBS primscene::perception LABELS render
     OPEN "RenderedFrames.DefaultBackendMatchesSurfaces")

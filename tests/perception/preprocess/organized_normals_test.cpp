@@ -141,9 +141,9 @@ TEST(OrganizedNormals, WindowStopsAtDepthEdges) {
 }
 
 // The same walls with lower edge distances: the near wall (u < 40) is the occluder's side of the
-// jump, the far wall the cut-off side. With min_far_edge_distance_px 0.5 (the pipeline's default)
-// the far wall's pixels one and two columns from the jump get exact normals from their own small
-// windows, which stay on their side, and the near wall's do not; with both at 0.5 both sides do.
+// jump, the far wall the cut-off side. With min_far_edge_distance_px 0.5 the far wall's pixels one
+// and two columns from the jump get exact normals from their own small windows, which stay on their
+// side, and the near wall's do not; with both at 0.5 (the pipeline's default) both sides do.
 // The jump's two columns never get one. (On the first and last rows the clamped window has no
 // vertical difference, as at the image border anywhere, so those are not checked.)
 TEST(OrganizedNormals, PixelsNextToADepthEdgeGetNormalsFromTheirOwnSide) {

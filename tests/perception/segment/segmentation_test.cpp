@@ -30,6 +30,11 @@ ExtractionConfig ConfigFor(const std::string& segmenter) {
   c.segmenter = segmenter;
   c.preprocess.crop_sphere.enabled = true;
   c.preprocess.crop_sphere.radius_m = 3.0;
+  // Region growing keeps PCL's normal-less band along depth edges (2 px): with the default 0.5 the
+  // cylinder's grazing silhouette pixels get normals noisy beyond its 3 deg smoothness rule, and it
+  // falls apart into planes (no cylinder found). See PreprocessConfig's normals.
+  if (segmenter == "segment.region_growing")
+    c.preprocess.normals.min_edge_distance_px = c.preprocess.normals.min_far_edge_distance_px = 2.0;
   return c;
 }
 

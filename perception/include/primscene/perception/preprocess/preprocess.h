@@ -80,19 +80,22 @@ struct NormalsConfig {
   double fine_smoothing_size_px = 3.0;
   // gradient: pixels this close to an edge pixel get no normal [px] (PCL's rule: 2 for both kinds;
   // see OrganizedNormalsParams): min_edge_distance_px on an occluder's side of a depth jump,
-  // min_far_edge_distance_px on the far side and next to invalid pixels. Below 1 a strip 2-3 px
-  // wide next to an edge gets normals (a plinth under a cabinet, a board's edge). `bench
-  // perception` matched rate / mean IoU against PCL's rule (organized 63.7 % / 0.650, lccp 62.8 /
-  // 0.485, region growing 56.6 / 0.462), and the kitchen run (0.983 / 0.807 / 767 primitives):
-  //   far 0.5:           organized 64.3 / 0.654, lccp 63.6 / 0.474, region growing 55.3 / 0.443;
-  //                      kitchen 0.989 / 0.807 / 844
-  //   far and near 0.5:  organized 65.2 / 0.653, lccp 64.2 / 0.470, region growing 56.1 / 0.439;
-  //                      kitchen 0.987 / 0.815 / 878, about 3 ms more per frame; region growing
-  //                      then no longer finds the tabletop test's cylinder (the silhouette's
-  //                      grazing pixels get noisy normals)
-  // Mixed across the backends, so the defaults stay PCL's.
-  double min_edge_distance_px = 2.0;
-  double min_far_edge_distance_px = 2.0;
+  // min_far_edge_distance_px on the far side and next to invalid pixels. Below 1 every pixel that
+  // is not an edge pixel itself gets a normal from the largest window that reaches no edge, so a
+  // strip 2-3 px wide next to an edge (a plinth under a cabinet, a drawer's top, a board's edge)
+  // has normals and can join a segment. 2026-12-24, `bench perception`, kitchen matched / 1345
+  // with PCL's rule -> both at 1 -> both at 0.5 (near 2 / far 0.5; near 1 / far 0.5):
+  //   organized 1046 -> 1054 -> 1055 (1044; 1059), lccp 1025 -> 1058 -> 1072 (1063; 1074),
+  //   labels 1120 -> 1132 -> 1151, supports 975 -> 1000 -> 1012, euclidean 965 -> 953 -> 961,
+  //   region growing 932 -> 906 -> 895; tabletop / 230: organized 226 -> 224 -> 223, lccp 218 ->
+  //   220 -> 222, region growing 170 -> 158 -> 153, euclidean 193 -> 180 -> 184; the kitchen run
+  //   (InlierIndex / OverlappingIndex / fused) 0.977 / 0.863 / 1076 -> 0.983 / 0.882 / 1165 ->
+  //   0.988 / 0.897 / 1287 (near 1 / far 0.5: 0.984 / 0.889 / 1250); the organized path 15.9-16.0
+  //   -> 16.7-16.8 ms per frame (`--repeat 3`, alternating). Region growing loses: its 3 deg
+  //   smoothness rule breaks at a curved object's silhouette, whose grazing pixels now get noisy
+  //   normals (on the analytic tabletop it finds no cylinder): give it PCL's rule (2 and 2).
+  double min_edge_distance_px = 0.5;
+  double min_far_edge_distance_px = 0.5;
   bool mirror_border = true;              // integral image: mirror the image at its border; off, the
                                           // pixels within the window of the border get no normal
   double search_radius_m = 0.03;          // kd-tree: neighbourhood radius [m]
