@@ -91,8 +91,8 @@ struct NormalsConfig {
   // min_far_edge_distance_px on the far side and next to invalid pixels. Below 1 every pixel that
   // is not an edge pixel itself gets a normal from the largest window that reaches no edge, so a
   // strip 2-3 px wide next to an edge (a plinth under a cabinet, a drawer's top, a board's edge)
-  // has normals and can join a segment. 2026-12-24, `bench perception`, kitchen matched / 1345
-  // with PCL's rule -> both at 1 -> both at 0.5 (near 2 / far 0.5; near 1 / far 0.5):
+  // has normals and can join a segment. 2026-12-24, `bench perception` at 10 px smoothing, kitchen
+  // matched / 1345 with PCL's rule -> both at 1 -> both at 0.5 (near 2 / far 0.5; near 1 / far 0.5):
   //   organized 1046 -> 1054 -> 1055 (1044; 1059), lccp 1025 -> 1058 -> 1072 (1063; 1074),
   //   labels 1120 -> 1132 -> 1151, supports 975 -> 1000 -> 1012, euclidean 965 -> 953 -> 961,
   //   region growing 932 -> 906 -> 895; tabletop / 230: organized 226 -> 224 -> 223, lccp 218 ->
