@@ -754,19 +754,19 @@ TEST_F(PerceptionCli, BenchFitsAnAppleLeftToTheResidualPass) {
   for (const std::string& line : UnmatchedInKitchen(3, {"sphere apple_3/sphere"}, 2)) ADD_FAILURE() << line;
 }
 
-// Narrow faces, a few pixels of the subsampled grid: the counter top's 4 cm front (view 0), the
-// cutting board's 2 cm edge (view 1), the drawer_w3 handle's 2 cm front and 2.5 cm top (view 2).
-// Their smoothed (8 px) normals lean across their creases; with the fine normals
-// (preprocess.normals.fine_smoothing_size_px 3, the default) their planes take their points and
-// they are matched, without them (0) they are not. (Which faces these are moves with the other
-// normals settings: with PCL's edge rule and 10 px smoothing they were the board's edge in view 0
-// and the handle's front in views 1 and 2; 2026-12-24.)
+// Narrow faces, a few pixels of the subsampled grid: the drawer_w3 handle's 2 cm front (view 1)
+// and its 2.5 cm top (views 1 and 2), and the counter top's 4 cm front (view 0). Their 10 px normals
+// lean across their creases; with the fine normals (preprocess.normals.fine_smoothing_size_px 3,
+// the default) their planes take their points and they are matched, without them (0) they are not.
+// (With PCL's edge rule, min_edge_distance_px 2, the cutting board's edge in view 0 and the
+// handle's front in view 2 were the cases; the narrower normal-less band, 0.5, matches them either
+// way, 2026-12-24.)
 TEST_F(PerceptionCli, BenchFitsNarrowFacesWithFineNormals) {
   // The lines of `unmatched` that name one of the four (view, face) pairs.
   auto ours = [](const std::vector<std::string>& unmatched) {
     const std::vector<std::pair<int, std::string>> pairs = {{0, "plane counter_top/-y"},
-                                                            {1, "plane cutting_board/+x"},
-                                                            {2, "plane drawer_w3_handle/+x"},
+                                                            {1, "plane drawer_w3_handle/+x"},
+                                                            {1, "plane drawer_w3_handle/+z"},
                                                             {2, "plane drawer_w3_handle/+z"}};
     std::vector<std::string> found;
     for (const std::string& line : unmatched)
@@ -776,7 +776,7 @@ TEST_F(PerceptionCli, BenchFitsNarrowFacesWithFineNormals) {
     return found;
   };
   const std::vector<std::string> faces = {"plane drawer_w3_handle/+x", "plane drawer_w3_handle/+z",
-                                          "plane counter_top/-y", "plane cutting_board/+x"};
+                                          "plane counter_top/-y"};
   for (const std::string& line : ours(UnmatchedInKitchen(3, faces))) ADD_FAILURE() << line;
   const auto without = ours(UnmatchedInKitchen(3, faces, -1, "--set perception.preprocess.normals.fine_smoothing_size_px=0"));
   EXPECT_EQ(without.size(), 4u) << "each of the four unmatched without fine normals";

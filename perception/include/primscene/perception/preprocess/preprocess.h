@@ -70,21 +70,20 @@ struct NormalsConfig {
   // normal-weighted SAC distances and plane segmentation read it).
   std::string integral_method = "average_3d_gradient";
   double max_depth_change_factor = 0.02;  // organized: depth jump that breaks smoothing [m]
-  // organized: smoothing window [px]. 8 since 2026-12-24, with the edge distances below at 0.5
-  // (`bench perception`, kitchen matched / 1345, organized / LCCP / labels; tabletop organized /
-  // LCCP / 230; kitchen run InlierIndex / OverlappingIndex / fused): 10: 1055 / 1072 / 1151, 223 /
-  // 222, 0.988 / 0.897 / 1287; 12: organized 1053, labels 1150; 9: 1060 / 1069 / 1147; 8: 1070 /
-  // 1063 / 1149, 223 / 222, 0.989 / 0.898 / 1288; 7: 1068 / 1079 / 1146; 6: 1077 / 1053 / 1144,
-  // 223 / 221, 0.988 / 0.890 / 1263. With PCL's edge distances 10 was best (8: organized 1038).
-  double smoothing_size_px = 8.0;
+  // organized: smoothing window [px]. With the edge distances below at 0.5, 2026-12-24: `bench
+  // perception` kitchen matched organized / LCCP / labels at 12: 1053 / - / 1150; 10: 1055 / 1072 /
+  // 1151; 9: 1060 / 1069 / 1147; 8: 1070 / 1063 / 1149; 7: 1068 / 1079 / 1146; 6: 1077 / 1053 / 1144
+  // (tabletop the same at 10 and 8); but at 8 the open rendered-frames test's kitchen views matched
+  // 69 / 95 against 74 / 95 and the regression run's OverlappingIndex fell 0.811 -> 0.800 (the
+  // 58-view run's rose 0.897 -> 0.898): the bench's gain did not hold off the frames it was read
+  // on, so 10 stays.
+  double smoothing_size_px = 10.0;
   // gradient: a second, finer window [px] whose normals (PreprocessedCloud::fine_normals) the
   // fit's plane inlier test reads beside the first's (FitConfig::fine_normal_veto_deg); 0: none.
-  // A face 2-3 cm wide seen from 1-3 m is a few pixels of the subsampled grid: the 8-10 px window
+  // A face 2-3 cm wide seen from 1-3 m is a few pixels of the subsampled grid: the 10 px window
   // turns its normals towards its neighbours across its creases, so its points fail its plane's
   // normal test and pass its neighbour's. Kitchen (bench perception) matched, organized / lccp /
-  // labels (10 px smoothing, PCL's edge distances): 0: 1003 / 985 / 1081; 3 px: 1046 / 1025 / 1120
-  // (see FitConfig for the rule); with the edge distances at 0.5: 0: 1007 / 1017 / 1116; 3 px: 1055
-  // / 1072 / 1151.
+  // labels: 0: 1003 / 985 / 1081; 3 px: 1046 / 1025 / 1120 (see FitConfig for the rule).
   double fine_smoothing_size_px = 3.0;
   // gradient: pixels this close to an edge pixel get no normal [px] (PCL's rule: 2 for both kinds;
   // see OrganizedNormalsParams): min_edge_distance_px on an occluder's side of a depth jump,
