@@ -83,7 +83,8 @@ struct NormalsConfig {
   // A face 2-3 cm wide seen from 1-3 m is a few pixels of the subsampled grid: the 10 px window
   // turns its normals towards its neighbours across its creases, so its points fail its plane's
   // normal test and pass its neighbour's. Kitchen (bench perception) matched, organized / lccp /
-  // labels: 0: 1003 / 985 / 1081; 3 px: 1046 / 1025 / 1120 (see FitConfig for the rule).
+  // labels: 0: 1003 / 985 / 1081; 3 px: 1046 / 1025 / 1120 (see FitConfig for the rule); with the
+  // edge distances below at 0.5 (2026-12-24): 0: 1007 / 1017 / 1116; 3 px: 1055 / 1072 / 1151.
   double fine_smoothing_size_px = 3.0;
   // gradient: pixels this close to an edge pixel get no normal [px] (PCL's rule: 2 for both kinds;
   // see OrganizedNormalsParams): min_edge_distance_px on an occluder's side of a depth jump,
