@@ -67,22 +67,24 @@ std::vector<std::pair<Key, int>> LargestThree(const std::map<Key, int>& counts) 
   return all;
 }
 
+// P(round(x) = k), x ~ N(0, sigma^2), sigma > 0: the chance that a lateral shift of
+// round(N(0, sigma_L)) px is k px.
+double ShiftMass(double sigma, int k) {
+  auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (sigma * std::sqrt(2.0))); };
+  return cdf(k + 0.5) - cdf(k - 0.5);
+}
+
 // E[k^2] for k = round(x), x ~ N(0, sigma^2): the variance of a lateral shift of round(N(0, sigma_L)) px.
-// Summed over k up to 8 sigma + 1 (the mass beyond is below 1e-15), each cdf taken once.
+// Summed over k up to 8 sigma + 1 (the mass beyond is below 1e-15).
 double RoundedGaussianVariance(double sigma) {
   if (!(sigma > 0)) return 0;
-  auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (sigma * std::sqrt(2.0))); };
-  double sum = 0, below = cdf(0.5);
-  for (int k = 1; k - 0.5 <= 8 * sigma + 1; ++k) {
-    const double above = cdf(k + 0.5);
-    sum += 2.0 * k * k * (above - below);
-    below = above;
-  }
+  double sum = 0;
+  for (int k = 1; k - 0.5 <= 8 * sigma + 1; ++k) sum += 2.0 * k * k * ShiftMass(sigma, k);
   return sum;
 }
 
-// P(round(x) = k), x ~ N(0, sigma^2), for k = 0..3 (the same for -k): a lateral shift's mass, to
-// 3 px (beyond, at most 0.4 % of it for sigma_L up to 1.2 px), tabulated every 0.001 px to 4 px.
+// ShiftMass for k = 0..3 (the same for -k): a lateral shift's mass, to 3 px (beyond, at most 0.4 %
+// of it for sigma_L up to 1.2 px), tabulated every 0.001 px to 4 px.
 std::array<double, 4> RoundedGaussianMass(double sigma) {
   auto exact = [](double s) {
     std::array<double, 4> p{};
@@ -90,8 +92,7 @@ std::array<double, 4> RoundedGaussianMass(double sigma) {
       p[0] = 1;
       return p;
     }
-    auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (s * std::sqrt(2.0))); };
-    for (int k = 0; k < 4; ++k) p[static_cast<size_t>(k)] = cdf(k + 0.5) - cdf(k - 0.5);
+    for (int k = 0; k < 4; ++k) p[static_cast<size_t>(k)] = ShiftMass(s, k);
     return p;
   };
   constexpr double kStep = 1e-3;
@@ -183,9 +184,10 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
       const double incidence =
           std::acos(std::min(1.0, std::abs((R.transpose() * it->second.normal).dot(ray)) / ray.norm()));
       const std::array<double, 4> mass = RoundedGaussianMass(sensor.LateralSigmaPx(incidence));
+      auto& own = points[label];
       for (size_t m = 0; m < masks.size(); ++m) {
         if (uniform[m].at<uint8_t>(v, u) && masks[m]->at<uint16_t>(v, u) == label) {
-          points[label][m].push_back(T * K.Backproject(u, v, z));
+          own[m].push_back(T * K.Backproject(u, v, z));
           continue;
         }
         double sum = 0, su = 0, sv = 0;
@@ -201,7 +203,7 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
           }
         }
         const double du = sum > 0 ? su / sum : 0, dv = sum > 0 ? sv / sum : 0;
-        points[label][m].push_back(T * K.Backproject(u + du, v + dv, z));
+        own[m].push_back(T * K.Backproject(u + du, v + dv, z));
       }
     }
   for (const auto& [label, p] : points) {

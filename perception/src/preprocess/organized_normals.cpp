@@ -211,7 +211,8 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       const Eigen::Vector3d normal = window_normal(u, v, s);
       row_normal[static_cast<size_t>(u)] = normal;
       row_norm2[static_cast<size_t>(u)] = normal.squaredNorm();
-      if (fine_out) fine_out[i] = window_normal(u, v, std::min(s, fine_size)).cast<float>();
+      // Where the edge already limits the window to the fine size, the fine normal is this one.
+      if (fine_out) fine_out[i] = (s <= fine_size ? normal : window_normal(u, v, fine_size)).cast<float>();
     }
     for (int u = 0; u < w; ++u) {
       const double norm = std::sqrt(row_norm2[static_cast<size_t>(u)]);  // Eigen's norm()
