@@ -1295,8 +1295,24 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     remaining.swap(rest);
   };
 
+  // A segmenter plane whose points' normals spread round it (FitConfig::hinted_plane_max_normal_deg:
+  // a wide cylinder's arc, which the segmenter's distance-only refinement grows into one plane
+  // region) is fitted like any other part. The spread: the root mean square of the sines.
+  auto normals_spread = [&]() {
+    const double limit = m.config.hinted_plane_max_normal_deg;
+    if (!(limit > 0) || remaining.empty()) return false;
+    const Eigen::Vector3d a = segment.plane.head<3>().normalized();
+    const pcl::Normal* const normals = m.in->normals->points.data();
+    double sin2 = 0;
+    for (int i : remaining) {
+      const double c = normals[i].getNormalVector3fMap().cast<double>().dot(a);
+      sin2 += std::max(0.0, 1.0 - c * c);
+    }
+    return sin2 > std::pow(std::sin(limit * kDegToRad), 2) * static_cast<double>(remaining.size());
+  };
+  const bool hinted = segment.hint == PrimitiveType::kPlane && !normals_spread();
   // A plane the segmenter already found: refine it instead of searching.
-  if (segment.hint == PrimitiveType::kPlane && model_of(PrimitiveType::kPlane) &&
+  if (hinted && model_of(PrimitiveType::kPlane) &&
       static_cast<int>(remaining.size()) >= min_inliers) {
     FitResult r;
     bool ok = false;

@@ -217,6 +217,8 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.hinted_plane_ransac, "hinted_plane_ransac",
                 "segmenter planes: start from a plane RANSAC over the region when it beats least squares");
          f.Bool(&s.hinted_planes_final, "hinted_planes_final", "segmenter planes: least-squares refit, no curved models");
+         f.Double(&s.hinted_plane_max_normal_deg, "hinted_plane_max_normal_deg", "deg", 0, 90,
+                  "segmenter planes whose normals' RMS angle to the plane exceeds this are fitted as any part (0 = off)");
          f.Double(&s.plane_accept_support, "plane_accept_support", "", 1e-3, 1,
                   "a plane with this subset support skips the curved models");
          f.Int(&s.min_curved_points, "min_curved_points", "", 3, kIntMax, "curved models only on parts this large");

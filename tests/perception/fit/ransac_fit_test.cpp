@@ -406,6 +406,47 @@ TEST(RansacFit, HintedPlaneRansacFindsTheDominantSurfaceOfARegion) {
   EXPECT_GT(without, with);
 }
 
+// fit.ransac.hinted_plane_max_normal_deg: the organized segmenter's plane refinement grows a plane
+// region by distance alone, so the visible arc of a wide cylinder (the kitchen's bin, r = 0.16 m,
+// 20 cm of it seen at 2 m: its sagitta stays inside the band) arrives as one plane hint. A hinted
+// plane ends its segment; with the option the arc's normals, spread +-45 deg round the hint's
+// plane (RMS about 25 deg), send it to the general fit, which finds the cylinder.
+TEST(RansacFit, HintedPlaneWithSpreadNormalsIsFittedAsAnyPart) {
+  std::mt19937_64 rng(4);
+  const double radius = 0.16;
+  LabelledCloud cloud;
+  std::uniform_real_distribution<double> th(-M_PI / 4, M_PI / 4), h(0, 0.4);
+  for (int i = 0; i < 3000; ++i) {  // the axis along z through the origin, facing the sensor on -y
+    const double t = th(rng);
+    Add(&cloud, {radius * std::sin(t), -radius * std::cos(t), h(rng)}, rng);
+  }
+  PreprocessConfig pc;
+  pc.normals.method = "kdtree";
+  const Eigen::Vector3d sensor(0, -2.0, 0.2);
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.translation() = sensor;
+  const PreprocessedCloud pre = Preprocess(cloud, T, {}, pc);
+  Segment seg;
+  seg.indices = pre.valid;
+  seg.hint = PrimitiveType::kPlane;
+  seg.plane = Eigen::Vector4d(0, 1, 0, radius);  // the chord's plane y = -r: what the segmenter saw
+  auto fitted = [&](double max_normal_deg) {
+    FitConfig fit;
+    fit.hinted_plane_max_normal_deg = max_normal_deg;
+    const auto r = PrimitiveFitter(pre, sensor, fit).Fit(seg, 0, 5);
+    return r.empty() ? Primitive{} : r[0].primitive;
+  };
+  const Primitive as_any = fitted(14), as_hint = fitted(0), loose = fitted(40);
+  std::printf("[figure] a 90 deg arc of a 0.16 m cylinder as a plane hint: %s (r %.4f m) with the 14 deg rule, %s "
+              "without, %s at 40 deg\n",
+              ToString(as_any.type), as_any.type == PrimitiveType::kCylinder ? as_any.Radius() : 0.0,
+              ToString(as_hint.type), ToString(loose.type));
+  ASSERT_EQ(as_any.type, PrimitiveType::kCylinder);
+  EXPECT_NEAR(as_any.Radius(), radius, kRadiusTolRel * radius);
+  EXPECT_EQ(as_hint.type, PrimitiveType::kPlane);
+  EXPECT_EQ(loose.type, PrimitiveType::kPlane);  // RMS 26 deg is within 40: still the hint's plane
+}
+
 // A cylinder hypothesis none of whose points passes PCL's normal-weighted inlier test (which the
 // cylinder's axis extent is first taken from) is still finished on the geometric inliers: here the
 // cylinder starts from the part's normals (no sample point lies on it), the PCL band

@@ -152,6 +152,18 @@ struct FitConfig {
                                         // side by side (fit 8.7 -> 8.5 ms)
   bool hinted_planes_final = true;      // a plane the segmenter found is refined by least squares and
                                         // ends the segment (no RANSAC over curved models on it)
+  double hinted_plane_max_normal_deg = 14;  // a segmenter plane whose points' normals lie further
+                                        // than this from its plane (the RMS of the angles' sines) is
+                                        // fitted like any other part, curved models too [deg], [0,
+                                        // 90], 0 = off. segment.organized's refinement grows a plane
+                                        // region by distance alone, over the whole visible arc of a
+                                        // wide cylinder: the kitchen's bin (r = 0.16 m) came as planes.
+                                        // 2026-12-24, bench perception (noise on), kitchen organized
+                                        // matched at 0 / 8 / 10 / 12 / 14 / 16 / 18 / 20 / 25 deg:
+                                        // 1055 / 1061 / 1061 / 1061 / 1062 / 1062 / 1058 / 1058 /
+                                        // 1055 (at 16: the bin in three views and four planes gain, a
+                                        // drawer handle's face loses; supports 1012 -> 1015, the other
+                                        // backends and the tabletop the same)
   double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring
                                         // subset is taken without trying curved models, (0, 1]
   int min_curved_points = 40;           // curved models are tried only on parts with this many points
