@@ -163,7 +163,13 @@ struct FitConfig {
                                         // 1055 / 1061 / 1061 / 1061 / 1062 / 1062 / 1058 / 1058 /
                                         // 1055 (at 16: the bin in three views and four planes gain, a
                                         // drawer handle's face loses; supports 1012 -> 1015, the other
-                                        // backends and the tabletop the same)
+                                        // backends and the tabletop the same). Cost: about 1.5 plane
+                                        // regions per frame go to the general fit, Extract 216.1M ->
+                                        // 225.5M instructions per frame (fit 83.9M -> 93.4M,
+                                        // scripts/profile_extract.sh 20). Diverting only regions whose
+                                        // normals lie on a great circle (a cylinder's: smallest
+                                        // eigenvalue of their scatter below 0.1-0.5 of the middle one)
+                                        // kept 1057-1060 of the 1062.
   double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring
                                         // subset is taken without trying curved models, (0, 1]
   int min_curved_points = 40;           // curved models are tried only on parts with this many points
