@@ -444,7 +444,7 @@ TEST(RansacFit, HintedPlaneWithSpreadNormalsIsFittedAsAnyPart) {
   ASSERT_EQ(as_any.type, PrimitiveType::kCylinder);
   EXPECT_NEAR(as_any.Radius(), radius, kRadiusTolRel * radius);
   EXPECT_EQ(as_hint.type, PrimitiveType::kPlane);
-  EXPECT_EQ(loose.type, PrimitiveType::kPlane);  // RMS 26 deg is within 40: still the hint's plane
+  EXPECT_EQ(loose.type, PrimitiveType::kPlane);  // an RMS of about 25 deg is within 40: the hint stays
 }
 
 // A cylinder hypothesis none of whose points passes PCL's normal-weighted inlier test (which the
