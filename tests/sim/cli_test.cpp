@@ -754,6 +754,25 @@ TEST_F(PerceptionCli, BenchFitsAnAppleLeftToTheResidualPass) {
   for (const std::string& line : UnmatchedInKitchen(3, {"sphere apple_3/sphere"}, 2)) ADD_FAILURE() << line;
 }
 
+// The bin (r = 0.16 m) in views 27 and 28 of kitchen58.yaml: segment.organized's refinement grows
+// one plane region over its visible arc (by distance alone), and a hinted plane ended its segment.
+// With fit.ransac.hinted_plane_max_normal_deg (14, the default) the region's spread normals send it
+// to the general fit and the bin is matched as a cylinder; with 0 it is a plane in both views.
+TEST_F(PerceptionCli, BenchFitsTheBinAsACylinderDespiteItsPlaneRegion) {
+  auto in_views = [](const std::vector<std::string>& unmatched) {
+    std::vector<std::string> found;
+    for (const std::string& line : unmatched)
+      if (line.find(" view 27: ") != std::string::npos || line.find(" view 28: ") != std::string::npos)
+        found.push_back(line);
+    return found;
+  };
+  for (const std::string& line : in_views(UnmatchedInKitchen(29, {"cylinder bin/side"}))) ADD_FAILURE() << line;
+  const auto without =
+      in_views(UnmatchedInKitchen(29, {"cylinder bin/side"}, -1, "--set perception.fit.ransac.hinted_plane_max_normal_deg=0"));
+  ASSERT_EQ(without.size(), 2u) << "unmatched in both views without the rule";
+  for (const std::string& line : without) EXPECT_NE(line.find(": type "), std::string::npos) << line;
+}
+
 // Narrow faces, a few pixels of the subsampled grid: the drawer_w3 handle's 2 cm front (view 1)
 // and its 2.5 cm top (views 1 and 2), and the counter top's 4 cm front (view 0). Their 10 px normals
 // lean across their creases; with the fine normals (preprocess.normals.fine_smoothing_size_px 3,
