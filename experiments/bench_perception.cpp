@@ -23,6 +23,7 @@
 #include <vector>
 #include <map>
 #include <memory>
+#include <optional>
 
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
@@ -83,27 +84,44 @@ double RoundedGaussianVariance(double sigma) {
   return sum;
 }
 
+// f(sigma) tabulated every 0.001 px on [0, 4] px (sigma_L is 0.8-1.1 px at the sensor model's
+// default incidences), f itself elsewhere: the bench's per-pixel erfc sums took a third of its rows'
+// time. Nearest: the closest entry; Interpolated (T = double): linear between the two either side.
+template <typename T>
+class SigmaTable {
+ public:
+  explicit SigmaTable(T (*f)(double)) : f_(f), table_(4001) {
+    for (size_t j = 0; j < table_.size(); ++j) table_[j] = f(static_cast<double>(j) * kStep);
+  }
+  T Nearest(double sigma) const {
+    const double x = sigma / kStep;
+    return Inside(x) ? table_[static_cast<size_t>(std::lround(x))] : f_(sigma);
+  }
+  T Interpolated(double sigma) const {
+    const double x = sigma / kStep;
+    if (!Inside(x)) return f_(sigma);
+    const size_t j = static_cast<size_t>(x);
+    const double w = x - static_cast<double>(j);
+    return (1 - w) * table_[j] + w * table_[j + 1];
+  }
+
+ private:
+  static constexpr double kStep = 1e-3;
+  bool Inside(double x) const { return x >= 0 && x < static_cast<double>(table_.size() - 1); }
+  T (*f_)(double);
+  std::vector<T> table_;
+};
+
 // ShiftMass for k = 0..3 (the same for -k): a lateral shift's mass, to 3 px (beyond, at most 0.4 %
-// of it for sigma_L up to 1.2 px), tabulated every 0.001 px to 4 px.
+// of it for sigma_L up to 1.2 px); all of it at 0 for sigma <= 0.
 std::array<double, 4> RoundedGaussianMass(double sigma) {
-  auto exact = [](double s) {
-    std::array<double, 4> p{};
-    if (!(s > 0)) {
-      p[0] = 1;
-      return p;
-    }
-    for (int k = 0; k < 4; ++k) p[static_cast<size_t>(k)] = ShiftMass(s, k);
+  std::array<double, 4> p{};
+  if (!(sigma > 0)) {
+    p[0] = 1;
     return p;
-  };
-  constexpr double kStep = 1e-3;
-  static const std::vector<std::array<double, 4>> table = [&] {
-    std::vector<std::array<double, 4>> t(4001);
-    for (size_t j = 0; j < t.size(); ++j) t[j] = exact(static_cast<double>(j) * kStep);
-    return t;
-  }();
-  const double x = sigma / kStep;
-  if (!(x >= 0) || x >= static_cast<double>(table.size() - 1)) return exact(sigma);
-  return table[static_cast<size_t>(std::lround(x))];
+  }
+  for (int k = 0; k < 4; ++k) p[static_cast<size_t>(k)] = ShiftMass(sigma, k);
+  return p;
 }
 
 // The pixels of a label image whose (2 r + 1)^2 window (the image's edge replicated) holds their
@@ -173,6 +191,7 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
   const std::array<const cv::Mat*, 2> masks = {&majority, &f.ideal.labels};
   // A pixel whose sources within reach all show its label has no expected shift.
   const std::array<cv::Mat, 2> uniform = {UniformWindows(majority, kReach), UniformWindows(f.ideal.labels, kReach)};
+  static const SigmaTable<std::array<double, 4>> kShiftMass(RoundedGaussianMass);
   std::map<uint32_t, std::array<std::vector<Eigen::Vector3d>, 2>> points;
   for (int v = 0; v < H; ++v)
     for (int u = 0; u < W; ++u) {
@@ -180,16 +199,25 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
       const auto it = surfaces.find(label);
       const float z = f.frame.depth_m.at<float>(v, u);
       if (it == surfaces.end() || it->second.type != perception::PrimitiveType::kPlane || !std::isfinite(z)) continue;
-      const Eigen::Vector3d ray = K.Backproject(u, v, 1.0);
-      const double incidence =
-          std::acos(std::min(1.0, std::abs((R.transpose() * it->second.normal).dot(ray)) / ray.norm()));
-      const std::array<double, 4> mass = RoundedGaussianMass(sensor.LateralSigmaPx(incidence));
       auto& own = points[label];
+      // The shift's masses at the pixel's true incidence, once per pixel and only where a mask's
+      // window is not its label throughout (most pixels are inside their surface).
+      std::optional<std::array<double, 4>> mass_at;
+      auto mass_here = [&]() -> const std::array<double, 4>& {
+        if (!mass_at) {
+          const Eigen::Vector3d ray = K.Backproject(u, v, 1.0);
+          const double incidence =
+              std::acos(std::min(1.0, std::abs((R.transpose() * it->second.normal).dot(ray)) / ray.norm()));
+          mass_at = kShiftMass.Nearest(sensor.LateralSigmaPx(incidence));
+        }
+        return *mass_at;
+      };
       for (size_t m = 0; m < masks.size(); ++m) {
         if (uniform[m].at<uint8_t>(v, u) && masks[m]->at<uint16_t>(v, u) == label) {
           own[m].push_back(T * K.Backproject(u, v, z));
           continue;
         }
+        const std::array<double, 4>& mass = mass_here();
         double sum = 0, su = 0, sv = 0;
         for (int b = -kReach; b <= kReach; ++b) {
           const int vv = std::clamp(v + b, 0, H - 1);
@@ -239,21 +267,7 @@ std::map<uint32_t, std::array<double, 2>> PlaneNormalChances(const sim::SimFrame
   const Eigen::Matrix3d R = f.T_world_camera_true.rotation();
   const Eigen::Vector3d c = f.T_world_camera_true.translation();
   const bool lateral = sensor.config().lateral_enabled, quantised = sensor.config().quantisation_enabled;
-  // RoundedGaussianVariance tabulated every 0.001 px up to 4 px (sigma_L is 0.8-1.1 px at the
-  // model's default incidences) and interpolated: its erfc sums per pixel took a third of this.
-  constexpr double kStep = 1e-3;
-  static const std::vector<double> table = [] {
-    std::vector<double> t(4001);
-    for (size_t j = 0; j < t.size(); ++j) t[j] = RoundedGaussianVariance(static_cast<double>(j) * kStep);
-    return t;
-  }();
-  auto shift_variance_of = [&](double sigma) {
-    const double x = sigma / kStep;
-    if (!(x >= 0) || x >= static_cast<double>(table.size() - 1)) return RoundedGaussianVariance(sigma);
-    const size_t j = static_cast<size_t>(x);
-    const double w = x - static_cast<double>(j);
-    return (1 - w) * table[j] + w * table[j + 1];
-  };
+  static const SigmaTable<double> kShiftVariance(RoundedGaussianVariance);
   for (int v = 0; v < f.labels.rows; ++v)
     for (int u = 0; u < f.labels.cols; ++u) {
       const uint32_t label = f.labels.at<uint16_t>(v, u);
@@ -274,7 +288,7 @@ std::map<uint32_t, std::array<double, 2>> PlaneNormalChances(const sim::SimFrame
       if (quantised) variance += std::pow(sensor.QuantisationStep(z), 2) / 12;
       if (lateral) {
         const double dz_du = -z * n_c.x() / (K.fx_px * facing), dz_dv = -z * n_c.y() / (K.fy_px * facing);
-        const double shift_variance = shift_variance_of(sensor.LateralSigmaPx(incidence));
+        const double shift_variance = kShiftVariance.Interpolated(sensor.LateralSigmaPx(incidence));
         variance += shift_variance * (dz_du * dz_du + dz_dv * dz_dv);
       }
       Pixels& p = pixels[label];
