@@ -55,11 +55,13 @@ void WriteSegmentsPcd(const std::string& path, const perception::LabelledCloud& 
 std::string Summary(const perception::ExtractionResult& r) {
   int counts[5] = {0, 0, 0, 0, 0};
   for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
-  char buf[256];
+  char buf[320], aligned[48] = "";
+  // fit.gravity_prior's planes, only when it aligned some (it is off by default).
+  if (r.gravity_aligned > 0) std::snprintf(aligned, sizeof aligned, ", %d aligned with gravity", r.gravity_aligned);
   std::snprintf(buf, sizeof buf,
-                "%3d segments (%d residual), %3zu primitives (%d planes, %d cylinders, %d spheres, %d cones), "
+                "%3d segments (%d residual), %3zu primitives (%d planes%s, %d cylinders, %d spheres, %d cones), "
                 "%6.1f ms [preprocess %.1f, segment %.1f, fit %.1f] %s%s%s",
-                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], counts[2], counts[3], counts[4],
+                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], aligned, counts[2], counts[3], counts[4],
                 r.preprocess_ms + r.segment_ms + r.fit_ms, r.preprocess_ms, r.segment_ms, r.fit_ms,
                 perception::ToString(r.status), r.reason.empty() ? "" : ": ", r.reason.c_str());
   return buf;

@@ -232,7 +232,42 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   primitives->swap(out);
 }
 
+// The unit up vector of GravityPriorConfig::up (validated by the registry's choice).
+Eigen::Vector3d UpAxis(const std::string& up) {
+  const double sign = !up.empty() && up[0] == '-' ? -1.0 : 1.0;
+  const char axis = up.empty() ? 'z' : up.back();
+  return sign * Eigen::Vector3d(axis == 'x', axis == 'y', axis == 'z');
+}
+
 }  // namespace
+
+int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives) {
+  if (!config.enabled) return 0;
+  const Eigen::Vector3d up = UpAxis(config.up);
+  const double max_angle = config.max_angle_deg * M_PI / 180.0;
+  int aligned = 0;
+  for (Primitive& p : *primitives) {
+    if (p.type != PrimitiveType::kPlane || p.coefficients.size() != 4 || p.inliers_world.cols() < 3) continue;
+    const Eigen::Vector3d n = p.coefficients.head<3>().normalized();
+    if (!n.allFinite()) continue;
+    const double vertical = n.dot(up);  // the cosine to the up axis
+    Eigen::Vector3d to;
+    if (std::abs(vertical) >= std::cos(max_angle)) {
+      to = vertical > 0 ? up : Eigen::Vector3d(-up);
+    } else if (std::abs(vertical) <= std::sin(max_angle)) {
+      to = (n - vertical * up).normalized();
+    } else {
+      continue;
+    }
+    const double angle = std::acos(std::min(1.0, to.dot(n)));
+    if (config.sigmas > 0 && !(angle <= config.sigmas * PlaneNormalSigma(p))) continue;
+    p.coefficients.head<3>() = to;
+    p.coefficients[3] = -to.dot(p.visual_centroid);  // through the inliers' mean
+    FinalizeGeometry(&p);
+    ++aligned;
+  }
+  return aligned;
+}
 
 const char* ToString(ExtractionStatus s) {
   switch (s) {
@@ -328,6 +363,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       r.segment_count += r.residual_segments;
     }
     if (config.coplanar.enabled) MergeCoplanar(config.coplanar, pre, &r.primitives, &pre_primitive);
+    r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives);
   }
   for (size_t i = 0; i < pre.from_input.size(); ++i) {
     const int j = pre.from_input[i];

@@ -272,6 +272,15 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.keep_apart_across_recess, "keep_apart_across_recess",
                 "planes stay apart when the image line between them crosses more recess than occluder");
        }},
+      {"fit.gravity_prior", "align near-horizontal and near-vertical planes with gravity where the data allow (a world prior; off)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.gravity_prior;
+         f.Bool(&s.enabled, "enabled", "run this pass (needs a world frame whose `up` axis points up)");
+         f.Choice(&s.up, "up", {"+x", "-x", "+y", "-y", "+z", "-z"}, "the world axis that points up");
+         f.Double(&s.max_angle_deg, "max_angle_deg", "deg", 0.001, 45, "a plane within this of horizontal or vertical");
+         f.Double(&s.sigmas, "sigmas", "", 0, 100,
+                  "... and within this many standard deviations of its fit's normal (0 = the angle alone)");
+       }},
   };
   return stages;
 }

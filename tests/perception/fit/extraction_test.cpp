@@ -9,6 +9,7 @@
 
 #include "../segment/synthetic_scene.h"
 #include "primscene/perception/fit/extraction.h"
+#include "primscene/perception/fusion/fusion.h"
 
 namespace primscene::perception {
 namespace {
@@ -487,6 +488,107 @@ TEST(Refinement, DoesNotWrapAroundTheImage) {
   const double right = ShareInSegmentOf(r, 20, 296, kFrontalW);
   std::printf("[figure] %.2f of the right wall part in the left part's segment\n", right);
   EXPECT_LT(right, 0.05);
+}
+
+// fit.gravity_prior. A plane primitive fitted to `n` points of a `length` x `width` rectangle
+// (axes `along` and `across`) through `centre`, each displaced along the true normal by Gaussian
+// noise of `sigma_m`; the primitive's normal is the true normal turned by `tilt_deg` about
+// `along`, as a biased fit's would be.
+Primitive TiltedPlane(const Eigen::Vector3d& centre, const Eigen::Vector3d& along, const Eigen::Vector3d& across,
+                      double length, double width, int n, double sigma_m, double tilt_deg, uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> u(-0.5, 0.5);
+  std::normal_distribution<double> noise(0, sigma_m);
+  const Eigen::Vector3d normal = along.cross(across).normalized();
+  Primitive p;
+  p.type = PrimitiveType::kPlane;
+  p.inliers_world.resize(3, n);
+  for (int i = 0; i < n; ++i)
+    p.inliers_world.col(i) = (centre + u(rng) * length * along + u(rng) * width * across + noise(rng) * normal).cast<float>();
+  const Eigen::Vector3d tilted = Eigen::AngleAxisd(tilt_deg * M_PI / 180.0, along.normalized()) * normal;
+  p.coefficients = Eigen::Vector4d(tilted.x(), tilted.y(), tilted.z(), -tilted.dot(centre));
+  FinalizeGeometry(&p);
+  return p;
+}
+
+TEST(GravityPrior, AlignsANarrowStripsNormalWithinItsUncertainty) {
+  GravityPriorConfig config;
+  config.enabled = true;
+  // A board's 2 cm side seen at 1.5 m (a vertical face, normal +x), its fit tilted 5 degrees about
+  // its long axis: across 2 cm, 3 mm of noise leaves the tilt uncertain by several degrees.
+  const Eigen::Vector3d centre(1.5, 0.2, 0.9);
+  std::vector<Primitive> planes = {TiltedPlane(centre, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), 0.5, 0.02,
+                                               300, 0.003, 5.0, 1)};
+  ASSERT_LE(5.0 * M_PI / 180.0, 3.0 * PlaneNormalSigma(planes[0])) << "the strip must be uncertain enough to align";
+  EXPECT_EQ(ApplyGravityPrior(config, &planes), 1);
+  const Primitive& p = planes[0];
+  EXPECT_NEAR(p.coefficients[2], 0.0, 1e-12);            // the normal is horizontal now
+  EXPECT_NEAR(p.coefficients.head<3>().norm(), 1.0, 1e-12);
+  EXPECT_GT(p.coefficients[0], 0.999);                   // and still faces +x (its own side)
+  EXPECT_NEAR(p.coefficients.head<3>().dot(p.visual_centroid) + p.coefficients[3], 0.0, 1e-12);
+  // The geometry that depends on the model follows it: the patch centre lies on the new plane.
+  EXPECT_NEAR(p.coefficients.head<3>().dot(p.geometric_centroid) + p.coefficients[3], 0.0, 1e-9);
+
+  // The same 5 degrees on a wide, well-sampled face is evidence of a tilt, and stays.
+  std::vector<Primitive> wide = {TiltedPlane(centre, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), 0.5, 0.5,
+                                             2000, 0.001, 5.0, 2)};
+  const Eigen::Vector4d before = wide[0].coefficients;
+  EXPECT_EQ(ApplyGravityPrior(config, &wide), 0);
+  EXPECT_EQ(wide[0].coefficients, before);
+  // ... unless the statistical gate is off (sigmas 0: the angle alone).
+  config.sigmas = 0;
+  EXPECT_EQ(ApplyGravityPrior(config, &wide), 1);
+  EXPECT_NEAR(wide[0].coefficients[2], 0.0, 1e-12);
+}
+
+TEST(GravityPrior, AlignsNearHorizontalPlanesWithTheUpAxisOfEitherSign) {
+  GravityPriorConfig config;
+  config.enabled = true;
+  config.sigmas = 0;
+  // A counter top (normal +z) and its underside (normal -z), 4 degrees off.
+  std::vector<Primitive> planes = {
+      TiltedPlane({0, 0, 0.9}, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), 0.6, 0.4, 500, 0.002, 4.0, 3),
+      TiltedPlane({0, 0, 0.86}, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitX(), 0.6, 0.4, 500, 0.002, 4.0, 4)};
+  ASSERT_GT(planes[0].coefficients[2], 0.99);
+  ASSERT_LT(planes[1].coefficients[2], -0.99);
+  EXPECT_EQ(ApplyGravityPrior(config, &planes), 2);
+  EXPECT_EQ(planes[0].coefficients.head<3>(), Eigen::Vector3d(0, 0, 1));
+  EXPECT_EQ(planes[1].coefficients.head<3>(), Eigen::Vector3d(0, 0, -1));
+  EXPECT_NEAR(planes[0].coefficients[3], -planes[0].visual_centroid.z(), 1e-12);
+
+  // Another world convention: y up (a camera-like frame would be -y). The same top, seen in a
+  // frame whose y axis points up, is aligned with y; in the z-up reading it is a wall.
+  config.up = "+y";
+  std::vector<Primitive> y_up = {
+      TiltedPlane({0, 0.9, 0}, Eigen::Vector3d::UnitZ(), Eigen::Vector3d::UnitX(), 0.6, 0.4, 500, 0.002, 4.0, 5)};
+  ASSERT_GT(y_up[0].coefficients[1], 0.99);
+  EXPECT_EQ(ApplyGravityPrior(config, &y_up), 1);
+  EXPECT_EQ(y_up[0].coefficients.head<3>(), Eigen::Vector3d(0, 1, 0));
+}
+
+TEST(GravityPrior, LeavesTiltedPlanesOtherModelsAndDisabledRunsAlone) {
+  GravityPriorConfig config;
+  config.enabled = true;
+  config.sigmas = 0;
+  // 30 degrees off the vertical and 60 off the up axis: neither horizontal nor vertical.
+  std::vector<Primitive> prims = {
+      TiltedPlane({1, 0, 1}, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), 0.3, 0.02, 200, 0.003, 30.0, 6)};
+  Primitive cylinder;
+  cylinder.type = PrimitiveType::kCylinder;
+  cylinder.coefficients.resize(7);
+  cylinder.coefficients << 0, 0, 1, 0, 0.1, 0.995, 0.05;  // its axis 5.7 degrees off the up axis
+  cylinder.inliers_world = prims[0].inliers_world;
+  prims.push_back(cylinder);
+  const std::vector<Primitive> before = prims;
+  EXPECT_EQ(ApplyGravityPrior(config, &prims), 0);
+  for (size_t k = 0; k < prims.size(); ++k) EXPECT_EQ(prims[k].coefficients, before[k].coefficients);
+  // Disabled (the default), not even a near-vertical strip moves.
+  std::vector<Primitive> strip = {
+      TiltedPlane({1, 0, 1}, Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ(), 0.5, 0.02, 300, 0.003, 5.0, 7)};
+  const Eigen::VectorXd strip_before = strip[0].coefficients;
+  EXPECT_FALSE(GravityPriorConfig{}.enabled);
+  EXPECT_EQ(ApplyGravityPrior(GravityPriorConfig{}, &strip), 0);
+  EXPECT_EQ(strip[0].coefficients, strip_before);
 }
 
 }  // namespace

@@ -84,6 +84,19 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       EXPECT_NE(what.find("perception.fit.ransac."), std::string::npos) << what;
     }
   }
+  for (const char* bad : {"perception: {fit: {gravity_prior: {up: z}}}", "perception: {fit: {gravity_prior: {max_angle_deg: 0}}}",
+                          "perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception: {fit: {gravity_prior: {sigmas: -1}}}"}) {
+    ConfigReader reader(YAML::Load(bad), "g.yaml");
+    ExtractionConfig c;
+    try {
+      Read(reader, &c);
+      FAIL() << "no error for " << bad;
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("g.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find("perception.fit.gravity_prior."), std::string::npos) << what;
+    }
+  }
   // A cross-field check: Canny's lower threshold above its upper one.
   ConfigReader reader(YAML::Load("perception: {preprocess: {colour_edges: {low_threshold: 60, high_threshold: 40}}}"),
                       "f.yaml");

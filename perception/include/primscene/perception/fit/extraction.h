@@ -80,6 +80,31 @@ struct CoplanarConfig {
   bool keep_apart_across_recess = true;
 };
 
+// fit.gravity_prior: a world prior for scenes whose pose is known with gravity (a robot's head
+// from its kinematics, the simulator), off by default. A plane primitive whose normal lies within
+// max_angle_deg of the up axis (a floor, a counter top, a drawer's top edge) takes the up axis as
+// its normal; one within max_angle_deg of horizontal (a wall, a door, a board's side) loses its
+// normal's vertical component. Only when the data cannot tell the two apart: the angle to the
+// aligned normal must also be within `sigmas` standard deviations of the fit's own normal
+// (fusion's PlaneNormalSigma, from the inliers' spread; 0 = max_angle_deg alone). The plane then
+// passes through its inliers' centroid, and its box, centroids and rms are recomputed. Applied
+// after fit.coplanar, so that pass still sees the data's normals. Not in the papers (the second
+// paper's supports search horizontal planes only). A 2 cm strip's tilt across its width is known
+// to a few degrees at best, and the sensor's lateral shifts bias it further; this prior is what
+// settles it in a gravity-aligned world, and what misleads on truly tilted surfaces within the
+// gate (a lid leaning by 5 degrees). 2026-12-24, bench perception (58 kitchen frames, noise on),
+// matched with the prior on (sigmas 3 / 5; no gate, 10 deg): organized 1062 -> 1080 / 1086 /
+// 1098, LCCP 1072 -> 1091 / 1096 / 1104, labels 1151 -> 1185 / 1191 / 1193; tabletop organized
+// 223 unchanged. The kitchen run: 0.988 / 0.898 / 1283 fused -> 0.988 / 0.897 / 1220 (sigmas 3):
+// more planes of one face merge across views. Applied before fit.coplanar instead: organized
+// 1078 and the run's OverlappingIndex 0.894.
+struct GravityPriorConfig {
+  bool enabled = false;
+  std::string up = "+z";        // the world axis that points up: +x | -x | +y | -y | +z | -z
+  double max_angle_deg = 15.0;  // [deg], (0, 45]
+  double sigmas = 3.0;          // >= 0; 0 = no statistical gate
+};
+
 struct ExtractionConfig {
   PreprocessConfig preprocess;
   // segment.organized | segment.lccp | segment.region_growing | segment.euclidean | segment.supports
@@ -94,6 +119,7 @@ struct ExtractionConfig {
   FitConfig fit;
   ResidualConfig residual;
   CoplanarConfig coplanar;
+  GravityPriorConfig gravity_prior;
   uint64_t seed = 1;  // drives every random choice (fit sampling, support RANSAC)
 };
 // One message per problem (cross-field checks; ranges are checked when reading).
@@ -114,9 +140,14 @@ struct ExtractionResult {
   int valid_points = 0;                   // after preprocessing
   double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
   FitCounts fit_counts;                   // how the fit's hypotheses ended (all segments and parts)
+  int gravity_aligned = 0;                // plane primitives whose normal fit.gravity_prior aligned
   ExtractionStatus status = ExtractionStatus::kOk;
   std::string reason;                     // why status != kOk; empty otherwise
 };
+
+// fit.gravity_prior on one frame's primitives (world frame); returns how many planes it aligned.
+// Does nothing when the prior is disabled.
+int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives);
 
 // One frame. `cloud_world` is organized (width x height, NaN = invalid) or not; `T_world_sensor`
 // places the sensor (crop centre, normal orientation, plane orientation); `arm_boxes` are the
