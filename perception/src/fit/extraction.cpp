@@ -263,7 +263,10 @@ int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* 
     if (config.sigmas > 0 && !(angle <= config.sigmas * PlaneNormalSigma(p))) continue;
     p.coefficients.head<3>() = to;
     p.coefficients[3] = -to.dot(p.visual_centroid);  // through the inliers' mean
-    FinalizeGeometry(&p);
+    // What depends on the model (FinalizeGeometry's rule; the box is the inliers' own): the patch
+    // centre, the mean projected on the plane, and the rms distance.
+    p.geometric_centroid = p.visual_centroid - (to.dot(p.visual_centroid) + p.coefficients[3]) * to;
+    p.rms_error_m = RmsDistance(p.type, p.coefficients, p.inliers_world);
     ++aligned;
   }
   return aligned;

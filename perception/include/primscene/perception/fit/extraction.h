@@ -87,17 +87,18 @@ struct CoplanarConfig {
 // normal's vertical component. Only when the data cannot tell the two apart: the angle to the
 // aligned normal must also be within `sigmas` standard deviations of the fit's own normal
 // (fusion's PlaneNormalSigma, from the inliers' spread; 0 = max_angle_deg alone). The plane then
-// passes through its inliers' centroid, and its box, centroids and rms are recomputed. Applied
+// passes through its inliers' centroid, and its patch centre and rms follow it. Applied
 // after fit.coplanar, so that pass still sees the data's normals. Not in the papers (the second
 // paper's supports search horizontal planes only). A 2 cm strip's tilt across its width is known
 // to a few degrees at best, and the sensor's lateral shifts bias it further; this prior is what
 // settles it in a gravity-aligned world, and what misleads on truly tilted surfaces within the
-// gate (a lid leaning by 5 degrees). 2026-12-24, bench perception (58 kitchen frames, noise on),
-// matched with the prior on (sigmas 3 / 5; no gate, 10 deg): organized 1062 -> 1080 / 1086 /
-// 1098, LCCP 1072 -> 1091 / 1096 / 1104, labels 1151 -> 1185 / 1191 / 1193; tabletop organized
-// 223 unchanged. The kitchen run: 0.988 / 0.898 / 1283 fused -> 0.988 / 0.897 / 1220 (sigmas 3):
-// more planes of one face merge across views. Applied before fit.coplanar instead: organized
-// 1078 and the run's OverlappingIndex 0.894.
+// gate (a lid leaning by a few degrees, seen narrow). 2026-12-24, bench perception (58 kitchen
+// frames, noise on), matched with the prior on: organized 1062 -> 1080 (sigmas 1 / 2 / 5: 1062 /
+// 1066 / 1086; 0, the angle alone: 1110; max_angle_deg 5 / 10 / 25: 1079 / 1080 / 1080), LCCP 1072 -> 1087,
+// labels 1151 -> 1181; the tabletop unchanged on every backend (organized 223). The kitchen run:
+// 0.988 / 0.898 / 1283 fused -> 0.988 / 0.897 / 1220, the regression run's OverlappingIndex 0.818
+// -> 0.810: more planes of one face merge across views. Applied before fit.coplanar instead:
+// organized 1078, the kitchen run's OverlappingIndex 0.894.
 struct GravityPriorConfig {
   bool enabled = false;
   std::string up = "+z";        // the world axis that points up: +x | -x | +y | -y | +z | -z
