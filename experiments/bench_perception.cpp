@@ -465,8 +465,14 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         // --details: pixels per (surface label, primitive), counted once per frame; each miss reads
         // what its best primitive holds and where its own pixels went from it.
         std::map<std::pair<uint32_t, int>, int> label_primitive;
+        // ... and, of each surface's pixels that no primitive holds, those in a segment (a fit left
+        // them out) rather than in none (unmapped, or without a normal).
+        std::map<uint32_t, int> label_unfitted;
         if (options.details)
-          for (size_t j = 0; j < labels.size(); ++j) ++label_primitive[{labels[j], r.point_primitive[j]}];
+          for (size_t j = 0; j < labels.size(); ++j) {
+            ++label_primitive[{labels[j], r.point_primitive[j]}];
+            if (r.point_primitive[j] < 0 && r.point_segment[j] >= 0) ++label_unfitted[labels[j]];
+          }
         const auto& shapes = shapes_of_frame[i];
         const auto& own_radii = radii_of_frame[i];
         row.pre += r.preprocess_ms;
@@ -569,7 +575,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
           for (const auto& [prim, count] : LargestThree(spread))
             got += " " + std::to_string(count) + " in " + perception::ToString(r.primitives[static_cast<size_t>(prim)].type) +
                    " " + std::to_string(prim) + ",";
-          got += " " + std::to_string(in_none) + " in none";
+          got += " " + std::to_string(in_none) + " in none (" + std::to_string(label_unfitted[s.label]) + " of them in a segment)";
           std::printf(
               "  %s view %zu: %-10s label %u %s %s/%s (r=%.4f, narrow side %.3f m, visible width %.3f m) %d pts, best "
               "%.2f -> %s%s\n",

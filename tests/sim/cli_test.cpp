@@ -709,11 +709,18 @@ TEST_F(PerceptionCli, BenchDetailsSayWhatTheBestPrimitiveHolds) {
     int points = 0;
     ASSERT_EQ(std::sscanf(line.c_str() + line.find(" m) ") + 4, "%d pts", &points), 1) << line;
     std::vector<int> held;
-    for (size_t k = its + 13; (k = line.find(" in ", k)) != std::string::npos; k += 4) {
+    const size_t none = line.find(" in none", its);
+    ASSERT_NE(none, std::string::npos) << line;
+    for (size_t k = its + 13; (k = line.find(" in ", k)) != std::string::npos && k <= none; k += 4) {
       const size_t start = line.rfind(' ', k - 1) + 1;
       held.push_back(std::stoi(line.substr(start, k - start)));
     }
     ASSERT_GE(held.size(), 1u) << line;  // "N in none" at least
+    // Of those in none, the ones a segment held (a fit left them out): no more than all of them.
+    int segmented = -1;
+    ASSERT_EQ(std::sscanf(line.c_str() + none, " in none (%d of them in a segment)", &segmented), 1) << line;
+    EXPECT_GE(segmented, 0) << line;
+    EXPECT_LE(segmented, held.back()) << line;
     ASSERT_LE(held.size(), 4u) << line;
     EXPECT_TRUE(std::is_sorted(held.rbegin() + 1, held.rend())) << line;  // the primitives, largest first
     int sum = 0;
