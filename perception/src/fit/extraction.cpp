@@ -32,12 +32,21 @@ std::unordered_map<uint64_t, Contacts> CountContacts(const PreprocessedCloud& pr
   std::unordered_map<uint64_t, Contacts> contacts;
   const int w = static_cast<int>(pre.cloud->width), h = static_cast<int>(pre.cloud->height);
   const auto& edge = pre.colour_edge;
+  // The last pair's entry: along a border between two primitives most visits are of one pair, and
+  // an unordered_map's entries stay where they are as others are added.
+  uint64_t last_key = 0;
+  Contacts* last = nullptr;
   // Pixel i (owner a) and j, `step` pixels on (1 or 2; mid the pixel between them, i itself at 1).
   auto visit = [&](int i, int a, int j, int mid, int step) {
     const int b = owner[static_cast<size_t>(j)];
     if (b < 0 || b == a) return;
     if (step == 2 && owner[static_cast<size_t>(mid)] >= 0 && !edge[static_cast<size_t>(mid)]) return;
-    auto& c = contacts[ContactKey(std::min(a, b), std::max(a, b))];
+    const uint64_t key = ContactKey(std::min(a, b), std::max(a, b));
+    if (!last || key != last_key) {
+      last = &contacts[key];
+      last_key = key;
+    }
+    Contacts& c = *last;
     if (edge[static_cast<size_t>(i)] || edge[static_cast<size_t>(j)] || edge[static_cast<size_t>(mid)]) ++c.across;
     else ++c.plain;
   };
