@@ -72,7 +72,15 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
     ExtractionConfig c;
     EXPECT_THROW(Read(reader, &c), ConfigError);
   }
-  for (const char* bad : {"perception: {fit: {ransac: {scoring: ransac}}}", "perception: {fit: {ransac: {finish_share: 1.5}}}"}) {
+  // Each bad value's message names the file and the key.
+  const std::pair<const char*, const char*> bad_values[] = {
+      {"perception: {fit: {ransac: {scoring: ransac}}}", "perception.fit.ransac.scoring"},
+      {"perception: {fit: {ransac: {finish_share: 1.5}}}", "perception.fit.ransac.finish_share"},
+      {"perception: {fit: {gravity_prior: {up: z}}}", "perception.fit.gravity_prior.up"},
+      {"perception: {fit: {gravity_prior: {max_angle_deg: 0}}}", "perception.fit.gravity_prior.max_angle_deg"},
+      {"perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception.fit.gravity_prior.max_angle_deg"},
+      {"perception: {fit: {gravity_prior: {sigmas: -1}}}", "perception.fit.gravity_prior.sigmas"}};
+  for (const auto& [bad, key] : bad_values) {
     ConfigReader reader(YAML::Load(bad), "f.yaml");
     ExtractionConfig c;
     try {
@@ -81,20 +89,7 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
     } catch (const ConfigError& e) {
       const std::string what = e.what();
       EXPECT_NE(what.find("f.yaml"), std::string::npos) << what;
-      EXPECT_NE(what.find("perception.fit.ransac."), std::string::npos) << what;
-    }
-  }
-  for (const char* bad : {"perception: {fit: {gravity_prior: {up: z}}}", "perception: {fit: {gravity_prior: {max_angle_deg: 0}}}",
-                          "perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception: {fit: {gravity_prior: {sigmas: -1}}}"}) {
-    ConfigReader reader(YAML::Load(bad), "g.yaml");
-    ExtractionConfig c;
-    try {
-      Read(reader, &c);
-      FAIL() << "no error for " << bad;
-    } catch (const ConfigError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("g.yaml"), std::string::npos) << what;
-      EXPECT_NE(what.find("perception.fit.gravity_prior."), std::string::npos) << what;
+      EXPECT_NE(what.find(key), std::string::npos) << what;
     }
   }
   // A cross-field check: Canny's lower threshold above its upper one.
