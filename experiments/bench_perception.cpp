@@ -457,8 +457,10 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         // A frame without primitives is a result (its surfaces count as unmatched), not an error.
         if (r.status != perception::ExtractionStatus::kOk) {
           ++row.failed_frames;
-          if (r.status != perception::ExtractionStatus::kNoPrimitives)
+          if (r.status != perception::ExtractionStatus::kNoPrimitives) {
+            std::fflush(stdout);  // whole lines on a shared 2>&1 pipe (see "done" below)
             std::fprintf(stderr, "  %s view %zu: %s\n", backend.c_str(), i, r.reason.c_str());
+          }
         }
         const std::vector<uint32_t> labels = labels_of(f);
         const auto m = perception::MatchSurfaces(labels, r.point_primitive, r.primitives, truth, kMatch);
@@ -585,6 +587,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
                               : round ? (own_ok ? " (own radius within tolerance)" : " (own radius off)") : "");
         }
       }
+      // The --details lines go to a buffered stdout: flushed first, so that with 2>&1 this progress
+      // line cannot land inside one of them (a block boundary in mid-line split one in a CLI test).
+      std::fflush(stdout);
       std::fprintf(stderr, "  %s done\n", backend.c_str());
     }
   } catch (const std::exception& e) {
