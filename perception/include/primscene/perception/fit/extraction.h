@@ -97,7 +97,8 @@ struct CoplanarConfig {
 // 1066 / 1086; 0, the angle alone: 1110; max_angle_deg 5 / 10 / 25: 1079 / 1080 / 1080), LCCP 1072 -> 1087,
 // labels 1151 -> 1181; the tabletop unchanged on every backend (organized 223). The kitchen run:
 // 0.988 / 0.898 / 1283 fused -> 0.988 / 0.897 / 1220, the regression run's OverlappingIndex 0.818
-// -> 0.810: more planes of one face merge across views. Applied before fit.coplanar instead:
+// -> 0.810 (the kitchen run's best overlap falls on 11 faces and rises on 6; see MEASUREMENTS).
+// Applied before fit.coplanar instead:
 // organized 1078, the kitchen run's OverlappingIndex 0.894.
 struct GravityPriorConfig {
   bool enabled = false;
