@@ -254,6 +254,7 @@ int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* 
   if (!config.enabled) return 0;
   const Eigen::Vector3d up = UpAxis(config.up);
   const double max_angle = config.max_angle_deg * M_PI / 180.0;
+  const double near_up = std::cos(max_angle), near_level = std::sin(max_angle);  // |cosine to up|
   int aligned = 0;
   for (Primitive& p : *primitives) {
     if (p.type != PrimitiveType::kPlane || p.coefficients.size() != 4 || p.inliers_world.cols() < 3) continue;
@@ -261,9 +262,9 @@ int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* 
     if (!n.allFinite()) continue;
     const double vertical = n.dot(up);  // the cosine to the up axis
     Eigen::Vector3d to;
-    if (std::abs(vertical) >= std::cos(max_angle)) {
+    if (std::abs(vertical) >= near_up) {
       to = vertical > 0 ? up : Eigen::Vector3d(-up);
-    } else if (std::abs(vertical) <= std::sin(max_angle)) {
+    } else if (std::abs(vertical) <= near_level) {
       to = (n - vertical * up).normalized();
     } else {
       continue;
@@ -272,9 +273,9 @@ int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* 
     if (config.sigmas > 0 && !(angle <= config.sigmas * PlaneNormalSigma(p))) continue;
     p.coefficients.head<3>() = to;
     p.coefficients[3] = -to.dot(p.visual_centroid);  // through the inliers' mean
-    // What depends on the model (FinalizeGeometry's rule; the box is the inliers' own): the patch
-    // centre, the mean projected on the plane, and the rms distance.
-    p.geometric_centroid = p.visual_centroid - (to.dot(p.visual_centroid) + p.coefficients[3]) * to;
+    // What depends on the model, by FinalizeGeometry's own rules (the box is the inliers' own and
+    // stays): the patch centre and the rms distance.
+    p.geometric_centroid = GeometricCentroid(p.type, p.coefficients, p.inliers_world);
     p.rms_error_m = RmsDistance(p.type, p.coefficients, p.inliers_world);
     ++aligned;
   }
