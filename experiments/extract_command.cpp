@@ -6,6 +6,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <string>
 #include <vector>
 
 #include "commands.h"
@@ -55,15 +56,19 @@ void WriteSegmentsPcd(const std::string& path, const perception::LabelledCloud& 
 std::string Summary(const perception::ExtractionResult& r) {
   int counts[5] = {0, 0, 0, 0, 0};
   for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
-  char buf[320], aligned[48] = "";
+  char buf[448], aligned[48] = "";
   // fit.gravity_prior's planes, only when it aligned some (it is off by default).
   if (r.gravity_aligned > 0) std::snprintf(aligned, sizeof aligned, ", %d aligned with gravity", r.gravity_aligned);
+  // The points preprocess.arm_boxes and crop_sphere removed, each only when it removed some.
+  std::string removed;
+  if (r.removed_by_arm > 0) removed += std::to_string(r.removed_by_arm) + " points in arm boxes, ";
+  if (r.removed_by_crop > 0) removed += std::to_string(r.removed_by_crop) + " points cropped, ";
   std::snprintf(buf, sizeof buf,
-                "%3d segments (%d residual), %3zu primitives (%d planes%s, %d cylinders, %d spheres, %d cones), "
+                "%3d segments (%d residual), %3zu primitives (%d planes%s, %d cylinders, %d spheres, %d cones), %s"
                 "%6.1f ms [preprocess %.1f, segment %.1f, fit %.1f] %s%s%s",
-                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], aligned, counts[2], counts[3], counts[4],
-                r.preprocess_ms + r.segment_ms + r.fit_ms, r.preprocess_ms, r.segment_ms, r.fit_ms,
-                perception::ToString(r.status), r.reason.empty() ? "" : ": ", r.reason.c_str());
+                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], aligned, counts[2], counts[3],
+                counts[4], removed.c_str(), r.preprocess_ms + r.segment_ms + r.fit_ms, r.preprocess_ms, r.segment_ms,
+                r.fit_ms, perception::ToString(r.status), r.reason.empty() ? "" : ": ", r.reason.c_str());
   return buf;
 }
 
@@ -133,6 +138,7 @@ int RunExtract(const ExtractOptions& options) {
         cloud = perception::MakeOrganizedCloud(frame);
         T = frame.T_world_camera;
         stamp = frame.stamp_s;
+        arms = tum->ArmBoxes(i);
       } else {
         simulator->Render(i, &sim_frame);
         // The rendered labels only for segment.labels (the ceiling), as in `run` and the bench.

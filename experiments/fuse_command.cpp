@@ -1,5 +1,6 @@
 // primscene fuse INPUT: the perceive -> fuse loop over a recorded RGB-D sequence (TUM RGB-D folder,
-// poses from its groundtruth.txt, intrinsics and depth scale from camera.yaml or the config) with
+// poses from its groundtruth.txt, intrinsics and depth scale from camera.yaml or the config, the
+// robot's arm boxes from its arm_boxes.txt when it has one) with
 // no simulator in the loop. Writes the final model (primitives, scene graph, .glb), counts.csv
 // (added / removed / modified per frame) and, when `ground_truth` names a labelled PCD/PLY, the
 // InlierIndex and OverlappingIndex per frame.
@@ -66,7 +67,7 @@ int RunFuse(const FuseOptions& options) {
     if (!ground_truth.empty()) tracker = std::make_unique<perception::MetricsTracker>(G, settings.metrics);
     for (size_t i = 0; i < seq.size(); ++i) {
       const perception::RgbdFrame frame = seq.Load(i);
-      const auto step = loop.Process(frame, {});
+      const auto step = loop.Process(frame, seq.ArmBoxes(i));
       if (tracker) metrics = tracker->Score(loop.memory().Snapshot());
       const auto& fs = step.fusion.stats;
       char line[512];

@@ -57,6 +57,7 @@ primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS prims
 primscene_add_test(preprocess_test perception/preprocess/preprocess_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(organized_normals_test perception/preprocess/organized_normals_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(cloud_io_test perception/io/cloud_io_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(tum_reader_test perception/io/tum_reader_test.cpp LIBS primscene::perception LABELS unit)
 if(PRIMSCENE_BUILD_SIM)
   # Renders its frames with the primscene binary at test time (about 2 s on llvmpipe).
   # Open (issue 3): 95 % matched surfaces on rendered kitchen and tabletop frames together; measured

@@ -70,8 +70,12 @@ void Simulator::Render(size_t i, SimFrame* out) {
 }
 
 std::vector<perception::ArmBox> SimFrame::ArmBoxes() const {
+  // The robot knows its arm relative to its head: with pose noise the boxes move with the reported
+  // camera pose, as the cloud does (the true one when there is none, unchanged to the bit).
+  const bool drift = frame.T_world_camera.matrix() != T_world_camera_true.matrix();
+  const Eigen::Isometry3d T_reported_true = frame.T_world_camera * T_world_camera_true.inverse();
   std::vector<perception::ArmBox> boxes;
-  for (const auto& l : arm_boxes) boxes.push_back({l.T_world_box, l.half_extents_m});
+  for (const auto& l : arm_boxes) boxes.push_back({drift ? T_reported_true * l.T_world_box : l.T_world_box, l.half_extents_m});
   return boxes;
 }
 

@@ -36,6 +36,17 @@ static std::string PoseLine(double stamp, const Eigen::Isometry3d& T) {
   return buf;
 }
 
+// One arm-link box of arm_boxes.txt (see perception/io/tum_reader.h): its pose in the camera
+// optical frame, its half extents, its name.
+static std::string ArmBoxLine(double stamp, const Eigen::Isometry3d& T_camera_box, const LinkBox& box) {
+  const auto p = perception::TumPose::FromIsometry(stamp, T_camera_box);
+  char buf[384];
+  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f %.6f %.6f %.6f %s\n", stamp, p.t.x(), p.t.y(),
+                p.t.z(), p.q.x(), p.q.y(), p.q.z(), p.q.w(), box.half_extents_m.x(), box.half_extents_m.y(),
+                box.half_extents_m.z(), box.name.c_str());
+  return buf;
+}
+
 TumWriter::TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_poses)
     : dir_(out_dir), frame_pcds_(frame_pcds), reported_(write_reported_poses) {
   const std::string staging = dir_.path();
@@ -81,6 +92,17 @@ void TumWriter::Add(const SimFrame& f) {
   }
   gt_txt_ << PoseLine(f.frame.stamp_s, f.T_world_camera_true);
   if (reported_) reported_txt_ << PoseLine(f.frame.stamp_s, f.frame.T_world_camera);
+  // The arm boxes relative to the true camera: what the robot's kinematics gives.
+  if (!f.arm_boxes.empty()) {
+    if (!arm_txt_.is_open()) {
+      arm_txt_.open(dir / "arm_boxes.txt");
+      if (!arm_txt_) throw SimError("cannot write " + (dir / "arm_boxes.txt").string());
+      arm_txt_ << "# arm-link boxes (centre and axes in the camera optical frame, half extents in m)\n"
+                  "# file: 'primscene'\n# timestamp tx ty tz qx qy qz qw hx hy hz name\n";
+    }
+    const Eigen::Isometry3d T_camera_world = f.T_world_camera_true.inverse();
+    for (const auto& box : f.arm_boxes) arm_txt_ << ArmBoxLine(f.frame.stamp_s, T_camera_world * box.T_world_box, box);
+  }
   if (frame_pcds_) {
     // The cloud of exactly what the files hold: quantised depth as the PNG stores it.
     perception::RgbdFrame q = f.frame;
@@ -102,7 +124,7 @@ void TumWriter::Add(const SimFrame& f) {
 
 void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAML::Node& resolved_config) {
   const fs::path dir(dir_.path());
-  for (auto* f : {&rgb_txt_, &depth_txt_, &labels_txt_, &gt_txt_, &reported_txt_})
+  for (auto* f : {&rgb_txt_, &depth_txt_, &labels_txt_, &gt_txt_, &reported_txt_, &arm_txt_})
     if (f->is_open()) f->close();
   if (!has_rgb_) fs::remove(dir / "rgb.txt");
   const perception::Intrinsics K = scene.intrinsics();

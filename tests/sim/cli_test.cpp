@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -251,6 +252,47 @@ TEST(Export, RoundTripRebuildsTheSameCloud) {
     EXPECT_EQ(pcd_mismatch, 0u);
   }
   fs::remove_all(dir);
+}
+
+// The arm boxes perception gets stand where the reported pose puts the camera: the robot knows its
+// arm relative to its head, and the cloud is placed by that pose too. Without pose noise they are
+// the true boxes to the bit.
+TEST(Export, ArmBoxesMoveWithTheReportedPose) {
+  for (bool pose_noise : {false, true}) {
+    YAML::Node doc = YAML::Load("seed: 3\nscene:\n  model: " + std::string(PRIMSCENE_MODELS_DIR) +
+                                "/tabletop.xml\nsensor:\n  noise:\n    enabled: true\n    pose_noise_enabled: " +
+                                (pose_noise ? "true" : "false") +
+                                "\n    pose_sigma_translation_m: 0.05\n    pose_sigma_rotation_deg: 3\n"
+                                "trajectory:\n  keyframes:\n    - {view: 0, neck: [-25, 40, 0]}\n"
+                                "    - {view: 1, neck: [25, 40, 0]}\n");
+    ConfigReader reader(doc, "inline.yaml");
+    SimConfig config;
+    Read(reader, &config);
+    reader.Finish();
+    Simulator sim(config);
+    SimFrame f;
+    for (size_t i = 0; i < sim.num_views(); ++i) {
+      sim.Render(i, &f);
+      const auto boxes = f.ArmBoxes();
+      ASSERT_EQ(boxes.size(), f.arm_boxes.size());
+      ASSERT_GE(boxes.size(), 6u);
+      const double drift = (f.frame.T_world_camera.translation() - f.T_world_camera_true.translation()).norm();
+      if (pose_noise) {
+        EXPECT_GT(drift, 1e-3) << "view " << i;
+      }
+      for (size_t k = 0; k < boxes.size(); ++k) {
+        if (!pose_noise) {
+          EXPECT_EQ(boxes[k].T_world_box.matrix(), f.arm_boxes[k].T_world_box.matrix());
+          continue;
+        }
+        const Eigen::Isometry3d seen = f.frame.T_world_camera.inverse() * boxes[k].T_world_box;
+        const Eigen::Isometry3d truth = f.T_world_camera_true.inverse() * f.arm_boxes[k].T_world_box;
+        EXPECT_LT((seen.matrix() - truth.matrix()).cwiseAbs().maxCoeff(), 1e-12) << f.arm_boxes[k].name;
+        EXPECT_GT((boxes[k].T_world_box.translation() - f.arm_boxes[k].T_world_box.translation()).norm(), 1e-3);
+        EXPECT_EQ(boxes[k].half_extents_m, f.arm_boxes[k].half_extents_m);
+      }
+    }
+  }
 }
 
 TEST(Export, NoiseOffGivesIdealDepthAndLabelsAgreeWithDepth) {
@@ -871,6 +913,119 @@ TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   EXPECT_NE(out.find("perception.segment.lccp.voxel_size"), std::string::npos) << out;
   EXPECT_EQ(RunCli("bench supervoxels --config " + (dir_ / "nope.yaml").string(), &out), 2);
   EXPECT_NE(out.find("nope.yaml"), std::string::npos) << out;
+}
+
+// A recorded sequence with a malformed pose file: `extract` and `fuse` name the file, its line and
+// the field, exit 2 and write nothing (a number that is not one aborted both, a NaN went through).
+TEST_F(PerceptionCli, MalformedPosesAreSetupErrorsWithNoOutput) {
+  const fs::path seq = Record();
+  const fs::path gt = seq / "groundtruth.txt";
+  const std::string text = ReadFile(gt);
+  for (const auto& [bad, needle] : std::vector<std::pair<std::string, std::string>>{
+           {"0.000000 abc", "groundtruth.txt:4: tx 'abc' is not a number"},
+           {"0.000000 nan", "groundtruth.txt:4: tx 'nan' is not finite"}}) {
+    // Line 4 (after three comment lines) is frame 0's pose: its tx replaced.
+    const size_t at = text.find("\n0.000000 ") + 1;
+    ASSERT_NE(at, 0u);
+    std::string edited = text;
+    edited.replace(at, text.find(' ', text.find(' ', at) + 1) - at, bad);
+    std::ofstream(gt) << edited;
+    for (const char* command : {"extract", "fuse"}) {
+      std::string out;
+      EXPECT_EQ(RunCli(std::string(command) + " " + seq.string() + " --out " + (dir_ / "o").string(), &out), 2) << out;
+      EXPECT_NE(out.find(needle), std::string::npos) << command << ":\n" << out;
+      EXPECT_FALSE(fs::exists(dir_ / "o")) << command;
+    }
+  }
+}
+
+// primscene's segments PCD (binary: x y z float, segment primitive int32): per point, whether a
+// segment or a primitive holds it.
+std::vector<bool> HeldPoints(const fs::path& path) {
+  const std::string bytes = ReadFile(path);
+  const std::string marker = "DATA binary\n";
+  const size_t body = bytes.find(marker);
+  EXPECT_NE(body, std::string::npos) << path;
+  std::vector<bool> held;
+  if (body == std::string::npos) return held;
+  for (size_t at = body + marker.size(); at + 20 <= bytes.size(); at += 20) {
+    int32_t segment = 0, primitive = 0;
+    std::memcpy(&segment, bytes.data() + at + 12, 4);
+    std::memcpy(&primitive, bytes.data() + at + 16, 4);
+    held.push_back(segment >= 0 || primitive >= 0);
+  }
+  return held;
+}
+
+// The robot's arm-link boxes travel with a recorded sequence (arm_boxes.txt, in the camera frame):
+// `extract` on the folder removes the arms as it does on the simulator's frames, and without the
+// filter the arms' pixels go into segments and primitives.
+TEST_F(PerceptionCli, ArmBoxesTravelWithARecordedSequence) {
+  // tabletop.yaml's arms and first two views.
+  const auto c = WriteConfig("seed: 1\nscene:\n  model: " + std::string(PRIMSCENE_MODELS_DIR) +
+                                 "/tabletop.xml\nsensor:\n  noise:\n    enabled: true\n"
+                                 "trajectory:\n  fixed_joints_deg: {arm_l_shoulder_pitch: -75, arm_l_shoulder_roll: -15, "
+                                 "arm_l_elbow: 30, arm_l_wrist: 15, arm_r_shoulder_pitch: -75, arm_r_shoulder_roll: 15, "
+                                 "arm_r_elbow: 30, arm_r_wrist: 15}\n"
+                                 "  keyframes:\n    - {view: 0, neck: [-25, 40, 0]}\n    - {view: 1, neck: [25, 40, 0]}\n",
+                             "arms.yaml");
+  std::string out;
+  ASSERT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "seq").string(), &out), 0) << out;
+  const std::string boxes = ReadFile(dir_ / "seq" / "arm_boxes.txt");
+  EXPECT_EQ(std::count(boxes.begin(), boxes.end(), '\n'), 3 + 2 * 6) << boxes;  // 6 links a view
+  // Points removed per frame, from the summary lines ("N points in arm boxes").
+  auto removed = [&](const std::string& text) {
+    std::vector<int> n;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+      const size_t at = line.find(" points in arm boxes");
+      if (at == std::string::npos) continue;
+      const size_t start = line.rfind(' ', at - 1) + 1;
+      n.push_back(std::stoi(line.substr(start, at - start)));
+    }
+    return n;
+  };
+  ASSERT_EQ(RunCli("extract " + c.string() + " --out " + (dir_ / "sim").string(), &out), 0) << out;
+  const std::vector<int> in_sim = removed(out);
+  ASSERT_EQ(RunCli("extract " + (dir_ / "seq").string() + " --out " + (dir_ / "rec").string(), &out), 0) << out;
+  const std::vector<int> in_recording = removed(out);
+  ASSERT_EQ(in_sim.size(), 2u) << out;
+  ASSERT_EQ(in_recording.size(), 2u) << out;
+  for (size_t i = 0; i < 2; ++i) {
+    EXPECT_GT(in_sim[i], 500) << "view " << i;
+    // The recording's depth is rounded to 0.2 mm and its box poses to 1 um.
+    EXPECT_NEAR(in_recording[i], in_sim[i], 0.01 * in_sim[i]) << "view " << i;
+  }
+  ASSERT_EQ(RunCli("extract " + (dir_ / "seq").string() + " --set perception.preprocess.arm_boxes.enabled=false --out " +
+                       (dir_ / "off").string(),
+                   &out),
+            0)
+      << out;
+  EXPECT_TRUE(removed(out).empty()) << out;
+  // The robot's pixels (label 1) that a segment or a primitive holds, with the boxes and without.
+  for (const char* stamp : {"0.000000", "1.000000"}) {
+    const cv::Mat labels = cv::imread((dir_ / "seq" / "labels" / (std::string(stamp) + ".png")).string(), cv::IMREAD_UNCHANGED);
+    ASSERT_EQ(labels.type(), CV_16UC1);
+    const auto with = HeldPoints(dir_ / "rec" / "segments" / (std::string(stamp) + ".pcd"));
+    const auto without = HeldPoints(dir_ / "off" / "segments" / (std::string(stamp) + ".pcd"));
+    ASSERT_EQ(with.size(), labels.total());
+    ASSERT_EQ(without.size(), labels.total());
+    int robot = 0, held_with = 0, held_without = 0;
+    for (size_t k = 0; k < labels.total(); ++k) {
+      if (labels.at<uint16_t>(static_cast<int>(k)) != 1) continue;
+      ++robot;
+      held_with += with[k];
+      held_without += without[k];
+    }
+    std::printf("[ view %s ] robot pixels %d, in segments or primitives with the arm boxes %d, without %d\n", stamp, robot, held_with,
+                held_without);
+    EXPECT_GT(robot, 2000) << stamp;
+    EXPECT_LT(held_with, 0.01 * robot) << stamp;
+    // Without the filter 629 / 5988 and 690 / 6052 (2026-12-24): the arms, at about 0.5 m, break
+    // into components smaller than min_cluster_points under segment.organized's cluster threshold
+    // (0.01 m x z^2: 2.5 mm there); with cluster_depth_dependent false 4911 / 5988 are held.
+    EXPECT_GT(held_without, 0.05 * robot) << stamp;
+  }
 }
 
 // `bench supervoxels` times both supervoxel implementations on the same frames and checks that

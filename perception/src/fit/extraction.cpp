@@ -314,6 +314,8 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   const PreprocessedCloud pre = Preprocess(cloud_world, T_world_sensor, arm_boxes, config.preprocess);
   r.preprocess_ms = MsSince(t0);
   r.valid_points = static_cast<int>(pre.valid.size());
+  r.removed_by_arm = pre.removed_by_arm;
+  r.removed_by_crop = pre.removed_by_crop;
   const int min_points = std::max(3, config.fit.min_inliers);
   if (r.valid_points < min_points) {
     r.status = ExtractionStatus::kTooFewPoints;

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -18,6 +19,7 @@ void Read(ConfigReader& r, TumReaderConfig* c) {
   r.Read("depth_scale", &c->depth_scale, 1e-6, 1e9);
   r.Read("pose_file", &c->pose_file);
   r.Read("max_time_difference_s", &c->max_time_difference_s, 0, 10);
+  r.Read("arm_boxes_file", &c->arm_boxes_file);
 }
 
 Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale) {
@@ -54,6 +56,7 @@ namespace {
 
 struct Line {
   double stamp = 0;
+  int number = 0;  // in its file, from 1
   std::vector<std::string> fields;
 };
 
@@ -66,6 +69,7 @@ std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
     if (text.empty() || text[0] == '#') continue;
     std::istringstream ss(text);
     Line line;
+    line.number = n;
     if (!(ss >> line.stamp)) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected a timestamp");
     for (std::string field; ss >> field;) line.fields.push_back(field);
     if (line.fields.size() < min_fields)
@@ -73,13 +77,58 @@ std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
                                " fields");
     lines.push_back(line);
   }
-  std::sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.stamp < b.stamp; });
+  // Stable: the lines of one timestamp (arm boxes) keep their order.
+  std::stable_sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.stamp < b.stamp; });
   return lines;
 }
 
-// Index of the entry nearest to `t` within `tol`, or -1.
-int Nearest(const std::vector<Line>& lines, double t, double tol) {
-  auto it = std::lower_bound(lines.begin(), lines.end(), t, [](const Line& l, double s) { return l.stamp < s; });
+// Field `k` of `line` as a finite number; the error names the file, the line and the field.
+double Number(const std::string& path, const Line& line, size_t k, const char* field) {
+  const std::string& text = line.fields[k];
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  const std::string at = path + ":" + std::to_string(line.number) + ": " + field + " ";
+  if (end == text.c_str() || *end != '\0') throw std::runtime_error(at + "'" + text + "' is not a number");
+  if (!std::isfinite(v)) throw std::runtime_error(at + "'" + text + "' is not finite");
+  return v;
+}
+
+// Fields k .. k + 6 of `line` as tx ty tz qx qy qz qw; the quaternion must not be zero.
+Eigen::Isometry3d PoseFields(const std::string& path, const Line& line, size_t k) {
+  TumPose pose;
+  pose.t = {Number(path, line, k, "tx"), Number(path, line, k + 1, "ty"), Number(path, line, k + 2, "tz")};
+  pose.q = Eigen::Quaterniond(Number(path, line, k + 6, "qw"), Number(path, line, k + 3, "qx"),
+                              Number(path, line, k + 4, "qy"), Number(path, line, k + 5, "qz"));
+  if (!(pose.q.norm() > 0.5))
+    throw std::runtime_error(path + ":" + std::to_string(line.number) + ": qx qy qz qw is not a rotation (norm " +
+                             std::to_string(pose.q.norm()) + ")");
+  return pose.ToIsometry();
+}
+
+// The arm boxes of one timestamp: camera-frame pose and half extents.
+struct BoxSet {
+  double stamp = 0;
+  std::vector<ArmBox> boxes;  // T_world_box holds T_camera_box here
+};
+
+std::vector<BoxSet> ReadArmBoxes(const std::string& path) {
+  std::vector<BoxSet> sets;
+  for (const Line& line : ReadIndex(path, 10)) {
+    ArmBox box;
+    box.T_world_box = PoseFields(path, line, 0);
+    box.half_extents_m = {Number(path, line, 7, "hx"), Number(path, line, 8, "hy"), Number(path, line, 9, "hz")};
+    if ((box.half_extents_m.array() < 0).any())
+      throw std::runtime_error(path + ":" + std::to_string(line.number) + ": hx hy hz must be >= 0");
+    if (sets.empty() || sets.back().stamp != line.stamp) sets.push_back({line.stamp, {}});
+    sets.back().boxes.push_back(box);
+  }
+  return sets;
+}
+
+// Index of the entry nearest to `t` within `tol`, or -1 (`lines` sorted by stamp).
+template <typename Stamped>
+int Nearest(const std::vector<Stamped>& lines, double t, double tol) {
+  auto it = std::lower_bound(lines.begin(), lines.end(), t, [](const Stamped& l, double s) { return l.stamp < s; });
   int best = -1;
   double best_dt = tol;
   for (auto cand : {it, it == lines.begin() ? it : it - 1}) {
@@ -110,6 +159,16 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   const std::string pose_path = (fs::path(folder) / config.pose_file).string();
   const auto poses = ReadIndex(pose_path, 7);
   seq.has_labels_ = !labels.empty();
+  std::string arm_path;
+  if (!config.arm_boxes_file.empty()) {
+    arm_path = (fs::path(folder) / config.arm_boxes_file).string();
+    if (!fs::exists(arm_path)) throw std::runtime_error("tum.arm_boxes_file: " + arm_path + " not found");
+  } else if (fs::exists(fs::path(folder) / "arm_boxes.txt")) {
+    arm_path = (fs::path(folder) / "arm_boxes.txt").string();
+  }
+  const std::vector<BoxSet> arm_sets = arm_path.empty() ? std::vector<BoxSet>{} : ReadArmBoxes(arm_path);
+  if (!arm_path.empty() && arm_sets.empty()) throw std::runtime_error(arm_path + ": no boxes");
+  seq.has_arm_boxes_ = !arm_sets.empty();
   for (const auto& line : depth) {
     Entry e;
     e.stamp_s = line.stamp;
@@ -122,12 +181,21 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
           << line.stamp;
       throw std::runtime_error(msg.str());
     }
-    const auto& f = poses[p].fields;
-    TumPose pose;
-    pose.t = {std::stod(f[0]), std::stod(f[1]), std::stod(f[2])};
-    pose.q = Eigen::Quaterniond(std::stod(f[6]), std::stod(f[3]), std::stod(f[4]), std::stod(f[5]));
-    if (!(pose.q.norm() > 0.5)) throw std::runtime_error(pose_path + ": invalid quaternion at " + std::to_string(poses[p].stamp));
-    e.T_world_camera = pose.ToIsometry();
+    e.T_world_camera = PoseFields(pose_path, poses[p], 0);
+    if (seq.has_arm_boxes_) {
+      const int a = Nearest(arm_sets, line.stamp, config.max_time_difference_s);
+      if (a < 0) {
+        std::ostringstream msg;
+        msg.precision(6);
+        msg << std::fixed << arm_path << ": no arm boxes within " << config.max_time_difference_s
+            << " s of depth frame " << line.stamp;
+        throw std::runtime_error(msg.str());
+      }
+      for (ArmBox box : arm_sets[a].boxes) {
+        box.T_world_box = e.T_world_camera * box.T_world_box;
+        e.arm_boxes.push_back(box);
+      }
+    }
     const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
     if (c >= 0) e.rgb = (fs::path(folder) / rgb[c].fields[0]).string();
     if (seq.has_labels_) {

@@ -44,9 +44,11 @@ struct SimFrame {
   cv::Mat labels;                // CV_16UC1 surface labels consistent with frame.depth_m
   LabelledDepth ideal;           // noise-free depth, labels and normals
   Eigen::Isometry3d T_world_camera_true = Eigen::Isometry3d::Identity();
-  std::vector<LinkBox> arm_boxes;  // the robot's arm link boxes at this view
+  std::vector<LinkBox> arm_boxes;  // the robot's arm link boxes at this view (true world frame)
 
-  // The arm boxes as the perception front end's robot-arm filter takes them.
+  // The arm boxes as the perception front end's robot-arm filter takes them: in the world frame of
+  // the reported pose frame.T_world_camera (the boxes' true pose relative to the true camera, as
+  // the robot's kinematics gives it), which is the cloud's frame.
   std::vector<perception::ArmBox> ArmBoxes() const;
 };
 

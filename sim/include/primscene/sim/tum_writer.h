@@ -2,6 +2,7 @@
 //   rgb/ depth/ labels/  (PNG; depth 16-bit, metres x depth_scale, 0 = invalid; labels 16-bit)
 //   rgb.txt depth.txt labels.txt groundtruth.txt (true camera pose: t x y z qx qy qz qw)
 //   reported_poses.txt (the pose perception is given, when pose noise is on)
+//   arm_boxes.txt (the robot's arm-link boxes per frame, in the camera frame; when it has arms)
 //   camera.yaml surfaces.json gt_cloud.pcd coverage.csv config.yaml [clouds/<stamp>.pcd]
 // Everything goes into a staging folder beside the target that is renamed into place by Commit(),
 // so an interrupted or failed run never leaves a half-written result folder.
@@ -40,7 +41,7 @@ class TumWriter {
  private:
   StagingDir dir_;  // removed unless committed
   bool frame_pcds_, reported_;
-  std::ofstream rgb_txt_, depth_txt_, labels_txt_, gt_txt_, reported_txt_;
+  std::ofstream rgb_txt_, depth_txt_, labels_txt_, gt_txt_, reported_txt_, arm_txt_;
   bool has_rgb_ = false;
 };
 

@@ -140,6 +140,8 @@ struct ExtractionResult {
   int segment_count = 0;                  // the segmenter's segments plus the residual parts
   int residual_segments = 0;              // of those, residual parts (the last ids)
   int valid_points = 0;                   // after preprocessing
+  int removed_by_arm = 0;                 // preprocessed points in the arm boxes (preprocess.arm_boxes)
+  int removed_by_crop = 0;                // ... outside the crop sphere (preprocess.crop_sphere)
   double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
   FitCounts fit_counts;                   // how the fit's hypotheses ended (all segments and parts)
   int gravity_aligned = 0;                // plane primitives whose normal fit.gravity_prior aligned

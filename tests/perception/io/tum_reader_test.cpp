@@ -1,0 +1,128 @@
+// TumSequence on hand-written folders: poses and arm boxes are read, associated and placed; every
+// malformed line gives an exception naming the file, the line and the field, never a crash.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgcodecs.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "primscene/perception/io/tum_reader.h"
+
+namespace primscene::perception {
+namespace {
+namespace fs = std::filesystem;
+
+class TumReader : public ::testing::Test {
+ protected:
+  // A two-frame folder (stamps 0 and 1, 4 x 3 depth images at 1 m): camera.yaml, depth.txt, depth/
+  // and groundtruth.txt with `pose_lines` (default: the camera at (1, 2, 3) turned 90 deg about z).
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("primscene_tum_reader_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_ / "depth");
+    std::ofstream(dir_ / "camera.yaml") << "fx: 2\nfy: 2\ncx: 1.5\ncy: 1\nwidth: 4\nheight: 3\n";
+    const cv::Mat depth(3, 4, CV_16UC1, cv::Scalar(5000));
+    for (const char* name : {"0.000000", "1.000000"}) cv::imwrite((dir_ / "depth" / (std::string(name) + ".png")).string(), depth);
+    std::ofstream(dir_ / "depth.txt") << "# depth maps\n0.000000 depth/0.000000.png\n1.000000 depth/1.000000.png\n";
+    WritePoses("0.000000 1 2 3 0 0 0.7071067811865476 0.7071067811865476\n"
+               "1.000000 1 2 3 0 0 0.7071067811865476 0.7071067811865476\n");
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  void WritePoses(const std::string& lines) {
+    std::ofstream(dir_ / "groundtruth.txt") << "# ground truth\n# timestamp tx ty tz qx qy qz qw\n" << lines;
+  }
+  void Write(const std::string& name, const std::string& text) { std::ofstream(dir_ / name) << text; }
+  // Open() throws std::runtime_error whose message holds every one of `needles`.
+  void ExpectError(const std::vector<std::string>& needles, const TumReaderConfig& config = {}) {
+    try {
+      TumSequence::Open(dir_.string(), config);
+      ADD_FAILURE() << "no exception; expected one naming " << needles.front();
+    } catch (const std::runtime_error& e) {
+      for (const auto& n : needles) EXPECT_NE(std::string(e.what()).find(n), std::string::npos) << e.what();
+    }
+  }
+  fs::path dir_;
+};
+
+TEST_F(TumReader, ReadsPosesAndHasNoArmBoxesWithoutAFile) {
+  const auto seq = TumSequence::Open(dir_.string());
+  ASSERT_EQ(seq.size(), 2u);
+  EXPECT_FALSE(seq.has_arm_boxes());
+  EXPECT_TRUE(seq.ArmBoxes(0).empty());
+  const RgbdFrame f = seq.Load(1);
+  EXPECT_NEAR((f.T_world_camera.translation() - Eigen::Vector3d(1, 2, 3)).norm(), 0, 1e-12);
+  EXPECT_NEAR((f.T_world_camera.linear() * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 0, 1e-12);
+  EXPECT_FLOAT_EQ(f.depth_m.at<float>(2, 3), 1.f);
+}
+
+TEST_F(TumReader, MalformedPoseFieldsNameTheFileLineAndField) {
+  const std::string file = (dir_ / "groundtruth.txt").string();
+  WritePoses("0.000000 1 abc 3 0 0 0 1\n1.000000 1 2 3 0 0 0 1\n");
+  ExpectError({file + ":3:", "ty", "'abc' is not a number"});
+  WritePoses("0.000000 1 2 3 0 0 0 1\n1.000000 1 2 3 0 0 0 nan\n");
+  ExpectError({file + ":4:", "qw", "'nan' is not finite"});
+  WritePoses("0.000000 1 2 3 0 0 0 1\n1.000000 1 2 3.5x 0 0 0 1\n");
+  ExpectError({file + ":4:", "tz", "'3.5x' is not a number"});
+  WritePoses("0.000000 1 2 3 0 0 0 0\n1.000000 1 2 3 0 0 0 1\n");
+  ExpectError({file + ":3:", "not a rotation"});
+  WritePoses("0.000000 1 2 3 0 0 0\n");
+  ExpectError({file + ":3:", "expected 8 fields"});
+  WritePoses("0.000000 1 2 3 0 0 0 1\n");
+  ExpectError({file, "no pose within", "1.000000"});
+}
+
+TEST_F(TumReader, ArmBoxesArePlacedByEachFramesPose) {
+  // Frame 0: two boxes (the second 1 m in front of the camera, turned 90 deg about the camera's
+  // x); frame 1: one box, given 10 ms early (within the 20 ms tolerance). Comments after the
+  // eleventh number are ignored.
+  Write("arm_boxes.txt",
+        "# timestamp tx ty tz qx qy qz qw hx hy hz name\n"
+        "0.000000 0 0 0 0 0 0 1 0.1 0.2 0.3 upper\n"
+        "0.000000 0 0 1 0.7071067811865476 0 0 0.7071067811865476 0.01 0.02 0.03 fore\n"
+        "0.990000 0.5 0 0 0 0 0 1 0 0 0\n");
+  const auto seq = TumSequence::Open(dir_.string());
+  ASSERT_TRUE(seq.has_arm_boxes());
+  ASSERT_EQ(seq.ArmBoxes(0).size(), 2u);
+  ASSERT_EQ(seq.ArmBoxes(1).size(), 1u);
+  const ArmBox& fore = seq.ArmBoxes(0)[1];
+  // The camera's z (forward) is the world's z here: its pose turns x to y about z only.
+  EXPECT_NEAR((fore.T_world_box.translation() - Eigen::Vector3d(1, 2, 4)).norm(), 0, 1e-12);
+  EXPECT_NEAR((fore.half_extents_m - Eigen::Vector3d(0.01, 0.02, 0.03)).norm(), 0, 1e-15);
+  // The box's y axis: the camera's z (its x turn), in the world z.
+  EXPECT_NEAR((fore.T_world_box.linear() * Eigen::Vector3d::UnitY() - Eigen::Vector3d::UnitZ()).norm(), 0, 1e-12);
+  // 0.5 m along the camera's x, which the pose turns to the world's y.
+  EXPECT_NEAR((seq.ArmBoxes(1)[0].T_world_box.translation() - Eigen::Vector3d(1, 2.5, 3)).norm(), 0, 1e-12);
+  EXPECT_NEAR((seq.ArmBoxes(0)[0].half_extents_m - Eigen::Vector3d(0.1, 0.2, 0.3)).norm(), 0, 1e-15);
+}
+
+TEST_F(TumReader, MalformedArmBoxesNameTheFileLineAndField) {
+  const std::string file = (dir_ / "arm_boxes.txt").string();
+  const std::string good = "1.000000 0 0 0 0 0 0 1 0.1 0.1 0.1\n";
+  Write("arm_boxes.txt", "0.000000 0 0 0 0 0 0 1 0.1 -0.2 0.3\n" + good);
+  ExpectError({file + ":1:", "hx hy hz must be >= 0"});
+  Write("arm_boxes.txt", "0.000000 0 0 0 0 0 0 1 0.1 0.2 inf\n" + good);
+  ExpectError({file + ":1:", "hz", "not finite"});
+  Write("arm_boxes.txt", "0.000000 0 0 0 0 0 0 1 0.1 0.2\n" + good);
+  ExpectError({file + ":1:", "expected 11 fields"});
+  Write("arm_boxes.txt", "0.000000 0 0 0 0 0 0 0 0.1 0.2 0.3\n" + good);
+  ExpectError({file + ":1:", "not a rotation"});
+  // A frame with no boxes near it: its stamp and the tolerance are named.
+  Write("arm_boxes.txt", "0.000000 0 0 0 0 0 0 1 0.1 0.1 0.1\n0.950000 0 0 0 0 0 0 1 0.1 0.1 0.1\n");
+  ExpectError({file, "no arm boxes within 0.020000 s of depth frame 1.000000"});
+  Write("arm_boxes.txt", "# only a comment\n");
+  ExpectError({file, "no boxes"});
+  // A file named in the config must exist; the folder's arm_boxes.txt is then not read.
+  TumReaderConfig config;
+  config.arm_boxes_file = "kinematics/boxes.txt";
+  ExpectError({"tum.arm_boxes_file", (dir_ / "kinematics" / "boxes.txt").string(), "not found"}, config);
+  fs::create_directories(dir_ / "kinematics");
+  Write("kinematics/boxes.txt", "0.000000 0 0 0 0 0 0 1 0.1 0.1 0.1\n" + good);
+  EXPECT_EQ(TumSequence::Open(dir_.string(), config).ArmBoxes(0).size(), 1u);
+}
+
+}  // namespace
+}  // namespace primscene::perception
