@@ -220,7 +220,7 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.hinted_plane_max_normal_deg, "hinted_plane_max_normal_deg", "deg", 0, 90,
                   "segmenter planes whose normals' RMS angle to the plane exceeds this are fitted as any part (0 = off)");
          f.Double(&s.plane_accept_support, "plane_accept_support", "", 1e-3, 1,
-                  "a plane with this subset support skips the curved models");
+                  "a plane whose score on the scoring subset (msac: mean weight; normal_weighted: inlier fraction) reaches this skips the curved models");
          f.Int(&s.min_curved_points, "min_curved_points", "", 3, kIntMax, "curved models only on parts this large");
          f.Double(&s.min_leftover_ratio, "min_leftover_ratio", "", 0, 1, "rest fitted again only above this fraction");
          f.Double(&s.min_plane_aspect, "min_plane_aspect", "", 0, 1000,

@@ -170,8 +170,17 @@ struct FitConfig {
                                         // normals lie on a great circle (a cylinder's: smallest
                                         // eigenvalue of their scatter below 0.1-0.5 of the middle one)
                                         // kept 1057-1060 of the 1062.
-  double plane_accept_support = 0.9;    // a plane hypothesis with this inlier fraction of the scoring
-                                        // subset is taken without trying curved models, (0, 1]
+  double plane_accept_support = 0.9;    // a plane hypothesis whose ranking score on the scoring subset
+                                        // reaches this is taken without trying curved models, (0, 1].
+                                        // The score is `scoring`'s: with msac the mean weight
+                                        // 1 - (d / band)^2, which is below the inlier fraction (in
+                                        // the kitchen bench, 223 of the 1568 fit rounds that went on
+                                        // to the curved models had a plane with an inlier fraction of
+                                        // 0.9 or more); with normal_weighted the inlier fraction.
+                                        // The gate on the inlier fraction instead (2026-12-24,
+                                        // organized, kitchen / tabletop matched): 0.95: 1062 / 223,
+                                        // 0.9: 1062 / 222, 0.85: 1061 / 221, against 1062 / 223;
+                                        // fit 10.7 -> 10.4 / 10.1 ms at 0.9 / 0.85.
   int min_curved_points = 40;           // curved models are tried only on parts with this many points
                                         // that have normals, >= 3 (a bottle at 2 m has fewer: the
                                         // normal-less edge band holds most of it)
