@@ -822,6 +822,34 @@ TEST_F(PerceptionCli, BenchFitsTheBinAsACylinderDespiteItsPlaneRegion) {
   for (const std::string& line : without) EXPECT_NE(line.find(": type "), std::string::npos) << line;
 }
 
+// Near the sensor (tabletop_close.yaml: the table's objects at 0.6-0.9 m) the connected parts'
+// depth-dependent threshold keeps its floor (segment.organized.cluster_min_distance_m and
+// fit.residual.min_distance_m, 1 cm): with PCL's plain z^2 rule (2.5 mm at 0.5 m) the objects
+// break into parts too small to fit. 2026-12-24, the first two views: 29 / 30 against 24 / 30.
+TEST_F(PerceptionCli, BenchMatchesObjectsNearTheSensor) {
+  auto matched = [&](const std::string& extra) {
+    std::string out;
+    const std::string config = std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/tabletop_close.yaml";
+    EXPECT_EQ(RunCli("bench perception --config " + config + " --backend segment.organized --frames 2 " + extra, &out), 0)
+        << out;
+    std::istringstream in(out);
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("segment.organized ", 0) == 0) {
+        const auto pairs = Counts(line);
+        if (!pairs.empty()) return pairs.front();
+      }
+    ADD_FAILURE() << "no result row:\n" << out;
+    return std::pair<int, int>{0, 0};
+  };
+  const auto with = matched("");
+  const auto without =
+      matched("--set perception.segment.organized.cluster_min_distance_m=0 --set perception.fit.residual.min_distance_m=0");
+  ASSERT_GE(with.second, 20) << "judged surfaces";
+  EXPECT_EQ(with.second, without.second);
+  EXPECT_GE(with.first, 0.9 * with.second);
+  EXPECT_GE(with.first, without.first + 3) << with.first << " against " << without.first;
+}
+
 // Narrow faces, a few pixels of the subsampled grid: the drawer_w3 handle's 2 cm front (view 1)
 // and its 2.5 cm top (views 1 and 2), and the counter top's 4 cm front (view 0). Their 10 px normals
 // lean across their creases; with the fine normals (preprocess.normals.fine_smoothing_size_px 3,
@@ -1021,10 +1049,10 @@ TEST_F(PerceptionCli, ArmBoxesTravelWithARecordedSequence) {
                 held_without);
     EXPECT_GT(robot, 2000) << stamp;
     EXPECT_LT(held_with, 0.01 * robot) << stamp;
-    // Without the filter 629 / 5988 and 690 / 6052 (2026-12-24): the arms, at about 0.5 m, break
-    // into components smaller than min_cluster_points under segment.organized's cluster threshold
-    // (0.01 m x z^2: 2.5 mm there); with cluster_depth_dependent false 4911 / 5988 are held.
-    EXPECT_GT(held_without, 0.05 * robot) << stamp;
+    // Without the filter 5610 / 5988 and 5711 / 6052 (2026-12-24); 629 and 690 with PCL's plain
+    // z^2 cluster threshold (cluster_min_distance_m 0), under which the arms, at about 0.5 m, broke
+    // into parts smaller than min_cluster_points.
+    EXPECT_GT(held_without, 0.8 * robot) << stamp;
   }
 }
 

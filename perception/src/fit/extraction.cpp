@@ -368,7 +368,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       for (int i : pre.valid)
         if (pre_primitive[i] < 0) rest.push_back(i);
       const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
-                                        config.residual.min_points);
+                                        config.residual.min_points, config.residual.min_distance_m);
       for (const auto& part : parts) {
         Segment segment;
         segment.indices = part;

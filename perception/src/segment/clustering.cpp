@@ -92,7 +92,8 @@ Segmentation TooFew(const std::string& stage) {
 }  // namespace
 
 std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const std::vector<int>& candidates,
-                                             double threshold_m, bool depth_dependent, int min_points) {
+                                             double threshold_m, bool depth_dependent, int min_points,
+                                             double min_threshold_m) {
   std::vector<std::vector<int>> parts;
   if (!in.cloud || candidates.empty()) return parts;
   if (!(in.organized && in.cloud->height > 1)) {
@@ -110,12 +111,13 @@ std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const 
     if (i >= 0 && i < static_cast<int>(open.size()) && std::isfinite((*in.cloud)[i].x)) open[i] = 1;
   const Eigen::Vector3f eye = in.T_world_sensor.translation().cast<float>();
   const Eigen::Vector3f axis = in.T_world_sensor.rotation().col(2).cast<float>();
+  const float floor_m = static_cast<float>(min_threshold_m);
   auto joined = [&](int a, int b) {
     const Eigen::Vector3f pa = (*in.cloud)[a].getVector3fMap(), pb = (*in.cloud)[b].getVector3fMap();
     float t = static_cast<float>(threshold_m);
     if (depth_dependent) {
       const float z = (pa - eye).dot(axis);
-      t *= z * z;
+      t = std::max(t * z * z, floor_m);
     }
     return (pa - pb).squaredNorm() < t * t;
   };

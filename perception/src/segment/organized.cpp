@@ -374,7 +374,7 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   for (int i : in.valid)
     if (!on_plane[i]) rest.push_back(i);
   for (auto& part : ConnectedParts(in, rest, config.cluster_distance_threshold_m, config.cluster_depth_dependent,
-                                   config.min_cluster_points)) {
+                                   config.min_cluster_points, config.cluster_min_distance_m)) {
     Segment seg;
     seg.indices = std::move(part);
     out.segments.push_back(std::move(seg));

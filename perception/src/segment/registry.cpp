@@ -118,6 +118,8 @@ const std::vector<StageDef>& Stages() {
                   "neighbouring pixels closer than this join one component");
          f.Bool(&s.cluster_depth_dependent, "cluster_depth_dependent",
                 "scale that threshold by the squared depth (threshold * z^2, z in m)");
+         f.Double(&s.cluster_min_distance_m, "cluster_min_distance_m", "m", 0, 1,
+                  "... but never below this (0 = PCL's rule; near the sensor z^2 falls below the pixels' spacing)");
          f.Int(&s.min_cluster_points, "min_cluster_points", "", 1, kIntMax, "smaller non-planar components are dropped");
          f.Choice(&s.plane_regions, "plane_regions", {"own", "pcl"},
                   "own = PCL's plane-region algorithm rewritten over plain arrays (same regions, faster); pcl = "
@@ -255,6 +257,7 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1,
                   "neighbouring points closer than this (times z^2 in m when depth_dependent) join one part");
          f.Bool(&s.depth_dependent, "depth_dependent", "organized: scale that threshold by the squared depth");
+         f.Double(&s.min_distance_m, "min_distance_m", "m", 0, 1, "... but never below this (0 = the plain z^2 rule)");
          f.Int(&s.min_points, "min_points", "", 3, kIntMax, "smallest part fitted, and its primitive's fewest inliers (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
          f.Double(&s.curved_border_ratio, "curved_border_ratio", "", 0, 1000,

@@ -249,6 +249,38 @@ TEST(ConnectedParts, OrganizedAndUnorganizedAgree) {
   EXPECT_TRUE(ConnectedParts(in, {}, 0.02, false, 1).empty());
 }
 
+TEST(ConnectedParts, DepthDependentThresholdHasAFloorNearTheSensor) {
+  // Two 10 x 10 pixel patches at 0.5 m (the sensor at the origin, looking along +z), 4 mm between
+  // neighbours, the right one 5 cm further away. 0.01 m per m^2 of depth is 2.5 mm there: every
+  // point alone. A 1 cm floor joins each patch and keeps the two apart.
+  PreprocessedCloud in;
+  in.cloud.reset(new LabelledCloud);
+  in.cloud->resize(20 * 10);
+  in.cloud->width = 20;
+  in.cloud->height = 10;
+  in.organized = true;
+  for (int v = 0; v < 10; ++v)
+    for (int u = 0; u < 20; ++u) {
+      auto& p = (*in.cloud)[v * 20 + u];
+      p.x = 0.004f * u;
+      p.y = 0.004f * v;
+      p.z = u < 10 ? 0.5f : 0.55f;
+    }
+  std::vector<int> all(200);
+  for (int i = 0; i < 200; ++i) all[i] = i;
+  EXPECT_TRUE(ConnectedParts(in, all, 0.01, true, 2).empty());
+  EXPECT_TRUE(ConnectedParts(in, all, 0.01, true, 2, 0.0).empty());
+  const auto parts = ConnectedParts(in, all, 0.01, true, 2, 0.01);
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].size(), 100u);
+  EXPECT_EQ(parts[1].size(), 100u);
+  // Far away the z^2 term rules: at 2 m, 0.01 * 4 = 4 cm joins the patches 5 cm apart in depth
+  // only when the floor is above that.
+  for (auto& p : in.cloud->points) p.z += 1.5f;
+  EXPECT_EQ(ConnectedParts(in, all, 0.01, true, 2, 0.01).size(), 2u);
+  EXPECT_EQ(ConnectedParts(in, all, 0.01, true, 2, 0.06).size(), 1u);
+}
+
 // 640 x 480 frame: prints the per-stage time of the organized fast path and of LCCP.
 TEST(Timing, FullFrame640x480PrintsTimes) {
   const test::SyntheticScene scene;

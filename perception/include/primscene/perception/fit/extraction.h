@@ -24,6 +24,9 @@ struct ResidualConfig {
   bool enabled = true;
   double distance_threshold_m = 0.01;  // neighbour distance [m] (per m^2 of depth when depth_dependent)
   bool depth_dependent = true;
+  double min_distance_m = 0.01;        // ... the depth-dependent distance never below this [m], >= 0
+                                       // (0 = the plain z^2 rule); why and the sweep:
+                                       // OrganizedConfig::cluster_min_distance_m
   int min_points = 8;                  // smallest part fitted, and the fewest inliers of its primitive
                                        // (preprocessed points), >= 3; not fit.ransac.min_inliers,
                                        // which holds for the segments. Not in the papers. At 2 px

@@ -88,11 +88,13 @@ struct EuclideanConfig {
 
 // Connected parts of the points `candidates` (indices into in.cloud). Organized clouds: 4-neighbour
 // pixel connectivity, two neighbours join when they are closer than threshold_m (times the squared
-// depth along the sensor's optical axis when depth_dependent); no kd-tree. Unorganized clouds:
+// depth z along the sensor's optical axis when depth_dependent, but never less than
+// min_threshold_m); no kd-tree. Unorganized clouds:
 // Euclidean clusters on a kd-tree of the candidates with the plain threshold. Parts with fewer
 // than min_points are dropped; order: by the first candidate each part contains.
 std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const std::vector<int>& candidates,
-                                             double threshold_m, bool depth_dependent, int min_points);
+                                             double threshold_m, bool depth_dependent, int min_points,
+                                             double min_threshold_m = 0);
 
 // segment.organized: integral-image normals (from preprocessing) + OrganizedMultiPlaneSegmentation
 // for planes + OrganizedConnectedComponentSegmentation (Euclidean comparator) for the rest.
@@ -114,6 +116,22 @@ struct OrganizedConfig {
   bool refine_stops_at_colour_edges = true;  // a colour-edge pixel joins a plane but grows it no further
   double cluster_distance_threshold_m = 0.01;  // neighbouring pixels of one object [m]
   bool cluster_depth_dependent = true;    // the threshold above is per m^2 of depth: d * z^2 (PCL's option)
+  // ... but never below this [m], >= 0 (0 = PCL's rule). Ours: d * z^2 models the axial noise,
+  // which grows with z^2 at range, but neighbours 2 px apart on a slanted surface lie further
+  // apart than that near the sensor (d * z^2 = 2.5 mm at 0.5 m), where PCL's rule broke the
+  // robot's arms and a table's objects seen at 0.6-0.9 m into parts smaller than
+  // min_cluster_points. The default is the threshold's own value at 1 m: below 1 m the distance
+  // stays 1 cm. bench perception, organized, matched with this and fit.residual.min_distance_m
+  // alike (2026-12-24), tabletop_close.yaml / tabletop / kitchen: 0: 147 / 223 / 1062 of 176 /
+  // 230 / 1345; 0.005: 148 / 223 / 1062; 0.0075: 163 / 223 / 1063; 0.01: 165 / 223 / 1065;
+  // 0.015: 165 / 223 / 1069; 0.02: 165 / 221 / 1067 (either key alone at 0.015: 165 / 223 / 1068
+  // and 1064). Not 0.015: the open rendered-frames test's kitchen views fell 74 -> 72 of 95 and the
+  // regression run's OverlappingIndex 0.818 -> 0.816 (at 0.01 both the same). Every backend at
+  // 0.01, tabletop_close: organized 147 -> 165, LCCP 158 -> 163, region growing 118 -> 129,
+  // Euclidean 148 -> 154, supports 156 -> 166 (the residual pass); kitchen organized 1062 -> 1065,
+  // the rest unchanged; tabletop region growing 153 -> 156, the rest unchanged. Kitchen run
+  // 0.988151 / 0.898014 / 1283 -> 0.988151 / 0.897311 / 1286; the regression run unchanged.
+  double cluster_min_distance_m = 0.01;
   int min_cluster_points = 50;            // non-planar components smaller than this are dropped
   // own: the plane regions computed in organized.cpp (PCL's algorithm over plain arrays, the same
   // regions to the bit, a third of the stage's instructions); pcl: PCL's
