@@ -49,6 +49,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.map_back_distance_m, "map_back_distance_m", "m", 0, 1,
                   "an input pixel takes its block's labels only within this distance");
          f.Double(&s.map_back_per_m2, "map_back_per_m2", "1/m", 0, 1, "... plus this times the squared range");
+         f.Bool(&s.map_back_neighbours, "map_back_neighbours",
+                "a pixel too far from its block's point takes the nearest neighbouring block's within that distance");
          f.Bool(&s.block_mean, "block_mean", "each block's point is the mean of its pixels when all lie near its first one");
          f.Double(&s.mean_distance_m, "mean_distance_m", "m", 0, 1, "block mean: every mapped pixel within this distance of the first");
          f.Double(&s.mean_per_m2, "mean_per_m2", "1/m", 0, 1, "... plus this times the squared range");

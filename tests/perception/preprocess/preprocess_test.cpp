@@ -83,12 +83,57 @@ TEST(Preprocess, BlockMeanAveragesSmoothBlocksOnly) {
   EXPECT_LT((block(out, 2, 0) - pixel(4, 0)).norm(), 1e-7f);
   EXPECT_EQ(out.from_input[0 * 40 + 5], 2) << "the pixel behind maps back to its block";
   EXPECT_FALSE(std::isfinite(block(out, 2, 1).z()));
-  EXPECT_EQ(out.from_input[2 * 40 + 5], -1);
+  // Pixel (5, 2), in block (2, 1) whose point is NaN: the nearest of the neighbouring blocks on its
+  // side (right: (3, 1); above: (2, 0); both: (3, 0)) takes it (subsample.map_back_neighbours).
+  const int right = 1 * 20 + 3, above = 0 * 20 + 2, both = 0 * 20 + 3;
+  const int taken = out.from_input[2 * 40 + 5];
+  EXPECT_TRUE(taken == right || taken == above || taken == both) << taken;
+  for (int k : {right, above, both})
+    EXPECT_LE((pixel(5, 2) - (*out.cloud)[taken].getVector3fMap()).norm(),
+              (pixel(5, 2) - (*out.cloud)[k].getVector3fMap()).norm() + 1e-7f);
   config.subsample.block_mean = false;
   const auto first = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
   EXPECT_LT((block(first, 5, 5) - pixel(10, 10)).norm(), 1e-7f);
   EXPECT_LT((block(first, 0, 0) - pixel(0, 0)).norm(), 1e-7f);
-  EXPECT_EQ(first.from_input, out.from_input);
+  EXPECT_EQ(first.from_input[0 * 40 + 5], 2);
+  EXPECT_EQ(first.from_input[2 * 40 + 5], taken) << "blocks (3, 1), (2, 0), (3, 0) are smooth: their first pixels";
+  config.subsample.map_back_neighbours = false;
+  const auto own = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  EXPECT_EQ(own.from_input[2 * 40 + 5], -1) << "without the neighbours a pixel takes its own block's point only";
+  EXPECT_EQ(own.from_input[0 * 40 + 5], 2);
+}
+
+// subsample.map_back_neighbours across a depth edge: a 2 x 2 block whose first pixel lies on the
+// near surface and whose other pixels on the far one leaves those pixels to the far surface's
+// neighbouring block; pixels beyond every candidate's map-back distance stay unmapped.
+TEST(Preprocess, MapBackTakesTheNeighbouringBlockAcrossADepthEdge) {
+  LabelledCloud c = Wall(8, 4, 0.002f);
+  // Columns 0-2 at 1 m, columns 3-7 at 1.3 m: block (1, *) holds columns 2 and 3, its first pixel
+  // (column 2) near, column 3 far.
+  for (int v = 0; v < 4; ++v)
+    for (int u = 3; u < 8; ++u) c[v * 8 + u].z = 1.3f;
+  PreprocessConfig config;
+  config.subsample.step_px = 2;
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(out.cloud->width, 4u);
+  for (int v = 0; v < 4; ++v) {
+    EXPECT_EQ(out.from_input[v * 8 + 2], (v / 2) * 4 + 1) << "column 2: its own block";
+    EXPECT_EQ(out.from_input[v * 8 + 3], (v / 2) * 4 + 2) << "column 3: the far block to its right";
+    EXPECT_EQ(out.from_input[v * 8 + 4], (v / 2) * 4 + 2);
+  }
+  config.subsample.map_back_neighbours = false;
+  const auto own = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  for (int v = 0; v < 4; ++v) EXPECT_EQ(own.from_input[v * 8 + 3], -1);
+  // Column 3 moved to 1.4 m: 10 cm behind the block to its right, 40 cm behind its own, beyond
+  // every candidate's map-back distance (2 cm + 5 mm/m^2 x range^2, under 3 cm here): unmapped.
+  for (int v = 0; v < 4; ++v) c[v * 8 + 3].z = 1.4f;
+  const auto far = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  config.subsample.map_back_neighbours = true;
+  const auto far_on = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  for (int v = 0; v < 4; ++v) {
+    EXPECT_EQ(far.from_input[v * 8 + 3], -1);
+    EXPECT_EQ(far_on.from_input[v * 8 + 3], -1) << "10 cm from every candidate";
+  }
 }
 
 TEST(Preprocess, ArmBoxesRemoveExactlyThePointsInsideRotatedBoxes) {

@@ -30,6 +30,16 @@ struct SubsampleConfig {
   double map_back_distance_m = 0.02;   // an input pixel inherits its block's result only within this
                                        // [m], >= 0 ...
   double map_back_per_m2 = 0.005;      // ... plus this times the squared range [1/m], >= 0 (depth noise)
+  // A pixel too far from its own block's point (a block across a depth edge, its first pixel on
+  // the other surface) takes the nearest of the three neighbouring blocks' points on its side within
+  // that distance (ours): the per-pixel labels (ExtractionResult::point_segment, point_primitive,
+  // segments.pcd) then follow a surface to its border; the primitives and their inliers do not
+  // change. Bench (2026-12-24), matched with it / without: kitchen organized 1070 / 1065 (mean IoU
+  // 0.741 / 0.728), labels 1157 / 1151; tabletop organized 223 / 223 (IoU 0.921 / 0.898);
+  // tabletop_close 165 / 165; a surface's best primitive can only gain pixels, so no match is
+  // lost. Preprocess +0.3-0.4 ms per kitchen frame. With all eight neighbouring blocks: the same
+  // counts, IoU 0.743, +0.5-0.7 ms.
+  bool map_back_neighbours = true;
   // Each block's point is the mean of its pixels when every pixel that maps back to it lies within
   // mean_distance_m + mean_per_m2 x range^2 of the block's first pixel (else, and without it, that
   // pixel alone; its colour and label stay the first pixel's): a quarter of the depth noise's
