@@ -254,6 +254,15 @@ TEST(Export, RoundTripRebuildsTheSameCloud) {
   fs::remove_all(dir);
 }
 
+// The simulator's config from an inline document (every key checked).
+SimConfig ReadSimConfig(const YAML::Node& doc) {
+  ConfigReader reader(doc, "inline.yaml");
+  SimConfig config;
+  Read(reader, &config);
+  reader.Finish();
+  return config;
+}
+
 // The arm boxes perception gets stand where the reported pose puts the camera: the robot knows its
 // arm relative to its head, and the cloud is placed by that pose too. Without pose noise they are
 // the true boxes to the bit.
@@ -265,11 +274,7 @@ TEST(Export, ArmBoxesMoveWithTheReportedPose) {
                                 "\n    pose_sigma_translation_m: 0.05\n    pose_sigma_rotation_deg: 3\n"
                                 "trajectory:\n  keyframes:\n    - {view: 0, neck: [-25, 40, 0]}\n"
                                 "    - {view: 1, neck: [25, 40, 0]}\n");
-    ConfigReader reader(doc, "inline.yaml");
-    SimConfig config;
-    Read(reader, &config);
-    reader.Finish();
-    Simulator sim(config);
+    Simulator sim(ReadSimConfig(doc));
     SimFrame f;
     for (size_t i = 0; i < sim.num_views(); ++i) {
       sim.Render(i, &f);
@@ -299,11 +304,7 @@ TEST(Export, NoiseOffGivesIdealDepthAndLabelsAgreeWithDepth) {
   for (bool noise : {false, true}) {
     YAML::Node doc = YAML::Load(Config());
     ApplyOverride(doc, std::string("sensor.noise.enabled=") + (noise ? "true" : "false"));
-    ConfigReader reader(doc, "inline.yaml");
-    SimConfig config;
-    Read(reader, &config);
-    reader.Finish();
-    Simulator sim(config);
+    Simulator sim(ReadSimConfig(doc));
     SimFrame f;
     sim.Render(0, &f);
     int disagree = 0, differ = 0;

@@ -211,8 +211,9 @@ TEST(Residual, GivesABoardLyingOnTheFloorItsOwnPlane) {
   EXPECT_NEAR(h_on, 0.02, 0.003) << "the board's plane sits at its top, 2 cm above the floor";
 }
 
-TEST(ConnectedParts, OrganizedAndUnorganizedAgree) {
-  // Two 10 x 10 pixel patches at 1 m, the right one 5 cm further away, 1 cm pixel pitch.
+// Two 10 x 10 pixel patches side by side, `pitch` between neighbours, the left at depth `near`,
+// the right 5 cm further away (the sensor at the origin, looking along +z).
+PreprocessedCloud TwoPatches(float pitch, float near) {
   PreprocessedCloud in;
   in.cloud.reset(new LabelledCloud);
   in.cloud->resize(20 * 10);
@@ -222,10 +223,16 @@ TEST(ConnectedParts, OrganizedAndUnorganizedAgree) {
   for (int v = 0; v < 10; ++v)
     for (int u = 0; u < 20; ++u) {
       auto& p = (*in.cloud)[v * 20 + u];
-      p.x = 0.01f * u;
-      p.y = 0.01f * v;
-      p.z = u < 10 ? 1.0f : 1.05f;
+      p.x = pitch * u;
+      p.y = pitch * v;
+      p.z = u < 10 ? near : near + 0.05f;
     }
+  return in;
+}
+
+TEST(ConnectedParts, OrganizedAndUnorganizedAgree) {
+  // At 1 m, 1 cm pixel pitch.
+  PreprocessedCloud in = TwoPatches(0.01f, 1.0f);
   std::vector<int> all(200);
   for (int i = 0; i < 200; ++i) all[i] = i;
   auto sizes = [](const std::vector<std::vector<int>>& parts) {
@@ -250,22 +257,9 @@ TEST(ConnectedParts, OrganizedAndUnorganizedAgree) {
 }
 
 TEST(ConnectedParts, DepthDependentThresholdHasAFloorNearTheSensor) {
-  // Two 10 x 10 pixel patches at 0.5 m (the sensor at the origin, looking along +z), 4 mm between
-  // neighbours, the right one 5 cm further away. 0.01 m per m^2 of depth is 2.5 mm there: every
+  // The patches at 0.5 m, 4 mm between neighbours. 0.01 m per m^2 of depth is 2.5 mm there: every
   // point alone. A 1 cm floor joins each patch and keeps the two apart.
-  PreprocessedCloud in;
-  in.cloud.reset(new LabelledCloud);
-  in.cloud->resize(20 * 10);
-  in.cloud->width = 20;
-  in.cloud->height = 10;
-  in.organized = true;
-  for (int v = 0; v < 10; ++v)
-    for (int u = 0; u < 20; ++u) {
-      auto& p = (*in.cloud)[v * 20 + u];
-      p.x = 0.004f * u;
-      p.y = 0.004f * v;
-      p.z = u < 10 ? 0.5f : 0.55f;
-    }
+  PreprocessedCloud in = TwoPatches(0.004f, 0.5f);
   std::vector<int> all(200);
   for (int i = 0; i < 200; ++i) all[i] = i;
   EXPECT_TRUE(ConnectedParts(in, all, 0.01, true, 2).empty());
