@@ -40,11 +40,11 @@ static std::string PoseLine(double stamp, const Eigen::Isometry3d& T) {
 // optical frame, its half extents, its name.
 static std::string ArmBoxLine(double stamp, const Eigen::Isometry3d& T_camera_box, const LinkBox& box) {
   const auto p = perception::TumPose::FromIsometry(stamp, T_camera_box);
-  char buf[384];
-  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f %.6f %.6f %.6f %s\n", stamp, p.t.x(), p.t.y(),
+  char buf[384];  // the numbers; the name, of any length, is appended
+  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f %.6f %.6f %.6f ", stamp, p.t.x(), p.t.y(),
                 p.t.z(), p.q.x(), p.q.y(), p.q.z(), p.q.w(), box.half_extents_m.x(), box.half_extents_m.y(),
-                box.half_extents_m.z(), box.name.c_str());
-  return buf;
+                box.half_extents_m.z());
+  return buf + box.name + "\n";
 }
 
 TumWriter::TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_poses)
