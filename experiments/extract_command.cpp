@@ -1,5 +1,6 @@
 // primscene extract INPUT: the perception front end on one input, frame by frame. INPUT is a
-// PCD/PLY file, a TUM RGB-D folder, or a render config (the frames are simulated). Writes
+// PCD/PLY file (its arm boxes from cloud.arm_boxes_file), a TUM RGB-D folder (from its
+// arm_boxes.txt), or a render config (the frames are simulated). Writes
 // primitives.json (per frame: status and primitives) and segments.pcd / segments/<stamp>.pcd
 // (every input point with its segment and primitive id), and prints one line per frame.
 #include <cstdio>
@@ -53,6 +54,14 @@ void WriteSegmentsPcd(const std::string& path, const perception::LabelledCloud& 
   fs::rename(tmp, path);
 }
 
+// The sensor pose of a PCD's VIEWPOINT (identity for PLY files and clouds without one).
+Eigen::Isometry3d CloudPose(const perception::LabelledCloud& cloud) {
+  Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+  T.linear() = cloud.sensor_orientation_.normalized().toRotationMatrix().cast<double>();
+  T.translation() = cloud.sensor_origin_.head<3>().cast<double>();
+  return T;
+}
+
 std::string Summary(const perception::ExtractionResult& r) {
   int counts[5] = {0, 0, 0, 0, 0};
   for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
@@ -83,7 +92,9 @@ int RunExtract(const ExtractOptions& options) {
   perception::TumReaderConfig tum_config;
   std::unique_ptr<sim::Simulator> simulator;
   std::unique_ptr<perception::TumSequence> tum;
+  std::vector<perception::ArmBox> single_arms;
   perception::LabelledCloud::Ptr single;
+  std::string cloud_arm_boxes;  // cloud.arm_boxes_file: the arm boxes of a PCD/PLY input
   YAML::Node resolved;
   try {
     if (!fs::exists(input)) throw ConfigError("input not found: " + options.input);
@@ -105,13 +116,20 @@ int RunExtract(const ExtractOptions& options) {
       ConfigReader t = reader.Child("tum");
       Read(t, &tum_config);
     }
+    if (is_cloud) {
+      ConfigReader c = reader.Child("cloud");
+      c.ReadPath("arm_boxes_file", &cloud_arm_boxes, "");  // relative to the working directory
+    }
     reader.Finish();
     resolved = reader.Resolved();
     for (const auto& p : perception::Validate(config)) throw ConfigError(p + " (" + reader.file() + ")");
     if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
     // Open the input before anything is written, so a bad file leaves no output.
     if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
-    if (is_cloud) single = perception::ReadCloud(options.input);
+    if (is_cloud) {
+      single = perception::ReadCloud(options.input);
+      if (!cloud_arm_boxes.empty()) single_arms = perception::ReadCloudArmBoxes(cloud_arm_boxes, CloudPose(*single));
+    }
   } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
     std::fprintf(stderr, "primscene extract: %s\n", e.what());
     return kExitSetup;
@@ -131,8 +149,8 @@ int RunExtract(const ExtractOptions& options) {
       if (is_cloud) {
         // The sensor pose comes from the PCD VIEWPOINT (identity for PLY files and clouds without one).
         cloud = single;
-        T.linear() = single->sensor_orientation_.normalized().toRotationMatrix().cast<double>();
-        T.translation() = single->sensor_origin_.head<3>().cast<double>();
+        T = CloudPose(*single);
+        arms = single_arms;
       } else if (is_tum) {
         const auto frame = tum->Load(i);
         cloud = perception::MakeOrganizedCloud(frame);

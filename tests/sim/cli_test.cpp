@@ -996,7 +996,8 @@ TEST_F(PerceptionCli, ArmBoxesTravelWithARecordedSequence) {
                                  "trajectory:\n  fixed_joints_deg: {arm_l_shoulder_pitch: -75, arm_l_shoulder_roll: -15, "
                                  "arm_l_elbow: 30, arm_l_wrist: 15, arm_r_shoulder_pitch: -75, arm_r_shoulder_roll: 15, "
                                  "arm_r_elbow: 30, arm_r_wrist: 15}\n"
-                                 "  keyframes:\n    - {view: 0, neck: [-25, 40, 0]}\n    - {view: 1, neck: [25, 40, 0]}\n",
+                                 "  keyframes:\n    - {view: 0, neck: [-25, 40, 0]}\n    - {view: 1, neck: [25, 40, 0]}\n"
+                                 "export: {frame_pcds: true}\n",
                              "arms.yaml");
   std::string out;
   ASSERT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "seq").string(), &out), 0) << out;
@@ -1031,6 +1032,35 @@ TEST_F(PerceptionCli, ArmBoxesTravelWithARecordedSequence) {
             0)
       << out;
   EXPECT_TRUE(removed(out).empty()) << out;
+  // One recorded cloud (view 0's PCD, its VIEWPOINT the camera) with view 0's boxes
+  // (cloud.arm_boxes_file): the same points removed as from the folder's frame 0.
+  std::string view0;
+  {
+    std::istringstream in(boxes);
+    for (std::string line; std::getline(in, line);)
+      if (line.rfind("0.000000 ", 0) == 0) view0 += line + "\n";
+  }
+  std::ofstream(dir_ / "view0_boxes.txt") << view0;
+  const std::string pcd = (dir_ / "seq" / "clouds" / "0.000000.pcd").string();
+  ASSERT_EQ(RunCli("extract " + pcd + " --set cloud.arm_boxes_file=" + (dir_ / "view0_boxes.txt").string() + " --out " +
+                       (dir_ / "pcd").string(),
+                   &out),
+            0)
+      << out;
+  ASSERT_EQ(removed(out).size(), 1u) << out;
+  EXPECT_EQ(removed(out)[0], in_recording[0]) << out;
+  // The whole file holds two timestamps: a single cloud takes one; a missing file is named.
+  EXPECT_EQ(RunCli("extract " + pcd + " --set cloud.arm_boxes_file=" + (dir_ / "seq" / "arm_boxes.txt").string() +
+                       " --out " + (dir_ / "bad").string(),
+                   &out),
+            2);
+  EXPECT_NE(out.find("2 timestamps"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("extract " + pcd + " --set cloud.arm_boxes_file=" + (dir_ / "none.txt").string() + " --out " +
+                       (dir_ / "bad").string(),
+                   &out),
+            2);
+  EXPECT_NE(out.find((dir_ / "none.txt").string()), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir_ / "bad"));
   // The robot's pixels (label 1) that a segment or a primitive holds, with the boxes and without.
   for (const char* stamp : {"0.000000", "1.000000"}) {
     const cv::Mat labels = cv::imread((dir_ / "seq" / "labels" / (std::string(stamp) + ".png")).string(), cv::IMREAD_UNCHANGED);
@@ -1050,7 +1080,7 @@ TEST_F(PerceptionCli, ArmBoxesTravelWithARecordedSequence) {
                 held_without);
     EXPECT_GT(robot, 2000) << stamp;
     EXPECT_LT(held_with, 0.01 * robot) << stamp;
-    // Without the filter 5610 / 5988 and 5711 / 6052 (2026-12-24); 629 and 690 with PCL's plain
+    // Without the filter 5811 / 5988 and 5872 / 6052 (2026-12-24); 629 and 690 with PCL's plain
     // z^2 cluster threshold (cluster_min_distance_m 0), under which the arms, at about 0.5 m, broke
     // into parts smaller than min_cluster_points.
     EXPECT_GT(held_without, 0.8 * robot) << stamp;

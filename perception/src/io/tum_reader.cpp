@@ -144,6 +144,18 @@ int Nearest(const std::vector<Stamped>& lines, double t, double tol) {
 
 }  // namespace
 
+std::vector<ArmBox> ReadCloudArmBoxes(const std::string& path, const Eigen::Isometry3d& T_world_camera) {
+  if (!fs::exists(path)) throw std::runtime_error("arm boxes file not found: " + path);
+  const std::vector<BoxSet> sets = ReadArmBoxes(path);
+  if (sets.empty()) throw std::runtime_error(path + ": no boxes");
+  if (sets.size() > 1)
+    throw std::runtime_error(path + ": " + std::to_string(sets.size()) +
+                             " timestamps; a single cloud takes the boxes of one (a sequence: a TUM folder)");
+  std::vector<ArmBox> boxes = sets.front().boxes;
+  for (ArmBox& box : boxes) box.T_world_box = T_world_camera * box.T_world_box;
+  return boxes;
+}
+
 TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& config) {
   if (!fs::is_directory(folder)) throw std::runtime_error("TUM folder not found: " + folder);
   TumSequence seq;

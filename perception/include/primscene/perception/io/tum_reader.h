@@ -37,6 +37,12 @@ void Read(ConfigReader& reader, TumReaderConfig* config);
 // Throws std::runtime_error naming the file and field.
 Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale = nullptr);
 
+// The arm boxes of one recorded cloud from an arm-boxes file in the format above, whose lines all
+// share one timestamp, placed in the world by T_world_camera (a PCD's VIEWPOINT). Throws
+// std::runtime_error naming the file (and line and field) when it cannot be read, holds no box or
+// holds more than one timestamp.
+std::vector<ArmBox> ReadCloudArmBoxes(const std::string& path, const Eigen::Isometry3d& T_world_camera);
+
 class TumSequence {
  public:
   // Reads the index files and associates depth, rgb, labels, poses and arm boxes by timestamp.
