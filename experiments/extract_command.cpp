@@ -65,9 +65,9 @@ Eigen::Isometry3d CloudPose(const perception::LabelledCloud& cloud) {
 std::string Summary(const perception::ExtractionResult& r) {
   int counts[5] = {0, 0, 0, 0, 0};
   for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
-  char buf[448], aligned[48] = "";
+  char buf[448];
   // fit.gravity_prior's planes, only when it aligned some (it is off by default).
-  if (r.gravity_aligned > 0) std::snprintf(aligned, sizeof aligned, ", %d aligned with gravity", r.gravity_aligned);
+  const std::string aligned = r.gravity_aligned > 0 ? ", " + std::to_string(r.gravity_aligned) + " aligned with gravity" : "";
   // The points preprocess.arm_boxes and crop_sphere removed, each only when it removed some.
   std::string removed;
   if (r.removed_by_arm > 0) removed += std::to_string(r.removed_by_arm) + " points in arm boxes, ";
@@ -75,7 +75,7 @@ std::string Summary(const perception::ExtractionResult& r) {
   std::snprintf(buf, sizeof buf,
                 "%3d segments (%d residual), %3zu primitives (%d planes%s, %d cylinders, %d spheres, %d cones), %s"
                 "%6.1f ms [preprocess %.1f, segment %.1f, fit %.1f] %s%s%s",
-                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], aligned, counts[2], counts[3],
+                r.segment_count, r.residual_segments, r.primitives.size(), counts[1], aligned.c_str(), counts[2], counts[3],
                 counts[4], removed.c_str(), r.preprocess_ms + r.segment_ms + r.fit_ms, r.preprocess_ms, r.segment_ms,
                 r.fit_ms, perception::ToString(r.status), r.reason.empty() ? "" : ": ", r.reason.c_str());
   return buf;

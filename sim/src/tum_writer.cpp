@@ -28,23 +28,24 @@ std::string StampName(double stamp_s) {
   return buf;
 }
 
-static std::string PoseLine(double stamp, const Eigen::Isometry3d& T) {
+// "timestamp tx ty tz qx qy qz qw" of a TUM pose line, without its newline.
+static std::string PoseFields(double stamp, const Eigen::Isometry3d& T) {
   const auto p = perception::TumPose::FromIsometry(stamp, T);
   char buf[256];
-  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f\n", stamp, p.t.x(), p.t.y(), p.t.z(),
-                p.q.x(), p.q.y(), p.q.z(), p.q.w());
+  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f", stamp, p.t.x(), p.t.y(), p.t.z(), p.q.x(),
+                p.q.y(), p.q.z(), p.q.w());
   return buf;
 }
+
+static std::string PoseLine(double stamp, const Eigen::Isometry3d& T) { return PoseFields(stamp, T) + "\n"; }
 
 // One arm-link box of arm_boxes.txt (see perception/io/tum_reader.h): its pose in the camera
 // optical frame, its half extents, its name.
 static std::string ArmBoxLine(double stamp, const Eigen::Isometry3d& T_camera_box, const LinkBox& box) {
-  const auto p = perception::TumPose::FromIsometry(stamp, T_camera_box);
-  char buf[384];  // the numbers; the name, of any length, is appended
-  std::snprintf(buf, sizeof buf, "%.6f %.6f %.6f %.6f %.9f %.9f %.9f %.9f %.6f %.6f %.6f ", stamp, p.t.x(), p.t.y(),
-                p.t.z(), p.q.x(), p.q.y(), p.q.z(), p.q.w(), box.half_extents_m.x(), box.half_extents_m.y(),
+  char half[96];
+  std::snprintf(half, sizeof half, " %.6f %.6f %.6f ", box.half_extents_m.x(), box.half_extents_m.y(),
                 box.half_extents_m.z());
-  return buf + box.name + "\n";
+  return PoseFields(stamp, T_camera_box) + half + box.name + "\n";
 }
 
 TumWriter::TumWriter(std::string out_dir, bool frame_pcds, bool write_reported_poses)

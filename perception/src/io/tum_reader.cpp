@@ -111,6 +111,7 @@ struct BoxSet {
   std::vector<ArmBox> boxes;  // T_world_box holds T_camera_box here
 };
 
+// The file's boxes grouped by timestamp, ascending; a file without any is an error.
 std::vector<BoxSet> ReadArmBoxes(const std::string& path) {
   std::vector<BoxSet> sets;
   for (const Line& line : ReadIndex(path, 10)) {
@@ -122,7 +123,15 @@ std::vector<BoxSet> ReadArmBoxes(const std::string& path) {
     if (sets.empty() || sets.back().stamp != line.stamp) sets.push_back({line.stamp, {}});
     sets.back().boxes.push_back(box);
   }
+  if (sets.empty()) throw std::runtime_error(path + ": no boxes");
   return sets;
+}
+
+// A box set's boxes in the world: each camera-frame pose placed by the camera's.
+std::vector<ArmBox> Placed(const BoxSet& set, const Eigen::Isometry3d& T_world_camera) {
+  std::vector<ArmBox> boxes = set.boxes;
+  for (ArmBox& box : boxes) box.T_world_box = T_world_camera * box.T_world_box;
+  return boxes;
 }
 
 // Index of the entry nearest to `t` within `tol`, or -1 (`lines` sorted by stamp).
@@ -147,13 +156,10 @@ int Nearest(const std::vector<Stamped>& lines, double t, double tol) {
 std::vector<ArmBox> ReadCloudArmBoxes(const std::string& path, const Eigen::Isometry3d& T_world_camera) {
   if (!fs::exists(path)) throw std::runtime_error("arm boxes file not found: " + path);
   const std::vector<BoxSet> sets = ReadArmBoxes(path);
-  if (sets.empty()) throw std::runtime_error(path + ": no boxes");
   if (sets.size() > 1)
     throw std::runtime_error(path + ": " + std::to_string(sets.size()) +
                              " timestamps; a single cloud takes the boxes of one (a sequence: a TUM folder)");
-  std::vector<ArmBox> boxes = sets.front().boxes;
-  for (ArmBox& box : boxes) box.T_world_box = T_world_camera * box.T_world_box;
-  return boxes;
+  return Placed(sets.front(), T_world_camera);
 }
 
 TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& config) {
@@ -179,7 +185,6 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
     arm_path = (fs::path(folder) / "arm_boxes.txt").string();
   }
   const std::vector<BoxSet> arm_sets = arm_path.empty() ? std::vector<BoxSet>{} : ReadArmBoxes(arm_path);
-  if (!arm_path.empty() && arm_sets.empty()) throw std::runtime_error(arm_path + ": no boxes");
   seq.has_arm_boxes_ = !arm_sets.empty();
   for (const auto& line : depth) {
     Entry e;
@@ -203,10 +208,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
             << " s of depth frame " << line.stamp;
         throw std::runtime_error(msg.str());
       }
-      for (ArmBox box : arm_sets[a].boxes) {
-        box.T_world_box = e.T_world_camera * box.T_world_box;
-        e.arm_boxes.push_back(box);
-      }
+      e.arm_boxes = Placed(arm_sets[a], e.T_world_camera);
     }
     const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
     if (c >= 0) e.rgb = (fs::path(folder) / rgb[c].fields[0]).string();
