@@ -13,6 +13,7 @@
 
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/io/tum_reader.h"
+#include "primscene/perception/segment/registry.h"
 #include "primscene/sim/ground_truth_cloud.h"
 #include "primscene/sim/simulator.h"
 #include "primscene/sim/tum_writer.h"
@@ -915,6 +916,17 @@ TEST_F(PerceptionCli, ExtractOnARenderConfigGivesTheLabelsCeilingItsLabels) {
   const auto j = nlohmann::json::parse(ReadFile(dir_ / "xl" / "primitives.json"));
   ASSERT_EQ(j.at("frames").size(), 3u);
   for (const auto& f : j["frames"]) EXPECT_GT(f.at("primitives").size(), 0u) << out;
+}
+
+// `stages` prints every registered stage with its parameters, then the other sections as their
+// defaults resolve, the inputs' sections of extract and fuse (tum, cloud) among them.
+TEST_F(PerceptionCli, StagesListsEveryStageAndTheInputSections) {
+  std::string out;
+  ASSERT_EQ(RunCli("stages", &out), 0) << out;
+  for (const auto& stage : perception::AllStages()) EXPECT_NE(out.find(stage.key + " — "), std::string::npos) << stage.key;
+  for (const char* line : {"tum:\n", "  depth_scale: 5000\n", "  pose_file: groundtruth.txt\n",
+                           "  max_time_difference_s: 0.02\n", "cloud:\n  arm_boxes_file: \"\"\n", "fusion:\n"})
+    EXPECT_NE(out.find(line), std::string::npos) << line << "\n" << out;
 }
 
 TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
