@@ -7,6 +7,8 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
+#include <cstdlib>
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
@@ -49,6 +51,25 @@ bool ParseU64(const std::string& s, uint64_t* v) {
   return true;
 }
 
+// The PCD VIEWPOINT (the sensor pose the cloud was taken from: tx ty tz qw qx qy qz) must be seven
+// finite numbers with a rotation: PCL's reader turns a word that is not a number into 0 and keeps a
+// NaN, and either would place the sensor, and orient every normal, wrongly without a word.
+void CheckViewpoint(const std::string& path, const std::vector<std::string>& values) {
+  if (values.size() != 7) Malformed(path, "VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz), not " + std::to_string(values.size()));
+  static const char* const kNames[7] = {"tx", "ty", "tz", "qw", "qx", "qy", "qz"};
+  double q2 = 0;
+  for (size_t i = 0; i < 7; ++i) {
+    const std::string& word = values[i];
+    char* end = nullptr;
+    const double v = std::strtod(word.c_str(), &end);
+    if (end == word.c_str() || *end != '\0')
+      Malformed(path, std::string("VIEWPOINT ") + kNames[i] + " '" + word + "' is not a number");
+    if (!std::isfinite(v)) Malformed(path, std::string("VIEWPOINT ") + kNames[i] + " '" + word + "' is not finite");
+    if (i >= 3) q2 += v * v;
+  }
+  if (!(q2 > 1e-12)) Malformed(path, "VIEWPOINT qw qx qy qz is not a rotation (all zero)");
+}
+
 // Non-empty lines from `is` on, up to `cap` (enough to know the body is long enough).
 uint64_t CountDataLines(std::istream& is, uint64_t cap) {
   uint64_t n = 0;
@@ -77,7 +98,11 @@ void CheckPcd(const std::string& path) {
     auto one = [&](uint64_t* v) {
       if (rest.size() != 1 || !ParseU64(rest[0], v)) Malformed(path, "bad " + key + " line in the PCD header");
     };
-    if (key == "VERSION" || key == "VIEWPOINT") continue;
+    if (key == "VERSION") continue;
+    if (key == "VIEWPOINT") {
+      CheckViewpoint(path, rest);
+      continue;
+    }
     else if (key == "FIELDS" || key == "COLUMNS") fields = rest;
     else if (key == "SIZE") sizes = rest;
     else if (key == "TYPE") types = rest;

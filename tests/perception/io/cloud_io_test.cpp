@@ -165,5 +165,36 @@ TEST(CloudIo, MalformedFilesThrowNotCrash) {
   }
 }
 
+// A PCD's VIEWPOINT is the sensor pose: every field must be a finite number and the quaternion a
+// rotation, or the file is refused with the field named (PCL's reader reads a word as 0 and keeps a
+// NaN). A good one is kept as the cloud's sensor pose.
+TEST(CloudIo, ViewpointMustBeAFinitePose) {
+  const std::string body = "FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n";
+  const std::string tail = "POINTS 1\nDATA ascii\n1 2 3\n";
+  const std::vector<std::pair<std::string, std::string>> bad = {
+      {"VIEWPOINT 0 0 0 nan 0 0 0", "VIEWPOINT qw 'nan' is not finite"},
+      {"VIEWPOINT 0 0 inf 1 0 0 0", "VIEWPOINT tz 'inf' is not finite"},
+      {"VIEWPOINT 0 abc 0 1 0 0 0", "VIEWPOINT ty 'abc' is not a number"},
+      {"VIEWPOINT 0 0 0 1 0 0", "VIEWPOINT needs 7 numbers (tx ty tz qw qx qy qz), not 6"},
+      {"VIEWPOINT 0 0 0 0 0 0 0", "VIEWPOINT qw qx qy qz is not a rotation"},
+  };
+  const std::string path = Temp("viewpoint.pcd");
+  for (const auto& [line, message] : bad) {
+    { std::ofstream(path) << body << line << "\n" << tail; }
+    try {
+      ReadCloud(path);
+      ADD_FAILURE() << line << ": no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": " + message), std::string::npos) << line << ": " << e.what();
+    }
+  }
+  { std::ofstream(path) << body << "VIEWPOINT 0.5 -1 2e-1 0 0 0 1\n" << tail; }
+  const auto cloud = ReadCloud(path);
+  EXPECT_FLOAT_EQ(cloud->sensor_origin_.x(), 0.5f);
+  EXPECT_FLOAT_EQ(cloud->sensor_origin_.z(), 0.2f);
+  EXPECT_FLOAT_EQ(cloud->sensor_orientation_.z(), 1.0f);
+  std::filesystem::remove(path);
+}
+
 }  // namespace
 }  // namespace primscene::perception
