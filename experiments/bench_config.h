@@ -23,6 +23,7 @@ inline bool ReadBenchConfig(const char* command, const std::string& config, cons
     Read(reader, sim_config->seed, settings);
     reader.Raw("experiment");
     reader.Finish();
+    RequireComputedNormals(*settings, reader.file());
     return true;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", command, e.what());

@@ -94,6 +94,7 @@ int RunExtract(const ExtractOptions& options) {
   std::unique_ptr<perception::TumSequence> tum;
   std::vector<perception::ArmBox> single_arms;
   perception::LabelledCloud::Ptr single;
+  pcl::PointCloud<pcl::Normal> single_normals;  // a PCD/PLY input's own normals (normals.method file)
   std::string cloud_arm_boxes;  // cloud.arm_boxes_file: the arm boxes of a PCD/PLY input
   YAML::Node resolved;
   try {
@@ -123,11 +124,19 @@ int RunExtract(const ExtractOptions& options) {
     reader.Finish();
     resolved = reader.Resolved();
     for (const auto& p : perception::Validate(config)) throw ConfigError(p + " (" + reader.file() + ")");
+    const bool file_normals = config.preprocess.normals.enabled && config.preprocess.normals.method == "file";
+    if (file_normals && !is_cloud)
+      throw ConfigError("perception.preprocess.normals.method: file needs a PCD/PLY input with normals, not " +
+                        options.input + " (" + reader.file() + ")");
     if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
     // Open the input before anything is written, so a bad file leaves no output.
     if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
     if (is_cloud) {
-      single = perception::ReadCloud(options.input);
+      perception::CloudFileInfo info;
+      single = perception::ReadCloud(options.input, &single_normals, &info);
+      if (file_normals && !info.has_normals)
+        throw ConfigError(options.input + ": perception.preprocess.normals.method is file but the file has no "
+                          "normal_x normal_y normal_z fields");
       if (!cloud_arm_boxes.empty()) single_arms = perception::ReadCloudArmBoxes(cloud_arm_boxes, CloudPose(*single));
     }
   } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
@@ -166,7 +175,7 @@ int RunExtract(const ExtractOptions& options) {
         stamp = sim_frame.frame.stamp_s;
         arms = sim_frame.ArmBoxes();
       }
-      const auto result = perception::Extract(*cloud, T, arms, config, stamp);
+      const auto result = perception::Extract(*cloud, T, arms, config, stamp, is_cloud ? &single_normals : nullptr);
       nlohmann::json f;
       f["index"] = i;
       f["stamp_s"] = stamp;

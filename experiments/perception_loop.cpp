@@ -18,6 +18,13 @@ static double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
+void RequireComputedNormals(const PerceptionSettings& settings, const std::string& file) {
+  const auto& normals = settings.extraction.preprocess.normals;
+  if (normals.enabled && normals.method == "file")
+    throw ConfigError("perception.preprocess.normals.method: file reads a PCD/PLY input's own normals (extract); "
+                      "depth frames have none (" + file + ")");
+}
+
 void Read(ConfigReader& root, uint64_t seed, PerceptionSettings* s) {
   s->extraction.seed = seed;
   Read(root, &s->extraction);  // reads the `perception` section itself

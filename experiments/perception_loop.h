@@ -30,6 +30,10 @@ struct PerceptionSettings {
 // Reads the sections perception, fusion, graph, eval and frustum of a document. `seed` is the
 // document's top-level seed: perception.seed defaults to it. Throws ConfigError.
 void Read(ConfigReader& root, uint64_t seed, PerceptionSettings* settings);
+// For the commands whose frames are depth images (rendered or a TUM folder), which carry no
+// normals: throws ConfigError naming `file` when preprocess.normals.method is "file" (a PCD/PLY
+// input's own normals, `extract` only).
+void RequireComputedNormals(const PerceptionSettings& settings, const std::string& file);
 
 class PerceptionLoop {
  public:

@@ -157,6 +157,7 @@ int RunExperiment(const RunOptions& options) {
     Read(reader, sim_config.seed, &perception_settings);
     Read(reader, &settings);
     reader.Finish();
+    RequireComputedNormals(perception_settings, reader.file());
     resolved = reader.Resolved();
     // The plotting check (a Python start, a third of a second) runs beside the simulator's set-up.
     std::future<int> matplotlib;

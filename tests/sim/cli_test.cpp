@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <cstdio>
 #include <cstdlib>
@@ -954,6 +955,71 @@ TEST_F(PerceptionCli, BadInputsAreSetupErrorsWithNoOutput) {
   EXPECT_NE(out.find("perception.segment.lccp.voxel_size"), std::string::npos) << out;
   EXPECT_EQ(RunCli("bench supervoxels --config " + (dir_ / "nope.yaml").string(), &out), 2);
   EXPECT_NE(out.find("nope.yaml"), std::string::npos) << out;
+}
+
+// perception.preprocess.normals.method file: extract uses a PCD's own normals. On a floor patch
+// with a cylinder standing on it, both with exact normals, the plane keeps every floor point (the
+// estimated normals lose its border) and the cylinder its radius. A cloud without normal fields,
+// a TUM folder and `run` (depth frames) are setup errors naming what is missing, with no output.
+TEST_F(PerceptionCli, ExtractUsesAPcdsOwnNormals) {
+  pcl::PointCloud<pcl::PointNormal> cloud;
+  for (int i = 0; i < 60; ++i)
+    for (int j = 0; j < 60; ++j) {
+      pcl::PointNormal p;
+      p.x = -0.5f + i / 60.f;
+      p.y = -0.5f + j / 60.f;
+      p.z = 0;
+      p.normal_x = p.normal_y = 0;
+      p.normal_z = 1;
+      cloud.push_back(p);
+    }
+  for (int k = 0; k < 40; ++k)
+    for (int a = 0; a < 72; ++a) {
+      const float t = static_cast<float>(2 * M_PI * a / 72);
+      pcl::PointNormal p;
+      p.x = 0.2f + 0.05f * std::cos(t);
+      p.y = 0.1f + 0.05f * std::sin(t);
+      p.z = 0.02f + 0.28f * k / 40.f;
+      p.normal_x = std::cos(t);
+      p.normal_y = std::sin(t);
+      p.normal_z = 0;
+      cloud.push_back(p);
+    }
+  cloud.sensor_origin_ = Eigen::Vector4f(0, -1.5f, 1.2f, 0);
+  const fs::path pcd = dir_ / "with_normals.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileBinary(pcd.string(), cloud), 0);
+  const std::string euclidean = " --set perception.segmenter=segment.euclidean";
+  std::string out;
+  auto primitives = [&](const std::string& method, const char* name) {
+    EXPECT_EQ(RunCli("extract " + pcd.string() + euclidean + " --set perception.preprocess.normals.method=" + method +
+                         " --out " + (dir_ / name).string(), &out), 0) << out;
+    return nlohmann::json::parse(ReadFile(dir_ / name / "primitives.json")).at("frames").at(0).at("primitives");
+  };
+  const auto file = primitives("file", "file"), computed = primitives("auto", "auto");
+  ASSERT_EQ(file.size(), 2u) << out;
+  ASSERT_EQ(computed.size(), 2u);
+  EXPECT_EQ(file[0].at("type"), "plane");
+  EXPECT_EQ(file[0].at("inlier_count"), 3600);
+  EXPECT_LT(computed[0].at("inlier_count").get<int>(), 3600);
+  EXPECT_EQ(file[1].at("type"), "cylinder");
+  EXPECT_NEAR(file[1].at("coefficients").at(6).get<double>(), 0.05, 1e-3);
+
+  pcl::PointCloud<pcl::PointXYZ> bare;
+  for (const auto& p : cloud) bare.push_back(pcl::PointXYZ(p.x, p.y, p.z));
+  const fs::path no_normals = dir_ / "bare.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileBinary(no_normals.string(), bare), 0);
+  const std::string file_normals = " --set perception.preprocess.normals.method=file --out " + (dir_ / "o").string();
+  EXPECT_EQ(RunCli("extract " + no_normals.string() + file_normals, &out), 2);
+  EXPECT_NE(out.find("bare.pcd: perception.preprocess.normals.method is file but the file has no normal_x"),
+            std::string::npos) << out;
+  const fs::path seq = Record();
+  EXPECT_EQ(RunCli("extract " + seq.string() + file_normals, &out), 2);
+  EXPECT_NE(out.find("perception.preprocess.normals.method: file needs a PCD/PLY input with normals"), std::string::npos)
+      << out;
+  EXPECT_EQ(RunCli("run " + WriteConfig(Config()).string() + file_normals, &out), 2);
+  EXPECT_NE(out.find("perception.preprocess.normals.method: file reads a PCD/PLY input's own normals"), std::string::npos)
+      << out;
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
 }
 
 // A recorded sequence with a malformed pose file: `extract` and `fuse` name the file, its line and

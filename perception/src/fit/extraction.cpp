@@ -295,7 +295,8 @@ const char* ToString(ExtractionStatus s) {
 }
 
 ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry3d& T_world_sensor,
-                         const std::vector<ArmBox>& arm_boxes, const ExtractionConfig& config, double stamp_s) {
+                         const std::vector<ArmBox>& arm_boxes, const ExtractionConfig& config, double stamp_s,
+                         const pcl::PointCloud<pcl::Normal>* input_normals) {
   ExtractionResult r;
   r.point_segment.assign(cloud_world.size(), -1);
   r.point_primitive.assign(cloud_world.size(), -1);
@@ -311,7 +312,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   }
 
   auto t0 = std::chrono::steady_clock::now();
-  const PreprocessedCloud pre = Preprocess(cloud_world, T_world_sensor, arm_boxes, config.preprocess);
+  const PreprocessedCloud pre = Preprocess(cloud_world, T_world_sensor, arm_boxes, config.preprocess, input_normals);
   r.preprocess_ms = MsSince(t0);
   r.valid_points = static_cast<int>(pre.valid.size());
   r.removed_by_arm = pre.removed_by_arm;
@@ -321,6 +322,9 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     r.status = ExtractionStatus::kTooFewPoints;
     r.reason = std::to_string(r.valid_points) + " valid points after preprocessing (fit.ransac.min_inliers = " +
                std::to_string(config.fit.min_inliers) + ")";
+    const auto& normals = config.preprocess.normals;
+    if (normals.enabled && normals.method == "file" && !(input_normals && input_normals->size() == cloud_world.size()))
+      r.reason += ": preprocess.normals.method is file but the input has no normals";
     return r;
   }
 

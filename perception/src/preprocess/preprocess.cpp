@@ -36,8 +36,11 @@ std::vector<std::string> Validate(const PreprocessConfig& c) {
   if (!(c.colour_edges.low_threshold >= 0) || !(c.colour_edges.high_threshold >= c.colour_edges.low_threshold))
     errors.push_back("preprocess.colour_edges: need 0 <= low_threshold <= high_threshold");
   if (c.normals.method != "auto" && c.normals.method != "gradient" && c.normals.method != "integral_image" &&
-      c.normals.method != "kdtree")
-    errors.push_back("preprocess.normals: method must be auto, gradient, integral_image or kdtree");
+      c.normals.method != "kdtree" && c.normals.method != "file")
+    errors.push_back("preprocess.normals: method must be auto, gradient, integral_image, kdtree or file");
+  if (c.normals.enabled && c.normals.method == "file" && c.voxel_grid.enabled)
+    errors.push_back("preprocess.normals: method file takes each point's normal from its input pixel; "
+                     "preprocess.voxel_grid's centroids have none (disable one of them)");
   if (c.normals.integral_method != "covariance_matrix" && c.normals.integral_method != "average_3d_gradient" &&
       c.normals.integral_method != "average_depth_change")
     errors.push_back("preprocess.normals: integral_method must be covariance_matrix, average_3d_gradient or average_depth_change");
@@ -45,7 +48,8 @@ std::vector<std::string> Validate(const PreprocessConfig& c) {
 }
 
 PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d& T_world_sensor,
-                             const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config) {
+                             const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config,
+                             const pcl::PointCloud<pcl::Normal>* input_normals) {
   PreprocessedCloud out;
   const bool organized_in = input.height > 1 && input.width * input.height == input.size();
   out.cloud.reset(new LabelledCloud);
@@ -106,6 +110,13 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       row[u] = static_cast<uint8_t>((77u * in_row[u].r + 150u * in_row[u].g + 29u * in_row[u].b + 128u) >> 8);
   };
 
+  // normals.method "file": each processed point's input pixel, whose normal it takes in step 5.
+  const bool file_normals = config.normals.enabled && config.normals.method == "file";
+  const bool keep_source = file_normals && !config.voxel_grid.enabled;
+  std::vector<size_t> source;
+  if (keep_source)
+    source.resize(s > 1 ? static_cast<size_t>((input.width + s - 1) / s) * ((input.height + s - 1) / s) : input.size());
+
   if (s > 1) {
     // 1. Organized subsampling, one block at a time: its first pixel is taken, cropped and
     // filtered, then the block's pixels are mapped back to it (each input point's processed point:
@@ -129,6 +140,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         const size_t first = static_cast<size_t>(bv * st) * w + static_cast<size_t>(u0);
         LabelledPoint& b = (*out.cloud)[static_cast<size_t>(bv) * ws + bu];
         b = input[first];
+        if (keep_source) source[static_cast<size_t>(bv) * ws + bu] = first;
         crop_and_arm(b);
         // Negative when the block's point is not finite (or, the mean's, without the block mean):
         // every pixel then fails the comparisons, as a non-finite pixel always does.
@@ -214,6 +226,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   } else {
     *out.cloud = input;
     for (size_t i = 0; i < out.cloud->size(); ++i) {
+      if (keep_source) source[i] = i;
       crop_and_arm((*out.cloud)[i]);
       out.from_input[i] = Finite((*out.cloud)[i]) ? static_cast<int>(i) : -1;
     }
@@ -259,7 +272,22 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   if (config.normals.enabled && n > 0) {
     out.normals.reset(new pcl::PointCloud<pcl::Normal>);
     const std::string& method = config.normals.method;
-    if (out.organized && (method == "auto" || method == "gradient")) {
+    if (method == "file") {
+      // The input's own normals (the orientation towards the sensor is set below).
+      pcl::Normal none;
+      none.normal_x = none.normal_y = none.normal_z = none.curvature = kNaN;
+      out.normals->points.assign(n, none);
+      if (input_normals && input_normals->size() == input.size() && source.size() == n)
+        for (size_t i = 0; i < n; ++i) {
+          const pcl::Normal& f = (*input_normals)[source[i]];
+          const Eigen::Vector3f v = f.getNormalVector3fMap();
+          const float norm = v.norm();
+          if (!(norm > 0) || !std::isfinite(norm)) continue;
+          auto& o = (*out.normals)[i];
+          o.getNormalVector3fMap() = v / norm;
+          o.curvature = std::isfinite(f.curvature) ? f.curvature : 0.f;
+        }
+    } else if (out.organized && (method == "auto" || method == "gradient")) {
       OrganizedNormalsParams params;
       params.max_depth_change_factor = config.normals.max_depth_change_factor;
       params.smoothing_size_px = config.normals.smoothing_size_px;

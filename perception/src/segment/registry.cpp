@@ -78,8 +78,8 @@ const std::vector<StageDef>& Stages() {
        [](Fields& f, ExtractionConfig& c) {
          auto& s = c.preprocess.normals;
          f.Bool(&s.enabled, "enabled", "run this step (fit.ransac and most segmenters need normals)");
-         f.Choice(&s.method, "method", {"auto", "gradient", "integral_image", "kdtree"},
-                  "auto = gradient when organized; integral_image = PCL's estimator (same rule, slower)");
+         f.Choice(&s.method, "method", {"auto", "gradient", "integral_image", "kdtree", "file"},
+                  "auto = gradient when organized; integral_image = PCL's estimator (same rule, slower); file = the PCD/PLY input's own normal_x/y/z");
          f.Choice(&s.integral_method, "integral_method", {"covariance_matrix", "average_3d_gradient", "average_depth_change"},
                   "integral_image's estimator (only covariance_matrix gives curvature)");
          f.Double(&s.max_depth_change_factor, "max_depth_change_factor", "m", 1e-4, 1,

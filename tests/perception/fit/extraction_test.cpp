@@ -74,6 +74,23 @@ TEST(Extraction, SingleHugePlane) {
   }
 }
 
+// preprocess.normals.method file without the input's normals (or with normals of another size):
+// no point has a normal, a status whose reason says why, not a crash.
+TEST(Extraction, FileNormalsMissingGiveAStatusThatSaysSo) {
+  test::SyntheticScene scene = test::FloorOnly();
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 64, 48, 0.001, 1);
+  ExtractionConfig config;
+  config.preprocess.normals.method = "file";
+  const pcl::PointCloud<pcl::Normal> too_few(10, 1);
+  for (const pcl::PointCloud<pcl::Normal>* normals : {static_cast<decltype(&too_few)>(nullptr), &too_few}) {
+    const ExtractionResult r = Extract(*cloud, T, {}, config, 0, normals);
+    EXPECT_EQ(r.status, ExtractionStatus::kTooFewPoints);
+    EXPECT_NE(r.reason.find("preprocess.normals.method is file but the input has no normals"), std::string::npos)
+        << r.reason;
+  }
+}
+
 // segment.supports with no horizontal support in view (a wall seen head-on): no segments, and the
 // residual pass still fits the wall; the frame is not a failure.
 TEST(Extraction, SupportsWithoutASupportLeaveTheWallToTheResidualPass) {

@@ -237,5 +237,59 @@ TEST(Preprocess, KdTreeNormalsOnUnorganized) {
   for (int i : out.valid) EXPECT_LT((*out.normals)[i].normal_z, -0.99f);
 }
 
+// normals.method "file": each processed point takes its input pixel's own normal (at step 2 the
+// block's first pixel's), unit length and turned towards the sensor; a pixel whose normal is NaN
+// or zero gives its point none, so it is not valid; without the input's normals no point is valid.
+// Organized and not, and the voxel grid refused beside it.
+TEST(Preprocess, FileNormalsAreTheInputPixelsOwn) {
+  const LabelledCloud c = Wall(8, 6);
+  pcl::PointCloud<pcl::Normal> normals;
+  normals.resize(c.size());
+  for (size_t i = 0; i < c.size(); ++i) {  // tilted by the pixel's index, half of them away from the sensor
+    const float t = 0.01f * static_cast<float>(i);
+    const float sign = i % 3 == 0 ? 1.f : -1.f;
+    normals[i].getNormalVector3fMap() = sign * 2.f * Eigen::Vector3f(std::sin(t), 0.f, std::cos(t));
+    normals[i].curvature = 0.5f;
+  }
+  auto FacingNormal = [](size_t i) {
+    const float t = 0.01f * static_cast<float>(i);
+    return Eigen::Vector3f(-std::sin(t), 0.f, -std::cos(t));
+  };
+  normals[2].normal_x = NAN;  // block (1, 0)'s first pixel
+  normals[4].getNormalVector3fMap().setZero();  // block (2, 0)'s
+  PreprocessConfig config;
+  config.normals.method = "file";
+  config.colour_edges.enabled = false;
+  ASSERT_TRUE(Validate(config).empty());
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config, &normals);
+  ASSERT_EQ(out.cloud->width, 4u);
+  ASSERT_TRUE(out.normals);
+  EXPECT_EQ(out.valid.size(), 4u * 3u - 2u);
+  for (int bv = 0; bv < 3; ++bv)
+    for (int bu = 0; bu < 4; ++bu) {
+      const size_t i = static_cast<size_t>(bv) * 4 + bu, first = static_cast<size_t>(2 * bv) * 8 + 2 * bu;
+      const Eigen::Vector3f n = (*out.normals)[i].getNormalVector3fMap();
+      if (first == 2 || first == 4) {
+        EXPECT_FALSE(n.allFinite()) << i;
+        EXPECT_EQ(std::count(out.valid.begin(), out.valid.end(), static_cast<int>(i)), 0) << i;
+        continue;
+      }
+      // Turned towards the sensor, every file normal here is -(sin t, 0, cos t).
+      EXPECT_NEAR((n - FacingNormal(first)).norm(), 0.f, 1e-6f) << i;
+      EXPECT_FLOAT_EQ((*out.normals)[i].curvature, 0.5f);
+    }
+  const auto none = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config, nullptr);
+  EXPECT_TRUE(none.valid.empty());
+  LabelledCloud flat = c;
+  flat.width = static_cast<std::uint32_t>(c.size());
+  flat.height = 1;
+  const auto unorganized = Preprocess(flat, Eigen::Isometry3d::Identity(), {}, config, &normals);
+  EXPECT_EQ(unorganized.valid.size(), c.size() - 2);
+  for (int i : unorganized.valid)
+    EXPECT_NEAR(((*unorganized.normals)[i].getNormalVector3fMap() - FacingNormal(static_cast<size_t>(i))).norm(), 0.f, 1e-6f) << i;
+  config.voxel_grid.enabled = true;
+  EXPECT_FALSE(Validate(config).empty());
+}
+
 }  // namespace
 }  // namespace primscene::perception

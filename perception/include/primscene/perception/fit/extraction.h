@@ -159,8 +159,11 @@ int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* 
 // One frame. `cloud_world` is organized (width x height, NaN = invalid) or not; `T_world_sensor`
 // places the sensor (crop centre, normal orientation, plane orientation); `arm_boxes` are the
 // robot's links at this frame's time. Data problems give a status, never an exception.
+// `input_normals`: the cloud's own normals (world frame), read only by preprocess.normals.method
+// "file" (see Preprocess); with that method and none of the cloud's size, the status is
+// kTooFewPoints and the reason says so.
 ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry3d& T_world_sensor,
                          const std::vector<ArmBox>& arm_boxes, const ExtractionConfig& config,
-                         double stamp_s = 0);
+                         double stamp_s = 0, const pcl::PointCloud<pcl::Normal>* input_normals = nullptr);
 
 }  // namespace primscene::perception

@@ -74,7 +74,10 @@ struct VoxelGridConfig {
 struct NormalsConfig {
   bool enabled = true;
   std::string method = "auto";          // auto (= gradient when organized, else kdtree) | gradient |
-                                        // integral_image | kdtree
+                                        // integral_image | kdtree | file: the input's own normals (a
+                                        // PCD/PLY with normal_x/y/z), each processed point taking its
+                                        // source pixel's (a subsampling block's first pixel); a point
+                                        // whose normal is not finite has none; not with voxel_grid
   // integral_image's estimator: covariance_matrix | average_3d_gradient | average_depth_change.
   // Only covariance_matrix gives a curvature; the others (and gradient) give curvature 0 (PCL's
   // normal-weighted SAC distances and plane segmentation read it).
@@ -164,7 +167,11 @@ struct PreprocessedCloud {
 };
 
 // Runs the enabled steps in the order subsample, crop, arm boxes, voxel grid, normals, colour edges.
+// `input_normals`: the input's own normals (world frame, either orientation), one per input point,
+// read by normals.method "file" alone; without them (null or of another size) that method leaves
+// every point without a normal, so none is valid.
 PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d& T_world_sensor,
-                             const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config);
+                             const std::vector<ArmBox>& arm_boxes, const PreprocessConfig& config,
+                             const pcl::PointCloud<pcl::Normal>* input_normals = nullptr);
 
 }  // namespace primscene::perception
