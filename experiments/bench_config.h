@@ -14,9 +14,10 @@
 
 namespace primscene::cli {
 
-// False, with the reason printed after `command`, when the config cannot be read.
+// False, with the reason printed after `command`, when the config cannot be read. `resolved`
+// (optional): the config with every default filled in, as written next to results.
 inline bool ReadBenchConfig(const char* command, const std::string& config, const std::vector<std::string>& overrides,
-                            sim::SimConfig* sim_config, PerceptionSettings* settings) {
+                            sim::SimConfig* sim_config, PerceptionSettings* settings, YAML::Node* resolved = nullptr) {
   try {
     ConfigReader reader = OpenConfig(config, overrides);
     Read(reader, sim_config);
@@ -24,6 +25,7 @@ inline bool ReadBenchConfig(const char* command, const std::string& config, cons
     reader.Raw("experiment");
     reader.Finish();
     RequireComputedNormals(*settings, reader.file());
+    if (resolved) *resolved = reader.Resolved();
     return true;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: %s\n", command, e.what());

@@ -16,6 +16,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iterator>
 #include <stdexcept>
 #include <string>
@@ -25,6 +26,7 @@
 #include <memory>
 #include <optional>
 
+#include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -32,6 +34,7 @@
 #include "commands.h"
 #include "perception_loop.h"
 #include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/core/staging_dir.h"
 #include "primscene/perception/eval/noise_bound.h"
 #include "primscene/perception/eval/surface_match.h"
 #include "primscene/perception/fusion/bench_fusion.h"
@@ -318,7 +321,9 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   cv::setNumThreads(1);
   sim::SimConfig sim_config;
   PerceptionSettings base;
-  if (!ReadBenchConfig("primscene bench perception", options.config, options.overrides, &sim_config, &base)) return kExitSetup;
+  YAML::Node resolved;
+  if (!ReadBenchConfig("primscene bench perception", options.config, options.overrides, &sim_config, &base, &resolved))
+    return kExitSetup;
   // The segmentation stages of the registry, in its order; --backend picks among them.
   std::vector<std::string> known;
   for (const auto& stage : perception::AllStages())
@@ -332,6 +337,17 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
                    b.c_str(), all.c_str());
       return kExitSetup;
     }
+  // --out: the folder is staged now, so that one that cannot be made is a setup error before the
+  // bench runs, and a bench that fails leaves nothing behind.
+  std::unique_ptr<StagingDir> out_dir;
+  if (!options.out_dir.empty()) {
+    try {
+      out_dir = std::make_unique<StagingDir>(options.out_dir);
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "primscene bench perception: --out: %s\n", e.what());
+      return kExitSetup;
+    }
+  }
   // Why a judged surface is not matched, in the order the rule checks it: no single primitive holds
   // half its points (split: its points spread over primitives or left out), the best primitive has
   // the wrong type, or its parameters are off.
@@ -730,6 +746,70 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   if (std::any_of(backends.begin(), backends.end(), perception::ReadsPointLabels))
     std::printf("segment.labels: the simulator's surface labels as the segments, so the fit works on perfect parts: "
                 "a ceiling, not a method\n");
+  if (!out_dir) return kExitOk;
+
+  // --out: the same figures as above, for scripts.
+  auto count = [](int ok, int n) { return nlohmann::json{{"matched", ok}, {"judged", n}}; };
+  auto bins = [&](const int* ok, const int* n) {
+    nlohmann::json b = nlohmann::json::array();
+    for (int i = 0; i < kBins; ++i) b.push_back({{"width", kWidthNames[i]}, {"ok", ok[i]}, {"of", n[i]}});
+    return b;
+  };
+  nlohmann::json j;
+  j["config"] = options.config;
+  j["frames"] = rows[backends.front()].frames;
+  j["noise"] = sim_config.noise.enabled;
+  j["repeat"] = options.repeat;
+  j["ms_per_frame"] = options.repeat > 1 ? "mean of each frame's minimum over the runs" : "mean";
+  j["backends"] = nlohmann::json::array();
+  for (const std::string& backend : backends) {
+    const Row& r = rows[backend];
+    const double k = 1.0 / std::max(1, r.frames);
+    const double total = (r.pre + r.seg + r.fit) * k;
+    nlohmann::json b;
+    b["backend"] = backend;
+    b["ms"] = {{"preprocess", r.pre * k}, {"segment", r.seg * k}, {"fit", r.fit * k}, {"total", total}};
+    b["speed_vs_lccp"] = have_lccp && total > 0 ? nlohmann::json(lccp_total / total) : nlohmann::json(nullptr);
+    b["surfaces"] = count(r.matched, r.judged);
+    b["mean_iou"] = r.judged ? r.iou_sum / r.judged : 0.0;
+    b["unmatched"] = {{"split", r.split}, {"type", r.wrong_type}, {"parameters", r.off_parameters}};
+    b["frames_not_ok"] = r.failed_frames;
+    b["by_width"] = bins(r.width_matched, r.width_judged);
+    b["noise_allows"] = count(r.attainable_matched, r.attainable);
+    nlohmann::json fits;
+    for (const auto t : kFitted) {
+      const auto i = static_cast<size_t>(t);
+      fits[perception::ToString(t)] = {{"finished", r.fit_counts.finished[i] * k},
+                                       {"rejected_support", r.fit_counts.rejected_support[i] * k},
+                                       {"rejected_shape", r.fit_counts.rejected_shape[i] * k},
+                                       {"kept", r.fit_counts.kept[i] * k}};
+    }
+    b["fit_hypotheses_per_frame"] = fits;
+    j["backends"].push_back(b);
+  }
+  // The frames' own limits (the same for every backend): judged planes whose raw pixels' plane is
+  // within the tolerance, by fit, and judged cylinders and spheres whose own radius is.
+  {
+    const Row& r = rows[backends.front()];
+    nlohmann::json planes;
+    planes["least_squares"] = bins(r.planes_own_ok, r.planes);
+    planes["trimmed_least_squares"] = bins(r.planes_trimmed_ok, r.planes);
+    planes["inverse_range"] = bins(r.planes_range_ok, r.planes);
+    if (sim_config.noise.enabled && sim_config.noise.lateral_enabled) {
+      planes["shift_aware_majority"] = bins(r.planes_shift_ok[0], r.planes);
+      planes["shift_aware_noise_free"] = bins(r.planes_shift_ok[1], r.planes);
+    }
+    j["own_pixels"] = {{"planes_within_tolerance", planes}, {"round_within_tolerance", bins(r.round_own_ok, r.round)}};
+  }
+  try {
+    std::ofstream(out_dir->File("bench_perception.json")) << j.dump(1) << "\n";
+    WriteYamlFile(resolved, out_dir->File("config.yaml"));
+    out_dir->Commit();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "primscene bench perception: --out: %s\n", e.what());
+    return kExitFailure;
+  }
+  std::printf("wrote %s\n", options.out_dir.c_str());
   return kExitOk;
 }
 

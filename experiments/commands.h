@@ -62,6 +62,9 @@ struct BenchPerceptionOptions {
   // Each frame's extraction runs this many times; its stage times are the minimum over the runs
   // (the rest of a run is the same: the repeats must give identical primitives, or the bench fails).
   int repeat = 1;
+  // With a folder: bench_perception.json (every figure printed, per backend) and config.yaml (the
+  // resolved config) are written there, for sweeps and regression scripts; nothing when empty.
+  std::string out_dir;
 };
 int RunBenchPerception(const BenchPerceptionOptions& options);
 

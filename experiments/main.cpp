@@ -73,6 +73,8 @@ int main(int argc, char** argv) {
                    "runs per frame; stage times are each frame's minimum over them (steadier on a noisy machine)")
       ->capture_default_str()
       ->check(CLI::Range(1, 100));
+  bench_perception_cmd->add_option("--out", bench_perception.out_dir,
+                                   "also write bench_perception.json (the figures) and config.yaml (resolved) here");
   BenchSupervoxelsOptions bench_supervoxels;
   bench_supervoxels.config = PRIMSCENE_DEFAULT_CONFIG;
   auto* bench_supervoxels_cmd =

@@ -10,6 +10,7 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <set>
 #include <sstream>
 
 #include "primscene/perception/core/labelled_cloud.h"
@@ -493,6 +494,48 @@ std::vector<std::pair<int, int>> Counts(const std::string& line) {
     if (std::sscanf(line.c_str() + at, "(%d/%d)", &a, &b) == 2) pairs.emplace_back(a, b);
   }
   return pairs;
+}
+
+// bench perception --out: bench_perception.json holds the printed figures (per backend: matched /
+// judged, the width bins, the unmatched reasons) and config.yaml the resolved config with the
+// --set value; a folder that cannot be made is a setup error before the bench runs.
+TEST_F(PerceptionCli, BenchWritesItsFiguresAndTheResolvedConfig) {
+  const fs::path out_dir = dir_ / "bench_out";
+  const std::string out = Bench("--backend segment.organized --backend segment.euclidean --frames 2 "
+                                "--set perception.fit.ransac.min_inliers=25 --out " + out_dir.string());
+  const auto j = nlohmann::json::parse(ReadFile(out_dir / "bench_perception.json"));
+  EXPECT_EQ(j.at("frames"), 2);
+  ASSERT_EQ(j.at("backends").size(), 2u);
+  std::istringstream lines(out);
+  int rows = 0;
+  std::set<std::string> seen;  // each backend's first row is the main table's
+  for (std::string line; std::getline(lines, line);) {
+    for (const auto& b : j.at("backends")) {
+      const std::string name = b.at("backend");
+      if (line.rfind(name + " ", 0) != 0 || !seen.insert(name).second) continue;
+      ++rows;
+      const auto counts = Counts(line);
+      ASSERT_EQ(counts.size(), 1u) << line;
+      EXPECT_EQ(b.at("surfaces").at("matched"), counts[0].first) << name;
+      EXPECT_EQ(b.at("surfaces").at("judged"), counts[0].second) << name;
+      int judged = 0;
+      for (const auto& bin : b.at("by_width")) judged += bin.at("of").get<int>();
+      EXPECT_EQ(judged, counts[0].second) << name;
+      const auto& u = b.at("unmatched");
+      EXPECT_EQ(u.at("split").get<int>() + u.at("type").get<int>() + u.at("parameters").get<int>(),
+                counts[0].second - counts[0].first) << name;
+      EXPECT_GT(b.at("ms").at("total").get<double>(), 0) << name;
+    }
+  }
+  EXPECT_EQ(rows, 2) << out;
+  EXPECT_NE(ReadFile(out_dir / "config.yaml").find("min_inliers: 25"), std::string::npos);
+  std::ofstream(dir_ / "a_file") << "not a folder\n";
+  std::string failed;
+  EXPECT_EQ(RunCli("bench perception --config " + WriteConfig(Config()).string() +
+                       " --backend segment.organized --frames 1 --out " + (dir_ / "a_file" / "x").string(), &failed),
+            2);
+  EXPECT_NE(failed.find("--out"), std::string::npos) << failed;
+  EXPECT_EQ(failed.find("done"), std::string::npos) << "the bench ran: " << failed;
 }
 
 TEST_F(PerceptionCli, BenchSplitsTheMatchedSurfacesByVisibleWidth) {
