@@ -70,12 +70,34 @@ void CheckViewpoint(const std::string& path, const std::vector<std::string>& val
   if (!(q2 > 1e-12)) Malformed(path, "VIEWPOINT qw qx qy qz is not a rotation (all zero)");
 }
 
-// Non-empty lines from `is` on, up to `cap` (enough to know the body is long enough).
-uint64_t CountDataLines(std::istream& is, uint64_t cap) {
-  uint64_t n = 0;
-  for (std::string line; n < cap && std::getline(is, line);)
-    if (line.find_first_not_of(" \t\r") != std::string::npos) ++n;
-  return n;
+// Reads the first `rows` non-empty lines of an ASCII body from `is` and checks each value: PCL's
+// readers turn a word where a number belongs into 0 (PCD) or drop the point (PLY) without a word.
+// `row_values(r)` gives the number of values row r must hold (0: any number, for PLY lists) and
+// `value_name(r, k)` the field a value belongs to, for the message. Throws naming the file, the
+// line (of the file: `header_lines` precede the body) and the field; a body with fewer rows than
+// `rows` is reported as `short_body`.
+template <typename RowValues, typename ValueName>
+void CheckAsciiBody(const std::string& path, std::istream& is, uint64_t header_lines, uint64_t rows,
+                    RowValues&& row_values, ValueName&& value_name, const std::string& short_body) {
+  uint64_t row = 0, line_no = header_lines;
+  for (std::string line; row < rows && std::getline(is, line);) {
+    ++line_no;
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    const auto words = Tokens(line);
+    const size_t expected = row_values(row);
+    if (expected > 0 && words.size() != expected)
+      Malformed(path, "line " + std::to_string(line_no) + " holds " + std::to_string(words.size()) +
+                          " values, the header's fields " + std::to_string(expected));
+    for (size_t k = 0; k < words.size(); ++k) {
+      char* end = nullptr;
+      std::strtod(words[k].c_str(), &end);
+      if (end == words[k].c_str() || *end != '\0')
+        Malformed(path, "line " + std::to_string(line_no) + ": " + value_name(row, k) + " '" + words[k] +
+                            "' is not a number");
+    }
+    ++row;
+  }
+  if (row < rows) Malformed(path, short_body);
 }
 
 // PCL's PCD reader trusts the header (a binary body shorter than WIDTH x HEIGHT points is read past
@@ -89,7 +111,9 @@ void CheckPcd(const std::string& path) {
   uint64_t width = 0, height = 1, points = 0;
   bool have_width = false, have_points = false;
   std::string data;
+  uint64_t header_lines = 0;
   for (std::string line; data.empty() && std::getline(is, line);) {
+    ++header_lines;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const auto t = Tokens(line);
     if (t.empty() || t[0][0] == '#') continue;
@@ -151,8 +175,15 @@ void CheckPcd(const std::string& path) {
     if (body < 8 || !is.read(reinterpret_cast<char*>(sizes_u32), 8)) Malformed(path, "compressed body without its sizes");
     if (sizes_u32[0] > body - 8) Malformed(path, "compressed body shorter than it claims");
     if (sizes_u32[1] != points * point_bytes) Malformed(path, "compressed body does not hold the header's points");
-  } else if (CountDataLines(is, points) < points) {
-    Malformed(path, "ASCII body has fewer lines than the header's " + std::to_string(points) + " points");
+  } else {
+    // One value per field and COUNT entry on every line.
+    std::vector<std::string> names;
+    for (size_t k = 0; k < fields.size(); ++k)
+      for (uint64_t c = 0, n = std::stoull(counts[k]); c < n; ++c) names.push_back(fields[k]);
+    CheckAsciiBody(
+        path, is, header_lines, points, [&](uint64_t) { return names.size(); },
+        [&](uint64_t, size_t k) { return "field '" + names[k] + "'"; },
+        "ASCII body has fewer lines than the header's " + std::to_string(points) + " points");
   }
 }
 
@@ -170,11 +201,15 @@ void CheckPly(const std::string& path) {
     uint64_t count = 0;
     uint64_t min_row_bytes = 0;  // lists count with their length field only
     std::vector<std::string> properties;
+    bool has_list = false;  // rows of varying length
   };
   std::vector<Element> elements;
+  uint64_t cols = 0, rows = 0;  // obj_info num_cols / num_rows, 0 when absent
   std::string format, line;
   bool first = true, end = false;
+  uint64_t header_lines = 0;
   while (!end && std::getline(is, line)) {
+    ++header_lines;
     if (!line.empty() && line.back() == '\r') line.pop_back();
     const auto t = Tokens(line);
     if (first) {
@@ -182,7 +217,15 @@ void CheckPly(const std::string& path) {
       first = false;
       continue;
     }
-    if (t.empty() || t[0] == "comment" || t[0] == "obj_info") continue;
+    if (t.empty() || t[0] == "comment") continue;
+    if (t[0] == "obj_info") {  // num_cols / num_rows: an organized cloud's width and height (PCL reads them)
+      uint64_t v = 0;
+      if (t.size() == 3 && (t[1] == "num_cols" || t[1] == "num_rows")) {
+        if (!ParseU64(t[2], &v) || v == 0) Malformed(path, "malformed PLY header (obj_info " + t[1] + ")");
+        (t[1] == "num_cols" ? cols : rows) = v;
+      }
+      continue;
+    }
     if (t[0] == "format") {
       if (t.size() != 3 || (t[1] != "ascii" && t[1] != "binary_little_endian" && t[1] != "binary_big_endian"))
         Malformed(path, "malformed PLY header (format line)");
@@ -201,6 +244,7 @@ void CheckPly(const std::string& path) {
       } else if (t.size() == 5 && t[1] == "list" && kBytes.count(t[2]) && kBytes.count(t[3])) {
         e.min_row_bytes += kBytes.at(t[2]);
         e.properties.push_back(t[4]);
+        e.has_list = true;
       } else {
         Malformed(path, "malformed PLY header (property line '" + line + "')");
       }
@@ -220,15 +264,35 @@ void CheckPly(const std::string& path) {
   for (const char* f : {"x", "y", "z"})
     if (std::find(vertex->properties.begin(), vertex->properties.end(), f) == vertex->properties.end())
       Malformed(path, "no x, y, z fields");
+  if ((cols > 0) != (rows > 0) || (cols > 0 && cols * rows != vertex->count))
+    Malformed(path, "malformed PLY header (obj_info num_cols x num_rows " + std::to_string(cols) + " x " +
+                        std::to_string(rows) + " is not the vertex count " + std::to_string(vertex->count) + ")");
   const std::streamoff pos = is.tellg();
   const uint64_t body = pos < 0 ? 0 : file_size - static_cast<uint64_t>(pos);
   uint64_t need = 0;
   for (const auto& e : elements) need += format == "ascii" ? e.count : e.count * e.min_row_bytes;
   if (format != "ascii") {
     if (body < need) Malformed(path, "binary body shorter than the header's elements");
-  } else if (CountDataLines(is, need) < need) {
-    Malformed(path, "ASCII body has fewer lines than the header's elements");
+    return;
   }
+  // The rows of each element in header order; a row of an element with a list may hold any number
+  // of values.
+  auto element_of = [&](uint64_t row) -> const Element& {
+    size_t e = 0;
+    while (e + 1 < elements.size() && row >= elements[e].count) row -= elements[e++].count;
+    return elements[e];
+  };
+  CheckAsciiBody(
+      path, is, header_lines, need,
+      [&](uint64_t row) {
+        const Element& e = element_of(row);
+        return e.has_list ? size_t{0} : e.properties.size();
+      },
+      [&](uint64_t row, size_t k) {
+        const Element& e = element_of(row);
+        return e.name + (!e.has_list && k < e.properties.size() ? " property '" + e.properties[k] + "'" : " value");
+      },
+      "ASCII body has fewer lines than the header's elements");
 }
 
 void Rename(const std::string& tmp, const std::string& path) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <tuple>
 #include <vector>
 #include <filesystem>
 #include <fstream>
@@ -163,6 +164,42 @@ TEST(CloudIo, MalformedFilesThrowNotCrash) {
     }
     std::filesystem::remove(path);
   }
+}
+
+// A word where an ASCII body needs a number (PCL's PCD reader made it 0, its PLY reader dropped the
+// point), a line with too few values, and a PLY whose obj_info grid is not its vertex count are
+// refused, naming the file's line and the field; NaN values (invalid points) are read as they are.
+TEST(CloudIo, AsciiBodiesHoldNumbersOnly) {
+  const std::string pcd_head = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+                               "POINTS 3\nDATA ascii\n";
+  const std::string ply_head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                               "property float z\nend_header\n";
+  const std::vector<std::tuple<std::string, std::string, std::string>> bad = {
+      {"word.pcd", pcd_head + "0 0 1\n0.1 abc 1\n0 0 2\n", "line 11: field 'y' 'abc' is not a number"},
+      {"short_line.pcd", pcd_head + "0 0 1\n0.1 1\n0 0 2\n", "line 11 holds 2 values, the header's fields 3"},
+      {"word.ply", ply_head + "0 0 1\n0 0 2\n1 2 x3\n", "line 10: vertex property 'z' 'x3' is not a number"},
+      {"grid.ply", "ply\nformat ascii 1.0\nobj_info num_cols 5\nobj_info num_rows 5\n" + ply_head.substr(21) +
+                       "0 0 1\n0 0 2\n0 0 3\n",
+       "malformed PLY header (obj_info num_cols x num_rows 5 x 5 is not the vertex count 3)"},
+  };
+  for (const auto& [name, text, message] : bad) {
+    const std::string path = Temp(name);
+    { std::ofstream(path) << text; }
+    try {
+      ReadCloud(path);
+      ADD_FAILURE() << name << ": no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": " + message), std::string::npos) << name << ": " << e.what();
+    }
+    std::filesystem::remove(path);
+  }
+  const std::string path = Temp("nan.pcd");
+  { std::ofstream(path) << pcd_head << "0 0 1\nnan nan nan\n0 0 2\n"; }
+  const auto cloud = ReadCloud(path);
+  ASSERT_EQ(cloud->size(), 3u);
+  EXPECT_TRUE(std::isnan((*cloud)[1].x));
+  EXPECT_FLOAT_EQ((*cloud)[2].z, 2.f);
+  std::filesystem::remove(path);
 }
 
 // A PCD's VIEWPOINT is the sensor pose: every field must be a finite number and the quaternion a
