@@ -186,10 +186,19 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   }
   const std::vector<BoxSet> arm_sets = arm_path.empty() ? std::vector<BoxSet>{} : ReadArmBoxes(arm_path);
   seq.has_arm_boxes_ = !arm_sets.empty();
+  // Every image a frame will read must exist: a missing one is found here, before any frame is
+  // processed, with the index file's line (not when its frame's turn comes).
+  auto image = [&](const char* index, const Line& line) {
+    const std::string path = (fs::path(folder) / line.fields[0]).string();
+    if (!fs::is_regular_file(path))
+      throw std::runtime_error((fs::path(folder) / index).string() + ":" + std::to_string(line.number) + ": " +
+                               line.fields[0] + ": no such file");
+    return path;
+  };
   for (const auto& line : depth) {
     Entry e;
     e.stamp_s = line.stamp;
-    e.depth = (fs::path(folder) / line.fields[0]).string();
+    e.depth = image("depth.txt", line);
     const int p = Nearest(poses, line.stamp, config.max_time_difference_s);
     if (p < 0) {
       std::ostringstream msg;
@@ -211,11 +220,11 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
       e.arm_boxes = Placed(arm_sets[a], e.T_world_camera);
     }
     const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
-    if (c >= 0) e.rgb = (fs::path(folder) / rgb[c].fields[0]).string();
+    if (c >= 0) e.rgb = image("rgb.txt", rgb[c]);
     if (seq.has_labels_) {
       const int l = Nearest(labels, line.stamp, config.max_time_difference_s);
       if (l < 0) throw std::runtime_error(folder + "/labels.txt: no label image for depth frame " + line.fields[0]);
-      e.labels = (fs::path(folder) / labels[l].fields[0]).string();
+      e.labels = image("labels.txt", labels[l]);
     }
     seq.entries_.push_back(e);
   }

@@ -75,6 +75,22 @@ TEST_F(TumReader, MalformedPoseFieldsNameTheFileLineAndField) {
   ExpectError({file, "no pose within", "1.000000"});
 }
 
+// An image an index file names but the folder lacks is found when the sequence is opened (before
+// any frame is processed), naming the index file, its line and the image; an rgb line no depth
+// frame uses is not checked.
+TEST_F(TumReader, MissingImagesAreFoundWhenOpening) {
+  fs::create_directories(dir_ / "rgb");
+  const cv::Mat colour(3, 4, CV_8UC3, cv::Scalar(10, 20, 30));
+  cv::imwrite((dir_ / "rgb" / "0.000000.png").string(), colour);
+  Write("rgb.txt", "# colour\n0.000000 rgb/0.000000.png\n0.500000 rgb/unused.png\n1.000000 rgb/1.000000.png\n");
+  ExpectError({"rgb.txt:4: rgb/1.000000.png: no such file"});
+  cv::imwrite((dir_ / "rgb" / "1.000000.png").string(), colour);
+  const auto seq = TumSequence::Open(dir_.string());
+  EXPECT_FALSE(seq.Load(1).bgr.empty());
+  fs::remove(dir_ / "depth" / "1.000000.png");
+  ExpectError({"depth.txt:3: depth/1.000000.png: no such file"});
+}
+
 TEST_F(TumReader, ArmBoxesArePlacedByEachFramesPose) {
   // Frame 0: two boxes (the second 1 m in front of the camera, turned 90 deg about the camera's
   // x); frame 1: one box, given 10 ms early (within the 20 ms tolerance). Comments after the
