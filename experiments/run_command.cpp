@@ -3,6 +3,7 @@
 // scene is covered, like Fig. 6). Writes results/<name>/ (metrics.csv, fig6.png, fig7.png, the
 // final model, snapshots, config.yaml) and prints a summary table.
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -35,7 +36,10 @@ using Clock = std::chrono::steady_clock;
 double Ms(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double, std::milli>(b - a).count(); }
 
 struct ExperimentSettings {
-  std::vector<int> snapshot_views{9, 29, 57};  // 0-based views drawn with the fused primitives
+  // 0-based views drawn with the fused primitives. The defaults (the 58-view kitchen's) that a
+  // shorter trajectory lacks are skipped; a view given in the config must be on the trajectory.
+  std::vector<int> snapshot_views{9, 29, 57};
+  bool snapshot_views_given = false;
   bool plots = true;       // fig6.png / fig7.png through matplotlib
   int repeat = 1;          // run the trajectory this many times (memory-growth studies), >= 1
   int score_every = 1;     // score every k-th view (and always the last), >= 1
@@ -48,7 +52,15 @@ struct ExperimentSettings {
 void Read(ConfigReader& root, ExperimentSettings* s) {
   ConfigReader r = root.Child("experiment");
   std::vector<double> views(s->snapshot_views.begin(), s->snapshot_views.end());
+  s->snapshot_views_given = r.Has("snapshot_views");
   r.Read("snapshot_views", &views);
+  for (size_t k = 0; k < views.size(); ++k)  // the trajectory's length is checked once it is known
+    if (!(views[k] >= 0) || views[k] != std::floor(views[k]) || views[k] > 1e9) {
+      char value[32];
+      std::snprintf(value, sizeof value, "%g", views[k]);
+      throw ConfigError("experiment.snapshot_views[" + std::to_string(k) + "]: " + value +
+                        " is not a view index (an integer >= 0) (" + root.file() + ")");
+    }
   s->snapshot_views.assign(views.begin(), views.end());
   r.Read("plots", &s->plots);
   r.Read("repeat", &s->repeat, 1, 1000);
@@ -169,6 +181,24 @@ int RunExperiment(const RunOptions& options) {
     // per view (snapshots render their own colour image).
     sim_config.render.rgb = perception_settings.extraction.preprocess.colour_edges.enabled;
     simulator = std::make_unique<sim::Simulator>(sim_config);
+    // Snapshot views: one given in the config must be on the trajectory; the defaults it lacks are
+    // dropped, and the resolved config then lists the views drawn, so that it repeats the run.
+    const size_t views = simulator->num_views();
+    for (size_t k = 0; settings.snapshot_views_given && k < settings.snapshot_views.size(); ++k)
+      if (static_cast<size_t>(settings.snapshot_views[k]) >= views)
+        throw ConfigError("experiment.snapshot_views[" + std::to_string(k) + "]: view " +
+                          std::to_string(settings.snapshot_views[k]) + " is beyond the trajectory's " +
+                          std::to_string(views) + " views (0-based) (" + reader.file() + ")");
+    const size_t given = settings.snapshot_views.size();
+    settings.snapshot_views.erase(std::remove_if(settings.snapshot_views.begin(), settings.snapshot_views.end(),
+                                                 [&](int v) { return static_cast<size_t>(v) >= views; }),
+                                  settings.snapshot_views.end());
+    if (settings.snapshot_views.size() != given) {
+      YAML::Node drawn(YAML::NodeType::Sequence);
+      for (int v : settings.snapshot_views) drawn.push_back(v);
+      drawn.SetStyle(YAML::EmitterStyle::Flow);
+      resolved["experiment"]["snapshot_views"] = drawn;
+    }
     if (matplotlib.valid() && matplotlib.get() != 0)
       throw ConfigError("experiment.plots: " + std::string(kPython) +
                         " with matplotlib is needed for fig6/fig7 (scripts/setup.sh installs python3-matplotlib), "

@@ -1065,6 +1065,29 @@ TEST_F(PerceptionCli, ExtractUsesAPcdsOwnNormals) {
   EXPECT_FALSE(fs::exists(dir_ / "o"));
 }
 
+// experiment.snapshot_views: a view the config names must be on the trajectory and an integer >= 0
+// (a setup error naming the entry; they were skipped without a word); the defaults (the 58-view
+// kitchen's 9, 29, 57) that a 3-view trajectory lacks are dropped, and the resolved config lists
+// the views drawn, so that `run DIR/config.yaml` runs again.
+TEST_F(PerceptionCli, SnapshotViewsMustBeOnTheTrajectory) {
+  const auto c = WriteConfig(Config("experiment: {plots: false}\n"));
+  std::string out;
+  for (const auto& [views, message] : std::vector<std::pair<std::string, std::string>>{
+           {"[1,3]", "experiment.snapshot_views[1]: view 3 is beyond the trajectory's 3 views"},
+           {"[-1]", "experiment.snapshot_views[0]: -1 is not a view index"},
+           {"[0.5]", "experiment.snapshot_views[0]: 0.5 is not a view index"}}) {
+    EXPECT_EQ(RunCli("run " + c.string() + " --set experiment.snapshot_views=" + views + " --out " + (dir_ / "o").string(), &out), 2);
+    EXPECT_NE(out.find(message), std::string::npos) << out;
+    EXPECT_FALSE(fs::exists(dir_ / "o"));
+  }
+  ASSERT_EQ(RunCli("run " + c.string() + " --set experiment.snapshot_views=[2] --out " + (dir_ / "given").string(), &out), 0) << out;
+  EXPECT_TRUE(fs::exists(dir_ / "given" / "snapshots" / "view_002.png"));
+  ASSERT_EQ(RunCli("run " + c.string() + " --out " + (dir_ / "defaults").string(), &out), 0) << out;
+  EXPECT_NE(ReadFile(dir_ / "defaults" / "config.yaml").find("snapshot_views: []"), std::string::npos);
+  ASSERT_EQ(RunCli("run " + (dir_ / "defaults" / "config.yaml").string() + " --out " + (dir_ / "again").string(), &out), 0)
+      << out;
+}
+
 // A recorded sequence with a malformed pose file: `extract` and `fuse` name the file, its line and
 // the field, exit 2 and write nothing (a number that is not one aborted both, a NaN went through).
 TEST_F(PerceptionCli, MalformedPosesAreSetupErrorsWithNoOutput) {
