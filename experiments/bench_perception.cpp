@@ -341,6 +341,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   // bench runs, and a bench that fails leaves nothing behind.
   std::unique_ptr<StagingDir> out_dir;
   if (!options.out_dir.empty()) {
+    if (!OutputFolderUsable("primscene bench perception", options.out_dir)) return kExitSetup;
     try {
       out_dir = std::make_unique<StagingDir>(options.out_dir);
     } catch (const std::exception& e) {

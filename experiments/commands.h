@@ -1,7 +1,10 @@
 // Subcommands of the primscene CLI. Each returns the process exit code.
 #pragma once
 
+#include <cstdio>
+#include <filesystem>
 #include <string>
+#include <system_error>
 #include <vector>
 
 namespace primscene::cli {
@@ -10,6 +13,17 @@ namespace primscene::cli {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitSetup = 2;
+
+// False, with a message after `command`, when `out_dir` exists and is not a folder: the result
+// would replace it (an older result, a folder, is replaced). Checked with the setup, so it is a
+// setup error.
+inline bool OutputFolderUsable(const char* command, const std::string& out_dir) {
+  std::error_code ec;
+  const auto status = std::filesystem::symlink_status(out_dir, ec);
+  if (ec || !std::filesystem::exists(status) || std::filesystem::is_directory(status)) return true;
+  std::fprintf(stderr, "%s: --out %s exists and is not a folder\n", command, out_dir.c_str());
+  return false;
+}
 
 struct RenderOptions {
   std::string config;

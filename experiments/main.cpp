@@ -1,6 +1,8 @@
 // primscene: simulation-driven testbed for primitive-based semantic scene perception.
 #include <malloc.h>
 
+#include <limits>
+
 #include <CLI/CLI.hpp>
 #include <pcl/console/print.h>
 
@@ -12,6 +14,8 @@
 
 int main(int argc, char** argv) {
   using namespace primscene::cli;
+  // Counts of frames: CLI::PositiveNumber's message gave its range as 0 to 1.8e308.
+  const CLI::Range kPositive(1, std::numeric_limits<int>::max());
   // Keep freed memory in the heap for the next frame instead of glibc's default: buffers above a
   // (dynamically raised) threshold come from fresh mmap pages, and first-touch page faults are
   // very expensive on virtual machines (the same frame's normals took 34 ms instead of 5.5 ms
@@ -42,7 +46,7 @@ int main(int argc, char** argv) {
   auto* bench_render_cmd = bench_cmd->add_subcommand("render", "ms per 640x480 labelled depth frame, with and without RGB");
   bench_render_cmd->add_option("--config", bench_render.config, "scene config")->capture_default_str();
   bench_render_cmd->add_option("--set", bench_render.overrides, "override a config value");
-  bench_render_cmd->add_option("--frames", bench_render.frames, "timed frames per mode")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_render_cmd->add_option("--frames", bench_render.frames, "timed frames per mode")->capture_default_str()->check(kPositive);
 
   ExtractOptions extract;
   auto* extract_cmd = app.add_subcommand("extract", "Primitive extraction on a PCD/PLY file, a TUM folder or a render config");
@@ -65,7 +69,7 @@ int main(int argc, char** argv) {
   auto* bench_perception_cmd = bench_cmd->add_subcommand("perception", "Every segmentation backend on the kitchen frames");
   bench_perception_cmd->add_option("--config", bench_perception.config, "experiment config")->capture_default_str();
   bench_perception_cmd->add_option("--set", bench_perception.overrides, "override a config value");
-  bench_perception_cmd->add_option("--frames", bench_perception.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_perception_cmd->add_option("--frames", bench_perception.frames, "views used")->capture_default_str()->check(kPositive);
   bench_perception_cmd->add_option("--backend", bench_perception.backends, "only these segmentation stages (repeatable)");
   bench_perception_cmd->add_flag("--details", bench_perception.details, "list every unmatched surface");
   bench_perception_cmd
@@ -81,12 +85,18 @@ int main(int argc, char** argv) {
       bench_cmd->add_subcommand("supervoxels", "segment.lccp's supervoxels: own and PCL's, ms per frame, identical?");
   bench_supervoxels_cmd->add_option("--config", bench_supervoxels.config, "experiment config")->capture_default_str();
   bench_supervoxels_cmd->add_option("--set", bench_supervoxels.overrides, "override a config value");
-  bench_supervoxels_cmd->add_option("--frames", bench_supervoxels.frames, "views used")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_supervoxels_cmd->add_option("--frames", bench_supervoxels.frames, "views used")->capture_default_str()->check(kPositive);
   int fusion_frames = 60;
   auto* bench_fusion_cmd = bench_cmd->add_subcommand("fusion", "Fusion time per frame with 10^3, 10^4, 10^5 stored primitives");
-  bench_fusion_cmd->add_option("--frames", fusion_frames, "timed frames")->capture_default_str()->check(CLI::PositiveNumber);
+  bench_fusion_cmd->add_option("--frames", fusion_frames, "timed frames")->capture_default_str()->check(kPositive);
 
-  CLI11_PARSE(app, argc, argv);
+  // A command line that cannot be parsed is a setup error like any other (exit 2), not CLI11's own
+  // codes (105, 106, ...); --help still exits 0.
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? kExitOk : kExitSetup;
+  }
   // PCL reports degenerate RANSAC samples ("collinear") as errors; they are normal outcomes here and
   // would flood the log, and every real failure reaches us as a status or an exception.
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);

@@ -31,6 +31,7 @@ int RunRender(const RenderOptions& options) {
   const std::string out_dir = options.out_dir.empty()
                                   ? "results/" + std::filesystem::path(options.config).stem().string()
                                   : options.out_dir;
+  if (!OutputFolderUsable("primscene render", out_dir)) return kExitSetup;
   try {
     const auto& cfg = simulator->config();
     sim::TumWriter writer(out_dir, cfg.export_config.frame_pcds, cfg.noise.enabled && cfg.noise.pose_noise_enabled);

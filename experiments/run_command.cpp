@@ -209,6 +209,7 @@ int RunExperiment(const RunOptions& options) {
   }
   const std::string name = std::filesystem::path(options.config).stem().string();
   const std::string out_dir = options.out_dir.empty() ? "results/" + name : options.out_dir;
+  if (!OutputFolderUsable("primscene run", out_dir)) return kExitSetup;
   const bool tty = isatty(fileno(stdout));
   try {
     sim::Simulator& sim = *simulator;

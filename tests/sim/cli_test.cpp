@@ -1088,6 +1088,30 @@ TEST_F(PerceptionCli, SnapshotViewsMustBeOnTheTrajectory) {
       << out;
 }
 
+// --out naming an existing file (not a folder) is a setup error for every command that writes a
+// result, and the file is left as it was: it used to be replaced by the result folder. A command
+// line CLI11 cannot parse exits 2 as well, not with CLI11's own codes (105, 106).
+TEST_F(PerceptionCli, OutputNamingAFileAndBadCommandLinesAreSetupErrors) {
+  const fs::path seq = Record(/*frame_pcds=*/true);
+  const fs::path file = dir_ / "a_file";
+  std::ofstream(file) << "keep\n";
+  const std::string render = WriteConfig(Config(), "render.yaml").string();
+  const std::string run = WriteConfig(Config("experiment: {plots: false}\n"), "run.yaml").string();
+  const std::string pcd = (seq / "clouds" / "0.000000.pcd").string();
+  std::string out;
+  for (const std::string& command : {"render " + render, "run " + run, "extract " + pcd, "fuse " + seq.string(),
+                                     "bench perception --config " + render + " --frames 1 --backend segment.organized"}) {
+    EXPECT_EQ(RunCli(command + " --out " + file.string(), &out), 2) << command << "\n" << out;
+    EXPECT_NE(out.find("--out " + file.string() + " exists and is not a folder"), std::string::npos) << out;
+    EXPECT_EQ(ReadFile(file), "keep\n") << command;
+  }
+  for (const char* command : {"bench fusion --frames 0", "run --bogus", "", "bench perception --frames abc"}) {
+    EXPECT_EQ(RunCli(command, &out), 2) << command << "\n" << out;
+    EXPECT_NE(out.find("Run with --help"), std::string::npos) << out;
+  }
+  EXPECT_EQ(RunCli("--help", &out), 0);
+}
+
 // A recorded sequence with a malformed pose file: `extract` and `fuse` name the file, its line and
 // the field, exit 2 and write nothing (a number that is not one aborted both, a NaN went through).
 TEST_F(PerceptionCli, MalformedPosesAreSetupErrorsWithNoOutput) {

@@ -1,6 +1,7 @@
 // An output folder that appears whole or not at all: everything is written into a hidden staging
 // folder beside the target, which Commit() renames into place (replacing an older result). If the
-// run fails before Commit(), the destructor removes the staging folder.
+// run fails before Commit(), the destructor removes the staging folder. A target that exists and is
+// not a folder (a file, a link) is refused when the staging folder is made, never replaced.
 #pragma once
 
 #include <string>
