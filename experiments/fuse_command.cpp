@@ -51,7 +51,15 @@ int RunFuse(const FuseOptions& options) {
     perception::GroundTruthCloud G;
     try {
       seq = perception::TumSequence::Open(options.input, tum_config);
-      if (!ground_truth.empty()) G = perception::ToGroundTruth(*perception::ReadCloud(ground_truth));
+      if (!ground_truth.empty()) {
+        // The indices read each point's segment from its label: without the field every point
+        // would be segment 0 and the scores meaningless.
+        perception::CloudFileInfo info;
+        const auto cloud = perception::ReadCloud(ground_truth, nullptr, &info);
+        if (!info.has_label)
+          throw std::runtime_error("ground_truth: " + ground_truth + " has no label field (the segment of each point)");
+        G = perception::ToGroundTruth(*cloud);
+      }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "primscene fuse: %s\n", e.what());
       return kExitSetup;

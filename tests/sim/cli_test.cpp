@@ -1112,6 +1112,23 @@ TEST_F(PerceptionCli, OutputNamingAFileAndBadCommandLinesAreSetupErrors) {
   EXPECT_EQ(RunCli("--help", &out), 0);
 }
 
+// fuse's ground_truth must carry the points' segments in a label field: without it every point was
+// segment 0 and the indices were computed on that without a word.
+TEST_F(PerceptionCli, FuseGroundTruthNeedsItsLabels) {
+  const fs::path seq = Record();
+  pcl::PointCloud<pcl::PointXYZ> bare;
+  for (int i = 0; i < 10; ++i) bare.push_back(pcl::PointXYZ(0.1f * i, 0, 1));
+  const fs::path unlabelled = dir_ / "unlabelled.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileBinary(unlabelled.string(), bare), 0);
+  std::string out;
+  EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + unlabelled.string() + " --out " + (dir_ / "o").string(), &out), 2);
+  EXPECT_NE(out.find("ground_truth: " + unlabelled.string() + " has no label field"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir_ / "o"));
+  EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + (seq / "gt_cloud.pcd").string() + " --out " +
+                       (dir_ / "ok").string(), &out), 0) << out;
+  EXPECT_NE(out.find("final: InlierIndex"), std::string::npos) << out;
+}
+
 // A recorded sequence with a malformed pose file: `extract` and `fuse` name the file, its line and
 // the field, exit 2 and write nothing (a number that is not one aborted both, a NaN went through).
 TEST_F(PerceptionCli, MalformedPosesAreSetupErrorsWithNoOutput) {
