@@ -31,19 +31,28 @@ Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale) {
   }
   auto num = [&](const char* key) {
     if (!root[key]) throw std::runtime_error(path + ": missing '" + key + "'");
+    double v = 0;
     try {
-      return root[key].as<double>();
+      v = root[key].as<double>();
     } catch (const YAML::Exception&) {
       throw std::runtime_error(path + ": '" + key + "' is not a number");
     }
+    if (!std::isfinite(v)) throw std::runtime_error(path + ": '" + key + "' is not finite");
+    return v;
+  };
+  auto pixels = [&](const char* key) {  // an image side: a whole number of pixels
+    const double v = num(key);
+    if (v != std::floor(v) || v < 1 || v > 1e5)
+      throw std::runtime_error(path + ": '" + key + "' must be a whole number of pixels in [1, 100000]");
+    return static_cast<int>(v);
   };
   Intrinsics K;
   K.fx_px = num("fx");
   K.fy_px = num("fy");
   K.cx_px = num("cx");
   K.cy_px = num("cy");
-  K.width_px = static_cast<int>(num("width"));
-  K.height_px = static_cast<int>(num("height"));
+  K.width_px = pixels("width");
+  K.height_px = pixels("height");
   if (!K.Valid()) throw std::runtime_error(path + ": fx, fy, width and height must be > 0");
   if (depth_scale && root["depth_scale"]) {
     *depth_scale = num("depth_scale");

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "primscene/perception/io/tum_reader.h"
 
@@ -89,6 +91,21 @@ TEST_F(TumReader, MissingImagesAreFoundWhenOpening) {
   EXPECT_FALSE(seq.Load(1).bgr.empty());
   fs::remove(dir_ / "depth" / "1.000000.png");
   ExpectError({"depth.txt:3: depth/1.000000.png: no such file"});
+}
+
+// camera.yaml: every number finite and the image sides whole pixels (an infinite cx or depth_scale
+// was taken, and made every point invalid or every depth 0; a width of 4.5 was cut to 4).
+TEST_F(TumReader, CameraFileNumbersMustBeFiniteAndSidesWholePixels) {
+  const std::string base = "fx: 2\nfy: 2\ncy: 1\nheight: 3\n";
+  for (const auto& [fields, message] : std::vector<std::pair<std::string, std::string>>{
+           {"cx: .inf\nwidth: 4\n", "camera.yaml: 'cx' is not finite"},
+           {"cx: 1.5\nwidth: 4.5\n", "camera.yaml: 'width' must be a whole number of pixels"},
+           {"cx: 1.5\nwidth: 4\ndepth_scale: .inf\n", "camera.yaml: 'depth_scale' is not finite"}}) {
+    Write("camera.yaml", base + fields);
+    ExpectError({message});
+  }
+  Write("camera.yaml", base + "cx: 1.5\nwidth: 4\ndepth_scale: 1000\n");
+  EXPECT_FLOAT_EQ(TumSequence::Open(dir_.string()).Load(0).depth_m.at<float>(0, 0), 5.f);
 }
 
 TEST_F(TumReader, ArmBoxesArePlacedByEachFramesPose) {
