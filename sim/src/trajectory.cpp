@@ -1,5 +1,6 @@
 #include "primscene/sim/trajectory.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -35,6 +36,8 @@ void Read(ConfigReader& r, TrajectoryConfig* c) {
       }
       const std::string key = "poses[" + std::to_string(i) + "]";
       if (v.size() != 7) throw ConfigError(r.Where(key, "expected [tx, ty, tz, qx, qy, qz, qw]"));
+      if (!std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); }))
+        throw ConfigError(r.Where(key, "contains a non-finite number"));
       Eigen::Quaterniond q(v[6], v[3], v[4], v[5]);
       if (!(q.norm() > 1e-6)) throw ConfigError(r.Where(key, "zero quaternion"));
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();

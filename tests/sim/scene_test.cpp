@@ -291,6 +291,10 @@ TEST(Trajectory, BadKeyframesAreConfigErrors) {
   EXPECT_NE(error("{keyframes: [{view: 0, base: [1, 2]}]}").find("keyframes[0].base"), std::string::npos);
   EXPECT_NE(error("{keyframes: [{view: 0, nek: [1, 2, 3]}]}").find("keyframes[0].nek"), std::string::npos);
   EXPECT_NE(error("{type: poses, poses: [[0, 0, 1]]}").find("poses[0]"), std::string::npos);
+  // A NaN pose placed the camera nowhere: the render then failed with "the ground-truth cloud is empty".
+  EXPECT_NE(error("{type: poses, poses: [[0, 0, 1, 0, 0, 0, 1], [0, .nan, 1, 0, 0, 0, 1]]}")
+                .find("poses[1]: contains a non-finite number"),
+            std::string::npos);
   EXPECT_NE(error("{type: spline}").find("type"), std::string::npos);
   EXPECT_NE(error("{keyframes: []}").find("keyframes"), std::string::npos);
 }
