@@ -197,6 +197,8 @@ void Read(ConfigReader& r, const std::string& base_dir, SceneConfig* c) {
     o.Read("pos", &p.pos, 3);
     o.Read("euler_deg", &p.euler_deg, 3);
     o.Read("rgba", &p.rgba, 4);
+    for (double v : p.rgba)
+      if (!(v >= 0 && v <= 1)) throw ConfigError(o.Where("rgba", "every component must be in [0, 1]"));
     c->objects.push_back(p);
   }
 }

@@ -180,6 +180,31 @@ TEST(Scene, ObjectsPlacedByConfig) {
     EXPECT_EQ(e.path().filename().string().rfind(".primscene-", 0), std::string::npos) << e.path();
 }
 
+// scene.objects: every placed object's fields are checked when the config is read, each error
+// naming the object's entry and field (an rgba component of 2 used to pass to MuJoCo as it was).
+TEST(Scene, PlacedObjectFieldsAreChecked) {
+  auto error = [](const std::string& objects) -> std::string {
+    try {
+      ConfigReader r(YAML::Load("{model: m.xml, objects: [" + objects + "]}"), "s.yaml");
+      SceneConfig c;
+      Read(r, ".", &c);
+      r.Finish();
+    } catch (const ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string box = "{name: b, class: box, type: box, size: [0.1, 0.1, 0.1], pos: [1, 0, 0]";
+  EXPECT_EQ(error(box + "}"), "");
+  EXPECT_NE(error(box + ", rgba: [1, 0, 0, 2]}").find("objects[0].rgba: every component must be in [0, 1]"),
+            std::string::npos);
+  EXPECT_NE(error("{name: b, class: box, type: box, size: [0.1, -1, 0.1], pos: [1, 0, 0]}").find("objects[0].size"),
+            std::string::npos);
+  EXPECT_NE(error(box + "}, " + box + "}").find("objects[1].name: duplicate object name 'b'"), std::string::npos);
+  EXPECT_NE(error("{name: b, class: box, type: pill, size: [0.1], pos: [1, 0, 0]}").find("objects[0].type"),
+            std::string::npos);
+}
+
 class BadScene : public ::testing::Test {
  protected:
   void SetUp() override {
