@@ -2,10 +2,11 @@
 #pragma once
 
 #include <cstdio>
-#include <filesystem>
+#include <exception>
 #include <string>
-#include <system_error>
 #include <vector>
+
+#include "primscene/perception/core/staging_dir.h"
 
 namespace primscene::cli {
 
@@ -14,15 +15,16 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitSetup = 2;
 
-// False, with a message after `command`, when `out_dir` exists and is not a folder: the result
-// would replace it (an older result, a folder, is replaced). Checked with the setup, so it is a
-// setup error.
+// False, with a message after `command`, when `out_dir` exists and is not a folder
+// (RequireOutputFolder): called with the setup, so that it is a setup error.
 inline bool OutputFolderUsable(const char* command, const std::string& out_dir) {
-  std::error_code ec;
-  const auto status = std::filesystem::symlink_status(out_dir, ec);
-  if (ec || !std::filesystem::exists(status) || std::filesystem::is_directory(status)) return true;
-  std::fprintf(stderr, "%s: --out %s exists and is not a folder\n", command, out_dir.c_str());
-  return false;
+  try {
+    RequireOutputFolder(out_dir);
+    return true;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: --out %s\n", command, e.what());
+    return false;
+  }
 }
 
 struct RenderOptions {

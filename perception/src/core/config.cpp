@@ -1,5 +1,8 @@
 #include "primscene/perception/core/config.h"
 
+#include <cctype>
+#include <cstdlib>
+
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -345,6 +348,15 @@ void WriteYamlFile(const YAML::Node& node, const std::string& path) {
     f << "# resolved configuration written by primscene (every default filled in)\n" << out.c_str() << "\n";
   }
   std::filesystem::rename(tmp, path);
+}
+
+bool ParseNumber(const std::string& text, double* value) {
+  if (text.empty() || std::isspace(static_cast<unsigned char>(text[0]))) return false;  // strtod skips it
+  char* end = nullptr;
+  const double v = std::strtod(text.c_str(), &end);
+  if (end == text.c_str() || *end != '\0') return false;
+  *value = v;
+  return true;
 }
 
 }  // namespace primscene

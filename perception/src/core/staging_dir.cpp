@@ -9,15 +9,19 @@ namespace fs = std::filesystem;
 
 namespace primscene {
 
+void RequireOutputFolder(const std::string& target) {
+  std::error_code ec;
+  const fs::file_status status = fs::symlink_status(target, ec);
+  if (!ec && fs::exists(status) && !fs::is_directory(status))
+    throw std::runtime_error(target + " exists and is not a folder");
+}
+
 StagingDir::StagingDir(const std::string& target) {
   fs::path out(target);
   if (out.filename().empty()) out = out.parent_path();
   if (out.empty()) throw std::runtime_error("empty output folder name");
   target_ = out.string();
-  // An older result (a folder) is replaced at Commit(); anything else by that name is not ours.
-  std::error_code exists_ec;
-  if (fs::exists(fs::symlink_status(out, exists_ec)) && !fs::is_directory(fs::symlink_status(out, exists_ec)))
-    throw std::runtime_error("output folder " + target_ + " exists and is not a folder");
+  RequireOutputFolder(target_);
   const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
   staging_ = (parent / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))).string();
   std::error_code ec;

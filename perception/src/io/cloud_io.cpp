@@ -18,6 +18,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "primscene/perception/core/config.h"
+
 namespace primscene::perception {
 namespace {
 
@@ -60,10 +62,8 @@ void CheckViewpoint(const std::string& path, const std::vector<std::string>& val
   double q2 = 0;
   for (size_t i = 0; i < 7; ++i) {
     const std::string& word = values[i];
-    char* end = nullptr;
-    const double v = std::strtod(word.c_str(), &end);
-    if (end == word.c_str() || *end != '\0')
-      Malformed(path, std::string("VIEWPOINT ") + kNames[i] + " '" + word + "' is not a number");
+    double v = 0;
+    if (!ParseNumber(word, &v)) Malformed(path, std::string("VIEWPOINT ") + kNames[i] + " '" + word + "' is not a number");
     if (!std::isfinite(v)) Malformed(path, std::string("VIEWPOINT ") + kNames[i] + " '" + word + "' is not finite");
     if (i >= 3) q2 += v * v;
   }
@@ -79,22 +79,32 @@ void CheckViewpoint(const std::string& path, const std::vector<std::string>& val
 template <typename RowValues, typename ValueName>
 void CheckAsciiBody(const std::string& path, std::istream& is, uint64_t header_lines, uint64_t rows,
                     RowValues&& row_values, ValueName&& value_name, const std::string& short_body) {
+  // Each line is scanned in place with strtod (no words copied out): PCL's reader parses the body
+  // again, and on a 640 x 480 ASCII cloud the check took as long again as tokenising every line.
   uint64_t row = 0, line_no = header_lines;
+  auto blank = [](char c) { return c == ' ' || c == '\t' || c == '\r'; };
   for (std::string line; row < rows && std::getline(is, line);) {
     ++line_no;
     if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
-    const auto words = Tokens(line);
-    const size_t expected = row_values(row);
-    if (expected > 0 && words.size() != expected)
-      Malformed(path, "line " + std::to_string(line_no) + " holds " + std::to_string(words.size()) +
-                          " values, the header's fields " + std::to_string(expected));
-    for (size_t k = 0; k < words.size(); ++k) {
+    size_t values = 0;
+    for (const char* p = line.c_str();;) {
+      while (blank(*p)) ++p;
+      if (*p == '\0') break;
       char* end = nullptr;
-      std::strtod(words[k].c_str(), &end);
-      if (end == words[k].c_str() || *end != '\0')
-        Malformed(path, "line " + std::to_string(line_no) + ": " + value_name(row, k) + " '" + words[k] +
-                            "' is not a number");
+      std::strtod(p, &end);
+      if (end == p || (*end != '\0' && !blank(*end))) {
+        const char* stop = p;
+        while (*stop != '\0' && !blank(*stop)) ++stop;
+        Malformed(path, "line " + std::to_string(line_no) + ": " + value_name(row, values) + " '" +
+                            std::string(p, stop) + "' is not a number");
+      }
+      p = end;
+      ++values;
     }
+    const size_t expected = row_values(row);
+    if (expected > 0 && values != expected)
+      Malformed(path, "line " + std::to_string(line_no) + " holds " + std::to_string(values) +
+                          " values, the header's fields " + std::to_string(expected));
     ++row;
   }
   if (row < rows) Malformed(path, short_body);
@@ -182,7 +192,7 @@ void CheckPcd(const std::string& path) {
       for (uint64_t c = 0, n = std::stoull(counts[k]); c < n; ++c) names.push_back(fields[k]);
     CheckAsciiBody(
         path, is, header_lines, points, [&](uint64_t) { return names.size(); },
-        [&](uint64_t, size_t k) { return "field '" + names[k] + "'"; },
+        [&](uint64_t, size_t k) { return k < names.size() ? "field '" + names[k] + "'" : std::string("value"); },
         "ASCII body has fewer lines than the header's " + std::to_string(points) + " points");
   }
 }

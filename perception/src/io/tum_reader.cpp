@@ -79,7 +79,9 @@ std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
     std::istringstream ss(text);
     Line line;
     line.number = n;
-    if (!(ss >> line.stamp)) throw std::runtime_error(path + ":" + std::to_string(n) + ": expected a timestamp");
+    std::string stamp;  // whole: `>>` into a double took "1.5abc" as 1.5 and "abc" as the next field
+    if (!(ss >> stamp) || !ParseNumber(stamp, &line.stamp) || !std::isfinite(line.stamp))
+      throw std::runtime_error(path + ":" + std::to_string(n) + ": expected a timestamp");
     for (std::string field; ss >> field;) line.fields.push_back(field);
     if (line.fields.size() < min_fields)
       throw std::runtime_error(path + ":" + std::to_string(n) + ": expected " + std::to_string(min_fields + 1) +
@@ -94,10 +96,9 @@ std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
 // Field `k` of `line` as a finite number; the error names the file, the line and the field.
 double Number(const std::string& path, const Line& line, size_t k, const char* field) {
   const std::string& text = line.fields[k];
-  char* end = nullptr;
-  const double v = std::strtod(text.c_str(), &end);
+  double v = 0;
   const std::string at = path + ":" + std::to_string(line.number) + ": " + field + " ";
-  if (end == text.c_str() || *end != '\0') throw std::runtime_error(at + "'" + text + "' is not a number");
+  if (!ParseNumber(text, &v)) throw std::runtime_error(at + "'" + text + "' is not a number");
   if (!std::isfinite(v)) throw std::runtime_error(at + "'" + text + "' is not finite");
   return v;
 }

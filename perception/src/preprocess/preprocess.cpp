@@ -110,13 +110,6 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       row[u] = static_cast<uint8_t>((77u * in_row[u].r + 150u * in_row[u].g + 29u * in_row[u].b + 128u) >> 8);
   };
 
-  // normals.method "file": each processed point's input pixel, whose normal it takes in step 5.
-  const bool file_normals = config.normals.enabled && config.normals.method == "file";
-  const bool keep_source = file_normals && !config.voxel_grid.enabled;
-  std::vector<size_t> source;
-  if (keep_source)
-    source.resize(s > 1 ? static_cast<size_t>((input.width + s - 1) / s) * ((input.height + s - 1) / s) : input.size());
-
   if (s > 1) {
     // 1. Organized subsampling, one block at a time: its first pixel is taken, cropped and
     // filtered, then the block's pixels are mapped back to it (each input point's processed point:
@@ -140,7 +133,6 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         const size_t first = static_cast<size_t>(bv * st) * w + static_cast<size_t>(u0);
         LabelledPoint& b = (*out.cloud)[static_cast<size_t>(bv) * ws + bu];
         b = input[first];
-        if (keep_source) source[static_cast<size_t>(bv) * ws + bu] = first;
         crop_and_arm(b);
         // Negative when the block's point is not finite (or, the mean's, without the block mean):
         // every pixel then fails the comparisons, as a non-finite pixel always does.
@@ -226,7 +218,6 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
   } else {
     *out.cloud = input;
     for (size_t i = 0; i < out.cloud->size(); ++i) {
-      if (keep_source) source[i] = i;
       crop_and_arm((*out.cloud)[i]);
       out.from_input[i] = Finite((*out.cloud)[i]) ? static_cast<int>(i) : -1;
     }
@@ -273,13 +264,19 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     out.normals.reset(new pcl::PointCloud<pcl::Normal>);
     const std::string& method = config.normals.method;
     if (method == "file") {
-      // The input's own normals (the orientation towards the sensor is set below).
+      // The input's own normals, each point's from its input pixel: itself, or at step s its
+      // block's first pixel (the orientation towards the sensor is set below). Validate refuses the
+      // voxel grid, whose centroids have no input pixel.
       pcl::Normal none;
       none.normal_x = none.normal_y = none.normal_z = none.curvature = kNaN;
       out.normals->points.assign(n, none);
-      if (input_normals && input_normals->size() == input.size() && source.size() == n)
+      const size_t ws = out.cloud->width;
+      auto source = [&](size_t i) {
+        return s > 1 ? (i / ws) * s * input.width + (i % ws) * s : i;
+      };
+      if (input_normals && input_normals->size() == input.size() && !config.voxel_grid.enabled)
         for (size_t i = 0; i < n; ++i) {
-          const pcl::Normal& f = (*input_normals)[source[i]];
+          const pcl::Normal& f = (*input_normals)[source(i)];
           const Eigen::Vector3f v = f.getNormalVector3fMap();
           const float norm = v.norm();
           if (!(norm > 0) || !std::isfinite(norm)) continue;

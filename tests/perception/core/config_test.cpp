@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include <filesystem>
 #include <fstream>
 
@@ -124,6 +126,23 @@ TEST(ConfigFile, MissingAndMalformedFilesNameTheFile) {
     EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+}
+
+// ParseNumber takes a whole word only: a reader that stops at the first bad character would take
+// "abc" as 0 and "1.5x" as 1.5.
+TEST(ParseNumber, TakesAWholeNumberOnly) {
+  double v = -1;
+  EXPECT_TRUE(ParseNumber("1.5", &v));
+  EXPECT_EQ(v, 1.5);
+  EXPECT_TRUE(ParseNumber("-2e-3", &v));
+  EXPECT_EQ(v, -2e-3);
+  EXPECT_TRUE(ParseNumber("nan", &v));
+  EXPECT_TRUE(std::isnan(v));
+  v = 7;
+  for (const char* bad : {"", "abc", "1.5x", " 1", "1 "}) {
+    EXPECT_FALSE(ParseNumber(bad, &v)) << "'" << bad << "'";
+    EXPECT_EQ(v, 7) << "unchanged on failure";
+  }
 }
 
 }  // namespace

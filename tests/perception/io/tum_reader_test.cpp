@@ -75,6 +75,11 @@ TEST_F(TumReader, MalformedPoseFieldsNameTheFileLineAndField) {
   ExpectError({file + ":3:", "expected 8 fields"});
   WritePoses("0.000000 1 2 3 0 0 0 1\n");
   ExpectError({file, "no pose within", "1.000000"});
+  // A timestamp is read whole: "1.000000x" was read as 1 with "x" as the next field.
+  WritePoses("0.000000 1 2 3 0 0 0 1\n1.000000x 1 2 3 0 0 0 1\n");
+  ExpectError({file + ":4: expected a timestamp"});
+  WritePoses("0.000000 1 2 3 0 0 0 1\nnan 1 2 3 0 0 0 1\n");
+  ExpectError({file + ":4: expected a timestamp"});
 }
 
 // An image an index file names but the folder lacks is found when the sequence is opened (before

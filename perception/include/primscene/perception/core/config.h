@@ -102,4 +102,10 @@ ConfigReader OpenConfig(const std::string& file, const std::vector<std::string>&
 // Writes `node` to `path` atomically (temp file + rename).
 void WriteYamlFile(const YAML::Node& node, const std::string& path);
 
+// True when the whole of `text` is one number as strtod reads it (decimal or exponent form, "nan",
+// "inf"), then stored in `*value`; false for anything else ("", "abc", "1.5x"). For the fields of
+// data files (pose lists, PCD headers), where a reader that stops at the first bad character would
+// take a word as 0.
+bool ParseNumber(const std::string& text, double* value);
+
 }  // namespace primscene

@@ -8,6 +8,11 @@
 
 namespace primscene {
 
+// Throws std::runtime_error when `target` exists and is not a folder (a file, a link): a
+// StagingDir's Commit() replaces an older result folder, never anything else. StagingDir checks it;
+// commands call it with their setup, so that such a target is a setup error.
+void RequireOutputFolder(const std::string& target);
+
 class StagingDir {
  public:
   // Creates <parent>/.<name>.partial-<pid>/. Throws std::runtime_error if it cannot.
