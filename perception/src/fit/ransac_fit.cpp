@@ -401,11 +401,18 @@ struct PrimitiveFitter::Impl {
         sn = cos_h * radial / std::max(len, 1e-12f) - sign * sin_h * a;
       }
       if constexpr (kMsac) {
+        // Without a branch: whether a point is in the band is noise, so a branch mispredicted on
+        // about every other point near the surface. An outlier's weight is multiplied by 0 (finite:
+        // d is clamped to the band, which is > 0), and adding 0 leaves the sum as it was, bit for
+        // bit; a branch on `in` would be kept by the compiler, which does not move a division
+        // out of one.
         const float band = s.band[j];
-        if (d > band || std::abs(s.n[j].dot(sn)) < min_cos) continue;
-        const float x = d / band;
-        value += 1.f - x * x;
-        ++e.count;
+        const bool near = !(d > band);
+        const bool facing = !(std::abs(s.n[j].dot(sn)) < min_cos);
+        const bool in = near & facing;
+        const float x = std::min(d, band) / band;
+        value += (1.f - x * x) * static_cast<float>(in);
+        e.count += in;
       } else {
         const float euclid = (1.f - wj) * d;
         if (euclid > thr) continue;
@@ -592,15 +599,17 @@ struct PrimitiveFitter::Impl {
           veto_cos2(m.config.fine_normal_veto_deg > 0
                         ? std::pow(std::cos(m.config.fine_normal_veto_deg * kDegToRad), 2)
                         : -1.0) {}
+    // Every test is computed and the answer put together without a branch (the callers keep a
+    // point by it without one too).
     bool operator()(int i, const Eigen::Vector3d& surface) const {
       const bool smoothed_ok = std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(surface)) >= min_cos;
       if (!fine) return smoothed_ok;
       const Eigen::Vector3d f = fine[i].cast<double>();
       const double f2 = f.squaredNorm();
-      if (!(f2 > 0)) return smoothed_ok;  // no fine normal: the smoothed one decides
       const double c = f.dot(surface);
-      if (c * c < veto_cos2 * f2) return false;
-      return smoothed_ok || c * c >= min_cos2 * f2;
+      const bool not_vetoed = !(c * c < veto_cos2 * f2);
+      const bool fine_ok = not_vetoed & (smoothed_ok | (c * c >= min_cos2 * f2));
+      return f2 > 0 ? fine_ok : smoothed_ok;  // no fine normal: the smoothed one decides
     }
     const pcl::Normal* normals;
     const Eigen::Vector3f* fine;
@@ -636,15 +645,19 @@ struct PrimitiveFitter::Impl {
       }
       const uint8_t* const with_normal = has_normal.data();
       const NormalTest normal_ok(*this);
+      // Each candidate is written at the next slot, which moves on only when it is kept: no branch
+      // on the tests, whose outcome near the band's edge is noise.
       size_t m = 0;
       for (int i : candidates) {
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
-        if (d > bands[i]) continue;  // ModelDistance's plane rule
-        if (with_normal[i] && !normal_ok(i, a)) continue;
+        // ModelDistance's plane rule; a point without a normal (the border) skips the normal test.
+        const bool near = !(d > bands[i]);
+        const bool facing = !with_normal[i] | normal_ok(i, a);
+        const bool keep = near & facing;
         out[m] = i;
         if (out_distance) out_distance[m] = d;
-        ++m;
+        m += keep;
       }
       inliers.resize(m);
       if (plane_distances) plane_distances->resize(m);
@@ -673,13 +686,14 @@ struct PrimitiveFitter::Impl {
     inliers->resize(candidates.size());
     int* out = inliers->data();
     size_t m = 0;
-    for (int i : candidates) {
+    for (int i : candidates) {  // written at the next slot, kept or not (as the plane's loop)
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-      if (distance.At<T>(p) > bands[i]) continue;
-      if (with_normal[i] &&  // border points have none
-          std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos)
-        continue;
-      out[m++] = i;
+      const bool near = !(distance.At<T>(p) > bands[i]);
+      const bool facing =  // border points have no normal and skip the test
+          !with_normal[i] ||
+          !(std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos);
+      out[m] = i;
+      m += near & facing;
     }
     inliers->resize(m);
   }
