@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <sstream>
 
 namespace primscene {
@@ -25,6 +26,28 @@ std::string Show(const YAML::Node& node) {
   return out.c_str();
 }
 
+// A key given twice in one mapping is an error naming both lines: yaml-cpp keeps both entries and
+// a lookup takes the first, so the second (often the value meant, in a config edited for a sweep)
+// would be dropped without a word. `where` names the file (or the --set value) for the message.
+void RejectRepeatedKeys(const YAML::Node& node, const std::string& where, const std::string& prefix) {
+  if (node.IsSequence()) {
+    for (size_t i = 0; i < node.size(); ++i)
+      RejectRepeatedKeys(node[i], where, prefix + "[" + std::to_string(i) + "]");
+    return;
+  }
+  if (!node.IsMap()) return;
+  std::map<std::string, int> first_line;
+  for (const auto& entry : node) {
+    const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : Show(entry.first);
+    const int line = entry.first.Mark().line + 1;
+    const auto [it, added] = first_line.emplace(key, line);
+    if (!added)
+      throw ConfigError(where + ": line " + std::to_string(line) + ": key '" + Join(prefix, key) +
+                        "' is given twice (first at line " + std::to_string(it->second) + ")");
+    RejectRepeatedKeys(entry.second, where, Join(prefix, key));
+  }
+}
+
 }  // namespace
 
 YAML::Node LoadYamlFile(const std::string& path) {
@@ -33,6 +56,7 @@ YAML::Node LoadYamlFile(const std::string& path) {
     YAML::Node node = YAML::LoadFile(path);
     if (node.IsNull()) return YAML::Node(YAML::NodeType::Map);
     if (!node.IsMap()) throw ConfigError(path + ": the top level must be a mapping of keys to values");
+    RejectRepeatedKeys(node, path, "");
     return node;
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
@@ -51,6 +75,7 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   } catch (const YAML::Exception& e) {
     throw ConfigError("--set " + key + ": malformed value '" + text + "': " + e.msg);
   }
+  RejectRepeatedKeys(value, "--set " + key, key);
   std::vector<std::string> parts;
   std::stringstream ss(key);
   for (std::string part; std::getline(ss, part, '.');) {

@@ -128,6 +128,45 @@ TEST(ConfigFile, MissingAndMalformedFilesNameTheFile) {
   std::filesystem::remove(path);
 }
 
+// A key given twice in one mapping: yaml-cpp keeps both and a lookup takes the first, so the
+// second value (here the one a sweep meant to set) was dropped without a word.
+TEST(ConfigFile, RepeatedKeysNameTheFileLineAndKey) {
+  const auto path = std::filesystem::temp_directory_path() / "primscene_repeated.yaml";
+  auto error_for = [&](const std::string& text) {
+    std::ofstream(path) << text;
+    try {
+      LoadYamlFile(path.string());
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string nested = error_for(
+      "perception:\n  fit:\n    ransac:\n      distance_threshold_m: 0.006\n      distance_threshold_m: 0.5\n");
+  EXPECT_NE(nested.find(path.string()), std::string::npos) << nested;
+  EXPECT_NE(nested.find("line 5"), std::string::npos) << nested;
+  EXPECT_NE(nested.find("'perception.fit.ransac.distance_threshold_m' is given twice (first at line 4)"),
+            std::string::npos)
+      << nested;
+  const std::string top = error_for("seed: 1\nscene: {model: a.xml}\nseed: 2\n");
+  EXPECT_NE(top.find("line 3: key 'seed' is given twice (first at line 1)"), std::string::npos) << top;
+  const std::string in_list = error_for("trajectory:\n  keyframes:\n    - {view: 0}\n    - {view: 1, view: 2}\n");
+  EXPECT_NE(in_list.find("'trajectory.keyframes[1].view' is given twice"), std::string::npos) << in_list;
+  // The same key in different mappings, or in different list entries, is no repetition.
+  EXPECT_EQ(error_for("a: {x: 1}\nb: {x: 2}\nc: [{x: 1}, {x: 2}]\n"), "");
+  std::filesystem::remove(path);
+
+  YAML::Node doc = YAML::Load("{scene: {}}");
+  try {
+    ApplyOverride(doc, "scene.pos={x: 1, x: 2}");
+    FAIL() << "a --set value with a repeated key was taken";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set scene.pos: line 1: key 'scene.pos.x' is given twice"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 // ParseNumber takes a whole word only: a reader that stops at the first bad character would take
 // "abc" as 0 and "1.5x" as 1.5.
 TEST(ParseNumber, TakesAWholeNumberOnly) {
