@@ -15,8 +15,9 @@ inline constexpr int kExitOk = 0;
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitSetup = 2;
 
-// False, with a message after `command`, when `out_dir` exists and is not a folder
-// (RequireOutputFolder): called with the setup, so that it is a setup error.
+// False, with a message after `command`, when `out_dir` exists and is not a folder, or when the
+// folder that holds it cannot be made or written in (RequireOutputFolder): called with the setup,
+// so that it is a setup error.
 inline bool OutputFolderUsable(const char* command, const std::string& out_dir) {
   try {
     RequireOutputFolder(out_dir);

@@ -1104,6 +1104,12 @@ TEST_F(PerceptionCli, OutputNamingAFileAndBadCommandLinesAreSetupErrors) {
     EXPECT_EQ(RunCli(command + " --out " + file.string(), &out), 2) << command << "\n" << out;
     EXPECT_NE(out.find("--out " + file.string() + " exists and is not a folder"), std::string::npos) << out;
     EXPECT_EQ(ReadFile(file), "keep\n") << command;
+    // A folder under that file cannot be made: a setup error too, before any work (it exited 1
+    // after the setup, when the staging folder was made).
+    const std::string under = (file / "result").string();
+    EXPECT_EQ(RunCli(command + " --out " + under, &out), 2) << command << "\n" << out;
+    EXPECT_NE(out.find("--out " + under + ": cannot make the folder " + file.string()), std::string::npos) << out;
+    EXPECT_EQ(ReadFile(file), "keep\n") << command;
   }
   for (const char* command : {"bench fusion --frames 0", "run --bogus", "", "bench perception --frames abc"}) {
     EXPECT_EQ(RunCli(command, &out), 2) << command << "\n" << out;

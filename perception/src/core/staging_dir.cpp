@@ -2,6 +2,9 @@
 
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
+
 #include <filesystem>
 #include <stdexcept>
 
@@ -10,10 +13,20 @@ namespace fs = std::filesystem;
 namespace primscene {
 
 void RequireOutputFolder(const std::string& target) {
+  fs::path out(target);
+  if (out.filename().empty()) out = out.parent_path();
   std::error_code ec;
-  const fs::file_status status = fs::symlink_status(target, ec);
+  const fs::file_status status = fs::symlink_status(out, ec);
   if (!ec && fs::exists(status) && !fs::is_directory(status))
     throw std::runtime_error(target + " exists and is not a folder");
+  // The folder it goes in is made now, as the staging folder would make it, so that a path that
+  // cannot hold it (under a file, on a read-only or missing mount) is found with the setup.
+  const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+  ec.clear();
+  fs::create_directories(parent, ec);
+  if (ec) throw std::runtime_error(target + ": cannot make the folder " + parent.string() + ": " + ec.message());
+  if (access(parent.c_str(), W_OK | X_OK) != 0)
+    throw std::runtime_error(target + ": cannot write in " + parent.string() + ": " + std::strerror(errno));
 }
 
 StagingDir::StagingDir(const std::string& target) {

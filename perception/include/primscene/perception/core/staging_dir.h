@@ -9,8 +9,10 @@
 namespace primscene {
 
 // Throws std::runtime_error when `target` exists and is not a folder (a file, a link): a
-// StagingDir's Commit() replaces an older result folder, never anything else. StagingDir checks it;
-// commands call it with their setup, so that such a target is a setup error.
+// StagingDir's Commit() replaces an older result folder, never anything else; or when the folder
+// that holds it cannot be made (a path under a file) or written in. Makes that folder (as the
+// staging folder would). StagingDir checks it; commands call it with their setup, so that such a
+// target is a setup error.
 void RequireOutputFolder(const std::string& target);
 
 class StagingDir {
