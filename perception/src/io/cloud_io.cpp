@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -305,6 +306,94 @@ void CheckPly(const std::string& path) {
       "ASCII body has fewer lines than the header's elements");
 }
 
+// A field's value at `at` (one element of its type) as a double.
+double ValueAt(const uint8_t* at, uint8_t datatype) {
+  auto read = [at](auto v) {
+    std::memcpy(&v, at, sizeof v);
+    return static_cast<double>(v);
+  };
+  switch (datatype) {
+    case pcl::PCLPointField::INT8: return read(int8_t{});
+    case pcl::PCLPointField::UINT8: return read(uint8_t{});
+    case pcl::PCLPointField::INT16: return read(int16_t{});
+    case pcl::PCLPointField::UINT16: return read(uint16_t{});
+    case pcl::PCLPointField::INT32: return read(int32_t{});
+    case pcl::PCLPointField::UINT32: return read(uint32_t{});
+    case pcl::PCLPointField::FLOAT32: return read(float{});
+    case pcl::PCLPointField::FLOAT64: return read(double{});
+    default: return std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+// PCL converts a field to a point type's only when its type is exactly the point type's (x, y, z
+// and the normals float, label uint32): a cloud saved with double coordinates (as many tools write
+// them) or with int or uint16 labels was read as all zeros, and then judged `too_few_points`,
+// without a word. Such fields are converted here to the types PCL's points have, in a copy of the
+// blob laid out afresh; a label must be a whole number >= 0 (a float or signed one is checked).
+void ConvertFieldTypes(const std::string& path, pcl::PCLPointCloud2* blob) {
+  using Field = pcl::PCLPointField;
+  auto wanted = [](const std::string& name) -> int {
+    for (const char* f : {"x", "y", "z", "normal_x", "normal_y", "normal_z", "curvature"})
+      if (name == f) return Field::FLOAT32;
+    return name == "label" ? Field::UINT32 : -1;
+  };
+  bool convert = false;
+  for (const Field& f : blob->fields) {
+    const int want = wanted(f.name);
+    if (want < 0 || f.datatype == want) continue;
+    if (f.count != 1) Malformed(path, "field '" + f.name + "' holds " + std::to_string(f.count) + " values a point, not 1");
+    if (pcl::getFieldSize(f.datatype) == 0) Malformed(path, "field '" + f.name + "' has an unknown type");
+    convert = true;
+  }
+  if (!convert) return;
+  pcl::PCLPointCloud2 out;
+  out.header = blob->header;
+  out.height = blob->height;
+  out.width = blob->width;
+  out.is_bigendian = blob->is_bigendian;
+  out.is_dense = blob->is_dense;
+  uint32_t offset = 0;
+  for (const Field& f : blob->fields) {
+    Field g = f;
+    const int want = wanted(f.name);
+    if (want >= 0) g.datatype = static_cast<uint8_t>(want);
+    g.offset = offset;
+    offset += static_cast<uint32_t>(pcl::getFieldSize(g.datatype)) * std::max<uint32_t>(1, g.count);
+    out.fields.push_back(g);
+  }
+  out.point_step = offset;
+  const size_t n = static_cast<size_t>(blob->width) * blob->height;
+  out.row_step = out.point_step * out.width;
+  out.data.resize(n * out.point_step);
+  for (size_t i = 0; i < n; ++i) {
+    const uint8_t* from = &blob->data[i * blob->point_step];
+    uint8_t* to = &out.data[i * out.point_step];
+    for (size_t k = 0; k < blob->fields.size(); ++k) {
+      const Field& f = blob->fields[k];
+      const Field& g = out.fields[k];
+      if (f.datatype == g.datatype) {
+        std::memcpy(to + g.offset, from + f.offset, pcl::getFieldSize(f.datatype) * std::max<uint32_t>(1, f.count));
+        continue;
+      }
+      const double v = ValueAt(from + f.offset, f.datatype);
+      if (g.datatype == Field::FLOAT32) {
+        const float x = static_cast<float>(v);
+        std::memcpy(to + g.offset, &x, sizeof x);
+      } else {  // the label
+        if (!(v >= 0 && v <= std::numeric_limits<uint32_t>::max() && v == std::floor(v))) {
+          std::ostringstream value;
+          value << v;
+          Malformed(path, "field 'label' holds " + value.str() + " at point " + std::to_string(i) +
+                              " (a label is a whole number >= 0)");
+        }
+        const uint32_t label = static_cast<uint32_t>(v);
+        std::memcpy(to + g.offset, &label, sizeof label);
+      }
+    }
+  }
+  *blob = std::move(out);
+}
+
 void Rename(const std::string& tmp, const std::string& path) {
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
@@ -340,6 +429,7 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
   if (rc < 0) throw std::runtime_error("cannot read point cloud file " + path + ": malformed or unreadable");
   if (!HasField(blob, "x") || !HasField(blob, "y") || !HasField(blob, "z"))
     throw std::runtime_error("cannot read point cloud file " + path + ": no x, y, z fields");
+  ConvertFieldTypes(path, &blob);
 
   CloudFileInfo fi;
   fi.has_color = HasField(blob, "rgb") || HasField(blob, "rgba");

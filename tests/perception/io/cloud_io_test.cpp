@@ -202,6 +202,52 @@ TEST(CloudIo, AsciiBodiesHoldNumbersOnly) {
   std::filesystem::remove(path);
 }
 
+// Fields of other types than PCL's points have (double coordinates and normals, int or uint16
+// labels, as other tools write them) are converted: PCL's conversion skipped them, and such a
+// cloud came back as all zeros (label 0) without a word. A label that is not a whole number >= 0
+// is refused with the point named.
+TEST(CloudIo, FieldsOfOtherTypesAreConverted) {
+  const std::string head = "VERSION 0.7\nFIELDS x y z normal_x normal_y normal_z label\nSIZE 8 8 8 8 8 8 2\n"
+                           "TYPE F F F F F F U\nCOUNT 1 1 1 1 1 1 1\nWIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n";
+  const std::string path = Temp("double.pcd");
+  { std::ofstream(path) << head << "0.5 -0.25 1.125 0 0 1 7\n1e-3 2 3 0 1 0 0\nnan nan nan nan nan nan 65535\n"; }
+  pcl::PointCloud<pcl::Normal> normals;
+  CloudFileInfo info;
+  const auto cloud = ReadCloud(path, &normals, &info);
+  ASSERT_EQ(cloud->size(), 3u);
+  EXPECT_TRUE(info.has_label && info.has_normals);
+  EXPECT_EQ((*cloud)[0].x, 0.5f);
+  EXPECT_EQ((*cloud)[0].y, -0.25f);
+  EXPECT_EQ((*cloud)[0].z, 1.125f);
+  EXPECT_EQ((*cloud)[1].x, 1e-3f);
+  EXPECT_TRUE(std::isnan((*cloud)[2].z));
+  EXPECT_EQ((*cloud)[0].label, 7u);
+  EXPECT_EQ((*cloud)[2].label, 65535u);
+  ASSERT_EQ(normals.size(), 3u);
+  EXPECT_EQ(normals[0].normal_z, 1.f);
+  EXPECT_EQ(normals[1].normal_y, 1.f);
+
+  // Signed and floating-point labels: whole numbers >= 0 are taken, others refused.
+  const std::string signed_head = "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F I\nCOUNT 1 1 1 1\n"
+                                  "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
+  { std::ofstream(path) << signed_head << "0 0 1 3\n0 0 2 4\n"; }
+  const auto labelled = ReadCloud(path);
+  EXPECT_EQ((*labelled)[1].label, 4u);
+  for (const auto& [text, value] : std::vector<std::pair<std::string, std::string>>{
+           {signed_head + "0 0 1 3\n0 0 2 -1\n", "-1 at point 1"},
+           {std::string(signed_head).replace(signed_head.find("F F F I"), 7, "F F F F") + "0 0 1 2.5\n0 0 2 1\n",
+            "2.5 at point 0"}}) {
+    { std::ofstream(path) << text; }
+    try {
+      ReadCloud(path);
+      ADD_FAILURE() << value << ": no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": field 'label' holds " + value), std::string::npos) << e.what();
+    }
+  }
+  std::filesystem::remove(path);
+}
+
 // A PCD's VIEWPOINT is the sensor pose: every field must be a finite number and the quaternion a
 // rotation, or the file is refused with the field named (PCL's reader reads a word as 0 and keeps a
 // NaN). A good one is kept as the cloud's sensor pose.
