@@ -1,6 +1,7 @@
 #include "primscene/perception/core/rgbd_frame.h"
 
 #include <cmath>
+#include <stdexcept>
 
 #include "primscene/perception/core/labelled_cloud.h"
 
@@ -42,6 +43,11 @@ LabelledCloud::Ptr MakeOrganizedCloud(const RgbdFrame& frame, const cv::Mat* lab
       frame_id == CloudFrame::kWorld ? frame.T_world_camera : Eigen::Isometry3d::Identity();
   const bool has_rgb = !frame.bgr.empty();
   const bool has_labels = labels != nullptr && !labels->empty();
+  // Read pixel by pixel at the depth's (u, v): another size would be read beyond its rows.
+  if (has_rgb && (frame.bgr.cols != W || frame.bgr.rows != H || frame.bgr.type() != CV_8UC3))
+    throw std::invalid_argument("MakeOrganizedCloud: the colour image is not 8-bit BGR of the depth image's size");
+  if (has_labels && (labels->cols != W || labels->rows != H || labels->type() != CV_16UC1))
+    throw std::invalid_argument("MakeOrganizedCloud: the label image is not 16-bit of the depth image's size");
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int v = 0; v < H; ++v) {
     const float* depth_row = frame.depth_m.ptr<float>(v);

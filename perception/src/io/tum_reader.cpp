@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -161,6 +163,22 @@ int Nearest(const std::vector<Stamped>& lines, double t, double tol) {
   return best;
 }
 
+// The width and height in a PNG file's header (its IHDR chunk); false when the file is not a PNG.
+bool PngSize(const std::string& path, int* width, int* height) {
+  unsigned char head[24];
+  std::ifstream in(path, std::ios::binary);
+  if (!in.read(reinterpret_cast<char*>(head), sizeof head)) return false;
+  static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (std::memcmp(head, kSignature, 8) != 0 || std::memcmp(head + 12, "IHDR", 4) != 0) return false;
+  auto be32 = [&](int at) {
+    return static_cast<int>((static_cast<uint32_t>(head[at]) << 24) | (static_cast<uint32_t>(head[at + 1]) << 16) |
+                            (static_cast<uint32_t>(head[at + 2]) << 8) | static_cast<uint32_t>(head[at + 3]));
+  };
+  *width = be32(16);
+  *height = be32(20);
+  return true;
+}
+
 }  // namespace
 
 std::vector<ArmBox> ReadCloudArmBoxes(const std::string& path, const Eigen::Isometry3d& T_world_camera) {
@@ -196,13 +214,18 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   }
   const std::vector<BoxSet> arm_sets = arm_path.empty() ? std::vector<BoxSet>{} : ReadArmBoxes(arm_path);
   seq.has_arm_boxes_ = !arm_sets.empty();
-  // Every image a frame will read must exist: a missing one is found here, before any frame is
-  // processed, with the index file's line (not when its frame's turn comes).
+  // Every image a frame will read must exist and, a PNG, have the camera's size (read from its
+  // header): a missing or wrong-sized one is found here, before any frame is processed, with the
+  // index file's line (not when its frame's turn comes; a colour or label image of another size
+  // than the depth was read beyond its rows).
   auto image = [&](const char* index, const Line& line) {
     const std::string path = (fs::path(folder) / line.fields[0]).string();
-    if (!fs::is_regular_file(path))
-      throw std::runtime_error((fs::path(folder) / index).string() + ":" + std::to_string(line.number) + ": " +
-                               line.fields[0] + ": no such file");
+    const std::string where = (fs::path(folder) / index).string() + ":" + std::to_string(line.number) + ": " + line.fields[0];
+    if (!fs::is_regular_file(path)) throw std::runtime_error(where + ": no such file");
+    int w = 0, h = 0;
+    if (PngSize(path, &w, &h) && (w != seq.K_.width_px || h != seq.K_.height_px))
+      throw std::runtime_error(where + ": " + std::to_string(w) + "x" + std::to_string(h) + ", not the camera's " +
+                               std::to_string(seq.K_.width_px) + "x" + std::to_string(seq.K_.height_px));
     return path;
   };
   for (const auto& line : depth) {
@@ -263,14 +286,21 @@ RgbdFrame TumSequence::Load(size_t i, cv::Mat* labels) const {
     for (int u = 0; u < raw.cols; ++u)
       dst[u] = src[u] == 0 ? std::numeric_limits<float>::quiet_NaN() : static_cast<float>(src[u]) * inv;
   }
+  auto same_size = [&](const cv::Mat& image, const std::string& path) {
+    if (image.cols != raw.cols || image.rows != raw.rows)
+      throw std::runtime_error(path + ": size " + std::to_string(image.cols) + "x" + std::to_string(image.rows) +
+                               " differs from the depth image's");
+  };
   if (!e.rgb.empty()) {
     frame.bgr = cv::imread(e.rgb, cv::IMREAD_COLOR);
     if (frame.bgr.empty()) throw std::runtime_error("cannot read colour image " + e.rgb);
+    same_size(frame.bgr, e.rgb);
   }
   if (labels && !e.labels.empty()) {
     *labels = cv::imread(e.labels, cv::IMREAD_UNCHANGED);
     if (labels->empty() || labels->type() != CV_16UC1)
       throw std::runtime_error("cannot read 16-bit label image " + e.labels);
+    same_size(*labels, e.labels);
   }
   return frame;
 }

@@ -98,6 +98,29 @@ TEST_F(TumReader, MissingImagesAreFoundWhenOpening) {
   ExpectError({"depth.txt:3: depth/1.000000.png: no such file"});
 }
 
+// A colour or label image of another size than the camera's (the depth's): found when opening,
+// with the index file's line. MakeOrganizedCloud read such an image at the depth's pixels, beyond
+// its rows.
+TEST_F(TumReader, WrongSizedImagesAreFoundWhenOpening) {
+  fs::create_directories(dir_ / "rgb");
+  const cv::Mat colour(3, 4, CV_8UC3, cv::Scalar(10, 20, 30)), small(2, 2, CV_8UC3, cv::Scalar(1, 2, 3));
+  cv::imwrite((dir_ / "rgb" / "0.000000.png").string(), colour);
+  cv::imwrite((dir_ / "rgb" / "1.000000.png").string(), small);
+  Write("rgb.txt", "# colour\n0.000000 rgb/0.000000.png\n1.000000 rgb/1.000000.png\n");
+  ExpectError({"rgb.txt:3: rgb/1.000000.png: 2x2, not the camera's 4x3"});
+  cv::imwrite((dir_ / "rgb" / "1.000000.png").string(), colour);
+  EXPECT_FALSE(TumSequence::Open(dir_.string()).Load(1).bgr.empty());
+  fs::create_directories(dir_ / "labels");
+  cv::imwrite((dir_ / "labels" / "0.000000.png").string(), cv::Mat(3, 5, CV_16UC1, cv::Scalar(7)));
+  Write("labels.txt", "# labels\n0.000000 labels/0.000000.png\n1.000000 labels/0.000000.png\n");
+  ExpectError({"labels.txt:2: labels/0.000000.png: 5x3, not the camera's 4x3"});
+  // The last guard, for frames built elsewhere: a wrong-sized colour image is refused.
+  RgbdFrame frame;
+  frame.depth_m = cv::Mat(3, 4, CV_32FC1, cv::Scalar(1.f));
+  frame.bgr = cv::Mat(2, 2, CV_8UC3);
+  EXPECT_THROW(MakeOrganizedCloud(frame), std::invalid_argument);
+}
+
 // camera.yaml: every number finite and the image sides whole pixels (an infinite cx or depth_scale
 // was taken, and made every point invalid or every depth 0; a width of 4.5 was cut to 4).
 TEST_F(TumReader, CameraFileNumbersMustBeFiniteAndSidesWholePixels) {
