@@ -71,7 +71,10 @@ struct Line {
   std::vector<std::string> fields;
 };
 
-std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
+// `one_per_stamp`: a timestamp given on two lines is an error naming both (a depth frame given
+// twice was processed twice, its segments file written over; two poses or images for one time
+// left the choice to the sort). Arm boxes have a line per box and share their timestamps.
+std::vector<Line> ReadIndex(const std::string& path, size_t min_fields, bool one_per_stamp = true) {
   std::ifstream f(path);
   if (!f) throw std::runtime_error("cannot open " + path);
   std::vector<Line> lines;
@@ -92,6 +95,12 @@ std::vector<Line> ReadIndex(const std::string& path, size_t min_fields) {
   }
   // Stable: the lines of one timestamp (arm boxes) keep their order.
   std::stable_sort(lines.begin(), lines.end(), [](const Line& a, const Line& b) { return a.stamp < b.stamp; });
+  if (one_per_stamp)
+    for (size_t j = 1; j < lines.size(); ++j)
+      if (lines[j].stamp == lines[j - 1].stamp)
+        throw std::runtime_error(path + ":" + std::to_string(std::max(lines[j].number, lines[j - 1].number)) +
+                                 ": timestamp given again (first on line " +
+                                 std::to_string(std::min(lines[j].number, lines[j - 1].number)) + ")");
   return lines;
 }
 
@@ -126,7 +135,7 @@ struct BoxSet {
 // The file's boxes grouped by timestamp, ascending; a file without any is an error.
 std::vector<BoxSet> ReadArmBoxes(const std::string& path) {
   std::vector<BoxSet> sets;
-  for (const Line& line : ReadIndex(path, 10)) {
+  for (const Line& line : ReadIndex(path, 10, /*one_per_stamp=*/false)) {
     ArmBox box;
     box.T_world_box = PoseFields(path, line, 0);
     box.half_extents_m = {Number(path, line, 7, "hx"), Number(path, line, 8, "hy"), Number(path, line, 9, "hz")};

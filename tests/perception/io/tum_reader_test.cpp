@@ -82,6 +82,19 @@ TEST_F(TumReader, MalformedPoseFieldsNameTheFileLineAndField) {
   ExpectError({file + ":4: expected a timestamp"});
 }
 
+// A timestamp given twice in an index file is refused with both lines: a depth frame given twice
+// was processed twice (its segments file written over), and two poses for one time left the choice
+// to the sort. Arm boxes share their timestamps (a line per box) and stay accepted.
+TEST_F(TumReader, RepeatedTimestampsNameBothLines) {
+  Write("depth.txt", "# depth\n0.000000 depth/0.000000.png\n1.000000 depth/1.000000.png\n0.000000 depth/1.000000.png\n");
+  ExpectError({"depth.txt:4: timestamp given again (first on line 2)"});
+  Write("depth.txt", "# depth\n0.000000 depth/0.000000.png\n1.000000 depth/1.000000.png\n");
+  WritePoses("0.000000 1 2 3 0 0 0 1\n1.000000 1 2 3 0 0 0 1\n1.000000 5 2 3 0 0 0 1\n");
+  ExpectError({"groundtruth.txt:5: timestamp given again (first on line 4)"});
+  WritePoses("0.000000 1 2 3 0 0 0 1\n1.000000 1 2 3 0 0 0 1\n");
+  EXPECT_EQ(TumSequence::Open(dir_.string()).size(), 2u);
+}
+
 // An image an index file names but the folder lacks is found when the sequence is opened (before
 // any frame is processed), naming the index file, its line and the image; an rgb line no depth
 // frame uses is not checked.
