@@ -239,6 +239,12 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   if (!fs::exists(c.annotations_file))
     throw SimError("annotation sidecar not found: " + c.annotations_file + " (for " + c.model_file + ")");
   auto classes = LoadAnnotations(c.annotations_file);
+  // A placed object named like one of the scene's (a body, or a world geom such as the floor) would
+  // become part of it, and give it its class: the floor came out as a box.
+  for (size_t i = 0; i < c.objects.size(); ++i)
+    if (classes.count(c.objects[i].name))
+      throw SimError("scene.objects[" + std::to_string(i) + "].name: '" + c.objects[i].name +
+                     "' is an object of the scene already (" + c.annotations_file + ")");
   for (const auto& o : c.objects) classes[o.name] = o.object_class;
 
   scene->camera_id_ = mj_name2id(m, mjOBJ_CAMERA, c.camera.c_str());

@@ -272,6 +272,22 @@ TEST_F(BadScene, UnannotatedGeomAndBadSidecar) {
   EXPECT_NE(e.find("annotation sidecar not found"), std::string::npos) << e;
 }
 
+// A placed object named like an object of the scene (here the floor, a world geom, which MuJoCo
+// does not take as a repeated body name) joined it and gave it its class: the floor became a box.
+TEST_F(BadScene, PlacedObjectNamedLikeASceneObjectIsRefused) {
+  SceneConfig c = Write(kGoodXml, kGoodAnn);
+  PlacedObject o;
+  o.name = "floor";
+  o.object_class = "box";
+  o.size = {0.05, 0.05, 0.05};
+  o.pos = {1, 1, 0.5};
+  c.objects = {o};
+  const std::string e = ErrorOf(c);
+  EXPECT_NE(e.find("scene.objects[0].name: 'floor' is an object of the scene already"), std::string::npos) << e;
+  c.objects[0].name = "crate";
+  EXPECT_NO_THROW(Scene::Load(c));
+}
+
 TEST_F(BadScene, UnsupportedGeomTypeIsNamed) {
   const std::string xml = R"(<mujoco><worldbody>
     <body name="thing"><geom name="pill" type="capsule" size="0.1 0.2"/></body>
