@@ -498,6 +498,19 @@ const Surface* Scene::FindSurface(uint16_t label) const {
 
 bool Scene::HasJoint(const std::string& name) const { return mj_name2id(model_, mjOBJ_JOINT, name.c_str()) >= 0; }
 
+bool Scene::JointRange(const std::string& name, double* lo, double* hi) const {
+  const int j = mj_name2id(model_, mjOBJ_JOINT, name.c_str());
+  if (j < 0 || !model_->jnt_limited[j]) return false;
+  *lo = model_->jnt_range[2 * j];
+  *hi = model_->jnt_range[2 * j + 1];
+  return true;
+}
+
+bool Scene::IsHinge(const std::string& name) const {
+  const int j = mj_name2id(model_, mjOBJ_JOINT, name.c_str());
+  return j >= 0 && model_->jnt_type[j] == mjJNT_HINGE;
+}
+
 void Scene::SetJoint(const std::string& name, double value) {
   const int j = mj_name2id(model_, mjOBJ_JOINT, name.c_str());
   if (j < 0) throw SimError(config_.model_file + ": unknown joint '" + name + "'");

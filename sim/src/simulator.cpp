@@ -1,5 +1,7 @@
 #include "primscene/sim/simulator.h"
 
+#include <cmath>
+#include <cstdio>
 #include <filesystem>
 
 #include "primscene/sim/sim_error.h"
@@ -42,10 +44,22 @@ Simulator::Simulator(const SimConfig& config) : config_(config) {
   scene_ = Scene::Load(config_.scene);
   views_ = Expand(config_.trajectory);
   for (const auto& view : views_)
-    for (const auto& kv : view.joints)
-      if (!scene_->HasJoint(kv.first))
-        throw SimError(config_.scene.model_file + ": the trajectory sets joint '" + kv.first +
+    for (const auto& [joint, value] : view.joints) {
+      if (!scene_->HasJoint(joint))
+        throw SimError(config_.scene.model_file + ": the trajectory sets joint '" + joint +
                        "', which the model does not have");
+      // A limited joint outside its range is a pose the robot cannot take (MuJoCo sets qpos as
+      // given): the tolerance covers the interpolation's rounding between two keyframes at a limit.
+      double lo = 0, hi = 0;
+      if (scene_->JointRange(joint, &lo, &hi) && !(value >= lo - 1e-9 && value <= hi + 1e-9)) {
+        const bool hinge = scene_->IsHinge(joint);
+        const double unit = hinge ? 180.0 / M_PI : 1.0;
+        char msg[256];
+        std::snprintf(msg, sizeof msg, ": trajectory view %d sets joint '%s' to %g %s, outside its range [%g, %g]",
+                      view.index, joint.c_str(), value * unit, hinge ? "deg" : "m", lo * unit, hi * unit);
+        throw SimError(config_.scene.model_file + msg);
+      }
+    }
   renderer_ = std::make_unique<Renderer>(scene_.get(), config_.render);
   sensor_ = std::make_unique<SensorModel>(config_.noise, scene_->intrinsics(), config_.seed);
 }

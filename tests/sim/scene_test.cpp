@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 #include <mujoco/mujoco.h>
 
+#include <cmath>
 #include <fstream>
 #include <set>
 
 #include "primscene/sim/sim_error.h"
+#include "primscene/sim/simulator.h"
 #include "primscene/sim/trajectory.h"
 #include "sim_test_util.h"
 
@@ -286,6 +288,36 @@ TEST_F(BadScene, PlacedObjectNamedLikeASceneObjectIsRefused) {
   EXPECT_NE(e.find("scene.objects[0].name: 'floor' is an object of the scene already"), std::string::npos) << e;
   c.objects[0].name = "crate";
   EXPECT_NO_THROW(Scene::Load(c));
+}
+
+// A trajectory that takes a limited joint outside its range (MuJoCo sets qpos as given, so the robot
+// was drawn in a pose it cannot take) is refused before anything is rendered, in degrees for a hinge
+// and metres for a slide.
+TEST_F(BadScene, TrajectoryOutsideAJointsRangeIsRefused) {
+  const std::string xml = R"(<mujoco><worldbody>
+    <geom name="floor" type="plane" size="3 3 0.1"/>
+    <body name="bot"><joint name="lift" type="slide" axis="0 0 1" range="0 0.5" limited="true"/>
+      <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+      <body name="head"><joint name="pan" type="hinge" axis="0 0 1" range="-30 60" limited="true"/>
+        <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <camera name="cam" pos="0 0 1" xyaxes="0 -1 0 0 0 1"/></body></body>
+  </worldbody></mujoco>)";
+  SimConfig c;
+  c.scene = Write(xml, "objects:\n  floor: {class: floor}\n");
+  auto error = [&](const std::string& joint, double value) {
+    c.trajectory.keyframes = {Keyframe{0, {{joint, value}}}};
+    try {
+      Simulator s(c);
+    } catch (const SimError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error("pan", 100 * M_PI / 180).find("trajectory view 0 sets joint 'pan' to 100 deg, outside its range [-30, 60]"),
+            std::string::npos)
+      << error("pan", 100 * M_PI / 180);
+  EXPECT_NE(error("lift", -0.25).find("sets joint 'lift' to -0.25 m, outside its range [0, 0.5]"), std::string::npos)
+      << error("lift", -0.25);
 }
 
 TEST_F(BadScene, UnsupportedGeomTypeIsNamed) {

@@ -76,6 +76,11 @@ class Scene {
   void SetJoint(const std::string& name, double value);
   double Joint(const std::string& name) const;
   bool HasJoint(const std::string& name) const;
+  // The range of a limited joint (hinge in radians, slide in metres); false for an unlimited or
+  // unknown one.
+  bool JointRange(const std::string& name, double* lo, double* hi) const;
+  // True for a hinge (an angle), false for a slide (a length).
+  bool IsHinge(const std::string& name) const;
   // Places the sensor camera so that the optical frame is at `T_world_camera` for the current
   // joint state (moves the camera within its body; used for explicit-pose trajectories).
   void PlaceCamera(const Eigen::Isometry3d& T_world_camera);
