@@ -130,13 +130,24 @@ int RunExtract(const ExtractOptions& options) {
                         options.input + " (" + reader.file() + ")");
     if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
     // Open the input before anything is written, so a bad file leaves no output.
-    if (is_tum) tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
+    // segment.labels reads each point's label: the input must carry them (a render config always
+    // does), or every frame would fail with "no valid point has a label".
+    const bool reads_labels = perception::ReadsPointLabels(config.segmenter);
+    if (is_tum) {
+      tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
+      if (reads_labels && !tum->has_labels())
+        throw ConfigError("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
+                          " has no labels.txt (" + reader.file() + ")");
+    }
     if (is_cloud) {
       perception::CloudFileInfo info;
       single = perception::ReadCloud(options.input, &single_normals, &info);
       if (file_normals && !info.has_normals)
         throw ConfigError(options.input + ": perception.preprocess.normals.method is file but the file has no "
                           "normal_x normal_y normal_z fields");
+      if (reads_labels && !info.has_label)
+        throw ConfigError("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
+                          " has no label field (" + reader.file() + ")");
       if (!cloud_arm_boxes.empty()) single_arms = perception::ReadCloudArmBoxes(cloud_arm_boxes, CloudPose(*single));
     }
   } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
@@ -162,8 +173,11 @@ int RunExtract(const ExtractOptions& options) {
         T = CloudPose(*single);
         arms = single_arms;
       } else if (is_tum) {
-        const auto frame = tum->Load(i);
-        cloud = perception::MakeOrganizedCloud(frame);
+        // The label images only for segment.labels (the ceiling), as for a render config.
+        cv::Mat labels;
+        const bool ceiling = perception::ReadsPointLabels(config.segmenter);
+        const auto frame = tum->Load(i, ceiling ? &labels : nullptr);
+        cloud = perception::MakeOrganizedCloud(frame, ceiling ? &labels : nullptr);
         T = frame.T_world_camera;
         stamp = frame.stamp_s;
         arms = tum->ArmBoxes(i);

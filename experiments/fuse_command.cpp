@@ -51,6 +51,9 @@ int RunFuse(const FuseOptions& options) {
     perception::GroundTruthCloud G;
     try {
       seq = perception::TumSequence::Open(options.input, tum_config);
+      if (perception::ReadsPointLabels(settings.extraction.segmenter) && !seq.has_labels())
+        throw std::runtime_error("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
+                                 " has no labels.txt");
       if (!ground_truth.empty()) {
         // The indices read each point's segment from its label: without the field every point
         // would be segment 0 and the scores meaningless.
@@ -76,8 +79,11 @@ int RunFuse(const FuseOptions& options) {
     std::unique_ptr<perception::MetricsTracker> tracker;
     if (!ground_truth.empty()) tracker = std::make_unique<perception::MetricsTracker>(G, settings.metrics);
     for (size_t i = 0; i < seq.size(); ++i) {
-      const perception::RgbdFrame frame = seq.Load(i);
-      const auto step = loop.Process(frame, seq.ArmBoxes(i));
+      // The label images only for segment.labels (the ceiling); the loop passes them on to no other.
+      cv::Mat labels;
+      const bool ceiling = perception::ReadsPointLabels(settings.extraction.segmenter);
+      const perception::RgbdFrame frame = seq.Load(i, ceiling ? &labels : nullptr);
+      const auto step = loop.Process(frame, seq.ArmBoxes(i), ceiling ? &labels : nullptr);
       if (tracker) metrics = tracker->Score(loop.memory().Snapshot());
       const auto& fs = step.fusion.stats;
       char line[512];

@@ -962,6 +962,43 @@ TEST_F(PerceptionCli, ExtractOnARenderConfigGivesTheLabelsCeilingItsLabels) {
   for (const auto& f : j["frames"]) EXPECT_GT(f.at("primitives").size(), 0u) << out;
 }
 
+// The same for a recorded sequence: `extract` and `fuse` give segment.labels the folder's label
+// images (they were not loaded, and every frame failed with "no valid point has a label"); a folder
+// without labels.txt, or a cloud without a label field, is a setup error.
+TEST_F(PerceptionCli, RecordedLabelsReachTheLabelsCeiling) {
+  const fs::path seq = Record(/*frame_pcds=*/true);
+  std::string out;
+  const std::string labels = " --set perception.segmenter=segment.labels --out ";
+  ASSERT_EQ(RunCli("extract " + seq.string() + labels + (dir_ / "xl").string(), &out), 0) << out;
+  EXPECT_EQ(out.find("segmentation_failed"), std::string::npos) << out;
+  const auto j = nlohmann::json::parse(ReadFile(dir_ / "xl" / "primitives.json"));
+  ASSERT_EQ(j.at("frames").size(), 3u);
+  for (const auto& f : j["frames"]) EXPECT_GT(f.at("primitives").size(), 0u) << out;
+  ASSERT_EQ(RunCli("fuse " + seq.string() + labels + (dir_ / "fl").string(), &out), 0) << out;
+  EXPECT_NE(out.find("fused 3 frames into "), std::string::npos) << out;
+  EXPECT_EQ(out.find(" into 0 primitives"), std::string::npos) << out;
+  EXPECT_EQ(out.find(" 0 extracted"), std::string::npos) << out;
+  // The frame PCDs carry the labels too.
+  ASSERT_EQ(RunCli("extract " + (seq / "clouds" / "0.000000.pcd").string() + labels + (dir_ / "pl").string(), &out), 0)
+      << out;
+  EXPECT_EQ(out.find("segmentation_failed"), std::string::npos) << out;
+
+  fs::remove(seq / "labels.txt");
+  for (const std::string command : {"extract", "fuse"}) {
+    EXPECT_EQ(RunCli(command + " " + seq.string() + labels + (dir_ / "none").string(), &out), 2) << out;
+    EXPECT_NE(out.find("segment.labels reads the points' labels, and " + seq.string() + " has no labels.txt"),
+              std::string::npos)
+        << out;
+  }
+  pcl::PointCloud<pcl::PointXYZ> bare;
+  for (int i = 0; i < 10; ++i) bare.push_back(pcl::PointXYZ(0.1f * i, 0, 1));
+  const fs::path unlabelled = dir_ / "unlabelled.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileBinary(unlabelled.string(), bare), 0);
+  EXPECT_EQ(RunCli("extract " + unlabelled.string() + labels + (dir_ / "none").string(), &out), 2) << out;
+  EXPECT_NE(out.find(unlabelled.string() + " has no label field"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir_ / "none"));
+}
+
 // `stages` prints every registered stage with its parameters, then the other sections as their
 // defaults resolve, the inputs' sections of extract and fuse (tum, cloud) among them.
 TEST_F(PerceptionCli, StagesListsEveryStageAndTheInputSections) {
