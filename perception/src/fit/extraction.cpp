@@ -290,6 +290,7 @@ const char* ToString(ExtractionStatus s) {
     case ExtractionStatus::kTooFewPoints: return "too_few_points";
     case ExtractionStatus::kSegmentationFailed: return "segmentation_failed";
     case ExtractionStatus::kNoPrimitives: return "no_primitives";
+    case ExtractionStatus::kPreprocessFailed: return "preprocess_failed";
   }
   return "unknown";
 }
@@ -314,6 +315,11 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   auto t0 = std::chrono::steady_clock::now();
   const PreprocessedCloud pre = Preprocess(cloud_world, T_world_sensor, arm_boxes, config.preprocess, input_normals);
   r.preprocess_ms = MsSince(t0);
+  if (!pre.error.empty()) {
+    r.status = ExtractionStatus::kPreprocessFailed;
+    r.reason = pre.error;
+    return r;
+  }
   r.valid_points = static_cast<int>(pre.valid.size());
   r.removed_by_arm = pre.removed_by_arm;
   r.removed_by_crop = pre.removed_by_crop;

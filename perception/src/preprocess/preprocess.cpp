@@ -1,5 +1,6 @@
 #include "primscene/perception/preprocess/preprocess.h"
 
+#include <pcl/common/common.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
@@ -11,6 +12,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <type_traits>
@@ -238,8 +240,30 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
       }
     LabelledCloud::Ptr grid_out(new LabelledCloud);
     if (!dense->empty()) {
-      pcl::VoxelGrid<LabelledPoint> grid;
       const float leaf = static_cast<float>(config.voxel_grid.leaf_size_m);
+      // PCL's VoxelGrid numbers its voxels with 32-bit integers. For a cloud whose box holds more
+      // voxels than that (a stray point 1e30 m away, a 100 m scan at 1 mm) it skips the filter and
+      // leaves its leaf layout empty, which getCentroidIndex then read out of bounds: a crash.
+      // Checked here in double (PCL's own test overflows for such extents), with a margin of 2.
+      Eigen::Vector4f lo, hi;
+      pcl::getMinMax3D(*dense, lo, hi);
+      double voxels = 1;
+      for (int d = 0; d < 3; ++d) voxels *= (static_cast<double>(hi[d]) - lo[d]) / leaf + 1;
+      if (!(voxels <= 0.5 * std::numeric_limits<int32_t>::max())) {
+        char why[256];
+        std::snprintf(why, sizeof why,
+                      "preprocess.voxel_grid: the cloud's box (%.3g x %.3g x %.3g m) holds %.3g voxels of %.3g m, "
+                      "more than PCL's VoxelGrid can number; crop it (preprocess.crop_sphere) or take a larger "
+                      "leaf_size_m",
+                      static_cast<double>(hi[0] - lo[0]), static_cast<double>(hi[1] - lo[1]),
+                      static_cast<double>(hi[2] - lo[2]), voxels, static_cast<double>(leaf));
+        out.error = why;
+        out.cloud = grid_out;
+        out.organized = false;
+        for (auto& j : out.from_input) j = -1;
+        return out;
+      }
+      pcl::VoxelGrid<LabelledPoint> grid;
       grid.setLeafSize(leaf, leaf, leaf);
       grid.setSaveLeafLayout(true);
       grid.setInputCloud(dense);

@@ -55,6 +55,25 @@ TEST(Extraction, EdgeCasesGiveStatusNotCrash) {
   }
 }
 
+// A stray point far away with the voxel grid on: PCL's VoxelGrid cannot number the voxels of the
+// cloud's box, skipped the filter and left its leaf layout empty, and reading it crashed (SIGSEGV).
+// Now a status naming the step; without the stray point the same cloud is extracted.
+TEST(Extraction, VoxelGridOverAHugeBoxIsAStatus) {
+  std::vector<Eigen::Vector3f> plane;
+  for (int i = 0; i < 30; ++i)
+    for (int j = 0; j < 30; ++j) plane.emplace_back(0.01f * i, 0.01f * j, 1.f);
+  ExtractionConfig config;
+  config.segmenter = "segment.euclidean";
+  config.preprocess.voxel_grid.enabled = true;
+  EXPECT_EQ(Extract(Points(plane), Eigen::Isometry3d::Identity(), {}, config).status, ExtractionStatus::kOk);
+  plane.emplace_back(1e30f, 0.f, 1.f);
+  const ExtractionResult r = Extract(Points(plane), Eigen::Isometry3d::Identity(), {}, config);
+  EXPECT_EQ(r.status, ExtractionStatus::kPreprocessFailed);
+  EXPECT_NE(r.reason.find("preprocess.voxel_grid: the cloud's box"), std::string::npos) << r.reason;
+  EXPECT_STREQ(ToString(r.status), "preprocess_failed");
+  EXPECT_TRUE(std::all_of(r.point_segment.begin(), r.point_segment.end(), [](int s) { return s < 0; }));
+}
+
 TEST(Extraction, SingleHugePlane) {
   // A 640 x 480 view of nothing but floor.
   test::SyntheticScene scene = test::FloorOnly();

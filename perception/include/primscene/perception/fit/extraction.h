@@ -132,7 +132,15 @@ std::vector<std::string> Validate(const ExtractionConfig& config);
 // Reads the section "perception" (see registry.h for the layout); throws ConfigError.
 void Read(ConfigReader& reader, ExtractionConfig* config);
 
-enum class ExtractionStatus { kOk = 0, kEmptyCloud, kAllInvalid, kTooFewPoints, kSegmentationFailed, kNoPrimitives };
+enum class ExtractionStatus {
+  kOk = 0,
+  kEmptyCloud,
+  kAllInvalid,
+  kTooFewPoints,
+  kSegmentationFailed,
+  kNoPrimitives,
+  kPreprocessFailed,  // a preprocessing step could not run on this cloud (the reason says which, why)
+};
 const char* ToString(ExtractionStatus status);
 
 struct ExtractionResult {

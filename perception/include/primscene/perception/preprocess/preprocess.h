@@ -164,6 +164,9 @@ struct PreprocessedCloud {
   // Per point, the normal of the finer window normals.fine_smoothing_size_px (gradient normals
   // only): unnormalised, of either sign, zero where there is none; empty without them.
   std::vector<Eigen::Vector3f> fine_normals;
+  // Why a step could not run on this cloud (empty when every step ran); then nothing after it ran
+  // and `valid` is empty. Extract reports it as its status (preprocess_failed).
+  std::string error;
 };
 
 // Runs the enabled steps in the order subsample, crop, arm boxes, voxel grid, normals, colour edges.
