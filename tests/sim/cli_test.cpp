@@ -1148,6 +1148,24 @@ TEST_F(PerceptionCli, OutputNamingAFileAndBadCommandLinesAreSetupErrors) {
     EXPECT_NE(out.find("--out " + under + ": cannot make the folder " + file.string()), std::string::npos) << out;
     EXPECT_EQ(ReadFile(file), "keep\n") << command;
   }
+  // A result replaces its folder whole: so only an older result or an empty folder. `--out .`
+  // removed every file of the working folder; a folder of other files is refused as well, and
+  // both keep their files. An older result (its .primscene marker) is replaced.
+  const fs::path work = dir_ / "work", other = dir_ / "other";
+  fs::create_directories(work);
+  fs::create_directories(other);
+  std::ofstream(work / "keep.txt") << "keep\n";
+  std::ofstream(other / "keep.txt") << "keep\n";
+  EXPECT_EQ(RunCli("extract " + pcd + " --out .", &out, "cd " + work.string() + " &&"), 2) << out;
+  EXPECT_NE(out.find("--out . is the working folder or holds it"), std::string::npos) << out;
+  EXPECT_EQ(RunCli("extract " + pcd + " --out " + other.string(), &out), 2) << out;
+  EXPECT_NE(out.find("--out " + other.string() + " is a folder that holds no primscene result"), std::string::npos)
+      << out;
+  EXPECT_EQ(ReadFile(work / "keep.txt"), "keep\n");
+  EXPECT_EQ(ReadFile(other / "keep.txt"), "keep\n");
+  const fs::path result = dir_ / "result";
+  for (int run = 0; run < 2; ++run) EXPECT_EQ(RunCli("extract " + pcd + " --out " + result.string(), &out), 0) << out;
+  EXPECT_TRUE(fs::exists(result / ".primscene"));
   for (const char* command : {"bench fusion --frames 0", "run --bogus", "", "bench perception --frames abc"}) {
     EXPECT_EQ(RunCli(command, &out), 2) << command << "\n" << out;
     EXPECT_NE(out.find("Run with --help"), std::string::npos) << out;

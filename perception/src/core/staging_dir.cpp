@@ -5,23 +5,63 @@
 #include <cerrno>
 #include <cstring>
 
+#include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
+#include <string>
 
 namespace fs = std::filesystem;
 
 namespace primscene {
 
+namespace {
+
+// In every result folder: what a later --out may replace.
+constexpr const char* kMarker = ".primscene";
+
+// A primscene result: its marker, or (a result made before the marker) the resolved config every
+// command writes, with the first line WriteYamlFile gives it.
+bool HoldsAResult(const fs::path& folder) {
+  if (fs::exists(folder / kMarker)) return true;
+  std::ifstream config(folder / "config.yaml");
+  std::string first;
+  return std::getline(config, first) && first.rfind("# resolved configuration written by primscene", 0) == 0;
+}
+
+// `target` as an absolute path without "." or ".." (links are not followed: a link is refused).
+fs::path Normal(const std::string& target) {
+  fs::path p = fs::absolute(target).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();  // a trailing '/'
+  return p;
+}
+
+}  // namespace
+
 void RequireOutputFolder(const std::string& target) {
-  fs::path out(target);
-  if (out.filename().empty()) out = out.parent_path();
+  const fs::path out = Normal(target);
+  if (out == out.root_path()) throw std::runtime_error(target + " is the file system's root");
   std::error_code ec;
   const fs::file_status status = fs::symlink_status(out, ec);
   if (!ec && fs::exists(status) && !fs::is_directory(status))
     throw std::runtime_error(target + " exists and is not a folder");
+  if (!ec && fs::is_directory(status)) {
+    // A result replaces its folder whole: only an older result (its marker) or an empty folder,
+    // never the working folder or one that holds it (`--out .` removed every file of the
+    // working folder), nor a folder of anything else.
+    const fs::path here = fs::weakly_canonical(fs::current_path(), ec);
+    const fs::path there = fs::weakly_canonical(out, ec);
+    const auto [a, b] = std::mismatch(there.begin(), there.end(), here.begin(), here.end());
+    if (!ec && a == there.end())
+      throw std::runtime_error(target + " is the working folder or holds it; a result replaces its folder whole");
+    if (!fs::is_empty(out, ec) && !HoldsAResult(out))
+      throw std::runtime_error(target + " is a folder that holds no primscene result (no " + kMarker +
+                               " file in it), and a result replaces its folder whole; choose another --out or "
+                               "empty it");
+  }
   // The folder it goes in is made now, as the staging folder would make it, so that a path that
   // cannot hold it (under a file, on a read-only or missing mount) is found with the setup.
-  const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
+  const fs::path parent = out.parent_path();
   ec.clear();
   fs::create_directories(parent, ec);
   if (ec) throw std::runtime_error(target + ": cannot make the folder " + parent.string() + ": " + ec.message());
@@ -35,12 +75,13 @@ StagingDir::StagingDir(const std::string& target) {
   if (out.empty()) throw std::runtime_error("empty output folder name");
   target_ = out.string();
   RequireOutputFolder(target_);
-  const fs::path parent = out.parent_path().empty() ? fs::path(".") : out.parent_path();
-  staging_ = (parent / ("." + out.filename().string() + ".partial-" + std::to_string(getpid()))).string();
+  const fs::path normal = Normal(target_);
+  staging_ = (normal.parent_path() / ("." + normal.filename().string() + ".partial-" + std::to_string(getpid()))).string();
   std::error_code ec;
   fs::remove_all(staging_, ec);
   fs::create_directories(staging_, ec);
   if (ec) throw std::runtime_error("cannot create output folder " + staging_ + ": " + ec.message());
+  std::ofstream(fs::path(staging_) / kMarker) << "a primscene result: a later --out naming this folder replaces it\n";
 }
 
 StagingDir::~StagingDir() {
@@ -54,6 +95,7 @@ std::string StagingDir::File(const std::string& relative) const { return (fs::pa
 
 void StagingDir::Commit() {
   std::error_code ec;
+  RequireOutputFolder(target_);  // again: the target may have changed while the result was made
   if (fs::exists(target_)) {
     fs::remove_all(target_, ec);
     if (ec) throw std::runtime_error("cannot replace " + target_ + ": " + ec.message());

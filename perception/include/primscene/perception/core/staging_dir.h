@@ -1,18 +1,21 @@
 // An output folder that appears whole or not at all: everything is written into a hidden staging
 // folder beside the target, which Commit() renames into place (replacing an older result). If the
-// run fails before Commit(), the destructor removes the staging folder. A target that exists and is
-// not a folder (a file, a link) is refused when the staging folder is made, never replaced.
+// run fails before Commit(), the destructor removes the staging folder. A target that is not an
+// older result or an empty folder (a file, a link, a folder of other files, the working folder) is
+// refused when the staging folder is made, never replaced.
 #pragma once
 
 #include <string>
 
 namespace primscene {
 
-// Throws std::runtime_error when `target` exists and is not a folder (a file, a link): a
-// StagingDir's Commit() replaces an older result folder, never anything else; or when the folder
-// that holds it cannot be made (a path under a file) or written in. Makes that folder (as the
-// staging folder would). StagingDir checks it; commands call it with their setup, so that such a
-// target is a setup error.
+// Throws std::runtime_error when `target` exists and is not a folder (a file, a link), or is a
+// folder a result may not replace: a StagingDir's Commit() replaces its target whole, so only an
+// older result (a `.primscene` marker, which every StagingDir writes, or a config.yaml that
+// primscene wrote) or an empty folder, never the working folder or one that holds it, nor the
+// root; or when the folder that holds it cannot be made (a path under a file) or written in.
+// Makes that folder (as the staging folder would). StagingDir and Commit() check it; commands
+// call it with their setup, so that such a target is a setup error.
 void RequireOutputFolder(const std::string& target);
 
 class StagingDir {
