@@ -4,6 +4,7 @@
 // no simulator in the loop. Writes the final model (primitives, scene graph, .glb), counts.csv
 // (added / removed / modified per frame) and, when `ground_truth` names a labelled PCD/PLY, the
 // InlierIndex and OverlappingIndex per frame.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -62,6 +63,11 @@ int RunFuse(const FuseOptions& options) {
         if (!info.has_label)
           throw std::runtime_error("ground_truth: " + ground_truth + " has no label field (the segment of each point)");
         G = perception::ToGroundTruth(*cloud);
+        // The indices are means over the labelled segments: with none (an empty cloud, or every
+        // label 0 = none) both would print 0.000 over 0 segments as if that were a score.
+        if (std::none_of(G.labels.begin(), G.labels.end(), [](uint32_t l) { return l != 0; }))
+          throw std::runtime_error("ground_truth: " + ground_truth + " has no finite point with a label > 0 (" +
+                                   std::to_string(cloud->size()) + " points; label 0 is no segment)");
       }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "primscene fuse: %s\n", e.what());

@@ -1185,6 +1185,20 @@ TEST_F(PerceptionCli, FuseGroundTruthNeedsItsLabels) {
   EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + unlabelled.string() + " --out " + (dir_ / "o").string(), &out), 2);
   EXPECT_NE(out.find("ground_truth: " + unlabelled.string() + " has no label field"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir_ / "o"));
+  // A label field with no segment in it (every label 0 = none, or no points at all: that file was
+  // said to have no label field) scored "0.000 over 0 ground-truth segments" as if it were a score.
+  pcl::PointCloud<pcl::PointXYZL> none, empty;
+  for (int i = 0; i < 10; ++i) none.push_back(pcl::PointXYZL(0.1f * i, 0, 1, 0));
+  const fs::path zero_labels = dir_ / "zero_labels.pcd", no_points = dir_ / "no_points.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileASCII(zero_labels.string(), none), 0);
+  { std::ofstream(no_points) << "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+                                 "WIDTH 0\nHEIGHT 1\nPOINTS 0\nDATA ascii\n"; }
+  for (const fs::path& gt : {zero_labels, no_points}) {
+    EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + gt.string() + " --out " + (dir_ / "o").string(), &out), 2);
+    EXPECT_NE(out.find("ground_truth: " + gt.string() + " has no finite point with a label > 0"), std::string::npos)
+        << out;
+    EXPECT_FALSE(fs::exists(dir_ / "o"));
+  }
   EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + (seq / "gt_cloud.pcd").string() + " --out " +
                        (dir_ / "ok").string(), &out), 0) << out;
   EXPECT_NE(out.find("final: InlierIndex"), std::string::npos) << out;

@@ -36,6 +36,15 @@ bool HasField(const pcl::PCLPointCloud2& blob, const std::string& name) {
   return false;
 }
 
+// What the file's fields hold (`organized` is set from the cloud).
+CloudFileInfo FieldsOf(const pcl::PCLPointCloud2& blob) {
+  CloudFileInfo fi;
+  fi.has_color = HasField(blob, "rgb") || HasField(blob, "rgba");
+  fi.has_label = HasField(blob, "label");
+  fi.has_normals = HasField(blob, "normal_x") && HasField(blob, "normal_y") && HasField(blob, "normal_z");
+  return fi;
+}
+
 [[noreturn]] void Malformed(const std::string& path, const std::string& why) {
   throw std::runtime_error("cannot read point cloud file " + path + ": " + why);
 }
@@ -419,7 +428,11 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
     unsigned int data_idx = 0;
     if (reader.readHeader(path, blob, origin, orientation, version, data_type, data_idx) < 0 || blob.fields.empty())
       Malformed(path, "malformed PCD header");
-    if (blob.width * blob.height == 0) return LabelledCloud::Ptr(new LabelledCloud);
+    if (blob.width * blob.height == 0) {  // no points, but the header's fields say what it would hold
+      if (info) *info = FieldsOf(blob);
+      if (normals) normals->clear();
+      return LabelledCloud::Ptr(new LabelledCloud);
+    }
     // The PCD VIEWPOINT is the sensor pose in the cloud's frame; keep it for the caller.
     rc = pcl::io::loadPCDFile(path, blob, viewpoint_origin, viewpoint_orientation);
   } else if (ext == ".ply") {
@@ -431,10 +444,7 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
     throw std::runtime_error("cannot read point cloud file " + path + ": no x, y, z fields");
   ConvertFieldTypes(path, &blob);
 
-  CloudFileInfo fi;
-  fi.has_color = HasField(blob, "rgb") || HasField(blob, "rgba");
-  fi.has_label = HasField(blob, "label");
-  fi.has_normals = HasField(blob, "normal_x") && HasField(blob, "normal_y") && HasField(blob, "normal_z");
+  CloudFileInfo fi = FieldsOf(blob);
 
   // Convert only the fields that exist (PCL warns about every missing one otherwise).
   pcl::PointCloud<pcl::PointXYZ> xyz;
