@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "primscene/perception/core/staging_dir.h"
+#include "primscene/perception/io/tum_reader.h"
 
 namespace primscene::cli {
 
@@ -26,6 +27,17 @@ inline bool OutputFolderUsable(const char* command, const std::string& out_dir) 
     std::fprintf(stderr, "%s: --out %s\n", command, e.what());
     return false;
   }
+}
+
+// A note on stderr, after `command`, when some of a recorded sequence's depth frames have no
+// colour image within the association tolerance: they are processed without colour edges.
+inline void NoteFramesWithoutColour(const char* command, const perception::TumSequence& seq,
+                                    const perception::TumReaderConfig& config) {
+  if (seq.frames_without_colour() == 0) return;
+  std::fprintf(stderr,
+               "%s: note: %zu of %zu depth frames have no colour image within %g s (tum.max_time_difference_s); "
+               "they are processed without colour (no colour edges)\n",
+               command, seq.frames_without_colour(), seq.size(), config.max_time_difference_s);
 }
 
 struct RenderOptions {

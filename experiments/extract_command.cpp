@@ -138,6 +138,7 @@ int RunExtract(const ExtractOptions& options) {
       if (reads_labels && !tum->has_labels())
         throw ConfigError("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
                           " has no labels.txt (" + reader.file() + ")");
+      NoteFramesWithoutColour("primscene extract", *tum, tum_config);
     }
     if (is_cloud) {
       perception::CloudFileInfo info;

@@ -55,6 +55,7 @@ int RunFuse(const FuseOptions& options) {
       if (perception::ReadsPointLabels(settings.extraction.segmenter) && !seq.has_labels())
         throw std::runtime_error("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
                                  " has no labels.txt");
+      NoteFramesWithoutColour("primscene fuse", seq, tum_config);
       if (!ground_truth.empty()) {
         // The indices read each point's segment from its label: without the field every point
         // would be segment 0 and the scores meaningless.

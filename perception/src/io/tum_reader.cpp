@@ -263,6 +263,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
     }
     const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
     if (c >= 0) e.rgb = image("rgb.txt", rgb[c]);
+    else if (!rgb.empty()) ++seq.frames_without_colour_;
     if (seq.has_labels_) {
       const int l = Nearest(labels, line.stamp, config.max_time_difference_s);
       if (l < 0) throw std::runtime_error(folder + "/labels.txt: no label image for depth frame " + line.fields[0]);

@@ -111,6 +111,23 @@ TEST_F(TumReader, MissingImagesAreFoundWhenOpening) {
   ExpectError({"depth.txt:3: depth/1.000000.png: no such file"});
 }
 
+// Depth frames that find no colour image within the tolerance, although the folder has rgb.txt,
+// are counted (the commands note them: such frames get no colour edges); a folder without rgb.txt
+// has none to miss.
+TEST_F(TumReader, FramesWithoutColourAreCounted) {
+  EXPECT_EQ(TumSequence::Open(dir_.string()).frames_without_colour(), 0u);
+  fs::create_directories(dir_ / "rgb");
+  cv::imwrite((dir_ / "rgb" / "0.000000.png").string(), cv::Mat(3, 4, CV_8UC3, cv::Scalar(10, 20, 30)));
+  Write("rgb.txt", "# colour\n0.000000 rgb/0.000000.png\n1.500000 rgb/0.000000.png\n");
+  const auto seq = TumSequence::Open(dir_.string());
+  EXPECT_EQ(seq.frames_without_colour(), 1u);
+  EXPECT_FALSE(seq.Load(0).bgr.empty());
+  EXPECT_TRUE(seq.Load(1).bgr.empty());
+  TumReaderConfig wide;
+  wide.max_time_difference_s = 0.6;
+  EXPECT_EQ(TumSequence::Open(dir_.string(), wide).frames_without_colour(), 0u);
+}
+
 // A colour or label image of another size than the camera's (the depth's): found when opening,
 // with the index file's line. MakeOrganizedCloud read such an image at the depth's pixels, beyond
 // its rows.

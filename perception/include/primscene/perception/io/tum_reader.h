@@ -56,6 +56,9 @@ class TumSequence {
   double depth_scale() const { return depth_scale_; }
   bool has_labels() const { return has_labels_; }
   bool has_arm_boxes() const { return has_arm_boxes_; }
+  // Depth frames with no colour image within max_time_difference_s although the folder has an
+  // rgb.txt: they are processed without colour (no colour edges), which the commands say.
+  size_t frames_without_colour() const { return frames_without_colour_; }
   // Frame i's arm-link boxes in the world frame (empty without an arm-boxes file).
   const std::vector<ArmBox>& ArmBoxes(size_t i) const { return entries_.at(i).arm_boxes; }
 
@@ -75,6 +78,7 @@ class TumSequence {
   double depth_scale_ = 5000;
   bool has_labels_ = false;
   bool has_arm_boxes_ = false;
+  size_t frames_without_colour_ = 0;
   std::vector<Entry> entries_;
 };
 
