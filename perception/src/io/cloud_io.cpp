@@ -1,6 +1,7 @@
 #include "primscene/perception/io/cloud_io.h"
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/console/print.h>
 #include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
@@ -481,7 +482,14 @@ LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Norma
   }
   if (normals) {
     normals->clear();
-    if (fi.has_normals) pcl::fromPCLPointCloud2(blob, *normals);
+    if (fi.has_normals) {
+      // A file's normals seldom carry a curvature (PLY's nx ny nz never do): PCL then warns "Failed
+      // to find match for field 'curvature'" on every read and leaves it 0, which is what is meant.
+      const pcl::console::VERBOSITY_LEVEL level = pcl::console::getVerbosityLevel();
+      if (!HasField(blob, "curvature")) pcl::console::setVerbosityLevel(pcl::console::L_ERROR);
+      pcl::fromPCLPointCloud2(blob, *normals);
+      pcl::console::setVerbosityLevel(level);
+    }
   }
   fi.organized = out->height > 1;
   if (info) *info = fi;
