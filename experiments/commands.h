@@ -3,6 +3,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -17,10 +18,15 @@ inline constexpr int kExitFailure = 1;
 inline constexpr int kExitSetup = 2;
 
 // False, with a message after `command`, when `out_dir` exists and is not a folder, or when the
-// folder that holds it cannot be made or written in (RequireOutputFolder): called with the setup,
-// so that it is a setup error.
-inline bool OutputFolderUsable(const char* command, const std::string& out_dir) {
+// folder that holds it cannot be made or written in (RequireOutputFolder), or when it is or holds
+// one of the command's data `inputs` (a recording `extract` reads would be replaced by its result):
+// called with the setup, so that it is a setup error.
+inline bool OutputFolderUsable(const char* command, const std::string& out_dir,
+                               const std::vector<std::string>& inputs = {}) {
   try {
+    for (const std::string& input : inputs)
+      if (!input.empty() && FolderHolds(out_dir, input))
+        throw std::runtime_error(out_dir + " holds the input " + input + ", which the result would replace");
     RequireOutputFolder(out_dir);
     return true;
   } catch (const std::exception& e) {

@@ -156,7 +156,7 @@ int RunExtract(const ExtractOptions& options) {
     return kExitSetup;
   }
   const std::string out_dir = options.out_dir.empty() ? "results/extract_" + input.stem().string() : options.out_dir;
-  if (!OutputFolderUsable("primscene extract", out_dir)) return kExitSetup;
+  if (!OutputFolderUsable("primscene extract", out_dir, {options.input, cloud_arm_boxes})) return kExitSetup;
   try {
     StagingDir dir(out_dir);
     nlohmann::json frames = nlohmann::json::array();

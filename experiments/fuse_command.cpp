@@ -46,7 +46,7 @@ int RunFuse(const FuseOptions& options) {
   const std::string out_dir =
       options.out_dir.empty() ? "results/fuse_" + std::filesystem::path(options.input).filename().string()
                               : options.out_dir;
-  if (!OutputFolderUsable("primscene fuse", out_dir)) return kExitSetup;
+  if (!OutputFolderUsable("primscene fuse", out_dir, {options.input, ground_truth})) return kExitSetup;
   try {
     perception::TumSequence seq;
     perception::GroundTruthCloud G;

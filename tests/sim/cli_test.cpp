@@ -1166,6 +1166,14 @@ TEST_F(PerceptionCli, OutputNamingAFileAndBadCommandLinesAreSetupErrors) {
   const fs::path result = dir_ / "result";
   for (int run = 0; run < 2; ++run) EXPECT_EQ(RunCli("extract " + pcd + " --out " + result.string(), &out), 0) << out;
   EXPECT_TRUE(fs::exists(result / ".primscene"));
+  // A result folder that is or holds the input: the recording (itself a result) would have been
+  // replaced by what was extracted from it.
+  for (const std::string command : {"extract", "fuse"})
+    for (const fs::path& target : {seq, dir_}) {
+      EXPECT_EQ(RunCli(command + " " + seq.string() + " --out " + target.string(), &out), 2) << out;
+      EXPECT_NE(out.find("--out " + target.string() + " holds the input " + seq.string()), std::string::npos) << out;
+    }
+  EXPECT_TRUE(fs::exists(seq / "depth.txt"));
   for (const char* command : {"bench fusion --frames 0", "run --bogus", "", "bench perception --frames abc"}) {
     EXPECT_EQ(RunCli(command, &out), 2) << command << "\n" << out;
     EXPECT_NE(out.find("Run with --help"), std::string::npos) << out;

@@ -38,6 +38,15 @@ fs::path Normal(const std::string& target) {
 
 }  // namespace
 
+bool FolderHolds(const std::string& folder, const std::string& path) {
+  std::error_code ec;
+  const fs::path outer = fs::weakly_canonical(Normal(folder), ec);
+  if (ec) return false;
+  const fs::path inner = fs::weakly_canonical(Normal(path), ec);
+  if (ec) return false;
+  return std::mismatch(outer.begin(), outer.end(), inner.begin(), inner.end()).first == outer.end();
+}
+
 void RequireOutputFolder(const std::string& target) {
   const fs::path out = Normal(target);
   if (out == out.root_path()) throw std::runtime_error(target + " is the file system's root");
@@ -49,10 +58,7 @@ void RequireOutputFolder(const std::string& target) {
     // A result replaces its folder whole: only an older result (its marker) or an empty folder,
     // never the working folder or one that holds it (`--out .` removed every file of the
     // working folder), nor a folder of anything else.
-    const fs::path here = fs::weakly_canonical(fs::current_path(), ec);
-    const fs::path there = fs::weakly_canonical(out, ec);
-    const auto [a, b] = std::mismatch(there.begin(), there.end(), here.begin(), here.end());
-    if (!ec && a == there.end())
+    if (FolderHolds(out.string(), fs::current_path().string()))
       throw std::runtime_error(target + " is the working folder or holds it; a result replaces its folder whole");
     if (!fs::is_empty(out, ec) && !HoldsAResult(out))
       throw std::runtime_error(target + " is a folder that holds no primscene result (no " + kMarker +

@@ -18,6 +18,10 @@ namespace primscene {
 // call it with their setup, so that such a target is a setup error.
 void RequireOutputFolder(const std::string& target);
 
+// True when `path` is `folder` or lies inside it (both made absolute and resolved as far as they
+// exist). A command refuses an --out folder that holds one of its inputs: the result would replace it.
+bool FolderHolds(const std::string& folder, const std::string& path);
+
 class StagingDir {
  public:
   // Creates <parent>/.<name>.partial-<pid>/. Throws std::runtime_error if it cannot.
