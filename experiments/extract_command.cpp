@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -163,6 +164,7 @@ int RunExtract(const ExtractOptions& options) {
     const size_t n = is_cloud ? 1 : is_tum ? tum->size() : simulator->num_views();
     if (n > 1) fs::create_directories(dir.File("segments"));
     sim::SimFrame sim_frame;
+    std::set<std::string> segment_files;
     for (size_t i = 0; i < n; ++i) {
       perception::LabelledCloud::Ptr cloud;
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -202,7 +204,14 @@ int RunExtract(const ExtractOptions& options) {
       frames.push_back(f);
       char stamp_name[64];
       std::snprintf(stamp_name, sizeof stamp_name, "%.6f", stamp);
-      WriteSegmentsPcd(n > 1 ? dir.File(std::string("segments/") + stamp_name + ".pcd") : dir.File("segments.pcd"),
+      // Two frames whose stamps print alike (equal to 6 decimals) would write one file: the later
+      // takes its frame index as a suffix.
+      std::string file_name = stamp_name;
+      if (!segment_files.insert(file_name).second) {
+        file_name += "_" + std::to_string(i);
+        segment_files.insert(file_name);
+      }
+      WriteSegmentsPcd(n > 1 ? dir.File("segments/" + file_name + ".pcd") : dir.File("segments.pcd"),
                        *cloud, result);
       std::printf("frame %3zu (%s s): %s\n", i, stamp_name, Summary(result).c_str());
     }

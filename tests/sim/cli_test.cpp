@@ -444,6 +444,13 @@ TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {
   EXPECT_EQ(RunCli("extract " + exp.string() + " --set fusion.lambda_o=7 --out " + (dir_ / "x4").string(), &out), 2);
   EXPECT_NE(out.find("fusion.lambda_o"), std::string::npos) << out;
   EXPECT_FALSE(fs::exists(dir_ / "x4"));
+  // Two depth frames whose stamps print alike (1.000000 and 1.0000004) wrote one segments file, the
+  // second over the first: the second now takes its frame index as a suffix.
+  std::ofstream(seq / "depth.txt", std::ios::app) << "1.0000004 depth/1.000000.png\n";
+  ASSERT_EQ(RunCli("extract " + seq.string() + " --out " + (dir_ / "x5").string(), &out), 0) << out;
+  EXPECT_EQ(nlohmann::json::parse(ReadFile(dir_ / "x5" / "primitives.json")).at("frames").size(), 4u);
+  EXPECT_TRUE(fs::exists(dir_ / "x5" / "segments" / "1.000000.pcd"));
+  EXPECT_TRUE(fs::exists(dir_ / "x5" / "segments" / "1.000000_2.pcd"));
 }
 
 // Determinism across processes (heap layout and addresses differ between runs): every backend
