@@ -9,6 +9,7 @@
 
 #include "primscene/perception/core/staging_dir.h"
 #include "primscene/perception/io/tum_reader.h"
+#include "primscene/perception/segment/segmentation.h"
 
 namespace primscene::cli {
 
@@ -33,6 +34,16 @@ inline bool OutputFolderUsable(const char* command, const std::string& out_dir,
     std::fprintf(stderr, "%s: --out %s\n", command, e.what());
     return false;
   }
+}
+
+// segment.labels (the ceiling) reads each point's label: an input without them (`has_labels`
+// false; `missing` names what it lacks, e.g. "labels.txt") would fail every frame with "no valid
+// point has a label". Throws std::runtime_error, a setup error.
+inline void RequireLabelsForCeiling(const std::string& segmenter, const std::string& input, bool has_labels,
+                                    const char* missing) {
+  if (perception::ReadsPointLabels(segmenter) && !has_labels)
+    throw std::runtime_error("perception.segmenter: segment.labels reads the points' labels, and " + input +
+                             " has no " + missing);
 }
 
 // A note on stderr, after `command`, when some of a recorded sequence's depth frames have no

@@ -131,14 +131,10 @@ int RunExtract(const ExtractOptions& options) {
                         options.input + " (" + reader.file() + ")");
     if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
     // Open the input before anything is written, so a bad file leaves no output.
-    // segment.labels reads each point's label: the input must carry them (a render config always
-    // does), or every frame would fail with "no valid point has a label".
-    const bool reads_labels = perception::ReadsPointLabels(config.segmenter);
+    // segment.labels needs the input's labels (a render config always has them).
     if (is_tum) {
       tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
-      if (reads_labels && !tum->has_labels())
-        throw ConfigError("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
-                          " has no labels.txt (" + reader.file() + ")");
+      RequireLabelsForCeiling(config.segmenter, options.input, tum->has_labels(), "labels.txt");
       NoteFramesWithoutColour("primscene extract", *tum, tum_config);
     }
     if (is_cloud) {
@@ -147,9 +143,7 @@ int RunExtract(const ExtractOptions& options) {
       if (file_normals && !info.has_normals)
         throw ConfigError(options.input + ": perception.preprocess.normals.method is file but the file has no "
                           "normal_x normal_y normal_z fields");
-      if (reads_labels && !info.has_label)
-        throw ConfigError("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
-                          " has no label field (" + reader.file() + ")");
+      RequireLabelsForCeiling(config.segmenter, options.input, info.has_label, "label field");
       if (!cloud_arm_boxes.empty()) single_arms = perception::ReadCloudArmBoxes(cloud_arm_boxes, CloudPose(*single));
     }
   } catch (const std::runtime_error& e) {  // ConfigError, sim::SimError, an unreadable input: a setup error
@@ -165,6 +159,9 @@ int RunExtract(const ExtractOptions& options) {
     if (n > 1) fs::create_directories(dir.File("segments"));
     sim::SimFrame sim_frame;
     std::set<std::string> segment_files;
+    // The label images only for segment.labels (the ceiling); every other segmenter gets a cloud
+    // without them.
+    const bool ceiling = perception::ReadsPointLabels(config.segmenter);
     for (size_t i = 0; i < n; ++i) {
       perception::LabelledCloud::Ptr cloud;
       Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
@@ -176,9 +173,7 @@ int RunExtract(const ExtractOptions& options) {
         T = CloudPose(*single);
         arms = single_arms;
       } else if (is_tum) {
-        // The label images only for segment.labels (the ceiling), as for a render config.
         cv::Mat labels;
-        const bool ceiling = perception::ReadsPointLabels(config.segmenter);
         const auto frame = tum->Load(i, ceiling ? &labels : nullptr);
         cloud = perception::MakeOrganizedCloud(frame, ceiling ? &labels : nullptr);
         T = frame.T_world_camera;
@@ -188,7 +183,7 @@ int RunExtract(const ExtractOptions& options) {
         simulator->Render(i, &sim_frame);
         // The rendered labels only for segment.labels (the ceiling), as in `run` and the bench.
         cloud = perception::MakeOrganizedCloud(
-            sim_frame.frame, perception::ReadsPointLabels(config.segmenter) ? &sim_frame.labels : nullptr);
+            sim_frame.frame, ceiling ? &sim_frame.labels : nullptr);
         T = sim_frame.frame.T_world_camera;
         stamp = sim_frame.frame.stamp_s;
         arms = sim_frame.ArmBoxes();

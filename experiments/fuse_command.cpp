@@ -52,9 +52,7 @@ int RunFuse(const FuseOptions& options) {
     perception::GroundTruthCloud G;
     try {
       seq = perception::TumSequence::Open(options.input, tum_config);
-      if (perception::ReadsPointLabels(settings.extraction.segmenter) && !seq.has_labels())
-        throw std::runtime_error("perception.segmenter: segment.labels reads the points' labels, and " + options.input +
-                                 " has no labels.txt");
+      RequireLabelsForCeiling(settings.extraction.segmenter, options.input, seq.has_labels(), "labels.txt");
       NoteFramesWithoutColour("primscene fuse", seq, tum_config);
       if (!ground_truth.empty()) {
         // The indices read each point's segment from its label: without the field every point
@@ -85,12 +83,13 @@ int RunFuse(const FuseOptions& options) {
     // frame against 687k ground-truth points). Same values (metrics_test).
     std::unique_ptr<perception::MetricsTracker> tracker;
     if (!ground_truth.empty()) tracker = std::make_unique<perception::MetricsTracker>(G, settings.metrics);
+    // The label images are read only for segment.labels (the ceiling); the loop passes them on to
+    // no other segmenter.
+    const bool ceiling = perception::ReadsPointLabels(settings.extraction.segmenter);
     for (size_t i = 0; i < seq.size(); ++i) {
-      // The label images only for segment.labels (the ceiling); the loop passes them on to no other.
       cv::Mat labels;
-      const bool ceiling = perception::ReadsPointLabels(settings.extraction.segmenter);
       const perception::RgbdFrame frame = seq.Load(i, ceiling ? &labels : nullptr);
-      const auto step = loop.Process(frame, seq.ArmBoxes(i), ceiling ? &labels : nullptr);
+      const auto step = loop.Process(frame, seq.ArmBoxes(i), &labels);
       if (tracker) metrics = tracker->Score(loop.memory().Snapshot());
       const auto& fs = step.fusion.stats;
       char line[512];
