@@ -24,7 +24,7 @@ inline bool ReadBenchConfig(const char* command, const std::string& config, cons
     Read(reader, sim_config->seed, settings);
     reader.Raw("experiment");
     reader.Finish();
-    RequireComputedNormals(*settings, reader.file());
+    RequireComputedNormals(*settings, reader.Source("perception.preprocess.normals.method"));
     if (resolved) *resolved = reader.Resolved();
     return true;
   } catch (const std::exception& e) {

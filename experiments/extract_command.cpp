@@ -124,11 +124,11 @@ int RunExtract(const ExtractOptions& options) {
     }
     reader.Finish();
     resolved = reader.Resolved();
-    for (const auto& p : perception::Validate(config)) throw ConfigError(p + " (" + reader.file() + ")");
+    for (const auto& p : perception::Validate(config)) throw ConfigError(p + " (" + reader.Origin() + ")");
     const bool file_normals = config.preprocess.normals.enabled && config.preprocess.normals.method == "file";
     if (file_normals && !is_cloud)
       throw ConfigError("perception.preprocess.normals.method: file needs a PCD/PLY input with normals, not " +
-                        options.input + " (" + reader.file() + ")");
+                        options.input + " (" + reader.Source("perception.preprocess.normals.method") + ")");
     if (is_config) simulator = std::make_unique<sim::Simulator>(sim_config);
     // Open the input before anything is written, so a bad file leaves no output.
     // segment.labels needs the input's labels (a render config always has them).

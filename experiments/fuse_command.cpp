@@ -37,7 +37,7 @@ int RunFuse(const FuseOptions& options) {
     }
     reader.ReadPath("ground_truth", &ground_truth, "");  // relative to the working directory
     reader.Finish();
-    RequireComputedNormals(settings, reader.file());
+    RequireComputedNormals(settings, reader.Source("perception.preprocess.normals.method"));
     resolved = reader.Resolved();
   } catch (const ConfigError& e) {
     std::fprintf(stderr, "primscene fuse: %s\n", e.what());

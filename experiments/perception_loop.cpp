@@ -18,11 +18,11 @@ static double Ms(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double, std::milli>(b - a).count();
 }
 
-void RequireComputedNormals(const PerceptionSettings& settings, const std::string& file) {
+void RequireComputedNormals(const PerceptionSettings& settings, const std::string& source) {
   const auto& normals = settings.extraction.preprocess.normals;
   if (normals.enabled && normals.method == "file")
     throw ConfigError("perception.preprocess.normals.method: file reads a PCD/PLY input's own normals (extract); "
-                      "depth frames have none (" + file + ")");
+                      "depth frames have none (" + source + ")");
 }
 
 void Read(ConfigReader& root, uint64_t seed, PerceptionSettings* s) {
@@ -53,7 +53,7 @@ void Read(ConfigReader& root, uint64_t seed, PerceptionSettings* s) {
   for (const auto& p : perception::Validate(s->metrics)) problems.push_back(p);
   if (!problems.empty()) {
     std::string msg;
-    for (const auto& p : problems) msg += (msg.empty() ? "" : "\n") + p + " (" + root.file() + ")";
+    for (const auto& p : problems) msg += (msg.empty() ? "" : "\n") + p + " (" + root.Origin() + ")";
     throw ConfigError(msg);
   }
 }

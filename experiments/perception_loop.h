@@ -31,9 +31,10 @@ struct PerceptionSettings {
 // document's top-level seed: perception.seed defaults to it. Throws ConfigError.
 void Read(ConfigReader& root, uint64_t seed, PerceptionSettings* settings);
 // For the commands whose frames are depth images (rendered or a TUM folder), which carry no
-// normals: throws ConfigError naming `file` when preprocess.normals.method is "file" (a PCD/PLY
-// input's own normals, `extract` only).
-void RequireComputedNormals(const PerceptionSettings& settings, const std::string& file);
+// normals: throws ConfigError naming `source` (ConfigReader::Source of that key: the file, or the
+// --set that chose it) when preprocess.normals.method is "file" (a PCD/PLY input's own normals,
+// `extract` only).
+void RequireComputedNormals(const PerceptionSettings& settings, const std::string& source);
 
 class PerceptionLoop {
  public:

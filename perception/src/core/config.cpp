@@ -94,10 +94,15 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   chain.back()[parts.back()] = value;
 }
 
-ConfigReader::ConfigReader(YAML::Node root, std::string file) : state_(std::make_shared<State>()) {
+ConfigReader::ConfigReader(YAML::Node root, std::string file, std::vector<std::string> overrides)
+    : state_(std::make_shared<State>()) {
   state_->input = root.IsNull() ? YAML::Node(YAML::NodeType::Map) : root;
   state_->resolved = YAML::Node(YAML::NodeType::Map);
   state_->file = std::move(file);
+  for (std::string& o : overrides) {
+    std::string key = o.substr(0, o.find('='));
+    state_->overrides.emplace_back(std::move(key), std::move(o));
+  }
   if (!state_->input.IsMap()) throw ConfigError(state_->file + ": the top level must be a mapping");
 }
 
@@ -107,7 +112,29 @@ ConfigReader::ConfigReader(std::shared_ptr<State> state, std::string prefix)
 std::string ConfigReader::Full(const std::string& key) const { return Join(prefix_, key); }
 
 std::string ConfigReader::Where(const std::string& key, const std::string& what) const {
-  return (key.empty() ? prefix_ : Full(key)) + ": " + what + " (" + state_->file + ")";
+  const std::string full = key.empty() ? prefix_ : Full(key);
+  return full + ": " + what + " (" + Source(full) + ")";
+}
+
+namespace {
+// True when the dotted path `inner` lies inside `outer` (a key of its mapping or an item of its list).
+bool Inside(const std::string& inner, const std::string& outer) {
+  return inner.size() > outer.size() && inner.compare(0, outer.size(), outer) == 0 &&
+         (inner[outer.size()] == '.' || inner[outer.size()] == '[');
+}
+}  // namespace
+
+std::string ConfigReader::Source(const std::string& full_key) const {
+  for (auto o = state_->overrides.rbegin(); o != state_->overrides.rend(); ++o)
+    if (full_key == o->first || Inside(full_key, o->first)) return "--set " + o->second;
+  return state_->file;
+}
+
+std::string ConfigReader::Origin() const {
+  std::string origin = state_->file;
+  for (size_t i = 0; i < state_->overrides.size(); ++i)
+    origin += (i == 0 ? " with --set " : " --set ") + state_->overrides[i].second;
+  return origin;
 }
 
 // Paths use '.' between mapping keys and "[i]" for sequence items, e.g. "trajectory.keyframes[3].base".
@@ -352,15 +379,21 @@ void ConfigReader::Finish() const {
   walk(state_->input, "");
   if (unknown.empty()) return;
   std::string msg;
-  for (const auto& key : unknown)
-    msg += (msg.empty() ? "" : "\n") + std::string("unknown key '") + key + "' (" + state_->file + ")";
+  for (const auto& key : unknown) {
+    // An unknown section that a --set made (`--set experiment.x=1` where nothing reads
+    // `experiment`) is that --set's, as is a key it set or one inside a mapping it set.
+    std::string source = Source(key);
+    for (auto o = state_->overrides.rbegin(); o != state_->overrides.rend() && source == state_->file; ++o)
+      if (Inside(o->first, key)) source = "--set " + o->second;
+    msg += (msg.empty() ? "" : "\n") + std::string("unknown key '") + key + "' (" + source + ")";
+  }
   throw ConfigError(msg);
 }
 
 ConfigReader OpenConfig(const std::string& file, const std::vector<std::string>& overrides) {
   YAML::Node doc = file.empty() ? YAML::Node(YAML::NodeType::Map) : LoadYamlFile(file);
   for (const auto& o : overrides) ApplyOverride(doc, o);
-  return ConfigReader(doc, file.empty() ? "built-in defaults and --set" : file);
+  return ConfigReader(doc, file.empty() ? "built-in defaults" : file, overrides);
 }
 
 void WriteYamlFile(const YAML::Node& node, const std::string& path) {

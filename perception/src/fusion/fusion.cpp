@@ -196,7 +196,7 @@ void Read(ConfigReader& r, FusionConfig* c) {
   t.Read("sphere_centre_m", &m.sphere_centre_m, 0.0);
   t.Read("cone_half_angle_rad", &m.cone_half_angle_rad, 0.0, M_PI / 2);
   t.Read("cone_apex_m", &m.cone_apex_m, 0.0);
-  for (const std::string& e : Validate(*c)) throw ConfigError(e + " (" + r.file() + ")");
+  for (const std::string& e : Validate(*c)) throw ConfigError(e + " (" + r.Origin() + ")");
 }
 
 std::vector<std::string> Validate(const FusionConfig& c) {

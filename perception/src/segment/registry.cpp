@@ -399,7 +399,7 @@ void Read(ConfigReader& reader, ExtractionConfig* config) {
   const auto errors = Validate(*config);
   if (!errors.empty()) {
     std::string msg;
-    for (const auto& e : errors) msg += (msg.empty() ? "" : "\n") + e + " (" + reader.file() + ")";
+    for (const auto& e : errors) msg += (msg.empty() ? "" : "\n") + e + " (" + reader.Origin() + ")";
     throw ConfigError(msg);
   }
 }

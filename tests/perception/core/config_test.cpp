@@ -115,6 +115,63 @@ TEST(ConfigOverride, DottedKeysCreateAndReplace) {
   EXPECT_THROW(ApplyOverride(doc, "sensor.noise.enabled.x=1"), ConfigError);  // enabled is a scalar
 }
 
+// A value that came from --set is named by its assignment: the file the message used to name
+// may not hold the key at all (a sweep's --set perception.fit.ransac.min_radius_m=nan was reported
+// as an error of the experiment's config file).
+TEST(ConfigOverride, ErrorsNameTheSetThatGaveTheValue) {
+  const auto path = std::filesystem::temp_directory_path() / "primscene_source.yaml";
+  std::ofstream(path) << "fit: {radius: 0.5, band: 0.006}\nscene: {pos: [1, 2, 3]}\n";
+  auto error_of = [&](const std::vector<std::string>& overrides, auto&& read) {
+    try {
+      ConfigReader r = OpenConfig(path.string(), overrides);
+      read(r);
+      r.Finish();
+    } catch (const ConfigError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  auto read_fit = [](ConfigReader& r) {
+    ConfigReader fit = r.Child("fit");
+    double radius = 0, band = 0;
+    fit.Read("radius", &radius, 0, 1);
+    fit.Read("band", &band, 0, 1);
+    std::vector<double> pos;
+    r.Child("scene").Read("pos", &pos, 3);
+  };
+  const std::string file = path.string();
+  // From the file: the file.
+  EXPECT_EQ(error_of({"fit.band=2"}, [](ConfigReader& r) {
+              double radius = 0;
+              r.Child("fit").Read("radius", &radius, 0, 0.1);
+            }),
+            "fit.radius: 0.5 is out of range [0, 0.1] (" + file + ")");
+  // A key the --set gave, out of range or of the wrong type: that --set.
+  EXPECT_EQ(error_of({"fit.radius=nan"}, read_fit), "fit.radius: expected a number, got 'nan' (--set fit.radius=nan)");
+  EXPECT_EQ(error_of({"fit.band=1", "fit.band=7"}, read_fit), "fit.band: 7 is out of range [0, 1] (--set fit.band=7)");
+  // A --set of a whole mapping or list names that --set for the keys inside it.
+  EXPECT_EQ(error_of({"fit={radius: 0.1, band: x}"}, read_fit),
+            "fit.band: expected a number, got 'x' (--set fit={radius: 0.1, band: x})");
+  EXPECT_EQ(error_of({"scene.pos=[1, 2]"}, read_fit), "scene.pos: expected 3 numbers, got 2 (--set scene.pos=[1, 2])");
+  // An unknown section that a --set made is that --set's.
+  EXPECT_EQ(error_of({"fit.band=0.01", "experiment.views=[9]"}, read_fit),
+            "unknown key 'experiment' (--set experiment.views=[9])");
+  // A key that only shares the start of the set one's name is not its.
+  EXPECT_EQ(error_of({"fit.ra=0.1"}, read_fit), "unknown key 'fit.ra' (--set fit.ra=0.1)");
+  EXPECT_EQ(error_of({"fit.ra=0.1"}, [](ConfigReader& r) {
+              double radius = 0;
+              r.Child("fit").Read("radius", &radius, 0, 0.1);
+            }),
+            "fit.radius: 0.5 is out of range [0, 0.1] (" + file + ")");
+  // A check over several keys names the file and every --set over it.
+  ConfigReader r = OpenConfig(file, {"fit.band=0.01", "seed=3"});
+  EXPECT_EQ(r.Origin(), file + " with --set fit.band=0.01 --set seed=3");
+  EXPECT_EQ(OpenConfig(file, {}).Origin(), file);
+  EXPECT_EQ(OpenConfig("", {"seed=3"}).Source("seed"), "--set seed=3");
+  EXPECT_EQ(OpenConfig("", {"seed=3"}).Source("fit.band"), "built-in defaults");
+  std::filesystem::remove(path);
+}
+
 TEST(ConfigFile, MissingAndMalformedFilesNameTheFile) {
   EXPECT_THROW(LoadYamlFile("/nonexistent/x.yaml"), ConfigError);
   const auto path = std::filesystem::temp_directory_path() / "primscene_malformed.yaml";

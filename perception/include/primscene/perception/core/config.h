@@ -10,6 +10,7 @@
 #include <set>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace primscene {
@@ -29,8 +30,10 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment);
 
 class ConfigReader {
  public:
-  // `root` is the whole document; `file` only appears in messages.
-  ConfigReader(YAML::Node root, std::string file);
+  // `root` is the whole document; `file` only appears in messages. `overrides`: the --set
+  // assignments already applied to `root` (ApplyOverride), so that a message about a key one of
+  // them set names that assignment rather than the file, where the key may not even appear.
+  ConfigReader(YAML::Node root, std::string file, std::vector<std::string> overrides = {});
 
   // Reads an optional scalar: `*value` holds the default on entry and the resolved value on exit.
   // A value of the wrong type is an error naming the key and file.
@@ -75,14 +78,22 @@ class ConfigReader {
   // Dotted path of this reader's mapping ("" for the root).
   const std::string& prefix() const { return prefix_; }
 
-  // Formats "<key>: <what> (<file>)" for errors found after reading (cross-field checks).
+  // Formats "<key>: <what> (<source>)" for errors found after reading (cross-field checks); the
+  // source is Source(key).
   std::string Where(const std::string& key, const std::string& what) const;
+  // Where the value at the dotted `full_key` comes from: "--set KEY=VALUE" when the last --set that
+  // reaches it (that key, or a mapping or list holding it) set it, else the file.
+  std::string Source(const std::string& full_key) const;
+  // Where the configuration as a whole comes from, for a check over several keys: the file, and
+  // the --set assignments over it when there are any ("c.yaml with --set a=1 --set b=2").
+  std::string Origin() const;
 
  private:
   struct State {
     YAML::Node input;
     YAML::Node resolved;
     std::string file;
+    std::vector<std::pair<std::string, std::string>> overrides;  // (dotted key, whole assignment), in order
     std::set<std::string> used;  // dotted paths read (a path also covers its subtree when whole)
   };
   ConfigReader(std::shared_ptr<State> state, std::string prefix);
@@ -96,7 +107,7 @@ class ConfigReader {
 };
 
 // The usual entry point of a command: loads `file` (an empty name gives an empty document, named
-// "(defaults)" in messages), applies the --set overrides, returns the reader. Throws ConfigError.
+// "built-in defaults" in messages), applies the --set overrides, returns the reader. Throws ConfigError.
 ConfigReader OpenConfig(const std::string& file, const std::vector<std::string>& overrides);
 
 // Writes `node` to `path` atomically (temp file + rename).
