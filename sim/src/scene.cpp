@@ -209,6 +209,61 @@ Scene::~Scene() {
   if (model_) mj_deleteModel(model_);
 }
 
+namespace {
+
+// MuJoCo refuses a 'nan' in the XML (a warning, an error here) but takes 'inf' among a value's
+// numbers as given: a box of size "0.3 0.6 inf", a light of specular "inf 0.1 0.1". The scene's
+// geometry, poses, camera, lights and colours must be finite; the first value that is not is named
+// with its element.
+void RequireFiniteModel(const mjModel* m, const std::string& file) {
+  auto check = [&](const auto* values, int count, int width, mjtObj type, const char* kind, const char* field) {
+    for (int i = 0; i < count; ++i)
+      for (int k = 0; k < width; ++k) {
+        const double v = static_cast<double>(values[static_cast<size_t>(i) * width + k]);
+        if (std::isfinite(v)) continue;
+        const char* name = type == mjOBJ_UNKNOWN ? nullptr : mj_id2name(m, type, i);
+        const std::string element = std::string(kind) + (name ? " '" + std::string(name) + "'" : " #" + std::to_string(i));
+        throw SimError(file + ": " + element + ": " + field + "[" + std::to_string(k) + "] is " +
+                       (std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf") + "; the scene's numbers must be finite");
+      }
+  };
+  check(m->body_pos, m->nbody, 3, mjOBJ_BODY, "body", "pos");
+  check(m->body_quat, m->nbody, 4, mjOBJ_BODY, "body", "quat");
+  check(m->body_ipos, m->nbody, 3, mjOBJ_BODY, "body", "ipos");
+  check(m->body_iquat, m->nbody, 4, mjOBJ_BODY, "body", "iquat");
+  check(m->geom_size, m->ngeom, 3, mjOBJ_GEOM, "geom", "size");
+  check(m->geom_pos, m->ngeom, 3, mjOBJ_GEOM, "geom", "pos");
+  check(m->geom_quat, m->ngeom, 4, mjOBJ_GEOM, "geom", "quat");
+  check(m->geom_rbound, m->ngeom, 1, mjOBJ_GEOM, "geom", "rbound");
+  check(m->geom_rgba, m->ngeom, 4, mjOBJ_GEOM, "geom", "rgba");
+  check(m->jnt_range, m->njnt, 2, mjOBJ_JOINT, "joint", "range");
+  check(m->qpos0, m->nq, 1, mjOBJ_UNKNOWN, "qpos0", "value");
+  check(m->cam_pos, m->ncam, 3, mjOBJ_CAMERA, "camera", "pos");
+  check(m->cam_quat, m->ncam, 4, mjOBJ_CAMERA, "camera", "quat");
+  check(m->cam_fovy, m->ncam, 1, mjOBJ_CAMERA, "camera", "fovy");
+  check(m->light_pos, m->nlight, 3, mjOBJ_LIGHT, "light", "pos");
+  check(m->light_dir, m->nlight, 3, mjOBJ_LIGHT, "light", "dir");
+  check(m->light_attenuation, m->nlight, 3, mjOBJ_LIGHT, "light", "attenuation");
+  check(m->light_ambient, m->nlight, 3, mjOBJ_LIGHT, "light", "ambient");
+  check(m->light_diffuse, m->nlight, 3, mjOBJ_LIGHT, "light", "diffuse");
+  check(m->light_specular, m->nlight, 3, mjOBJ_LIGHT, "light", "specular");
+  check(m->mat_emission, m->nmat, 1, mjOBJ_MATERIAL, "material", "emission");
+  check(m->mat_specular, m->nmat, 1, mjOBJ_MATERIAL, "material", "specular");
+  check(m->mat_shininess, m->nmat, 1, mjOBJ_MATERIAL, "material", "shininess");
+  check(m->mat_reflectance, m->nmat, 1, mjOBJ_MATERIAL, "material", "reflectance");
+  check(m->mat_rgba, m->nmat, 4, mjOBJ_MATERIAL, "material", "rgba");
+  for (int i = 0; i < m->nmesh; ++i)
+    check(m->mesh_vert + 3 * static_cast<size_t>(m->mesh_vertadr[i]), 1, 3 * m->mesh_vertnum[i], mjOBJ_UNKNOWN,
+          (std::string("mesh '") + mj_id2name(m, mjOBJ_MESH, i) + "'").c_str(), "vertex");
+  check(m->vis.headlight.ambient, 1, 3, mjOBJ_UNKNOWN, "visual/headlight", "ambient");
+  check(m->vis.headlight.diffuse, 1, 3, mjOBJ_UNKNOWN, "visual/headlight", "diffuse");
+  check(m->vis.headlight.specular, 1, 3, mjOBJ_UNKNOWN, "visual/headlight", "specular");
+  check(&m->stat.extent, 1, 1, mjOBJ_UNKNOWN, "statistic", "extent");
+  check(m->stat.center, 1, 3, mjOBJ_UNKNOWN, "statistic", "center");
+}
+
+}  // namespace
+
 std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   InstallMujocoHandlers();
   std::unique_ptr<Scene> scene(new Scene());
@@ -234,6 +289,7 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
     std::lock_guard<std::mutex> lock(g_warning_mutex);
     if (!g_warnings.empty()) throw SimError(c.model_file + ": MuJoCo warning while loading: " + g_warnings.front());
   }
+  RequireFiniteModel(scene->model_, c.model_file);
   mjModel* m = scene->model_;
   scene->data_ = mj_makeData(m);
   if (!fs::exists(c.annotations_file))

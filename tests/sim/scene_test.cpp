@@ -247,6 +247,30 @@ TEST_F(BadScene, MalformedMjcfNamesTheFileAndLine) {
   EXPECT_NE(e.find("cannot load MJCF"), std::string::npos) << e;
 }
 
+// MuJoCo refuses a 'nan' in the XML but takes an 'inf' among a value's numbers as given (a box of
+// size "0.1 0.1 inf" loaded, and its surface and its render with it): a non-finite number anywhere
+// in the scene's geometry, poses, camera or lights is refused, naming the element and the field.
+TEST_F(BadScene, InfiniteNumbersInTheModelAreRefused) {
+  auto error_with = [&](const std::string& from, const std::string& to) {
+    std::string xml = kGoodXml;
+    const size_t at = xml.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    xml.replace(at, from.size(), to);
+    return ErrorOf(Write(xml, kGoodAnn));
+  };
+  const std::string size = error_with("size=\"0.1 0.1 0.1\"", "size=\"0.1 0.1 inf\"");
+  EXPECT_NE(size.find("m.xml: geom 'thing_g': size[2] is inf"), std::string::npos) << size;
+  const std::string pos = error_with("pos=\"1 0 0.2\"", "pos=\"1 -inf 0.2\"");
+  EXPECT_NE(pos.find("m.xml: body 'thing': pos[1] is -inf"), std::string::npos) << pos;
+  const std::string camera = error_with("<camera name=\"cam\" pos=\"0 0 1\"", "<camera name=\"cam\" pos=\"0 0 inf\"");
+  EXPECT_NE(camera.find("camera 'cam': pos[2] is inf"), std::string::npos) << camera;
+  const std::string light =
+      error_with("<worldbody>", "<worldbody><light name=\"lamp\" pos=\"0 0 3\" specular=\"inf 0.1 0.1\"/>");
+  EXPECT_NE(light.find("light 'lamp': specular[0] is inf"), std::string::npos) << light;
+  // The same elements with finite numbers load.
+  EXPECT_EQ(error_with("<worldbody>", "<worldbody><light name=\"lamp\" pos=\"0 0 3\" specular=\"0.3 0.1 0.1\"/>"), "");
+}
+
 TEST_F(BadScene, UnknownCameraAndBody) {
   SceneConfig c = Write(kGoodXml, kGoodAnn);
   c.camera = "eye";
