@@ -315,8 +315,16 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   m->vis.map.zfar = static_cast<float>(c.zfar_m / m->stat.extent);
   m->vis.quality.numslices = c.slices;
   m->vis.quality.numstacks = c.stacks;
-  m->vis.global.offwidth = std::max(m->vis.global.offwidth, c.width_px);
-  m->vis.global.offheight = std::max(m->vis.global.offheight, c.height_px);
+  // The renderer's offscreen buffer is the image's size, single-sampled and without a shadow map,
+  // whatever the model's <visual> asks: the label pass must read each pixel's own geom (a
+  // multisampled buffer blends them, and its labels read back empty), and shadows are never drawn.
+  // A model's offsamples="-1", shadowsize="-1" or offwidth="100000" ended the process in MuJoCo's
+  // "framebuffer is not complete" (exit 3, naming neither file nor attribute); offsamples="64" gave
+  // an empty ground truth.
+  m->vis.global.offwidth = c.width_px;
+  m->vis.global.offheight = c.height_px;
+  m->vis.quality.offsamples = 0;
+  m->vis.quality.shadowsize = 0;
 
   // The robot: the subtree of robot_base_body.
   std::vector<bool> body_is_robot(m->nbody, false);

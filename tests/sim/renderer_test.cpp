@@ -5,6 +5,10 @@
 #include <mujoco/mujoco.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 
 #include "primscene/sim/sim_error.h"
 #include "sim_test_util.h"
@@ -287,6 +291,52 @@ TEST(RendererTabletop, ArmsAreLabelledAsTheRobot) {
   const auto boxes = scene->ArmLinkBoxes();
   EXPECT_GE(boxes.size(), 6u);
   std::printf("[ tabletop ] robot pixels %d, arm link boxes %zu\n", robot_pixels, boxes.size());
+}
+
+// The renderer's offscreen buffer is the image's size, single-sampled and without a shadow map,
+// whatever the model's <visual> asks: offsamples="-1", shadowsize="-1" or offwidth="100000" ended
+// the process in MuJoCo's "framebuffer is not complete" (exit 3), and offsamples="64" read every
+// label back empty. Each such model renders the plain model's depth and labels, to the bit.
+TEST(RendererVisual, TheModelsBufferSettingsDoNotReachTheRender) {
+  const auto dir = testing::TempDir("renderer_visual");
+  std::filesystem::copy(PRIMSCENE_MODELS_DIR, dir / "models", std::filesystem::copy_options::recursive);
+  const std::string plain_visual = "<global offwidth=\"640\" offheight=\"480\"/>\n    <quality offsamples=\"0\" shadowsize=\"0\"/>";
+  std::stringstream text;
+  text << std::ifstream(dir / "models" / "test_scene.xml").rdbuf();
+  const std::string xml = text.str();
+  ASSERT_NE(xml.find(plain_visual), std::string::npos);
+  auto render = [&](const std::string& visual) {
+    std::string variant = xml;
+    variant.replace(variant.find(plain_visual), plain_visual.size(), visual);
+    std::ofstream(dir / "models" / "variant.xml") << variant;
+    std::filesystem::copy_file(dir / "models" / "test_scene.annotations.yaml", dir / "models" / "variant.annotations.yaml",
+                               std::filesystem::copy_options::overwrite_existing);
+    SceneConfig c;
+    c.model_file = (dir / "models" / "variant.xml").string();
+    auto scene = Scene::Load(c);
+    Renderer renderer(scene.get(), RenderConfig{});
+    scene->SetJoint("neck_pitch", 20 * kDeg);
+    scene->Forward();
+    LabelledDepth ld;
+    renderer.RenderLabelledDepth(&ld, false);
+    return ld;
+  };
+  const LabelledDepth plain = render(plain_visual);
+  ASSERT_GT(cv::countNonZero(plain.labels >= kFirstSurfaceLabel), 100000);
+  for (const std::string visual :
+       {"<global offwidth=\"100000\" offheight=\"480\"/>\n    <quality offsamples=\"0\" shadowsize=\"0\"/>",
+        "<global offwidth=\"640\" offheight=\"480\"/>\n    <quality offsamples=\"-1\" shadowsize=\"-1\"/>",
+        "<global offwidth=\"64\" offheight=\"48\"/>\n    <quality offsamples=\"64\" shadowsize=\"100000\"/>"}) {
+    const LabelledDepth ld = render(visual);
+    EXPECT_EQ(cv::countNonZero(ld.labels != plain.labels), 0) << visual;
+    // Depth: NaN where nothing is hit in both, so compare the patterns and the values apart.
+    cv::Mat a = plain.depth_m.clone(), b = ld.depth_m.clone();
+    EXPECT_EQ(cv::countNonZero(a != a), cv::countNonZero(b != b)) << visual;
+    cv::patchNaNs(a, -1);
+    cv::patchNaNs(b, -1);
+    EXPECT_EQ(cv::countNonZero(a != b), 0) << visual;
+  }
+  std::filesystem::remove_all(dir);
 }
 
 TEST(EglContext, ARendererSurvivesTheDestructionOfAnother) {
