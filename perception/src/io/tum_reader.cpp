@@ -172,9 +172,21 @@ int Nearest(const std::vector<Stamped>& lines, double t, double tol) {
   return best;
 }
 
-// The width and height in a PNG file's header (its IHDR chunk); false when the file is not a PNG.
-bool PngSize(const std::string& path, int* width, int* height) {
-  unsigned char head[24];
+// What a PNG file's header (its IHDR chunk) says: its size, bits per sample and colour type (0
+// grey, 2 RGB, 3 palette, 4 grey and alpha, 6 RGBA).
+struct PngHeader {
+  int width = 0, height = 0, bit_depth = 0, colour_type = 0;
+  // As the index file's reader would put it: "16-bit grey", "8-bit RGB", ...
+  std::string Format() const {
+    static const char* const kTypes[] = {"grey", "?", "RGB", "palette", "grey and alpha", "?", "RGBA"};
+    const char* type = colour_type >= 0 && colour_type <= 6 ? kTypes[colour_type] : "?";
+    return std::to_string(bit_depth) + "-bit " + type;
+  }
+};
+
+// The header of a PNG file; false when the file is not a PNG.
+bool ReadPngHeader(const std::string& path, PngHeader* header) {
+  unsigned char head[26];
   std::ifstream in(path, std::ios::binary);
   if (!in.read(reinterpret_cast<char*>(head), sizeof head)) return false;
   static const unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
@@ -183,8 +195,10 @@ bool PngSize(const std::string& path, int* width, int* height) {
     return static_cast<int>((static_cast<uint32_t>(head[at]) << 24) | (static_cast<uint32_t>(head[at + 1]) << 16) |
                             (static_cast<uint32_t>(head[at + 2]) << 8) | static_cast<uint32_t>(head[at + 3]));
   };
-  *width = be32(16);
-  *height = be32(20);
+  header->width = be32(16);
+  header->height = be32(20);
+  header->bit_depth = head[24];
+  header->colour_type = head[25];
   return true;
 }
 
@@ -226,21 +240,30 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   // Every image a frame will read must exist and, a PNG, have the camera's size (read from its
   // header): a missing or wrong-sized one is found here, before any frame is processed, with the
   // index file's line (not when its frame's turn comes; a colour or label image of another size
-  // than the depth was read beyond its rows).
-  auto image = [&](const char* index, const Line& line) {
+  // than the depth was read beyond its rows). A depth PNG must hold 16-bit grey samples (depth in
+  // 1 / depth_scale m), a label PNG 16-bit or 8-bit grey ones (a label per pixel); a colour PNG may
+  // be of any format, read as 8-bit BGR.
+  enum class Samples { kDepth, kLabels, kColour };
+  auto image = [&](const char* index, const Line& line, Samples samples) {
     const std::string path = (fs::path(folder) / line.fields[0]).string();
     const std::string where = (fs::path(folder) / index).string() + ":" + std::to_string(line.number) + ": " + line.fields[0];
     if (!fs::is_regular_file(path)) throw std::runtime_error(where + ": no such file");
-    int w = 0, h = 0;
-    if (PngSize(path, &w, &h) && (w != seq.K_.width_px || h != seq.K_.height_px))
-      throw std::runtime_error(where + ": " + std::to_string(w) + "x" + std::to_string(h) + ", not the camera's " +
-                               std::to_string(seq.K_.width_px) + "x" + std::to_string(seq.K_.height_px));
+    PngHeader png;
+    if (!ReadPngHeader(path, &png)) return path;
+    if (png.width != seq.K_.width_px || png.height != seq.K_.height_px)
+      throw std::runtime_error(where + ": " + std::to_string(png.width) + "x" + std::to_string(png.height) +
+                               ", not the camera's " + std::to_string(seq.K_.width_px) + "x" +
+                               std::to_string(seq.K_.height_px));
+    if (samples == Samples::kDepth && (png.bit_depth != 16 || png.colour_type != 0))
+      throw std::runtime_error(where + ": a PNG of " + png.Format() + " samples, not 16-bit grey");
+    if (samples == Samples::kLabels && ((png.bit_depth != 16 && png.bit_depth != 8) || png.colour_type != 0))
+      throw std::runtime_error(where + ": a PNG of " + png.Format() + " samples, not 16-bit or 8-bit grey");
     return path;
   };
   for (const auto& line : depth) {
     Entry e;
     e.stamp_s = line.stamp;
-    e.depth = image("depth.txt", line);
+    e.depth = image("depth.txt", line, Samples::kDepth);
     const int p = Nearest(poses, line.stamp, config.max_time_difference_s);
     if (p < 0) {
       std::ostringstream msg;
@@ -262,12 +285,12 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
       e.arm_boxes = Placed(arm_sets[a], e.T_world_camera);
     }
     const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
-    if (c >= 0) e.rgb = image("rgb.txt", rgb[c]);
+    if (c >= 0) e.rgb = image("rgb.txt", rgb[c], Samples::kColour);
     else if (!rgb.empty()) ++seq.frames_without_colour_;
     if (seq.has_labels_) {
       const int l = Nearest(labels, line.stamp, config.max_time_difference_s);
       if (l < 0) throw std::runtime_error(folder + "/labels.txt: no label image for depth frame " + line.fields[0]);
-      e.labels = image("labels.txt", labels[l]);
+      e.labels = image("labels.txt", labels[l], Samples::kLabels);
     }
     seq.entries_.push_back(e);
   }
@@ -308,8 +331,9 @@ RgbdFrame TumSequence::Load(size_t i, cv::Mat* labels) const {
   }
   if (labels && !e.labels.empty()) {
     *labels = cv::imread(e.labels, cv::IMREAD_UNCHANGED);
+    if (!labels->empty() && labels->type() == CV_8UC1) labels->convertTo(*labels, CV_16UC1);  // the same labels
     if (labels->empty() || labels->type() != CV_16UC1)
-      throw std::runtime_error("cannot read 16-bit label image " + e.labels);
+      throw std::runtime_error("cannot read label image " + e.labels + " (16-bit or 8-bit grey)");
     same_size(*labels, e.labels);
   }
   return frame;

@@ -151,6 +151,33 @@ TEST_F(TumReader, WrongSizedImagesAreFoundWhenOpening) {
   EXPECT_THROW(MakeOrganizedCloud(frame), std::invalid_argument);
 }
 
+// A depth PNG of other samples than 16-bit grey (an 8-bit export, an RGB one) failed only when its
+// frame's turn came, after the frames before it had been processed (exit 1); now Open finds it from
+// the header, with the index file's line. Label PNGs may be 8-bit grey as well (read as the same
+// labels); colour PNGs of any format are read as 8-bit BGR.
+TEST_F(TumReader, DepthAndLabelSampleFormatsAreFoundWhenOpening) {
+  cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(50)));
+  ExpectError({"depth.txt:3: depth/1.000000.png: a PNG of 8-bit grey samples, not 16-bit grey"});
+  cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_16UC3, cv::Scalar(5000, 5000, 5000)));
+  ExpectError({"depth.txt:3: depth/1.000000.png: a PNG of 16-bit RGB samples, not 16-bit grey"});
+  cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_16UC1, cv::Scalar(5000)));
+  fs::create_directories(dir_ / "labels");
+  cv::imwrite((dir_ / "labels" / "0.000000.png").string(), cv::Mat(3, 4, CV_8UC3, cv::Scalar(7, 7, 7)));
+  Write("labels.txt", "# labels\n0.000000 labels/0.000000.png\n1.000000 labels/0.000000.png\n");
+  ExpectError({"labels.txt:2: labels/0.000000.png: a PNG of 8-bit RGB samples, not 16-bit or 8-bit grey"});
+  cv::imwrite((dir_ / "labels" / "0.000000.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(7)));
+  fs::create_directories(dir_ / "rgb");
+  cv::imwrite((dir_ / "rgb" / "0.000000.png").string(), cv::Mat(3, 4, CV_8UC4, cv::Scalar(10, 20, 30, 255)));
+  Write("rgb.txt", "# colour\n0.000000 rgb/0.000000.png\n");
+  const TumSequence seq = TumSequence::Open(dir_.string());
+  cv::Mat labels;
+  const RgbdFrame frame = seq.Load(0, &labels);
+  ASSERT_EQ(labels.type(), CV_16UC1);
+  EXPECT_EQ(labels.at<uint16_t>(2, 3), 7);
+  ASSERT_EQ(frame.bgr.type(), CV_8UC3);
+  EXPECT_EQ(frame.bgr.at<cv::Vec3b>(1, 1), cv::Vec3b(10, 20, 30));
+}
+
 // camera.yaml: every number finite and the image sides whole pixels (an infinite cx or depth_scale
 // was taken, and made every point invalid or every depth 0; a width of 4.5 was cut to 4).
 TEST_F(TumReader, CameraFileNumbersMustBeFiniteAndSidesWholePixels) {

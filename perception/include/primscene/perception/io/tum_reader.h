@@ -1,7 +1,8 @@
 // Reads TUM RGB-D sequences (https://cvg.cit.tum.de/data/datasets/rgbd-dataset/file_formats):
 // rgb.txt / depth.txt ("timestamp filename" lines, '#' comments), groundtruth.txt
 // ("timestamp tx ty tz qx qy qz qw", camera in world), 16-bit depth PNGs in units of
-// 1 / depth_scale metres (0 = invalid). Optional: labels.txt (16-bit label PNGs, as primscene writes)
+// 1 / depth_scale metres (0 = invalid). Optional: labels.txt (16-bit label PNGs, as primscene writes,
+// or 8-bit ones)
 // and arm_boxes.txt, the robot's arm-link boxes per frame for preprocess.arm_boxes:
 //   timestamp tx ty tz qx qy qz qw hx hy hz [name]
 // one line per box: its centre and axes in the camera optical frame (what the robot's kinematics
