@@ -151,15 +151,18 @@ TEST_F(TumReader, WrongSizedImagesAreFoundWhenOpening) {
   EXPECT_THROW(MakeOrganizedCloud(frame), std::invalid_argument);
 }
 
-// A depth PNG of other samples than 16-bit grey (an 8-bit export, an RGB one) failed only when its
-// frame's turn came, after the frames before it had been processed (exit 1); now Open finds it from
-// the header, with the index file's line. Label PNGs may be 8-bit grey as well (read as the same
+// A depth PNG of other samples than 16-bit grey (an 8-bit export, an RGB one), or a file that is
+// no image, failed only when its frame's turn came, after the frames before it had been processed
+// (exit 1); now Open finds it from the header, with the index file's line. Label PNGs may be 8-bit grey as well (read as the same
 // labels); colour PNGs of any format are read as 8-bit BGR.
 TEST_F(TumReader, DepthAndLabelSampleFormatsAreFoundWhenOpening) {
   cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(50)));
   ExpectError({"depth.txt:3: depth/1.000000.png: a PNG of 8-bit grey samples, not 16-bit grey"});
   cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_16UC3, cv::Scalar(5000, 5000, 5000)));
   ExpectError({"depth.txt:3: depth/1.000000.png: a PNG of 16-bit RGB samples, not 16-bit grey"});
+  // A file that is no image at all (a depth.txt naming a text file) is found there too.
+  Write("depth/1.000000.png", "not an image\n");
+  ExpectError({"depth.txt:3: depth/1.000000.png: not an image file"});
   cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_16UC1, cv::Scalar(5000)));
   fs::create_directories(dir_ / "labels");
   cv::imwrite((dir_ / "labels" / "0.000000.png").string(), cv::Mat(3, 4, CV_8UC3, cv::Scalar(7, 7, 7)));
