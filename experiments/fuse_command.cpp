@@ -67,6 +67,12 @@ int RunFuse(const FuseOptions& options) {
         if (std::none_of(G.labels.begin(), G.labels.end(), [](uint32_t l) { return l != 0; }))
           throw std::runtime_error("ground_truth: " + ground_truth + " has no finite point with a label > 0 (" +
                                    std::to_string(cloud->size()) + " points; label 0 is no segment)");
+        // Points without finite coordinates are left out of the scores (ToGroundTruth): said, as a
+        // partly broken ground truth would otherwise score as if it were whole.
+        const size_t left_out = cloud->size() - static_cast<size_t>(G.points.cols());
+        if (left_out > 0)
+          std::fprintf(stderr, "primscene fuse: note: ground_truth: %zu of %zu points of %s are not finite; they are left out of the scores\n",
+                       left_out, cloud->size(), ground_truth.c_str());
       }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "primscene fuse: %s\n", e.what());

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
@@ -1217,6 +1218,19 @@ TEST_F(PerceptionCli, FuseGroundTruthNeedsItsLabels) {
   EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + (seq / "gt_cloud.pcd").string() + " --out " +
                        (dir_ / "ok").string(), &out), 0) << out;
   EXPECT_NE(out.find("final: InlierIndex"), std::string::npos) << out;
+  EXPECT_EQ(out.find("are not finite"), std::string::npos) << out;
+  // Points without finite coordinates are left out of the scores, and that is said.
+  pcl::PointCloud<pcl::PointXYZL> gt;
+  ASSERT_EQ(pcl::io::loadPCDFile((seq / "gt_cloud.pcd").string(), gt), 0);
+  for (size_t i = 0; i < gt.size(); i += 4) gt[i].x = std::numeric_limits<float>::quiet_NaN();
+  const fs::path part_nan = dir_ / "part_nan.pcd";
+  ASSERT_EQ(pcl::io::savePCDFileBinary(part_nan.string(), gt), 0);
+  EXPECT_EQ(RunCli("fuse " + seq.string() + " --set ground_truth=" + part_nan.string() + " --out " + (dir_ / "ok").string(),
+                   &out), 0) << out;
+  EXPECT_NE(out.find("note: ground_truth: " + std::to_string((gt.size() + 3) / 4) + " of " + std::to_string(gt.size()) +
+                     " points of " + part_nan.string() + " are not finite"),
+            std::string::npos)
+      << out;
 }
 
 // A recorded sequence with a malformed pose file: `extract` and `fuse` name the file, its line and
