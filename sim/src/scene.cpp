@@ -125,6 +125,7 @@ std::map<std::string, std::string> LoadAnnotations(const std::string& file) {
       if (field.first.Scalar() != "class")
         throw SimError(file + ": objects." + name + ": unknown key '" + field.first.Scalar() + "'");
     classes[name] = kv.second["class"].Scalar();
+    if (classes[name].empty()) throw SimError(file + ": objects." + name + ": the class is empty");
   }
   for (const auto& kv : root)
     if (kv.first.Scalar() != "objects") throw SimError(file + ": unknown key '" + kv.first.Scalar() + "'");
@@ -295,6 +296,13 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   if (!fs::exists(c.annotations_file))
     throw SimError("annotation sidecar not found: " + c.annotations_file + " (for " + c.model_file + ")");
   auto classes = LoadAnnotations(c.annotations_file);
+  // Every annotated name is a body or a geom of the model: a misspelt one ("boxx_1") was passed
+  // over without a word, as an unknown config key would be, and its object then failed as
+  // unannotated or, below an annotated body, took that body's class.
+  for (const auto& entry : classes)
+    if (mj_name2id(m, mjOBJ_BODY, entry.first.c_str()) < 0 && mj_name2id(m, mjOBJ_GEOM, entry.first.c_str()) < 0)
+      throw SimError(c.annotations_file + ": objects." + entry.first + ": no body or geom of that name in " +
+                     c.model_file);
   // A placed object named like one of the scene's (a body, or a world geom such as the floor) would
   // become part of it, and give it its class: the floor came out as a box.
   for (size_t i = 0; i < c.objects.size(); ++i)

@@ -287,6 +287,13 @@ TEST_F(BadScene, UnannotatedGeomAndBadSidecar) {
   EXPECT_NE(e.find("m.annotations.yaml"), std::string::npos) << e;
   e = ErrorOf(Write(kGoodXml, "objects: [\n"));
   EXPECT_NE(e.find("m.annotations.yaml"), std::string::npos) << e;
+  // A name the model does not have (a misspelling was passed over without a word) and an empty class.
+  e = ErrorOf(Write(kGoodXml, std::string(kGoodAnn) + "  thng: {class: box}\n"));
+  EXPECT_NE(e.find("m.annotations.yaml: objects.thng: no body or geom of that name in"), std::string::npos) << e;
+  e = ErrorOf(Write(kGoodXml, "objects:\n  floor: {class: floor}\n  thing: {class: ''}\n"));
+  EXPECT_NE(e.find("m.annotations.yaml: objects.thing: the class is empty"), std::string::npos) << e;
+  // A world geom's name is one (the floor here), as is a body's.
+  EXPECT_EQ(ErrorOf(Write(kGoodXml, std::string(kGoodAnn) + "  thing_g: {class: box}\n")), "");
   std::filesystem::remove(dir_ / "m.annotations.yaml");
   e = ErrorOf([&] {
     SceneConfig c;
