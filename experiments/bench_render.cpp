@@ -18,6 +18,7 @@ int RunBenchRender(const BenchRenderOptions& options) {
     ConfigReader reader = OpenConfig(options.config, options.overrides);
     sim::SimConfig config;
     Read(reader, &config);
+    AllowPerceptionSections(reader);
     reader.Finish();
     simulator = std::make_unique<sim::Simulator>(config);
   } catch (const std::exception& e) {

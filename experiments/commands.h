@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "primscene/perception/core/config.h"
 #include "primscene/perception/core/staging_dir.h"
 #include "primscene/perception/io/tum_reader.h"
 #include "primscene/perception/segment/segmentation.h"
@@ -55,6 +56,14 @@ inline void NoteFramesWithoutColour(const char* command, const perception::TumSe
                "%s: note: %zu of %zu depth frames have no colour image within %g s (tum.max_time_difference_s); "
                "they are processed without colour (no colour edges)\n",
                command, seq.frames_without_colour(), seq.size(), config.max_time_difference_s);
+}
+
+// The sections of an experiment's config that the simulator's commands (render, bench render) do
+// not read: allowed, so that every experiment config renders as it is (the regression run's, with
+// its `experiment` section, was refused as "unknown key 'experiment'"), and kept as given in the
+// resolved config. `run`, `extract` and the perception benches read and check them.
+inline void AllowPerceptionSections(ConfigReader& reader) {
+  for (const char* section : {"perception", "fusion", "graph", "eval", "frustum", "experiment"}) reader.Raw(section);
 }
 
 struct RenderOptions {

@@ -21,6 +21,7 @@ int RunRender(const RenderOptions& options) {
     ConfigReader reader = OpenConfig(options.config, options.overrides);
     sim::SimConfig config;
     Read(reader, &config);
+    AllowPerceptionSections(reader);
     reader.Finish();
     resolved = reader.Resolved();
     simulator = std::make_unique<sim::Simulator>(config);

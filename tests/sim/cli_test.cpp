@@ -73,6 +73,26 @@ TEST_F(Cli, UnknownKeyNamesKeyAndFile) {
   ExpectSetupError(c, "c.yaml");
 }
 
+// An experiment's config renders as it is: `render` and `bench render` allow the sections that
+// `run` reads and they do not (the regression run's config, with its `experiment` section, was
+// refused as "unknown key 'experiment'"), and keep them as given in the resolved config. A
+// misspelt top-level section is still an unknown key.
+TEST_F(Cli, RenderTakesAnExperimentsConfigAsItIs) {
+  const auto c = WriteConfig(Config("experiment:\n  snapshot_views: [1]\nperception:\n  segmenter: segment.lccp\n"
+                                    "fusion:\n  lambda_o: 0.6\n"));
+  std::string out;
+  ASSERT_EQ(RunCli("render " + c.string() + " --quiet --out " + (dir_ / "r").string(), &out), 0) << out;
+  const std::string resolved = ReadFile(dir_ / "r" / "config.yaml");
+  EXPECT_NE(resolved.find("snapshot_views: [1]"), std::string::npos) << resolved;
+  EXPECT_NE(resolved.find("segmenter: segment.lccp"), std::string::npos) << resolved;
+  EXPECT_EQ(RunCli("bench render --config " + c.string() + " --frames 1", &out), 0) << out;
+  EXPECT_EQ(RunCli("render " + WriteConfig(Config("experimnt:\n  plots: false\n"), "typo.yaml").string() +
+                       " --quiet --out " + (dir_ / "t").string(),
+                   &out),
+            2);
+  EXPECT_NE(out.find("unknown key 'experimnt'"), std::string::npos) << out;
+}
+
 TEST_F(Cli, BadValues) {
   ExpectSetupError(WriteConfig(Config("", "  width_px: -5\n")), "scene.width_px");
   ExpectSetupError(WriteConfig(Config("", "  znear_m: abc\n")), "scene.znear_m");
