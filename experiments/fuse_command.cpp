@@ -71,7 +71,9 @@ int RunFuse(const FuseOptions& options) {
         // partly broken ground truth would otherwise score as if it were whole.
         const size_t left_out = cloud->size() - static_cast<size_t>(G.points.cols());
         if (left_out > 0)
-          std::fprintf(stderr, "primscene fuse: note: ground_truth: %zu of %zu points of %s are not finite; they are left out of the scores\n",
+          std::fprintf(stderr,
+                       "primscene fuse: note: ground_truth: %zu of %zu points of %s are not finite; they are left "
+                       "out of the scores\n",
                        left_out, cloud->size(), ground_truth.c_str());
       }
     } catch (const std::exception& e) {

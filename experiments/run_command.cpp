@@ -59,7 +59,8 @@ void Read(ConfigReader& root, ExperimentSettings* s) {
       char value[32];
       std::snprintf(value, sizeof value, "%g", views[k]);
       throw ConfigError("experiment.snapshot_views[" + std::to_string(k) + "]: " + value +
-                        " is not a view index (an integer >= 0) (" + root.Source("experiment.snapshot_views") + ")");
+                        " is not a view index (an integer >= 0) (" + root.Source("experiment.snapshot_views") +
+                        ")");
     }
   s->snapshot_views.assign(views.begin(), views.end());
   r.Read("plots", &s->plots);
@@ -188,7 +189,8 @@ int RunExperiment(const RunOptions& options) {
       if (static_cast<size_t>(settings.snapshot_views[k]) >= views)
         throw ConfigError("experiment.snapshot_views[" + std::to_string(k) + "]: view " +
                           std::to_string(settings.snapshot_views[k]) + " is beyond the trajectory's " +
-                          std::to_string(views) + " views (0-based) (" + reader.Source("experiment.snapshot_views") + ")");
+                          std::to_string(views) + " views (0-based) (" +
+                          reader.Source("experiment.snapshot_views") + ")");
     const size_t given = settings.snapshot_views.size();
     settings.snapshot_views.erase(std::remove_if(settings.snapshot_views.begin(), settings.snapshot_views.end(),
                                                  [&](int v) { return static_cast<size_t>(v) >= views; }),

@@ -223,7 +223,8 @@ void RequireFiniteModel(const mjModel* m, const std::string& file) {
         const double v = static_cast<double>(values[static_cast<size_t>(i) * width + k]);
         if (std::isfinite(v)) continue;
         const char* name = type == mjOBJ_UNKNOWN ? nullptr : mj_id2name(m, type, i);
-        const std::string element = std::string(kind) + (name ? " '" + std::string(name) + "'" : " #" + std::to_string(i));
+        const std::string element =
+            std::string(kind) + (name ? " '" + std::string(name) + "'" : " #" + std::to_string(i));
         throw SimError(file + ": " + element + ": " + field + "[" + std::to_string(k) + "] is " +
                        (std::isnan(v) ? "nan" : v > 0 ? "inf" : "-inf") + "; the scene's numbers must be finite");
       }

@@ -300,7 +300,8 @@ TEST(RendererTabletop, ArmsAreLabelledAsTheRobot) {
 TEST(RendererVisual, TheModelsBufferSettingsDoNotReachTheRender) {
   const auto dir = testing::TempDir("renderer_visual");
   std::filesystem::copy(PRIMSCENE_MODELS_DIR, dir / "models", std::filesystem::copy_options::recursive);
-  const std::string plain_visual = "<global offwidth=\"640\" offheight=\"480\"/>\n    <quality offsamples=\"0\" shadowsize=\"0\"/>";
+  const std::string plain_visual =
+      "<global offwidth=\"640\" offheight=\"480\"/>\n    <quality offsamples=\"0\" shadowsize=\"0\"/>";
   std::stringstream text;
   text << std::ifstream(dir / "models" / "test_scene.xml").rdbuf();
   const std::string xml = text.str();
@@ -309,7 +310,8 @@ TEST(RendererVisual, TheModelsBufferSettingsDoNotReachTheRender) {
     std::string variant = xml;
     variant.replace(variant.find(plain_visual), plain_visual.size(), visual);
     std::ofstream(dir / "models" / "variant.xml") << variant;
-    std::filesystem::copy_file(dir / "models" / "test_scene.annotations.yaml", dir / "models" / "variant.annotations.yaml",
+    std::filesystem::copy_file(dir / "models" / "test_scene.annotations.yaml",
+                               dir / "models" / "variant.annotations.yaml",
                                std::filesystem::copy_options::overwrite_existing);
     SceneConfig c;
     c.model_file = (dir / "models" / "variant.xml").string();

@@ -249,7 +249,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
     const std::string where = (fs::path(folder) / index).string() + ":" + std::to_string(line.number) + ": " + line.fields[0];
     if (!fs::is_regular_file(path)) throw std::runtime_error(where + ": no such file");
     PngHeader png;
-    if (!ReadPngHeader(path, &png)) {  // another format: one OpenCV reads (its size and samples are checked on loading)
+    if (!ReadPngHeader(path, &png)) {  // another format OpenCV reads: its size and samples are checked on loading
       if (!cv::haveImageReader(path)) throw std::runtime_error(where + ": not an image file (no decoder for it)");
       return path;
     }

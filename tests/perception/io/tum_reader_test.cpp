@@ -153,8 +153,8 @@ TEST_F(TumReader, WrongSizedImagesAreFoundWhenOpening) {
 
 // A depth PNG of other samples than 16-bit grey (an 8-bit export, an RGB one), or a file that is
 // no image, failed only when its frame's turn came, after the frames before it had been processed
-// (exit 1); now Open finds it from the header, with the index file's line. Label PNGs may be 8-bit grey as well (read as the same
-// labels); colour PNGs of any format are read as 8-bit BGR.
+// (exit 1); now Open finds it from the header, with the index file's line. Label PNGs may be 8-bit
+// grey as well (read as the same labels); colour PNGs of any format are read as 8-bit BGR.
 TEST_F(TumReader, DepthAndLabelSampleFormatsAreFoundWhenOpening) {
   cv::imwrite((dir_ / "depth" / "1.000000.png").string(), cv::Mat(3, 4, CV_8UC1, cv::Scalar(50)));
   ExpectError({"depth.txt:3: depth/1.000000.png: a PNG of 8-bit grey samples, not 16-bit grey"});
