@@ -52,6 +52,9 @@ void RejectRepeatedKeys(const YAML::Node& node, const std::string& where, const 
 
 YAML::Node LoadYamlFile(const std::string& path) {
   if (!std::filesystem::exists(path)) throw ConfigError("config file not found: " + path);
+  // A folder given for a file read as "basic_filebuf::underflow error reading the file: Is a
+  // directory", naming no file.
+  if (std::filesystem::is_directory(path)) throw ConfigError(path + ": a folder, not a YAML file");
   try {
     YAML::Node node = YAML::LoadFile(path);
     if (node.IsNull()) return YAML::Node(YAML::NodeType::Map);
@@ -60,6 +63,8 @@ YAML::Node LoadYamlFile(const std::string& path) {
     return node;
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  } catch (const std::ios_base::failure& e) {
+    throw ConfigError(path + ": cannot be read: " + e.what());
   }
 }
 

@@ -183,6 +183,17 @@ TEST(ConfigFile, MissingAndMalformedFilesNameTheFile) {
     EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << e.what();
   }
   std::filesystem::remove(path);
+  // A folder given for the file: named (it read "basic_filebuf::underflow error reading the file: Is
+  // a directory").
+  const auto folder = std::filesystem::temp_directory_path() / "primscene_config_folder";
+  std::filesystem::create_directories(folder);
+  try {
+    LoadYamlFile(folder.string());
+    FAIL() << "a folder was read as a config";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(std::string(e.what()), folder.string() + ": a folder, not a YAML file");
+  }
+  std::filesystem::remove_all(folder);
 }
 
 // A key given twice in one mapping: yaml-cpp keeps both and a lookup takes the first, so the
