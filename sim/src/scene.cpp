@@ -272,6 +272,7 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   scene->config_ = config;
   SceneConfig& c = scene->config_;
   if (!fs::exists(c.model_file)) throw SimError("scene model not found: " + c.model_file);
+  if (fs::is_directory(c.model_file)) throw SimError(c.model_file + ": a folder, not an MJCF file (scene.model)");
   if (c.annotations_file.empty()) {
     fs::path p(c.model_file);
     c.annotations_file = (p.parent_path() / (p.stem().string() + ".annotations.yaml")).string();

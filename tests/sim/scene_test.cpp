@@ -239,6 +239,10 @@ TEST_F(BadScene, MissingModelNamesTheFile) {
   SceneConfig c = Write(kGoodXml, kGoodAnn);
   c.model_file = (dir_ / "nope.xml").string();
   EXPECT_NE(ErrorOf(c).find("nope.xml"), std::string::npos);
+  // A folder given for the model (MuJoCo's "Include error: ... XML_ERROR_FILE_READ_ERROR").
+  std::filesystem::create_directories(dir_ / "folder.xml");
+  c.model_file = (dir_ / "folder.xml").string();
+  EXPECT_NE(ErrorOf(c).find("folder.xml: a folder, not an MJCF file"), std::string::npos) << ErrorOf(c);
 }
 
 TEST_F(BadScene, MalformedMjcfNamesTheFileAndLine) {

@@ -414,7 +414,8 @@ void Rename(const std::string& tmp, const std::string& path) {
 
 LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Normal>* normals, CloudFileInfo* info) {
   if (!std::filesystem::is_regular_file(path))
-    throw std::runtime_error("cannot read point cloud file " + path + ": no such file");
+    throw std::runtime_error("cannot read point cloud file " + path +
+                             (std::filesystem::is_directory(path) ? ": a folder, not a file" : ": no such file"));
   const std::string ext = Extension(path);
   pcl::PCLPointCloud2 blob;
   int rc = -1;

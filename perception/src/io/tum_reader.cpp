@@ -75,6 +75,9 @@ struct Line {
 // twice was processed twice, its segments file written over; two poses or images for one time
 // left the choice to the sort). Arm boxes have a line per box and share their timestamps.
 std::vector<Line> ReadIndex(const std::string& path, size_t min_fields, bool one_per_stamp = true) {
+  // A folder opens as a stream of no lines: "no pose within 0.02 s of depth frame 0" said nothing of
+  // the folder given for the pose file.
+  if (fs::is_directory(path)) throw std::runtime_error(path + ": a folder, not an index file");
   std::ifstream f(path);
   if (!f) throw std::runtime_error("cannot open " + path);
   std::vector<Line> lines;

@@ -124,6 +124,16 @@ TEST(CloudIo, MissingOrBadFileNamesIt) {
   }
   std::filesystem::remove(bad);
   EXPECT_THROW(ReadCloud(Temp("x.xyz")), std::runtime_error);
+  // A folder is named as one (it was "no such file").
+  const std::string folder = Temp("folder.pcd");
+  std::filesystem::create_directories(folder);
+  try {
+    ReadCloud(folder);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), "cannot read point cloud file " + folder + ": a folder, not a file");
+  }
+  std::filesystem::remove_all(folder);
 }
 
 // Malformed files of every kind give an exception naming the file, never a crash (PCL's readers

@@ -98,6 +98,16 @@ TEST_F(TumReader, RepeatedTimestampsNameBothLines) {
 // An image an index file names but the folder lacks is found when the sequence is opened (before
 // any frame is processed), naming the index file, its line and the image; an rgb line no depth
 // frame uses is not checked.
+// A folder given for an index file read as no lines ("no pose within 0.02 s of depth frame 0").
+TEST_F(TumReader, AFolderForAnIndexFileIsNamed) {
+  TumReaderConfig config;
+  config.pose_file = "depth";
+  ExpectError({(dir_ / "depth").string() + ": a folder, not an index file"}, config);
+  fs::remove(dir_ / "depth.txt");
+  fs::create_directories(dir_ / "depth.txt");
+  ExpectError({(dir_ / "depth.txt").string() + ": a folder, not an index file"});
+}
+
 TEST_F(TumReader, MissingImagesAreFoundWhenOpening) {
   fs::create_directories(dir_ / "rgb");
   const cv::Mat colour(3, 4, CV_8UC3, cv::Scalar(10, 20, 30));
