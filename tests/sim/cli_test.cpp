@@ -1211,6 +1211,28 @@ TEST_F(PerceptionCli, OutputNamingAFileAndBadCommandLinesAreSetupErrors) {
 
 // fuse's ground_truth must carry the points' segments in a label field: without it every point was
 // segment 0 and the indices were computed on that without a word.
+// A depth-only recording (no rgb.txt, or an empty one) runs without colour edges: `extract` and
+// `fuse` say so, unless the colour edges are off; they ran without a word.
+TEST_F(PerceptionCli, DepthOnlyRecordingsAreNoted) {
+  const fs::path seq = Record();
+  std::string out;
+  const std::string note = "note: " + seq.string() + " has no colour images";
+  ASSERT_EQ(RunCli("extract " + seq.string() + " --out " + (dir_ / "a").string(), &out), 0) << out;
+  EXPECT_EQ(out.find(note), std::string::npos) << out;
+  fs::remove(seq / "rgb.txt");
+  ASSERT_EQ(RunCli("extract " + seq.string() + " --out " + (dir_ / "a").string(), &out), 0) << out;
+  EXPECT_NE(out.find(note), std::string::npos) << out;
+  std::ofstream(seq / "rgb.txt") << "# colour images: none\n";
+  ASSERT_EQ(RunCli("fuse " + seq.string() + " --out " + (dir_ / "f").string(), &out), 0) << out;
+  EXPECT_NE(out.find(note), std::string::npos) << out;
+  ASSERT_EQ(RunCli("extract " + seq.string() + " --set perception.preprocess.colour_edges.enabled=false --out " +
+                       (dir_ / "a").string(),
+                   &out),
+            0)
+      << out;
+  EXPECT_EQ(out.find(note), std::string::npos) << out;
+}
+
 TEST_F(PerceptionCli, FuseGroundTruthNeedsItsLabels) {
   const fs::path seq = Record();
   pcl::PointCloud<pcl::PointXYZ> bare;

@@ -231,6 +231,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   const std::string pose_path = (fs::path(folder) / config.pose_file).string();
   const auto poses = ReadIndex(pose_path, 7);
   seq.has_labels_ = !labels.empty();
+  seq.has_colour_ = !rgb.empty();
   std::string arm_path;
   if (!config.arm_boxes_file.empty()) {
     arm_path = (fs::path(folder) / config.arm_boxes_file).string();

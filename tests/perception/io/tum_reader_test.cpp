@@ -126,10 +126,14 @@ TEST_F(TumReader, MissingImagesAreFoundWhenOpening) {
 // has none to miss.
 TEST_F(TumReader, FramesWithoutColourAreCounted) {
   EXPECT_EQ(TumSequence::Open(dir_.string()).frames_without_colour(), 0u);
+  EXPECT_FALSE(TumSequence::Open(dir_.string()).has_colour());  // a depth-only recording
+  Write("rgb.txt", "# colour, no images\n");
+  EXPECT_FALSE(TumSequence::Open(dir_.string()).has_colour());
   fs::create_directories(dir_ / "rgb");
   cv::imwrite((dir_ / "rgb" / "0.000000.png").string(), cv::Mat(3, 4, CV_8UC3, cv::Scalar(10, 20, 30)));
   Write("rgb.txt", "# colour\n0.000000 rgb/0.000000.png\n1.500000 rgb/0.000000.png\n");
   const auto seq = TumSequence::Open(dir_.string());
+  EXPECT_TRUE(seq.has_colour());
   EXPECT_EQ(seq.frames_without_colour(), 1u);
   EXPECT_FALSE(seq.Load(0).bgr.empty());
   EXPECT_TRUE(seq.Load(1).bgr.empty());

@@ -56,6 +56,8 @@ class TumSequence {
   const Intrinsics& intrinsics() const { return K_; }
   double depth_scale() const { return depth_scale_; }
   bool has_labels() const { return has_labels_; }
+  // An rgb.txt with at least one image (a depth-only recording has none).
+  bool has_colour() const { return has_colour_; }
   bool has_arm_boxes() const { return has_arm_boxes_; }
   // Depth frames with no colour image within max_time_difference_s although the folder has an
   // rgb.txt: they are processed without colour (no colour edges), which the commands say.
@@ -80,6 +82,7 @@ class TumSequence {
   bool has_labels_ = false;
   bool has_arm_boxes_ = false;
   size_t frames_without_colour_ = 0;
+  bool has_colour_ = false;
   std::vector<Entry> entries_;
 };
 
