@@ -50,9 +50,8 @@ inline void RequireLabelsForCeiling(const std::string& segmenter, const std::str
 // A note on stderr, after `command`, when some of a recorded sequence's depth frames have no
 // colour image within the association tolerance, or the sequence has none at all: they are
 // processed without colour edges. Nothing when preprocess.colour_edges is off (`colour_edges`).
-inline void NoteFramesWithoutColour(const char* command, const std::string& folder,
-                                    const perception::TumSequence& seq, const perception::TumReaderConfig& config,
-                                    bool colour_edges) {
+inline void NoteFramesWithoutColour(const char* command, const perception::TumSequence& seq,
+                                    const perception::TumReaderConfig& config, bool colour_edges) {
   if (!colour_edges) return;
   // A depth-only recording runs without colour edges: said, as the segments then differ (fronts of
   // one colour-separated plane merge).
@@ -60,7 +59,7 @@ inline void NoteFramesWithoutColour(const char* command, const std::string& fold
     std::fprintf(stderr,
                  "%s: note: %s has no colour images (no rgb.txt, or an empty one); its frames are processed "
                  "without colour edges (preprocess.colour_edges)\n",
-                 command, folder.c_str());
+                 command, seq.folder().c_str());
     return;
   }
   if (seq.frames_without_colour() == 0) return;

@@ -135,8 +135,7 @@ int RunExtract(const ExtractOptions& options) {
     if (is_tum) {
       tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
       RequireLabelsForCeiling(config.segmenter, options.input, tum->has_labels(), "labels.txt");
-      NoteFramesWithoutColour("primscene extract", options.input, *tum, tum_config,
-                              config.preprocess.colour_edges.enabled);
+      NoteFramesWithoutColour("primscene extract", *tum, tum_config, config.preprocess.colour_edges.enabled);
     }
     if (is_cloud) {
       perception::CloudFileInfo info;

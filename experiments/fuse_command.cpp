@@ -53,8 +53,7 @@ int RunFuse(const FuseOptions& options) {
     try {
       seq = perception::TumSequence::Open(options.input, tum_config);
       RequireLabelsForCeiling(settings.extraction.segmenter, options.input, seq.has_labels(), "labels.txt");
-      NoteFramesWithoutColour("primscene fuse", options.input, seq, tum_config,
-                              settings.extraction.preprocess.colour_edges.enabled);
+      NoteFramesWithoutColour("primscene fuse", seq, tum_config, settings.extraction.preprocess.colour_edges.enabled);
       if (!ground_truth.empty()) {
         // The indices read each point's segment from its label: without the field every point
         // would be segment 0 and the scores meaningless.

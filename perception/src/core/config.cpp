@@ -131,7 +131,7 @@ bool Inside(const std::string& inner, const std::string& outer) {
 
 std::string ConfigReader::Source(const std::string& full_key) const {
   for (auto o = state_->overrides.rbegin(); o != state_->overrides.rend(); ++o)
-    if (full_key == o->first || Inside(full_key, o->first)) return "--set " + o->second;
+    if (full_key == o->first || Inside(full_key, o->first) || Inside(o->first, full_key)) return "--set " + o->second;
   return state_->file;
 }
 
@@ -384,14 +384,8 @@ void ConfigReader::Finish() const {
   walk(state_->input, "");
   if (unknown.empty()) return;
   std::string msg;
-  for (const auto& key : unknown) {
-    // An unknown section that a --set made (`--set experiment.x=1` where nothing reads
-    // `experiment`) is that --set's, as is a key it set or one inside a mapping it set.
-    std::string source = Source(key);
-    for (auto o = state_->overrides.rbegin(); o != state_->overrides.rend() && source == state_->file; ++o)
-      if (Inside(o->first, key)) source = "--set " + o->second;
-    msg += (msg.empty() ? "" : "\n") + std::string("unknown key '") + key + "' (" + source + ")";
-  }
+  for (const auto& key : unknown)
+    msg += (msg.empty() ? "" : "\n") + std::string("unknown key '") + key + "' (" + Source(key) + ")";
   throw ConfigError(msg);
 }
 

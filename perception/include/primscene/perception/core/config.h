@@ -82,7 +82,9 @@ class ConfigReader {
   // source is Source(key).
   std::string Where(const std::string& key, const std::string& what) const;
   // Where the value at the dotted `full_key` comes from: "--set KEY=VALUE" when the last --set that
-  // reaches it (that key, or a mapping or list holding it) set it, else the file.
+  // reaches it set it (that key, a mapping or list holding it, or a key inside it: a section's
+  // check, or an unknown section that a --set made, `--set experiment.x=1` where nothing reads
+  // `experiment`), else the file.
   std::string Source(const std::string& full_key) const;
   // Where the configuration as a whole comes from, for a check over several keys: the file, and
   // the --set assignments over it when there are any ("c.yaml with --set a=1 --set b=2").

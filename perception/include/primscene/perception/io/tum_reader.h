@@ -55,6 +55,7 @@ class TumSequence {
   size_t size() const { return entries_.size(); }
   const Intrinsics& intrinsics() const { return K_; }
   double depth_scale() const { return depth_scale_; }
+  const std::string& folder() const { return folder_; }
   bool has_labels() const { return has_labels_; }
   // An rgb.txt with at least one image (a depth-only recording has none).
   bool has_colour() const { return has_colour_; }
