@@ -139,10 +139,11 @@ TEST(CloudIo, MissingOrBadFileNamesIt) {
 // Malformed files of every kind give an exception naming the file, never a crash (PCL's readers
 // trust the header: a binary body shorter than it claims is read past the end of the mapping).
 TEST(CloudIo, MalformedFilesThrowNotCrash) {
+  static const char kJunk[] = "\x01\x02\xff\x00 binary junk";  // 16 bytes, a NUL among them
   const std::string head = "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"empty.pcd", ""},
-      {"garbage.pcd", std::string("\x01\x02\xff\x00 binary junk", 20)},
+      {"garbage.pcd", std::string(kJunk, sizeof kJunk - 1)},
       {"no_data.pcd", head + "WIDTH 10\nHEIGHT 1\nPOINTS 10\n"},
       {"short_binary.pcd", head + "WIDTH 100000\nHEIGHT 1\nPOINTS 100000\nDATA binary\n" + std::string(12, '\0')},
       {"short_compressed.pcd", head + "WIDTH 100000\nHEIGHT 1\nPOINTS 100000\nDATA binary_compressed\n" +
