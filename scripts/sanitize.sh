@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Build every target with AddressSanitizer and UndefinedBehaviorSanitizer (gcc) in build-asan/ and
+# run the tests there: out-of-bounds reads and writes, use after free, signed overflow, misaligned
+# or null accesses, invalid shifts and float-to-int overflow end the test that does them, with the
+# stack of the first error. Slower than scripts/test.sh (about twice the build, 2-3x the run): a
+# check to run after a change to the hot loops or the readers, not CI's command.
+#   scripts/sanitize.sh                 all tests but those labelled `open`
+#   scripts/sanitize.sh -R Extraction   any ctest selection
+# Two checks are off, both for libraries not built here:
+# - leaks: every process that loads PCL and Mesa's EGL driver ends with 240 bytes that PCL's
+#   octree library and the driver (unloaded by then, so no suppression can name it) keep;
+# - malloc / delete pairing: a shared_ptr that PCL's SupervoxelClustering makes with malloc is
+#   released by the instantiation in this build (bench supervoxels, the supervoxel tests).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+scripts/setup.sh
+# Eigen allocates its aligned blocks with a handmade over-allocation under AddressSanitizer, where
+# PCL's library (built without it) frees them with free(): "attempting free on address which was
+# not malloc()-ed" in SupervoxelClustering. glibc's and ASan's malloc align to 16 bytes, Eigen's
+# default here, so Eigen is told to use malloc as PCL's build does.
+flags="-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer"
+flags="$flags -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
+cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
+  -DCMAKE_CXX_FLAGS="$flags" \
+  -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
+cmake --build build-asan -j"$(nproc)"
+export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
+export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:alloc_dealloc_mismatch=0:strict_string_checks=1}"
+export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
+cd build-asan
+if [ $# -eq 0 ]; then
+  ctest --output-on-failure -LE open
+else
+  ctest --output-on-failure "$@"
+fi
