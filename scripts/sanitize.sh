@@ -6,6 +6,13 @@
 # check to run after a change to the hot loops or the readers, not CI's command.
 #   scripts/sanitize.sh                 all tests but those labelled `open`
 #   scripts/sanitize.sh -R Extraction   any ctest selection
+#   scripts/sanitize.sh --thread [CONFIG]
+#       ThreadSanitizer instead, in build-tsan/: the primscene binary alone, then `primscene run`
+#       on CONFIG (default the main job, experiments/configs/kitchen58.yaml: a 3-minute build, a
+#       9-minute run),
+#       whose threads are the ones this project starts: rendering beside perception
+#       (experiment.pipeline), the scoring pool and the plotter. Exit code 66 on any report;
+#       scripts/tsan.supp names the libraries whose own threads it does not follow.
 # Two checks are off, both for libraries not built here:
 # - leaks: every process that loads PCL and Mesa's EGL driver ends with 240 bytes that PCL's
 #   octree library and the driver (unloaded by then, so no suppression can name it) keep;
@@ -14,6 +21,16 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
+if [ "${1:-}" = "--thread" ]; then
+  config="${2:-experiments/configs/kitchen58.yaml}"
+  flags="-fsanitize=thread -fno-omit-frame-pointer"
+  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
+  cmake --build build-tsan -j"$(nproc)" --target primscene
+  export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
+  export TSAN_OPTIONS="${TSAN_OPTIONS:-suppressions=$PWD/scripts/tsan.supp halt_on_error=0 exitcode=66}"
+  exec build-tsan/bin/primscene run "$config" --out build-tsan/run
+fi
 # Eigen allocates its aligned blocks with a handmade over-allocation under AddressSanitizer, where
 # PCL's library (built without it) frees them with free(): "attempting free on address which was
 # not malloc()-ed" in SupervoxelClustering. glibc's and ASan's malloc align to 16 bytes, Eigen's
