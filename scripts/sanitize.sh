@@ -8,14 +8,13 @@
 #   scripts/sanitize.sh -R Extraction   any ctest selection
 #   scripts/sanitize.sh --thread [CONFIG]
 #       ThreadSanitizer instead, in build-tsan/: the primscene binary alone, then `primscene run`
-#       on CONFIG (default the main job, experiments/configs/kitchen58.yaml: a 3-minute build, a
-#       9-minute run),
-#       whose threads are the ones this project starts: rendering beside perception
-#       (experiment.pipeline), the scoring pool and the plotter. Exit code 66 on any report;
-#       scripts/tsan.supp names the libraries whose own threads it does not follow.
-# Two checks are off, both for libraries not built here:
+#       on CONFIG (default the main job, experiments/configs/kitchen58.yaml; a 3-minute build and
+#       a 9-minute run here), whose threads are the ones this project starts: rendering beside
+#       perception (experiment.pipeline), the scoring pool and the plotter. Exit code 66 on any
+#       report; scripts/tsan.supp names the libraries whose own threads it does not follow.
+# In the AddressSanitizer build two checks are off, both for libraries not built here:
 # - leaks: every process that loads PCL and Mesa's EGL driver ends with 240 bytes that PCL's
-#   octree library and the driver (unloaded by then, so no suppression can name it) keep;
+#   octree library and a module already unloaded at exit (so no suppression can name it) keep;
 # - malloc / delete pairing: a shared_ptr that PCL's SupervoxelClustering makes with malloc is
 #   released by the instantiation in this build (bench supervoxels, the supervoxel tests).
 set -euo pipefail
