@@ -208,6 +208,13 @@ void CheckPcd(const std::string& path) {
   }
 }
 
+// PCL's name for a vertex colour channel: 0 red, 1 green, 2 blue (each also as "diffuse_..."),
+// -1 for any other property.
+int ColourChannel(const std::string& name) {
+  const std::string base = name.rfind("diffuse_", 0) == 0 ? name.substr(8) : name;
+  return base == "red" ? 0 : base == "green" ? 1 : base == "blue" ? 2 : -1;
+}
+
 // Same for PLY: one header line per element and property, a body long enough for the elements.
 void CheckPly(const std::string& path) {
   std::ifstream is(path, std::ios::binary);
@@ -222,6 +229,7 @@ void CheckPly(const std::string& path) {
     uint64_t count = 0;
     uint64_t min_row_bytes = 0;  // lists count with their length field only
     std::vector<std::string> properties;
+    std::vector<bool> byte_colour;  // per property: a uchar / uint8 red, green or blue (PCL's colour)
     bool has_list = false;  // rows of varying length
   };
   std::vector<Element> elements;
@@ -262,9 +270,11 @@ void CheckPly(const std::string& path) {
       if (t.size() == 3 && kBytes.count(t[1])) {
         e.min_row_bytes += kBytes.at(t[1]);
         e.properties.push_back(t[2]);
+        e.byte_colour.push_back((t[1] == "uchar" || t[1] == "uint8") && ColourChannel(t[2]) >= 0);
       } else if (t.size() == 5 && t[1] == "list" && kBytes.count(t[2]) && kBytes.count(t[3])) {
         e.min_row_bytes += kBytes.at(t[2]);
         e.properties.push_back(t[4]);
+        e.byte_colour.push_back(false);
         e.has_list = true;
       } else {
         Malformed(path, "malformed PLY header (property line '" + line + "')");
@@ -285,6 +295,24 @@ void CheckPly(const std::string& path) {
   for (const char* f : {"x", "y", "z"})
     if (std::find(vertex->properties.begin(), vertex->properties.end(), f) == vertex->properties.end())
       Malformed(path, "no x, y, z fields");
+  // PCL packs a vertex's uchar red, green and blue into one rgb field, writing it where red was
+  // and moving on only at blue: in any other order, with one missing or with a property between
+  // them, it writes the properties after them into the wrong places (a blue before red overwrote
+  // x) or aborts on an assertion (exit 134). So they come as red, green, blue, one after another.
+  {
+    std::vector<size_t> at;
+    for (size_t k = 0; k < vertex->properties.size(); ++k)
+      if (vertex->byte_colour[k]) at.push_back(k);
+    bool in_order = at.size() == 3 && at[1] == at[0] + 1 && at[2] == at[0] + 2;
+    for (size_t c = 0; in_order && c < 3; ++c)
+      in_order = ColourChannel(vertex->properties[at[c]]) == static_cast<int>(c);
+    if (!at.empty() && !in_order) {
+      std::string found;
+      for (size_t k : at) found += (found.empty() ? "" : ", ") + vertex->properties[k];
+      Malformed(path, "PLY vertex colour: the uchar properties red, green and blue must come one after another "
+                      "in that order (found " + found + ")");
+    }
+  }
   if ((cols > 0) != (rows > 0) || (cols > 0 && cols * rows != vertex->count))
     Malformed(path, "malformed PLY header (obj_info num_cols x num_rows " + std::to_string(cols) + " x " +
                         std::to_string(rows) + " is not the vertex count " + std::to_string(vertex->count) + ")");

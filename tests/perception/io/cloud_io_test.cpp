@@ -177,6 +177,68 @@ TEST(CloudIo, MalformedFilesThrowNotCrash) {
   }
 }
 
+// PCL's PLY reader packs uchar red, green, blue into one field, written where red was and moved past
+// at blue: any other arrangement put later values in the wrong places (blue, green, red aborted the
+// process on an assertion; green, blue without red overwrote x; a z between red and green read as
+// 0) and is refused, naming the file. Red, green, blue in a row anywhere among the properties,
+// their diffuse_ names, an alpha after them, and float channels (plain fields to PCL) are read.
+TEST(CloudIo, PlyColourOutsidePclsLayoutIsRefused) {
+  auto ply = [](const std::vector<std::string>& properties, const std::string& row) {
+    std::string text = "ply\nformat ascii 1.0\nelement vertex 2\n";
+    for (const auto& p : properties) text += "property " + p + "\n";
+    return text + "end_header\n" + row + "\n" + row + "\n";
+  };
+  const std::vector<std::pair<std::string, std::string>> refused = {
+      {"bgr.ply", ply({"float x", "float y", "float z", "uchar blue", "uchar green", "uchar red"}, "1 2 3 50 100 200")},
+      {"no_red.ply", ply({"float x", "float y", "float z", "uchar green", "uchar blue"}, "1 2 3 100 50")},
+      {"no_blue.ply", ply({"float x", "float y", "float z", "uchar red", "uchar green", "int label"}, "1 2 3 200 100 4")},
+      {"split.ply", ply({"float x", "float y", "uchar red", "float z", "uchar green", "uchar blue"}, "1 2 200 3 100 50")},
+  };
+  for (const auto& [name, text] : refused) {
+    const std::string path = Temp(name);
+    { std::ofstream(path) << text; }
+    try {
+      ReadCloud(path);
+      ADD_FAILURE() << name << ": no exception";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path + ": PLY vertex colour: the uchar properties red, green and blue "
+                                                  "must come one after another in that order"),
+                std::string::npos)
+          << name << ": " << e.what();
+    }
+    std::filesystem::remove(path);
+  }
+  const std::vector<std::tuple<std::string, std::string, bool>> read = {
+      {"rgb_first.ply", ply({"uchar red", "uchar green", "uchar blue", "float x", "float y", "float z"}, "200 100 50 1 2 3"),
+       true},
+      {"diffuse.ply", ply({"float x", "float y", "float z", "uchar diffuse_red", "uchar diffuse_green",
+                           "uchar diffuse_blue"}, "1 2 3 200 100 50"),
+       true},
+      {"rgba.ply", ply({"float x", "float y", "float z", "uchar red", "uchar green", "uchar blue", "uchar alpha"},
+                       "1 2 3 200 100 50 255"),
+       true},
+      {"float_channels.ply", ply({"float x", "float red", "float y", "float green", "float z", "float blue"},
+                                 "1 0.8 2 0.4 3 0.2"),
+       false},
+  };
+  for (const auto& [name, text, colour] : read) {
+    const std::string path = Temp(name);
+    { std::ofstream(path) << text; }
+    CloudFileInfo info;
+    const auto cloud = ReadCloud(path, nullptr, &info);
+    ASSERT_EQ(cloud->size(), 2u) << name;
+    EXPECT_FLOAT_EQ((*cloud)[1].x, 1.f) << name;
+    EXPECT_FLOAT_EQ((*cloud)[1].y, 2.f) << name;
+    EXPECT_FLOAT_EQ((*cloud)[1].z, 3.f) << name;
+    EXPECT_EQ(info.has_color, colour) << name;
+    if (colour) {
+      EXPECT_EQ(std::vector<int>({(*cloud)[1].r, (*cloud)[1].g, (*cloud)[1].b}), std::vector<int>({200, 100, 50}))
+          << name;
+    }
+    std::filesystem::remove(path);
+  }
+}
+
 // A word where an ASCII body needs a number (PCL's PCD reader made it 0, its PLY reader dropped the
 // point), a line with too few values, and a PLY whose obj_info grid is not its vertex count are
 // refused, naming the file's line and the field; NaN values (invalid points) are read as they are.
