@@ -297,8 +297,8 @@ void CheckPly(const std::string& path) {
       Malformed(path, "no x, y, z fields");
   // PCL packs a vertex's uchar red, green and blue into one rgb field, writing it where red was
   // and moving on only at blue: in any other order, with one missing or with a property between
-  // them, it writes the properties after them into the wrong places (a blue before red overwrote
-  // x) or aborts on an assertion (exit 134). So they come as red, green, blue, one after another.
+  // them, it writes the properties after them into the wrong places (green and blue without red
+  // overwrote x) or aborts on an assertion (exit 134). So they come as red, green, blue in a row.
   {
     std::vector<size_t> at;
     for (size_t k = 0; k < vertex->properties.size(); ++k)
