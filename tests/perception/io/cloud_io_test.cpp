@@ -18,6 +18,21 @@ std::string Temp(const std::string& name) {
   return (std::filesystem::temp_directory_path() / ("primscene_cloud_io_" + name)).string();
 }
 
+// Writes `text` to the temporary file Temp(name), reads it with ReadCloud and removes it: the
+// exception's message, or "" when the file was read.
+std::string ReadError(const std::string& name, const std::string& text) {
+  const std::string path = Temp(name);
+  { std::ofstream(path, std::ios::binary) << text; }
+  std::string message;
+  try {
+    ReadCloud(path);
+  } catch (const std::runtime_error& e) {
+    message = e.what();
+  }
+  std::filesystem::remove(path);
+  return message;
+}
+
 LabelledCloud Organized() {
   LabelledCloud c;
   c.width = 4;
@@ -164,16 +179,9 @@ TEST(CloudIo, MalformedFilesThrowNotCrash) {
                           "property float z\nend_header\n1 2 3\n"},
   };
   for (const auto& [name, text] : cases) {
-    const std::string path = Temp("malformed_" + name);
-    { std::ofstream(path, std::ios::binary) << text; }
-    try {
-      ReadCloud(path);
-      ADD_FAILURE() << name << ": no exception";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << name << ": " << e.what();
-      std::printf("[figure] %s: %s\n", name.c_str(), e.what());
-    }
-    std::filesystem::remove(path);
+    const std::string error = ReadError("malformed_" + name, text);
+    EXPECT_NE(error.find(Temp("malformed_" + name)), std::string::npos) << name << ": " << error;
+    std::printf("[figure] %s: %s\n", name.c_str(), error.c_str());
   }
 }
 
@@ -195,18 +203,11 @@ TEST(CloudIo, PlyColourOutsidePclsLayoutIsRefused) {
       {"split.ply", ply({"float x", "float y", "uchar red", "float z", "uchar green", "uchar blue"}, "1 2 200 3 100 50")},
   };
   for (const auto& [name, text] : refused) {
-    const std::string path = Temp(name);
-    { std::ofstream(path) << text; }
-    try {
-      ReadCloud(path);
-      ADD_FAILURE() << name << ": no exception";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path + ": PLY vertex colour: the uchar properties red, green and blue "
-                                                  "must come one after another in that order"),
-                std::string::npos)
-          << name << ": " << e.what();
-    }
-    std::filesystem::remove(path);
+    const std::string error = ReadError(name, text);
+    EXPECT_NE(error.find(Temp(name) + ": PLY vertex colour: the uchar properties red, green and blue must come one "
+                                      "after another in that order"),
+              std::string::npos)
+        << name << ": " << error;
   }
   const std::vector<std::tuple<std::string, std::string, bool>> read = {
       {"rgb_first.ply", ply({"uchar red", "uchar green", "uchar blue", "float x", "float y", "float z"}, "200 100 50 1 2 3"),
@@ -256,15 +257,8 @@ TEST(CloudIo, AsciiBodiesHoldNumbersOnly) {
        "malformed PLY header (obj_info num_cols x num_rows 5 x 5 is not the vertex count 3)"},
   };
   for (const auto& [name, text, message] : bad) {
-    const std::string path = Temp(name);
-    { std::ofstream(path) << text; }
-    try {
-      ReadCloud(path);
-      ADD_FAILURE() << name << ": no exception";
-    } catch (const std::runtime_error& e) {
-      EXPECT_NE(std::string(e.what()).find(path + ": " + message), std::string::npos) << name << ": " << e.what();
-    }
-    std::filesystem::remove(path);
+    const std::string error = ReadError(name, text);
+    EXPECT_NE(error.find(Temp(name) + ": " + message), std::string::npos) << name << ": " << error;
   }
   const std::string path = Temp("nan.pcd");
   { std::ofstream(path) << pcd_head << "0 0 1\nnan nan nan\n0 0 2\n"; }
