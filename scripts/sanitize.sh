@@ -20,13 +20,19 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
+export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
+# build_with DIR OPTIMISATION FLAGS [cmake --build options]: configures DIR with FLAGS for the
+# compiler and the linker (line tables only, for the reports' file:line) and builds it.
+build_with() {
+  local dir=$1 opt=$2 flags=$3
+  shift 3
+  cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="$opt -g1 -DNDEBUG" \
+    -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
+  cmake --build "$dir" -j"$(nproc)" "$@"
+}
 if [ "${1:-}" = "--thread" ]; then
   config="${2:-experiments/configs/kitchen58.yaml}"
-  flags="-fsanitize=thread -fno-omit-frame-pointer"
-  cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" \
-    -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
-  cmake --build build-tsan -j"$(nproc)" --target primscene
-  export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
+  build_with build-tsan -O1 "-fsanitize=thread -fno-omit-frame-pointer" --target primscene
   export TSAN_OPTIONS="${TSAN_OPTIONS:-suppressions=$PWD/scripts/tsan.supp halt_on_error=0 exitcode=66}"
   exec build-tsan/bin/primscene run "$config" --out build-tsan/run
 fi
@@ -34,13 +40,8 @@ fi
 # PCL's library (built without it) frees them with free(): "attempting free on address which was
 # not malloc()-ed" in SupervoxelClustering. glibc's and ASan's malloc align to 16 bytes, Eigen's
 # default here, so Eigen is told to use malloc as PCL's build does.
-flags="-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all -fno-omit-frame-pointer"
-flags="$flags -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
-cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG" \
-  -DCMAKE_CXX_FLAGS="$flags" \
-  -DCMAKE_EXE_LINKER_FLAGS="$flags" -DCMAKE_SHARED_LINKER_FLAGS="$flags" >/dev/null
-cmake --build build-asan -j"$(nproc)"
-export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"
+build_with build-asan -O2 "-fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all \
+-fno-omit-frame-pointer -DEIGEN_MALLOC_ALREADY_ALIGNED=1"
 export ASAN_OPTIONS="${ASAN_OPTIONS:-detect_leaks=0:alloc_dealloc_mismatch=0:strict_string_checks=1}"
 export UBSAN_OPTIONS="${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}"
 cd build-asan
