@@ -7,7 +7,8 @@
 // tests: the judged plane surfaces whose own points (the labels' pixels, exactly) have a plane
 // within the tolerance of the truth, fitted by orthogonal least squares, plain or trimmed, and by
 // least squares in inverse range (VisibleShapes), and in inverse range with the sensor's lateral
-// shifts modelled (ShiftAwarePlaneNormals); the share of them that an efficient unbiased
+// shifts modelled (ShiftAwarePlaneNormals) or taken for errors in variables
+// (ShiftCorrectedPlaneNormals); the share of them that an efficient unbiased
 // estimator would fit within the tolerance, from the Cramér-Rao bound under the sensor model's
 // noise (PlaneNormalChances); and the cylinders and spheres whose own points' radius, fitted
 // across the true axis, is within its tolerance (OwnRadii).
@@ -245,6 +246,43 @@ std::map<uint32_t, std::array<Eigen::Vector3d, 2>> ShiftAwarePlaneNormals(const 
   return normals;
 }
 
+// For each plane surface with at least `min_points` valid labelled pixels in frame f: the normal of
+// exactly those pixels (the frame's labels: the pixels whose source showed the surface) fitted in
+// inverse depth with the lateral shifts taken out as errors in variables
+// (perception::ShiftCorrectedPlane), each pixel's shift variance E[round(N(0, sigma_L))^2] at its
+// incidence on the plane that the same pixels give without the correction: no mask, no truth but
+// the labels. Empty when the sensor's lateral shifts are off.
+std::map<uint32_t, Eigen::Vector3d> ShiftCorrectedPlaneNormals(const sim::SimFrame& f,
+                                                               const std::map<uint32_t, sim::Surface>& surfaces,
+                                                               const sim::SensorModel& sensor, int min_points) {
+  std::map<uint32_t, Eigen::Vector3d> normals;
+  if (!sensor.config().lateral_enabled) return normals;
+  static const SigmaTable<double> kShiftVariance(RoundedGaussianVariance);
+  const perception::Intrinsics& K = f.frame.K;
+  std::map<uint32_t, std::vector<perception::ShiftedPixel>> pixels;
+  for (int v = 0; v < f.labels.rows; ++v)
+    for (int u = 0; u < f.labels.cols; ++u) {
+      const uint16_t label = f.labels.at<uint16_t>(v, u);
+      const auto it = surfaces.find(label);
+      const float z = f.frame.depth_m.at<float>(v, u);
+      if (it == surfaces.end() || it->second.type != perception::PrimitiveType::kPlane || !std::isfinite(z)) continue;
+      pixels[label].push_back({static_cast<double>(u), static_cast<double>(v), static_cast<double>(z), 0.0});
+    }
+  for (auto& [label, own] : pixels) {
+    if (static_cast<int>(own.size()) < min_points) continue;
+    const Eigen::Vector4d plain = perception::ShiftCorrectedPlane(own, K);  // every variance still 0
+    if (plain.head<3>().isZero()) continue;
+    for (auto& p : own) {
+      const Eigen::Vector3d ray = K.Backproject(p.u_px, p.v_px, 1.0).normalized();
+      const double incidence = std::acos(std::min(1.0, std::abs(ray.dot(plain.head<3>()))));
+      p.shift_variance_px2 = kShiftVariance.Interpolated(sensor.LateralSigmaPx(incidence));
+    }
+    const Eigen::Vector4d corrected = perception::ShiftCorrectedPlane(own, K);
+    if (!corrected.head<3>().isZero()) normals[label] = f.frame.T_world_camera.rotation() * corrected.head<3>();
+  }
+  return normals;
+}
+
 // For each plane surface of `surfaces` with at least `min_points` valid pixels in frame f: the
 // chance that an efficient unbiased estimator of its plane from exactly those pixels (at full
 // resolution) gets the normal within tol_rad of the truth, from the Cramér-Rao bound on the
@@ -368,6 +406,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     // ... in inverse range with the lateral shifts modelled (ShiftAwarePlaneNormals): [0] the labels'
     // majority, [1] the noise-free labels as the surface's pixels.
     int planes_shift_ok[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0}};
+    int planes_eiv_ok[4] = {0, 0, 0, 0};  // ... with the shifts as errors in variables (ShiftCorrectedPlaneNormals)
     // The judged cylinders and spheres, and those whose own points' radius, fitted across the true
     // axis (OwnRadii), is within the radius tolerance.
     int round[4] = {0, 0, 0, 0}, round_own_ok[4] = {0, 0, 0, 0};
@@ -405,6 +444,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     std::vector<std::map<uint32_t, double>> radii_of_frame;
     std::vector<std::map<uint32_t, std::array<double, 2>>> chances_of_frame;
     std::vector<std::map<uint32_t, std::array<Eigen::Vector3d, 2>>> shift_aware_of_frame;
+    std::vector<std::map<uint32_t, Eigen::Vector3d>> shift_corrected_of_frame;
     auto labels_of = [](const sim::SimFrame& f) {
       std::vector<uint32_t> labels(f.labels.total());
       for (int v = 0; v < f.labels.rows; ++v)
@@ -441,6 +481,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
         chances_of_frame.push_back(
             PlaneNormalChances(f, surfaces, *sensor, kMatch.min_points, kMatch.max_normal_deg * M_PI / 180));
         shift_aware_of_frame.push_back(ShiftAwarePlaneNormals(f, surfaces, *sensor, kMatch.min_points));
+        shift_corrected_of_frame.push_back(ShiftCorrectedPlaneNormals(f, surfaces, *sensor, kMatch.min_points));
       }
     }
     for (const std::string& backend : backends) {
@@ -529,6 +570,10 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
               const auto aware = shift_aware_of_frame[i].find(s.label);
               for (int j = 0; j < 2 && aware != shift_aware_of_frame[i].end(); ++j)
                 row.planes_shift_ok[j][bin] += within(aware->second[static_cast<size_t>(j)]);
+            }
+            if (i < shift_corrected_of_frame.size()) {
+              const auto corrected = shift_corrected_of_frame[i].find(s.label);
+              if (corrected != shift_corrected_of_frame[i].end()) row.planes_eiv_ok[bin] += within(corrected->second);
             }
             if (i < chances_of_frame.size()) {
               const auto chance = chances_of_frame[i].find(s.label);
@@ -669,7 +714,8 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
                 kMatch.max_normal_deg,
                 shifts ? "; shift-aware: in inverse range, each pixel's ray moved by its expected lateral shift given "
                          "that its source shows the surface, the surface's pixels the 5 px majority of its labels or "
-                         "its noise-free labels"
+                         "its noise-free labels; errors in variables: in inverse depth, the frame's labelled pixels' "
+                         "second moments less the lateral shifts' variance"
                        : "");
     int planes_off = 0;  // by least squares
     std::vector<std::pair<const char*, const int*>> fits = {{"least squares", r.planes_own_ok},
@@ -678,6 +724,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     if (shifts) {
       fits.emplace_back("shift-aware (majority)", r.planes_shift_ok[0]);
       fits.emplace_back("shift-aware (noise-free)", r.planes_shift_ok[1]);
+      fits.emplace_back("errors in variables", r.planes_eiv_ok);
     }
     for (const auto& [name, ok] : fits) {
       std::printf("%-24s", name);
@@ -799,6 +846,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     if (sim_config.noise.enabled && sim_config.noise.lateral_enabled) {
       planes["shift_aware_majority"] = bins(r.planes_shift_ok[0], r.planes);
       planes["shift_aware_noise_free"] = bins(r.planes_shift_ok[1], r.planes);
+      planes["errors_in_variables"] = bins(r.planes_eiv_ok, r.planes);
     }
     j["own_pixels"] = {{"planes_within_tolerance", planes}, {"round_within_tolerance", bins(r.round_own_ok, r.round)}};
   }

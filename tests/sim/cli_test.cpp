@@ -706,7 +706,9 @@ TEST_F(PerceptionCli, BenchNoiseLimitAdmitsEverySurfaceOfANoiseFreeFrame) {
 // surface's border flatten a strip) the fit in inverse range comes up to the estimate (73.7 ->
 // 100 % of these 56-57 planes when written); with them, modelled, nearly so: the shift-aware fit
 // with the noise-free labels as the surfaces' pixels 96.5 %, with the labels' majority 91.2 %, on
-// 2026-12-24. Without the shifts there are no shift-aware rows.
+// 2026-12-24. The shifts taken for errors in variables (the labelled pixels' second moments less
+// the shifts' variance) need no mask: 93.0 % on 2026-12-24 (the kitchen's 58 views: 95.6 %).
+// Without the shifts there are no shift-aware or errors-in-variables rows.
 TEST_F(PerceptionCli, BenchCramerRaoRowsOnTheKitchensStrips) {
   // The "all x%" share of the row starting with `name`, -1 if there is none.
   auto all_share = [](const std::string& out, const std::string& name) {
@@ -742,6 +744,12 @@ TEST_F(PerceptionCli, BenchCramerRaoRowsOnTheKitchensStrips) {
   EXPECT_GE(aware_ideal, aware) << out;
   EXPECT_GE(aware_ideal, estimate - 5) << out;
   EXPECT_EQ(without_shifts.find("shift-aware"), std::string::npos) << without_shifts;
+  // The shifts as errors in variables, over the frame's labelled pixels: no mask, and at least as
+  // near the estimate as the shift-aware fit that needs the labels' majority for one.
+  const double corrected = all_share(out, "errors in variables");
+  EXPECT_GT(corrected, inverse_range + 10) << out;
+  EXPECT_GE(corrected, aware) << out;
+  EXPECT_EQ(without_shifts.find("errors in variables"), std::string::npos) << without_shifts;
 }
 
 // --repeat runs each frame's extraction again (it would fail were the runs to differ) and keeps each

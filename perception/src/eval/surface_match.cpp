@@ -128,6 +128,40 @@ Eigen::Vector4d InverseRangePlane(const std::vector<Eigen::Vector3d>& points, co
   return plane;
 }
 
+Eigen::Vector4d ShiftCorrectedPlane(const std::vector<ShiftedPixel>& pixels, const Intrinsics& K) {
+  if (pixels.size() < 3 || !K.Valid()) return Eigen::Vector4d::Zero();
+  // Second moments of x = K^-1 (u, v, 1) and first moments of x / z, less the shifts' share of the
+  // second moments: x's error is (delta_u / fx, delta_v / fy, 0).
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  double shift_variance = 0;
+  for (const ShiftedPixel& p : pixels) {
+    if (!(p.depth_m > 0) || !std::isfinite(p.depth_m) || !(p.shift_variance_px2 >= 0)) return Eigen::Vector4d::Zero();
+    const Eigen::Vector3d x = K.Backproject(p.u_px, p.v_px, 1.0);
+    A += x * x.transpose();
+    b += x / p.depth_m;
+    shift_variance += p.shift_variance_px2;
+  }
+  A(0, 0) -= shift_variance / (K.fx_px * K.fx_px);
+  A(1, 1) -= shift_variance / (K.fy_px * K.fy_px);
+  // The corrected moments must still be those of a plane's worth of pixels: their centred 2 x 2
+  // part (the spread across the image) positive definite, and A itself well conditioned enough.
+  const double n = static_cast<double>(pixels.size());
+  const Eigen::Vector2d mean = A.block<2, 1>(0, 2) / n;
+  const Eigen::Matrix2d spread = A.topLeftCorner<2, 2>() / n - mean * mean.transpose();
+  if (!(spread.determinant() > 0) || !(spread.trace() > 0)) return Eigen::Vector4d::Zero();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
+  const Eigen::Vector3d ev = eig.eigenvalues();  // ascending
+  if (!(ev(0) > 1e-14 * ev(2))) return Eigen::Vector4d::Zero();
+  const Eigen::Vector3d m = eig.eigenvectors() * (eig.eigenvectors().transpose() * b).cwiseQuotient(ev);
+  const double norm = m.norm();
+  if (!(norm > 0) || !m.allFinite()) return Eigen::Vector4d::Zero();
+  Eigen::Vector4d plane;
+  plane.head<3>() = m / norm;  // m . x = 1 for every point x of the plane: n . x = 1 / |m| > 0
+  plane(3) = 1 / norm;
+  return plane;
+}
+
 std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,
                                                double trim_sigmas, const Eigen::Vector3d* sensor_centre) {
   std::map<uint32_t, std::vector<Eigen::Vector3d>> points;

@@ -203,6 +203,82 @@ TEST(VisibleShapes, InverseRangePlaneIsUnbiasedWhereTheNoiseRunsAlongTheRays) {
   EXPECT_EQ(InverseRangePlane({{0, 0, 1}, {0.1, 0, 1}}, sensor), Eigen::Vector4d::Zero());
 }
 
+// The sensor model's lateral noise, imitated on one strip: every pixel p of a band around it takes
+// the depth of the source s = p + delta (delta = round(N(0, 0.9)) px in u and in v) along its own
+// ray, and shows the strip when s lies on it. The strip: 12 px by 200 px of a plane 2 m ahead,
+// turned 70 deg from facing the camera about the image's x axis (a drawer's top seen from the
+// front); 1 mm of axial noise. Least squares in inverse depth over the pixels that show the strip
+// flattens its depth slope (attenuated by var(s) / (var(s) + var(delta))); ShiftCorrectedPlane,
+// given delta's variance, does not. Over pixels cut at fixed places instead (the strip's interior,
+// every source within 3 px on it) there is no attenuation to remove and the plain fit is the right one.
+TEST(ShiftCorrectedPlane, RemovesTheLateralShiftsAttenuationOfAStripsSlope) {
+  Intrinsics K;
+  K.fx_px = K.fy_px = 570;
+  K.cx_px = 319.5;
+  K.cy_px = 239.5;
+  K.width_px = 640;
+  K.height_px = 480;
+  const double turn = 70 * M_PI / 180;
+  const Eigen::Vector3d n(0, std::sin(turn), -std::cos(turn));
+  const double d = n.dot(Eigen::Vector3d(0, 0, 2));
+  auto depth = [&](int u, int v) { return d / n.dot(K.Backproject(u, v, 1.0)); };
+  const int u0 = 220, u1 = 420, v0 = 234, v1 = 246;  // the strip: [u0, u1) x [v0, v1)
+  auto on_strip = [&](int u, int v) { return u >= u0 && u < u1 && v >= v0 && v < v1; };
+  const double sigma = 0.9;
+  double variance = 0;  // E[round(N(0, sigma))^2]
+  for (int k = 1; k <= 10; ++k)
+    variance += 2.0 * k * k * 0.5 * (std::erfc((k - 0.5) / (sigma * std::sqrt(2.0))) - std::erfc((k + 0.5) / (sigma * std::sqrt(2.0))));
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> shift(0, sigma), axial(0, 0.001);
+  std::vector<ShiftedPixel> shown, interior;
+  for (int v = v0 - 6; v < v1 + 6; ++v)
+    for (int u = u0 - 6; u < u1 + 6; ++u) {
+      const int su = u + static_cast<int>(std::lround(shift(rng))), sv = v + static_cast<int>(std::lround(shift(rng)));
+      if (!on_strip(su, sv)) continue;
+      const ShiftedPixel p{static_cast<double>(u), static_cast<double>(v), depth(su, sv) + axial(rng), variance};
+      shown.push_back(p);
+      if (u >= u0 + 3 && u < u1 - 3 && v >= v0 + 3 && v < v1 - 3) interior.push_back(p);
+    }
+  auto off_deg = [&](const Eigen::Vector4d& plane) {
+    return std::acos(std::min(1.0, std::abs(plane.head<3>().dot(n)))) * 180 / M_PI;
+  };
+  auto without_shifts = [](std::vector<ShiftedPixel> pixels) {
+    for (auto& p : pixels) p.shift_variance_px2 = 0;
+    return pixels;
+  };
+  const Eigen::Vector4d plain = ShiftCorrectedPlane(without_shifts(shown), K), corrected = ShiftCorrectedPlane(shown, K);
+  const Eigen::Vector4d interior_plain = ShiftCorrectedPlane(without_shifts(interior), K);
+  const Eigen::Vector4d interior_corrected = ShiftCorrectedPlane(interior, K);
+  std::printf("strip 12 x 200 px at 2 m, turned 70 deg, %zu pixels: inverse depth %.2f deg off, shift-corrected %.2f; "
+              "its interior (%zu): %.2f and %.2f\n",
+              shown.size(), off_deg(plain), off_deg(corrected), interior.size(), off_deg(interior_plain),
+              off_deg(interior_corrected));
+  EXPECT_GT(off_deg(plain), 1.0);
+  EXPECT_LT(off_deg(corrected), 0.3);
+  EXPECT_LT(off_deg(interior_plain), 0.5);
+  EXPECT_GT(off_deg(interior_corrected), 1.0);
+  // n . x = d with n away from the camera, through the strip.
+  EXPECT_NEAR(corrected.head<3>().norm(), 1.0, 1e-12);
+  const Eigen::Vector3d middle = K.Backproject(320, 240, depth(320, 240));
+  EXPECT_GT(corrected.head<3>().dot(middle), 0);
+  EXPECT_NEAR(corrected.head<3>().dot(middle), corrected(3), 0.005);
+  // The plain fit in inverse depth is InverseRangePlane's plane (another weighting of the same
+  // linear model): on noise-free pixels both are exact.
+  std::vector<ShiftedPixel> exact;
+  for (int v = v0; v < v1; ++v)
+    for (int u = u0; u < u1; ++u) exact.push_back({static_cast<double>(u), static_cast<double>(v), depth(u, v), 0});
+  EXPECT_LT(off_deg(ShiftCorrectedPlane(exact, K)), 1e-6);
+  // No plane: fewer than 3 pixels, one row of them, a bad depth, a strip no wider than its shifts.
+  EXPECT_EQ(ShiftCorrectedPlane({exact[0], exact[1]}, K), Eigen::Vector4d::Zero());
+  EXPECT_EQ(ShiftCorrectedPlane(std::vector<ShiftedPixel>(exact.begin(), exact.begin() + (u1 - u0)), K), Eigen::Vector4d::Zero());
+  std::vector<ShiftedPixel> bad = exact;
+  bad[5].depth_m = std::nan("");
+  EXPECT_EQ(ShiftCorrectedPlane(bad, K), Eigen::Vector4d::Zero());
+  bad = exact;
+  for (auto& p : bad) p.shift_variance_px2 = 100;  // var(v) of the 12 rows is 143 / 12
+  EXPECT_EQ(ShiftCorrectedPlane(bad, K), Eigen::Vector4d::Zero());
+}
+
 TEST(OwnRadii, FitsTheRadiusOfACylinderArcAcrossItsAxisAndOfASphereCap) {
   // Label 5: a 90-degree arc of a cylinder of radius 0.05 m about the axis (1, 1, 0) through
   // (0.5, 0, 1), with +-2 mm alternating radial offsets (mean zero: the fit's radius is the mean);

@@ -15,6 +15,7 @@
 #include <map>
 #include <vector>
 
+#include "primscene/perception/core/intrinsics.h"
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/core/primitive.h"
 
@@ -100,6 +101,33 @@ std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& poin
 // VisibleShape::range_plane_normal): returns (n, d), n unit and facing away from the sensor, or
 // zeros when the points do not fix a plane (fewer than 3, in one line, or one at the centre).
 Eigen::Vector4d InverseRangePlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_centre);
+
+// One pixel of a plane surface in an organized depth image, for ShiftCorrectedPlane: its place,
+// its depth along the optical axis, and the variance of its lateral shift in u and in v (each).
+struct ShiftedPixel {
+  double u_px = 0, v_px = 0;
+  double depth_m = 0;
+  double shift_variance_px2 = 0;  // E[delta^2] of the shift in u (and, the same, in v) [px^2], >= 0
+};
+// The plane n . x = d (camera optical frame; n unit, facing away from the camera, d > 0) through
+// the pixels of one surface, fitted in inverse depth with the lateral noise's errors in variables
+// taken out. For a plane, 1 / z is affine in the pixel: 1 / z = m . x with x = K^-1 (u, v, 1) and
+// m = n / d. A structured-light sensor's lateral noise (sensor_model.h) gives pixel p the depth of
+// a source pixel s = p + delta along p's own ray, and the surface's label with it; so the pixels
+// that show a surface are those whose source lies on it, and the source s, not p, is where its
+// inverse depth holds. Over such a set, delta is independent of s (each source has on average one
+// pixel that reads it, whatever its place): p is the regressor s measured with an error of known
+// variance, the classic errors-in-variables model, whose least-squares slope is attenuated by
+// var(s) / (var(s) + var(delta)). A strip a few pixels wide seen at a slant then comes out turned
+// towards the camera (its depth slope flattened), by degrees. The method-of-moments estimator
+// removes that: m = (sum x x^T - sum diag(var / fx^2, var / fy^2, 0))^-1 sum x / z. It needs the
+// set to be what the sensor selected (every pixel whose source is on the surface, which the
+// observed labels are); a set cut at fixed pixels (eroded, or a segmentation's blocks) has no such
+// attenuation, and the correction then overshoots. With every variance 0 it is the plain
+// least-squares fit in inverse depth. Returns zeros when the pixels do not fix a plane: fewer than
+// 3, in one line, a non-finite or non-positive depth, or a strip no wider than its shifts' spread
+// (the corrected second moments not positive definite).
+Eigen::Vector4d ShiftCorrectedPlane(const std::vector<ShiftedPixel>& pixels, const Intrinsics& K);
 
 // The radius of a geometric least-squares fit (Gauss-Newton on point-to-surface distances) to
 // exactly the finite points of each cylinder and sphere surface of `truth` that has at least
