@@ -19,6 +19,7 @@ add_library(primscene_perception
   src/fit/ransac_fit.cpp
   src/fit/surface_distance.cpp
   src/fit/weighted_inliers.cpp
+  src/fit/shift_refit.cpp
   src/fit/extraction.cpp
   src/graph/frustum.cpp
   src/graph/scene_graph.cpp

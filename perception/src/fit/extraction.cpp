@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <unordered_map>
 #include <utility>
 
@@ -248,6 +249,72 @@ Eigen::Vector3d UpAxis(const std::string& up) {
   return sign * Eigen::Vector3d(axis == 'x', axis == 'y', axis == 'z');
 }
 
+// fit.shift_refit on one frame (see shift_refit.h): the organized cloud's pixels in the sensor's
+// optical frame, the plane primitives at full resolution (an input pixel holds its processed
+// point's primitive), the refit, and each refitted plane put back through its inliers' mean.
+int RefitForShifts(const ShiftRefitConfig& config, const LabelledCloud& cloud, const Eigen::Isometry3d& T_world_sensor,
+                   const PreprocessedCloud& pre, const std::vector<int>& pre_primitive, std::vector<Primitive>* primitives) {
+  if (!config.enabled || !cloud.isOrganized() || cloud.height < 2 || pre.from_input.size() != cloud.size()) return 0;
+  const int W = static_cast<int>(cloud.width), H = static_cast<int>(cloud.height);
+  const Eigen::Matrix3d Rt = T_world_sensor.rotation().transpose();
+  const Eigen::Vector3d t = T_world_sensor.translation();
+  ShiftRefitInput in;
+  in.inverse_depth.assign(cloud.size(), std::numeric_limits<float>::quiet_NaN());
+  in.owner.assign(cloud.size(), -1);
+  // The camera's rays from the cloud's own points: x / z = (u - cx) / fx, y / z = (v - cy) / fy
+  // hold exactly for a pinhole, whatever the depth noise; least squares over every point.
+  double su = 0, sx = 0, suu = 0, sux = 0, sv = 0, sy = 0, svv = 0, svy = 0, count = 0;
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const size_t i = static_cast<size_t>(v) * W + u;
+      const LabelledPoint& q = cloud[i];
+      if (!pcl::isFinite(q)) continue;
+      const Eigen::Vector3d c = Rt * (q.getVector3fMap().cast<double>() - t);
+      if (!(c.z() > 0)) continue;
+      in.inverse_depth[i] = static_cast<float>(1 / c.z());
+      const double x = c.x() / c.z(), y = c.y() / c.z();
+      su += u, sx += x, suu += double(u) * u, sux += u * x;
+      sv += v, sy += y, svv += double(v) * v, svy += v * y;
+      count += 1;
+      const int j = pre.from_input[i];
+      const int id = j >= 0 ? pre_primitive[static_cast<size_t>(j)] : -1;
+      if (id >= 0 && (*primitives)[static_cast<size_t>(id)].type == PrimitiveType::kPlane) in.owner[i] = id;
+    }
+  const double du = count * suu - su * su, dv = count * svv - sv * sv;
+  if (count < 3 || !(du > 0) || !(dv > 0)) return 0;
+  const double au = (count * sux - su * sx) / du, av = (count * svy - sv * sy) / dv;
+  if (!(au > 0) || !(av > 0)) return 0;
+  in.K.fx_px = 1 / au;
+  in.K.fy_px = 1 / av;
+  in.K.cx_px = -((sx - au * su) / count) / au;
+  in.K.cy_px = -((sy - av * sv) / count) / av;
+  in.K.width_px = W;
+  in.K.height_px = H;
+  // m of each plane in the optical frame: n . x + d = 0 in the world, m . x_c = 1.
+  in.planes.assign(primitives->size(), Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  for (size_t k = 0; k < primitives->size(); ++k) {
+    const Primitive& p = (*primitives)[k];
+    if (p.type != PrimitiveType::kPlane || p.coefficients.size() != 4) continue;
+    const Eigen::Vector3d n = p.coefficients.head<3>();
+    const double d_c = p.coefficients[3] + n.dot(t);
+    if (std::abs(d_c) > 0) in.planes[k] = -(Rt * n) / d_c;
+  }
+  int refitted = 0;
+  const std::vector<Eigen::Vector3d> planes = RefitPlanesForShifts(in, config, &refitted);
+  for (size_t k = 0; k < primitives->size(); ++k) {
+    if (planes[k] == in.planes[k] || !planes[k].allFinite()) continue;
+    Primitive& p = (*primitives)[k];
+    const Eigen::Vector3d before = p.coefficients.head<3>().normalized();
+    Eigen::Vector3d n = (T_world_sensor.rotation() * planes[k]).normalized();
+    if (n.dot(before) < 0) n = -n;
+    p.coefficients.head<3>() = n;
+    p.coefficients[3] = -n.dot(p.visual_centroid);  // through the inliers' mean
+    p.geometric_centroid = GeometricCentroid(p.type, p.coefficients, p.inliers_world);
+    p.rms_error_m = RmsDistance(p.type, p.coefficients, p.inliers_world);
+  }
+  return refitted;
+}
+
 }  // namespace
 
 int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives) {
@@ -388,6 +455,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       r.segment_count += r.residual_segments;
     }
     if (config.coplanar.enabled) MergeCoplanar(config.coplanar, pre, &r.primitives, &pre_primitive);
+    r.shift_refitted = RefitForShifts(config.shift_refit, cloud_world, T_world_sensor, pre, pre_primitive, &r.primitives);
     r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives);
   }
   for (size_t i = 0; i < pre.from_input.size(); ++i) {

@@ -277,6 +277,23 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.keep_apart_across_recess, "keep_apart_across_recess",
                 "planes stay apart when the image line between them crosses more recess than occluder");
        }},
+      {"fit.shift_refit",
+       "refit narrow planes at full resolution with the sensor's lateral shifts as a latent variable (organized clouds; off)",
+       [](Fields& f, ExtractionConfig& c) {
+         auto& s = c.shift_refit;
+         f.Bool(&s.enabled, "enabled", "run this pass");
+         f.Double(&s.lateral_sigma_px, "lateral_sigma_px", "px", 1e-3, 5, "the sensor's lateral noise sigma_L");
+         f.Double(&s.axial_a_m, "axial_a_m", "m", 0, 1, "axial noise sigma_z(z) = a + b (z - c)^2: a");
+         f.Double(&s.axial_b, "axial_b", "1/m", 0, 1, "... b");
+         f.Double(&s.axial_c_m, "axial_c_m", "m", 0, 10, "... c");
+         f.Double(&s.baseline_m, "baseline_m", "m", 1e-3, 1, "camera-projector baseline (the disparity step's size in 1 / z)");
+         f.Double(&s.disparity_step_px, "disparity_step_px", "px", 0, 1, "disparity quantisation step");
+         f.Int(&s.reach_px, "reach_px", "px", 1, 5, "sources considered within this many pixels in u and in v");
+         f.Double(&s.outlier_weight, "outlier_weight", "", 0, 1,
+                  "chance of a pixel showing none of the planes, relative to an unshifted source's prior");
+         f.Double(&s.max_width_px, "max_width_px", "px", 1e-3, 1e6, "refit only planes narrower than this in the image");
+         f.Double(&s.max_change_deg, "max_change_deg", "deg", 1e-3, 90, "a refit turning the normal further is dropped");
+       }},
       {"fit.gravity_prior", "align near-horizontal and near-vertical planes with gravity where the data allow (a world prior; off)",
        [](Fields& f, ExtractionConfig& c) {
          auto& s = c.gravity_prior;

@@ -11,6 +11,7 @@
 #include "primscene/perception/core/labelled_cloud.h"
 #include "primscene/perception/core/primitive.h"
 #include "primscene/perception/fit/ransac_fit.h"
+#include "primscene/perception/fit/shift_refit.h"
 #include "primscene/perception/preprocess/preprocess.h"
 #include "primscene/perception/segment/segmentation.h"
 
@@ -124,6 +125,7 @@ struct ExtractionConfig {
   FitConfig fit;
   ResidualConfig residual;
   CoplanarConfig coplanar;
+  ShiftRefitConfig shift_refit;  // after coplanar, before the gravity prior; organized clouds only
   GravityPriorConfig gravity_prior;
   uint64_t seed = 1;  // drives every random choice (fit sampling, support RANSAC)
 };
@@ -155,6 +157,7 @@ struct ExtractionResult {
   int removed_by_crop = 0;                // ... outside the crop sphere (preprocess.crop_sphere)
   double preprocess_ms = 0, segment_ms = 0, fit_ms = 0;  // wall-clock timings [ms]
   FitCounts fit_counts;                   // how the fit's hypotheses ended (all segments and parts)
+  int shift_refitted = 0;                 // plane primitives fit.shift_refit refitted
   int gravity_aligned = 0;                // plane primitives whose normal fit.gravity_prior aligned
   ExtractionStatus status = ExtractionStatus::kOk;
   std::string reason;                     // why status != kOk; empty otherwise
