@@ -15,7 +15,8 @@ namespace {
 // whose depth rises from 2 m at its crease with the front T below it (fronto-parallel at 2 m) to
 // about 2.05 m at its far edge (turned about 46 deg from facing the camera), in front of a wall B
 // at 3 m. Every pixel p shows the depth of its
-// source p + delta (delta = round(N(0, 0.9)) px in u and in v), 1 mm axial noise. The planes a
+// source p + delta (delta = round(N(0, 0.9)) px in u and in v), 6 mm axial noise (the
+// sensor's at 2 m). The planes a
 // segmenter would hand over: each region's pixels cut where the true outlines are (so the strip's
 // pixels near the crease include some whose source is on the front, and lack some whose source is
 // on it), without the pixels whose depth is far off their region's plane, each plane fitted by
@@ -41,7 +42,7 @@ struct Crease {
       return v < kTop ? m_b.dot(ray) : v < kCrease ? m_s.dot(ray) : m_t.dot(ray);
     };
     std::mt19937_64 rng(5);
-    std::normal_distribution<double> shift(0, 0.9), axial(0, 0.001);
+    std::normal_distribution<double> shift(0, 0.9), axial(0, 0.006);
     const int W = K.width_px, H = K.height_px;
     in.K = K;
     in.inverse_depth.resize(static_cast<size_t>(W) * H);
@@ -84,7 +85,7 @@ ShiftRefitConfig Config() {
   ShiftRefitConfig c;
   c.enabled = true;
   c.lateral_sigma_px = 0.9;
-  c.axial_a_m = 0.001;  // the scene's 1 mm, at every depth
+  c.axial_a_m = 0.006;  // the scene's 6 mm, at every depth
   c.axial_b = 0;
   c.disparity_step_px = 0;  // no quantisation
   return c;
@@ -104,6 +105,13 @@ TEST(ShiftRefit, TakesTheFlatteningOutOfAStripBesideACrease) {
   EXPECT_LT(OffDeg(planes[0], scene.m_b), 0.3);  // the wall (44 px tall: narrow enough) refitted, still right
   EXPECT_EQ(planes[2], scene.in.planes[2]);       // the front (68 px tall) is wider than max_width_px 60
   EXPECT_EQ(refitted, 2);
+  // Told of no shifts (sigma_L 0.05 px: every source the pixel itself), the same round stays flat:
+  // the shifts' model, not the smoothed outline or the weighting by depth, takes the bias out.
+  ShiftRefitConfig blind = Config();
+  blind.lateral_sigma_px = 0.05;
+  const double blind_deg = OffDeg(RefitPlanesForShifts(scene.in, blind)[1], scene.m_s);
+  std::printf("... told of no shifts: %.2f deg\n", blind_deg);
+  EXPECT_GT(blind_deg, 0.7);
 }
 
 TEST(ShiftRefit, LeavesThePlanesWhenOffWideOrTurnedTooFar) {
