@@ -67,8 +67,11 @@ std::string Summary(const perception::ExtractionResult& r) {
   int counts[5] = {0, 0, 0, 0, 0};
   for (const auto& p : r.primitives) counts[static_cast<int>(p.type)]++;
   char buf[448];
-  // fit.gravity_prior's planes, only when it aligned some (it is off by default).
-  const std::string aligned = r.gravity_aligned > 0 ? ", " + std::to_string(r.gravity_aligned) + " aligned with gravity" : "";
+  // fit.shift_refit's and fit.gravity_prior's planes, each only when it changed some (both are off
+  // by default).
+  std::string aligned;
+  if (r.shift_refitted > 0) aligned += ", " + std::to_string(r.shift_refitted) + " refitted for shifts";
+  if (r.gravity_aligned > 0) aligned += ", " + std::to_string(r.gravity_aligned) + " aligned with gravity";
   // The points preprocess.arm_boxes and crop_sphere removed, each only when it removed some.
   std::string removed;
   if (r.removed_by_arm > 0) removed += std::to_string(r.removed_by_arm) + " points in arm boxes, ";

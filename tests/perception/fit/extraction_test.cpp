@@ -232,6 +232,45 @@ TEST(Extraction, DeterministicForOneSeed) {
   }
 }
 
+// fit.shift_refit in Extract: on an organized cloud it refits plane primitives' coefficients only
+// (the same primitives, inliers and per-point ids), each within its max_change_deg of the fit's;
+// off, or on an unorganized cloud, nothing changes. The synthetic frame has no lateral shifts, so
+// this checks the wiring, not the gain (shift_refit_test and bench perception do that).
+TEST(Extraction, ShiftRefitChangesOnlyPlaneCoefficientsOfOrganizedClouds) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 9);
+  ExtractionConfig config;
+  config.preprocess.subsample.step_px = 1;
+  const ExtractionResult plain = Extract(*cloud, T, {}, config);
+  config.shift_refit.enabled = true;
+  const ExtractionResult refit = Extract(*cloud, T, {}, config);
+  ASSERT_EQ(plain.status, ExtractionStatus::kOk) << plain.reason;
+  ASSERT_EQ(refit.primitives.size(), plain.primitives.size());
+  EXPECT_EQ(plain.shift_refitted, 0);
+  EXPECT_GT(refit.shift_refitted, 0);
+  EXPECT_EQ(refit.point_primitive, plain.point_primitive);
+  int changed = 0;
+  for (size_t i = 0; i < plain.primitives.size(); ++i) {
+    const Primitive &a = plain.primitives[i], &b = refit.primitives[i];
+    ASSERT_EQ(a.type, b.type);
+    EXPECT_EQ(a.inliers_world, b.inliers_world);
+    if (a.coefficients == b.coefficients) continue;
+    ++changed;
+    ASSERT_EQ(a.type, PrimitiveType::kPlane);
+    const double turn = std::acos(std::min(1.0, a.PlaneNormal().normalized().dot(b.PlaneNormal().normalized())));
+    EXPECT_LE(turn, config.shift_refit.max_change_deg * M_PI / 180);
+    EXPECT_NEAR(b.PlaneNormal().normalized().dot(b.visual_centroid) + b.coefficients[3] / b.PlaneNormal().norm(), 0, 1e-9);
+  }
+  EXPECT_EQ(changed, refit.shift_refitted);
+  // The same points without their image grid: no pixels, no refit.
+  LabelledCloud flat = *cloud;
+  flat.width = static_cast<uint32_t>(flat.size());
+  flat.height = 1;
+  const ExtractionResult unorganized = Extract(flat, T, {}, config);
+  EXPECT_EQ(unorganized.shift_refitted, 0);
+}
+
 TEST(Extraction, ArmBoxesRemovePoints) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();

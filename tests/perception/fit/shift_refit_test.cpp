@@ -14,13 +14,12 @@ namespace {
 // A drawer's top seen from the front, as a structured-light sensor sees it: a strip S, 8 px tall,
 // whose depth rises from 2 m at its crease with the front T below it (fronto-parallel at 2 m) to
 // about 2.05 m at its far edge (turned about 46 deg from facing the camera), in front of a wall B
-// at 3 m. Every pixel p shows the depth of its
-// source p + delta (delta = round(N(0, 0.9)) px in u and in v), 6 mm axial noise (the
-// sensor's at 2 m). The planes a
-// segmenter would hand over: each region's pixels cut where the true outlines are (so the strip's
-// pixels near the crease include some whose source is on the front, and lack some whose source is
-// on it), without the pixels whose depth is far off their region's plane, each plane fitted by
-// least squares in inverse depth over its pixels: the strip's slope comes out flattened.
+// at 3 m. Every pixel p shows the depth of its source p + delta (delta = round(N(0, 0.9)) px in u
+// and in v), with 6 mm axial noise (the sensor's at 2 m). The planes a segmenter would hand over:
+// each region's pixels cut where the true outlines are (so the strip's pixels near the crease
+// include some whose source is on the front, and lack some whose source is on it), without the
+// pixels whose depth is far off their region's plane, each plane fitted by least squares in
+// inverse depth over its pixels: the strip's slope comes out flattened.
 struct Crease {
   Intrinsics K;
   static constexpr int kTop = 44, kCrease = 52;  // B above kTop, S in [kTop, kCrease), T below
