@@ -237,11 +237,10 @@ TEST(Extraction, DeterministicForOneSeed) {
 // off, or on an unorganized cloud, nothing changes. The synthetic frame has no lateral shifts, so
 // this checks the wiring, not the gain (shift_refit_test and bench perception do that).
 TEST(Extraction, ShiftRefitChangesOnlyPlaneCoefficientsOfOrganizedClouds) {
-  const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();
-  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 9);
+  const auto cloud = test::RenderScene(test::SyntheticScene(), T, 320, 240, 0.002, 9);
   ExtractionConfig config;
-  config.preprocess.subsample.step_px = 1;
+  config.preprocess.subsample.step_px = 1;  // 320 x 240 already
   const ExtractionResult plain = Extract(*cloud, T, {}, config);
   config.shift_refit.enabled = true;
   const ExtractionResult refit = Extract(*cloud, T, {}, config);
