@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 
 namespace primscene::perception {
 
@@ -139,6 +140,17 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
   std::vector<double> ray_x(static_cast<size_t>(W)), ray_y(static_cast<size_t>(H));
   for (int u = 0; u < W; ++u) ray_x[static_cast<size_t>(u)] = (u - in.K.cx_px) / in.K.fx_px;
   for (int v = 0; v < H; ++v) ray_y[static_cast<size_t>(v)] = (v - in.K.cy_px) / in.K.fy_px;
+  // The inverse depth each source pixel's plane (as it came in) predicts there, once per pixel
+  // rather than once per pixel that may read it (NaN: no plane, or one without a model).
+  std::vector<double> predicted(n_pixels, std::numeric_limits<double>::quiet_NaN());
+  for (int v = 0; v < H; ++v)
+    for (int u = 0; u < W; ++u) {
+      const size_t i = static_cast<size_t>(v) * W + u;
+      const int s = plane_of(source[i]);
+      if (s < 0) continue;
+      const Eigen::Vector3d& m = in.planes[static_cast<size_t>(s)];
+      predicted[i] = m.x() * ray_x[static_cast<size_t>(u)] + m.y() * ray_y[static_cast<size_t>(v)] + m.z();
+    }
 
   std::vector<Eigen::Matrix3d> A(n, Eigen::Matrix3d::Zero());
   std::vector<Eigen::Vector3d> b(n, Eigen::Vector3d::Zero());
@@ -178,17 +190,16 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
       for (int y = va; y <= vb; ++y) {
         const double ry = ray_y[static_cast<size_t>(y)], prior_y = mass[static_cast<size_t>(std::abs(y - v))];
         for (int x = ua; x <= ub; ++x) {
-          const int s = plane_of(source[static_cast<size_t>(y) * W + x]);
+          const size_t j = static_cast<size_t>(y) * W + x;
+          const int s = plane_of(source[j]);
           if (s < 0) continue;
-          const Eigen::Vector3d& m = in.planes[static_cast<size_t>(s)];
-          const double rx = ray_x[static_cast<size_t>(x)];
-          const double r = m.x() * rx + m.y() * ry + m.z() - w;
+          const double r = predicted[j] - w;
           const double exponent = r * r * half_inverse_variance;
           if (!(exponent <= 40)) continue;  // e^-40: nothing beside the outlier's weight (NaN: no plane)
           const double weight = prior_y * mass[static_cast<size_t>(std::abs(x - u))] * std::exp(static_cast<float>(-exponent));
           total += weight;
           if (narrow[static_cast<size_t>(s)]) {
-            options.push_back({s, weight, rx, ry});
+            options.push_back({s, weight, ray_x[static_cast<size_t>(x)], ry});
             any_narrow = true;
           }
         }
