@@ -16,8 +16,9 @@
 // max_width_px) are left as they are: the shifts' share of their spread is too small to matter.
 //
 // Off by default: on the 58 kitchen frames (bench perception, 2026-12-24) it raises the matched
-// surfaces of segment.organized from 1070 to about 1090 and of segment.labels from 1157 to about
-// 1190, for time the organized path's 15 ms target has not got (see experiments/MEASUREMENTS.md).
+// surfaces of segment.organized from 1070 to 1090 and of segment.labels from 1157 to 1188 (every
+// backend gains), but about doubles the organized path's time, which its 15 ms target has not got
+// (see experiments/MEASUREMENTS.md).
 #pragma once
 
 #include <Eigen/Core>
