@@ -98,11 +98,27 @@ PlaneFit FitPlane(const std::vector<Eigen::Vector3d>& points, const std::vector<
   return f;
 }
 
+// The plane m . x = 1 of the normal equations A m = b (inverse range or inverse depth over rays
+// x), as (m / |m|, 1 / |m|); zeros when A is singular to double precision (rays in one plane:
+// points in a line) or m is not finite. The rays of a patch seen from afar are nearly parallel,
+// so A is ill-conditioned (1e4-1e6 for a few cm at 2 m), which double precision takes.
+Eigen::Vector4d PlaneOfNormalEquations(const Eigen::Matrix3d& A, const Eigen::Vector3d& b) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
+  const Eigen::Vector3d ev = eig.eigenvalues();  // ascending
+  if (!(ev(0) > 1e-14 * ev(2))) return Eigen::Vector4d::Zero();
+  const Eigen::Vector3d m = eig.eigenvectors() * (eig.eigenvectors().transpose() * b).cwiseQuotient(ev);
+  const double norm = m.norm();
+  if (!(norm > 0) || !m.allFinite()) return Eigen::Vector4d::Zero();
+  Eigen::Vector4d plane;
+  plane.head<3>() = m / norm;
+  plane(3) = 1 / norm;
+  return plane;
+}
+
 }  // namespace
 
 Eigen::Vector4d InverseRangePlane(const std::vector<Eigen::Vector3d>& points, const Eigen::Vector3d& sensor_centre) {
-  // Normal equations of m . t_i = 1 / r_i; the rays of a patch seen from afar are nearly parallel,
-  // so A is ill-conditioned (1e4-1e6 for a few cm at 2 m), which double precision takes.
+  // Normal equations of m . t_i = 1 / r_i over the unit rays t_i from the sensor.
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
   int used = 0;
@@ -116,15 +132,9 @@ Eigen::Vector4d InverseRangePlane(const std::vector<Eigen::Vector3d>& points, co
     ++used;
   }
   if (used < 3) return Eigen::Vector4d::Zero();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
-  const Eigen::Vector3d ev = eig.eigenvalues();  // ascending
-  if (!(ev(0) > 1e-14 * ev(2))) return Eigen::Vector4d::Zero();  // rays in one plane: points in a line
-  const Eigen::Vector3d m = eig.eigenvectors() * (eig.eigenvectors().transpose() * b).cwiseQuotient(ev);
-  const double norm = m.norm();
-  if (!(norm > 0) || !m.allFinite()) return Eigen::Vector4d::Zero();
-  Eigen::Vector4d plane;
-  plane.head<3>() = m / norm;  // n . (x - c) = 1 / |m|
-  plane(3) = plane.head<3>().dot(sensor_centre) + 1 / norm;
+  Eigen::Vector4d plane = PlaneOfNormalEquations(A, b);  // n . (x - c) = 1 / |m|
+  if (plane.head<3>().isZero()) return plane;
+  plane(3) += plane.head<3>().dot(sensor_centre);
   return plane;
 }
 
@@ -150,16 +160,7 @@ Eigen::Vector4d ShiftCorrectedPlane(const std::vector<ShiftedPixel>& pixels, con
   const Eigen::Vector2d mean = A.block<2, 1>(0, 2) / n;
   const Eigen::Matrix2d spread = A.topLeftCorner<2, 2>() / n - mean * mean.transpose();
   if (!(spread.determinant() > 0) || !(spread.trace() > 0)) return Eigen::Vector4d::Zero();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(A);
-  const Eigen::Vector3d ev = eig.eigenvalues();  // ascending
-  if (!(ev(0) > 1e-14 * ev(2))) return Eigen::Vector4d::Zero();
-  const Eigen::Vector3d m = eig.eigenvectors() * (eig.eigenvectors().transpose() * b).cwiseQuotient(ev);
-  const double norm = m.norm();
-  if (!(norm > 0) || !m.allFinite()) return Eigen::Vector4d::Zero();
-  Eigen::Vector4d plane;
-  plane.head<3>() = m / norm;  // m . x = 1 for every point x of the plane: n . x = 1 / |m| > 0
-  plane(3) = 1 / norm;
-  return plane;
+  return PlaneOfNormalEquations(A, b);  // m . x = 1 for every point x of the plane: n . x = 1 / |m| > 0
 }
 
 std::map<uint32_t, VisibleShape> VisibleShapes(const std::vector<uint32_t>& point_labels, const LabelledCloud& cloud,

@@ -249,6 +249,16 @@ Eigen::Vector3d UpAxis(const std::string& up) {
   return sign * Eigen::Vector3d(axis == 'x', axis == 'y', axis == 'z');
 }
 
+// A plane primitive turned to unit normal n through its inliers' mean (fit.shift_refit,
+// fit.gravity_prior), and what depends on the model by FinalizeGeometry's own rules (the box is
+// the inliers' own and stays): the patch centre and the rms distance.
+void SetPlaneNormal(const Eigen::Vector3d& n, Primitive* p) {
+  p->coefficients.head<3>() = n;
+  p->coefficients[3] = -n.dot(p->visual_centroid);
+  p->geometric_centroid = GeometricCentroid(p->type, p->coefficients, p->inliers_world);
+  p->rms_error_m = RmsDistance(p->type, p->coefficients, p->inliers_world);
+}
+
 // fit.shift_refit on one frame (see shift_refit.h): the organized cloud's pixels in the sensor's
 // optical frame, the plane primitives at full resolution (an input pixel holds its processed
 // point's primitive), the refit, and each refitted plane put back through its inliers' mean.
@@ -307,10 +317,7 @@ int RefitForShifts(const ShiftRefitConfig& config, const LabelledCloud& cloud, c
     const Eigen::Vector3d before = p.coefficients.head<3>().normalized();
     Eigen::Vector3d n = (T_world_sensor.rotation() * planes[k]).normalized();
     if (n.dot(before) < 0) n = -n;
-    p.coefficients.head<3>() = n;
-    p.coefficients[3] = -n.dot(p.visual_centroid);  // through the inliers' mean
-    p.geometric_centroid = GeometricCentroid(p.type, p.coefficients, p.inliers_world);
-    p.rms_error_m = RmsDistance(p.type, p.coefficients, p.inliers_world);
+    SetPlaneNormal(n, &p);
   }
   return refitted;
 }
@@ -338,12 +345,7 @@ int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* 
     }
     const double angle = std::acos(std::min(1.0, to.dot(n)));
     if (config.sigmas > 0 && !(angle <= config.sigmas * PlaneNormalSigma(p))) continue;
-    p.coefficients.head<3>() = to;
-    p.coefficients[3] = -to.dot(p.visual_centroid);  // through the inliers' mean
-    // What depends on the model, by FinalizeGeometry's own rules (the box is the inliers' own and
-    // stays): the patch centre and the rms distance.
-    p.geometric_centroid = GeometricCentroid(p.type, p.coefficients, p.inliers_world);
-    p.rms_error_m = RmsDistance(p.type, p.coefficients, p.inliers_world);
+    SetPlaneNormal(to, &p);
     ++aligned;
   }
   return aligned;
