@@ -13,6 +13,27 @@ namespace primscene::perception {
 
 namespace {
 
+// exp(-e) for e in [0, kMaxExponent], by linear interpolation in a table of kTableSteps entries per
+// unit: a relative error below 1e-5, for a fraction of a call to std::exp, which the E step would
+// make some 2 million times a frame.
+constexpr int kMaxExponent = 40;  // e^-40: nothing beside the outlier's weight
+constexpr int kTableSteps = 128;
+class NegativeExp {
+ public:
+  NegativeExp() : table_(kMaxExponent * kTableSteps + 2) {
+    for (size_t k = 0; k < table_.size(); ++k) table_[k] = static_cast<float>(std::exp(-static_cast<double>(k) / kTableSteps));
+  }
+  float operator()(double e) const {  // e in [0, kMaxExponent]
+    const double x = e * kTableSteps;
+    const auto k = static_cast<size_t>(x);
+    const float f = static_cast<float>(x - static_cast<double>(k));
+    return table_[k] + f * (table_[k + 1] - table_[k]);
+  }
+
+ private:
+  std::vector<float> table_;
+};
+
 // The source partition where `near` is set: each pixel with a depth gets the plane of its own
 // pixel, or, holding none, the plane most of its 3 x 3 neighbours hold; then, where a 3 x 3 window
 // holds more than one label (-1 among them), the label of more than half of it. The primitives'
@@ -161,69 +182,87 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
     b[static_cast<size_t>(k)] += w * Eigen::Vector3d(x, y, 1.0);
     support[static_cast<size_t>(k)] += 1;
   };
-  struct Option {
+  // The pixels whose window of sources within reach holds a narrow plane's source: the others
+  // give no narrow plane a share.
+  cv::Mat narrow_sources(H, W, CV_8U, cv::Scalar(0));
+  for (int v = 0; v < H; ++v) {
+    uint8_t* row = narrow_sources.ptr<uint8_t>(v);
+    for (int u = 0; u < W; ++u) {
+      const int s = plane_of(source[static_cast<size_t>(v) * W + u]);
+      row[u] = s >= 0 && narrow[static_cast<size_t>(s)] ? 1 : 0;
+    }
+  }
+  cv::Mat reads_narrow;
+  cv::dilate(narrow_sources, reads_narrow, cv::Mat::ones(2 * R + 1, 2 * R + 1, CV_8U));
+  // The shift's prior of each source in the window, by its offset (dx, dy) + R.
+  std::array<std::array<double, 15>, 15> prior{};
+  for (int dy = 0; dy <= 2 * R; ++dy)
+    for (int dx = 0; dx <= 2 * R; ++dx)
+      prior[static_cast<size_t>(dy)][static_cast<size_t>(dx)] =
+          mass[static_cast<size_t>(std::abs(dy - R))] * mass[static_cast<size_t>(std::abs(dx - R))];
+  // One E step's sums for one narrow plane among a pixel's sources, before normalisation.
+  struct Share {
     int plane;
-    double weight, x, y;
+    double s0, sx, sy, sxx, sxy, syy;
   };
-  std::vector<Option> options;
-  options.reserve(static_cast<size_t>((2 * R + 1) * (2 * R + 1)));
+  const NegativeExp negative_exp;
+  std::vector<Share> shares;
+  shares.reserve(static_cast<size_t>((2 * R + 1) * (2 * R + 1)));
   for (int v = 0; v < H; ++v)
     for (int u = 0; u < W; ++u) {
       const size_t i = static_cast<size_t>(v) * W + u;
       const double w = in.inverse_depth[i];
       if (!near[i] || !std::isfinite(w) || !(w > 0)) continue;
-      const int va = std::max(0, v - R), vb = std::min(H - 1, v + R), ua = std::max(0, u - R), ub = std::min(W - 1, u + R);
       const int own = plane_of(source[i]);
       if (!mixed.at<uint8_t>(v, u)) {  // every source within reach on one plane: the pixel's own ray
         if (own >= 0 && narrow[static_cast<size_t>(own)]) add(own, ray_x[static_cast<size_t>(u)], ray_y[static_cast<size_t>(v)], w);
         continue;
       }
+      if (!reads_narrow.at<uint8_t>(v, u)) continue;
+      const int va = std::max(0, v - R), vb = std::min(H - 1, v + R), ua = std::max(0, u - R), ub = std::min(W - 1, u + R);
       // E step: the pixel's source among those within reach, by the shift's prior and by the
       // inverse depth that the source's plane (as it came in) predicts there, under the axial and
       // quantisation noise; the M step's share of each narrow plane, its sources' posterior.
       const double z = 1 / w;
       const double axial = (config.axial_a_m + config.axial_b * (z - config.axial_c_m) * (z - config.axial_c_m)) * w * w;
       const double half_inverse_variance = 0.5 / (axial * axial + quantum * quantum / 12);
-      options.clear();
+      shares.clear();
+      size_t last = 0;  // the share the previous narrow source went to
       double total = outlier;
-      bool any_narrow = false;
       for (int y = va; y <= vb; ++y) {
-        const double ry = ray_y[static_cast<size_t>(y)], prior_y = mass[static_cast<size_t>(std::abs(y - v))];
+        const double ry = ray_y[static_cast<size_t>(y)];
+        const std::array<double, 15>& prior_row = prior[static_cast<size_t>(y - v + R)];
+        const int* source_row = source.data() + static_cast<size_t>(y) * W;
+        const double* predicted_row = predicted.data() + static_cast<size_t>(y) * W;
         for (int x = ua; x <= ub; ++x) {
-          const size_t j = static_cast<size_t>(y) * W + x;
-          const int s = plane_of(source[j]);
-          if (s < 0) continue;
-          const double r = predicted[j] - w;
+          const double r = predicted_row[x] - w;
           const double exponent = r * r * half_inverse_variance;
-          if (!(exponent <= 40)) continue;  // e^-40: nothing beside the outlier's weight (NaN: no plane)
-          const double weight = prior_y * mass[static_cast<size_t>(std::abs(x - u))] * std::exp(static_cast<float>(-exponent));
+          if (!(exponent <= kMaxExponent)) continue;  // NaN: no plane
+          const double weight = prior_row[static_cast<size_t>(x - u + R)] * negative_exp(exponent);
           total += weight;
-          if (narrow[static_cast<size_t>(s)]) {
-            options.push_back({s, weight, ray_x[static_cast<size_t>(x)], ry});
-            any_narrow = true;
+          const int s = source_row[x];  // a plane: predicted is NaN elsewhere
+          if (!narrow[static_cast<size_t>(s)]) continue;
+          if (shares.empty() || shares[last].plane != s) {
+            last = 0;
+            while (last < shares.size() && shares[last].plane != s) ++last;
+            if (last == shares.size()) shares.push_back({s, 0, 0, 0, 0, 0, 0});
           }
+          Share& e = shares[last];
+          const double rx = ray_x[static_cast<size_t>(x)], wx = weight * rx, wy = weight * ry;
+          e.s0 += weight, e.sx += wx, e.sy += wy, e.sxx += wx * rx, e.sxy += wx * ry, e.syy += wy * ry;
         }
       }
-      if (!any_narrow) continue;
-      // This pixel's share of each narrow plane's normal equations, summed over its sources first
-      // (the options come grouped by window row, one plane after another mostly).
+      // This pixel's share of each narrow plane's normal equations: its sources' posterior.
       const double inverse_total = 1 / total;
-      for (size_t a = 0; a < options.size();) {
-        const int plane = options[a].plane;
-        double s0 = 0, sx = 0, sy = 0, sxx = 0, sxy = 0, syy = 0;
-        for (size_t c = a; c < options.size(); ++c) {
-          if (options[c].plane != plane) continue;
-          const double p = options[c].weight * inverse_total;
-          s0 += p, sx += p * options[c].x, sy += p * options[c].y;
-          sxx += p * options[c].x * options[c].x, sxy += p * options[c].x * options[c].y, syy += p * options[c].y * options[c].y;
-          options[c].plane = -1;  // taken
-        }
-        while (a < options.size() && options[a].plane < 0) ++a;
+      for (const Share& e : shares) {
+        const double s0 = e.s0 * inverse_total;
         if (!(s0 > 1e-4)) continue;
-        Eigen::Matrix3d& M = A[static_cast<size_t>(plane)];
-        M(0, 0) += sxx, M(0, 1) += sxy, M(0, 2) += sx, M(1, 1) += syy, M(1, 2) += sy, M(2, 2) += s0;
-        b[static_cast<size_t>(plane)] += w * Eigen::Vector3d(sx, sy, s0);
-        support[static_cast<size_t>(plane)] += s0;
+        const double sx = e.sx * inverse_total, sy = e.sy * inverse_total;
+        Eigen::Matrix3d& M = A[static_cast<size_t>(e.plane)];
+        M(0, 0) += e.sxx * inverse_total, M(0, 1) += e.sxy * inverse_total, M(0, 2) += sx;
+        M(1, 1) += e.syy * inverse_total, M(1, 2) += sy, M(2, 2) += s0;
+        b[static_cast<size_t>(e.plane)] += w * Eigen::Vector3d(sx, sy, s0);
+        support[static_cast<size_t>(e.plane)] += s0;
       }
     }
   // The E steps filled the upper triangles only.
