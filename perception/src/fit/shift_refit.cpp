@@ -82,6 +82,17 @@ std::vector<int> SourcePlanes(const ShiftRefitInput& in, const std::vector<uint8
   return out;
 }
 
+// The ranges the registry checks (shift_refit.h), for callers that fill the config themselves:
+// the window's tables hold reach_px <= kMaxReach, and a zero sigma_L divides by zero.
+constexpr int kMaxReach = 5;
+bool InRange(const ShiftRefitConfig& c) {
+  auto within = [](double x, double lo, double hi) { return x >= lo && x <= hi; };  // false for NaN
+  return c.reach_px >= 1 && c.reach_px <= kMaxReach && c.lateral_sigma_px > 0 && c.lateral_sigma_px <= 5 &&
+         within(c.axial_a_m, 0, 1) && within(c.axial_b, 0, 1) && within(c.axial_c_m, 0, 10) && c.baseline_m > 0 &&
+         c.baseline_m <= 1 && within(c.disparity_step_px, 0, 1) && within(c.outlier_weight, 0, 1) &&
+         c.max_width_px > 0 && c.max_change_deg > 0 && c.max_change_deg <= 90;
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, const ShiftRefitConfig& config,
@@ -90,8 +101,8 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
   if (refitted) *refitted = 0;
   const int W = in.K.width_px, H = in.K.height_px;
   const size_t n_pixels = static_cast<size_t>(W) * static_cast<size_t>(std::max(H, 0));
-  if (!config.enabled || !in.K.Valid() || in.inverse_depth.size() != n_pixels || in.owner.size() != n_pixels ||
-      planes.empty())
+  if (!config.enabled || !InRange(config) || !in.K.Valid() || in.inverse_depth.size() != n_pixels ||
+      in.owner.size() != n_pixels || planes.empty())
     return planes;
   const size_t n = planes.size();
   auto plane_of = [&](int o) { return o >= 0 && static_cast<size_t>(o) < n ? o : -1; };
@@ -151,7 +162,7 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
              cv::Scalar(1));  // beyond the image: a window that leaves it is not uniform
 
   // The shift's prior, P(round(N(0, sigma_L)) = k) for |k| <= R.
-  std::array<double, 8> mass{};
+  std::array<double, kMaxReach + 1> mass{};
   for (int k = 0; k <= R; ++k) {
     auto cdf = [&](double x) { return 0.5 * std::erfc(-x / (config.lateral_sigma_px * std::sqrt(2.0))); };
     mass[static_cast<size_t>(k)] = cdf(k + 0.5) - cdf(k - 0.5);
@@ -195,7 +206,7 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
   cv::Mat reads_narrow;
   cv::dilate(narrow_sources, reads_narrow, cv::Mat::ones(2 * R + 1, 2 * R + 1, CV_8U));
   // The shift's prior of each source in the window, by its offset (dx, dy) + R.
-  std::array<std::array<double, 15>, 15> prior{};
+  std::array<std::array<double, 2 * kMaxReach + 1>, 2 * kMaxReach + 1> prior{};
   for (int dy = 0; dy <= 2 * R; ++dy)
     for (int dx = 0; dx <= 2 * R; ++dx)
       prior[static_cast<size_t>(dy)][static_cast<size_t>(dx)] =
@@ -231,7 +242,7 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
       double total = outlier;
       for (int y = va; y <= vb; ++y) {
         const double ry = ray_y[static_cast<size_t>(y)];
-        const std::array<double, 15>& prior_row = prior[static_cast<size_t>(y - v + R)];
+        const std::array<double, 2 * kMaxReach + 1>& prior_row = prior[static_cast<size_t>(y - v + R)];
         const int* source_row = source.data() + static_cast<size_t>(y) * W;
         const double* predicted_row = predicted.data() + static_cast<size_t>(y) * W;
         for (int x = ua; x <= ub; ++x) {

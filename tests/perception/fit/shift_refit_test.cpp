@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 
 namespace primscene::perception {
@@ -139,6 +140,19 @@ TEST(ShiftRefit, LeavesThePlanesWhenOffWideOrTurnedTooFar) {
   ShiftRefitInput none = scene.in;
   none.planes.clear();
   EXPECT_TRUE(RefitPlanesForShifts(none, Config(), &refitted).empty());
+  // A config outside the registry's ranges, given directly: the input's planes, nothing read
+  // beyond the window's tables.
+  for (int reach : {0, 6, 9}) {
+    ShiftRefitConfig far = Config();
+    far.reach_px = reach;
+    EXPECT_EQ(RefitPlanesForShifts(scene.in, far, &refitted), scene.in.planes) << "reach_px " << reach;
+    EXPECT_EQ(refitted, 0);
+  }
+  ShiftRefitConfig no_shift = Config();
+  no_shift.lateral_sigma_px = 0;
+  EXPECT_EQ(RefitPlanesForShifts(scene.in, no_shift, &refitted), scene.in.planes);
+  no_shift.lateral_sigma_px = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(RefitPlanesForShifts(scene.in, no_shift, &refitted), scene.in.planes);
 }
 
 }  // namespace

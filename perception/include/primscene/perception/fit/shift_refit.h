@@ -17,8 +17,8 @@
 //
 // Off by default: on the 58 kitchen frames (bench perception, 2026-12-24) it raises the matched
 // surfaces of segment.organized from 1070 to 1090 and of segment.labels from 1157 to 1188 (every
-// backend gains), but about doubles the organized path's time, which its 15 ms target has not got
-// (see experiments/MEASUREMENTS.md).
+// backend gains), but nearly doubles the organized path's work (966M against 491M instructions on
+// two views), which its 15 ms target cannot spare (see experiments/MEASUREMENTS.md).
 #pragma once
 
 #include <Eigen/Core>
@@ -56,7 +56,8 @@ struct ShiftRefitInput {
   std::vector<Eigen::Vector3d> planes;  // m of each plane: m . K^-1 (u, v, 1) = 1 / z on it
 };
 // The refitted m of each plane (the input's where it was not refitted: too wide, too few
-// pixels, a singular fit or a turn beyond max_change_deg); `refitted` (optional) counts the
+// pixels, a singular fit or a turn beyond max_change_deg; all of them when a config value is
+// outside the range noted above or the images do not match K); `refitted` (optional) counts the
 // refitted planes.
 std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, const ShiftRefitConfig& config,
                                                   int* refitted = nullptr);
