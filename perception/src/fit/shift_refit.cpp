@@ -211,14 +211,15 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
     for (int dx = 0; dx <= 2 * R; ++dx)
       prior[static_cast<size_t>(dy)][static_cast<size_t>(dx)] =
           mass[static_cast<size_t>(std::abs(dy - R))] * mass[static_cast<size_t>(std::abs(dx - R))];
-  // One E step's sums for one narrow plane among a pixel's sources, before normalisation.
+  // One E step's sums for one narrow plane among a pixel's sources, before normalisation. At most
+  // one per source in the window, kept on the stack: no allocation (and no call) in the loop.
   struct Share {
     int plane;
     double s0, sx, sy, sxx, sxy, syy;
   };
   const NegativeExp negative_exp;
-  std::vector<Share> shares;
-  shares.reserve(static_cast<size_t>((2 * R + 1) * (2 * R + 1)));
+  std::array<Share, (2 * kMaxReach + 1) * (2 * kMaxReach + 1)> shares;
+  size_t n_shares = 0;
   for (int v = 0; v < H; ++v)
     for (int u = 0; u < W; ++u) {
       const size_t i = static_cast<size_t>(v) * W + u;
@@ -237,14 +238,25 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
       const double z = 1 / w;
       const double axial = (config.axial_a_m + config.axial_b * (z - config.axial_c_m) * (z - config.axial_c_m)) * w * w;
       const double half_inverse_variance = 0.5 / (axial * axial + quantum * quantum / 12);
-      shares.clear();
-      size_t last = 0;  // the share the previous narrow source went to
+      n_shares = 0;
       double total = outlier;
       for (int y = va; y <= vb; ++y) {
         const double ry = ray_y[static_cast<size_t>(y)];
         const std::array<double, 2 * kMaxReach + 1>& prior_row = prior[static_cast<size_t>(y - v + R)];
         const int* source_row = source.data() + static_cast<size_t>(y) * W;
         const double* predicted_row = predicted.data() + static_cast<size_t>(y) * W;
+        // A run of one narrow plane's sources along the row, summed in registers: the weights, and
+        // their first and second moments in the ray's x (its y is the row's).
+        int run = -1;
+        double w0 = 0, w1 = 0, w2 = 0;
+        auto end_run = [&]() {
+          if (run < 0) return;
+          size_t k = 0;
+          while (k < n_shares && shares[k].plane != run) ++k;
+          if (k == n_shares) shares[n_shares++] = {run, 0, 0, 0, 0, 0, 0};
+          Share& e = shares[k];
+          e.s0 += w0, e.sx += w1, e.sy += ry * w0, e.sxx += w2, e.sxy += ry * w1, e.syy += ry * ry * w0;
+        };
         for (int x = ua; x <= ub; ++x) {
           const double r = predicted_row[x] - w;
           const double exponent = r * r * half_inverse_variance;
@@ -253,19 +265,19 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
           total += weight;
           const int s = source_row[x];  // a plane: predicted is NaN elsewhere
           if (!narrow[static_cast<size_t>(s)]) continue;
-          if (shares.empty() || shares[last].plane != s) {
-            last = 0;
-            while (last < shares.size() && shares[last].plane != s) ++last;
-            if (last == shares.size()) shares.push_back({s, 0, 0, 0, 0, 0, 0});
+          if (s != run) {
+            end_run();
+            run = s, w0 = w1 = w2 = 0;
           }
-          Share& e = shares[last];
-          const double rx = ray_x[static_cast<size_t>(x)], wx = weight * rx, wy = weight * ry;
-          e.s0 += weight, e.sx += wx, e.sy += wy, e.sxx += wx * rx, e.sxy += wx * ry, e.syy += wy * ry;
+          const double rx = ray_x[static_cast<size_t>(x)], wx = weight * rx;
+          w0 += weight, w1 += wx, w2 += wx * rx;
         }
+        end_run();
       }
       // This pixel's share of each narrow plane's normal equations: its sources' posterior.
       const double inverse_total = 1 / total;
-      for (const Share& e : shares) {
+      for (size_t k = 0; k < n_shares; ++k) {
+        const Share& e = shares[k];
         const double s0 = e.s0 * inverse_total;
         if (!(s0 > 1e-4)) continue;
         const double sx = e.sx * inverse_total, sy = e.sy * inverse_total;
