@@ -17,8 +17,8 @@
 //
 // Off by default: on the 58 kitchen frames (bench perception, 2026-12-24) it raises the matched
 // surfaces of segment.organized from 1070 to 1090 and of segment.labels from 1157 to 1188 (every
-// backend gains), but nearly doubles the organized path's work (966M against 491M instructions on
-// two views), which its 15 ms target cannot spare (see experiments/MEASUREMENTS.md).
+// backend gains), but takes the organized path's time to 1.6-1.8 times (886M against 491M
+// instructions on two views), which its 15 ms target cannot spare (see experiments/MEASUREMENTS.md).
 #pragma once
 
 #include <Eigen/Core>
