@@ -82,15 +82,16 @@ std::vector<int> SourcePlanes(const ShiftRefitInput& in, const std::vector<uint8
   return out;
 }
 
-// The ranges the registry checks (shift_refit.h), for callers that fill the config themselves:
-// the window's tables hold reach_px <= kMaxReach, and a zero sigma_L divides by zero.
+// What the code itself needs of a config filled by a caller rather than the registry (whose
+// ranges, in shift_refit.h, are narrower): a reach the window's tables hold, a lateral sigma to
+// divide by, and no NaN.
 constexpr int kMaxReach = 5;
-bool InRange(const ShiftRefitConfig& c) {
-  auto within = [](double x, double lo, double hi) { return x >= lo && x <= hi; };  // false for NaN
-  return c.reach_px >= 1 && c.reach_px <= kMaxReach && c.lateral_sigma_px > 0 && c.lateral_sigma_px <= 5 &&
-         within(c.axial_a_m, 0, 1) && within(c.axial_b, 0, 1) && within(c.axial_c_m, 0, 10) && c.baseline_m > 0 &&
-         c.baseline_m <= 1 && within(c.disparity_step_px, 0, 1) && within(c.outlier_weight, 0, 1) &&
-         c.max_width_px > 0 && c.max_change_deg > 0 && c.max_change_deg <= 90;
+bool Usable(const ShiftRefitConfig& c) {
+  const double values[] = {c.lateral_sigma_px, c.axial_a_m,      c.axial_b,      c.axial_c_m,     c.baseline_m,
+                           c.disparity_step_px, c.outlier_weight, c.max_width_px, c.max_change_deg};
+  for (double x : values)
+    if (!std::isfinite(x)) return false;
+  return c.reach_px >= 1 && c.reach_px <= kMaxReach && c.lateral_sigma_px > 0 && c.baseline_m > 0;
 }
 
 }  // namespace
@@ -101,7 +102,7 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
   if (refitted) *refitted = 0;
   const int W = in.K.width_px, H = in.K.height_px;
   const size_t n_pixels = static_cast<size_t>(W) * static_cast<size_t>(std::max(H, 0));
-  if (!config.enabled || !InRange(config) || !in.K.Valid() || in.inverse_depth.size() != n_pixels ||
+  if (!config.enabled || !Usable(config) || !in.K.Valid() || in.inverse_depth.size() != n_pixels ||
       in.owner.size() != n_pixels || planes.empty())
     return planes;
   const size_t n = planes.size();
@@ -134,17 +135,22 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
   if (!any) return planes;
 
   const int R = config.reach_px;
-  // The pixels within reach (and one more, for the outline's smoothing) of a narrow plane's.
-  cv::Mat narrow_pixels(H, W, CV_8U, cv::Scalar(0));
-  for (int v = 0; v < H; ++v) {
-    uint8_t* row = narrow_pixels.ptr<uint8_t>(v);
-    for (int u = 0; u < W; ++u) {
-      const int o = plane_of(in.owner[static_cast<size_t>(v) * W + u]);
-      row[u] = o >= 0 && narrow[static_cast<size_t>(o)] ? 1 : 0;
+  // The pixels within `reach` of a pixel that `labels` gives a narrow plane.
+  auto near_narrow = [&](const std::vector<int>& labels, int reach) {
+    cv::Mat narrow_pixels(H, W, CV_8U, cv::Scalar(0));
+    for (int v = 0; v < H; ++v) {
+      uint8_t* row = narrow_pixels.ptr<uint8_t>(v);
+      for (int u = 0; u < W; ++u) {
+        const int o = plane_of(labels[static_cast<size_t>(v) * W + u]);
+        row[u] = o >= 0 && narrow[static_cast<size_t>(o)] ? 1 : 0;
+      }
     }
-  }
-  cv::Mat near_mask;
-  cv::dilate(narrow_pixels, near_mask, cv::Mat::ones(2 * R + 3, 2 * R + 3, CV_8U));
+    cv::Mat dilated;
+    cv::dilate(narrow_pixels, dilated, cv::Mat::ones(2 * reach + 1, 2 * reach + 1, CV_8U));
+    return dilated;
+  };
+  // The pixels within reach (and one more, for the outline's smoothing) of a narrow plane's.
+  const cv::Mat near_mask = near_narrow(in.owner, R + 1);
   const std::vector<uint8_t> near(near_mask.datastart, near_mask.dataend);
   const std::vector<int> source = SourcePlanes(in, near);
   // Pixels whose window of sources within reach holds more than one label: the dilated set of
@@ -195,16 +201,7 @@ std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, con
   };
   // The pixels whose window of sources within reach holds a narrow plane's source: the others
   // give no narrow plane a share.
-  cv::Mat narrow_sources(H, W, CV_8U, cv::Scalar(0));
-  for (int v = 0; v < H; ++v) {
-    uint8_t* row = narrow_sources.ptr<uint8_t>(v);
-    for (int u = 0; u < W; ++u) {
-      const int s = plane_of(source[static_cast<size_t>(v) * W + u]);
-      row[u] = s >= 0 && narrow[static_cast<size_t>(s)] ? 1 : 0;
-    }
-  }
-  cv::Mat reads_narrow;
-  cv::dilate(narrow_sources, reads_narrow, cv::Mat::ones(2 * R + 1, 2 * R + 1, CV_8U));
+  const cv::Mat reads_narrow = near_narrow(source, R);
   // The shift's prior of each source in the window, by its offset (dx, dy) + R.
   std::array<std::array<double, 2 * kMaxReach + 1>, 2 * kMaxReach + 1> prior{};
   for (int dy = 0; dy <= 2 * R; ++dy)
