@@ -9,6 +9,10 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>  // SSE2 (every x86-64): SumBlockOfFour, GreyOfFour
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -27,6 +31,67 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 bool Finite(const LabelledPoint& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 void Invalidate(LabelledPoint* p) { p->x = p->y = p->z = kNaN; }
+
+#if defined(__SSE2__)
+// The subsampling loop's sums (Preprocess, step 1) for a whole 2 x 2 block at once, to the bit:
+// the four pixels' coordinates transposed into lanes, the same operations in the same order
+// ((dx dx + dy dy) + dz dz, each row's running sum from 0, then the rows' sums), which IEEE
+// arithmetic gives exactly in each lane. The counts are small integers, exact in any order.
+// `row0`, `row1`: the block's two input rows; `map0`, `map1`: their entries of from_input.
+struct BlockSums {
+  float sx, sy, sz, count, mapped;
+};
+inline __attribute__((always_inline)) BlockSums SumBlockOfFour(const LabelledPoint* row0, const LabelledPoint* row1,
+                                                                __m128 anchor, float max_d2, float mean_d2, int index,
+                                                                int* map0, int* map1) {
+  __m128 x = _mm_loadu_ps(&row0[0].x), y = _mm_loadu_ps(&row0[1].x);
+  __m128 z = _mm_loadu_ps(&row1[0].x), rest = _mm_loadu_ps(&row1[1].x);
+  _MM_TRANSPOSE4_PS(x, y, z, rest);  // lanes: pixel (0, 0), (0, 1), (1, 0), (1, 1)
+  const __m128 dx = _mm_sub_ps(x, _mm_shuffle_ps(anchor, anchor, _MM_SHUFFLE(0, 0, 0, 0)));
+  const __m128 dy = _mm_sub_ps(y, _mm_shuffle_ps(anchor, anchor, _MM_SHUFFLE(1, 1, 1, 1)));
+  const __m128 dz = _mm_sub_ps(z, _mm_shuffle_ps(anchor, anchor, _MM_SHUFFLE(2, 2, 2, 2)));
+  const __m128 d2 = _mm_add_ps(_mm_add_ps(_mm_mul_ps(dx, dx), _mm_mul_ps(dy, dy)), _mm_mul_ps(dz, dz));
+  const __m128 near = _mm_cmple_ps(d2, _mm_set1_ps(max_d2));  // false for NaN, as the scalar test
+  const __m128 join = _mm_cmple_ps(d2, _mm_set1_ps(mean_d2));
+  const int near_bits = _mm_movemask_ps(near), join_bits = _mm_movemask_ps(join);
+  map0[0] = (near_bits & 1) ? index : -1;
+  map0[1] = (near_bits & 2) ? index : -1;
+  map1[0] = (near_bits & 4) ? index : -1;
+  map1[1] = (near_bits & 8) ? index : -1;
+  // Each row's sum (0 + a) + b, then (0 + row 0) + row 1. A masked-out lane is +0 as the scalar
+  // `join ? x : 0`; 0 + a is never -0, so (0 + a) + b = (0 + a) + (0 + b) and 0 + row 0 = row 0.
+  auto sum = [&](__m128 v) {
+    const __m128 m = _mm_add_ps(_mm_setzero_ps(), _mm_and_ps(join, v));
+    const __m128 rows = _mm_add_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1)));  // lanes 0, 2: the rows
+    return _mm_cvtss_f32(_mm_add_ss(rows, _mm_movehl_ps(rows, rows)));
+  };
+  static constexpr float kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+  return {sum(x), sum(y), sum(z), kBits[join_bits], kBits[near_bits]};
+}
+
+// The grey values (Preprocess's grey_row rule: (77 r + 150 g + 29 b + 128) >> 8) of a 2 x 2 block's
+// pixels, written to its two rows of the grey image. In 16-bit lanes: the sum is at most 65408, so
+// nothing wraps and the result is the 32-bit rule's.
+inline __attribute__((always_inline)) void GreyOfFour(const LabelledPoint* row0, const LabelledPoint* row1,
+                                                       uint8_t* grey0, uint8_t* grey1) {
+  auto colour = [](const LabelledPoint& p) { return _mm_cvtsi32_si128(static_cast<int>(p.rgba)); };
+  const __m128i c = _mm_unpacklo_epi64(_mm_unpacklo_epi32(colour(row0[0]), colour(row0[1])),
+                                       _mm_unpacklo_epi32(colour(row1[0]), colour(row1[1])));
+  const __m128i byte = _mm_set1_epi32(0xff);
+  const __m128i b = _mm_and_si128(c, byte), g = _mm_and_si128(_mm_srli_epi32(c, 8), byte),
+                r = _mm_and_si128(_mm_srli_epi32(c, 16), byte);
+  const __m128i sum = _mm_add_epi16(_mm_add_epi16(_mm_add_epi16(_mm_mullo_epi16(r, _mm_set1_epi32(77)),
+                                                                _mm_mullo_epi16(g, _mm_set1_epi32(150))),
+                                                  _mm_mullo_epi16(b, _mm_set1_epi32(29))),
+                                    _mm_set1_epi32(128));
+  const __m128i words = _mm_packs_epi32(_mm_srli_epi16(sum, 8), _mm_setzero_si128());
+  const uint32_t four = static_cast<uint32_t>(_mm_cvtsi128_si32(_mm_packus_epi16(words, words)));
+  grey0[0] = static_cast<uint8_t>(four);
+  grey0[1] = static_cast<uint8_t>(four >> 8);
+  grey1[0] = static_cast<uint8_t>(four >> 16);
+  grey1[1] = static_cast<uint8_t>(four >> 24);
+}
+#endif
 
 }  // namespace
 
@@ -126,10 +191,18 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     const bool block_mean = config.subsample.block_mean;
     const float m0 = static_cast<float>(config.subsample.mean_distance_m);
     const float mk2 = static_cast<float>(config.subsample.mean_per_m2);
+    // Every block 2 x 2: the blocks' vector path (SumBlockOfFour) turns their pixels grey too.
+#if defined(__SSE2__)
+    const bool grey_in_blocks = colour_edges && s == 2 && w % 2 == 0 && h % 2 == 0;
+#else
+    const bool grey_in_blocks = false;
+#endif
     // One row of blocks; `step` is s, a compile-time constant for s = 2.
     auto block_row = [&](auto step, int bv) {
       const int st = step;
       const int rows = std::min(st, h - bv * st);
+      uint8_t* const grey0 = grey_in_blocks ? grey.ptr<uint8_t>(2 * bv) : nullptr;
+      uint8_t* const grey1 = grey_in_blocks ? grey.ptr<uint8_t>(2 * bv + 1) : nullptr;
       for (int bu = 0; bu < ws; ++bu) {
         const int u0 = bu * st, cols = std::min(st, w - u0);
         const size_t first = static_cast<size_t>(bv * st) * w + static_cast<size_t>(u0);
@@ -150,6 +223,19 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         // Without a branch: which pixels join the mean is noise, so a branch would often mispredict.
         // Summed row by row, then the rows' sums.
         float sx = 0, sy = 0, sz = 0, count = 0, mapped = 0;
+#if defined(__SSE2__)
+        if (st == 2 && rows == 2 && cols == 2) {
+          const size_t second = first + static_cast<size_t>(w);
+          const BlockSums sums = SumBlockOfFour(&input[first], &input[second], _mm_setr_ps(ax, ay, az, 0.f), max_d2,
+                                                mean_d2, index, &out.from_input[first], &out.from_input[second]);
+          sx = sums.sx;
+          sy = sums.sy;
+          sz = sums.sz;
+          count = sums.count;
+          mapped = sums.mapped;
+          if (grey_in_blocks) GreyOfFour(&input[first], &input[second], grey0 + u0, grey1 + u0);
+        } else
+#endif
         for (int r = 0; r < rows; ++r) {
           const LabelledPoint* in = &input[first + static_cast<size_t>(r) * w];
           int* map = &out.from_input[first + static_cast<size_t>(r) * w];
@@ -183,7 +269,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     for (int bv = 0; bv < hs; ++bv) {
       if (s == 2) block_row(std::integral_constant<int, 2>{}, bv);
       else block_row(s, bv);
-      if (colour_edges)
+      if (colour_edges && !grey_in_blocks)
         for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) grey_row(v);
     }
     // subsample.map_back_neighbours: a finite pixel its own block did not take tries the three

@@ -1,8 +1,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <random>
 #include <vector>
+
+#include <opencv2/imgproc.hpp>
 
 #include "primscene/perception/preprocess/preprocess.h"
 
@@ -101,6 +105,119 @@ TEST(Preprocess, BlockMeanAveragesSmoothBlocksOnly) {
   const auto own = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
   EXPECT_EQ(own.from_input[2 * 40 + 5], -1) << "without the neighbours a pixel takes its own block's point only";
   EXPECT_EQ(own.from_input[0 * 40 + 5], 2);
+}
+
+// Step 2's blocks to the bit, and the colour edges' grey image, against the rule written out plainly
+// here: each block's point is its first pixel, or the mean of its pixels when every pixel within
+// the map-back distance (2 cm + 5 mm/m^2 x range^2 of the first pixel) is also within the mean's
+// distance (1 cm + 2.5 mm/m^2 x range^2), each row's pixels summed from 0 and then the rows; a pixel
+// maps back to its block within the map-back distance. The grey value is (77 r + 150 g + 29 b + 128)
+// >> 8, and the colour edges are Canny on it (25 / 50, L2 gradient), dilated once, marked on the
+// block. Preprocess takes 2 x 2 blocks four pixels at a time (SumBlockOfFour, GreyOfFour); a noisy
+// cloud with NaNs, steps and random colour tiles checks that path against the plain one.
+TEST(Preprocess, StepTwoBlocksAndGreyAreThePlainRulesToTheBit) {
+  const int w = 64, h = 48;
+  LabelledCloud c = Wall(w, h, 0.003f);
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> noise(-0.006f, 0.006f);
+  std::uniform_int_distribution<int> colour(0, 255), one_in(0, 9);
+  std::vector<std::array<int, 3>> tiles(static_cast<size_t>((w / 8) * (h / 8)));  // random 8 x 8 colour tiles
+  for (auto& t : tiles) t = {colour(rng), colour(rng), colour(rng)};
+  std::uniform_int_distribution<int> grain(-6, 6);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      auto& p = c[v * w + u];
+      p.z += noise(rng) + (one_in(rng) == 0 ? 0.02f : 0.f);  // some pixels behind their block's first
+      p.x += 0.5f * noise(rng);
+      const auto& t = tiles[static_cast<size_t>((v / 8) * (w / 8) + u / 8)];
+      p.r = static_cast<uint8_t>(std::clamp(t[0] + grain(rng), 0, 255));
+      p.g = static_cast<uint8_t>(std::clamp(t[1] + grain(rng), 0, 255));
+      p.b = static_cast<uint8_t>(std::clamp(t[2] + grain(rng), 0, 255));
+      if (one_in(rng) == 0) p.x = p.y = p.z = NAN;
+    }
+  for (int v = 0; v < h; ++v)  // a 3 cm step in depth across the middle, through blocks
+    for (int u = w / 2 + 1; u < w; ++u) c[v * w + u].z += 0.03f;
+  PreprocessConfig config;
+  config.subsample.step_px = 2;
+  config.subsample.map_back_neighbours = false;
+  const auto out = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  ASSERT_EQ(out.cloud->width, static_cast<uint32_t>(w / 2));
+
+  const float d0 = static_cast<float>(config.subsample.map_back_distance_m);
+  const float k2 = static_cast<float>(config.subsample.map_back_per_m2);
+  const float m0 = static_cast<float>(config.subsample.mean_distance_m);
+  const float mk2 = static_cast<float>(config.subsample.mean_per_m2);
+  int means = 0, firsts = 0, unmapped = 0;
+  for (int bv = 0; bv < h / 2; ++bv)
+    for (int bu = 0; bu < w / 2; ++bu) {
+      const LabelledPoint& a = c[(2 * bv) * w + 2 * bu];
+      const bool finite = std::isfinite(a.x) && std::isfinite(a.y) && std::isfinite(a.z);
+      float max_d2 = -1.f, mean_d2 = -1.f;
+      if (finite) {
+        const float range2 = a.getVector3fMap().squaredNorm();
+        const float max_d = d0 + k2 * range2, mean_d = m0 + mk2 * range2;
+        max_d2 = max_d * max_d;
+        mean_d2 = std::min(mean_d * mean_d, max_d2);
+      }
+      const int index = max_d2 >= 0 ? bv * (w / 2) + bu : -1;
+      float sx = 0, sy = 0, sz = 0, count = 0, mapped = 0;
+      for (int r = 0; r < 2; ++r) {
+        float rx = 0, ry = 0, rz = 0;
+        for (int k = 0; k < 2; ++k) {
+          const size_t i = static_cast<size_t>(2 * bv + r) * w + 2 * bu + k;
+          const LabelledPoint& q = c[i];
+          const float d2 = (q.x - a.x) * (q.x - a.x) + (q.y - a.y) * (q.y - a.y) + (q.z - a.z) * (q.z - a.z);
+          const int expected = d2 <= max_d2 ? index : -1;
+          EXPECT_EQ(out.from_input[i], expected) << "pixel " << i;
+          unmapped += expected < 0;
+          if (d2 <= mean_d2) {
+            rx += q.x;
+            ry += q.y;
+            rz += q.z;
+            ++count;
+          }
+          mapped += d2 <= max_d2;
+        }
+        sx += rx;
+        sy += ry;
+        sz += rz;
+      }
+      Eigen::Vector3f expected = a.getVector3fMap();
+      if (count > 1 && count == mapped) {
+        expected = Eigen::Vector3f(sx / count, sy / count, sz / count);
+        ++means;
+      } else {
+        ++firsts;
+      }
+      const Eigen::Vector3f got = (*out.cloud)[bv * (w / 2) + bu].getVector3fMap();
+      for (int d = 0; d < 3; ++d) {
+        if (std::isnan(expected[d])) {
+          EXPECT_TRUE(std::isnan(got[d])) << "block " << bu << ", " << bv;
+        } else {
+          EXPECT_EQ(got[d], expected[d]) << "block " << bu << ", " << bv << " coordinate " << d;  // bit for bit
+        }
+      }
+    }
+  EXPECT_GT(means, 100);  // the cloud has blocks of every kind
+  EXPECT_GT(firsts, 100);
+  EXPECT_GT(unmapped, 100);
+
+  cv::Mat grey(h, w, CV_8UC1), edges;
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u) {
+      const auto& p = c[v * w + u];
+      grey.at<uint8_t>(v, u) = static_cast<uint8_t>((77u * p.r + 150u * p.g + 29u * p.b + 128u) >> 8);
+    }
+  cv::Canny(grey, edges, config.colour_edges.low_threshold, config.colour_edges.high_threshold, 3, true);
+  cv::dilate(edges, edges, cv::Mat(), cv::Point(-1, -1), config.colour_edges.dilate_px);
+  std::vector<uint8_t> marks(out.cloud->size(), 0);
+  for (int v = 0; v < h; ++v)
+    for (int u = 0; u < w; ++u)
+      if (edges.at<uint8_t>(v, u)) marks[(v / 2) * (w / 2) + u / 2] = 1;
+  EXPECT_EQ(out.colour_edge, marks);
+  const auto marked = std::count(marks.begin(), marks.end(), 1);
+  EXPECT_GT(marked, 0);
+  EXPECT_LT(marked, static_cast<long>(marks.size()));
 }
 
 // subsample.map_back_neighbours across a depth edge: a 2 x 2 block whose first pixel lies on the
