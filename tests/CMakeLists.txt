@@ -50,7 +50,8 @@ primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS prims
 # Open (issue 3): on the analytic tabletop LCCP gives each object its segments (coverage 0.96 / 0.96 / 0.95 with
 # the sanity criterion; 0.00 for both boxes without it), but small segments along the objects' contact with the
 # floor mix floor and object (2026-12-24: four, purity 0.55 / 0.62 / 0.72 / 0.80; two at 0.65 / 0.67 before
-# preprocess.normals' edge distances went from 2 to 0.5 px; the test asks 0.8).
+# preprocess.normals' edge distances went from 2 to 0.5 px; the test asks 0.8). With segment.lccp's
+# clustering_normals fine (thirty-fifth session): two, 0.72 / 0.57, coverage 0.99 / 0.98 / 1.00.
 primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(supervoxels_test perception/segment/supervoxels_test.cpp LIBS primscene::perception LABELS unit)

@@ -17,10 +17,12 @@ Segmentation SegmentLccp(const PreprocessedCloud& in, const LccpConfig& config) 
     out.reason = "segment.lccp: fewer than 3 valid points";
     return out;
   }
-  const SupervoxelInput input = SupervoxelInputOf(in, config.use_input_normals);
+  const SupervoxelInput input =
+      SupervoxelInputOf(in, config.use_input_normals, config.clustering_normals == "fine" && config.supervoxels == "own");
   const SupervoxelParams params = SupervoxelParamsOf(config);
-  Supervoxels sv = config.supervoxels == "pcl" ? ExtractSupervoxelsPcl(input.cloud, input.normals, params)
-                                               : ExtractSupervoxels(*input.cloud, input.normals.get(), params);
+  Supervoxels sv = config.supervoxels == "pcl"
+                       ? ExtractSupervoxelsPcl(input.cloud, input.normals, params)
+                       : ExtractSupervoxels(*input.cloud, input.normals.get(), params, input.cluster_normals.get());
   if (!sv.ok) {
     out.ok = false;
     out.reason = "segment.lccp: " + sv.reason;

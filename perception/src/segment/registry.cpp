@@ -148,6 +148,10 @@ const std::vector<StageDef>& Stages() {
          f.Choice(&s.supervoxels, "supervoxels", {"own", "pcl"},
                   "own = PCL's supervoxel algorithm rewritten over flat arrays (same supervoxels, faster); pcl = "
                   "SupervoxelClustering itself");
+         f.Choice(&s.clustering_normals, "clustering_normals", {"fine", "smoothed"},
+                  "normals the voxels grow into supervoxels by (own, input normals): fine = preprocess.normals' "
+                  "fine window where there is one (less blended across creases); smoothed = PCL's one set. The "
+                  "supervoxels' normals, which LCCP tests, are the smoothed ones' means either way");
        }},
       {"segment.region_growing", "normal-based region growing (kd-tree)",
        [](Fields& f, ExtractionConfig& c) {
@@ -359,6 +363,9 @@ std::vector<std::string> Validate(const LccpConfig& c) {
   std::vector<std::string> e;
   if (c.seed_resolution_m <= c.voxel_resolution_m)
     e.push_back("segment.lccp: seed_resolution_m must be larger than voxel_resolution_m");
+  if (c.supervoxels == "pcl" && c.clustering_normals == "fine")
+    e.push_back("segment.lccp: clustering_normals fine needs supervoxels own (PCL's SupervoxelClustering takes one "
+                "set of normals); set clustering_normals: smoothed with supervoxels: pcl");
   return e;
 }
 std::vector<std::string> Validate(const RegionGrowingConfig& c) {

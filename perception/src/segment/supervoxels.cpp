@@ -585,7 +585,7 @@ SupervoxelParams SupervoxelParamsOf(const LccpConfig& config) {
   return params;
 }
 
-SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals) {
+SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals, bool fine_cluster_normals) {
   SupervoxelInput out;
   out.cloud.reset(new pcl::PointCloud<Supervoxels::Point>);
   out.cloud->reserve(in.valid.size());
@@ -618,11 +618,21 @@ SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals
     n.curvature = std::isfinite(src.curvature) ? src.curvature : 0.f;
     out.normals->push_back(n);
   }
+  if (!fine_cluster_normals || in.fine_normals.size() != in.cloud->size()) return out;
+  out.cluster_normals.reset(new pcl::PointCloud<pcl::Normal>(*out.normals));
+  for (size_t k = 0; k < in.valid.size(); ++k) {
+    const Eigen::Vector3f f = in.fine_normals[static_cast<size_t>(in.valid[k])];  // unnormalised, 0: none
+    if (!(f.squaredNorm() > 0)) continue;
+    pcl::Normal& n = (*out.cluster_normals)[k];
+    const Eigen::Vector3f u = f.normalized();
+    n.getNormalVector3fMap() = u.dot(n.getNormalVector3fMap()) < 0 ? Eigen::Vector3f(-u) : u;
+  }
   return out;
 }
 
 Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
-                               const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params) {
+                               const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params,
+                               const pcl::PointCloud<pcl::Normal>* cluster_normals) {
   Supervoxels out;
   out.point_label.assign(cloud.size(), 0);
   std::string why;
@@ -632,6 +642,8 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
     return out;
   };
   if (normals && normals->size() != cloud.size()) return fail("normal cloud size differs from the cloud's");
+  if (cluster_normals && (!normals || cluster_normals->size() != cloud.size()))
+    return fail("cluster normals without normals, or their cloud's size differs from the cloud's");
   VoxelGrid grid;
   if (!Voxelise(cloud, params.voxel_resolution, &grid, &why)) return fail(why);
   const Adjacency adj = Neighbours(grid);
@@ -639,7 +651,19 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
   // kd-tree and the refinement: positions only, which nothing changes from here on.
   const pcl::PointCloud<Supervoxels::Point>::Ptr centroids(
       new pcl::PointCloud<Supervoxels::Point>(CentroidCloud(grid.voxels)));
-  VoxelNormals(normals, adj, *centroids, &grid);
+  // With cluster normals: the voxels' own (mean) normals kept for the supervoxels' normals below,
+  // the cluster normals' in the voxels for the growth.
+  std::vector<Eigen::Vector4f> surface_normals;
+  if (cluster_normals && !params.refine) {
+    VoxelNormals(normals, adj, *centroids, &grid);
+    surface_normals.reserve(grid.voxels.size());
+    for (Voxel& v : grid.voxels) {
+      surface_normals.push_back(v.normal);
+      v.normal = Eigen::Vector4f::Zero();
+      v.curvature = 0;
+    }
+  }
+  VoxelNormals(cluster_normals ? cluster_normals : normals, adj, *centroids, &grid);
   std::vector<std::array<float, 3>> centres;
   if (!SeedCellCentres(grid.voxels, params.seed_resolution, &centres))
     return fail("the cloud spans more than 2^21 seed cells");
@@ -648,6 +672,14 @@ Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
   Growth growth = StartGrowth(grid.voxels.size(), SelectSeeds(centres, tree, params));
   Expand(grid.voxels, adj, params, &growth);
   if (params.refine) Refine(adj, *centroids, tree, params, &grid.voxels, &growth);
+  // Each supervoxel's normal from its voxels' own normals, summed as the growth sums them.
+  if (!surface_normals.empty())
+    for (int h : growth.alive) {
+      Helper& self = growth.helpers[static_cast<size_t>(h)];
+      self.centroid.normal = Eigen::Vector4f::Zero();
+      for (int v : self.voxels) self.centroid.normal += surface_normals[static_cast<size_t>(v)];
+      self.centroid.normal.normalize();
+    }
   const std::vector<Helper>& helpers = growth.helpers;
   const std::vector<int>& owner = growth.owner;
   const std::vector<int>& alive = growth.alive;

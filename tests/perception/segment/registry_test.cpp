@@ -79,7 +79,8 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       {"perception: {fit: {gravity_prior: {up: z}}}", "perception.fit.gravity_prior.up"},
       {"perception: {fit: {gravity_prior: {max_angle_deg: 0}}}", "perception.fit.gravity_prior.max_angle_deg"},
       {"perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception.fit.gravity_prior.max_angle_deg"},
-      {"perception: {fit: {gravity_prior: {sigmas: -1}}}", "perception.fit.gravity_prior.sigmas"}};
+      {"perception: {fit: {gravity_prior: {sigmas: -1}}}", "perception.fit.gravity_prior.sigmas"},
+      {"perception: {segment: {lccp: {clustering_normals: coarse}}}", "perception.segment.lccp.clustering_normals"}};
   for (const auto& [bad, key] : bad_values) {
     ConfigReader reader(YAML::Load(bad), "f.yaml");
     ExtractionConfig c;
@@ -103,6 +104,23 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
     const std::string what = e.what();
     EXPECT_NE(what.find("f.yaml"), std::string::npos) << what;
     EXPECT_NE(what.find("preprocess.colour_edges"), std::string::npos) << what;
+  }
+  // PCL's SupervoxelClustering takes one set of normals: the fine clustering normals need our own.
+  {
+    ConfigReader pcl_reader(YAML::Load("perception: {segment: {lccp: {supervoxels: pcl}}}"), "p.yaml");
+    ExtractionConfig pc;
+    try {
+      Read(pcl_reader, &pc);
+      FAIL() << "no error for supervoxels pcl with clustering_normals fine";
+    } catch (const ConfigError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("p.yaml"), std::string::npos) << what;
+      EXPECT_NE(what.find("clustering_normals"), std::string::npos) << what;
+    }
+    ConfigReader ok_reader(YAML::Load("perception: {segment: {lccp: {supervoxels: pcl, clustering_normals: smoothed}}}"),
+                           "p.yaml");
+    EXPECT_NO_THROW(Read(ok_reader, &pc));
+    EXPECT_EQ(pc.lccp.clustering_normals, "smoothed");
   }
 }
 

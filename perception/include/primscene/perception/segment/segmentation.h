@@ -63,6 +63,15 @@ struct LccpConfig {
   // own: ExtractSupervoxels (supervoxels.h), PCL's result over flat arrays; pcl: PCL's
   // SupervoxelClustering itself.
   std::string supervoxels = "own";
+  // The normals the voxels grow into supervoxels by (with use_input_normals and supervoxels own):
+  // fine = preprocess.normals' fine window (fine_smoothing_size_px) where a point has one, which
+  // blends less across a crease, so fewer supervoxels straddle a box's contact with the floor;
+  // smoothed = the preprocessed normals, PCL's one set. The supervoxels' normals, which LCCP's
+  // convexity and smoothness tests read, are the means of the smoothed ones either way (with the
+  // fine ones there too the kitchen lost 13 matched surfaces). Thirty-fifth session, bench kitchen
+  // LCCP matched smoothed -> fine: 1077 -> 1092 (seed 1), 1076 -> 1086 (seed 2), 1083 -> 1088
+  // (seed 3); tabletop 222 -> 227, 217 -> 219; tabletop_close 163 -> 163, 164 -> 162.
+  std::string clustering_normals = "fine";
 };
 
 // segment.region_growing: normal-based region growing (PCL RegionGrowing, tutorial values).

@@ -47,17 +47,26 @@ struct Supervoxels {
 };
 
 // segment.lccp's input: the valid points of `in` (NaNs stripped) with their colours and, when
-// `with_normals` and `in` has them, their preprocessed normals (null otherwise).
+// `with_normals` and `in` has them, their preprocessed normals (null otherwise). With
+// `fine_cluster_normals` as well, `cluster_normals` holds each point's fine normal
+// (PreprocessedCloud::fine_normals, unit, turned to its normal's side; its normal where it has
+// none), null when `in` has no fine normals.
 struct SupervoxelInput {
   pcl::PointCloud<Supervoxels::Point>::Ptr cloud;
   pcl::PointCloud<pcl::Normal>::Ptr normals;
+  pcl::PointCloud<pcl::Normal>::Ptr cluster_normals;
 };
-SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals);
+SupervoxelInput SupervoxelInputOf(const PreprocessedCloud& in, bool with_normals, bool fine_cluster_normals = false);
 
 // `normals`: one per point, averaged per voxel (PCL's setNormalCloud); null: PCL's own estimate
 // (a plane through each voxel's neighbours and theirs). Points must be finite (others get label 0).
+// `cluster_normals` (with `normals`; null: none): the voxels grow into supervoxels by these
+// instead, and each supervoxel's normal is then the mean of its voxels' `normals` (without
+// refinement, whose normals are the supervoxels' own): segment.lccp's clustering_normals = fine.
+// Without them the result is PCL's.
 Supervoxels ExtractSupervoxels(const pcl::PointCloud<Supervoxels::Point>& cloud,
-                               const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params);
+                               const pcl::PointCloud<pcl::Normal>* normals, const SupervoxelParams& params,
+                               const pcl::PointCloud<pcl::Normal>* cluster_normals = nullptr);
 // The same through pcl::SupervoxelClustering (the reference).
 Supervoxels ExtractSupervoxelsPcl(const pcl::PointCloud<Supervoxels::Point>::ConstPtr& cloud,
                                   const pcl::PointCloud<pcl::Normal>::ConstPtr& normals, const SupervoxelParams& params);
