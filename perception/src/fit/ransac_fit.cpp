@@ -11,6 +11,10 @@
 #include <optional>
 #include <random>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>  // SSE2 (every x86-64): PlaneInliersInPairs
+#endif
+
 #include "primscene/perception/core/scatter.h"
 #include "primscene/perception/fit/surface_distance.h"
 #include "primscene/perception/fit/weighted_inliers.h"
@@ -648,7 +652,15 @@ struct PrimitiveFitter::Impl {
       // Each candidate is written at the next slot, which moves on only when it is kept: no branch
       // on the tests, whose outcome near the band's edge is noise.
       size_t m = 0;
-      for (int i : candidates) {
+      size_t first = 0;  // the candidates from here on take the scalar loop
+#if defined(__SSE2__)
+      if (normal_ok.fine)
+        first = PlaneInliersInPairs<true>(a, offset, candidates, normal_ok, &m, out, out_distance);
+      else
+        first = PlaneInliersInPairs<false>(a, offset, candidates, normal_ok, &m, out, out_distance);
+#endif
+      for (size_t j = first; j < candidates.size(); ++j) {
+        const int i = candidates[j];
         const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
         const double d = std::abs(a.dot(p) + offset);
         // ModelDistance's plane rule; a point without a normal (the border) skips the normal test.
@@ -672,6 +684,78 @@ struct PrimitiveFitter::Impl {
     }
     return inliers;
   }
+#if defined(__SSE2__)
+  // GeometricInliers' plane loop for two candidates at a time, one in each lane of SSE2's double
+  // pairs: in each lane the scalar loop's operations in its order (Eigen's dot products and squared
+  // norms of 3-vectors sum (x + y) + z), so the same inliers and distances to the bit. Returns the
+  // index of the first candidate left to the scalar loop (the last one of an odd count).
+  template <bool kFine>
+  size_t PlaneInliersInPairs(const Eigen::Vector3d& a, double offset, const std::vector<int>& candidates,
+                             const NormalTest& normal_ok, size_t* kept, int* out, double* out_distance) const {
+    const pcl::PointXYZ* const points = xyz->points.data();
+    const double* const bands = band_of.data();
+    const uint8_t* const with_normal = has_normal.data();
+    const __m128d a0 = _mm_set1_pd(a[0]), a1 = _mm_set1_pd(a[1]), a2 = _mm_set1_pd(a[2]), off = _mm_set1_pd(offset);
+    const __m128d sign = _mm_set1_pd(-0.0);
+    const __m128d min_cos = _mm_set1_pd(normal_ok.min_cos), min_cos2 = _mm_set1_pd(normal_ok.min_cos2),
+                  veto_cos2 = _mm_set1_pd(normal_ok.veto_cos2), zero = _mm_setzero_pd();
+    // (x0, x1), (y0, y1), (z0, z1) of two float 3-vectors, each given as its x, y and its z.
+    auto lanes = [](__m128 v0, __m128 v1, __m128d* x, __m128d* y, __m128d* z) {
+      const __m128d xy0 = _mm_cvtps_pd(v0), xy1 = _mm_cvtps_pd(v1);
+      *x = _mm_unpacklo_pd(xy0, xy1);
+      *y = _mm_unpackhi_pd(xy0, xy1);
+      *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
+    };
+    auto dot = [&](__m128d x, __m128d y, __m128d z) {  // with the plane's normal a
+      return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x, a0), _mm_mul_pd(y, a1)), _mm_mul_pd(z, a2));
+    };
+    // A Vector3f read without reading past it (the fine normals' last one ends the array).
+    auto load3 = [](const Eigen::Vector3f& v) {
+      return _mm_movelh_ps(_mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(v.data()))), _mm_load_ss(v.data() + 2));
+    };
+    size_t m = *kept, j = 0;
+    for (; j + 2 <= candidates.size(); j += 2) {
+      const int i0 = candidates[j], i1 = candidates[j + 1];
+      __m128d x, y, z;
+      lanes(_mm_loadu_ps(&points[i0].x), _mm_loadu_ps(&points[i1].x), &x, &y, &z);
+      // d = |a.p + offset|: the same products and sums as Eigen's, in double
+      const __m128d d = _mm_andnot_pd(sign, _mm_add_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(a0, x), _mm_mul_pd(a1, y)),
+                                                                  _mm_mul_pd(a2, z)),
+                                                       off));
+      const __m128d band = _mm_loadh_pd(_mm_load_sd(&bands[i0]), &bands[i1]);
+      const int near = _mm_movemask_pd(_mm_cmpngt_pd(d, band));  // !(d > band), NaN included
+      // NormalTest: the smoothed normal's |n.a| >= min_cos, and with the fine normal f its veto
+      // and its own test (c = f.a against the squared norm f2; no fine normal: the smoothed one).
+      __m128d nx, ny, nz;
+      lanes(_mm_loadu_ps(&normal_ok.normals[i0].normal_x), _mm_loadu_ps(&normal_ok.normals[i1].normal_x), &nx, &ny,
+            &nz);
+      const __m128d smoothed_ok = _mm_cmpge_pd(_mm_andnot_pd(sign, dot(nx, ny, nz)), min_cos);
+      __m128d facing = smoothed_ok;
+      if constexpr (kFine) {
+        __m128d fx, fy, fz;
+        lanes(load3(normal_ok.fine[i0]), load3(normal_ok.fine[i1]), &fx, &fy, &fz);
+        const __m128d f2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(fx, fx), _mm_mul_pd(fy, fy)), _mm_mul_pd(fz, fz));
+        const __m128d c = dot(fx, fy, fz), c2 = _mm_mul_pd(c, c);
+        const __m128d not_vetoed = _mm_cmpnlt_pd(c2, _mm_mul_pd(veto_cos2, f2));  // !(c2 < veto_cos2 f2)
+        const __m128d fine_ok =
+            _mm_and_pd(not_vetoed, _mm_or_pd(smoothed_ok, _mm_cmpge_pd(c2, _mm_mul_pd(min_cos2, f2))));
+        const __m128d has_fine = _mm_cmpgt_pd(f2, zero);
+        facing = _mm_or_pd(_mm_and_pd(has_fine, fine_ok), _mm_andnot_pd(has_fine, smoothed_ok));
+      }
+      const int facing_bits = _mm_movemask_pd(facing) | (with_normal[i0] ? 0 : 1) | (with_normal[i1] ? 0 : 2);
+      const int keep = near & facing_bits;
+      out[m] = i0;
+      if (out_distance) out_distance[m] = _mm_cvtsd_f64(d);
+      m += keep & 1;
+      out[m] = i1;
+      if (out_distance) out_distance[m] = _mm_cvtsd_f64(_mm_unpackhi_pd(d, d));
+      m += keep >> 1;
+    }
+    *kept = m;
+    return j;
+  }
+#endif
+
   // GeometricInliers' loop for one curved type, with no dispatch per point (locals and plain
   // pointers as in the plane's loop).
   template <PrimitiveType T>

@@ -1,12 +1,16 @@
 // Known answers: analytic plane, cylinder, sphere and cone with Gaussian noise (sigma 2 mm, seeded),
 // normals estimated by preprocess.normals (kd-tree), fitted by fit.ransac.
 #include <gtest/gtest.h>
+#include <pcl/common/point_tests.h>
 
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <set>
 
 #include "primscene/perception/fit/ransac_fit.h"
+#include "primscene/perception/segment/segmentation.h"
+#include "../segment/synthetic_scene.h"
 
 namespace primscene::perception {
 namespace {
@@ -404,6 +408,83 @@ TEST(RansacFit, HintedPlaneRansacFindsTheDominantSurfaceOfARegion) {
               "plane RANSAC, %.2f deg without\n", with, without);
   EXPECT_LT(with, kNormalTolDeg);
   EXPECT_GT(without, with);
+}
+
+// A hinted plane's final inliers are its geometric inlier rule, point by point: a segment point
+// (finite, with a normal) is an inlier exactly when it lies within the band (distance_threshold_m
+// + distance_threshold_per_m2 x its squared range) and passes the normal test (its smoothed
+// normal within max_normal_angle_deg of the plane's, or with a fine normal that one's test and
+// veto); the points added from outside the segment are border points, which have no normal and
+// lie within the band. The rule is written out here as the fitter states it; the fitter takes the
+// plane's candidates two at a time (PlaneInliersInPairs), so a wrong lane or mask there shows as a
+// point on the wrong side. The organized analytic tabletop gives the segmenter's planes, border
+// points and fine normals.
+TEST(RansacFit, HintedPlaneInliersAreTheirRulePointByPoint) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 7);
+  PreprocessConfig pc;
+  pc.subsample.step_px = 1;
+  const PreprocessedCloud pre = Preprocess(*cloud, T, {}, pc);
+  ASSERT_EQ(pre.fine_normals.size(), pre.cloud->size());
+  OrganizedConfig organized;
+  organized.min_plane_points = 200;  // the boxes' faces too (about 1,000 points each at 320 x 240)
+  const Segmentation seg = SegmentOrganized(pre, organized);
+  ASSERT_TRUE(seg.ok) << seg.reason;
+  const FitConfig fit;
+  ASSERT_TRUE(fit.hinted_planes_final);
+  const Eigen::Vector3d sensor = T.translation();
+  PrimitiveFitter fitter(pre, sensor, fit);
+  const double deg = M_PI / 180.0;  // as the fitter's kDegToRad
+  const double min_cos = std::cos(fit.max_normal_angle_deg * deg);
+  const double veto_cos2 = fit.fine_normal_veto_deg > 0 ? std::pow(std::cos(fit.fine_normal_veto_deg * deg), 2) : -1.0;
+  auto normal_ok = [&](int i, const Eigen::Vector3d& a) {
+    const bool smoothed_ok = std::abs((*pre.normals)[i].getNormalVector3fMap().cast<double>().dot(a)) >= min_cos;
+    const Eigen::Vector3d f = pre.fine_normals[static_cast<size_t>(i)].cast<double>();
+    const double f2 = f.squaredNorm(), c = f.dot(a);
+    if (!(f2 > 0)) return smoothed_ok;
+    return !(c * c < veto_cos2 * f2) && (smoothed_ok || c * c >= min_cos * min_cos * f2);
+  };
+  int planes = 0, checked = 0, kept = 0, border = 0, facing_fails = 0;
+  for (size_t k = 0; k < seg.segments.size(); ++k) {
+    const Segment& s = seg.segments[k];
+    if (s.hint != PrimitiveType::kPlane) continue;
+    const auto results = fitter.Fit(s, static_cast<int>(k), 3);
+    if (results.size() != 1 || results[0].primitive.type != PrimitiveType::kPlane) continue;
+    ++planes;
+    const Eigen::VectorXd& coefficients = results[0].primitive.coefficients;
+    const Eigen::Vector3d a = coefficients.head<3>();
+    const double offset = coefficients[3];
+    const std::set<int> inliers(results[0].indices.begin(), results[0].indices.end());
+    auto near = [&](int i) {
+      const Eigen::Vector3d p = (*pre.cloud)[i].getVector3fMap().cast<double>();
+      const double d = std::abs(a.dot(p) + offset);
+      return !(d > fit.distance_threshold_m + fit.distance_threshold_per_m2 * (p - sensor).squaredNorm());
+    };
+    const std::set<int> own(s.indices.begin(), s.indices.end());
+    for (int i : s.indices) {
+      const auto& n = (*pre.normals)[i];
+      if (!pcl::isFinite((*pre.cloud)[i]) || !std::isfinite(n.normal_x)) continue;
+      const bool facing = normal_ok(i, a), expected = near(i) && facing;
+      facing_fails += near(i) && !facing;
+      EXPECT_EQ(inliers.count(i) == 1, expected) << "segment " << k << " point " << i;
+      ++checked;
+      kept += expected;
+    }
+    for (int i : results[0].indices) {
+      if (own.count(i)) continue;
+      ++border;
+      EXPECT_FALSE((*pre.normals)[i].getNormalVector3fMap().allFinite()) << "a border point has no normal: " << i;
+      EXPECT_TRUE(near(i)) << "border point " << i;
+    }
+  }
+  std::printf("[figure] %d hinted planes: %d segment points checked, %d inliers, %d near but failing the normal test, "
+              "%d border inliers\n", planes, checked, kept, facing_fails, border);
+  EXPECT_GE(planes, 2);  // the floor and a box face
+  EXPECT_GT(kept, 10000);
+  EXPECT_GT(checked, kept) << "some segment points must fall outside the rule";
+  EXPECT_GT(facing_fails, 0) << "the normal test must reject some points near the plane";
+  EXPECT_GT(border, 0);
 }
 
 // fit.ransac.hinted_plane_max_normal_deg: the organized segmenter's plane refinement grows a plane
