@@ -420,12 +420,8 @@ TEST(RansacFit, HintedPlaneRansacFindsTheDominantSurfaceOfARegion) {
 // point on the wrong side. The organized analytic tabletop gives the segmenter's planes, border
 // points and fine normals.
 TEST(RansacFit, HintedPlaneInliersAreTheirRulePointByPoint) {
-  const test::SyntheticScene scene;
+  const PreprocessedCloud pre = test::PreprocessedTabletop(0.002, 7);
   const Eigen::Isometry3d T = test::DefaultCamera();
-  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 7);
-  PreprocessConfig pc;
-  pc.subsample.step_px = 1;
-  const PreprocessedCloud pre = Preprocess(*cloud, T, {}, pc);
   ASSERT_EQ(pre.fine_normals.size(), pre.cloud->size());
   OrganizedConfig organized;
   organized.min_plane_points = 200;  // the boxes' faces too (about 1,000 points each at 320 x 240)

@@ -39,12 +39,7 @@ void Compare(const SupervoxelInput& in, const SupervoxelParams& p, const std::st
 }
 
 TEST(OwnSupervoxels, ArePclsOnTheAnalyticTabletop) {
-  const test::SyntheticScene scene;
-  const Eigen::Isometry3d T = test::DefaultCamera();
-  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.002, 7);
-  PreprocessConfig config;
-  config.subsample.step_px = 1;
-  const PreprocessedCloud pre = Preprocess(*cloud, T, {}, config);
+  const PreprocessedCloud pre = test::PreprocessedTabletop(0.002, 7);
   size_t supervoxels = 0;
   for (bool normals : {true, false}) {
     const SupervoxelInput in = SupervoxelInputOf(pre, normals);
@@ -154,12 +149,7 @@ TEST(ClusterNormals, GrowTheSupervoxelsWhileTheirNormalsStayTheOwnNormalsMean) {
 // another object (the floor's supervoxels along a box's foot, a box's along the floor), and
 // SupervoxelInputOf gives them only with fine normals in the cloud.
 TEST(ClusterNormals, FineOnesMixFewerObjectsAtTheTabletopsContacts) {
-  const test::SyntheticScene scene;
-  const Eigen::Isometry3d T = test::DefaultCamera();
-  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.001, 5);
-  PreprocessConfig config;
-  config.subsample.step_px = 1;
-  const PreprocessedCloud pre = Preprocess(*cloud, T, {}, config);
+  const PreprocessedCloud pre = test::PreprocessedTabletop(0.001, 5);
   ASSERT_EQ(pre.fine_normals.size(), pre.cloud->size());
   const SupervoxelInput fine = SupervoxelInputOf(pre, true, true);
   ASSERT_TRUE(fine.cluster_normals);

@@ -11,6 +11,7 @@
 #include <random>
 
 #include "primscene/perception/core/labelled_cloud.h"
+#include "primscene/perception/preprocess/preprocess.h"
 
 namespace primscene::perception::test {
 
@@ -167,6 +168,16 @@ inline LabelledCloud::Ptr RenderScene(const SyntheticScene& s, const Eigen::Isom
       p.r = static_cast<std::uint8_t>(60 * label);
     }
   return cloud;
+}
+
+// The default scene seen from DefaultCamera at 320 x 240 with depth noise sigma_m (seeded),
+// preprocessed with the defaults at its own resolution (subsample step 1): organized, with the
+// gradient normals and the fine ones.
+inline PreprocessedCloud PreprocessedTabletop(double sigma_m, uint64_t seed) {
+  const auto cloud = RenderScene(SyntheticScene{}, DefaultCamera(), 320, 240, sigma_m, seed);
+  PreprocessConfig config;
+  config.subsample.step_px = 1;
+  return Preprocess(*cloud, DefaultCamera(), {}, config);
 }
 
 }  // namespace primscene::perception::test
