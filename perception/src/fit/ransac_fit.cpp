@@ -709,9 +709,11 @@ struct PrimitiveFitter::Impl {
     auto dot = [&](__m128d x, __m128d y, __m128d z) {  // with the plane's normal a
       return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x, a0), _mm_mul_pd(y, a1)), _mm_mul_pd(z, a2));
     };
-    // A Vector3f read without reading past it (the fine normals' last one ends the array).
+    // A Vector3f read without reading past it (the fine normals' last one ends the array): x and y
+    // as one unaligned 8-byte load (_mm_loadl_epi64 takes any address; _mm_load_sd a double's).
     auto load3 = [](const Eigen::Vector3f& v) {
-      return _mm_movelh_ps(_mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(v.data()))), _mm_load_ss(v.data() + 2));
+      const __m128 xy = _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(v.data())));
+      return _mm_movelh_ps(xy, _mm_load_ss(v.data() + 2));
     };
     size_t m = *kept, j = 0;
     for (; j + 2 <= candidates.size(); j += 2) {
