@@ -146,8 +146,8 @@ const std::vector<StageDef>& Stages() {
          f.Int(&s.min_segment_size, "min_segment_size", "", 0, kIntMax, "LCCP merges smaller segments (supervoxels)");
          f.Int(&s.min_points, "min_points", "", 1, kIntMax, "segments with fewer points are dropped");
          f.Choice(&s.supervoxels, "supervoxels", {"own", "pcl"},
-                  "own = PCL's supervoxel algorithm rewritten over flat arrays (same supervoxels, faster); pcl = "
-                  "SupervoxelClustering itself");
+                  "own = PCL's supervoxel algorithm rewritten over flat arrays (faster; the same supervoxels with "
+                  "clustering_normals smoothed); pcl = SupervoxelClustering itself");
          f.Choice(&s.clustering_normals, "clustering_normals", {"fine", "smoothed"},
                   "normals the voxels grow into supervoxels by (own, input normals): fine = preprocess.normals' "
                   "fine window where there is one (less blended across creases); smoothed = PCL's one set. The "

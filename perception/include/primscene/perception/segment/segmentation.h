@@ -60,8 +60,8 @@ struct LccpConfig {
   bool use_sanity_criterion = true;       // PCL's example: false (see above)
   int min_segment_size = 0;   // LCCP merges segments smaller than this many supervoxels, >= 0
   int min_points = 30;        // segments with fewer points are dropped, >= 1
-  // own: ExtractSupervoxels (supervoxels.h), PCL's result over flat arrays; pcl: PCL's
-  // SupervoxelClustering itself.
+  // own: ExtractSupervoxels (supervoxels.h), PCL's algorithm over flat arrays (PCL's result to the
+  // bit with clustering_normals smoothed); pcl: PCL's SupervoxelClustering itself.
   std::string supervoxels = "own";
   // The normals the voxels grow into supervoxels by (with use_input_normals and supervoxels own):
   // fine = preprocess.normals' fine window (fine_smoothing_size_px) where a point has one, which

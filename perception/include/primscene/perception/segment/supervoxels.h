@@ -1,10 +1,11 @@
 // Supervoxels (VCCS, Papon et al. 2013) for segment.lccp, in two implementations with one output:
 // PCL 1.13's SupervoxelClustering itself, and the same algorithm over flat arrays
-// (ExtractSupervoxels). The flat one reproduces PCL's result exactly, float for float (the same
-// octree keys and leaf order, seeds, expansion order and arithmetic), and avoids PCL's octree, its
-// per-leaf neighbour lists and its std::set per supervoxel, which take most of the LCCP path's
-// time. It covers what segment.lccp uses, refinement passes included; not PCL's single-camera
-// transform. The bit-identity rests on this build's float arithmetic being that of PCL's library
+// (ExtractSupervoxels). Given one set of normals the flat one reproduces PCL's result exactly,
+// float for float (the same octree keys and leaf order, seeds, expansion order and arithmetic);
+// its cluster normals (segment.lccp's default, see ExtractSupervoxels) are its one departure. It
+// avoids PCL's octree, its per-leaf neighbour lists and its std::set per supervoxel, which take
+// most of the LCCP path's time. It covers what segment.lccp uses, refinement passes included; not
+// PCL's single-camera transform. The bit-identity rests on this build's float arithmetic being that of PCL's library
 // (both SSE2 without fused multiply-adds): supervoxels_test, RenderedFrames.OwnSupervoxelsArePcls
 // and `primscene bench supervoxels` (every kitchen frame) check it.
 #pragma once
