@@ -80,7 +80,11 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       {"perception: {fit: {gravity_prior: {max_angle_deg: 0}}}", "perception.fit.gravity_prior.max_angle_deg"},
       {"perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception.fit.gravity_prior.max_angle_deg"},
       {"perception: {fit: {gravity_prior: {sigmas: -1}}}", "perception.fit.gravity_prior.sigmas"},
-      {"perception: {segment: {lccp: {clustering_normals: coarse}}}", "perception.segment.lccp.clustering_normals"}};
+      {"perception: {segment: {lccp: {clustering_normals: coarse}}}", "perception.segment.lccp.clustering_normals"},
+      // cross-field checks: Canny's lower threshold above its upper one; the fine clustering
+      // normals with PCL's SupervoxelClustering, which takes one set of normals
+      {"perception: {preprocess: {colour_edges: {low_threshold: 60, high_threshold: 40}}}", "preprocess.colour_edges"},
+      {"perception: {segment: {lccp: {supervoxels: pcl}}}", "clustering_normals"}};
   for (const auto& [bad, key] : bad_values) {
     ConfigReader reader(YAML::Load(bad), "f.yaml");
     ExtractionConfig c;
@@ -93,30 +97,9 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       EXPECT_NE(what.find(key), std::string::npos) << what;
     }
   }
-  // A cross-field check: Canny's lower threshold above its upper one.
-  ConfigReader reader(YAML::Load("perception: {preprocess: {colour_edges: {low_threshold: 60, high_threshold: 40}}}"),
-                      "f.yaml");
-  ExtractionConfig c;
-  try {
-    Read(reader, &c);
-    FAIL() << "no error for low_threshold > high_threshold";
-  } catch (const ConfigError& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("f.yaml"), std::string::npos) << what;
-    EXPECT_NE(what.find("preprocess.colour_edges"), std::string::npos) << what;
-  }
-  // PCL's SupervoxelClustering takes one set of normals: the fine clustering normals need our own.
+  // PCL's class with one set of normals is no error.
   {
-    ConfigReader pcl_reader(YAML::Load("perception: {segment: {lccp: {supervoxels: pcl}}}"), "p.yaml");
     ExtractionConfig pc;
-    try {
-      Read(pcl_reader, &pc);
-      FAIL() << "no error for supervoxels pcl with clustering_normals fine";
-    } catch (const ConfigError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("p.yaml"), std::string::npos) << what;
-      EXPECT_NE(what.find("clustering_normals"), std::string::npos) << what;
-    }
     ConfigReader ok_reader(YAML::Load("perception: {segment: {lccp: {supervoxels: pcl, clustering_normals: smoothed}}}"),
                            "p.yaml");
     EXPECT_NO_THROW(Read(ok_reader, &pc));
