@@ -721,9 +721,7 @@ struct PrimitiveFitter::Impl {
       __m128d x, y, z;
       lanes(_mm_loadu_ps(&points[i0].x), _mm_loadu_ps(&points[i1].x), &x, &y, &z);
       // d = |a.p + offset|: the same products and sums as Eigen's, in double
-      const __m128d d = _mm_andnot_pd(sign, _mm_add_pd(_mm_add_pd(_mm_add_pd(_mm_mul_pd(a0, x), _mm_mul_pd(a1, y)),
-                                                                  _mm_mul_pd(a2, z)),
-                                                       off));
+      const __m128d d = _mm_andnot_pd(sign, _mm_add_pd(dot(x, y, z), off));
       const __m128d band = _mm_loadh_pd(_mm_load_sd(&bands[i0]), &bands[i1]);
       const int near = _mm_movemask_pd(_mm_cmpngt_pd(d, band));  // !(d > band), NaN included
       // NormalTest: the smoothed normal's |n.a| >= min_cos, and with the fine normal f its veto

@@ -57,8 +57,8 @@ struct ShiftRefitInput {
 };
 // The refitted m of each plane (the input's where it was not refitted: too wide, too few
 // pixels, a singular fit or a turn beyond max_change_deg; all of them when a value is NaN,
-// reach_px is outside [1, 5], sigma_L or the baseline is not positive, or the images do not match K); `refitted` (optional) counts the
-// refitted planes.
+// reach_px is outside [1, 5], sigma_L or the baseline is not positive, or the images do not match
+// K); `refitted` (optional) counts the refitted planes.
 std::vector<Eigen::Vector3d> RefitPlanesForShifts(const ShiftRefitInput& in, const ShiftRefitConfig& config,
                                                   int* refitted = nullptr);
 
