@@ -772,14 +772,46 @@ struct PrimitiveFitter::Impl {
     size_t m = 0;
     for (int i : candidates) {  // written at the next slot, kept or not (as the plane's loop)
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
-      const bool near = !(distance.At<T>(p) > bands[i]);
+      Eigen::Vector3d surface;
+      const bool near = !(CurvedDistanceAndNormal<T>(k, p, cos_h, sin_h, &surface) > bands[i]);
       const bool facing =  // border points have no normal and skip the test
-          !with_normal[i] ||
-          !(std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(SurfaceNormalAs<T>(k, p, cos_h, sin_h))) < min_cos);
+          !with_normal[i] || !(std::abs(normals[i].getNormalVector3fMap().cast<double>().dot(surface)) < min_cos);
       out[m] = i;
       m += near & facing;
     }
     inliers->resize(m);
+  }
+  // ModelDistance::At<T>(p) and SurfaceNormalAs<T>(k, p, cos_h, sin_h) of a curved model at once:
+  // both start from the offset of p from the model's point and its part across the axis, whose
+  // length is the one square root of the two (Eigen's norm() and normalized() take the square root
+  // of the same squaredNorm()). The operations of both in their order, so the same bits; `k` is
+  // the ModelDistance's model and cos_h, sin_h its half-angle's (ConeTrig's values are its own).
+  template <PrimitiveType T>
+  static double CurvedDistanceAndNormal(const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h, double sin_h,
+                                        Eigen::Vector3d* surface) {
+    const Eigen::Vector3d v = p - k.head<3>();
+    if constexpr (T == PrimitiveType::kSphere) {
+      const double n2 = v.squaredNorm(), len = std::sqrt(n2);
+      *surface = n2 > 0 ? Eigen::Vector3d(v / len) : v;
+      return std::abs(len - k[3]);
+    } else {
+      static_assert(T == PrimitiveType::kCylinder || T == PrimitiveType::kCone);
+      const Eigen::Vector3d a = k.segment<3>(3);
+      const double t = v.dot(a);
+      const Eigen::Vector3d w = v - t * a;
+      const double n2 = w.squaredNorm(), r = std::sqrt(n2);
+      const Eigen::Vector3d radial = n2 > 0 ? Eigen::Vector3d(w / r) : w;
+      if constexpr (T == PrimitiveType::kCylinder) {
+        *surface = radial;
+        return std::abs(r - k[6]);
+      } else {
+        *surface = (cos_h * radial - sin_h * a).normalized();
+        // In the (t, r) half-plane the surface is the ray (cos h, sin h) from the apex.
+        const double along = t * cos_h + r * sin_h;
+        if (along < 0) return v.norm();
+        return std::abs(r * cos_h - t * sin_h);
+      }
+    }
   }
 
   // MSAC weight of a point about a model (canonical layout): 1 - (d / band)^2 within the band, 0

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <random>
 #include <set>
 
@@ -42,17 +43,30 @@ void Add(LabelledCloud* c, const Eigen::Vector3d& p, std::mt19937_64& rng) {
   c->push_back(q);
 }
 
-std::vector<FitResult> FitAll(const LabelledCloud& cloud, const Eigen::Vector3d& sensor, FitConfig fit = {},
-                              uint64_t seed = 7, FitCounts* counts = nullptr) {
+// The whole cloud as one part: its preprocessing (kd-tree normals; `adjust`, when given, may
+// change them before the fit) and the fit's results.
+struct FittedPart {
+  PreprocessedCloud pre;
+  std::vector<FitResult> results;
+};
+FittedPart FitPart(const LabelledCloud& cloud, const Eigen::Vector3d& sensor, FitConfig fit = {}, uint64_t seed = 7,
+                   FitCounts* counts = nullptr, const std::function<void(PreprocessedCloud*)>& adjust = {}) {
   PreprocessConfig pc;
   pc.normals.method = "kdtree";
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.translation() = sensor;
-  const PreprocessedCloud pre = Preprocess(cloud, T, {}, pc);
+  FittedPart f;
+  f.pre = Preprocess(cloud, T, {}, pc);
+  if (adjust) adjust(&f.pre);
   Segment seg;
-  seg.indices = pre.valid;
-  PrimitiveFitter fitter(pre, sensor, fit);
-  return fitter.Fit(seg, 0, seed, true, 0, counts);
+  seg.indices = f.pre.valid;
+  PrimitiveFitter fitter(f.pre, sensor, fit);
+  f.results = fitter.Fit(seg, 0, seed, true, 0, counts);
+  return f;
+}
+std::vector<FitResult> FitAll(const LabelledCloud& cloud, const Eigen::Vector3d& sensor, FitConfig fit = {},
+                              uint64_t seed = 7, FitCounts* counts = nullptr) {
+  return FitPart(cloud, sensor, fit, seed, counts).results;
 }
 
 // Two 7 x 20 cm faces of a box meeting at a convex corner (the planes y = 0 and x = 0), 1600 points.
@@ -299,19 +313,28 @@ TEST(RansacFit, HypothesesWiderThanTheirPartAreNotFinished) {
   }
 }
 
-TEST(RansacFit, SphereKnownAnswer) {
-  std::mt19937_64 rng(3);
-  const Eigen::Vector3d c(-0.1, 0.2, 0.4);
-  const double radius = 0.08;
-  const Eigen::Vector3d view = Eigen::Vector3d(0.3, -1, 0.5).normalized();
+// A sphere's side that a sensor at 1 m sees, a bit more than half of it, 3000 points.
+struct SphereCap {
+  Eigen::Vector3d centre{-0.1, 0.2, 0.4}, view = Eigen::Vector3d(0.3, -1, 0.5).normalized();
+  double radius = 0.08;
   LabelledCloud cloud;
-  std::normal_distribution<double> g(0, 1);
-  while (cloud.size() < 3000) {
-    const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
-    if (d.dot(view) < -0.2) continue;  // the side the sensor sees, a bit more than half
-    Add(&cloud, c + radius * d, rng);
+  SphereCap() {
+    std::mt19937_64 rng(3);
+    std::normal_distribution<double> g(0, 1);
+    while (cloud.size() < 3000) {
+      const Eigen::Vector3d d = Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized();
+      if (d.dot(view) < -0.2) continue;
+      Add(&cloud, centre + radius * d, rng);
+    }
   }
-  const auto r = FitAll(cloud, c + view);
+  Eigen::Vector3d Sensor() const { return centre + view; }
+};
+
+TEST(RansacFit, SphereKnownAnswer) {
+  const SphereCap cap;
+  const Eigen::Vector3d c = cap.centre;
+  const double radius = cap.radius;
+  const auto r = FitAll(cap.cloud, cap.Sensor());
   ASSERT_FALSE(r.empty());
   const Primitive& p = r[0].primitive;
   ASSERT_EQ(p.type, PrimitiveType::kSphere) << ToString(p.type);
@@ -323,20 +346,31 @@ TEST(RansacFit, SphereKnownAnswer) {
   EXPECT_LT(cerr, kCentroidTolM);
 }
 
-TEST(RansacFit, ConeKnownAnswer) {
-  std::mt19937_64 rng(4);
-  const Eigen::Vector3d apex(0.0, 0.0, 0.6), d = Eigen::Vector3d(0.1, -0.2, -1.0).normalized();
-  const double half = 20.0 * M_PI / 180.0, t0 = 0.05, t1 = 0.25;
-  Eigen::Vector3d u, v;
-  Basis(d, &u, &v);
+// A cone's side (half-angle 20 degrees, 5-25 cm from the apex, +-137 degrees round the axis) as a
+// sensor 1 m off its axis sees it, 4000 points uniform over the lateral surface.
+struct ConeSide {
+  Eigen::Vector3d apex{0.0, 0.0, 0.6}, d = Eigen::Vector3d(0.1, -0.2, -1.0).normalized(), u, v;
+  double half = 20.0 * M_PI / 180.0, t0 = 0.05, t1 = 0.25;
   LabelledCloud cloud;
-  std::uniform_real_distribution<double> th(-2.4, 2.4), uu(0, 1);
-  for (int i = 0; i < 4000; ++i) {
-    // Uniform over the lateral surface: t^2 uniform.
-    const double t = std::sqrt(t0 * t0 + uu(rng) * (t1 * t1 - t0 * t0)), a = th(rng);
-    Add(&cloud, apex + t * d + t * std::tan(half) * (std::cos(a) * u + std::sin(a) * v), rng);
+  ConeSide() {
+    std::mt19937_64 rng(4);
+    Basis(d, &u, &v);
+    std::uniform_real_distribution<double> th(-2.4, 2.4), uu(0, 1);
+    for (int i = 0; i < 4000; ++i) {
+      // Uniform over the lateral surface: t^2 uniform.
+      const double t = std::sqrt(t0 * t0 + uu(rng) * (t1 * t1 - t0 * t0)), a = th(rng);
+      Add(&cloud, apex + t * d + t * std::tan(half) * (std::cos(a) * u + std::sin(a) * v), rng);
+    }
   }
-  const auto r = FitAll(cloud, apex + 0.15 * d + 1.0 * u);
+  Eigen::Vector3d Sensor() const { return apex + 0.15 * d + 1.0 * u; }
+};
+
+TEST(RansacFit, ConeKnownAnswer) {
+  const ConeSide side;
+  const Eigen::Vector3d apex = side.apex, d = side.d;
+  const double half = side.half, t0 = side.t0, t1 = side.t1;
+  const LabelledCloud& cloud = side.cloud;
+  const auto r = FitAll(cloud, side.Sensor());
   ASSERT_FALSE(r.empty());
   const Primitive& p = r[0].primitive;
   ASSERT_EQ(p.type, PrimitiveType::kCone) << ToString(p.type);
@@ -481,6 +515,79 @@ TEST(RansacFit, HintedPlaneInliersAreTheirRulePointByPoint) {
   EXPECT_GT(checked, kept) << "some segment points must fall outside the rule";
   EXPECT_GT(facing_fails, 0) << "the normal test must reject some points near the plane";
   EXPECT_GT(border, 0);
+}
+
+// A curved fit's final inliers are the points of its part within the band at their range of the
+// model's surface (ModelDistance) whose normal lies within max_normal_angle_deg of the model's
+// surface normal there, written out below from the model's geometry: the cylinder's direction
+// across its axis, the sphere's from its centre, the cone's tilted from that by its half-angle.
+// The fitter computes the distance and the normal together (their common radial vector and its
+// length once); this holds it to the two rules as stated, point by point. Only points within 1e-9
+// of a limit may differ: the stored model is re-centred on its inliers after their selection. So
+// that the normal test decides for some points, every tenth point's normal is turned by 35 or 55
+// degrees (alternately) about a direction across it before the fit.
+TEST(RansacFit, CurvedInliersAreTheirRulePointByPoint) {
+  auto turn_some_normals = [](PreprocessedCloud* pre) {
+    for (size_t j = 0; j < pre->valid.size(); j += 10) {
+      Eigen::Vector3f n = (*pre->normals)[pre->valid[j]].getNormalVector3fMap();
+      const float angle = static_cast<float>((j / 10) % 2 ? 55.0 : 35.0) * static_cast<float>(M_PI / 180.0);
+      n = Eigen::AngleAxisf(angle, n.unitOrthogonal()) * n;
+      (*pre->normals)[pre->valid[j]].getNormalVector3fMap() = n;
+    }
+  };
+  const CylinderArc arc;
+  const SphereCap cap;
+  const ConeSide side;
+  const struct {
+    PrimitiveType type;
+    const LabelledCloud* cloud;
+    Eigen::Vector3d sensor;
+  } cases[] = {{PrimitiveType::kCylinder, &arc.cloud, arc.Sensor()},
+               {PrimitiveType::kSphere, &cap.cloud, cap.Sensor()},
+               {PrimitiveType::kCone, &side.cloud, side.Sensor()}};
+  const FitConfig fit;
+  const double min_cos = std::cos(fit.max_normal_angle_deg * M_PI / 180.0);
+  constexpr double kLimitTol = 1e-9;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(ToString(c.type));
+    const FittedPart f = FitPart(*c.cloud, c.sensor, fit, 7, nullptr, turn_some_normals);
+    ASSERT_FALSE(f.results.empty());
+    const FitResult& r = f.results[0];
+    ASSERT_EQ(r.primitive.type, c.type) << ToString(r.primitive.type);
+    const Eigen::VectorXd& k = r.primitive.coefficients;
+    const ModelDistance distance(c.type, k);
+    auto surface_normal = [&](const Eigen::Vector3d& p) -> Eigen::Vector3d {
+      if (c.type == PrimitiveType::kSphere) return (p - k.head<3>()).normalized();
+      const Eigen::Vector3d a = k.segment<3>(3), q = p - k.head<3>();
+      const Eigen::Vector3d radial = (q - q.dot(a) * a).normalized();
+      if (c.type == PrimitiveType::kCylinder) return radial;
+      return (std::cos(k[6]) * radial - std::sin(k[6]) * a).normalized();
+    };
+    const std::set<int> inliers(r.indices.begin(), r.indices.end());
+    int checked = 0, kept = 0, far = 0, turned = 0, at_a_limit = 0;
+    for (int i : f.pre.valid) {
+      const Eigen::Vector3d p = (*f.pre.cloud)[i].getVector3fMap().cast<double>();
+      const Eigen::Vector3d n = (*f.pre.normals)[i].getNormalVector3fMap().cast<double>();
+      const double band = fit.distance_threshold_m + fit.distance_threshold_per_m2 * (p - c.sensor).squaredNorm();
+      const double d = distance(p), cosine = std::abs(n.dot(surface_normal(p)));
+      const bool near = d <= band, facing = cosine >= min_cos;
+      if (std::abs(d - band) < kLimitTol || std::abs(cosine - min_cos) < kLimitTol) {
+        ++at_a_limit;
+        continue;
+      }
+      ++checked;
+      kept += near && facing;
+      far += !near;
+      turned += near && !facing;
+      EXPECT_EQ(inliers.count(i) == 1, near && facing) << "point " << i << ": d " << d << " band " << band << ", |cos| "
+                                                       << cosine;
+    }
+    std::printf("[figure] %s: %d points checked, %d inliers, %d beyond the band, %d near but turned, %d at a limit\n",
+                ToString(c.type), checked, kept, far, turned, at_a_limit);
+    EXPECT_EQ(kept, static_cast<int>(r.indices.size()));
+    EXPECT_GT(turned, 0) << "the normal test must reject some points near the surface";
+    EXPECT_GT(kept, static_cast<int>(c.cloud->size()) / 2);
+  }
 }
 
 // fit.ransac.hinted_plane_max_normal_deg: the organized segmenter's plane refinement grows a plane
