@@ -17,6 +17,7 @@ add_library(primscene_perception
   src/segment/clustering.cpp
   src/segment/registry.cpp
   src/fit/ransac_fit.cpp
+  src/fit/hypothesis_score.cpp
   src/fit/surface_distance.cpp
   src/fit/weighted_inliers.cpp
   src/fit/shift_refit.cpp

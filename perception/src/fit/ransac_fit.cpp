@@ -16,6 +16,7 @@
 #endif
 
 #include "primscene/perception/core/scatter.h"
+#include "primscene/perception/fit/hypothesis_score.h"
 #include "primscene/perception/fit/surface_distance.h"
 #include "primscene/perception/fit/weighted_inliers.h"
 
@@ -190,6 +191,7 @@ struct PrimitiveFitter::Impl {
   }
   FitConfig config;
   bool msac = true;  // config.scoring == "msac", resolved once
+  ScoreRule score_rule;  // the hypotheses' scoring rule, from config
   bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
   bool sampled_cylinders = true, direct_cylinders = true;  // config.cylinder_start
   Eigen::Vector3d sensor;
@@ -290,22 +292,18 @@ struct PrimitiveFitter::Impl {
     return subset;
   }
 
-  // The scoring subset laid out contiguously (points, unit normals, curvatures, and the final
-  // inlier band at each point's range).
-  struct ScoringSet {
-    std::vector<Eigen::Vector3f> p, n;
-    std::vector<float> curvature, band;
-  };
+  // The scoring subset (ScoreHypothesis' layout).
   ScoringSet MakeScoringSet(const std::vector<int>& subset) const {
     ScoringSet s;
-    s.p.reserve(subset.size());
-    s.n.reserve(subset.size());
-    s.curvature.reserve(subset.size());
-    for (int i : subset) {
-      s.p.push_back((*xyz)[i].getVector3fMap());
-      s.n.push_back((*in->normals)[i].getNormalVector3fMap());
-      s.curvature.push_back((*in->normals)[i].curvature);
-      s.band.push_back(static_cast<float>(band_of[static_cast<size_t>(i)]));
+    s.resize(subset.size());
+    for (size_t j = 0; j < subset.size(); ++j) {
+      const int i = subset[j];
+      const pcl::PointXYZ& q = (*xyz)[i];
+      const pcl::Normal& nq = (*in->normals)[i];
+      s.px[j] = q.x, s.py[j] = q.y, s.pz[j] = q.z;
+      s.nx[j] = nq.normal_x, s.ny[j] = nq.normal_y, s.nz[j] = nq.normal_z;
+      s.curvature[j] = nq.curvature;
+      s.band[j] = static_cast<float>(band_of[static_cast<size_t>(i)]);
     }
     return s;
   }
@@ -316,121 +314,11 @@ struct PrimitiveFitter::Impl {
     return config.distance_threshold_m + config.distance_threshold_per_m2 * (p - sensor).squaredNorm();
   }
 
-  // A hypothesis's value on the scoring set, and how many points it counts as inliers. Coefficients
-  // in PCL's layout. Two rules (config.scoring):
-  //  - msac (Torr & Zisserman 2000): a point is an inlier by the final inlier rule, distance d within
-  //    the band T at its range and normal within max_normal_angle_deg, and adds 1 - (d / T)^2. A
-  //    plane laid through a small cylinder takes nearly all its points within the band but far from
-  //    its middle; the cylinder takes them close to its surface and scores higher.
-  //  - normal_weighted: PCL's distance w * angle + (1 - w) * d <= distance_threshold_m (angle between
-  //    the point's normal and the surface normal, folded to [0, pi/2]; planes weight by 1 - curvature
-  //    as PCL does); a point adds 1. Only angles <= threshold / w can pass, and for those
-  //    acos(c) ~ sqrt(2 (1 - c)) (1 + (1 - c) / 12) (error < 1e-5 rad at 0.2 rad).
-  // Stops early, returning a value <= beat, once the hypothesis can no longer exceed `beat` (the
-  // best so far; every point adds at most 1): the caller only keeps one that does, so results are
-  // the same.
-  struct Evaluation {
-    double value = 0;
-    size_t count = 0;
-  };
+  // A hypothesis's value on the scoring set (ScoreHypothesis, by config.scoring), and how many
+  // points it counts as inliers; a value <= beat when it cannot beat `beat`.
+  using Evaluation = HypothesisScore;
   Evaluation Evaluate(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
-    // The loop is instantiated per type and rule (EvaluateAs): a switch per point cost a third of
-    // the scoring's time in mispredicted branches.
-    switch (type) {
-      case PrimitiveType::kPlane:
-        return msac ? EvaluateAs<PrimitiveType::kPlane, true>(k, s, beat) : EvaluateAs<PrimitiveType::kPlane, false>(k, s, beat);
-      case PrimitiveType::kSphere:
-        return msac ? EvaluateAs<PrimitiveType::kSphere, true>(k, s, beat) : EvaluateAs<PrimitiveType::kSphere, false>(k, s, beat);
-      case PrimitiveType::kCylinder:
-        return msac ? EvaluateAs<PrimitiveType::kCylinder, true>(k, s, beat)
-                    : EvaluateAs<PrimitiveType::kCylinder, false>(k, s, beat);
-      default:
-        return msac ? EvaluateAs<PrimitiveType::kCone, true>(k, s, beat) : EvaluateAs<PrimitiveType::kCone, false>(k, s, beat);
-    }
-  }
-  template <PrimitiveType kType, bool kMsac>
-  Evaluation EvaluateAs(const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
-    const float thr = static_cast<float>(config.distance_threshold_m);
-    const float w = static_cast<float>(config.normal_distance_weight);
-    const float min_cos = static_cast<float>(std::cos(config.max_normal_angle_deg * kDegToRad));
-    Eigen::Vector3f c = Eigen::Vector3f::Zero(), a = Eigen::Vector3f::UnitZ();
-    float r = 0, cos_h = 1, sin_h = 0;
-    if constexpr (kType == PrimitiveType::kPlane) {
-      const float norm = k.head<3>().norm();
-      a = k.head<3>() / norm;
-      r = k[3] / norm;
-    } else if constexpr (kType == PrimitiveType::kSphere) {
-      c = k.head<3>();
-      r = k[3];
-    } else {
-      c = k.head<3>();
-      a = k.segment<3>(3).normalized();
-      r = k[6];
-      cos_h = std::abs(std::cos(k[6]));  // the half-angle of either nappe, in [0, pi/2]
-      sin_h = std::sin(k[6]);
-    }
-    Evaluation e;
-    double value = 0;
-    const size_t n = s.p.size();
-    for (size_t j = 0; j < n; ++j) {
-      if (value + static_cast<double>(n - j) <= beat) {
-        e.value = value;
-        return e;
-      }
-      const Eigen::Vector3f& p = s.p[j];
-      float d = 0;
-      Eigen::Vector3f sn;
-      float wj = w;
-      if constexpr (kType == PrimitiveType::kPlane) {
-        d = std::abs(a.dot(p) + r);
-        sn = a;
-        wj = w * (1.f - s.curvature[j]);
-      } else if constexpr (kType == PrimitiveType::kSphere) {
-        const Eigen::Vector3f q = p - c;
-        const float len = q.norm();
-        d = std::abs(len - r);
-        sn = q / std::max(len, 1e-12f);
-      } else if constexpr (kType == PrimitiveType::kCylinder) {
-        const Eigen::Vector3f q = p - c, radial = q - q.dot(a) * a;
-        const float len = radial.norm();
-        d = std::abs(len - r);
-        sn = radial / std::max(len, 1e-12f);
-      } else {  // cone: apex c, axis a, half-angle h (either nappe)
-        const Eigen::Vector3f q = p - c;
-        const float t = q.dot(a);
-        const Eigen::Vector3f radial = q - t * a;
-        const float len = radial.norm();
-        d = std::abs(len * cos_h - std::abs(t) * sin_h);
-        const float sign = t >= 0 ? 1.f : -1.f;
-        sn = cos_h * radial / std::max(len, 1e-12f) - sign * sin_h * a;
-      }
-      if constexpr (kMsac) {
-        // Without a branch: whether a point is in the band is noise, so a branch mispredicted on
-        // about every other point near the surface. An outlier's weight is multiplied by 0 (finite:
-        // d is clamped to the band, which is > 0), and adding 0 leaves the sum as it was, bit for
-        // bit; a branch on `in` would be kept by the compiler, which does not move a division
-        // out of one.
-        const float band = s.band[j];
-        const bool near = !(d > band);
-        const bool facing = !(std::abs(s.n[j].dot(sn)) < min_cos);
-        const bool in = near & facing;
-        const float x = std::min(d, band) / band;
-        value += (1.f - x * x) * static_cast<float>(in);
-        e.count += in;
-      } else {
-        const float euclid = (1.f - wj) * d;
-        if (euclid > thr) continue;
-        const float cosang = std::min(1.f, std::abs(s.n[j].dot(sn)));
-        const float one_minus = 1.f - cosang;
-        const float angle = std::sqrt(2.f * one_minus) * (1.f + one_minus / 12.f);
-        if (wj * angle + euclid <= thr) {
-          value += 1;
-          ++e.count;
-        }
-      }
-    }
-    e.value = value;
-    return e;
+    return ScoreHypothesis(type, k, s, score_rule, beat);
   }
 
   // Seeded RANSAC with adaptive stopping over `subset` (hypotheses from PCL's minimal-sample
@@ -1289,6 +1177,10 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   Impl& m = *impl_;
   m.config = config;
   m.msac = config.scoring == "msac";
+  m.score_rule.msac = m.msac;
+  m.score_rule.distance_threshold_m = static_cast<float>(config.distance_threshold_m);
+  m.score_rule.normal_distance_weight = static_cast<float>(config.normal_distance_weight);
+  m.score_rule.min_cos = static_cast<float>(std::cos(config.max_normal_angle_deg * kDegToRad));
   m.sampled_cones = config.cone_start != "normals" || !m.msac;  // normal_weighted ranking: sampled only
   m.direct_cones = m.msac && config.cone_start != "sampled";
   m.sampled_cylinders = config.cylinder_start != "normals" || !m.msac;
@@ -1474,7 +1366,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   };
   while (static_cast<int>(results.size()) < m.config.max_primitives_per_segment && enough_left()) {
     const std::vector<int> subset = m.ScoringSubset(remaining, rng);
-    const Impl::ScoringSet scoring = m.MakeScoringSet(subset);
+    const ScoringSet scoring = m.MakeScoringSet(subset);
     std::vector<Candidate> hypotheses;
     bool plane_explains = false;
     for (const auto& [type, model] : m.models) {
