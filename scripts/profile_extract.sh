@@ -60,6 +60,7 @@ Extract (total)|perception::Extract\(pcl::
     plane regions (organized)|PlaneRegionsOwn\(
     supervoxels (lccp)|perception::ExtractSupervoxels\(
   fit|PrimitiveFitter::Fit\(
+    hypotheses scored|perception::ScoreHypothesis\(
     segmenter planes finished|FinishHintedPlane\(
     hypotheses finished|PrimitiveFitter::Impl::Finish\(
       geometric refit|GeometricRefit\(
