@@ -518,7 +518,6 @@ struct PrimitiveFitter::Impl {
     std::vector<int> inliers;
     if (!k.allFinite()) return inliers;  // a NaN distance would pass every band test below
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
-    const ModelDistance distance(type, k);
     const ConeTrig trig(type, k);
     if (type == PrimitiveType::kPlane && k.size() == 4) {
       // The same tests, with the plane's normal taken once (most calls are planes). The model is
@@ -565,9 +564,9 @@ struct PrimitiveFitter::Impl {
     }
     if (k.size() != CoefficientCount(type)) return inliers;  // ModelDistance: infinitely far
     switch (type) {
-      case PrimitiveType::kSphere: CurvedInliers<PrimitiveType::kSphere>(k, distance, trig, candidates, &inliers); break;
-      case PrimitiveType::kCylinder: CurvedInliers<PrimitiveType::kCylinder>(k, distance, trig, candidates, &inliers); break;
-      case PrimitiveType::kCone: CurvedInliers<PrimitiveType::kCone>(k, distance, trig, candidates, &inliers); break;
+      case PrimitiveType::kSphere: CurvedInliers<PrimitiveType::kSphere>(k, trig, candidates, &inliers); break;
+      case PrimitiveType::kCylinder: CurvedInliers<PrimitiveType::kCylinder>(k, trig, candidates, &inliers); break;
+      case PrimitiveType::kCone: CurvedInliers<PrimitiveType::kCone>(k, trig, candidates, &inliers); break;
       default: break;  // no other model type has coefficients
     }
     return inliers;
@@ -647,8 +646,8 @@ struct PrimitiveFitter::Impl {
   // GeometricInliers' loop for one curved type, with no dispatch per point (locals and plain
   // pointers as in the plane's loop).
   template <PrimitiveType T>
-  void CurvedInliers(const Eigen::VectorXd& k, const ModelDistance& distance, const ConeTrig& trig,
-                     const std::vector<int>& candidates, std::vector<int>* inliers) const {
+  void CurvedInliers(const Eigen::VectorXd& k, const ConeTrig& trig, const std::vector<int>& candidates,
+                     std::vector<int>* inliers) const {
     const double min_cos = std::cos(config.max_normal_angle_deg * kDegToRad);
     const pcl::PointCloud<pcl::PointXYZ>& points = *xyz;
     const pcl::PointCloud<pcl::Normal>& normals = *in->normals;
@@ -672,8 +671,8 @@ struct PrimitiveFitter::Impl {
   // ModelDistance::At<T>(p) and SurfaceNormalAs<T>(k, p, cos_h, sin_h) of a curved model at once:
   // both start from the offset of p from the model's point and its part across the axis, whose
   // length is the one square root of the two (Eigen's norm() and normalized() take the square root
-  // of the same squaredNorm()). The operations of both in their order, so the same bits; `k` is
-  // the ModelDistance's model and cos_h, sin_h its half-angle's (ConeTrig's values are its own).
+  // of the same squaredNorm()). The operations of both in their order, so the same bits; cos_h and
+  // sin_h are the cone's half-angle's (ConeTrig's, ModelDistance's own values).
   template <PrimitiveType T>
   static double CurvedDistanceAndNormal(const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h, double sin_h,
                                         Eigen::Vector3d* surface) {
