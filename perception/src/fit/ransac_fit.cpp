@@ -804,15 +804,29 @@ struct PrimitiveFitter::Impl {
   // leaves the face normals constant while its own sweep: demand that most inliers that have a
   // normal agree with the model's normal to within config.curved_normal_tol_deg.
   bool NormalsAgree(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
+    switch (type) {  // the loop per type, with no dispatch per point
+      case PrimitiveType::kPlane: return NormalsAgreeAs<PrimitiveType::kPlane>(k, inliers);
+      case PrimitiveType::kSphere: return NormalsAgreeAs<PrimitiveType::kSphere>(k, inliers);
+      case PrimitiveType::kCylinder: return NormalsAgreeAs<PrimitiveType::kCylinder>(k, inliers);
+      case PrimitiveType::kCone: return NormalsAgreeAs<PrimitiveType::kCone>(k, inliers);
+      default: {  // no model: SurfaceNormal's zero normal agrees with no point's
+        int with_normal = 0;
+        for (int i : inliers) with_normal += (*in->normals)[i].getNormalVector3fMap().allFinite();
+        return with_normal == 0 || 0 >= config.min_curved_normal_agreement * with_normal;
+      }
+    }
+  }
+  template <PrimitiveType T>
+  bool NormalsAgreeAs(const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     const double min_cos = std::cos(config.curved_normal_tol_deg * kDegToRad);
     int with_normal = 0, agree = 0;
-    const ConeTrig trig(type, k);
+    const ConeTrig trig(T, k);
     for (int i : inliers) {
       const Eigen::Vector3d n = (*in->normals)[i].getNormalVector3fMap().cast<double>();
       if (!n.allFinite()) continue;
       ++with_normal;
       const Eigen::Vector3d p = (*xyz)[i].getVector3fMap().cast<double>();
-      agree += std::abs(n.dot(SurfaceNormal(type, k, p, trig.c, trig.s))) >= min_cos;
+      agree += std::abs(n.dot(SurfaceNormalAs<T>(k, p, trig.c, trig.s))) >= min_cos;
     }
     return with_normal == 0 || agree >= config.min_curved_normal_agreement * with_normal;
   }
@@ -869,16 +883,19 @@ struct PrimitiveFitter::Impl {
   // centroid is far off); ConeStart decides.
   // *spread: the normals' smallest variance over their middle one (0 on an exact cone).
   // `p`, `n`: a part's points with normals (PointsWithNormals).
-  bool ConeFromNormals(const std::vector<Eigen::Vector3d>& p, std::vector<Eigen::Vector3d> n, bool away_from_centroid,
-                       Eigen::VectorXf* cone, double* spread) const {
+  bool ConeFromNormals(const std::vector<Eigen::Vector3d>& p, const std::vector<Eigen::Vector3d>& normals,
+                       bool away_from_centroid, Eigen::VectorXf* cone, double* spread) const {
     if (p.size() < 10) return false;
+    std::vector<Eigen::Vector3d> turned;  // a copy only when some normals are turned
     if (away_from_centroid) {
+      turned = normals;
       Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
       for (const auto& pj : p) centroid += pj;
       centroid /= static_cast<double>(p.size());
       for (size_t j = 0; j < p.size(); ++j)
-        if (n[j].dot(p[j] - centroid) < 0) n[j] = -n[j];
+        if (turned[j].dot(p[j] - centroid) < 0) turned[j] = -turned[j];
     }
+    const std::vector<Eigen::Vector3d>& n = away_from_centroid ? turned : normals;
     Eigen::Vector3d mean_n = Eigen::Vector3d::Zero();
     for (const auto& ni : n) mean_n += ni;
     mean_n /= static_cast<double>(n.size());
