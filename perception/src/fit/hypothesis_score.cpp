@@ -15,9 +15,9 @@ namespace {
 // in each lane the scalar loop's operations in its order (Eigen's dot products and squared norms
 // of float 3-vectors sum x + (y + z); on a tie std::min / std::max and SSE's min / max pick
 // different operands of equal value, every operand here being finite), and each block's four
-// weights added to the double sum one after another, as the loop adds them. From *j (0) while four points remain;
-// *j is then the first point left to the scalar loop. False (stop: the hypothesis cannot beat
-// `beat`) when a block starts with value + points left <= beat.
+// weights added to the double sum one after another, as the loop adds them. From *j (0) while
+// four points remain; *j is then the first point left to the scalar loop. False (stop: the
+// hypothesis cannot beat `beat`) when a block starts with value + points left <= beat.
 template <PrimitiveType kType>
 bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vector3f& c, float r, float cos_h,
                  float sin_h, float min_cos, double beat, size_t* j, double* value, size_t* count) {
@@ -67,7 +67,8 @@ bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vec
     const __m128 band = _mm_loadu_ps(&s.band[k]);
     const __m128 nx = _mm_loadu_ps(&s.nx[k]), ny = _mm_loadu_ps(&s.ny[k]), nz = _mm_loadu_ps(&s.nz[k]);
     const __m128 near = _mm_cmpngt_ps(d, band);  // !(d > band)
-    const __m128 facing = _mm_cmpnlt_ps(abs(sum3(_mm_mul_ps(nx, sx), _mm_mul_ps(ny, sy), _mm_mul_ps(nz, sz))), cos_limit);
+    const __m128 cosine = abs(sum3(_mm_mul_ps(nx, sx), _mm_mul_ps(ny, sy), _mm_mul_ps(nz, sz)));
+    const __m128 facing = _mm_cmpnlt_ps(cosine, cos_limit);  // !(|n.s| < min_cos)
     const __m128 in = _mm_and_ps(near, facing);
     const __m128 x = _mm_div_ps(_mm_min_ps(d, band), band);
     _mm_store_ps(weight, _mm_mul_ps(_mm_sub_ps(one, _mm_mul_ps(x, x)), _mm_and_ps(in, one)));
@@ -81,7 +82,8 @@ bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vec
 // The loop is instantiated per type and rule: a switch per point cost a third of the scoring's
 // time in mispredicted branches.
 template <PrimitiveType kType, bool kMsac>
-HypothesisScore ScoreAs(const Eigen::VectorXf& k, const ScoringSet& s, const ScoreRule& rule, double beat, bool vector) {
+HypothesisScore ScoreAs(const Eigen::VectorXf& k, const ScoringSet& s, const ScoreRule& rule, double beat,
+                        bool vector) {
   const float thr = rule.distance_threshold_m;
   const float w = rule.normal_distance_weight;
   const float min_cos = rule.min_cos;

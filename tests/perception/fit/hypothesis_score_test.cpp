@@ -80,7 +80,8 @@ TEST(ScoreHypothesis, FourAtATimeIsThePlainLoopToTheBit) {
   std::mt19937_64 rng(11);
   const ScoreRule rule;  // msac
   const double none = -std::numeric_limits<double>::infinity();
-  for (PrimitiveType type : {PrimitiveType::kPlane, PrimitiveType::kSphere, PrimitiveType::kCylinder, PrimitiveType::kCone}) {
+  for (PrimitiveType type :
+       {PrimitiveType::kPlane, PrimitiveType::kSphere, PrimitiveType::kCylinder, PrimitiveType::kCone}) {
     SCOPED_TRACE(ToString(type));
     int sets = 0, early = 0;
     size_t points = 0, inliers = 0;
