@@ -190,8 +190,7 @@ struct PrimitiveFitter::Impl {
     return false;
   }
   FitConfig config;
-  bool msac = true;  // config.scoring == "msac", resolved once
-  ScoreRule score_rule;  // the hypotheses' scoring rule, from config
+  ScoreRule score_rule;  // the hypotheses' scoring rule (config.scoring == "msac" and its limits), resolved once
   bool sampled_cones = true, direct_cones = true;          // config.cone_start, resolved once
   bool sampled_cylinders = true, direct_cylinders = true;  // config.cylinder_start
   Eigen::Vector3d sensor;
@@ -316,8 +315,7 @@ struct PrimitiveFitter::Impl {
 
   // A hypothesis's value on the scoring set (ScoreHypothesis, by config.scoring), and how many
   // points it counts as inliers; a value <= beat when it cannot beat `beat`.
-  using Evaluation = HypothesisScore;
-  Evaluation Evaluate(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
+  HypothesisScore Evaluate(PrimitiveType type, const Eigen::VectorXf& k, const ScoringSet& s, double beat) const {
     return ScoreHypothesis(type, k, s, score_rule, beat);
   }
 
@@ -346,7 +344,7 @@ struct PrimitiveFitter::Impl {
       if (!ok) continue;
       Eigen::VectorXf k;
       if (!model.computeModelCoefficients(sample, k) || !Valid(type, k)) continue;
-      const Evaluation e = Evaluate(type, k, scoring, best_value);
+      const HypothesisScore e = Evaluate(type, k, scoring, best_value);
       if (e.value > best_value) {
         best_value = e.value;
         best_count = e.count;
@@ -446,34 +444,14 @@ struct PrimitiveFitter::Impl {
     return true;
   }
 
-  // Unit surface normal of the canonical model at p (orientation ignored by the caller); cos_h,
-  // sin_h: of a cone's half-angle k[6] (ConeTrig).
-  static Eigen::Vector3d SurfaceNormal(PrimitiveType type, const Eigen::VectorXd& k, const Eigen::Vector3d& p,
-                                       double cos_h, double sin_h) {
-    switch (type) {
-      case PrimitiveType::kPlane: return SurfaceNormalAs<PrimitiveType::kPlane>(k, p, cos_h, sin_h);
-      case PrimitiveType::kSphere: return SurfaceNormalAs<PrimitiveType::kSphere>(k, p, cos_h, sin_h);
-      case PrimitiveType::kCylinder: return SurfaceNormalAs<PrimitiveType::kCylinder>(k, p, cos_h, sin_h);
-      case PrimitiveType::kCone: return SurfaceNormalAs<PrimitiveType::kCone>(k, p, cos_h, sin_h);
-      default: return Eigen::Vector3d::Zero();
-    }
-  }
-  // The same for a type known at compile time (a loop over many points then has no dispatch).
+  // Unit surface normal of a curved canonical model at p (orientation ignored by the caller);
+  // cos_h, sin_h: of a cone's half-angle k[6] (ConeTrig). CurvedDistanceAndNormal's normal (the
+  // compiler drops the distance it does not return).
   template <PrimitiveType T>
   static Eigen::Vector3d SurfaceNormalAs(const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h, double sin_h) {
-    if constexpr (T == PrimitiveType::kPlane) {
-      return k.head<3>();
-    } else if constexpr (T == PrimitiveType::kSphere) {
-      return (p - k.head<3>()).normalized();
-    } else if constexpr (T == PrimitiveType::kCylinder) {
-      const Eigen::Vector3d a = k.segment<3>(3), v = p - k.head<3>();
-      return (v - v.dot(a) * a).normalized();
-    } else {
-      static_assert(T == PrimitiveType::kCone);
-      const Eigen::Vector3d d = k.segment<3>(3), v = p - k.head<3>();
-      const Eigen::Vector3d radial = (v - v.dot(d) * d).normalized();
-      return (cos_h * radial - sin_h * d).normalized();
-    }
+    Eigen::Vector3d normal;
+    CurvedDistanceAndNormal<T>(k, p, cos_h, sin_h, &normal);
+    return normal;
   }
 
   // The final inliers' normal test of a point that has a normal, against the model's unit
@@ -668,11 +646,11 @@ struct PrimitiveFitter::Impl {
     }
     inliers->resize(m);
   }
-  // ModelDistance::At<T>(p) and SurfaceNormalAs<T>(k, p, cos_h, sin_h) of a curved model at once:
-  // both start from the offset of p from the model's point and its part across the axis, whose
-  // length is the one square root of the two (Eigen's norm() and normalized() take the square root
-  // of the same squaredNorm()). The operations of both in their order, so the same bits; cos_h and
-  // sin_h are the cone's half-angle's (ConeTrig's, ModelDistance's own values).
+  // A curved model's distance at p (ModelDistance::At<T>, to the bit) and its unit surface normal
+  // there (orientation ignored), at once: both start from the offset of p from the model's point and
+  // its part across the axis, whose length is the one square root of the two (as Eigen's norm() and
+  // normalized() take the square root of the same squaredNorm()). cos_h and sin_h are the cone's
+  // half-angle's (ConeTrig's, ModelDistance's own values).
   template <PrimitiveType T>
   static double CurvedDistanceAndNormal(const Eigen::VectorXd& k, const Eigen::Vector3d& p, double cos_h, double sin_h,
                                         Eigen::Vector3d* surface) {
@@ -805,15 +783,10 @@ struct PrimitiveFitter::Impl {
   // normal agree with the model's normal to within config.curved_normal_tol_deg.
   bool NormalsAgree(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& inliers) const {
     switch (type) {  // the loop per type, with no dispatch per point
-      case PrimitiveType::kPlane: return NormalsAgreeAs<PrimitiveType::kPlane>(k, inliers);
       case PrimitiveType::kSphere: return NormalsAgreeAs<PrimitiveType::kSphere>(k, inliers);
       case PrimitiveType::kCylinder: return NormalsAgreeAs<PrimitiveType::kCylinder>(k, inliers);
       case PrimitiveType::kCone: return NormalsAgreeAs<PrimitiveType::kCone>(k, inliers);
-      default: {  // no model: SurfaceNormal's zero normal agrees with no point's
-        int with_normal = 0;
-        for (int i : inliers) with_normal += (*in->normals)[i].getNormalVector3fMap().allFinite();
-        return with_normal == 0 || 0 >= config.min_curved_normal_agreement * with_normal;
-      }
+      default: return true;  // PlausibleShape asks it of curved fits only
     }
   }
   template <PrimitiveType T>
@@ -1192,15 +1165,14 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.config = config;
-  m.msac = config.scoring == "msac";
-  m.score_rule.msac = m.msac;
+  m.score_rule.msac = config.scoring == "msac";
   m.score_rule.distance_threshold_m = static_cast<float>(config.distance_threshold_m);
   m.score_rule.normal_distance_weight = static_cast<float>(config.normal_distance_weight);
   m.score_rule.min_cos = static_cast<float>(std::cos(config.max_normal_angle_deg * kDegToRad));
-  m.sampled_cones = config.cone_start != "normals" || !m.msac;  // normal_weighted ranking: sampled only
-  m.direct_cones = m.msac && config.cone_start != "sampled";
-  m.sampled_cylinders = config.cylinder_start != "normals" || !m.msac;
-  m.direct_cylinders = m.msac && config.cylinder_start != "sampled";
+  m.sampled_cones = config.cone_start != "normals" || !m.score_rule.msac;  // normal_weighted ranking: sampled only
+  m.direct_cones = m.score_rule.msac && config.cone_start != "sampled";
+  m.sampled_cylinders = config.cylinder_start != "normals" || !m.score_rule.msac;
+  m.direct_cylinders = m.score_rule.msac && config.cylinder_start != "sampled";
   m.sensor = sensor_position_world;
   m.axial_limits = {config.min_radius_m, config.max_radius_m, config.min_cone_half_angle_deg * kDegToRad,
                     config.max_cone_half_angle_deg * kDegToRad};
@@ -1406,7 +1378,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (try_curved) {  // direct_cones / direct_cylinders: msac scoring only
       auto add_direct = [&](PrimitiveType type, const Eigen::VectorXf& k) {
         if (!m.Valid(type, k)) return;
-        const Impl::Evaluation e = m.Evaluate(type, k, scoring, 0);
+        const HypothesisScore e = m.Evaluate(type, k, scoring, 0);
         if (e.count == 0 || subset.empty()) return;
         Candidate c;
         c.type = type;
@@ -1430,7 +1402,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
                      [&](const Candidate& a, const Candidate& b) { return score(a) > score(b); });
     const std::vector<int> pool = candidates();
     std::optional<FitResult> best;
-    if (m.msac) {
+    if (m.score_rule.msac) {
       // The hypotheses' scores rest on normals and on the points that have them; on a small
       // cylinder those are its flat-looking middle (the normal-less edge band holds the curvature)
       // and the cylinder's hypotheses carry the normals' noise. So every hypothesis is finished
