@@ -21,6 +21,7 @@ add_library(primscene_perception
   src/fit/surface_distance.cpp
   src/fit/weighted_inliers.cpp
   src/fit/shift_refit.cpp
+  src/fit/contacts.cpp
   src/fit/extraction.cpp
   src/graph/frustum.cpp
   src/graph/scene_graph.cpp

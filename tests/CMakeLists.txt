@@ -47,6 +47,7 @@ primscene_add_test(hypothesis_score_test perception/fit/hypothesis_score_test.cp
 primscene_add_test(shift_refit_test perception/fit/shift_refit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(surface_distance_test perception/fit/surface_distance_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(weighted_inliers_test perception/fit/weighted_inliers_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(contacts_test perception/fit/contacts_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS primscene::perception LABELS unit)
 # Open (issue 3): on the analytic tabletop LCCP gives each object its segments (coverage 0.96 / 0.96 / 0.95 with
 # the sanity criterion; 0.00 for both boxes without it), but small segments along the objects' contact with the

@@ -7,9 +7,10 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <unordered_map>
 #include <utility>
 
+
+#include "primscene/perception/fit/contacts.h"
 #include "primscene/perception/fusion/fusion.h"
 
 namespace primscene::perception {
@@ -17,50 +18,6 @@ namespace {
 
 double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-}
-
-// Contacts of the primitives' pixels (`owner`: primitive per processed point, -1 none) in an
-// organized cloud with colour edges: pixel pairs of two primitives, 1 or 2 pixels apart in a row
-// or column, count as contacts across an edge when either pixel or the one between them is marked,
-// as plain contacts otherwise. Keyed by ContactKey(lower id, higher id).
-struct Contacts {
-  int across = 0, plain = 0;
-};
-uint64_t ContactKey(int lower, int higher) {
-  return (static_cast<uint64_t>(static_cast<uint32_t>(lower)) << 32) | static_cast<uint32_t>(higher);
-}
-std::unordered_map<uint64_t, Contacts> CountContacts(const PreprocessedCloud& pre, const std::vector<int>& owner) {
-  std::unordered_map<uint64_t, Contacts> contacts;
-  const int w = static_cast<int>(pre.cloud->width), h = static_cast<int>(pre.cloud->height);
-  const auto& edge = pre.colour_edge;
-  // The last pair's entry: along a border between two primitives most visits are of one pair, and
-  // an unordered_map's entries stay where they are as others are added.
-  uint64_t last_key = 0;
-  Contacts* last = nullptr;
-  // Pixel i (owner a) and j, `step` pixels on (1 or 2; mid the pixel between them, i itself at 1).
-  auto visit = [&](int i, int a, int j, int mid, int step) {
-    const int b = owner[static_cast<size_t>(j)];
-    if (b < 0 || b == a) return;
-    if (step == 2 && owner[static_cast<size_t>(mid)] >= 0 && !edge[static_cast<size_t>(mid)]) return;
-    const uint64_t key = ContactKey(std::min(a, b), std::max(a, b));
-    if (!last || key != last_key) {
-      last = &contacts[key];
-      last_key = key;
-    }
-    Contacts& c = *last;
-    if (edge[static_cast<size_t>(i)] || edge[static_cast<size_t>(j)] || edge[static_cast<size_t>(mid)]) ++c.across;
-    else ++c.plain;
-  };
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const int i = v * w + u, a = owner[static_cast<size_t>(i)];
-      if (a < 0) continue;
-      if (u + 1 < w) visit(i, a, i + 1, i, 1);
-      if (v + 1 < h) visit(i, a, i + w, i, 1);
-      if (u + 2 < w) visit(i, a, i + 2, i + 1, 2);
-      if (v + 2 < h) visit(i, a, i + 2 * w, i + w, 2);
-    }
-  return contacts;
 }
 
 // fit.coplanar (see CoplanarConfig): merges groups of plane primitives, renumbers the primitives
@@ -105,12 +62,12 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   // The pixel tests, only when there is something to merge and the cloud has colour edges.
   const bool use_edges = !pairs.empty() && pre.organized && pre.cloud->height >= 2 &&
                          pre.colour_edge.size() == pre_primitive->size();
-  std::unordered_map<uint64_t, Contacts> contacts;
+  PixelContacts contacts;
   std::vector<Eigen::Vector2d> pixel_mean(n, Eigen::Vector2d::Zero());  // (u, v) centroid of each one's points
   std::vector<int> pixel_count(n, 0);
   const int w = static_cast<int>(pre.cloud->width);
   if (use_edges) {
-    contacts = CountContacts(pre, *pre_primitive);
+    contacts = CountContacts(w, static_cast<int>(pre.cloud->height), *pre_primitive, pre.colour_edge);
     // Summed run by run of one primitive along a row, in integers (exact, as the double sums of
     // integers were): adding each pixel to its primitive's sum in memory made every pixel wait on
     // the last one's store.
@@ -460,11 +417,21 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     r.shift_refitted = RefitForShifts(config.shift_refit, cloud_world, T_world_sensor, pre, pre_primitive, &r.primitives);
     r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives);
   }
-  for (size_t i = 0; i < pre.from_input.size(); ++i) {
-    const int j = pre.from_input[i];
-    if (j < 0) continue;
-    r.point_segment[i] = pre_segment[j];
-    r.point_primitive[i] = pre_primitive[j];
+  {
+    // Without a branch (input points without a processed point lie scattered: shadows, mixed
+    // blocks) and through plain pointers, which the stores would otherwise make the loop reload.
+    const int* const from = pre.from_input.data();
+    const int* const segment_of = pre_segment.data();  // not empty: valid_points >= min_points
+    const int* const primitive_of = pre_primitive.data();
+    int* const point_segment = r.point_segment.data();
+    int* const point_primitive = r.point_primitive.data();
+    for (size_t i = 0; i < pre.from_input.size(); ++i) {
+      const int j = from[i];
+      const size_t k = j < 0 ? 0 : static_cast<size_t>(j);
+      const int s = segment_of[k], p = primitive_of[k];
+      point_segment[i] = j < 0 ? -1 : s;
+      point_primitive[i] = j < 0 ? -1 : p;
+    }
   }
   r.fit_ms = MsSince(t0);
   if (r.primitives.empty()) {

@@ -282,6 +282,14 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         const LabelledPoint* in = &input[static_cast<size_t>(v) * w];
         const int bv = v / s, sv = 2 * (v % s) < s ? -1 : 1;
         for (int u = 0; u < w; ++u) {
+#if defined(__SSE2__)
+          // Most pixels are mapped: four at a time past them (a branch per pixel mispredicts at
+          // every scattered unmapped one).
+          while (u + 4 <= w && _mm_movemask_ps(_mm_castsi128_ps(
+                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(map + u)))) == 0)
+            u += 4;
+          if (u == w) break;
+#endif
           if (map[u] >= 0 || !Finite(in[u])) continue;
           const Eigen::Vector3f q = in[u].getVector3fMap();
           const int bu = u / s, su = 2 * (u % s) < s ? -1 : 1;
