@@ -10,6 +10,7 @@
 #include <utility>
 
 
+#include "primscene/perception/core/select.h"
 #include "primscene/perception/fit/contacts.h"
 #include "primscene/perception/fusion/fusion.h"
 
@@ -387,8 +388,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
     // A point keeps the segmenter's segment; a residual part only labels the points no segment had.
     auto fit_segment = [&](const Segment& segment, int k, bool curved, int min_inliers, double curved_border_ratio) {
-      for (int i : segment.indices)
-        if (pre_segment[i] < 0) pre_segment[i] = k;
+      for (int i : segment.indices) pre_segment[i] = pre_segment[i] < 0 ? k : pre_segment[i];
       for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers, &r.fit_counts, curved_border_ratio)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
@@ -400,9 +400,8 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     for (size_t k = 0; k < seg.segments.size(); ++k)
       fit_segment(seg.segments[k], static_cast<int>(k), true, config.fit.min_inliers, 0);
     if (config.residual.enabled) {
-      std::vector<int> rest;
-      for (int i : pre.valid)
-        if (pre_primitive[i] < 0) rest.push_back(i);
+      const int* const primitive_of = pre_primitive.data();
+      const std::vector<int> rest = Selected(pre.valid, [primitive_of](int i) { return primitive_of[i] < 0; });
       const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
                                         config.residual.min_points, config.residual.min_distance_m);
       for (const auto& part : parts) {

@@ -16,6 +16,7 @@
 #endif
 
 #include "primscene/perception/core/scatter.h"
+#include "primscene/perception/core/select.h"
 #include "primscene/perception/fit/hypothesis_score.h"
 #include "primscene/perception/fit/surface_distance.h"
 #include "primscene/perception/fit/weighted_inliers.h"
@@ -1065,10 +1066,8 @@ struct PrimitiveFitter::Impl {
     const uint32_t seen = NewMarks();
     uint32_t* const marks = mark.data();  // plain pointers: see GeometricInliers
     const char* const band = near_band.data();
-    for (int i : segment) {
-      marks[static_cast<size_t>(i)] = seen;
-      if (band[static_cast<size_t>(i)]) frontier.push_back(i);  // the others reach no band pixel
-    }
+    for (int i : segment) marks[static_cast<size_t>(i)] = seen;
+    frontier = Selected(segment, [band](int i) { return band[static_cast<size_t>(i)] != 0; });  // the others reach no band pixel
     for (int step = 0; step < config.border_px && !frontier.empty(); ++step) {
       next.clear();
       for (int i : frontier) {
@@ -1108,9 +1107,8 @@ struct PrimitiveFitter::Impl {
   const std::vector<int>& FirstRefitPoints(const std::vector<int>& inliers, std::vector<int>* with_normals) const {
     if (!config.refit_first_with_normals) return inliers;
     with_normals->clear();
-    with_normals->reserve(inliers.size());
-    for (int i : inliers)
-      if (has_normal[static_cast<size_t>(i)]) with_normals->push_back(i);
+    const uint8_t* const normal = has_normal.data();
+    AppendSelected(inliers, [normal](int i) { return normal[static_cast<size_t>(i)] != 0; }, with_normals);
     return 2 * with_normals->size() >= inliers.size() ? *with_normals : inliers;
   }
 
@@ -1272,11 +1270,13 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   if (m.models.empty()) return results;
   // Only points with finite coordinates and normals take part.
   std::vector<int> remaining;
-  remaining.reserve(segment.indices.size());
   const uint8_t* const usable = m.usable.data();
-  const int size = static_cast<int>(m.usable.size());
-  for (int i : segment.indices)
-    if (i >= 0 && i < size && usable[i]) remaining.push_back(i);
+  const unsigned size = static_cast<unsigned>(m.usable.size());
+  if (size > 0)  // an index outside the cloud reads entry 0 and is dropped
+    remaining = Selected(segment.indices, [usable, size](int i) {
+      const bool inside = static_cast<unsigned>(i) < size;
+      return inside & (usable[inside ? static_cast<size_t>(i) : 0] != 0);
+    });
   std::mt19937_64 rng(SplitMix64(seed ^ SplitMix64(static_cast<uint64_t>(segment_id) + 1)));
   const std::vector<int> border = m.BorderPoints(remaining);
   // At least `ratio` (> 0) border points per point of the part as it stands: its normal-less edge
@@ -1298,11 +1298,9 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
   };
   auto remove = [&](const std::vector<int>& inliers) {
     const uint32_t gone = m.NewMarks();
-    for (int i : inliers) m.mark[static_cast<size_t>(i)] = gone;
-    std::vector<int> rest;
-    for (int i : remaining)
-      if (m.mark[static_cast<size_t>(i)] != gone) rest.push_back(i);
-    remaining.swap(rest);
+    uint32_t* const marks = m.mark.data();
+    for (int i : inliers) marks[static_cast<size_t>(i)] = gone;
+    remaining = Selected(remaining, [marks, gone](int i) { return marks[static_cast<size_t>(i)] != gone; });
   };
 
   // A segmenter plane whose points' normals spread round it (FitConfig::hinted_plane_max_normal_deg:

@@ -18,6 +18,7 @@
 #include <memory>
 #include <vector>
 
+#include "primscene/perception/core/select.h"
 #include "primscene/perception/segment/segmentation.h"
 
 namespace primscene::perception {
@@ -370,9 +371,8 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   }
 
   // The rest: connected parts of the valid non-plane pixels (the residual pass uses the same rule).
-  std::vector<int> rest;
-  for (int i : in.valid)
-    if (!on_plane[i]) rest.push_back(i);
+  const char* const planar = on_plane.data();
+  const std::vector<int> rest = Selected(in.valid, [planar](int i) { return planar[i] == 0; });
   for (auto& part : ConnectedParts(in, rest, config.cluster_distance_threshold_m, config.cluster_depth_dependent,
                                    config.min_cluster_points, config.cluster_min_distance_m)) {
     Segment seg;
