@@ -101,16 +101,19 @@ void LineariseResiduals(const SurfaceGradient& surface, const std::vector<Eigen:
   std::vector<double>& rows = t_refit_rows;
   const size_t n = pts.size();
   rows.resize(n * kDof);
-  for (size_t i = 0; i < n; ++i) {
-    double* g = &rows[i * kDof];
-    double ri = surface.Gradient<T>(pts[i], g);
-    if (sqrt_w) {
-      const double w = (*sqrt_w)[i];
-      ri *= w;
-      for (int a = 0; a < kDof; ++a) g[a] *= w;
+  double* const r = l->r.data();
+  size_t i = 0;
+#if defined(__SSE2__)
+  for (; i + 2 <= n; i += 2)  // two points at a time (GradientPair), then the last of an odd count
+    surface.GradientPair<T>(pts[i], pts[i + 1], &rows[i * kDof], &rows[(i + 1) * kDof], &r[i], &r[i + 1]);
+#endif
+  for (; i < n; ++i) r[i] = surface.Gradient<T>(pts[i], &rows[i * kDof]);
+  if (sqrt_w)
+    for (size_t j = 0; j < n; ++j) {
+      const double w = (*sqrt_w)[j];
+      r[j] *= w;
+      for (int a = 0; a < kDof; ++a) rows[j * kDof + a] *= w;
     }
-    l->r[static_cast<Eigen::Index>(i)] = ri;
-  }
 }
 
 // The normal equations of the last LineariseResiduals pass (whose residuals `l` holds): the sums

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstring>
 #include <random>
 
 namespace primscene::perception {
@@ -76,6 +77,52 @@ TEST(SurfaceDistance, OnTheAxisTheDirectionTermsAreZero) {
   EXPECT_EQ(g[0], 0);
   EXPECT_EQ(g[4], -1);
 }
+
+#if defined(__SSE2__)
+// GradientPair<T>: each lane is Gradient<T> of its point, bit for bit, for points about the
+// surface, on the axis (or at the centre), and with the pair's two points swapped.
+template <PrimitiveType T>
+void ExpectPairIsGradient(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1, 1);
+  const int dof = LocalDof(T);
+  auto same_bits = [](double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; };
+  int compared = 0;
+  for (int model = 0; model < 20; ++model) {
+    const Eigen::VectorXd k = RandomModel(T, rng);
+    const double c = T == PrimitiveType::kCone ? std::cos(k[6]) : 1, s = T == PrimitiveType::kCone ? std::sin(k[6]) : 0;
+    const SurfaceGradient surface(T, k, c, s);
+    const Eigen::Vector3d origin = k.head<3>();
+    const Eigen::Vector3d axis = T == PrimitiveType::kSphere ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d(k.segment<3>(3));
+    for (int j = 0; j < 50; ++j) {
+      Eigen::Vector3d p0 = origin + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      Eigen::Vector3d p1 = origin + 0.3 * Eigen::Vector3d(u(rng), u(rng), u(rng));
+      if (j == 0) p0 = origin;                   // the centre, the apex, a point on the axis
+      if (j == 1) p1 = origin + 0.25 * axis;     // on the axis
+      for (int swap = 0; swap < 2; ++swap) {
+        const Eigen::Vector3d& a = swap ? p1 : p0;
+        const Eigen::Vector3d& b = swap ? p0 : p1;
+        double ga[6] = {}, gb[6] = {}, pa[6] = {}, pb[6] = {}, ra = 0, rb = 0;
+        surface.GradientPair<T>(a, b, pa, pb, &ra, &rb);
+        EXPECT_TRUE(same_bits(ra, surface.Gradient<T>(a, ga))) << "model " << model << " point " << j;
+        EXPECT_TRUE(same_bits(rb, surface.Gradient<T>(b, gb))) << "model " << model << " point " << j;
+        for (int e = 0; e < dof; ++e) {
+          EXPECT_TRUE(same_bits(pa[e], ga[e])) << "model " << model << " point " << j << " entry " << e;
+          EXPECT_TRUE(same_bits(pb[e], gb[e])) << "model " << model << " point " << j << " entry " << e;
+        }
+        compared += 2;
+      }
+    }
+  }
+  EXPECT_EQ(compared, 4000);
+}
+
+TEST(SurfaceDistance, GradientPairIsEachPointsGradientToTheBit) {
+  std::mt19937_64 rng(7);
+  ExpectPairIsGradient<PrimitiveType::kSphere>(rng);
+  ExpectPairIsGradient<PrimitiveType::kCylinder>(rng);
+  ExpectPairIsGradient<PrimitiveType::kCone>(rng);
+}
+#endif
 
 }  // namespace
 }  // namespace primscene::perception
