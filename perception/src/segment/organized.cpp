@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "primscene/perception/core/select.h"
+#include "primscene/perception/segment/plane_joins.h"
 #include "primscene/perception/segment/segmentation.h"
 
 namespace primscene::perception {
@@ -167,13 +168,11 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
   const float* const pd = plane_d.data();
   const pcl::PointXYZ* const pt = xyz.points.data();
   const pcl::Normal* const nr = normals.points.data();
-  auto joins = [=](size_t a, size_t b) {
-    if (edge && (edge[a] || edge[b])) return false;
-    const float z = pt[a].z;  // the depth; a is always a finite pixel
-    const float threshold = distance_threshold * (z * z);
-    return std::fabs(pd[a] - pd[b]) < threshold &&
-           nr[a].getNormalVector3fMap().dot(nr[b].getNormalVector3fMap()) > cos_threshold;
-  };
+  const PlaneJoinRule join_rule{distance_threshold, cos_threshold};
+  // Each row's join flags with the left and the upper neighbour (RowPlaneJoins, four pixels at a
+  // time), taken before the row is labelled: tested pixel by pixel inside the labelling, each
+  // short-circuited test was a branch to mispredict at a region's border and in noise.
+  std::vector<uint8_t> join_left(static_cast<size_t>(w)), join_up(static_cast<size_t>(w));
 
   constexpr unsigned kInvalid = std::numeric_limits<unsigned>::max();
   std::vector<unsigned> label(n, kInvalid), run_root;
@@ -186,23 +185,15 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
     lab[i] = static_cast<unsigned>(run_root.size());
     run_root.push_back(lab[i]);
   };
-  for (int v = 0; v < h; ++v)
+  for (int v = 0; v < h; ++v) {
+    RowPlaneJoins(pt, nr, pd, edge, w, v, join_rule, join_left.data(), join_up.data());
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       if (!std::isfinite(pt[i].x)) continue;
-      if (v == 0) {
-        if (u > 0 && joins(i, i - 1)) lab[i] = lab[i - 1];
-        else new_run(i);
-        continue;
-      }
+      // On the first row nothing joins up, in the first column nothing joins left.
       const size_t up = i - static_cast<size_t>(w);
-      if (u == 0) {
-        if (joins(i, up)) lab[i] = lab[up];
-        else new_run(i);
-        continue;
-      }
-      if (joins(i, i - 1)) lab[i] = lab[i - 1];
-      if (joins(i, up)) {
+      if (join_left[static_cast<size_t>(u)]) lab[i] = lab[i - 1];
+      if (join_up[static_cast<size_t>(u)]) {
         if (lab[i] == kInvalid) {
           lab[i] = lab[up];
         } else if (lab[up] != kInvalid) {
@@ -213,6 +204,7 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
       }
       if (lab[i] == kInvalid) new_run(i);
     }
+  }
   // Runs to regions, numbered in the order of their first pixel.
   std::vector<unsigned> region_of_run(run_root.size());
   unsigned regions = 0;
