@@ -190,18 +190,19 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       if (!std::isfinite(pt[i].x)) continue;
-      // On the first row nothing joins up, in the first column nothing joins left.
+      // The left neighbour's run if it joins, else the upper one's; where both join with runs
+      // apart, their regions merge (union by the lower root). A neighbour that joins has a run.
+      // Selected without branches but for the merge and a new run. On the first row nothing
+      // joins up, in the first column nothing joins left.
       const size_t up = i - static_cast<size_t>(w);
-      if (join_left[static_cast<size_t>(u)]) lab[i] = lab[i - 1];
-      if (join_up[static_cast<size_t>(u)]) {
-        if (lab[i] == kInvalid) {
-          lab[i] = lab[up];
-        } else if (lab[up] != kInvalid) {
-          const unsigned a = root_of(lab[i]), b = root_of(lab[up]);
-          if (a < b) run_root[b] = a;
-          else run_root[a] = b;
-        }
+      const unsigned left = join_left[static_cast<size_t>(u)] ? lab[i - 1] : kInvalid;
+      const unsigned above = join_up[static_cast<size_t>(u)] ? lab[up] : kInvalid;
+      if (left != kInvalid && above != kInvalid && left != above) {
+        const unsigned a = root_of(left), b = root_of(above);
+        if (a < b) run_root[b] = a;
+        else run_root[a] = b;
       }
+      lab[i] = left != kInvalid ? left : above;
       if (lab[i] == kInvalid) new_run(i);
     }
   }
