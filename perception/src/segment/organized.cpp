@@ -265,7 +265,6 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
     const unsigned from = label[a], to = label[b];
     if (!(grows[from] && !grows[to])) return false;
     if (!rule.GrowsFrom(a)) return false;
-    if (std::abs(static_cast<int>(a % w) - static_cast<int>(b % w)) > 1) return false;
     return rule.Takes(out.models[static_cast<size_t>(model_of_region[from])], xyz[b].getVector3fMap(),
                       normals[b].getNormalVector3fMap());
   };
@@ -286,7 +285,10 @@ PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pc
     for (int u = w - 1; u >= 0; --u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       if (label[i] == kInvalid || label[i - 1] == kInvalid) continue;
-      if (takes(i, i - 1)) give(i, i - 1);
+      // At u = 0 the pixel before is the last of the row above, no neighbour: PCL's pass asks
+      // about that pair too (and its comparator refuses it), and skips the rest of the pixel's
+      // tests when that pixel has no label, as here.
+      if (u > 0 && takes(i, i - 1)) give(i, i - 1);
       const size_t above = i - static_cast<size_t>(w);
       if (label[above] == kInvalid) continue;
       if (takes(i, above)) give(i, above);
