@@ -42,6 +42,7 @@ endif()
 # --- perception front end (issue 3) -----------------------------------------------------------
 primscene_add_test(primitive_test perception/core/primitive_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(scatter_test perception/core/scatter_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(pixel_rows_test perception/core/pixel_rows_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(ransac_fit_test perception/fit/ransac_fit_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(hypothesis_score_test perception/fit/hypothesis_score_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(shift_refit_test perception/fit/shift_refit_test.cpp LIBS primscene::perception LABELS unit)

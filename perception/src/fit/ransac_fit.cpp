@@ -15,6 +15,7 @@
 #include <emmintrin.h>  // SSE2 (every x86-64): PlaneInliersInPairs
 #endif
 
+#include "primscene/perception/core/pixel_rows.h"
 #include "primscene/perception/core/scatter.h"
 #include "primscene/perception/core/select.h"
 #include "primscene/perception/fit/hypothesis_score.h"
@@ -1065,6 +1066,7 @@ struct PrimitiveFitter::Impl {
     if (!in->organized || config.border_px <= 0 || in->cloud->height < 2) return border;
     const int w = static_cast<int>(in->cloud->width), h = static_cast<int>(in->cloud->height);
     const double max_step = config.border_max_step_per_m2;
+    const PixelRows rows(w);
     std::vector<int> frontier, next;
     const uint32_t seen = NewMarks();
     uint32_t* const marks = mark.data();  // plain pointers: see GeometricInliers
@@ -1074,7 +1076,7 @@ struct PrimitiveFitter::Impl {
     for (int step = 0; step < config.border_px && !frontier.empty(); ++step) {
       next.clear();
       for (int i : frontier) {
-        const int u = i % w, v = i / w;
+        const int v = rows.Row(i), u = i - v * w;
         const double ri = max_step > 0 ? ((*xyz)[i].getVector3fMap().cast<double>() - sensor).norm() : 0;
         for (int dv = -1; dv <= 1; ++dv)
           for (int du = -1; du <= 1; ++du) {

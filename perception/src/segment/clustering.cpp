@@ -10,6 +10,7 @@
 #include <limits>
 #include <random>
 
+#include "primscene/perception/core/pixel_rows.h"
 #include "primscene/perception/segment/segmentation.h"
 
 namespace primscene::perception {
@@ -125,6 +126,7 @@ std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const 
   // (the part's own list, in the order they were reached, is the fill's queue); then one raster
   // pass collects each kept part's pixels, ascending, with no sort (a sort per part took a third
   // of this function's time).
+  const PixelRows rows(w);
   std::vector<int> part_of(in.cloud->size(), -1), reached;
   std::vector<int> kept_slot;  // per part: its place in `parts`, or -1 when too small
   int kept = 0;
@@ -136,7 +138,7 @@ std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const 
     for (size_t q = 0; q < reached.size(); ++q) {
       const int i = reached[q];
       part_of[static_cast<size_t>(i)] = id;
-      const int u = i % w, v = i / w;
+      const int v = rows.Row(i), u = i - v * w;
       const int next[4] = {u > 0 ? i - 1 : -1, u + 1 < w ? i + 1 : -1, v > 0 ? i - w : -1, v + 1 < h ? i + w : -1};
       for (int j : next)
         if (j >= 0 && open[j] && joined(i, j)) {
