@@ -11,6 +11,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 #include <memory>
 #include <random>
 #include <vector>
@@ -150,6 +152,42 @@ TEST(NormalWeightedInliers, LimitsRefuseModelsAsPclDoes) {
     EXPECT_EQ(std::vector<int>(pcl_inliers.begin(), pcl_inliers.end()), ours) << "max half-angle " << max_limit;
     EXPECT_EQ(ours.empty(), max_limit < 0.4);
   }
+}
+
+// The four-at-a-time path against the scalar loop: the same inliers in the same order, for models
+// near and off the scene's surface (every index count modulo 4, down to none), with NaN points
+// and normals among them, and with a normal weight at which every point's angle needs PCL's own
+// terms (weight 0.5: the bounds then rarely decide).
+TEST(NormalWeightedInliers, FourAtATimeIsTheScalarLoop) {
+  std::mt19937_64 rng(15);
+  std::normal_distribution<double> off(0, 1);
+  long compared = 0, kept = 0;
+  for (const PrimitiveType type : {PrimitiveType::kCylinder, PrimitiveType::kCone}) {
+    Scene s = MakeScene(type, rng);
+    for (int j = 0; j < 4000; j += 97) (*s.points)[j].x = std::numeric_limits<float>::quiet_NaN();
+    for (int j = 5; j < 4000; j += 89) (*s.normals)[j].normal_y = std::numeric_limits<float>::quiet_NaN();
+    const bool cone = type == PrimitiveType::kCone;
+    for (int trial = 0; trial < 30; ++trial) {
+      const double spread = trial < 15 ? 0.002 : 0.02;
+      const Eigen::Vector3f axis =
+          (Eigen::Vector3d::UnitZ() + spread * Eigen::Vector3d(off(rng), off(rng), off(rng))).normalized().cast<float>();
+      Eigen::VectorXf k(7);
+      k << static_cast<float>(0.1 + spread * off(rng)), static_cast<float>(-0.2 + spread * off(rng)),
+          static_cast<float>(1.0 + (cone ? spread : 0.05) * off(rng)), (trial % 4 == 1 && cone ? -axis : axis),
+          static_cast<float>(cone ? 0.4 + 2 * spread * off(rng) : 0.05 + spread * off(rng));
+      for (const double weight : {kWeight, 0.5}) {
+        const size_t count = static_cast<size_t>(trial) < 8 ? static_cast<size_t>(trial) : s.all.size() - trial % 4;
+        const std::vector<int> part(s.all.begin(), s.all.begin() + static_cast<std::ptrdiff_t>(count));
+        const auto four = NormalWeightedInliers(type, *s.points, *s.normals, k, part, kThreshold, weight, {}, true);
+        const auto plain = NormalWeightedInliers(type, *s.points, *s.normals, k, part, kThreshold, weight, {}, false);
+        ASSERT_EQ(four, plain) << ToString(type) << " model " << k.transpose() << " weight " << weight << " count " << count;
+        compared += static_cast<long>(count);
+        kept += static_cast<long>(plain.size());
+      }
+    }
+  }
+  std::printf("[figure] %ld points compared, %ld inliers\n", compared, kept);
+  EXPECT_GT(kept, 8000);
 }
 
 TEST(NormalWeightedInliers, OtherTypesAndBadCoefficientsGiveNone) {

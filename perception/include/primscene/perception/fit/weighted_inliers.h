@@ -29,9 +29,12 @@ struct AxialModelLimits {
 // PCL's loop acos took a third of the time, and the loop itself half of a curved finish's time
 // outside the refit. A model PCL's isModelValid refuses (wrong size, k[6] outside `limits`) gets
 // no inliers, as from PCL. (PCL's axis constraint, which nothing here sets, is not replicated.)
+// four_at_a_time: with SSE2, four points at once, each lane the scalar loop's float and double
+// operations in their order (so the same inliers); false: the scalar loop alone (the reference
+// the tests hold the vector path to).
 std::vector<int> NormalWeightedInliers(PrimitiveType type, const pcl::PointCloud<pcl::PointXYZ>& points,
                                        const pcl::PointCloud<pcl::Normal>& normals, const Eigen::VectorXf& k,
                                        const std::vector<int>& indices, double threshold, double weight,
-                                       const AxialModelLimits& limits = {});
+                                       const AxialModelLimits& limits = {}, bool four_at_a_time = true);
 
 }  // namespace primscene::perception
