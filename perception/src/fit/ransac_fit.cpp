@@ -639,8 +639,12 @@ struct PrimitiveFitter::Impl {
     const uint8_t* const with_normal = has_normal.data();
     inliers->resize(candidates.size());
     int* out = inliers->data();
-    size_t m = 0;
-    for (int i : candidates) {  // written at the next slot, kept or not (as the plane's loop)
+    size_t m = 0, first = 0;  // the candidates from `first` on take the scalar loop
+#if defined(__SSE2__)
+    first = CurvedInliersInPairs<T>(k, cos_h, sin_h, min_cos, candidates, &m, out);
+#endif
+    for (size_t j = first; j < candidates.size(); ++j) {  // written at the next slot, kept or not
+      const int i = candidates[j];
       const Eigen::Vector3d p = points[i].getVector3fMap().cast<double>();
       Eigen::Vector3d surface;
       const bool near = !(CurvedDistanceAndNormal<T>(k, p, cos_h, sin_h, &surface) > bands[i]);
@@ -651,6 +655,93 @@ struct PrimitiveFitter::Impl {
     }
     inliers->resize(m);
   }
+#if defined(__SSE2__)
+  // CurvedInliers' loop for two candidates at a time, one in each lane of SSE2's double pairs:
+  // CurvedDistanceAndNormal's and the normal test's operations in their order in each lane (Eigen
+  // sums a double 3-vector's dot product and squared norm as (x + y) + z), so the same inliers.
+  // Returns the index of the first candidate left to the scalar loop (the last of an odd count).
+  template <PrimitiveType T>
+  size_t CurvedInliersInPairs(const Eigen::VectorXd& k, double cos_h, double sin_h, double min_cos,
+                              const std::vector<int>& candidates, size_t* kept, int* out) const {
+    using V = __m128d;
+    const pcl::PointXYZ* const points = xyz->points.data();
+    const pcl::Normal* const normals = in->normals->points.data();
+    const double* const bands = band_of.data();
+    const uint8_t* const with_normal = has_normal.data();
+    auto all = [](double x) { return _mm_set1_pd(x); };
+    auto add = [](V a, V b) { return _mm_add_pd(a, b); };
+    auto sub = [](V a, V b) { return _mm_sub_pd(a, b); };
+    auto mul = [](V a, V b) { return _mm_mul_pd(a, b); };
+    auto select = [](V mask, V a, V b) { return _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b)); };
+    // (x0, x1), (y0, y1), (z0, z1) of two float 3-vectors (each read as four floats, as the
+    // plane's pairs read them).
+    auto lanes = [](const float* a, const float* b, V* x, V* y, V* z) {
+      const __m128 v0 = _mm_loadu_ps(a), v1 = _mm_loadu_ps(b);
+      const V xy0 = _mm_cvtps_pd(v0), xy1 = _mm_cvtps_pd(v1);
+      *x = _mm_unpacklo_pd(xy0, xy1);
+      *y = _mm_unpackhi_pd(xy0, xy1);
+      *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
+    };
+    const V sign = all(-0.0), zero = _mm_setzero_pd(), cx = all(k[0]), cy = all(k[1]), cz = all(k[2]);
+    const V limit = all(min_cos);
+    size_t m = *kept, j = 0;
+    for (; j + 2 <= candidates.size(); j += 2) {
+      const int i0 = candidates[j], i1 = candidates[j + 1];
+      V x, y, z;
+      lanes(&points[i0].x, &points[i1].x, &x, &y, &z);
+      const V vx = sub(x, cx), vy = sub(y, cy), vz = sub(z, cz);
+      V distance, sx, sy, sz;  // sx, sy, sz: the surface normal
+      if constexpr (T == PrimitiveType::kSphere) {
+        const V n2 = add(add(mul(vx, vx), mul(vy, vy)), mul(vz, vz)), len = _mm_sqrt_pd(n2);
+        const V positive = _mm_cmpgt_pd(n2, zero);
+        sx = select(positive, _mm_div_pd(vx, len), vx);
+        sy = select(positive, _mm_div_pd(vy, len), vy);
+        sz = select(positive, _mm_div_pd(vz, len), vz);
+        distance = _mm_andnot_pd(sign, sub(len, all(k[3])));
+      } else {
+        const V ax = all(k[3]), ay = all(k[4]), az = all(k[5]);
+        const V t = add(add(mul(vx, ax), mul(vy, ay)), mul(vz, az));
+        const V wx = sub(vx, mul(t, ax)), wy = sub(vy, mul(t, ay)), wz = sub(vz, mul(t, az));
+        const V n2 = add(add(mul(wx, wx), mul(wy, wy)), mul(wz, wz)), r = _mm_sqrt_pd(n2);
+        const V positive = _mm_cmpgt_pd(n2, zero);
+        const V rx = select(positive, _mm_div_pd(wx, r), wx), ry = select(positive, _mm_div_pd(wy, r), wy),
+                rz = select(positive, _mm_div_pd(wz, r), wz);
+        if constexpr (T == PrimitiveType::kCylinder) {
+          sx = rx;
+          sy = ry;
+          sz = rz;
+          distance = _mm_andnot_pd(sign, sub(r, all(k[6])));
+        } else {
+          static_assert(T == PrimitiveType::kCone);
+          const V c = all(cos_h), s = all(sin_h);
+          const V ux = sub(mul(c, rx), mul(s, ax)), uy = sub(mul(c, ry), mul(s, ay)), uz = sub(mul(c, rz), mul(s, az));
+          const V u2 = add(add(mul(ux, ux), mul(uy, uy)), mul(uz, uz)), root = _mm_sqrt_pd(u2);
+          const V nonzero = _mm_cmpgt_pd(u2, zero);  // Eigen's normalized()
+          sx = select(nonzero, _mm_div_pd(ux, root), ux);
+          sy = select(nonzero, _mm_div_pd(uy, root), uy);
+          sz = select(nonzero, _mm_div_pd(uz, root), uz);
+          const V along = add(mul(t, c), mul(r, s));
+          const V apex = _mm_sqrt_pd(add(add(mul(vx, vx), mul(vy, vy)), mul(vz, vz)));  // v.norm()
+          distance = select(_mm_cmplt_pd(along, zero), apex, _mm_andnot_pd(sign, sub(mul(r, c), mul(t, s))));
+        }
+      }
+      const V band = _mm_loadh_pd(_mm_load_sd(&bands[i0]), &bands[i1]);
+      const int near = _mm_movemask_pd(_mm_cmpngt_pd(distance, band));  // !(d > band), NaN included
+      V nx, ny, nz;
+      lanes(normals[i0].normal, normals[i1].normal, &nx, &ny, &nz);
+      const V dot = add(add(mul(nx, sx), mul(ny, sy)), mul(nz, sz));
+      const int facing = _mm_movemask_pd(_mm_cmpnlt_pd(_mm_andnot_pd(sign, dot), limit)) |  // !(|n.s| < min_cos)
+                         (with_normal[i0] ? 0 : 1) | (with_normal[i1] ? 0 : 2);          // border: no test
+      const int keep = near & facing;
+      out[m] = i0;
+      m += keep & 1;
+      out[m] = i1;
+      m += keep >> 1;
+    }
+    *kept = m;
+    return j;
+  }
+#endif
   // A curved model's distance at p (ModelDistance::At<T>, to the bit) and its unit surface normal
   // there (orientation ignored), at once: both start from the offset of p from the model's point and
   // its part across the axis, whose length is the one square root of the two (as Eigen's norm() and
