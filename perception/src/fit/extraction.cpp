@@ -9,7 +9,6 @@
 #include <limits>
 #include <utility>
 
-
 #include "primscene/perception/core/select.h"
 #include "primscene/perception/fit/contacts.h"
 #include "primscene/perception/fusion/fusion.h"
@@ -417,8 +416,8 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives);
   }
   {
-    // Without a branch (input points without a processed point lie scattered: shadows, mixed
-    // blocks) and through plain pointers, which the stores would otherwise make the loop reload.
+    // Through plain pointers, which the stores would otherwise make the loop reload; an input
+    // point without a processed point (-1) reads entry 0 and writes -1.
     const int* const from = pre.from_input.data();
     const int* const segment_of = pre_segment.data();  // not empty: valid_points >= min_points
     const int* const primitive_of = pre_primitive.data();

@@ -12,7 +12,7 @@
 #include <random>
 
 #if defined(__SSE2__)
-#include <emmintrin.h>  // SSE2 (every x86-64): PlaneInliersInPairs
+#include <emmintrin.h>  // SSE2 (every x86-64): PlaneInliersInPairs, CurvedInliersInPairs
 #endif
 
 #include "primscene/perception/core/pixel_rows.h"
@@ -154,6 +154,17 @@ void SumNormalEquations(Linearisation* l) {
     for (int b = a; b < kDof; ++b) l->JtJ(a, b) = l->JtJ(b, a) = upper[m++];
   }
 }
+
+#if defined(__SSE2__)
+// (x0, x1), (y0, y1), (z0, z1) in double pairs of two float 3-vectors, each given as a register
+// holding its x, y, z (and a fourth float, unread): the inlier loops' two points at a time.
+inline void PairLanes(__m128 v0, __m128 v1, __m128d* x, __m128d* y, __m128d* z) {
+  const __m128d xy0 = _mm_cvtps_pd(v0), xy1 = _mm_cvtps_pd(v1);
+  *x = _mm_unpacklo_pd(xy0, xy1);
+  *y = _mm_unpackhi_pd(xy0, xy1);
+  *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
+}
+#endif
 
 struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
@@ -569,13 +580,7 @@ struct PrimitiveFitter::Impl {
     const __m128d sign = _mm_set1_pd(-0.0);
     const __m128d min_cos = _mm_set1_pd(normal_ok.min_cos), min_cos2 = _mm_set1_pd(normal_ok.min_cos2),
                   veto_cos2 = _mm_set1_pd(normal_ok.veto_cos2), zero = _mm_setzero_pd();
-    // (x0, x1), (y0, y1), (z0, z1) of two float 3-vectors, each given as its x, y and its z.
-    auto lanes = [](__m128 v0, __m128 v1, __m128d* x, __m128d* y, __m128d* z) {
-      const __m128d xy0 = _mm_cvtps_pd(v0), xy1 = _mm_cvtps_pd(v1);
-      *x = _mm_unpacklo_pd(xy0, xy1);
-      *y = _mm_unpackhi_pd(xy0, xy1);
-      *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
-    };
+    const auto lanes = PairLanes;
     auto dot = [&](__m128d x, __m128d y, __m128d z) {  // with the plane's normal a
       return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x, a0), _mm_mul_pd(y, a1)), _mm_mul_pd(z, a2));
     };
@@ -673,15 +678,8 @@ struct PrimitiveFitter::Impl {
     auto sub = [](V a, V b) { return _mm_sub_pd(a, b); };
     auto mul = [](V a, V b) { return _mm_mul_pd(a, b); };
     auto select = [](V mask, V a, V b) { return _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b)); };
-    // (x0, x1), (y0, y1), (z0, z1) of two float 3-vectors (each read as four floats, as the
-    // plane's pairs read them).
-    auto lanes = [](const float* a, const float* b, V* x, V* y, V* z) {
-      const __m128 v0 = _mm_loadu_ps(a), v1 = _mm_loadu_ps(b);
-      const V xy0 = _mm_cvtps_pd(v0), xy1 = _mm_cvtps_pd(v1);
-      *x = _mm_unpacklo_pd(xy0, xy1);
-      *y = _mm_unpackhi_pd(xy0, xy1);
-      *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
-    };
+    // A point's or a normal's x, y, z (and the fourth float after them, unread) of two candidates.
+    auto lanes = [](const float* a, const float* b, V* x, V* y, V* z) { PairLanes(_mm_loadu_ps(a), _mm_loadu_ps(b), x, y, z); };
     const V sign = all(-0.0), zero = _mm_setzero_pd(), cx = all(k[0]), cy = all(k[1]), cz = all(k[2]);
     const V limit = all(min_cos);
     size_t m = *kept, j = 0;
