@@ -15,6 +15,7 @@
 #include <emmintrin.h>  // SSE2 (every x86-64): PlaneInliersInPairs, CurvedInliersInPairs
 #endif
 
+#include "primscene/perception/core/double_pairs.h"
 #include "primscene/perception/core/pixel_rows.h"
 #include "primscene/perception/core/scatter.h"
 #include "primscene/perception/core/select.h"
@@ -154,17 +155,6 @@ void SumNormalEquations(Linearisation* l) {
     for (int b = a; b < kDof; ++b) l->JtJ(a, b) = l->JtJ(b, a) = upper[m++];
   }
 }
-
-#if defined(__SSE2__)
-// (x0, x1), (y0, y1), (z0, z1) in double pairs of two float 3-vectors, each given as a register
-// holding its x, y, z (and a fourth float, unread): the inlier loops' two points at a time.
-inline void PairLanes(__m128 v0, __m128 v1, __m128d* x, __m128d* y, __m128d* z) {
-  const __m128d xy0 = _mm_cvtps_pd(v0), xy1 = _mm_cvtps_pd(v1);
-  *x = _mm_unpacklo_pd(xy0, xy1);
-  *y = _mm_unpackhi_pd(xy0, xy1);
-  *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
-}
-#endif
 
 struct Candidate {
   PrimitiveType type = PrimitiveType::kNone;
@@ -580,10 +570,8 @@ struct PrimitiveFitter::Impl {
     const __m128d sign = _mm_set1_pd(-0.0);
     const __m128d min_cos = _mm_set1_pd(normal_ok.min_cos), min_cos2 = _mm_set1_pd(normal_ok.min_cos2),
                   veto_cos2 = _mm_set1_pd(normal_ok.veto_cos2), zero = _mm_setzero_pd();
-    const auto lanes = PairLanes;
-    auto dot = [&](__m128d x, __m128d y, __m128d z) {  // with the plane's normal a
-      return _mm_add_pd(_mm_add_pd(_mm_mul_pd(x, a0), _mm_mul_pd(y, a1)), _mm_mul_pd(z, a2));
-    };
+    const auto lanes = pairs::FromFloats;
+    auto dot = [&](__m128d x, __m128d y, __m128d z) { return pairs::Dot(x, y, z, a0, a1, a2); };  // with a
     // A Vector3f read without reading past it (the fine normals' last one ends the array): x and y
     // as one unaligned 8-byte load (_mm_loadl_epi64 takes any address; _mm_load_sd a double's).
     auto load3 = [](const Eigen::Vector3f& v) {
@@ -668,20 +656,22 @@ struct PrimitiveFitter::Impl {
   template <PrimitiveType T>
   size_t CurvedInliersInPairs(const Eigen::VectorXd& k, double cos_h, double sin_h, double min_cos,
                               const std::vector<int>& candidates, size_t* kept, int* out) const {
-    using V = __m128d;
+    using pairs::V;
+    using pairs::All;
+    using pairs::Select;
     const pcl::PointXYZ* const points = xyz->points.data();
     const pcl::Normal* const normals = in->normals->points.data();
     const double* const bands = band_of.data();
     const uint8_t* const with_normal = has_normal.data();
-    auto all = [](double x) { return _mm_set1_pd(x); };
-    auto add = [](V a, V b) { return _mm_add_pd(a, b); };
     auto sub = [](V a, V b) { return _mm_sub_pd(a, b); };
     auto mul = [](V a, V b) { return _mm_mul_pd(a, b); };
-    auto select = [](V mask, V a, V b) { return _mm_or_pd(_mm_and_pd(mask, a), _mm_andnot_pd(mask, b)); };
     // A point's or a normal's x, y, z (and the fourth float after them, unread) of two candidates.
-    auto lanes = [](const float* a, const float* b, V* x, V* y, V* z) { PairLanes(_mm_loadu_ps(a), _mm_loadu_ps(b), x, y, z); };
-    const V sign = all(-0.0), zero = _mm_setzero_pd(), cx = all(k[0]), cy = all(k[1]), cz = all(k[2]);
-    const V limit = all(min_cos);
+    auto lanes = [](const float* a, const float* b, V* x, V* y, V* z) {
+      pairs::FromFloats(_mm_loadu_ps(a), _mm_loadu_ps(b), x, y, z);
+    };
+    const V sign = All(-0.0), zero = _mm_setzero_pd(), cx = All(k[0]), cy = All(k[1]), cz = All(k[2]);
+    const V ax = All(k.size() >= 7 ? k[3] : 0), ay = All(k.size() >= 7 ? k[4] : 0), az = All(k.size() >= 7 ? k[5] : 0);
+    const V limit = All(min_cos);
     size_t m = *kept, j = 0;
     for (; j + 2 <= candidates.size(); j += 2) {
       const int i0 = candidates[j], i1 = candidates[j + 1];
@@ -690,44 +680,42 @@ struct PrimitiveFitter::Impl {
       const V vx = sub(x, cx), vy = sub(y, cy), vz = sub(z, cz);
       V distance, sx, sy, sz;  // sx, sy, sz: the surface normal
       if constexpr (T == PrimitiveType::kSphere) {
-        const V n2 = add(add(mul(vx, vx), mul(vy, vy)), mul(vz, vz)), len = _mm_sqrt_pd(n2);
+        const V n2 = pairs::SquaredNorm(vx, vy, vz), len = _mm_sqrt_pd(n2);
         const V positive = _mm_cmpgt_pd(n2, zero);
-        sx = select(positive, _mm_div_pd(vx, len), vx);
-        sy = select(positive, _mm_div_pd(vy, len), vy);
-        sz = select(positive, _mm_div_pd(vz, len), vz);
-        distance = _mm_andnot_pd(sign, sub(len, all(k[3])));
+        sx = Select(positive, _mm_div_pd(vx, len), vx);
+        sy = Select(positive, _mm_div_pd(vy, len), vy);
+        sz = Select(positive, _mm_div_pd(vz, len), vz);
+        distance = _mm_andnot_pd(sign, sub(len, All(k[3])));
       } else {
-        const V ax = all(k[3]), ay = all(k[4]), az = all(k[5]);
-        const V t = add(add(mul(vx, ax), mul(vy, ay)), mul(vz, az));
-        const V wx = sub(vx, mul(t, ax)), wy = sub(vy, mul(t, ay)), wz = sub(vz, mul(t, az));
-        const V n2 = add(add(mul(wx, wx), mul(wy, wy)), mul(wz, wz)), r = _mm_sqrt_pd(n2);
-        const V positive = _mm_cmpgt_pd(n2, zero);
-        const V rx = select(positive, _mm_div_pd(wx, r), wx), ry = select(positive, _mm_div_pd(wy, r), wy),
-                rz = select(positive, _mm_div_pd(wz, r), wz);
+        const pairs::AcrossAxis c = pairs::Across(vx, vy, vz, ax, ay, az);
+        const V r = _mm_sqrt_pd(c.n2), positive = _mm_cmpgt_pd(c.n2, zero);
+        const V rx = Select(positive, _mm_div_pd(c.wx, r), c.wx), ry = Select(positive, _mm_div_pd(c.wy, r), c.wy),
+                rz = Select(positive, _mm_div_pd(c.wz, r), c.wz);
         if constexpr (T == PrimitiveType::kCylinder) {
           sx = rx;
           sy = ry;
           sz = rz;
-          distance = _mm_andnot_pd(sign, sub(r, all(k[6])));
+          distance = _mm_andnot_pd(sign, sub(r, All(k[6])));
         } else {
           static_assert(T == PrimitiveType::kCone);
-          const V c = all(cos_h), s = all(sin_h);
-          const V ux = sub(mul(c, rx), mul(s, ax)), uy = sub(mul(c, ry), mul(s, ay)), uz = sub(mul(c, rz), mul(s, az));
-          const V u2 = add(add(mul(ux, ux), mul(uy, uy)), mul(uz, uz)), root = _mm_sqrt_pd(u2);
+          const V cos = All(cos_h), sin = All(sin_h);
+          const V ux = sub(mul(cos, rx), mul(sin, ax)), uy = sub(mul(cos, ry), mul(sin, ay)),
+                  uz = sub(mul(cos, rz), mul(sin, az));
+          const V u2 = pairs::SquaredNorm(ux, uy, uz), root = _mm_sqrt_pd(u2);
           const V nonzero = _mm_cmpgt_pd(u2, zero);  // Eigen's normalized()
-          sx = select(nonzero, _mm_div_pd(ux, root), ux);
-          sy = select(nonzero, _mm_div_pd(uy, root), uy);
-          sz = select(nonzero, _mm_div_pd(uz, root), uz);
-          const V along = add(mul(t, c), mul(r, s));
-          const V apex = _mm_sqrt_pd(add(add(mul(vx, vx), mul(vy, vy)), mul(vz, vz)));  // v.norm()
-          distance = select(_mm_cmplt_pd(along, zero), apex, _mm_andnot_pd(sign, sub(mul(r, c), mul(t, s))));
+          sx = Select(nonzero, _mm_div_pd(ux, root), ux);
+          sy = Select(nonzero, _mm_div_pd(uy, root), uy);
+          sz = Select(nonzero, _mm_div_pd(uz, root), uz);
+          const V along = _mm_add_pd(mul(c.t, cos), mul(r, sin));
+          const V apex = _mm_sqrt_pd(pairs::SquaredNorm(vx, vy, vz));  // v.norm()
+          distance = Select(_mm_cmplt_pd(along, zero), apex, _mm_andnot_pd(sign, sub(mul(r, cos), mul(c.t, sin))));
         }
       }
       const V band = _mm_loadh_pd(_mm_load_sd(&bands[i0]), &bands[i1]);
       const int near = _mm_movemask_pd(_mm_cmpngt_pd(distance, band));  // !(d > band), NaN included
       V nx, ny, nz;
       lanes(normals[i0].normal, normals[i1].normal, &nx, &ny, &nz);
-      const V dot = add(add(mul(nx, sx), mul(ny, sy)), mul(nz, sz));
+      const V dot = pairs::Dot(nx, ny, nz, sx, sy, sz);
       const int facing = _mm_movemask_pd(_mm_cmpnlt_pd(_mm_andnot_pd(sign, dot), limit)) |  // !(|n.s| < min_cos)
                          (with_normal[i0] ? 0 : 1) | (with_normal[i1] ? 0 : 2);          // border: no test
       const int keep = near & facing;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>  // SSE2 (every x86-64)
@@ -36,7 +37,7 @@ void RowPlaneJoins(const pcl::PointXYZ* pt, const pcl::Normal* nr, const float* 
   auto edges = [&](size_t i) {  // four edge marks as 0 / all-ones lanes
     if (!edge) return _mm_setzero_ps();
     uint32_t four;
-    __builtin_memcpy(&four, edge + i, 4);
+    std::memcpy(&four, edge + i, 4);
     const __m128i bytes = _mm_cvtsi32_si128(static_cast<int>(four));
     const __m128i words = _mm_unpacklo_epi8(bytes, _mm_setzero_si128());
     const __m128i lanes = _mm_unpacklo_epi16(words, _mm_setzero_si128());

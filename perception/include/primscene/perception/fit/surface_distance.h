@@ -6,9 +6,7 @@
 
 #include <Eigen/Core>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>  // SSE2 (every x86-64): SurfaceGradient::GradientPair
-#endif
+#include "primscene/perception/core/double_pairs.h"  // SurfaceGradient::GradientPair
 
 #include "primscene/perception/core/primitive_type.h"
 
@@ -115,56 +113,51 @@ template <PrimitiveType T>
 inline void SurfaceGradient::GradientPair(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1, double* g0,
                                           double* g1, double* r0, double* r1) const {
   static_assert(T == PrimitiveType::kSphere || T == PrimitiveType::kCylinder || T == PrimitiveType::kCone);
-  using V = __m128d;
+  using pairs::All;
+  using pairs::V;
   auto add = [](V a, V b) { return _mm_add_pd(a, b); };
   auto sub = [](V a, V b) { return _mm_sub_pd(a, b); };
   auto mul = [](V a, V b) { return _mm_mul_pd(a, b); };
-  auto all = [](double x) { return _mm_set1_pd(x); };
-  auto dot = [&](V x, V y, V z, const Eigen::Vector3d& b) {  // (x b0 + y b1) + z b2, as Eigen's
-    return add(add(mul(x, all(b[0])), mul(y, all(b[1]))), mul(z, all(b[2])));
-  };
   auto put = [&](int j, V x) {
     _mm_storel_pd(&g0[j], x);
     _mm_storeh_pd(&g1[j], x);
   };
   const V xy0 = _mm_loadu_pd(p0.data()), xy1 = _mm_loadu_pd(p1.data());
-  const V qx = sub(_mm_unpacklo_pd(xy0, xy1), all(origin_[0]));
-  const V qy = sub(_mm_unpackhi_pd(xy0, xy1), all(origin_[1]));
-  const V qz = sub(_mm_loadh_pd(_mm_load_sd(p0.data() + 2), p1.data() + 2), all(origin_[2]));
-  const V zero = _mm_setzero_pd(), minus = all(-0.0);
+  const V qx = sub(_mm_unpacklo_pd(xy0, xy1), All(origin_[0]));
+  const V qy = sub(_mm_unpackhi_pd(xy0, xy1), All(origin_[1]));
+  const V qz = sub(_mm_loadh_pd(_mm_load_sd(p0.data() + 2), p1.data() + 2), All(origin_[2]));
+  const V zero = _mm_setzero_pd(), minus = All(-0.0);
   V r;
   if constexpr (T == PrimitiveType::kSphere) {
-    const V n = _mm_sqrt_pd(add(add(mul(qx, qx), mul(qy, qy)), mul(qz, qz)));
+    const V n = _mm_sqrt_pd(pairs::SquaredNorm(qx, qy, qz));
     const V positive = _mm_cmpgt_pd(n, zero);  // the direction q / n, or 0 at the centre
     put(0, _mm_xor_pd(minus, _mm_and_pd(positive, _mm_div_pd(qx, n))));
     put(1, _mm_xor_pd(minus, _mm_and_pd(positive, _mm_div_pd(qy, n))));
     put(2, _mm_xor_pd(minus, _mm_and_pd(positive, _mm_div_pd(qz, n))));
-    put(3, all(-1.0));
-    r = sub(n, all(radius_));
+    put(3, All(-1.0));
+    r = sub(n, All(radius_));
   } else {
-    const V t = dot(qx, qy, qz, axis_);
-    const V wx = sub(qx, mul(t, all(axis_[0]))), wy = sub(qy, mul(t, all(axis_[1]))),
-            wz = sub(qz, mul(t, all(axis_[2])));
-    const V n = _mm_sqrt_pd(add(add(mul(wx, wx), mul(wy, wy)), mul(wz, wz)));
+    const pairs::AcrossAxis c = pairs::Across(qx, qy, qz, All(axis_[0]), All(axis_[1]), All(axis_[2]));
+    const V t = c.t, n = _mm_sqrt_pd(c.n2);
     const V positive = _mm_cmpgt_pd(n, zero);  // w / n, or 0 on the axis
-    const V hx = _mm_and_pd(positive, _mm_div_pd(wx, n)), hy = _mm_and_pd(positive, _mm_div_pd(wy, n)),
-            hz = _mm_and_pd(positive, _mm_div_pd(wz, n));
-    const V wu = dot(hx, hy, hz, u_), wv = dot(hx, hy, hz, v_);
+    const V hx = _mm_and_pd(positive, _mm_div_pd(c.wx, n)), hy = _mm_and_pd(positive, _mm_div_pd(c.wy, n)),
+            hz = _mm_and_pd(positive, _mm_div_pd(c.wz, n));
+    const V wu = pairs::Dot(hx, hy, hz, u_), wv = pairs::Dot(hx, hy, hz, v_);
     const V minus_t = _mm_xor_pd(minus, t);
     if constexpr (T == PrimitiveType::kCylinder) {
       put(0, _mm_xor_pd(minus, wu));
       put(1, _mm_xor_pd(minus, wv));
       put(2, mul(minus_t, wu));
       put(3, mul(minus_t, wv));
-      put(4, all(-1.0));
-      r = sub(n, all(radius_));
+      put(4, All(-1.0));
+      r = sub(n, All(radius_));
     } else {
-      const V c = all(cos_h_), s = all(sin_h_), minus_c = all(-cos_h_);
-      put(0, add(mul(minus_c, hx), mul(s, all(axis_[0]))));
-      put(1, add(mul(minus_c, hy), mul(s, all(axis_[1]))));
-      put(2, add(mul(minus_c, hz), mul(s, all(axis_[2]))));
-      put(3, sub(mul(mul(minus_c, t), wu), mul(s, dot(qx, qy, qz, u_))));
-      put(4, sub(mul(mul(minus_c, t), wv), mul(s, dot(qx, qy, qz, v_))));
+      const V c = All(cos_h_), s = All(sin_h_), minus_c = All(-cos_h_);
+      put(0, add(mul(minus_c, hx), mul(s, All(axis_[0]))));
+      put(1, add(mul(minus_c, hy), mul(s, All(axis_[1]))));
+      put(2, add(mul(minus_c, hz), mul(s, All(axis_[2]))));
+      put(3, sub(mul(mul(minus_c, t), wu), mul(s, pairs::Dot(qx, qy, qz, u_))));
+      put(4, sub(mul(mul(minus_c, t), wv), mul(s, pairs::Dot(qx, qy, qz, v_))));
       put(5, sub(mul(_mm_xor_pd(minus, n), s), mul(t, c)));
       r = sub(mul(n, c), mul(t, s));
     }
