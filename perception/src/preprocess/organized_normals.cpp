@@ -1,69 +1,84 @@
 #include "primscene/perception/preprocess/organized_normals.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <memory>
 #include <vector>
 
+#include "primscene/perception/core/double_pairs.h"
+
 namespace primscene::perception {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-// Summed-area table of a 3-vector image given by pixel(u, v, &x), which returns false for an entry
-// that counts as zero (not finite).
-// Flat doubles, each row's running sums held in locals: kept in an Eigen vector on the stack they
-// made every pixel wait on the last one's store (a quarter of the normals' time). The same
-// additions in the same order as the plain form, so the same sums to the bit.
-class IntegralImage3 {
+// The summed-area tables of the two central-difference images (along rows, dx, and along columns,
+// dy), one plane per component: dx's x, y, z, then dy's. Each plane is (w + 1) x (h + 1) doubles,
+// row 0 and each row's first entry 0, so two neighbouring pixels' windows read each corner of a
+// plane as one pair. Built in one pass over the pixels, each component's running row sum in a
+// local of its own (kept in a vector on the stack they made every pixel wait on the last one's
+// store): the same additions in the same order as one table per image, so the same sums to the
+// bit. A difference is zero on the image's outer rows and columns (as in PCL) and counts as zero
+// where either of its points is not finite; a finite one is (coordinates in metres do not
+// overflow).
+class GradientSums {
  public:
-  template <typename Pixel>
-  IntegralImage3(int w, int h, Pixel&& pixel)
-      : stride_(3 * (static_cast<size_t>(w) + 1)), sum_(new double[stride_ * (static_cast<size_t>(h) + 1)]) {
-    std::fill(sum_.get(), sum_.get() + stride_, 0.0);
+  GradientSums(int w, int h, const Eigen::Vector3f* p, const uint8_t* finite)
+      : stride_(static_cast<size_t>(w) + 1),
+        plane_(stride_ * (static_cast<size_t>(h) + 1)),
+        sum_(new double[6 * plane_]) {
+    for (int k = 0; k < 6; ++k) std::fill(&sum_[k * plane_], &sum_[k * plane_] + stride_, 0.0);
+    const size_t step_v = static_cast<size_t>(w);
     for (int v = 0; v < h; ++v) {
-      const double* above = &sum_[static_cast<size_t>(v) * stride_];
-      double* out = &sum_[static_cast<size_t>(v + 1) * stride_];
-      out[0] = out[1] = out[2] = 0;
-      double rx = 0, ry = 0, rz = 0;
+      const size_t above = static_cast<size_t>(v) * stride_, out = above + stride_;
+      for (int k = 0; k < 6; ++k) sum_[k * plane_ + out] = 0;
+      double r[6] = {0, 0, 0, 0, 0, 0};
+      const bool inner_row = v > 0 && v + 1 < h;
       for (int u = 0; u < w; ++u) {
-        Eigen::Vector3f x;
-        if (pixel(u, v, &x)) {
-          rx += static_cast<double>(x[0]);
-          ry += static_cast<double>(x[1]);
-          rz += static_cast<double>(x[2]);
+        if (inner_row && u > 0 && u + 1 < w) {
+          const size_t i = static_cast<size_t>(v) * w + u;
+          if (finite[i + 1] & finite[i - 1]) {
+            const Eigen::Vector3f d = 0.5f * (p[i + 1] - p[i - 1]);
+            r[0] += static_cast<double>(d[0]);
+            r[1] += static_cast<double>(d[1]);
+            r[2] += static_cast<double>(d[2]);
+          }
+          if (finite[i + step_v] & finite[i - step_v]) {
+            const Eigen::Vector3f d = 0.5f * (p[i + step_v] - p[i - step_v]);
+            r[3] += static_cast<double>(d[0]);
+            r[4] += static_cast<double>(d[1]);
+            r[5] += static_cast<double>(d[2]);
+          }
         }
-        const size_t k = 3 * (static_cast<size_t>(u) + 1);
-        out[k] = above[k] + rx;
-        out[k + 1] = above[k + 1] + ry;
-        out[k + 2] = above[k + 2] + rz;
+        const size_t a = above + static_cast<size_t>(u) + 1, o = out + static_cast<size_t>(u) + 1;
+        for (int k = 0; k < 6; ++k) sum_[k * plane_ + o] = sum_[k * plane_ + a] + r[k];
       }
     }
   }
-  // Sum over the pixels [u0, u1] x [v0, v1] (inclusive).
-  Eigen::Vector3d Sum(int u0, int v0, int u1, int v1) const {
-    return At(u1 + 1, v1 + 1) - At(u0, v1 + 1) - At(u1 + 1, v0) + At(u0, v0);
-  }
+  // Component k's plane; entry (u, v) at Index(u, v).
+  const double* Plane(int k) const { return &sum_[static_cast<size_t>(k) * plane_]; }
+  size_t Index(int u, int v) const { return static_cast<size_t>(v) * stride_ + static_cast<size_t>(u); }
 
  private:
-  Eigen::Map<const Eigen::Vector3d> At(int u, int v) const {
-    return Eigen::Map<const Eigen::Vector3d>(&sum_[static_cast<size_t>(v) * stride_ + 3 * static_cast<size_t>(u)]);
-  }
-  size_t stride_;  // doubles per row: 3 (w + 1)
-  std::unique_ptr<double[]> sum_;  // (h + 1) rows; row 0 and each row's first entry are 0
+  size_t stride_;  // entries per row: w + 1
+  size_t plane_;   // entries per plane: (w + 1) (h + 1)
+  std::unique_ptr<double[]> sum_;
 };
 
-// Chamfer distance transform (1 along rows and columns, 1.4 diagonally) of `dist` (0 at the
-// sources), two passes. Each row first takes the terms of the row before (independent per pixel,
-// so they vectorise), then the sweep along the row; min is order-free, so this is the usual pass
-// exactly.
-void ChamferDistance(int w, int h, std::vector<float>* distance) {
-  std::vector<float>& dist = *distance;
+// Chamfer distance transforms (1 along rows and columns, 1.4 diagonally) of N images `dist` (0 at
+// the sources), two passes each. Each row first takes the terms of the row before (independent per
+// pixel, so they vectorise), then the sweep along the row, a chain of one addition and one min per
+// pixel: the N images' sweeps run in one loop, so that their chains overlap. min is order-free, so
+// each image gets the usual pass exactly.
+template <size_t N>
+void ChamferDistances(int w, int h, const std::array<float*, N>& dist) {
   for (int v = 0; v < h; ++v) {
-    float* row = &dist[static_cast<size_t>(v) * w];
-    if (v > 0) {
+    for (size_t k = 0; k < N; ++k) {
+      float* row = dist[k] + static_cast<size_t>(v) * w;
+      if (v == 0) continue;
       const float* up = row - w;
       for (int u = 0; u < w; ++u) {
         float d = std::min(row[u], up[u] + 1.f);
@@ -72,11 +87,16 @@ void ChamferDistance(int w, int h, std::vector<float>* distance) {
         row[u] = d;
       }
     }
-    for (int u = 1; u < w; ++u) row[u] = std::min(row[u], row[u - 1] + 1.f);
+    for (int u = 1; u < w; ++u)
+      for (size_t k = 0; k < N; ++k) {
+        float* row = dist[k] + static_cast<size_t>(v) * w;
+        row[u] = std::min(row[u], row[u - 1] + 1.f);
+      }
   }
   for (int v = h - 1; v >= 0; --v) {
-    float* row = &dist[static_cast<size_t>(v) * w];
-    if (v + 1 < h) {
+    for (size_t k = 0; k < N; ++k) {
+      float* row = dist[k] + static_cast<size_t>(v) * w;
+      if (v + 1 == h) continue;
       const float* down = row + w;
       for (int u = 0; u < w; ++u) {
         float d = std::min(row[u], down[u] + 1.f);
@@ -85,7 +105,11 @@ void ChamferDistance(int w, int h, std::vector<float>* distance) {
         row[u] = d;
       }
     }
-    for (int u = w - 2; u >= 0; --u) row[u] = std::min(row[u], row[u + 1] + 1.f);
+    for (int u = w - 2; u >= 0; --u)
+      for (size_t k = 0; k < N; ++k) {
+        float* row = dist[k] + static_cast<size_t>(v) * w;
+        row[u] = std::min(row[u], row[u + 1] + 1.f);
+      }
   }
 }
 
@@ -156,26 +180,10 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       if (u + 1 < w) mark_jump(i, i + 1);
       if (v + 1 < h) mark_jump(i, i + w);
     }
-  if (two_kinds) ChamferDistance(w, h, &near_dist);
-  ChamferDistance(w, h, &far_dist);
+  if (two_kinds) ChamferDistances<2>(w, h, {near_d, far_d});
+  else ChamferDistances<1>(w, h, {far_d});
 
-  // Central differences along rows (dx) and columns (dy); zero on the image's outer rows and
-  // columns (as in PCL), where the window below is clamped. A difference is finite exactly when
-  // both its points are (coordinates in metres do not overflow), which the flags tell without
-  // testing its three components.
-  auto central = [&](size_t step) {  // step 1: along the row; w: along the column
-    return [&p, &finite, step, w, h](int u, int v, Eigen::Vector3f* x) {
-      if (u == 0 || v == 0 || u + 1 == w || v + 1 == h) {
-        x->setZero();
-        return true;
-      }
-      const size_t i = static_cast<size_t>(v) * w + u;
-      if (!(finite[i + step] & finite[i - step])) return false;
-      *x = 0.5f * (p[i + step] - p[i - step]);
-      return true;
-    };
-  };
-  const IntegralImage3 sum_dx(w, h, central(1)), sum_dy(w, h, central(static_cast<size_t>(w)));
+  const GradientSums sums(w, h, p.data(), ok);
 
   // Mean gradients over PCL's window: s x s pixels from floor(s / 2) before the pixel, s the
   // window size limited by the distance to the nearest edge; the differences then reach at most
@@ -184,46 +192,179 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   const float fine_size = static_cast<float>(params.fine_smoothing_size_px);
   const float min_near = static_cast<float>(params.min_edge_distance_px);
   const float min_far = static_cast<float>(params.min_far_edge_distance_px);
-  // The (unnormalised) normal of the s px window at (u, v): s px from s/2 px before the pixel.
+  // The window's columns at u for a window of size_px: clamped at the image border.
+  auto columns = [w](int u, int size_px, int* u0, int* u1) {
+    const int half = size_px / 2;
+    *u0 = std::max(0, u - half);
+    *u1 = std::min(w - 1, u - half + size_px - 1);
+  };
+  auto rows = [h](int v, int size_px, int* v0, int* v1) {
+    const int half = size_px / 2;
+    *v0 = std::max(0, v - half);
+    *v1 = std::min(h - 1, v - half + size_px - 1);
+  };
+  // The (unnormalised) normal of the s px window at (u, v): the mean gradients' cross product,
+  // gy x gx (Eigen's order and sums: each component's box sum ((a - b) - c) + d).
   auto window_normal = [&](int u, int v, float s) {
-    const int size_px = static_cast<int>(s), half = size_px / 2;
-    const int u0 = std::max(0, u - half), u1 = std::min(w - 1, u - half + size_px - 1);
-    const int v0 = std::max(0, v - half), v1 = std::min(h - 1, v - half + size_px - 1);
-    const Eigen::Vector3d gx = sum_dx.Sum(u0, v0, u1, v1), gy = sum_dy.Sum(u0, v0, u1, v1);
+    const int size_px = static_cast<int>(s);
+    int u0, u1, v0, v1;
+    columns(u, size_px, &u0, &u1);
+    rows(v, size_px, &v0, &v1);
+    const size_t a = sums.Index(u1 + 1, v1 + 1), b = sums.Index(u0, v1 + 1), c = sums.Index(u1 + 1, v0),
+                 d = sums.Index(u0, v0);
+    double g[6];
+    for (int k = 0; k < 6; ++k) {
+      const double* t = sums.Plane(k);
+      g[k] = t[a] - t[b] - t[c] + t[d];
+    }
+    const Eigen::Vector3d gx(g[0], g[1], g[2]), gy(g[3], g[4], g[5]);
     return Eigen::Vector3d(gy.cross(gx));
   };
-  // Row by row in two passes: the window sums and their cross product first, then the square
-  // roots, divisions and orientation, whose latency held up every pixel when both were one loop
-  // (a third of this function's time); the second pass's pixels do not wait on each other. The
-  // fine window's normals are stored as they come (unnormalised).
-  std::vector<Eigen::Vector3d> row_normal(static_cast<size_t>(w));
+#if defined(__SSE2__)
+  // The same for two neighbouring pixels of one window size, neither window clamped at a column
+  // border (so the second's corners are the first's one entry on): lane j is pixel u + j, its
+  // lanes' operations those of window_normal in its order.
+  using pairs::V;
+  auto window_normal_pair = [&](int u, int v, int size_px, V* nx, V* ny, V* nz) {
+    int u0, u1, v0, v1;
+    columns(u, size_px, &u0, &u1);
+    rows(v, size_px, &v0, &v1);
+    const size_t a = sums.Index(u1 + 1, v1 + 1), b = sums.Index(u0, v1 + 1), c = sums.Index(u1 + 1, v0),
+                 d = sums.Index(u0, v0);
+    V g[6];
+    for (int k = 0; k < 6; ++k) {
+      const double* t = sums.Plane(k);
+      g[k] = _mm_add_pd(_mm_sub_pd(_mm_sub_pd(_mm_loadu_pd(t + a), _mm_loadu_pd(t + b)), _mm_loadu_pd(t + c)),
+                        _mm_loadu_pd(t + d));
+    }
+    // gy x gx: (gy1 gx2 - gy2 gx1, gy2 gx0 - gy0 gx2, gy0 gx1 - gy1 gx0).
+    *nx = _mm_sub_pd(_mm_mul_pd(g[4], g[2]), _mm_mul_pd(g[5], g[1]));
+    *ny = _mm_sub_pd(_mm_mul_pd(g[5], g[0]), _mm_mul_pd(g[3], g[2]));
+    *nz = _mm_sub_pd(_mm_mul_pd(g[3], g[1]), _mm_mul_pd(g[4], g[0]));
+  };
+  // Whether the windows of size_px at u and u + 1 both lie inside the image's columns.
+  auto unclamped_pair = [w](int u, int size_px) {
+    const int half = size_px / 2;
+    return u - half >= 0 && u + 1 - half + size_px - 1 <= w - 1;
+  };
+  const bool in_pairs = params.pixel_pairs;
+#else
+  const bool in_pairs = false;
+#endif
+  // Row by row in three passes: each pixel's window size; the window sums and their cross product
+  // (two pixels at a time where two neighbours have one window size); then the square roots,
+  // divisions and orientation, whose latency held up every pixel when they were one loop with the
+  // sums (a third of this function's time), two at a time too. The fine window's normals are
+  // stored as they come (unnormalised).
+  std::vector<float> row_size(static_cast<size_t>(w));  // the window's size s; 0: no normal
+  std::vector<double> row_nx(static_cast<size_t>(w)), row_ny(static_cast<size_t>(w)), row_nz(static_cast<size_t>(w));
   std::vector<double> row_norm2(static_cast<size_t>(w));
   Eigen::Vector3f* const fine_out = fine ? fine_normals->data() : nullptr;
+  const int fine_px = static_cast<int>(fine_size);
+  auto one_pixel = [&](int u, int v) {
+    const size_t i = static_cast<size_t>(v) * w + u;
+    const float s = row_size[static_cast<size_t>(u)];
+    const Eigen::Vector3d normal = window_normal(u, v, s);
+    row_nx[static_cast<size_t>(u)] = normal[0];
+    row_ny[static_cast<size_t>(u)] = normal[1];
+    row_nz[static_cast<size_t>(u)] = normal[2];
+    row_norm2[static_cast<size_t>(u)] = normal.squaredNorm();
+    // Where the edge already limits the window to the fine size, the fine normal is this one.
+    if (fine_out) fine_out[i] = (s <= fine_size ? normal : window_normal(u, v, fine_size)).cast<float>();
+  };
   for (int v = 0; v < h; ++v) {
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
-      row_norm2[static_cast<size_t>(u)] = 0;  // no normal
       // The nearest edge pixel decides the pixel's side (and threshold); the window, the distance
       // to the nearest edge pixel of either kind (0, 1, 1.4, 2, ...), never reaches over one.
       const float edge = std::min(near_dist[i], far_dist[i]);
-      if (!(edge > (near_dist[i] <= far_dist[i] ? min_near : min_far)) || edge < 1.f) continue;
-      const float s = std::min(edge, size);
-      const Eigen::Vector3d normal = window_normal(u, v, s);
-      row_normal[static_cast<size_t>(u)] = normal;
-      row_norm2[static_cast<size_t>(u)] = normal.squaredNorm();
-      // Where the edge already limits the window to the fine size, the fine normal is this one.
-      if (fine_out) fine_out[i] = (s <= fine_size ? normal : window_normal(u, v, fine_size)).cast<float>();
+      const bool normal = edge > (near_dist[i] <= far_dist[i] ? min_near : min_far) && edge >= 1.f;
+      row_size[static_cast<size_t>(u)] = normal ? std::min(edge, size) : 0.f;
     }
     for (int u = 0; u < w; ++u) {
+      const float s = row_size[static_cast<size_t>(u)];
+      if (s == 0) {
+        row_norm2[static_cast<size_t>(u)] = 0;
+        continue;
+      }
+#if defined(__SSE2__)
+      const int size_px = static_cast<int>(s);
+      if (in_pairs && u + 1 < w && row_size[static_cast<size_t>(u) + 1] != 0 &&
+          static_cast<int>(row_size[static_cast<size_t>(u) + 1]) == size_px && unclamped_pair(u, size_px)) {
+        V nx, ny, nz;
+        window_normal_pair(u, v, size_px, &nx, &ny, &nz);
+        _mm_storeu_pd(&row_nx[static_cast<size_t>(u)], nx);
+        _mm_storeu_pd(&row_ny[static_cast<size_t>(u)], ny);
+        _mm_storeu_pd(&row_nz[static_cast<size_t>(u)], nz);
+        _mm_storeu_pd(&row_norm2[static_cast<size_t>(u)], pairs::SquaredNorm(nx, ny, nz));
+        if (fine_out) {
+          const size_t i = static_cast<size_t>(v) * w + u;
+          // Both pixels' windows are size_px: a larger one than the fine window (then both
+          // pixels' s exceed the fine size) or the same size or smaller (then both pixels' fine
+          // windows are their windows). The fine windows lie inside the windows, so they are not
+          // clamped either.
+          V fx = nx, fy = ny, fz = nz;
+          if (size_px > fine_px) window_normal_pair(u, v, fine_px, &fx, &fy, &fz);
+          alignas(16) float f[3][4];
+          _mm_store_ps(f[0], _mm_cvtpd_ps(fx));
+          _mm_store_ps(f[1], _mm_cvtpd_ps(fy));
+          _mm_store_ps(f[2], _mm_cvtpd_ps(fz));
+          fine_out[i] = Eigen::Vector3f(f[0][0], f[1][0], f[2][0]);
+          fine_out[i + 1] = Eigen::Vector3f(f[0][1], f[1][1], f[2][1]);
+        }
+        ++u;
+        continue;
+      }
+#endif
+      one_pixel(u, v);
+    }
+    // The normals of the row: unit, facing the sensor.
+    auto finish = [&](int u) {
       const double norm = std::sqrt(row_norm2[static_cast<size_t>(u)]);  // Eigen's norm()
-      if (!(norm > 0)) continue;
+      if (!(norm > 0)) return;
       const size_t i = static_cast<size_t>(v) * w + u;
-      Eigen::Vector3d normal = row_normal[static_cast<size_t>(u)] / norm;
+      Eigen::Vector3d normal =
+          Eigen::Vector3d(row_nx[static_cast<size_t>(u)], row_ny[static_cast<size_t>(u)], row_nz[static_cast<size_t>(u)]) / norm;
       if (normal.dot((eye - p[i]).cast<double>()) < 0) normal = -normal;
       auto& out = (*normals)[i];
       out.getNormalVector3fMap() = normal.cast<float>();
       out.curvature = 0;
+    };
+    int u = 0;
+#if defined(__SSE2__)
+    if (in_pairs) {
+      const V zero = _mm_setzero_pd(), sign = _mm_set1_pd(-0.0);
+      for (; u + 2 <= w; u += 2) {
+        const V norm = _mm_sqrt_pd(_mm_loadu_pd(&row_norm2[static_cast<size_t>(u)]));
+        const int has = _mm_movemask_pd(_mm_cmpgt_pd(norm, zero));
+        if (has == 0) continue;
+        const size_t i = static_cast<size_t>(v) * w + u;
+        V nx = _mm_div_pd(_mm_loadu_pd(&row_nx[static_cast<size_t>(u)]), norm);
+        V ny = _mm_div_pd(_mm_loadu_pd(&row_ny[static_cast<size_t>(u)]), norm);
+        V nz = _mm_div_pd(_mm_loadu_pd(&row_nz[static_cast<size_t>(u)]), norm);
+        // (eye - p) in float, as (eye - p[i]).cast<double>().
+        const Eigen::Vector3f e0 = eye - p[i], e1 = eye - p[i + 1];
+        const V ex = _mm_setr_pd(e0[0], e1[0]), ey = _mm_setr_pd(e0[1], e1[1]), ez = _mm_setr_pd(e0[2], e1[2]);
+        const V flip = _mm_and_pd(_mm_cmplt_pd(pairs::Dot(nx, ny, nz, ex, ey, ez), zero), sign);
+        nx = _mm_xor_pd(nx, flip);
+        ny = _mm_xor_pd(ny, flip);
+        nz = _mm_xor_pd(nz, flip);
+        alignas(16) float f[3][4];
+        _mm_store_ps(f[0], _mm_cvtpd_ps(nx));
+        _mm_store_ps(f[1], _mm_cvtpd_ps(ny));
+        _mm_store_ps(f[2], _mm_cvtpd_ps(nz));
+        for (int j = 0; j < 2; ++j) {
+          if (!(has & (1 << j))) continue;
+          auto& out = (*normals)[i + j];
+          out.normal_x = f[0][j];
+          out.normal_y = f[1][j];
+          out.normal_z = f[2][j];
+          out.curvature = 0;
+        }
+      }
     }
+#endif
+    for (; u < w; ++u) finish(u);
   }
 }
 

@@ -5,7 +5,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
+#include <cstring>
+#include <random>
 #include <vector>
 
 #include "../segment/synthetic_scene.h"
@@ -209,6 +212,60 @@ TEST(OrganizedNormals, FineWindowKeepsANarrowFaceNextToACrease) {
   params.fine_smoothing_size_px = 0;
   OrganizedGradientNormals(cloud, Eigen::Isometry3d::Identity(), params, &alone, &untouched);
   EXPECT_TRUE(untouched.empty());
+}
+
+// Two neighbouring pixels at a time (the default) give the one-pixel loop's normals and fine
+// normals to the bit: on the noisy tabletop with holes punched in it, cropped to widths of both
+// parities (pairs across the image's last columns, windows clamped at its borders), with window
+// sizes that let neighbours differ (the fine window larger than some edge-limited ones, the two
+// edge kinds apart).
+TEST(OrganizedNormals, PixelPairsAreThePixelLoop) {
+  Frame f;
+  LabelledCloud holed = *f.cloud;
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<size_t> pick(0, holed.size() - 1);
+  for (int k = 0; k < 300; ++k) holed[pick(rng)].x = NAN;
+  auto bits = [](float x) {
+    uint32_t b;
+    std::memcpy(&b, &x, sizeof b);
+    return b;
+  };
+  size_t compared = 0, with_normal = 0;
+  for (const int w : {320, 319, 37, 2, 1}) {
+    LabelledCloud cloud;
+    for (int v = 0; v < 240; ++v)
+      for (int u = 0; u < w; ++u) cloud.push_back(holed[static_cast<size_t>(v) * 320 + u]);
+    cloud.width = w;  // push_back left it one row
+    cloud.height = 240;
+    for (const double fine_size : {3.0, 4.5, 0.0}) {
+      for (const double smoothing : {10.0, 7.0}) {
+        OrganizedNormalsParams params;
+        params.smoothing_size_px = smoothing;
+        params.fine_smoothing_size_px = fine_size;
+        params.min_edge_distance_px = 2;
+        params.min_far_edge_distance_px = 0.5;
+        pcl::PointCloud<pcl::Normal> pairs, one;
+        std::vector<Eigen::Vector3f> fine_pairs, fine_one;
+        OrganizedGradientNormals(cloud, f.T, params, &pairs, &fine_pairs);
+        params.pixel_pairs = false;
+        OrganizedGradientNormals(cloud, f.T, params, &one, &fine_one);
+        ASSERT_EQ(pairs.size(), one.size());
+        ASSERT_EQ(fine_pairs.size(), fine_one.size());
+        for (size_t i = 0; i < one.size(); ++i) {
+          for (int c = 0; c < 4; ++c)
+            ASSERT_EQ(bits(pairs[i].data_n[c]), bits(one[i].data_n[c]))
+                << "w " << w << " fine " << fine_size << " smoothing " << smoothing << " pixel " << i << " entry " << c;
+          with_normal += std::isfinite(one[i].normal_x) ? 1 : 0;
+          ++compared;
+        }
+        for (size_t i = 0; i < fine_one.size(); ++i)
+          for (int c = 0; c < 3; ++c)
+            ASSERT_EQ(bits(fine_pairs[i][c]), bits(fine_one[i][c])) << "w " << w << " fine " << fine_size << " pixel " << i;
+      }
+    }
+  }
+  EXPECT_GT(with_normal, 200000u);
+  EXPECT_GT(compared, with_normal);
 }
 
 TEST(OrganizedNormals, InvalidPixelsAndEmptyClouds) {

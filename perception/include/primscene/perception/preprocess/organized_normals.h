@@ -39,6 +39,10 @@ struct OrganizedNormalsParams {
   // A second, finer window edge [px] for `fine_normals` (0: none), shrunk near edges as the first:
   // from the same integral images, it costs one more pair of box sums per pixel.
   double fine_smoothing_size_px = 0.0;
+  // With SSE2, two neighbouring pixels of one window size at a time, each lane the one-pixel
+  // code's double operations in their order (the same normals to the bit; false: one at a time,
+  // which OrganizedNormals.PixelPairsAreThePixelLoop compares them with). Not a config key.
+  bool pixel_pairs = true;
 };
 
 // `cloud` organized (width x height), world frame, NaN where invalid. Writes one normal per pixel
