@@ -68,25 +68,45 @@ class GradientSums {
   std::unique_ptr<double[]> sum_;
 };
 
+// One row's terms from its neighbouring row `next` (the row above in the first pass, below in the
+// second): d = min(d, next[u] + 1, next[u - 1] + 1.4, next[u + 1] + 1.4), where those exist. The
+// terms are independent per pixel; the first and last columns, with one diagonal term, are taken
+// apart, and with SSE2 the others four at a time. No distance is NaN (and min of two floats that
+// are not is either one, so the order of the mins does not matter): every pixel gets the one-pixel
+// loop's distance.
+void ChamferRowTerms(int w, float* row, const float* next) {
+  if (w == 1) {
+    row[0] = std::min(row[0], next[0] + 1.f);
+    return;
+  }
+  row[0] = std::min(std::min(row[0], next[0] + 1.f), next[1] + 1.4f);
+  int u = 1;
+#if defined(__SSE2__)
+  const __m128 one = _mm_set1_ps(1.f), diagonal = _mm_set1_ps(1.4f);
+  for (; u + 4 < w; u += 4) {
+    __m128 d = _mm_min_ps(_mm_add_ps(_mm_loadu_ps(next + u), one), _mm_loadu_ps(row + u));
+    d = _mm_min_ps(_mm_add_ps(_mm_loadu_ps(next + u - 1), diagonal), d);
+    d = _mm_min_ps(_mm_add_ps(_mm_loadu_ps(next + u + 1), diagonal), d);
+    _mm_storeu_ps(row + u, d);
+  }
+#endif
+  for (; u + 1 < w; ++u)
+    row[u] = std::min(std::min(std::min(row[u], next[u] + 1.f), next[u - 1] + 1.4f), next[u + 1] + 1.4f);
+  row[w - 1] = std::min(std::min(row[w - 1], next[w - 1] + 1.f), next[w - 2] + 1.4f);
+}
+
 // Chamfer distance transforms (1 along rows and columns, 1.4 diagonally) of N images `dist` (0 at
-// the sources), two passes each. Each row first takes the terms of the row before (independent per
-// pixel, so they vectorise), then the sweep along the row, a chain of one addition and one min per
-// pixel: the N images' sweeps run in one loop, so that their chains overlap. min is order-free, so
-// each image gets the usual pass exactly.
+// the sources), two passes each. Each row first takes the terms of the row before (ChamferRowTerms),
+// then the sweep along the row, a chain of one addition and one min per pixel: the N images'
+// sweeps run in one loop, so that their chains overlap. Each image gets the usual pass exactly.
 template <size_t N>
 void ChamferDistances(int w, int h, const std::array<float*, N>& dist) {
   for (int v = 0; v < h; ++v) {
-    for (size_t k = 0; k < N; ++k) {
-      float* row = dist[k] + static_cast<size_t>(v) * w;
-      if (v == 0) continue;
-      const float* up = row - w;
-      for (int u = 0; u < w; ++u) {
-        float d = std::min(row[u], up[u] + 1.f);
-        if (u > 0) d = std::min(d, up[u - 1] + 1.4f);
-        if (u + 1 < w) d = std::min(d, up[u + 1] + 1.4f);
-        row[u] = d;
+    if (v > 0)
+      for (size_t k = 0; k < N; ++k) {
+        float* row = dist[k] + static_cast<size_t>(v) * w;
+        ChamferRowTerms(w, row, row - w);
       }
-    }
     for (int u = 1; u < w; ++u)
       for (size_t k = 0; k < N; ++k) {
         float* row = dist[k] + static_cast<size_t>(v) * w;
@@ -94,17 +114,11 @@ void ChamferDistances(int w, int h, const std::array<float*, N>& dist) {
       }
   }
   for (int v = h - 1; v >= 0; --v) {
-    for (size_t k = 0; k < N; ++k) {
-      float* row = dist[k] + static_cast<size_t>(v) * w;
-      if (v + 1 == h) continue;
-      const float* down = row + w;
-      for (int u = 0; u < w; ++u) {
-        float d = std::min(row[u], down[u] + 1.f);
-        if (u > 0) d = std::min(d, down[u - 1] + 1.4f);
-        if (u + 1 < w) d = std::min(d, down[u + 1] + 1.4f);
-        row[u] = d;
+    if (v + 1 < h)
+      for (size_t k = 0; k < N; ++k) {
+        float* row = dist[k] + static_cast<size_t>(v) * w;
+        ChamferRowTerms(w, row, row + w);
       }
-    }
     for (int u = w - 2; u >= 0; --u)
       for (size_t k = 0; k < N; ++k) {
         float* row = dist[k] + static_cast<size_t>(v) * w;
@@ -146,44 +160,84 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   // object); the farther one and invalid pixels (shadows, out of range) bound a surface that is
   // only cut off. `near_dist`: distance to the nearest occluder-side pixel; `far_dist`: to the
   // nearest other edge pixel.
-  const float factor = static_cast<float>(params.max_depth_change_factor);
+  //
+  // A pair of neighbours (a, b), a left of or above b, is a jump where both are valid and
+  // |d_a - d_b| > 2 factor (|d_a| + 1) (PCL's rule). Invalid pixels have a NaN depth, so the test
+  // is false for a pair with one; a valid pixel next to an invalid one is an edge pixel of the far
+  // kind (PCL's rule counts the pair as a jump; nothing occludes it that the sensor saw). Each
+  // pixel's marks come from its up to four pairs at once, so both arrays are written in one pass.
+  const float factor2 = 2.f * static_cast<float>(params.max_depth_change_factor);
   const float far = static_cast<float>(w + h);
-  std::vector<float> near_dist(n, far), far_dist(n, far);
-  // The finite flags and plain pointers: a pixel's depth is finite exactly when its point is.
-  const uint8_t* const ok = finite.data();
+  std::vector<float> near_dist(n), far_dist(n);
   const float* const dep = depth.data();
   float* const near_d = near_dist.data();
   float* const far_d = far_dist.data();
-  auto jump = [=](size_t a, size_t b) {  // a is a finite pixel
-    const float da = dep[a], db = dep[b];
-    return ok[b] && std::abs(da - db) > 2.f * factor * (std::abs(da) + 1.f);
-  };
   // With one threshold for both kinds (PCL's rule) the kinds need not be told apart: every edge
   // pixel goes into far_dist, near_dist stays `far`, and one distance transform is saved.
   const bool two_kinds = params.min_edge_distance_px != params.min_far_edge_distance_px;
-  auto mark_jump = [=](size_t a, size_t b) {
-    if (!jump(a, b)) return;
-    (two_kinds && dep[a] < dep[b] ? near_d[a] : far_d[a]) = 0;
-    (two_kinds && dep[b] < dep[a] ? near_d[b] : far_d[b]) = 0;
-  };
-  for (int v = 0; v < h; ++v)
-    for (int u = 0; u < w; ++u) {
-      const size_t i = static_cast<size_t>(v) * w + u;
-      if (!ok[i]) {
-        far_d[i] = 0;
-        continue;
+  auto edge_marks = [=](int u, int v) {
+    const size_t i = static_cast<size_t>(v) * w + u;
+    const float d = dep[i];
+    bool near = false, far_kind = !(d == d);  // an invalid pixel is an edge pixel
+    // The pair with neighbour depth dn (if it exists), this pixel being its a or its b.
+    auto pair = [&](bool exists, float dn, bool this_is_a) {
+      if (!exists) return;
+      if (!(dn == dn)) {
+        far_kind = true;
+        return;
       }
-      // A valid pixel next to an invalid one: PCL's rule counts the pair as a jump; the valid
-      // pixel is then an edge pixel of the far kind (nothing occludes it that the sensor saw).
-      if ((u + 1 < w && !ok[i + 1]) || (v + 1 < h && !ok[i + w]) || (u > 0 && !ok[i - 1]) || (v > 0 && !ok[i - w]))
-        far_d[i] = 0;
-      if (u + 1 < w) mark_jump(i, i + 1);
-      if (v + 1 < h) mark_jump(i, i + w);
+      const float da = this_is_a ? d : dn, db = this_is_a ? dn : d;
+      if (!(std::abs(da - db) > factor2 * (std::abs(da) + 1.f))) return;
+      // The nearer pixel of a jump is of the near kind (when the kinds differ), the farther one of the far kind.
+      (two_kinds && d < dn ? near : far_kind) = true;
+    };
+    pair(u > 0, u > 0 ? dep[i - 1] : 0.f, false);
+    pair(u + 1 < w, u + 1 < w ? dep[i + 1] : 0.f, true);
+    pair(v > 0, v > 0 ? dep[i - w] : 0.f, false);
+    pair(v + 1 < h, v + 1 < h ? dep[i + w] : 0.f, true);
+    near_d[i] = near ? 0.f : far;
+    far_d[i] = far_kind ? 0.f : far;
+  };
+  for (int v = 0; v < h; ++v) {
+    int u = 0;
+#if defined(__SSE2__)
+    // The inner rows' inner pixels four at a time, every pair there existing: the one-pixel rule
+    // in float lanes (a NaN compares false, as above).
+    if (params.pixel_pairs && v > 0 && v + 1 < h) {
+      edge_marks(0, v);
+      u = 1;
+      const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), one = _mm_set1_ps(1.f);
+      const __m128 f2 = _mm_set1_ps(factor2), far4 = _mm_set1_ps(far);
+      const __m128 two = _mm_castsi128_ps(_mm_set1_epi32(two_kinds ? -1 : 0));
+      for (; u + 4 < w; u += 4) {
+        const size_t i = static_cast<size_t>(v) * w + u;
+        const __m128 d = _mm_loadu_ps(dep + i);
+        __m128 near = _mm_setzero_ps();
+        __m128 far_kind = _mm_cmpunord_ps(d, d);
+        auto pair = [&](__m128 dn, bool this_is_a) {
+          far_kind = _mm_or_ps(far_kind, _mm_cmpunord_ps(dn, dn));
+          const __m128 da = this_is_a ? d : dn, db = this_is_a ? dn : d;
+          const __m128 jump = _mm_cmpgt_ps(_mm_and_ps(_mm_sub_ps(da, db), abs_mask),
+                                           _mm_mul_ps(f2, _mm_add_ps(_mm_and_ps(da, abs_mask), one)));
+          const __m128 nearer = _mm_and_ps(two, _mm_cmplt_ps(d, dn));
+          near = _mm_or_ps(near, _mm_and_ps(jump, nearer));
+          far_kind = _mm_or_ps(far_kind, _mm_andnot_ps(nearer, jump));
+        };
+        pair(_mm_loadu_ps(dep + i - 1), false);
+        pair(_mm_loadu_ps(dep + i + 1), true);
+        pair(_mm_loadu_ps(dep + i - w), false);
+        pair(_mm_loadu_ps(dep + i + w), true);
+        _mm_storeu_ps(near_d + i, _mm_andnot_ps(near, far4));
+        _mm_storeu_ps(far_d + i, _mm_andnot_ps(far_kind, far4));
+      }
     }
+#endif
+    for (; u < w; ++u) edge_marks(u, v);
+  }
   if (two_kinds) ChamferDistances<2>(w, h, {near_d, far_d});
   else ChamferDistances<1>(w, h, {far_d});
 
-  const GradientSums sums(w, h, p.data(), ok);
+  const GradientSums sums(w, h, p.data(), finite.data());
 
   // Mean gradients over PCL's window: s x s pixels from floor(s / 2) before the pixel, s the
   // window size limited by the distance to the nearest edge; the differences then reach at most

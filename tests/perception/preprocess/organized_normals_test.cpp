@@ -214,11 +214,13 @@ TEST(OrganizedNormals, FineWindowKeepsANarrowFaceNextToACrease) {
   EXPECT_TRUE(untouched.empty());
 }
 
-// Two neighbouring pixels at a time (the default) give the one-pixel loop's normals and fine
-// normals to the bit: on the noisy tabletop with holes punched in it, cropped to widths of both
-// parities (pairs across the image's last columns, windows clamped at its borders), with window
-// sizes that let neighbours differ (the fine window larger than some edge-limited ones, the two
-// edge kinds apart).
+// Two neighbouring pixels at a time (the default; the depth edges' marks four at a time) give the
+// one-pixel loops' normals and fine normals to the bit: on the noisy tabletop (its boxes' depth
+// jumps) with holes punched in it, cropped to widths of both parities (pairs across the image's
+// last columns, windows clamped at its borders), with window sizes that let neighbours differ
+// (the fine window larger than some edge-limited ones), with the two edge kinds apart and as one.
+// (The box sums are exact in double for clouds like these, so their order does not show here;
+// each lane's operations are the one-pixel code's anyway.)
 TEST(OrganizedNormals, PixelPairsAreThePixelLoop) {
   Frame f;
   LabelledCloud holed = *f.cloud;
@@ -243,7 +245,8 @@ TEST(OrganizedNormals, PixelPairsAreThePixelLoop) {
         params.smoothing_size_px = smoothing;
         params.fine_smoothing_size_px = fine_size;
         params.min_edge_distance_px = 2;
-        params.min_far_edge_distance_px = 0.5;
+        // The two edge kinds apart, and (with the larger windows) one kind as in PCL.
+        params.min_far_edge_distance_px = smoothing == 10.0 ? 0.5 : 2.0;
         pcl::PointCloud<pcl::Normal> pairs, one;
         std::vector<Eigen::Vector3f> fine_pairs, fine_one;
         OrganizedGradientNormals(cloud, f.T, params, &pairs, &fine_pairs);
