@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>  // SSE2 (every x86-64): MsacInFours
@@ -11,6 +12,10 @@ namespace primscene::perception {
 namespace {
 
 #if defined(__SSE2__)
+// The set bits of a four-lane mask: __builtin_popcount without -mpopcnt is a call into libgcc
+// (1.5M instructions a kitchen frame).
+constexpr uint8_t kLanesSet[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+
 // ScoreAs' msac loop for four points at a time, one in each lane of SSE's float quadruples:
 // in each lane the scalar loop's operations in its order (Eigen's dot products and squared norms
 // of float 3-vectors sum x + (y + z); on a tie std::min / std::max and SSE's min / max pick
@@ -73,7 +78,7 @@ bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vec
     const __m128 x = _mm_div_ps(_mm_min_ps(d, band), band);
     _mm_store_ps(weight, _mm_mul_ps(_mm_sub_ps(one, _mm_mul_ps(x, x)), _mm_and_ps(in, one)));
     for (float w : weight) *value += w;
-    *count += static_cast<size_t>(__builtin_popcount(static_cast<unsigned>(_mm_movemask_ps(in))));
+    *count += kLanesSet[_mm_movemask_ps(in)];
   }
   return true;
 }
