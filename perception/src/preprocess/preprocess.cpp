@@ -266,49 +266,57 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
         }
       }
     };
+    auto map_back_row = [&](int v) {
+      int* map = &out.from_input[static_cast<size_t>(v) * w];
+      const LabelledPoint* in = &input[static_cast<size_t>(v) * w];
+      const int bv = v / s, sv = 2 * (v % s) < s ? -1 : 1;
+      for (int u = 0; u < w; ++u) {
+#if defined(__SSE2__)
+        // Most pixels are mapped: four at a time past them (a branch per pixel mispredicts at
+        // every scattered unmapped one).
+        while (u + 4 <= w && _mm_movemask_ps(_mm_castsi128_ps(
+                                 _mm_loadu_si128(reinterpret_cast<const __m128i*>(map + u)))) == 0)
+          u += 4;
+        if (u == w) break;
+#endif
+        if (map[u] >= 0 || !Finite(in[u])) continue;
+        const Eigen::Vector3f q = in[u].getVector3fMap();
+        const int bu = u / s, su = 2 * (u % s) < s ? -1 : 1;
+        float best_d2 = std::numeric_limits<float>::infinity();
+        for (const auto& [du, dv] : {std::pair<int, int>{su, 0}, {0, sv}, {su, sv}}) {
+          const int nu = bu + du, nv = bv + dv;
+          if (nu < 0 || nv < 0 || nu >= ws || nv >= hs) continue;
+          const LabelledPoint& b = (*out.cloud)[static_cast<size_t>(nv) * ws + nu];
+          if (!Finite(b)) continue;
+          const Eigen::Vector3f pb = b.getVector3fMap();
+          const float max_d = d0 + k2 * (pb - c).squaredNorm();
+          const float d2 = (q - pb).squaredNorm();
+          if (d2 <= max_d * max_d && d2 < best_d2) {
+            best_d2 = d2;
+            map[u] = nv * ws + nu;
+          }
+        }
+      }
+    };
+    // The input rows of block row bv (each candidate block made).
+    auto map_back_block_row = [&](int bv) {
+      if (!config.subsample.map_back_neighbours) return;
+      for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) map_back_row(v);
+    };
+    // subsample.map_back_neighbours: a finite pixel its own block did not take tries the three
+    // neighbouring blocks on its side (left or right, above or below: the nearer ones), the nearest
+    // point within that block's map-back distance winning. Each candidate must be final (mean,
+    // crop and arm boxes applied): a row of blocks' pixels are mapped back once the row below it is
+    // made, while their input rows are still in the cache (after the whole image, every read of an
+    // unmapped pixel missed it).
     for (int bv = 0; bv < hs; ++bv) {
       if (s == 2) block_row(std::integral_constant<int, 2>{}, bv);
       else block_row(s, bv);
       if (colour_edges && !grey_in_blocks)
         for (int v = bv * s; v < std::min(h, (bv + 1) * s); ++v) grey_row(v);
+      if (bv > 0) map_back_block_row(bv - 1);
     }
-    // subsample.map_back_neighbours: a finite pixel its own block did not take tries the three
-    // neighbouring blocks on its side (left or right, above or below: the nearer ones), the nearest
-    // point within that block's map-back distance winning. After every block is made, so each
-    // candidate is final (mean, crop and arm boxes applied).
-    if (config.subsample.map_back_neighbours)
-      for (int v = 0; v < h; ++v) {
-        int* map = &out.from_input[static_cast<size_t>(v) * w];
-        const LabelledPoint* in = &input[static_cast<size_t>(v) * w];
-        const int bv = v / s, sv = 2 * (v % s) < s ? -1 : 1;
-        for (int u = 0; u < w; ++u) {
-#if defined(__SSE2__)
-          // Most pixels are mapped: four at a time past them (a branch per pixel mispredicts at
-          // every scattered unmapped one).
-          while (u + 4 <= w && _mm_movemask_ps(_mm_castsi128_ps(
-                                   _mm_loadu_si128(reinterpret_cast<const __m128i*>(map + u)))) == 0)
-            u += 4;
-          if (u == w) break;
-#endif
-          if (map[u] >= 0 || !Finite(in[u])) continue;
-          const Eigen::Vector3f q = in[u].getVector3fMap();
-          const int bu = u / s, su = 2 * (u % s) < s ? -1 : 1;
-          float best_d2 = std::numeric_limits<float>::infinity();
-          for (const auto& [du, dv] : {std::pair<int, int>{su, 0}, {0, sv}, {su, sv}}) {
-            const int nu = bu + du, nv = bv + dv;
-            if (nu < 0 || nv < 0 || nu >= ws || nv >= hs) continue;
-            const LabelledPoint& b = (*out.cloud)[static_cast<size_t>(nv) * ws + nu];
-            if (!Finite(b)) continue;
-            const Eigen::Vector3f pb = b.getVector3fMap();
-            const float max_d = d0 + k2 * (pb - c).squaredNorm();
-            const float d2 = (q - pb).squaredNorm();
-            if (d2 <= max_d * max_d && d2 < best_d2) {
-              best_d2 = d2;
-              map[u] = nv * ws + nu;
-            }
-          }
-        }
-      }
+    if (hs > 0) map_back_block_row(hs - 1);
     out.cloud->width = static_cast<uint32_t>(ws);
     out.cloud->height = static_cast<uint32_t>(hs);
   } else {

@@ -201,6 +201,22 @@ TEST(Preprocess, StepTwoBlocksAndGreyAreThePlainRulesToTheBit) {
   EXPECT_GT(means, 100);  // the cloud has blocks of every kind
   EXPECT_GT(firsts, 100);
   EXPECT_GT(unmapped, 100);
+  // With the neighbours' map-back too, a pixel that is not finite takes no point (-1), and every
+  // other entry is -1 or a processed point.
+  config.subsample.map_back_neighbours = true;
+  const auto with_neighbours = Preprocess(c, Eigen::Isometry3d::Identity(), {}, config);
+  int not_finite = 0;
+  for (size_t i = 0; i < c.size(); ++i) {
+    const int j = with_neighbours.from_input[i];
+    ASSERT_GE(j, -1) << "pixel " << i;
+    ASSERT_LT(j, static_cast<int>(with_neighbours.cloud->size())) << "pixel " << i;
+    if (!std::isfinite(c[i].x)) {
+      EXPECT_EQ(j, -1) << "pixel " << i;
+      ++not_finite;
+    }
+  }
+  EXPECT_GT(not_finite, 100);
+  config.subsample.map_back_neighbours = false;
 
   cv::Mat grey(h, w, CV_8UC1), edges;
   for (int v = 0; v < h; ++v)
