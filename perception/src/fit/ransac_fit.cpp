@@ -1271,7 +1271,37 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   double* const bands = m.band_of.data();
   uint8_t* const usable = m.usable.data();
   uint8_t* const has_normal = m.has_normal.data();
-  for (size_t i = 0; i < n; ++i) {
+  // Each point's copy, band and flags; with SSE2 two points at a time, the bands in double pairs
+  // (Band's operations in its order in each lane, Eigen's squared norm (x + y) + z) and the
+  // finite tests as x - x == 0 in float lanes (false for NaN and infinity alike).
+  size_t first = 0;  // the points from here on take the scalar loop
+#if defined(__SSE2__)
+  {
+    using pairs::V;
+    const V threshold = pairs::All(config.distance_threshold_m), per_m2 = pairs::All(config.distance_threshold_per_m2);
+    const V ex = pairs::All(m.sensor[0]), ey = pairs::All(m.sensor[1]), ez = pairs::All(m.sensor[2]);
+    const __m128 xyz = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0)), w1 = _mm_setr_ps(0.f, 0.f, 0.f, 1.f);
+    const __m128 zero = _mm_setzero_ps();
+    auto finite = [zero](__m128 v) { return _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(v, v), zero)); };
+    for (; first + 2 <= n; first += 2) {
+      const size_t i = first;
+      const __m128 p0 = _mm_loadu_ps(&in_points[i].x), p1 = _mm_loadu_ps(&in_points[i + 1].x);
+      _mm_storeu_ps(&out_points[i].x, _mm_or_ps(_mm_and_ps(p0, xyz), w1));  // (x, y, z, 1)
+      _mm_storeu_ps(&out_points[i + 1].x, _mm_or_ps(_mm_and_ps(p1, xyz), w1));
+      V x, y, z;
+      pairs::FromFloats(p0, p1, &x, &y, &z);
+      const V d2 = pairs::SquaredNorm(_mm_sub_pd(x, ex), _mm_sub_pd(y, ey), _mm_sub_pd(z, ez));
+      _mm_storeu_pd(&bands[i], _mm_add_pd(threshold, _mm_mul_pd(per_m2, d2)));
+      const __m128 n0 = _mm_loadu_ps(&in_normals[i].normal_x), n1 = _mm_loadu_ps(&in_normals[i + 1].normal_x);
+      const int fp0 = finite(p0), fp1 = finite(p1), fn0 = finite(n0), fn1 = finite(n1);
+      usable[i] = (fp0 & 7) == 7 && (fn0 & 1);
+      usable[i + 1] = (fp1 & 7) == 7 && (fn1 & 1);
+      has_normal[i] = (fn0 & 7) == 7;
+      has_normal[i + 1] = (fn1 & 7) == 7;
+    }
+  }
+#endif
+  for (size_t i = first; i < n; ++i) {
     const LabelledPoint& p = in_points[i];
     pcl::PointXYZ& q = out_points[i];
     q.x = p.x;
@@ -1284,19 +1314,25 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
   m.xyz->width = static_cast<uint32_t>(m.xyz->size());
   m.xyz->height = 1;
   if (cloud.organized && config.border_px > 0 && cloud.cloud->height >= 2) {
+    // Each border point (finite, without a normal) marks its 3 x 3 pixels: a dilation of the
+    // border points, as an OR over each pixel's column of three and then along the row (no branch
+    // per pixel; the same marks as marking each border point's neighbours).
     const int width = static_cast<int>(cloud.cloud->width), height = static_cast<int>(cloud.cloud->height);
+    const size_t wd = static_cast<size_t>(width);
+    std::vector<char> border(n);
+    for (size_t i = 0; i < n; ++i) border[i] = std::isfinite(in_points[i].x) & !has_normal[i];
     m.near_band.assign(n, 0);
-    char* const near = m.near_band.data();
-    for (int v = 0; v < height; ++v)
-      for (int u = 0; u < width; ++u) {
-        const size_t i = static_cast<size_t>(v) * width + u;
-        if (!std::isfinite(in_points[i].x) || has_normal[i]) continue;  // a border point has none
-        for (int dv = -1; dv <= 1; ++dv)
-          for (int du = -1; du <= 1; ++du) {
-            const int uu = u + du, vv = v + dv;
-            if (uu >= 0 && vv >= 0 && uu < width && vv < height) near[static_cast<size_t>(vv) * width + uu] = 1;
-          }
-      }
+    std::vector<char> column(wd);
+    for (int v = 0; v < height; ++v) {
+      const char* const row = &border[static_cast<size_t>(v) * wd];
+      const char* const up = v > 0 ? row - wd : row;
+      const char* const down = v + 1 < height ? row + wd : row;
+      for (size_t u = 0; u < wd; ++u) column[u] = static_cast<char>(up[u] | row[u] | down[u]);
+      char* const near = &m.near_band[static_cast<size_t>(v) * wd];
+      near[0] = static_cast<char>(column[0] | (wd > 1 ? column[1] : 0));
+      for (size_t u = 1; u + 1 < wd; ++u) near[u] = static_cast<char>(column[u - 1] | column[u] | column[u + 1]);
+      if (wd > 1) near[wd - 1] = static_cast<char>(column[wd - 2] | column[wd - 1]);
+    }
   }
   const double w = config.normal_distance_weight;
   // Each model reads the cloud's normals with the same weight; constructed without
