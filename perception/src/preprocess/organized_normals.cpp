@@ -33,34 +33,51 @@ class GradientSums {
     for (int k = 0; k < 6; ++k) std::fill(&sum_[k * plane_], &sum_[k * plane_] + stride_, 0.0);
     const size_t step_v = static_cast<size_t>(w);
     for (int v = 0; v < h; ++v) {
-      const size_t above = static_cast<size_t>(v) * stride_, out = above + stride_;
-      for (int k = 0; k < 6; ++k) sum_[k * plane_ + out] = 0;
-      double r[6] = {0, 0, 0, 0, 0, 0};
-      const bool inner_row = v > 0 && v + 1 < h;
-      for (int u = 0; u < w; ++u) {
-        if (inner_row && u > 0 && u + 1 < w) {
-          const size_t i = static_cast<size_t>(v) * w + u;
-          if (finite[i + 1] & finite[i - 1]) {
-            const Eigen::Vector3f d = 0.5f * (p[i + 1] - p[i - 1]);
-            r[0] += static_cast<double>(d[0]);
-            r[1] += static_cast<double>(d[1]);
-            r[2] += static_cast<double>(d[2]);
-          }
-          if (finite[i + step_v] & finite[i - step_v]) {
-            const Eigen::Vector3f d = 0.5f * (p[i + step_v] - p[i - step_v]);
-            r[3] += static_cast<double>(d[0]);
-            r[4] += static_cast<double>(d[1]);
-            r[5] += static_cast<double>(d[2]);
-          }
-        }
-        const size_t a = above + static_cast<size_t>(u) + 1, o = out + static_cast<size_t>(u) + 1;
-        for (int k = 0; k < 6; ++k) sum_[k * plane_ + o] = sum_[k * plane_ + a] + r[k];
+      // Each plane's row above and this row, from their entry for pixel 0.
+      const double* above[6];
+      double* out[6];
+      for (int k = 0; k < 6; ++k) {
+        above[k] = &sum_[k * plane_ + static_cast<size_t>(v) * stride_ + 1];
+        out[k] = &sum_[k * plane_ + static_cast<size_t>(v + 1) * stride_ + 1];
+        out[k][-1] = 0;
       }
+      double r0 = 0, r1 = 0, r2 = 0, r3 = 0, r4 = 0, r5 = 0;
+      auto store = [&](int u) {
+        out[0][u] = above[0][u] + r0;
+        out[1][u] = above[1][u] + r1;
+        out[2][u] = above[2][u] + r2;
+        out[3][u] = above[3][u] + r3;
+        out[4][u] = above[4][u] + r4;
+        out[5][u] = above[5][u] + r5;
+      };
+      if (v == 0 || v + 1 == h) {  // an outer row: every difference zero
+        for (int u = 0; u < w; ++u) store(u);
+        continue;
+      }
+      store(0);
+      for (int u = 1; u + 1 < w; ++u) {
+        const size_t i = static_cast<size_t>(v) * w + u;
+        if (finite[i + 1] & finite[i - 1]) {
+          const Eigen::Vector3f d = 0.5f * (p[i + 1] - p[i - 1]);
+          r0 += static_cast<double>(d[0]);
+          r1 += static_cast<double>(d[1]);
+          r2 += static_cast<double>(d[2]);
+        }
+        if (finite[i + step_v] & finite[i - step_v]) {
+          const Eigen::Vector3f d = 0.5f * (p[i + step_v] - p[i - step_v]);
+          r3 += static_cast<double>(d[0]);
+          r4 += static_cast<double>(d[1]);
+          r5 += static_cast<double>(d[2]);
+        }
+        store(u);
+      }
+      if (w > 1) store(w - 1);
     }
   }
   // Component k's plane; entry (u, v) at Index(u, v).
   const double* Plane(int k) const { return &sum_[static_cast<size_t>(k) * plane_]; }
   size_t Index(int u, int v) const { return static_cast<size_t>(v) * stride_ + static_cast<size_t>(u); }
+  size_t stride() const { return stride_; }
 
  private:
   size_t stride_;  // entries per row: w + 1
@@ -279,12 +296,15 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
   // border (so the second's corners are the first's one entry on): lane j is pixel u + j, its
   // lanes' operations those of window_normal in its order.
   using pairs::V;
-  auto window_normal_pair = [&](int u, int v, int size_px, V* nx, V* ny, V* nz) {
-    int u0, u1, v0, v1;
-    columns(u, size_px, &u0, &u1);
-    rows(v, size_px, &v0, &v1);
-    const size_t a = sums.Index(u1 + 1, v1 + 1), b = sums.Index(u0, v1 + 1), c = sums.Index(u1 + 1, v0),
-                 d = sums.Index(u0, v0);
+  // The row's window corners' row offsets for each window size (0 up to the largest), set at each
+  // row: entry (u, v) of a plane is at v stride + u.
+  const int max_px = std::max(static_cast<int>(size), static_cast<int>(fine_size));
+  std::vector<size_t> row_top(static_cast<size_t>(max_px) + 1), row_bottom(static_cast<size_t>(max_px) + 1);
+  auto window_normal_pair = [&](int u, int size_px, V* nx, V* ny, V* nz) {
+    const int u0 = u - size_px / 2, u1 = u0 + size_px - 1;  // not clamped (unclamped_pair)
+    const size_t top = row_top[static_cast<size_t>(size_px)], bottom = row_bottom[static_cast<size_t>(size_px)];
+    const size_t a = bottom + static_cast<size_t>(u1 + 1), b = bottom + static_cast<size_t>(u0),
+                 c = top + static_cast<size_t>(u1 + 1), d = top + static_cast<size_t>(u0);
     V g[6];
     for (int k = 0; k < 6; ++k) {
       const double* t = sums.Plane(k);
@@ -327,6 +347,14 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
     if (fine_out) fine_out[i] = (s <= fine_size ? normal : window_normal(u, v, fine_size)).cast<float>();
   };
   for (int v = 0; v < h; ++v) {
+#if defined(__SSE2__)
+    for (int size_px = 0; size_px <= max_px; ++size_px) {
+      int v0, v1;
+      rows(v, size_px, &v0, &v1);
+      row_top[static_cast<size_t>(size_px)] = sums.Index(0, v0);
+      row_bottom[static_cast<size_t>(size_px)] = sums.Index(0, v1 + 1);
+    }
+#endif
     for (int u = 0; u < w; ++u) {
       const size_t i = static_cast<size_t>(v) * w + u;
       // The nearest edge pixel decides the pixel's side (and threshold); the window, the distance
@@ -346,7 +374,7 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
       if (in_pairs && u + 1 < w && row_size[static_cast<size_t>(u) + 1] != 0 &&
           static_cast<int>(row_size[static_cast<size_t>(u) + 1]) == size_px && unclamped_pair(u, size_px)) {
         V nx, ny, nz;
-        window_normal_pair(u, v, size_px, &nx, &ny, &nz);
+        window_normal_pair(u, size_px, &nx, &ny, &nz);
         _mm_storeu_pd(&row_nx[static_cast<size_t>(u)], nx);
         _mm_storeu_pd(&row_ny[static_cast<size_t>(u)], ny);
         _mm_storeu_pd(&row_nz[static_cast<size_t>(u)], nz);
@@ -358,7 +386,7 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
           // windows are their windows). The fine windows lie inside the windows, so they are not
           // clamped either.
           V fx = nx, fy = ny, fz = nz;
-          if (size_px > fine_px) window_normal_pair(u, v, fine_px, &fx, &fy, &fz);
+          if (size_px > fine_px) window_normal_pair(u, fine_px, &fx, &fy, &fz);
           alignas(16) float f[3][4];
           _mm_store_ps(f[0], _mm_cvtpd_ps(fx));
           _mm_store_ps(f[1], _mm_cvtpd_ps(fy));
