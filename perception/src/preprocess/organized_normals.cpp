@@ -19,9 +19,9 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 // dy), one plane per component: dx's x, y, z, then dy's. Each plane is (w + 1) x (h + 1) doubles,
 // row 0 and each row's first entry 0, so two neighbouring pixels' windows read each corner of a
 // plane as one pair. Built in one pass over the pixels, each component's running row sum in a
-// local of its own (kept in a vector on the stack they made every pixel wait on the last one's
-// store): the same additions in the same order as one table per image, so the same sums to the
-// bit. A difference is zero on the image's outer rows and columns (as in PCL) and counts as zero
+// local of its own (held in a vector on the stack, the sums made every pixel wait on the last
+// one's store): the same additions in the same order as one table per image, so the same sums to
+// the bit. A difference is zero on the image's outer rows and columns (as in PCL) and counts as zero
 // where either of its points is not finite; a finite one is (coordinates in metres do not
 // overflow).
 class GradientSums {
@@ -77,7 +77,6 @@ class GradientSums {
   // Component k's plane; entry (u, v) at Index(u, v).
   const double* Plane(int k) const { return &sum_[static_cast<size_t>(k) * plane_]; }
   size_t Index(int u, int v) const { return static_cast<size_t>(v) * stride_ + static_cast<size_t>(u); }
-  size_t stride() const { return stride_; }
 
  private:
   size_t stride_;  // entries per row: w + 1

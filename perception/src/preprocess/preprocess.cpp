@@ -306,7 +306,7 @@ PreprocessedCloud Preprocess(const LabelledCloud& input, const Eigen::Isometry3d
     // subsample.map_back_neighbours: a finite pixel its own block did not take tries the three
     // neighbouring blocks on its side (left or right, above or below: the nearer ones), the nearest
     // point within that block's map-back distance winning. Each candidate must be final (mean,
-    // crop and arm boxes applied): a row of blocks' pixels are mapped back once the row below it is
+    // crop and arm boxes applied): a row of blocks' pixels is mapped back once the row below it is
     // made, while their input rows are still in the cache (after the whole image, every read of an
     // unmapped pixel missed it).
     for (int bv = 0; bv < hs; ++bv) {
