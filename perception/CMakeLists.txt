@@ -12,6 +12,7 @@ add_library(primscene_perception
   src/preprocess/organized_normals.cpp
   src/segment/organized.cpp
   src/segment/plane_joins.cpp
+  src/segment/sensor_frame.cpp
   src/segment/labels.cpp
   src/segment/lccp.cpp
   src/segment/supervoxels.cpp

@@ -58,6 +58,7 @@ primscene_add_test(extraction_test perception/fit/extraction_test.cpp LIBS prims
 primscene_add_test(segmentation_test perception/segment/segmentation_test.cpp LIBS primscene::perception LABELS unit
   OPEN "All/Backends.TabletopObjectsInOwnSegmentsWithRightTypes/lccp")
 primscene_add_test(plane_joins_test perception/segment/plane_joins_test.cpp LIBS primscene::perception LABELS unit)
+primscene_add_test(sensor_frame_test perception/segment/sensor_frame_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(supervoxels_test perception/segment/supervoxels_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(registry_test perception/segment/registry_test.cpp LIBS primscene::perception LABELS unit)
 primscene_add_test(preprocess_test perception/preprocess/preprocess_test.cpp LIBS primscene::perception LABELS unit)

@@ -21,6 +21,7 @@
 #include "primscene/perception/core/select.h"
 #include "primscene/perception/segment/plane_joins.h"
 #include "primscene/perception/segment/segmentation.h"
+#include "primscene/perception/segment/sensor_frame.h"
 
 namespace primscene::perception {
 namespace {
@@ -319,28 +320,9 @@ Segmentation SegmentOrganized(const PreprocessedCloud& in, const OrganizedConfig
   // the depth: run it in the sensor frame (in the world frame a floor at z = 0 gets a zero threshold
   // and falls apart into fragments), and bring the planes back to the world afterwards.
   const Eigen::Isometry3f T_sw = in.T_world_sensor.inverse().cast<float>();
-  const Eigen::Matrix3f R_sw = T_sw.linear();
   pcl::PointCloud<pcl::PointXYZ>::Ptr xyz(new pcl::PointCloud<pcl::PointXYZ>);
   pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
-  xyz->resize(in.cloud->size());
-  xyz->width = in.cloud->width;
-  xyz->height = in.cloud->height;
-  xyz->is_dense = false;
-  normals->resize(in.cloud->size());
-  normals->width = in.cloud->width;
-  normals->height = in.cloud->height;
-  for (size_t i = 0; i < in.cloud->size(); ++i) {
-    const auto& n = (*in.normals)[i];
-    auto& q = (*normals)[i];
-    q.curvature = n.curvature;
-    if (!std::isfinite(n.normal_x) || !std::isfinite((*in.cloud)[i].x)) {
-      (*xyz)[i].x = (*xyz)[i].y = (*xyz)[i].z = NAN;
-      q.normal_x = q.normal_y = q.normal_z = NAN;
-      continue;
-    }
-    (*xyz)[i].getVector3fMap() = T_sw * (*in.cloud)[i].getVector3fMap();
-    q.getNormalVector3fMap() = R_sw * n.getNormalVector3fMap();
-  }
+  ToSensorFrame(*in.cloud, *in.normals, T_sw, xyz.get(), normals.get());
 
   const std::vector<uint8_t>* edges = in.colour_edge.size() == xyz->size() ? &in.colour_edge : nullptr;
   const PlaneRegions planes = config.plane_regions == "pcl" ? PlaneRegionsPcl(xyz, normals, edges, config)
