@@ -154,8 +154,11 @@ PlaneRegions PlaneRegionsPcl(const pcl::PointCloud<pcl::PointXYZ>::Ptr& xyz,
 //  - refinement: a pass left to right and down, one right to left and up, labels changed in
 //    place as they go; a pass skips the vertical test of a pixel whose horizontal neighbour is
 //    invalid, and the second pass's first column pairs with the previous row's last pixel.
-PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz, const pcl::PointCloud<pcl::Normal>& normals,
-                             const std::vector<uint8_t>* edges, const OrganizedConfig& config) {
+// Kept out of line (GCC inlined it into its one caller once that shrank) so that
+// scripts/profile_extract.sh can still count it as a stage.
+__attribute__((noinline)) PlaneRegions PlaneRegionsOwn(const pcl::PointCloud<pcl::PointXYZ>& xyz,
+                                                       const pcl::PointCloud<pcl::Normal>& normals,
+                                                       const std::vector<uint8_t>* edges, const OrganizedConfig& config) {
   const int w = static_cast<int>(xyz.width), h = static_cast<int>(xyz.height);
   const size_t n = xyz.size();
   std::vector<float> plane_d(n);
