@@ -84,6 +84,16 @@ callgrind_annotate --inclusive=yes "$work/callgrind.out" 2>/dev/null | awk -v n=
       }
   }
   END {
-    for (i = 1; i <= stages; ++i)
-      if (i in count) printf "%-34s %10.1f M\n", name[i], count[i] / n / 1e6
+    # A stage whose function does not appear (of another backend, or inlined into its caller, whose
+    # line then holds its instructions) is said, never dropped silently.
+    for (i = 1; i <= stages; ++i) {
+      if (i in count) {
+        printf "%-34s %10.1f M\n", name[i], count[i] / n / 1e6
+      } else {
+        nm = name[i]
+        sub(/^ +/, "", nm)
+        missing = missing (missing == "" ? "" : ", ") nm
+      }
+    }
+    if (missing != "") printf "not counted (no such function in this run: of another backend, or inlined): %s\n", missing
   }'

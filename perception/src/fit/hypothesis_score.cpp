@@ -2,20 +2,17 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdint>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>  // SSE2 (every x86-64): MsacInFours
 #endif
 
+#include "primscene/perception/core/float_lanes.h"
+
 namespace primscene::perception {
 namespace {
 
 #if defined(__SSE2__)
-// The set bits of a four-lane mask: __builtin_popcount without -mpopcnt is a call into libgcc
-// (1.5M instructions a kitchen frame).
-constexpr uint8_t kLanesSet[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-
 // ScoreAs' msac loop for four points at a time, one in each lane of SSE's float quadruples:
 // in each lane the scalar loop's operations in its order (Eigen's dot products and squared norms
 // of float 3-vectors sum x + (y + z); on a tie std::min / std::max and SSE's min / max pick
@@ -31,9 +28,8 @@ bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vec
   const __m128 a0 = _mm_set1_ps(a[0]), a1 = _mm_set1_ps(a[1]), a2 = _mm_set1_ps(a[2]);
   const __m128 c0 = _mm_set1_ps(c[0]), c1 = _mm_set1_ps(c[1]), c2 = _mm_set1_ps(c[2]);
   const __m128 rr = _mm_set1_ps(r), ch = _mm_set1_ps(cos_h), sh = _mm_set1_ps(sin_h), tiny = _mm_set1_ps(1e-12f);
-  auto abs = [&](__m128 x) { return _mm_andnot_ps(sign_bit, x); };
-  // x0 + (x1 + x2), Eigen's order for a float 3-vector's sum.
-  auto sum3 = [](__m128 x0, __m128 x1, __m128 x2) { return _mm_add_ps(x0, _mm_add_ps(x1, x2)); };
+  using lanes::Abs;
+  using lanes::Sum3;
   alignas(16) float weight[4];
   for (; *j + 4 <= n; *j += 4) {
     if (*value + static_cast<double>(n - *j) <= beat) return false;
@@ -41,26 +37,26 @@ bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vec
     const __m128 px = _mm_loadu_ps(&s.px[k]), py = _mm_loadu_ps(&s.py[k]), pz = _mm_loadu_ps(&s.pz[k]);
     __m128 d, sx, sy, sz;  // the distance and the model's normal there
     if constexpr (kType == PrimitiveType::kPlane) {
-      d = abs(_mm_add_ps(sum3(_mm_mul_ps(a0, px), _mm_mul_ps(a1, py), _mm_mul_ps(a2, pz)), rr));
+      d = Abs(_mm_add_ps(Sum3(_mm_mul_ps(a0, px), _mm_mul_ps(a1, py), _mm_mul_ps(a2, pz)), rr));
       sx = a0, sy = a1, sz = a2;
     } else {
       const __m128 qx = _mm_sub_ps(px, c0), qy = _mm_sub_ps(py, c1), qz = _mm_sub_ps(pz, c2);
       if constexpr (kType == PrimitiveType::kSphere) {
-        const __m128 len = _mm_sqrt_ps(sum3(_mm_mul_ps(qx, qx), _mm_mul_ps(qy, qy), _mm_mul_ps(qz, qz)));
-        d = abs(_mm_sub_ps(len, rr));
+        const __m128 len = _mm_sqrt_ps(Sum3(_mm_mul_ps(qx, qx), _mm_mul_ps(qy, qy), _mm_mul_ps(qz, qz)));
+        d = Abs(_mm_sub_ps(len, rr));
         const __m128 m = _mm_max_ps(len, tiny);
         sx = _mm_div_ps(qx, m), sy = _mm_div_ps(qy, m), sz = _mm_div_ps(qz, m);
       } else {
-        const __m128 t = sum3(_mm_mul_ps(qx, a0), _mm_mul_ps(qy, a1), _mm_mul_ps(qz, a2));
+        const __m128 t = Sum3(_mm_mul_ps(qx, a0), _mm_mul_ps(qy, a1), _mm_mul_ps(qz, a2));
         const __m128 rx = _mm_sub_ps(qx, _mm_mul_ps(t, a0)), ry = _mm_sub_ps(qy, _mm_mul_ps(t, a1)),
                      rz = _mm_sub_ps(qz, _mm_mul_ps(t, a2));
-        const __m128 len = _mm_sqrt_ps(sum3(_mm_mul_ps(rx, rx), _mm_mul_ps(ry, ry), _mm_mul_ps(rz, rz)));
+        const __m128 len = _mm_sqrt_ps(Sum3(_mm_mul_ps(rx, rx), _mm_mul_ps(ry, ry), _mm_mul_ps(rz, rz)));
         const __m128 m = _mm_max_ps(len, tiny);
         if constexpr (kType == PrimitiveType::kCylinder) {
-          d = abs(_mm_sub_ps(len, rr));
+          d = Abs(_mm_sub_ps(len, rr));
           sx = _mm_div_ps(rx, m), sy = _mm_div_ps(ry, m), sz = _mm_div_ps(rz, m);
         } else {  // cone: (cos_h radial_i) / m - (sign sin_h) a_i, sign = t >= 0 ? 1 : -1
-          d = abs(_mm_sub_ps(_mm_mul_ps(len, ch), _mm_mul_ps(abs(t), sh)));
+          d = Abs(_mm_sub_ps(_mm_mul_ps(len, ch), _mm_mul_ps(Abs(t), sh)));
           const __m128 negative = _mm_cmplt_ps(t, _mm_setzero_ps());  // !(t >= 0): t is finite
           const __m128 ss = _mm_xor_ps(sh, _mm_and_ps(negative, sign_bit));  // sign * sin_h, exactly
           sx = _mm_sub_ps(_mm_div_ps(_mm_mul_ps(ch, rx), m), _mm_mul_ps(ss, a0));
@@ -72,13 +68,13 @@ bool MsacInFours(const ScoringSet& s, const Eigen::Vector3f& a, const Eigen::Vec
     const __m128 band = _mm_loadu_ps(&s.band[k]);
     const __m128 nx = _mm_loadu_ps(&s.nx[k]), ny = _mm_loadu_ps(&s.ny[k]), nz = _mm_loadu_ps(&s.nz[k]);
     const __m128 near = _mm_cmpngt_ps(d, band);  // !(d > band)
-    const __m128 cosine = abs(sum3(_mm_mul_ps(nx, sx), _mm_mul_ps(ny, sy), _mm_mul_ps(nz, sz)));
+    const __m128 cosine = Abs(Sum3(_mm_mul_ps(nx, sx), _mm_mul_ps(ny, sy), _mm_mul_ps(nz, sz)));
     const __m128 facing = _mm_cmpnlt_ps(cosine, cos_limit);  // !(|n.s| < min_cos)
     const __m128 in = _mm_and_ps(near, facing);
     const __m128 x = _mm_div_ps(_mm_min_ps(d, band), band);
     _mm_store_ps(weight, _mm_mul_ps(_mm_sub_ps(one, _mm_mul_ps(x, x)), _mm_and_ps(in, one)));
     for (float w : weight) *value += w;
-    *count += kLanesSet[_mm_movemask_ps(in)];
+    *count += lanes::kSetLanes<>[_mm_movemask_ps(in)];
   }
   return true;
 }

@@ -16,6 +16,7 @@
 #endif
 
 #include "primscene/perception/core/double_pairs.h"
+#include "primscene/perception/core/float_lanes.h"
 #include "primscene/perception/core/pixel_rows.h"
 #include "primscene/perception/core/scatter.h"
 #include "primscene/perception/core/select.h"
@@ -1281,8 +1282,7 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
     const V threshold = pairs::All(config.distance_threshold_m), per_m2 = pairs::All(config.distance_threshold_per_m2);
     const V ex = pairs::All(m.sensor[0]), ey = pairs::All(m.sensor[1]), ez = pairs::All(m.sensor[2]);
     const __m128 xyz = _mm_castsi128_ps(_mm_setr_epi32(-1, -1, -1, 0)), w1 = _mm_setr_ps(0.f, 0.f, 0.f, 1.f);
-    const __m128 zero = _mm_setzero_ps();
-    auto finite = [zero](__m128 v) { return _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(v, v), zero)); };
+    auto finite = [](__m128 v) { return _mm_movemask_ps(lanes::Finite(v)); };
     for (; first + 2 <= n; first += 2) {
       const size_t i = first;
       const __m128 p0 = _mm_loadu_ps(&in_points[i].x), p1 = _mm_loadu_ps(&in_points[i + 1].x);

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "primscene/perception/core/double_pairs.h"
+#include "primscene/perception/core/float_lanes.h"
 
 namespace primscene::perception {
 namespace {
@@ -222,7 +223,7 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
     if (params.pixel_pairs && v > 0 && v + 1 < h) {
       edge_marks(0, v);
       u = 1;
-      const __m128 abs_mask = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff)), one = _mm_set1_ps(1.f);
+      const __m128 one = _mm_set1_ps(1.f);
       const __m128 f2 = _mm_set1_ps(factor2), far4 = _mm_set1_ps(far);
       const __m128 two = _mm_castsi128_ps(_mm_set1_epi32(two_kinds ? -1 : 0));
       for (; u + 4 < w; u += 4) {
@@ -233,8 +234,8 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
         auto pair = [&](__m128 dn, bool this_is_a) {
           far_kind = _mm_or_ps(far_kind, _mm_cmpunord_ps(dn, dn));
           const __m128 da = this_is_a ? d : dn, db = this_is_a ? dn : d;
-          const __m128 jump = _mm_cmpgt_ps(_mm_and_ps(_mm_sub_ps(da, db), abs_mask),
-                                           _mm_mul_ps(f2, _mm_add_ps(_mm_and_ps(da, abs_mask), one)));
+          const __m128 jump =
+              _mm_cmpgt_ps(lanes::Abs(_mm_sub_ps(da, db)), _mm_mul_ps(f2, _mm_add_ps(lanes::Abs(da), one)));
           const __m128 nearer = _mm_and_ps(two, _mm_cmplt_ps(d, dn));
           near = _mm_or_ps(near, _mm_and_ps(jump, nearer));
           far_kind = _mm_or_ps(far_kind, _mm_andnot_ps(nearer, jump));
@@ -386,12 +387,7 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
           // clamped either.
           V fx = nx, fy = ny, fz = nz;
           if (size_px > fine_px) window_normal_pair(u, fine_px, &fx, &fy, &fz);
-          alignas(16) float f[3][4];
-          _mm_store_ps(f[0], _mm_cvtpd_ps(fx));
-          _mm_store_ps(f[1], _mm_cvtpd_ps(fy));
-          _mm_store_ps(f[2], _mm_cvtpd_ps(fz));
-          fine_out[i] = Eigen::Vector3f(f[0][0], f[1][0], f[2][0]);
-          fine_out[i + 1] = Eigen::Vector3f(f[0][1], f[1][1], f[2][1]);
+          pairs::ToFloats(fx, fy, fz, &fine_out[i], &fine_out[i + 1]);
         }
         ++u;
         continue;
@@ -430,16 +426,12 @@ void OrganizedGradientNormals(const LabelledCloud& cloud, const Eigen::Isometry3
         nx = _mm_xor_pd(nx, flip);
         ny = _mm_xor_pd(ny, flip);
         nz = _mm_xor_pd(nz, flip);
-        alignas(16) float f[3][4];
-        _mm_store_ps(f[0], _mm_cvtpd_ps(nx));
-        _mm_store_ps(f[1], _mm_cvtpd_ps(ny));
-        _mm_store_ps(f[2], _mm_cvtpd_ps(nz));
+        Eigen::Vector3f f[2];
+        pairs::ToFloats(nx, ny, nz, &f[0], &f[1]);
         for (int j = 0; j < 2; ++j) {
           if (!(has & (1 << j))) continue;
           auto& out = (*normals)[i + j];
-          out.normal_x = f[0][j];
-          out.normal_y = f[1][j];
-          out.normal_z = f[2][j];
+          out.getNormalVector3fMap() = f[j];
           out.curvature = 0;
         }
       }

@@ -22,6 +22,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "primscene/perception/core/float_lanes.h"
 #include "primscene/perception/preprocess/organized_normals.h"
 
 namespace primscene::perception {
@@ -65,8 +66,7 @@ inline __attribute__((always_inline)) BlockSums SumBlockOfFour(const LabelledPoi
     const __m128 rows = _mm_add_ps(m, _mm_shuffle_ps(m, m, _MM_SHUFFLE(2, 3, 0, 1)));  // lanes 0, 2: the rows
     return _mm_cvtss_f32(_mm_add_ss(rows, _mm_movehl_ps(rows, rows)));
   };
-  static constexpr float kBits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-  return {sum(x), sum(y), sum(z), kBits[join_bits], kBits[near_bits]};
+  return {sum(x), sum(y), sum(z), lanes::kSetLanes<float>[join_bits], lanes::kSetLanes<float>[near_bits]};
 }
 
 // The grey values (Preprocess's grey_row rule: (77 r + 150 g + 29 b + 128) >> 8) of a 2 x 2 block's

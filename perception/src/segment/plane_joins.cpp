@@ -8,6 +8,8 @@
 #include <emmintrin.h>  // SSE2 (every x86-64)
 #endif
 
+#include "primscene/perception/core/float_lanes.h"
+
 namespace primscene::perception {
 
 void RowPlaneJoins(const pcl::PointXYZ* pt, const pcl::Normal* nr, const float* plane_d, const uint8_t* edge, int w,
@@ -25,7 +27,6 @@ void RowPlaneJoins(const pcl::PointXYZ* pt, const pcl::Normal* nr, const float* 
   // transposed into lanes (four loads each), the dot product summed x + (y + z) as Eigen sums a
   // float 3-vector's.
   const __m128 threshold_per_z2 = _mm_set1_ps(rule.distance_threshold), min_cos = _mm_set1_ps(rule.cos_threshold);
-  const __m128 magnitude = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
   auto normals = [&](size_t i, __m128* x, __m128* y, __m128* z) {
     __m128 a = _mm_loadu_ps(nr[i].normal), b = _mm_loadu_ps(nr[i + 1].normal), c = _mm_loadu_ps(nr[i + 2].normal),
            d = _mm_loadu_ps(nr[i + 3].normal);
@@ -58,8 +59,8 @@ void RowPlaneJoins(const pcl::PointXYZ* pt, const pcl::Normal* nr, const float* 
     auto joins = [&](size_t j) {  // the four pixels against j..j+3
       __m128 mx, my, mz;
       normals(j, &mx, &my, &mz);
-      const __m128 near = _mm_cmplt_ps(_mm_and_ps(magnitude, _mm_sub_ps(d, _mm_loadu_ps(plane_d + j))), threshold);
-      const __m128 dot = _mm_add_ps(_mm_mul_ps(nx, mx), _mm_add_ps(_mm_mul_ps(ny, my), _mm_mul_ps(nz, mz)));
+      const __m128 near = _mm_cmplt_ps(lanes::Abs(_mm_sub_ps(d, _mm_loadu_ps(plane_d + j))), threshold);
+      const __m128 dot = lanes::Dot3(nx, ny, nz, mx, my, mz);
       const __m128 parallel = _mm_cmpgt_ps(dot, min_cos);
       return _mm_andnot_ps(_mm_or_ps(edge_a, edges(j)), _mm_and_ps(near, parallel));
     };

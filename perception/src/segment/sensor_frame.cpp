@@ -9,6 +9,8 @@
 #include <emmintrin.h>  // SSE2 (every x86-64)
 #endif
 
+#include "primscene/perception/core/float_lanes.h"
+
 namespace primscene::perception {
 
 void ToSensorFrame(const LabelledCloud& cloud, const pcl::PointCloud<pcl::Normal>& normals, const Eigen::Isometry3f& T_sw,
@@ -38,14 +40,12 @@ void ToSensorFrame(const LabelledCloud& cloud, const pcl::PointCloud<pcl::Normal
     }
     // Row r of R v as Eigen's Matrix3f product sums it, m0 v0 + (m1 v1 + m2 v2), and of T p as its
     // Isometry3f product does, ((m0 p0 + m1 p1) + m2 p2) + t.
-    auto row = [&](int r, __m128 x, __m128 y, __m128 z) {
-      return _mm_add_ps(_mm_mul_ps(m[r][0], x), _mm_add_ps(_mm_mul_ps(m[r][1], y), _mm_mul_ps(m[r][2], z)));
-    };
+    auto row = [&](int r, __m128 x, __m128 y, __m128 z) { return lanes::Dot3(m[r][0], m[r][1], m[r][2], x, y, z); };
     auto affine_row = [&](int r, __m128 x, __m128 y, __m128 z) {
       return _mm_add_ps(_mm_add_ps(_mm_add_ps(_mm_mul_ps(m[r][0], x), _mm_mul_ps(m[r][1], y)), _mm_mul_ps(m[r][2], z)),
                         t[r]);
     };
-    const __m128 zero = _mm_setzero_ps(), nan = all(kNaN), one = all(1.f);
+    const __m128 nan = all(kNaN), one = all(1.f);
     const LabelledPoint* const in = cloud.points.data();
     const pcl::Normal* const in_n = normals.points.data();
     pcl::PointXYZ* const out = xyz->points.data();
@@ -58,8 +58,7 @@ void ToSensorFrame(const LabelledCloud& cloud, const pcl::PointCloud<pcl::Normal
       __m128 nx = _mm_loadu_ps(in_n[i].data_n), ny = _mm_loadu_ps(in_n[i + 1].data_n),
              nz = _mm_loadu_ps(in_n[i + 2].data_n), curvature = _mm_loadu_ps(in_n[i + 3].data_n);
       _MM_TRANSPOSE4_PS(nx, ny, nz, curvature);
-      // std::isfinite of x and of normal_x: x - x is 0 for a finite x, NaN otherwise.
-      const __m128 valid = _mm_and_ps(_mm_cmpeq_ps(_mm_sub_ps(px, px), zero), _mm_cmpeq_ps(_mm_sub_ps(nx, nx), zero));
+      const __m128 valid = _mm_and_ps(lanes::Finite(px), lanes::Finite(nx));  // std::isfinite of x and normal_x
       auto keep = [&](__m128 v) { return _mm_or_ps(_mm_and_ps(valid, v), _mm_andnot_ps(valid, nan)); };
       __m128 qx = keep(affine_row(0, px, py, pz)), qy = keep(affine_row(1, px, py, pz)),
              qz = keep(affine_row(2, px, py, pz)), qw = one;

@@ -34,6 +34,17 @@ inline void FromFloats(__m128 v0, __m128 v1, V* x, V* y, V* z) {
   *z = _mm_unpacklo_pd(_mm_cvtps_pd(_mm_movehl_ps(v0, v0)), _mm_cvtps_pd(_mm_movehl_ps(v1, v1)));
 }
 
+// The two lanes of (x, y, z) as float 3-vectors: lane 0 in *a, lane 1 in *b (each component
+// rounded as Eigen's cast<float>() rounds it).
+inline void ToFloats(V x, V y, V z, Eigen::Vector3f* a, Eigen::Vector3f* b) {
+  alignas(16) float f[3][4];
+  _mm_store_ps(f[0], _mm_cvtpd_ps(x));
+  _mm_store_ps(f[1], _mm_cvtpd_ps(y));
+  _mm_store_ps(f[2], _mm_cvtpd_ps(z));
+  *a = Eigen::Vector3f(f[0][0], f[1][0], f[2][0]);
+  *b = Eigen::Vector3f(f[0][1], f[1][1], f[2][1]);
+}
+
 // A point's part across the unit axis a from the axis point (or apex): t = v . a along it and
 // w = v - t a, with v = (vx, vy, vz); n2 = |w|^2. The curved models' common first step.
 struct AcrossAxis {
