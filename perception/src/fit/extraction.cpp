@@ -403,10 +403,22 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       const std::vector<int> rest = Selected(pre.valid, [primitive_of](int i) { return primitive_of[i] < 0; });
       const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
                                         config.residual.min_points, config.residual.min_distance_m);
+      // fit.residual.curved_from_curved_segments: whether more than half of a part's points lay in
+      // segments that were not a segmenter's plane region (those the fit tried curved models on).
+      auto from_curved_segments = [&](const std::vector<int>& part) {
+        size_t curved = 0;
+        for (int i : part) {
+          const int k = pre_segment[static_cast<size_t>(i)];
+          if (k >= 0 && k < r.segment_count && seg.segments[static_cast<size_t>(k)].hint != PrimitiveType::kPlane) ++curved;
+        }
+        return 2 * curved > part.size();
+      };
       for (const auto& part : parts) {
         Segment segment;
         segment.indices = part;
-        fit_segment(segment, r.segment_count + r.residual_segments++, config.residual.curved_models, config.residual.min_points,
+        const bool curved =
+            config.residual.curved_models || (config.residual.curved_from_curved_segments && from_curved_segments(part));
+        fit_segment(segment, r.segment_count + r.residual_segments++, curved, config.residual.min_points,
                     config.residual.curved_border_ratio);
       }
       r.segment_count += r.residual_segments;

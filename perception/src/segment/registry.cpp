@@ -266,6 +266,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.min_distance_m, "min_distance_m", "m", 0, 1, "... but never below this (0 = the plain z^2 rule)");
          f.Int(&s.min_points, "min_points", "", 3, kIntMax, "smallest part fitted, and its primitive's fewest inliers (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
+         f.Bool(&s.curved_from_curved_segments, "curved_from_curved_segments",
+                "... and on parts mostly from segments that were not a segmenter's plane region");
          f.Double(&s.curved_border_ratio, "curved_border_ratio", "", 0, 1000,
                   "organized: ... and on parts with this many border points per own point even so (0 = never)");
        }},

@@ -210,6 +210,56 @@ TEST(Extraction, ResidualPassGivesASmallBoxItsOwnPlane) {
   }
 }
 
+// fit.residual.curved_from_curved_segments: the analytic tabletop seen by segment.euclidean with no
+// plane removed first is one cluster (the boxes and the cylinder stand on the floor; only the
+// floor's farthest rows fall apart), and with one primitive per segment the floor's plane takes
+// it, so the objects' points go to the residual pass. Their parts came from a
+// segment the fit tried curved models on, so they are fitted with curved models too, and the
+// cylinder's side is a cylinder of its radius; with the rule off the residual pass fits planes
+// only. (In the kitchen this was Euclidean's cups,
+// fruit and bottles: 58 frames, type misses 123 -> 26.)
+TEST(Extraction, ResidualPartsOfCurvedSegmentsGetCurvedModels) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.001, 13);
+  for (const bool rule : {true, false}) {
+    ExtractionConfig config;
+    config.segmenter = "segment.euclidean";
+    config.euclidean.remove_planes = 0;  // the floor stays: one cluster of it and all it carries
+    config.preprocess.subsample.step_px = 1;
+    config.fit.max_primitives_per_segment = 1;
+    config.residual.curved_from_curved_segments = rule;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    ASSERT_GE(r.residual_segments, 1) << "the objects are left to the residual pass";
+    // The primitive holding most of the cylinder's points.
+    std::vector<int> on_cylinder(r.primitives.size(), 0);
+    int cylinder_points = 0;
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      if ((*cloud)[i].label != test::kCylinder) continue;
+      ++cylinder_points;
+      if (r.point_primitive[i] >= 0) ++on_cylinder[static_cast<size_t>(r.point_primitive[i])];
+    }
+    ASSERT_FALSE(on_cylinder.empty());
+    const size_t best = static_cast<size_t>(std::max_element(on_cylinder.begin(), on_cylinder.end()) - on_cylinder.begin());
+    const Primitive& p = r.primitives[best];
+    int curved_primitives = 0;
+    for (const auto& q : r.primitives) curved_primitives += q.type != PrimitiveType::kPlane;
+    std::printf("[figure] euclidean, one primitive a segment, curved_from_curved_segments %d: %d curved primitives; the "
+                "cylinder's %d points mostly in a %s holding %d%s\n",
+                int(rule), curved_primitives, cylinder_points, ToString(p.type), on_cylinder[best],
+                p.type == PrimitiveType::kCylinder ? (" of radius " + std::to_string(p.coefficients[6])).c_str() : "");
+    if (rule) {
+      ASSERT_EQ(p.type, PrimitiveType::kCylinder);
+      EXPECT_GE(p.segment_id, r.segment_count - r.residual_segments) << "a residual part's primitive";
+      EXPECT_NEAR(p.coefficients[6], scene.cylinder_radius_m, 0.005);  // the rendered frames' radius tolerance
+      EXPECT_GE(on_cylinder[best], cylinder_points / 2);
+    } else {
+      EXPECT_EQ(curved_primitives, 0) << "planes only in the residual pass";
+    }
+  }
+}
+
 TEST(Extraction, DeterministicForOneSeed) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();

@@ -44,6 +44,18 @@ struct ResidualConfig {
                                        // 0.808 / 767; 15: 0.981 / 0.821 / 902
   bool curved_models = false;          // also try cylinders, spheres, cones on the parts (off: the
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
+  bool curved_from_curved_segments = true;  // ... and on a part more than half of whose points lay in
+                                       // segments the fit tried curved models on (every segment but a
+                                       // segmenter's plane region, Segment::hint kPlane): an object's
+                                       // points left over when its segment's primitives
+                                       // (fit.ransac.max_primitives_per_segment) went to the surface
+                                       // it stands on and its neighbours; the fringes of the plane
+                                       // regions stay planes. Ours. 2026-12-25, bench perception (58
+                                       // kitchen frames, noise on), matched false -> true: Euclidean
+                                       // 962 -> 1092 / 1345 (type misses 123 -> 26: cups, apples,
+                                       // funnels, mugs, bottles), organized 1070 -> 1073, LCCP 1092
+                                       // -> 1094, supports 1017 -> 1018, region growing 902 -> 901,
+                                       // labels 1157 -> 1157
   double curved_border_ratio = 1.0;    // ... but on an organized part with at least this many
                                        // normal-less border points (fit.ransac.border_px) per point
                                        // of its own, curved models are tried all the same, >= 0 (0 =
