@@ -404,12 +404,16 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       const auto parts = ConnectedParts(pre, rest, config.residual.distance_threshold_m, config.residual.depth_dependent,
                                         config.residual.min_points, config.residual.min_distance_m);
       // fit.residual.curved_from_curved_segments: whether more than half of a part's points lay in
-      // segments that were not a segmenter's plane region (those the fit tried curved models on).
+      // segments that were not a segmenter's plane region (those the fit tried curved models on),
+      // the points in no segment counted with them when the segmenter marked no plane region.
+      const bool planes_marked = std::any_of(seg.segments.begin(), seg.segments.end(),
+                                             [](const Segment& s) { return s.hint == PrimitiveType::kPlane; });
       auto from_curved_segments = [&](const std::vector<int>& part) {
         size_t curved = 0;
         for (int i : part) {
           const int k = pre_segment[static_cast<size_t>(i)];
-          if (k >= 0 && k < r.segment_count && seg.segments[static_cast<size_t>(k)].hint != PrimitiveType::kPlane) ++curved;
+          if (k < 0 || k >= r.segment_count) curved += !planes_marked;
+          else curved += seg.segments[static_cast<size_t>(k)].hint != PrimitiveType::kPlane;
         }
         return 2 * curved > part.size();
       };

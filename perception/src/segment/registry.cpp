@@ -267,7 +267,7 @@ const std::vector<StageDef>& Stages() {
          f.Int(&s.min_points, "min_points", "", 3, kIntMax, "smallest part fitted, and its primitive's fewest inliers (preprocessed points)");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
          f.Bool(&s.curved_from_curved_segments, "curved_from_curved_segments",
-                "... and on parts mostly from segments that were not a segmenter's plane region");
+                "... and on parts mostly from segments that were not a segmenter's plane region (or from none, when it marked no plane)");
          f.Double(&s.curved_border_ratio, "curved_border_ratio", "", 0, 1000,
                   "organized: ... and on parts with this many border points per own point even so (0 = never)");
        }},

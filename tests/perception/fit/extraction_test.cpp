@@ -260,6 +260,53 @@ TEST(Extraction, ResidualPartsOfCurvedSegmentsGetCurvedModels) {
   }
 }
 
+// The points no segment held count with the curved segments' when the segmenter marked no plane
+// region: segment.labels on the analytic tabletop with the cylinder's labels removed leaves the
+// cylinder's points in no segment, and nothing says they are planar (region growing leaves a cup's
+// high-curvature points so: 58 kitchen frames, 901 -> 1022 / 1345 matched). The residual pass fits
+// them with curved models, and the cylinder is found; with the rule off, planes only.
+TEST(Extraction, UnsegmentedPointsGetCurvedModelsWhenNoPlaneRegionWasMarked) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  auto cloud = test::RenderScene(scene, T, 320, 240, 0.001, 17);
+  int cylinder_points = 0;
+  for (auto& p : *cloud)
+    if (p.label == test::kCylinder) {
+      p.label = 0;  // no segment
+      ++cylinder_points;
+    }
+  ASSERT_GT(cylinder_points, 500);
+  for (const bool rule : {true, false}) {
+    ExtractionConfig config;
+    config.segmenter = "segment.labels";
+    config.preprocess.subsample.step_px = 1;
+    config.residual.curved_from_curved_segments = rule;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    std::vector<int> on_cylinder(r.primitives.size(), 0);
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      const Eigen::Vector3f q = (*cloud)[i].getVector3fMap();
+      const bool on_side = std::abs(Eigen::Vector2f(q.x() - scene.cylinder_base.x(), q.y() - scene.cylinder_base.y()).norm() -
+                                    scene.cylinder_radius_m) < 0.005 &&
+                           q.z() > 0.01 && q.z() < scene.cylinder_height_m - 0.01;
+      if (on_side && r.point_primitive[i] >= 0) ++on_cylinder[static_cast<size_t>(r.point_primitive[i])];
+    }
+    ASSERT_FALSE(on_cylinder.empty());
+    const size_t best = static_cast<size_t>(std::max_element(on_cylinder.begin(), on_cylinder.end()) - on_cylinder.begin());
+    const Primitive& p = r.primitives[best];
+    std::printf("[figure] labels without the cylinder's, curved_from_curved_segments %d: its side mostly in a %s (%d "
+                "points) of segment %d (%d segments, %d residual)\n",
+                int(rule), ToString(p.type), on_cylinder[best], p.segment_id, r.segment_count, r.residual_segments);
+    EXPECT_GE(p.segment_id, r.segment_count - r.residual_segments) << "a residual part's primitive";
+    if (rule) {
+      ASSERT_EQ(p.type, PrimitiveType::kCylinder);
+      EXPECT_NEAR(p.coefficients[6], scene.cylinder_radius_m, 0.005);
+    } else {
+      EXPECT_EQ(p.type, PrimitiveType::kPlane);
+    }
+  }
+}
+
 TEST(Extraction, DeterministicForOneSeed) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();

@@ -46,16 +46,23 @@ struct ResidualConfig {
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
   bool curved_from_curved_segments = true;  // ... and on a part more than half of whose points lay in
                                        // segments the fit tried curved models on (every segment but a
-                                       // segmenter's plane region, Segment::hint kPlane): an object's
-                                       // points left over when its segment's primitives
-                                       // (fit.ransac.max_primitives_per_segment) went to the surface
-                                       // it stands on and its neighbours; the fringes of the plane
-                                       // regions stay planes. Ours. 2026-12-25, bench perception (58
-                                       // kitchen frames, noise on), matched false -> true: Euclidean
-                                       // 962 -> 1092 / 1345 (type misses 123 -> 26: cups, apples,
-                                       // funnels, mugs, bottles), organized 1070 -> 1073, LCCP 1092
-                                       // -> 1094, supports 1017 -> 1018, region growing 902 -> 901,
-                                       // labels 1157 -> 1157
+                                       // segmenter's plane region, Segment::hint kPlane) or, when the
+                                       // segmenter marked no plane region in the frame (LCCP, region
+                                       // growing), in no segment: an object's points left over when its
+                                       // segment's primitives (fit.ransac.max_primitives_per_segment)
+                                       // went to the surface it stands on, a cup's high-curvature
+                                       // points region growing left out. The fringes of the plane
+                                       // regions, and the points between them, stay planes. Ours.
+                                       // 2026-12-25, bench perception (58 kitchen frames, noise on),
+                                       // matched false -> true: region growing 902 -> 1022 / 1345
+                                       // (type misses 100 -> 33), Euclidean 962 -> 1092 (123 -> 26:
+                                       // cups, apples, funnels, mugs, bottles), organized 1070 ->
+                                       // 1073, LCCP 1092 -> 1094, supports 1017 -> 1020, labels 1157;
+                                       // tabletop region growing 158 -> 199 / 230, Euclidean 184 ->
+                                       // 219, the rest the same; kitchen run 0.988 / 0.897 / 1286 ->
+                                       // 0.988 / 0.897 / 1275 fused. The no-segment points counted
+                                       // as curved whatever the segmenter: organized the same 1073
+                                       // for 0.3-0.7 ms more fit a frame (side by side)
   double curved_border_ratio = 1.0;    // ... but on an organized part with at least this many
                                        // normal-less border points (fit.ransac.border_px) per point
                                        // of its own, curved models are tried all the same, >= 0 (0 =
