@@ -265,6 +265,7 @@ const std::vector<StageDef>& Stages() {
          f.Bool(&s.depth_dependent, "depth_dependent", "organized: scale that threshold by the squared depth");
          f.Double(&s.min_distance_m, "min_distance_m", "m", 0, 1, "... but never below this (0 = the plain z^2 rule)");
          f.Int(&s.min_points, "min_points", "", 3, kIntMax, "smallest part fitted, and its primitive's fewest inliers (preprocessed points)");
+         f.Int(&s.rounds, "rounds", "", 1, 100, "fit the points parts with a primitive left again, split anew, up to this many passes in all");
          f.Bool(&s.curved_models, "curved_models", "try curved models on the parts too (else planes only)");
          f.Bool(&s.curved_from_curved_segments, "curved_from_curved_segments",
                 "... and on parts mostly from segments that were not a segmenter's plane region (or from none, when it marked no plane)");
@@ -401,6 +402,7 @@ std::vector<std::string> Validate(const ExtractionConfig& c) {
   for (const auto& s : kSegmenters) known |= s == c.segmenter;
   if (!known) e.push_back("perception.segmenter: unknown segmenter '" + c.segmenter + "'");
   if (!c.preprocess.normals.enabled) e.push_back("fit.ransac: needs preprocess.normals.enabled = true");
+  if (c.residual.rounds < 1) e.push_back("fit.residual.rounds: " + std::to_string(c.residual.rounds) + " is below 1");
   if (c.segmenter == "segment.organized" && c.preprocess.voxel_grid.enabled)
     e.push_back("segment.organized: needs an organized cloud; disable preprocess.voxel_grid");
   if (c.segmenter == "segment.organized" && c.preprocess.normals.method == "kdtree")

@@ -307,6 +307,51 @@ TEST(Extraction, UnsegmentedPointsGetCurvedModelsWhenNoPlaneRegionWasMarked) {
   }
 }
 
+// fit.residual.rounds: with no segment at all (segment.supports finding no support, as on a
+// kitchen's walls and fronts) the analytic tabletop is one residual part, floor, boxes and cylinder together. Its first fit takes
+// the floor; what it leaves is a handful of faces no hypothesis over the whole remainder covers a
+// tenth of (fit.ransac.min_inlier_ratio), and the part's fit stops with 14 of the objects' 4846
+// points explained. A second round splits those points into connected parts and fits each: 4674 of
+// them, the cylinder's side as a cylinder.
+TEST(Extraction, ResidualRoundsFitWhatAPartsFirstFitsLeft) {
+  const test::SyntheticScene scene;
+  const Eigen::Isometry3d T = test::DefaultCamera();
+  const auto cloud = test::RenderScene(scene, T, 320, 240, 0.001, 19);
+  struct Outcome {
+    int primitives = 0, explained = 0, objects = 0, cylinder_in_cylinder = 0;
+  };
+  auto run = [&](int rounds) {
+    ExtractionConfig config;
+    config.segmenter = "segment.supports";
+    config.supports.min_support_points = 1000000;  // no support, no segment
+    config.preprocess.subsample.step_px = 1;
+    config.residual.rounds = rounds;
+    const ExtractionResult r = Extract(*cloud, T, {}, config);
+    EXPECT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    EXPECT_EQ(r.segment_count, r.residual_segments) << "every segment is a residual part";
+    Outcome o;
+    o.primitives = static_cast<int>(r.primitives.size());
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      const uint32_t truth = (*cloud)[i].label;
+      if (truth == 0 || truth == test::kFloor) continue;
+      ++o.objects;
+      const int k = r.point_primitive[i];
+      if (k < 0) continue;
+      ++o.explained;
+      o.cylinder_in_cylinder += truth == test::kCylinder && r.primitives[static_cast<size_t>(k)].type == PrimitiveType::kCylinder;
+    }
+    std::printf("[figure] one residual part, fit.residual.rounds %d: %d primitives, %d of the objects' %d points "
+                "explained, %d of the cylinder's in a cylinder\n",
+                rounds, o.primitives, o.explained, o.objects, o.cylinder_in_cylinder);
+    return o;
+  };
+  const Outcome one = run(1), two = run(2);
+  EXPECT_GT(two.primitives, one.primitives);
+  EXPECT_LT(one.explained, one.objects / 2);
+  EXPECT_GT(two.explained, two.objects * 9 / 10);
+  EXPECT_GT(two.cylinder_in_cylinder, one.cylinder_in_cylinder);
+}
+
 TEST(Extraction, DeterministicForOneSeed) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();

@@ -42,6 +42,20 @@ struct ResidualConfig {
                                        // keys alike, before the normal-based starts): 50: 0.974 /
                                        // 0.730 / 480 / 49 %; 30: 0.977 / 0.782 / 611; 20: 0.983 /
                                        // 0.808 / 767; 15: 0.981 / 0.821 / 902
+  int rounds = 2;                      // the points left by parts that gave a primitive are split into
+                                       // connected parts and fitted again, up to this many rounds in
+                                       // all, >= 1 (1 = one pass): a part over many faces (a row of
+                                       // cabinet fronts) whose first fits leave pieces no hypothesis
+                                       // over the whole remainder covers a tenth of
+                                       // (fit.ransac.min_inlier_ratio). Ours. 2026-12-25, bench
+                                       // perception (58 kitchen frames), matched 1 -> 2 rounds:
+                                       // supports 1020 -> 1093 / 1345 (its kitchen is mostly walls and
+                                       // fronts above no support: split 217 -> 122), region growing
+                                       // 1022 -> 1028, Euclidean 1092 -> 1094, organized (1073), LCCP
+                                       // (1094) and labels (1157) the same; 3 rounds: supports 1094,
+                                       // the rest the same. Tabletop: region growing 199 -> 200, the
+                                       // rest the same. Kitchen run 0.988 / 0.897 / 1275 -> 0.988 /
+                                       // 0.897 / 1285 fused; organized total 1.007-1.039 side by side
   bool curved_models = false;          // also try cylinders, spheres, cones on the parts (off: the
                                        // fringes of boxes, rounded by normal smoothing, become cylinders)
   bool curved_from_curved_segments = true;  // ... and on a part more than half of whose points lay in
