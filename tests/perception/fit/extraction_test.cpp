@@ -35,6 +35,18 @@ ExtractionResult RunOn(const LabelledCloud& c, const std::string& seg) {
   return Extract(c, Eigen::Isometry3d::Identity(), {}, config);
 }
 
+// The primitive holding most of the points i < n for which on(i) holds, and how many of them it
+// holds: {-1, 0} when no primitive holds any.
+template <typename On>
+std::pair<int, int> HoldingMost(const ExtractionResult& r, size_t n, On on) {
+  std::vector<int> held(r.primitives.size(), 0);
+  for (size_t i = 0; i < n; ++i)
+    if (r.point_primitive[i] >= 0 && on(i)) ++held[static_cast<size_t>(r.point_primitive[i])];
+  if (held.empty()) return {-1, 0};
+  const auto best = std::max_element(held.begin(), held.end());
+  return *best > 0 ? std::pair<int, int>{static_cast<int>(best - held.begin()), *best} : std::pair<int, int>{-1, 0};
+}
+
 TEST(Extraction, EdgeCasesGiveStatusNotCrash) {
   LabelledCloud nan_cloud;
   nan_cloud.resize(64 * 48);
@@ -154,12 +166,9 @@ TEST(Extraction, SmallConeSeenFromOneSide) {
     if (start == "normals, any border") config.fit.border_max_step_per_m2 = 0;
     const ExtractionResult r = Extract(*cloud, T, {}, config);
     ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
-    // The primitive holding most cone points.
-    std::vector<int> on_cone(r.primitives.size(), 0);
-    for (size_t i = 0; i < cloud->size(); ++i)
-      if ((*cloud)[i].label == test::kCone && r.point_primitive[i] >= 0) ++on_cone[static_cast<size_t>(r.point_primitive[i])];
-    ASSERT_FALSE(on_cone.empty());
-    const Primitive& p = r.primitives[static_cast<size_t>(std::max_element(on_cone.begin(), on_cone.end()) - on_cone.begin())];
+    const auto [best, held] = HoldingMost(r, cloud->size(), [&](size_t i) { return (*cloud)[i].label == test::kCone; });
+    ASSERT_GE(best, 0);
+    const Primitive& p = r.primitives[static_cast<size_t>(best)];
     const double err_deg = p.type == PrimitiveType::kCone ? std::abs(p.coefficients[6] - half) * 180 / M_PI : NAN;
     std::printf("[figure] small cone, cone_start %s: %s, half-angle error %.2f deg (true %.1f deg)\n", start.c_str(),
                 ToString(p.type), err_deg, half * 180 / M_PI);
@@ -213,11 +222,10 @@ TEST(Extraction, ResidualPassGivesASmallBoxItsOwnPlane) {
 // fit.residual.curved_from_curved_segments: the analytic tabletop seen by segment.euclidean with no
 // plane removed first is one cluster (the boxes and the cylinder stand on the floor; only the
 // floor's farthest rows fall apart), and with one primitive per segment the floor's plane takes
-// it, so the objects' points go to the residual pass. Their parts came from a
-// segment the fit tried curved models on, so they are fitted with curved models too, and the
-// cylinder's side is a cylinder of its radius; with the rule off the residual pass fits planes
-// only. (In the kitchen this was Euclidean's cups,
-// fruit and bottles: 58 frames, type misses 123 -> 26.)
+// it, so the objects' points go to the residual pass. Their parts came from a segment the fit
+// tried curved models on, so they are fitted with curved models too, and the cylinder's side is a
+// cylinder of its radius; with the rule off the residual pass fits planes only. (In the kitchen
+// this was Euclidean's cups, fruit and bottles: 58 frames, type misses 123 -> 26.)
 TEST(Extraction, ResidualPartsOfCurvedSegmentsGetCurvedModels) {
   const test::SyntheticScene scene;
   const Eigen::Isometry3d T = test::DefaultCamera();
@@ -232,28 +240,23 @@ TEST(Extraction, ResidualPartsOfCurvedSegmentsGetCurvedModels) {
     const ExtractionResult r = Extract(*cloud, T, {}, config);
     ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
     ASSERT_GE(r.residual_segments, 1) << "the objects are left to the residual pass";
-    // The primitive holding most of the cylinder's points.
-    std::vector<int> on_cylinder(r.primitives.size(), 0);
+    const auto on_cylinder = [&](size_t i) { return (*cloud)[i].label == test::kCylinder; };
     int cylinder_points = 0;
-    for (size_t i = 0; i < cloud->size(); ++i) {
-      if ((*cloud)[i].label != test::kCylinder) continue;
-      ++cylinder_points;
-      if (r.point_primitive[i] >= 0) ++on_cylinder[static_cast<size_t>(r.point_primitive[i])];
-    }
-    ASSERT_FALSE(on_cylinder.empty());
-    const size_t best = static_cast<size_t>(std::max_element(on_cylinder.begin(), on_cylinder.end()) - on_cylinder.begin());
-    const Primitive& p = r.primitives[best];
+    for (size_t i = 0; i < cloud->size(); ++i) cylinder_points += on_cylinder(i);
+    const auto [best, held] = HoldingMost(r, cloud->size(), on_cylinder);
+    ASSERT_GE(best, 0);
+    const Primitive& p = r.primitives[static_cast<size_t>(best)];
     int curved_primitives = 0;
     for (const auto& q : r.primitives) curved_primitives += q.type != PrimitiveType::kPlane;
     std::printf("[figure] euclidean, one primitive a segment, curved_from_curved_segments %d: %d curved primitives; the "
                 "cylinder's %d points mostly in a %s holding %d%s\n",
-                int(rule), curved_primitives, cylinder_points, ToString(p.type), on_cylinder[best],
+                int(rule), curved_primitives, cylinder_points, ToString(p.type), held,
                 p.type == PrimitiveType::kCylinder ? (" of radius " + std::to_string(p.coefficients[6])).c_str() : "");
     if (rule) {
       ASSERT_EQ(p.type, PrimitiveType::kCylinder);
       EXPECT_GE(p.segment_id, r.segment_count - r.residual_segments) << "a residual part's primitive";
       EXPECT_NEAR(p.coefficients[6], scene.cylinder_radius_m, 0.005);  // the rendered frames' radius tolerance
-      EXPECT_GE(on_cylinder[best], cylinder_points / 2);
+      EXPECT_GE(held, cylinder_points / 2);
     } else {
       EXPECT_EQ(curved_primitives, 0) << "planes only in the residual pass";
     }
@@ -283,20 +286,18 @@ TEST(Extraction, UnsegmentedPointsGetCurvedModelsWhenNoPlaneRegionWasMarked) {
     config.residual.curved_from_curved_segments = rule;
     const ExtractionResult r = Extract(*cloud, T, {}, config);
     ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
-    std::vector<int> on_cylinder(r.primitives.size(), 0);
-    for (size_t i = 0; i < cloud->size(); ++i) {
+    const auto on_side = [&](size_t i) {  // the labels are gone: the side's points by their place
       const Eigen::Vector3f q = (*cloud)[i].getVector3fMap();
-      const bool on_side = std::abs(Eigen::Vector2f(q.x() - scene.cylinder_base.x(), q.y() - scene.cylinder_base.y()).norm() -
-                                    scene.cylinder_radius_m) < 0.005 &&
-                           q.z() > 0.01 && q.z() < scene.cylinder_height_m - 0.01;
-      if (on_side && r.point_primitive[i] >= 0) ++on_cylinder[static_cast<size_t>(r.point_primitive[i])];
-    }
-    ASSERT_FALSE(on_cylinder.empty());
-    const size_t best = static_cast<size_t>(std::max_element(on_cylinder.begin(), on_cylinder.end()) - on_cylinder.begin());
-    const Primitive& p = r.primitives[best];
+      return std::abs(Eigen::Vector2f(q.x() - scene.cylinder_base.x(), q.y() - scene.cylinder_base.y()).norm() -
+                      scene.cylinder_radius_m) < 0.005 &&
+             q.z() > 0.01 && q.z() < scene.cylinder_height_m - 0.01;
+    };
+    const auto [best, held] = HoldingMost(r, cloud->size(), on_side);
+    ASSERT_GE(best, 0);
+    const Primitive& p = r.primitives[static_cast<size_t>(best)];
     std::printf("[figure] labels without the cylinder's, curved_from_curved_segments %d: its side mostly in a %s (%d "
                 "points) of segment %d (%d segments, %d residual)\n",
-                int(rule), ToString(p.type), on_cylinder[best], p.segment_id, r.segment_count, r.residual_segments);
+                int(rule), ToString(p.type), held, p.segment_id, r.segment_count, r.residual_segments);
     EXPECT_GE(p.segment_id, r.segment_count - r.residual_segments) << "a residual part's primitive";
     if (rule) {
       ASSERT_EQ(p.type, PrimitiveType::kCylinder);
