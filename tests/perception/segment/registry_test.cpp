@@ -81,6 +81,9 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       {"perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception.fit.gravity_prior.max_angle_deg"},
       {"perception: {fit: {gravity_prior: {sigmas: -1}}}", "perception.fit.gravity_prior.sigmas"},
       {"perception: {segment: {lccp: {clustering_normals: coarse}}}", "perception.segment.lccp.clustering_normals"},
+      {"perception: {fit: {residual: {rounds: 0}}}", "perception.fit.residual.rounds"},
+      {"perception: {fit: {residual: {curved_from_curved_segments: sometimes}}}",
+       "perception.fit.residual.curved_from_curved_segments"},
       // cross-field checks: Canny's lower threshold above its upper one; the fine clustering
       // normals with PCL's SupervoxelClustering, which takes one set of normals
       {"perception: {preprocess: {colour_edges: {low_threshold: 60, high_threshold: 40}}}", "preprocess.colour_edges"},
@@ -96,6 +99,14 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
       EXPECT_NE(what.find("f.yaml"), std::string::npos) << what;
       EXPECT_NE(what.find(key), std::string::npos) << what;
     }
+  }
+  // The rounds set in code, not read: Validate names the key.
+  {
+    ExtractionConfig c;
+    c.residual.rounds = 0;
+    const auto problems = Validate(c);
+    ASSERT_EQ(problems.size(), 1u);
+    EXPECT_NE(problems[0].find("fit.residual.rounds"), std::string::npos) << problems[0];
   }
   // PCL's class with one set of normals is no error.
   {
