@@ -399,24 +399,30 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     for (size_t k = 0; k < seg.segments.size(); ++k)
       fit_segment(seg.segments[k], static_cast<int>(k), true, config.fit.min_inliers, 0);
     if (config.residual.enabled) {
-      // fit.residual.curved_from_curved_segments: whether more than half of a part's points lay in
-      // segments that were not a segmenter's plane region (those the fit tried curved models on),
-      // the points in no segment counted with them when the segmenter marked no plane region.
+      // Which parts also get curved models (beyond fit.residual.curved_models): those more than
+      // half of whose points count as curved. In the first round
+      // (fit.residual.curved_from_curved_segments) a point counts when its segment was not a
+      // segmenter's plane region (the fit tried curved models on it) or, when the segmenter marked
+      // no plane region, when it had no segment; in later rounds (fit.residual.rounds) when the
+      // part it was left by had curved models.
       const bool planes_marked = std::any_of(seg.segments.begin(), seg.segments.end(),
                                              [](const Segment& s) { return s.hint == PrimitiveType::kPlane; });
       const int segmenter_segments = r.segment_count;
-      auto from_curved_segments = [&](const std::vector<int>& part) {
+      std::vector<uint8_t> part_was_curved;  // per point, from the second round on
+      auto mostly_curved = [&](const std::vector<int>& part, int round) {
         size_t curved = 0;
         for (int i : part) {
+          if (round > 0) {
+            curved += part_was_curved[static_cast<size_t>(i)];
+            continue;
+          }
           const int k = pre_segment[static_cast<size_t>(i)];
           if (k < 0 || k >= segmenter_segments) curved += !planes_marked;
           else curved += seg.segments[static_cast<size_t>(k)].hint != PrimitiveType::kPlane;
         }
         return 2 * curved > part.size();
       };
-      // fit.residual.rounds: the points a part that gave a primitive left are split and fitted
-      // again, each new part as (more than half of) its points' part was, curved models or not.
-      std::vector<uint8_t> part_was_curved;  // per point, from the second round on
+      // fit.residual.rounds: the points a part that gave a primitive left are split and fitted again.
       const int* const primitive_of = pre_primitive.data();
       std::vector<int> rest = Selected(pre.valid, [primitive_of](int i) { return primitive_of[i] < 0; });
       for (int round = 0; round < config.residual.rounds && !rest.empty(); ++round) {
@@ -426,14 +432,8 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
         for (const auto& part : parts) {
           Segment segment;
           segment.indices = part;
-          bool curved = config.residual.curved_models;
-          if (round == 0) {
-            curved = curved || (config.residual.curved_from_curved_segments && from_curved_segments(part));
-          } else {
-            size_t was_curved = 0;
-            for (int i : part) was_curved += part_was_curved[static_cast<size_t>(i)];
-            curved = curved || 2 * was_curved > part.size();
-          }
+          const bool curved = config.residual.curved_models ||
+                              ((round > 0 || config.residual.curved_from_curved_segments) && mostly_curved(part, round));
           const size_t before = r.primitives.size();
           fit_segment(segment, r.segment_count + r.residual_segments++, curved, config.residual.min_points,
                       config.residual.curved_border_ratio);
