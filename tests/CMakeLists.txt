@@ -87,3 +87,10 @@ if(PRIMSCENE_BUILD_SIM)
   primscene_add_test(kitchen_regression_test regression/kitchen_regression_test.cpp LIBS primscene::sim LABELS regression)
   add_dependencies(kitchen_regression_test primscene)
 endif()
+# --- scripts ------------------------------------------------------------------------------------
+if(PRIMSCENE_BUILD_SIM)
+  # scripts/bench_seeds.sh (matched surfaces over seeds, paired A / B) on one rendered view, about 6 s.
+  add_test(NAME bench_seeds_script
+    COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/bench_seeds_test.sh $<TARGET_FILE:primscene>)
+  set_tests_properties(bench_seeds_script PROPERTIES LABELS render ENVIRONMENT "EGL_PLATFORM=surfaceless")
+endif()
