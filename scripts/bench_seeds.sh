@@ -75,7 +75,9 @@ one() {
 }
 what="bench perception${*:+ $*}"
 [ -z "$run_config" ] || what="run $run_config"
-echo "bench_seeds: $what over seeds $first..$((first + seeds - 1)); A: $bin_a${sets_b[*]:+; B: $bin_b ${sets_b[*]}}"
+b_said=""
+[ "$paired" -eq 0 ] || b_said="; B: $bin_b${sets_b[*]:+ ${sets_b[*]}}"
+echo "bench_seeds: $what over seeds $first..$((first + seeds - 1)); A: $bin_a$b_said"
 for ((s = first; s < first + seeds; ++s)); do
   pids=()
   one a "$bin_a" "$s" "$@" & pids+=($!)
@@ -86,6 +88,8 @@ for ((s = first; s < first + seeds; ++s)); do
     if [ "$rc" -ne 0 ]; then
       side=a
       [ "$i" -eq 0 ] || side=b
+      kill "${pids[@]}" 2>/dev/null || true  # the other side of this seed, if still running
+      wait 2>/dev/null || true
       echo "bench_seeds: configuration ${side^^}, seed $s failed (exit $rc):" >&2
       tail -20 "$work/$side/$s.log" >&2
       exit "$rc"  # primscene's own status: 2 for a setup error (a bad key or value)
