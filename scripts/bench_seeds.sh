@@ -133,25 +133,23 @@ def mean_sd(values):
     return m, sd
 
 
-def cell(value):
+INDICES = ("InlierIndex", "OverlappingIndex")
+
+
+def fmt(name, v, sign=False, whole=False):
+    """An index to 4 places; any other figure to 1 (a mean), or to 0 when `whole` (a count)."""
+    places = 4 if name in INDICES else (0 if whole else 1)
+    return ("%+.*f" if sign else "%.*f") % (places, v)
+
+
+def cell(name, value):
     v, judged = value
-    if judged is not None:
-        return "%d / %d" % (v, judged)
-    return "%.4f" % v if isinstance(v, float) else "%d" % v
+    return "%d / %d" % (v, judged) if judged is not None else fmt(name, v, whole=True)
 
 
 def num(value):
     return value[0]
 
-
-
-
-def fmt(name, v):  # the indices to 4 places, counts to 1 (their means)
-    return ("%.4f" if name in ("InlierIndex", "OverlappingIndex") else "%.1f") % v
-
-
-def dfmt(name, v):
-    return ("%+.4f" if name in ("InlierIndex", "OverlappingIndex") else "%+.0f") % v
 
 head = "%-26s %6s %16s" % ("figure" if mode == "run" else "backend", "seed", "A")
 if paired:
@@ -160,10 +158,10 @@ print(head)
 for name in names:
     for s in seed_list:
         a = figures["a"][s][name]
-        line = "%-26s %6d %16s" % (name, s, cell(a))
+        line = "%-26s %6d %16s" % (name, s, cell(name, a))
         if paired:
             b = figures["b"][s][name]
-            line += " %16s %10s" % (cell(b), dfmt(name, num(b) - num(a)))
+            line += " %16s %10s" % (cell(name, b), fmt(name, num(b) - num(a), sign=True, whole=True))
         print(line)
 print("over %d seeds: mean (sd) [min, max]" % seeds)
 for name in names:
@@ -171,18 +169,17 @@ for name in names:
     for side in sides:
         values = [num(figures[side][s][name]) for s in seed_list]
         m, sd = mean_sd(values)
-        parts.append("%s %s (%s) [%s, %s]" % (side.upper(), fmt(name, m), fmt(name, sd), cell((min(values), None)),
-                                              cell((max(values), None))))
+        parts.append("%s %s (%s) [%s, %s]" % (side.upper(), fmt(name, m), fmt(name, sd),
+                                              fmt(name, min(values), whole=True), fmt(name, max(values), whole=True)))
     if paired:
         d = [num(figures["b"][s][name]) - num(figures["a"][s][name]) for s in seed_list]
         m, sd = mean_sd(d)
         ahead = sum(1 for x in d if x > 0)
         behind = sum(1 for x in d if x < 0)
-        # The mean difference's standard error: sd / sqrt(N); two of them make the difference hard
-        # to call noise.
+        # The mean difference's standard error, sd / sqrt(N): a mean difference of less than about
+        # two of them is within the seeds' noise.
         se = sd / math.sqrt(len(d)) if len(d) > 1 else float("nan")
         parts.append("B - A %s (sd %s, standard error %s), B ahead in %d of %d seeds, behind in %d" %
-                     (("%+.4f" if name in ("InlierIndex", "OverlappingIndex") else "%+.1f") % m, fmt(name, sd),
-                      fmt(name, se), ahead, len(d), behind))
+                     (fmt(name, m, sign=True), fmt(name, sd), fmt(name, se), ahead, len(d), behind))
     print("%-26s %s" % (name, "; ".join(parts)))
 EOF
