@@ -661,9 +661,12 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   const bool have_lccp = rows.count("segment.lccp") > 0;
   const Row lccp = have_lccp ? rows.at("segment.lccp") : Row{};
   const double lccp_total = (lccp.pre + lccp.seg + lccp.fit) / std::max(1, lccp.frames);
-  std::printf("primscene bench perception: %d frames of %s (noise %s), ms per frame (mean%s; each backend after one "
-              "untimed extraction)\n",
+  // The seed draws the frames' noise and every RANSAC sample: another seed gives other counts
+  // (scripts/bench_seeds.sh compares settings over several).
+  std::printf("primscene bench perception: %d frames of %s (noise %s, seed %llu), ms per frame (mean%s; each backend "
+              "after one untimed extraction)\n",
               rows[backends.front()].frames, options.config.c_str(), sim_config.noise.enabled ? "on" : "off",
+              static_cast<unsigned long long>(sim_config.seed),
               options.repeat > 1 ? (" of each frame's minimum over " + std::to_string(options.repeat) + " runs").c_str() : "");
   std::printf("%-24s %11s %9s %8s %9s %17s %9s %14s   %s   %s\n", "backend", "preprocess", "segment", "fit", "total",
               "matched/judged", "mean IoU", "speed vs lccp", "unmatched: split / type / parameters", "frames not ok");
@@ -808,6 +811,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
   j["frames"] = rows[backends.front()].frames;
   j["noise"] = sim_config.noise.enabled;
   j["repeat"] = options.repeat;
+  j["seed"] = sim_config.seed;
   j["ms_per_frame"] = options.repeat > 1 ? "mean of each frame's minimum over the runs" : "mean";
   j["backends"] = nlohmann::json::array();
   for (const std::string& backend : backends) {

@@ -525,14 +525,17 @@ std::vector<std::pair<int, int>> Counts(const std::string& line) {
 }
 
 // bench perception --out: bench_perception.json holds the printed figures (per backend: matched /
-// judged, the width bins, the unmatched reasons) and config.yaml the resolved config with the
-// --set value; a folder that cannot be made is a setup error before the bench runs.
+// judged, the width bins, the unmatched reasons) and the seed, which the header names too, and
+// config.yaml the resolved config with the --set values; a folder that cannot be made is a setup
+// error before the bench runs.
 TEST_F(PerceptionCli, BenchWritesItsFiguresAndTheResolvedConfig) {
   const fs::path out_dir = dir_ / "bench_out";
   const std::string out = Bench("--backend segment.organized --backend segment.euclidean --frames 2 "
-                                "--set perception.fit.ransac.min_inliers=25 --out " + out_dir.string());
+                                "--set perception.fit.ransac.min_inliers=25 --set seed=4 --out " + out_dir.string());
   const auto j = nlohmann::json::parse(ReadFile(out_dir / "bench_perception.json"));
   EXPECT_EQ(j.at("frames"), 2);
+  EXPECT_EQ(j.at("seed"), 4);
+  EXPECT_NE(out.find("(noise on, seed 4)"), std::string::npos) << out;
   ASSERT_EQ(j.at("backends").size(), 2u);
   std::istringstream lines(out);
   int rows = 0;
