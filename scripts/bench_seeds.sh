@@ -54,6 +54,11 @@ if [ -n "$run_config" ]; then
   [ -f "$run_config" ] || { echo "bench_seeds: --run: no such config file '$run_config'" >&2; exit 2; }
   [ $# -eq 0 ] || { echo "bench_seeds: --run takes no bench perception options (got '$*')" >&2; exit 2; }
 fi
+for arg in "$@"; do
+  case "$arg" in
+    --out | --out=*) echo "bench_seeds: the bench's --out is this script's own (each seed's figures go to a folder of its own); leave it out" >&2; exit 2 ;;
+  esac
+done
 command -v python3 >/dev/null || { echo "bench_seeds: needs python3 (scripts/setup.sh installs it)" >&2; exit 2; }
 
 export EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}"

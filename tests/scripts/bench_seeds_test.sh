@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# scripts/bench_seeds.sh on the kitchen's first view, seeds 1 and 2 (about 15 s): its table has a
-# row per backend and seed, a B that only sets a key to its default differs from A by exactly 0 on
-# every seed, a B that changes the fit differs on some seed or not (either is allowed) but its
-# figures are its own bench's, and bad arguments are setup errors (exit 2) naming what is wrong.
+# scripts/bench_seeds.sh on the kitchen's first view, seeds 1 and 2 (about 6 s): its table has a
+# row per backend and seed; a B that only sets a key to its default differs from A by exactly 0 on
+# every seed; each seed's row is that seed's own `bench perception --set seed=S` count; and bad
+# arguments are setup errors (exit 2) naming what is wrong.
 # Usage: bench_seeds_test.sh PRIMSCENE_BINARY
 set -uo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -54,6 +54,7 @@ expect_setup_error "N = 0" "N must be a positive integer" 0 --bin-a "$bin"
 expect_setup_error "missing binary" "is not an executable" 1 --bin-a "$bin" --bin-b "$work/none"
 expect_setup_error "missing run config" "no such config file" 1 --bin-a "$bin" --run "$work/none.yaml"
 expect_setup_error "unknown argument" "unknown argument '--frob'" --frob
+expect_setup_error "bench --out" "the bench's --out is this script's own" 1 --bin-a "$bin" -- --out "$work/x"
 expect_setup_error "unknown key in B" "unknown key 'perception.fit.nope'" 1 --bin-a "$bin" \
   --set-b perception.fit.nope=1 -- --backend segment.organized --frames 1
 
