@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # scripts/bench_seeds.sh on the kitchen's first view, seeds 1 and 2 (about 6 s): its table has a
 # row per backend and seed; a B that only sets a key to its default differs from A by exactly 0 on
-# every seed; each seed's row is that seed's own `bench perception --set seed=S` count; and bad
-# arguments are setup errors (exit 2) naming what is wrong.
+# every seed; each seed's row is that seed's own `bench perception --set seed=S` count, also when
+# the seeds start at `--first-seed`; and bad arguments are setup errors (exit 2) naming what is
+# wrong.
 # Usage: bench_seeds_test.sh PRIMSCENE_BINARY
 set -uo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
@@ -40,6 +41,15 @@ direct=$(EGL_PLATFORM="${EGL_PLATFORM:-surfaceless}" OPENCV_FOR_THREADS_NUM=1 "$
   sed -E 's/.*\(([0-9]+)\/([0-9]+)\).*/\1 \/ \2/')
 listed=$(grep -E '^segment\.organized +2 ' "$work/alone.txt" | sed -E 's/^segment\.organized +2 +//; s/ +$//')
 [ -n "$direct" ] && [ "$direct" = "$listed" ] || fail "seed 2's row '$listed' is not its bench's '$direct'"
+# --first-seed 2 with N = 1: the one row is seed 2's.
+if "$script" 1 --first-seed 2 --bin-a "$bin" -- --backend segment.organized --frames 1 >"$work/first.txt" 2>&1; then
+  first_row=$(grep -E '^segment\.organized +[0-9]+ +[0-9]+ / ' "$work/first.txt" |
+    sed -E 's/^segment\.organized +//; s/ +$//; s/ +/ /g')
+  [ "$first_row" = "2 $direct" ] || fail "--first-seed 2 gave the row '$first_row', not seed 2's '$direct'"
+else
+  fail "--first-seed run failed"
+  cat "$work/first.txt" >&2
+fi
 
 # Setup errors: exit 2, with the reason.
 expect_setup_error() {
