@@ -72,6 +72,7 @@ std::string Summary(const perception::ExtractionResult& r) {
   std::string aligned;
   if (r.shift_refitted > 0) aligned += ", " + std::to_string(r.shift_refitted) + " refitted for shifts";
   if (r.gravity_aligned > 0) aligned += ", " + std::to_string(r.gravity_aligned) + " aligned with gravity";
+  if (r.manhattan_aligned > 0) aligned += " (" + std::to_string(r.manhattan_aligned) + " of them with the frame's walls)";
   // The points preprocess.arm_boxes and crop_sphere removed, each only when it removed some.
   std::string removed;
   if (r.removed_by_arm > 0) removed += std::to_string(r.removed_by_arm) + " points in arm boxes, ";

@@ -453,6 +453,18 @@ TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {
   ASSERT_EQ(j.at("frames").size(), 1u);
   EXPECT_GT(j["frames"][0].at("primitives").size(), 3u) << out;
   EXPECT_TRUE(fs::exists(dir_ / "x1" / "segments.pcd"));
+  // The opt-in world priors name what they changed in the frame's line: the floor and the box's
+  // top are levelled, and with manhattan the wall takes the frame's dominant direction (its own;
+  // the box, turned 30 degrees, keeps its sides). The frame is noise-free, so the statistical gate
+  // is off (sigmas 0): an exact fit's normal has no spread to be within.
+  ASSERT_EQ(RunCli("extract " + pcd.string() + " --set perception.fit.gravity_prior.enabled=true" +
+                       " --set perception.fit.gravity_prior.sigmas=0" +
+                       " --set perception.fit.gravity_prior.manhattan=true --out " + (dir_ / "x1g").string(),
+                   &out),
+            0)
+      << out;
+  EXPECT_NE(out.find(" aligned with gravity ("), std::string::npos) << out;
+  EXPECT_NE(out.find(" of them with the frame's walls)"), std::string::npos) << out;
   ASSERT_EQ(RunCli("extract " + seq.string() + " --out " + (dir_ / "x2").string(), &out), 0) << out;
   j = nlohmann::json::parse(ReadFile(dir_ / "x2" / "primitives.json"));
   EXPECT_EQ(j.at("frames").size(), 3u);

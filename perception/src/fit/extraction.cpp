@@ -279,30 +279,103 @@ int RefitForShifts(const ShiftRefitConfig& config, const LabelledCloud& cloud, c
   return refitted;
 }
 
+// An angle reduced to (-pi/4, pi/4]: a horizontal direction's offset from the nearest of four
+// directions at right angles.
+double WrapQuarter(double a) {
+  const double q = M_PI / 2;
+  return a - q * std::round(a / q);
+}
+
+// fit.gravity_prior.manhattan: the frame's dominant horizontal direction, modulo 90 degrees, from
+// the azimuths of its well-determined vertical planes (the anchors: normal sigma at most
+// anchor_sigma), each weighted by its normal's information (1 / sigma^2). The mode: the anchor
+// whose window (3 anchor sigmas either side) holds the most weight (the first of equals), then
+// the weighted circular mean of that window's azimuths on the quarter circle (angles times
+// four). Anchors further off are faces turned on purpose and do not pull it. NaN when no plane
+// qualifies.
+double DominantAzimuth(const std::vector<double>& azimuth, const std::vector<double>& sigma, double anchor_sigma) {
+  const double window = 3 * anchor_sigma;
+  std::vector<size_t> anchors;
+  for (size_t i = 0; i < azimuth.size(); ++i)
+    if (std::isfinite(azimuth[i]) && sigma[i] > 0 && sigma[i] <= anchor_sigma) anchors.push_back(i);
+  if (anchors.empty()) return std::numeric_limits<double>::quiet_NaN();
+  size_t best = anchors.front();
+  double best_weight = -1;
+  for (size_t i : anchors) {
+    double weight = 0;
+    for (size_t j : anchors)
+      if (std::abs(WrapQuarter(azimuth[j] - azimuth[i])) <= window) weight += 1 / (sigma[j] * sigma[j]);
+    if (weight > best_weight) best_weight = weight, best = i;
+  }
+  double c = 0, s = 0;
+  for (size_t j : anchors) {
+    const double d = WrapQuarter(azimuth[j] - azimuth[best]);
+    if (std::abs(d) > window) continue;
+    const double w = 1 / (sigma[j] * sigma[j]);
+    c += w * std::cos(4 * d);
+    s += w * std::sin(4 * d);
+  }
+  return azimuth[best] + std::atan2(s, c) / 4;
+}
+
 }  // namespace
 
-int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives) {
+int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives, int* to_manhattan) {
+  if (to_manhattan) *to_manhattan = 0;
   if (!config.enabled) return 0;
   const Eigen::Vector3d up = UpAxis(config.up);
   const double max_angle = config.max_angle_deg * M_PI / 180.0;
   const double near_up = std::cos(max_angle), near_level = std::sin(max_angle);  // |cosine to up|
-  int aligned = 0;
-  for (Primitive& p : *primitives) {
+  // Per primitive: the aligned normal (NaN where the prior does not apply) and, for the
+  // near-vertical planes, the azimuth of the levelled normal in the horizontal basis (e1, e2).
+  const Eigen::Vector3d e1 = up.unitOrthogonal(), e2 = up.cross(e1);
+  const size_t n_prims = primitives->size();
+  std::vector<Eigen::Vector3d> target(n_prims, Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN()));
+  std::vector<double> azimuth(n_prims, std::numeric_limits<double>::quiet_NaN()), sigma(n_prims, 0);
+  for (size_t k = 0; k < n_prims; ++k) {
+    const Primitive& p = (*primitives)[k];
     if (p.type != PrimitiveType::kPlane || p.coefficients.size() != 4 || p.inliers_world.cols() < 3) continue;
     const Eigen::Vector3d n = p.coefficients.head<3>().normalized();
     if (!n.allFinite()) continue;
     const double vertical = n.dot(up);  // the cosine to the up axis
-    Eigen::Vector3d to;
     if (std::abs(vertical) >= near_up) {
-      to = vertical > 0 ? up : Eigen::Vector3d(-up);
+      target[k] = vertical > 0 ? up : Eigen::Vector3d(-up);
     } else if (std::abs(vertical) <= near_level) {
-      to = (n - vertical * up).normalized();
+      target[k] = (n - vertical * up).normalized();
+      azimuth[k] = std::atan2(target[k].dot(e2), target[k].dot(e1));
     } else {
       continue;
     }
-    const double angle = std::acos(std::min(1.0, to.dot(n)));
-    if (config.sigmas > 0 && !(angle <= config.sigmas * PlaneNormalSigma(p))) continue;
-    SetPlaneNormal(to, &p);
+    sigma[k] = PlaneNormalSigma(p);
+  }
+  const double dominant = config.manhattan ? DominantAzimuth(azimuth, sigma, config.manhattan_anchor_sigma_deg * M_PI / 180.0)
+                                           : std::numeric_limits<double>::quiet_NaN();
+  int aligned = 0;
+  for (size_t k = 0; k < n_prims; ++k) {
+    if (!target[k].allFinite()) continue;
+    Primitive& p = (*primitives)[k];
+    const Eigen::Vector3d n = p.coefficients.head<3>().normalized();
+    const auto within_gate = [&](const Eigen::Vector3d& to) {
+      const double angle = std::acos(std::min(1.0, to.dot(n)));
+      return config.sigmas == 0 || angle <= config.sigmas * sigma[k];
+    };
+    // A vertical plane takes the dominant direction's nearest quarter where it is within
+    // max_angle of it and the gate allows; otherwise (or then not) it is only levelled.
+    if (std::isfinite(azimuth[k]) && std::isfinite(dominant)) {
+      const double offset = WrapQuarter(azimuth[k] - dominant);
+      if (std::abs(offset) <= max_angle) {
+        const double a = azimuth[k] - offset;
+        const Eigen::Vector3d to = std::cos(a) * e1 + std::sin(a) * e2;
+        if (within_gate(to)) {
+          SetPlaneNormal(to, &p);
+          ++aligned;
+          if (to_manhattan) ++*to_manhattan;
+          continue;
+        }
+      }
+    }
+    if (!within_gate(target[k])) continue;
+    SetPlaneNormal(target[k], &p);
     ++aligned;
   }
   return aligned;
@@ -452,7 +525,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
     }
     if (config.coplanar.enabled) MergeCoplanar(config.coplanar, pre, &r.primitives, &pre_primitive);
     r.shift_refitted = RefitForShifts(config.shift_refit, cloud_world, T_world_sensor, pre, pre_primitive, &r.primitives);
-    r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives);
+    r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives, &r.manhattan_aligned);
   }
   {
     // Through plain pointers, which the stores would otherwise make the loop reload; an input

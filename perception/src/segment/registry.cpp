@@ -309,6 +309,10 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.max_angle_deg, "max_angle_deg", "deg", 0.001, 45, "a plane within this of horizontal or vertical");
          f.Double(&s.sigmas, "sigmas", "", 0, 100,
                   "... and within this many standard deviations of its fit's normal (0 = the angle alone)");
+         f.Bool(&s.manhattan, "manhattan",
+                "a vertical plane also takes the nearest of the frame's dominant horizontal directions at right angles");
+         f.Double(&s.manhattan_anchor_sigma_deg, "manhattan_anchor_sigma_deg", "deg", 0.001, 10,
+                  "vertical planes whose normal is known this well set those directions");
        }},
   };
   return stages;

@@ -783,6 +783,91 @@ TEST(GravityPrior, AlignsNearHorizontalPlanesWithTheUpAxisOfEitherSign) {
   EXPECT_EQ(y_up[0].coefficients.head<3>(), Eigen::Vector3d(0, 1, 0));
 }
 
+// fit.gravity_prior.manhattan. A wall facing `azimuth_deg` (its normal's angle from +x about +z):
+// 1.2 x 1 m, 3000 points, 1 mm of noise, so its normal is known to a few hundredths of a degree.
+Primitive Wall(double azimuth_deg, uint64_t seed) {
+  const double a = azimuth_deg * M_PI / 180.0;
+  const Eigen::Vector3d normal(std::cos(a), std::sin(a), 0), along = Eigen::Vector3d::UnitZ().cross(normal);
+  return TiltedPlane(-3.0 * normal + Eigen::Vector3d(0, 0, 1), along, Eigen::Vector3d::UnitZ(), 1.2, 1.0, 3000, 0.001, 0.0,
+                     seed);
+}
+
+// A 2 cm vertical strip (a door's edge) facing `azimuth_deg`, its fit turned `turn_deg` about the
+// vertical: across 2 cm, 3 mm of noise leaves that turn uncertain by several degrees.
+Primitive VerticalStrip(double azimuth_deg, double turn_deg, uint64_t seed) {
+  const double a = azimuth_deg * M_PI / 180.0;
+  const Eigen::Vector3d normal(std::cos(a), std::sin(a), 0), across = normal.cross(Eigen::Vector3d::UnitZ());
+  return TiltedPlane(1.5 * normal + Eigen::Vector3d(0, 0, 0.9), Eigen::Vector3d::UnitZ(), across, 0.5, 0.02, 300, 0.003,
+                     turn_deg, seed);
+}
+
+double AzimuthDeg(const Primitive& p) { return std::atan2(p.coefficients[1], p.coefficients[0]) * 180.0 / M_PI; }
+
+TEST(GravityPrior, ManhattanTurnsAVerticalStripToTheFramesOwnWalls) {
+  GravityPriorConfig config;
+  config.enabled = true;
+  // A room turned 30 degrees from the world's axes: two walls at right angles (30 and 120
+  // degrees) and a door edge facing 120 + 90 = 210 degrees whose fit is turned 5 degrees.
+  std::vector<Primitive> frame = {Wall(30.0, 11), Wall(120.0, 12), VerticalStrip(210.0, 5.0, 13)};
+  ASSERT_NEAR(AzimuthDeg(frame[2]), -145.0, 0.01);  // 215 degrees
+  ASSERT_LE(5.0 * M_PI / 180.0, 3.0 * PlaneNormalSigma(frame[2])) << "the strip must be uncertain enough to turn";
+  // Levelling alone cannot help: the strip's normal is horizontal already.
+  std::vector<Primitive> levelled = frame;
+  EXPECT_EQ(ApplyGravityPrior(config, &levelled), 3);
+  EXPECT_NEAR(AzimuthDeg(levelled[2]), -145.0, 0.01);
+
+  config.manhattan = true;
+  int to_manhattan = -1;
+  EXPECT_EQ(ApplyGravityPrior(config, &frame, &to_manhattan), 3);
+  EXPECT_EQ(to_manhattan, 3);
+  // The frame's own directions (30 + k 90), not the world's (k 90): 210 degrees is -150.
+  EXPECT_NEAR(AzimuthDeg(frame[2]), -150.0, 0.05);
+  EXPECT_NEAR(frame[2].coefficients.head<3>().norm(), 1.0, 1e-12);
+  EXPECT_NEAR(frame[2].coefficients[2], 0.0, 1e-12);
+  EXPECT_NEAR(frame[2].coefficients.head<3>().dot(frame[2].visual_centroid) + frame[2].coefficients[3], 0.0, 1e-12);
+  // The walls move by no more than their own uncertainty.
+  EXPECT_NEAR(AzimuthDeg(frame[0]), 30.0, 0.05);
+  EXPECT_NEAR(AzimuthDeg(frame[1]), 120.0, 0.05);
+}
+
+TEST(GravityPrior, ManhattanLeavesWhatItsDirectionsCannotExplain) {
+  GravityPriorConfig config;
+  config.enabled = true;
+  config.manhattan = true;
+  int to_manhattan = -1;
+  // No well-determined wall: the strips are only levelled, whatever their azimuth.
+  std::vector<Primitive> strips = {VerticalStrip(0.0, 5.0, 21), VerticalStrip(90.0, 4.0, 22)};
+  EXPECT_EQ(ApplyGravityPrior(config, &strips, &to_manhattan), 2);
+  EXPECT_EQ(to_manhattan, 0);
+  EXPECT_NEAR(AzimuthDeg(strips[0]), 5.0, 0.01);
+  EXPECT_NEAR(AzimuthDeg(strips[1]), 94.0, 0.01);
+
+  // A wall at 0 degrees sets the directions. A strip 25 degrees off them (a board set at an
+  // angle) is beyond max_angle_deg (15): only levelled. A well-sampled face 5 degrees off (a
+  // cabinet turned on purpose) is evidence of its turn, outside 3 sigmas: only levelled, and too
+  // far from the wall (beyond 3 anchor sigmas) to pull the directions towards it, though its own
+  // normal is as well known. A strip 5 degrees off is turned.
+  const Primitive face = TiltedPlane(Eigen::Vector3d(1.5, 0.0, 1.0), Eigen::Vector3d::UnitZ(),
+                                     Eigen::AngleAxisd(5.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ()) * -Eigen::Vector3d::UnitY(),
+                                     0.5, 0.5, 2000, 0.001, 0.0, 24);
+  std::vector<Primitive> frame = {Wall(0.0, 25), VerticalStrip(25.0, 0.0, 23), face, VerticalStrip(-90.0, 5.0, 26)};
+  ASSERT_NEAR(AzimuthDeg(frame[2]), 5.0, 0.01);
+  ASSERT_LT(PlaneNormalSigma(frame[2]), config.manhattan_anchor_sigma_deg * M_PI / 180.0) << "the face must be an anchor";
+  EXPECT_EQ(ApplyGravityPrior(config, &frame, &to_manhattan), 4);
+  EXPECT_EQ(to_manhattan, 2);  // the wall and the last strip
+  EXPECT_NEAR(AzimuthDeg(frame[0]), 0.0, 0.01);
+  EXPECT_NEAR(AzimuthDeg(frame[1]), 25.0, 0.01);
+  EXPECT_NEAR(AzimuthDeg(frame[2]), 5.0, 0.01);
+  EXPECT_NEAR(AzimuthDeg(frame[3]), -90.0, 0.01);
+  // Off by default, and nothing turned when the prior as a whole is off.
+  EXPECT_FALSE(GravityPriorConfig{}.manhattan);
+  config.enabled = false;
+  std::vector<Primitive> off = {Wall(0.0, 27), VerticalStrip(90.0, 5.0, 28)};
+  EXPECT_EQ(ApplyGravityPrior(config, &off, &to_manhattan), 0);
+  EXPECT_EQ(to_manhattan, 0);
+  EXPECT_NEAR(AzimuthDeg(off[1]), 95.0, 0.01);
+}
+
 TEST(GravityPrior, LeavesTiltedPlanesOtherModelsAndDisabledRunsAlone) {
   GravityPriorConfig config;
   config.enabled = true;

@@ -137,11 +137,25 @@ struct CoplanarConfig {
 // -> 0.810 (the kitchen run's best overlap falls on 11 faces and rises on 6; see MEASUREMENTS).
 // Applied before fit.coplanar instead:
 // organized 1078, the kitchen run's OverlappingIndex 0.894.
+//
+// manhattan (off): a vertical plane also takes the nearest of the frame's four dominant horizontal
+// directions at right angles (a Manhattan world: walls, cabinet fronts and their sides), within
+// the same max_angle_deg and sigmas gate, and is only levelled where that gate refuses. The
+// direction is the frame's own, estimated from its well-determined vertical planes (normal
+// standard deviation at most manhattan_anchor_sigma_deg, the largest group agreeing within 3 of
+// those; see DominantAzimuth in extraction.cpp), not a world axis: a room turned by any angle
+// keeps its own. A narrow vertical strip's normal is
+// uncertain mostly about the vertical axis (its width is horizontal), where levelling cannot
+// help. A frame without such a plane is only levelled. 2026-12-25, bench perception, seed 1,
+// kitchen matched with the prior on (sigmas 3): organized 1091 -> 1102 with manhattan, labels
+// 1188 -> 1201 (sigmas 0: 1122 -> 1142, 1215 -> 1235); see MEASUREMENTS for the spread over seeds and the run.
 struct GravityPriorConfig {
   bool enabled = false;
   std::string up = "+z";        // the world axis that points up: +x | -x | +y | -y | +z | -z
   double max_angle_deg = 15.0;  // [deg], (0, 45]
   double sigmas = 3.0;          // >= 0; 0 = no statistical gate
+  bool manhattan = false;
+  double manhattan_anchor_sigma_deg = 1.0;  // [deg], (0, 10]
 };
 
 struct ExtractionConfig {
@@ -192,13 +206,15 @@ struct ExtractionResult {
   FitCounts fit_counts;                   // how the fit's hypotheses ended (all segments and parts)
   int shift_refitted = 0;                 // plane primitives fit.shift_refit refitted
   int gravity_aligned = 0;                // plane primitives whose normal fit.gravity_prior aligned
+  int manhattan_aligned = 0;              // ... of them, turned to the frame's dominant direction too
   ExtractionStatus status = ExtractionStatus::kOk;
   std::string reason;                     // why status != kOk; empty otherwise
 };
 
-// fit.gravity_prior on one frame's primitives (world frame); returns how many planes it aligned.
-// Does nothing when the prior is disabled.
-int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives);
+// fit.gravity_prior on one frame's primitives (world frame); returns how many planes it aligned,
+// and how many of them took the frame's dominant horizontal direction (manhattan) in
+// *to_manhattan when given. Does nothing when the prior is disabled.
+int ApplyGravityPrior(const GravityPriorConfig& config, std::vector<Primitive>* primitives, int* to_manhattan = nullptr);
 
 // One frame. `cloud_world` is organized (width x height, NaN = invalid) or not; `T_world_sensor`
 // places the sensor (crop centre, normal orientation, plane orientation); `arm_boxes` are the
