@@ -1511,9 +1511,12 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       if (m.direct_cylinders && model_of(PrimitiveType::kCylinder) && m.CylinderFromNormals(p, n, &k))
         add_direct(PrimitiveType::kCylinder, k);
     }
-    // Simpler models win unless a complex one has clearly more support.
+    // The hypotheses in order of score, a more complex model's discounted per extra degree of
+    // freedom: with MSAC the order decides which are finished (finish_complexity_margin), and the
+    // finished fits are then selected with complexity_margin; with PCL's scores it is the selection.
     const double margin = m.config.complexity_margin;
-    auto score = [&](const Candidate& c) { return c.score / (1.0 + margin * ExtraDof(c.type)); };
+    const double rank_margin = m.score_rule.msac ? m.config.finish_complexity_margin : margin;
+    auto score = [&](const Candidate& c) { return c.score / (1.0 + rank_margin * ExtraDof(c.type)); };
     std::stable_sort(hypotheses.begin(), hypotheses.end(),
                      [&](const Candidate& a, const Candidate& b) { return score(a) > score(b); });
     const std::vector<int> pool = candidates();
@@ -1523,7 +1526,7 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       // cylinder those are its flat-looking middle (the normal-less edge band holds the curvature)
       // and the cylinder's hypotheses carry the normals' noise. So every hypothesis is finished
       // (geometric refit over the segment and its band) and the finished fits are ranked by their
-      // MSAC value with the same complexity margin. A fit must also fit its inliers at least as
+      // MSAC value with complexity_margin per extra degree of freedom. A fit must also fit its inliers at least as
       // closely (mean weight) as every simpler finished fit fits its own: a cylinder or cone laid
       // round a box's corner takes two faces, more points than either face's plane, but far from
       // its surface; a wide cone over a cup's side and rim beats the side's cylinder the same way.

@@ -219,7 +219,10 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.max_radius_m, "max_radius_m", "m", 1e-4, 100, "largest cylinder / sphere radius");
          f.Double(&s.min_cone_half_angle_deg, "min_cone_half_angle_deg", "deg", 0, 90, "smallest cone half-angle");
          f.Double(&s.max_cone_half_angle_deg, "max_cone_half_angle_deg", "deg", 0, 90, "largest cone half-angle");
-         f.Double(&s.complexity_margin, "complexity_margin", "", 0, 10, "support margin per extra degree of freedom");
+         f.Double(&s.complexity_margin, "complexity_margin", "", 0, 10,
+                  "model selection: support margin per extra degree of freedom (0 = support alone, the second paper's)");
+         f.Double(&s.finish_complexity_margin, "finish_complexity_margin", "", 0, 10,
+                  "msac: the same margin in ranking the hypotheses worth finishing (with finish_share)");
          f.Int(&s.max_primitives_per_segment, "max_primitives_per_segment", "", 1, 1000, "primitives per segment");
          f.Bool(&s.refit, "refit", "least-squares refit on the inliers");
          f.Bool(&s.hinted_plane_ransac, "hinted_plane_ransac",

@@ -54,25 +54,25 @@ trajectory:
 
 class RenderedFrames : public ::testing::Test {
  protected:
+  // Renders `config` into dir_/name (log beside it).
+  static void Render(const std::string& config, const std::string& name) {
+    const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + config + " --out " +
+                            (dir_ / name).string() + " --quiet > " + (dir_ / (name + ".log")).string() + " 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  }
   static void SetUpTestSuite() {
     dir_ = fs::temp_directory_path() / ("primscene_rendered_frames_" + std::to_string(::getpid()));
     fs::create_directories(dir_);
-    // Renders `config` into dir_/name (log beside it).
-    auto render = [](const std::string& config, const std::string& name) {
-      const std::string cmd = "EGL_PLATFORM=surfaceless " + Binary() + " render " + config + " --out " +
-                              (dir_ / name).string() + " --quiet > " + (dir_ / (name + ".log")).string() + " 2>&1";
-      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    };
     for (const auto& [name, text] : {std::pair{"kitchen", kKitchen}, std::pair{"tabletop", kTabletop}}) {
       std::string yaml = text;
       yaml.replace(yaml.find("MODELS"), 6, PRIMSCENE_MODELS_DIR);
       const fs::path config = dir_ / (std::string(name) + ".yaml");
       std::ofstream(config) << yaml;
-      render(config.string(), name);
+      Render(config.string(), name);
       if (HasFatalFailure()) return;
     }
     // The bench's tabletop sequence itself (10 views, the extra box and cone, both hands raised).
-    render(std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/tabletop.yaml", "tabletop10");
+    Render(std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/tabletop.yaml", "tabletop10");
   }
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   // Calls f(scene, frame index, frame, its organized cloud) on the 3 kitchen and 3 tabletop views;
@@ -134,6 +134,22 @@ TEST_F(RenderedFrames, DefaultBackendMatchesTabletopSurfaces) {
   std::printf("[figure] default backend, tabletop (10 views): %d / %d surfaces matched (%.1f %%), %.1f ms per frame\n",
               m.matched, m.surfaces, 100 * m.Rate(), ms);
   ASSERT_GT(m.surfaces, 200);
+  EXPECT_GE(m.Rate(), kMinMatchedRate) << m.matched << " / " << m.surfaces;
+}
+
+// The same at manipulation range (tabletop_close.yaml: 10 views, the objects 0.6-0.9 m away, 176
+// judged surfaces), rendered here only. Met since 2026-12-25 (fit.ransac.complexity_margin 0.05
+// -> 0: the upright cone's visible side had been a cylinder tilted by its half-angle in every
+// view, the 9 of the 11 misses; 93.8 -> 96.6 %). It fails with the old margin.
+TEST_F(RenderedFrames, DefaultBackendMatchesTabletopSurfacesAtManipulationRange) {
+  Render(std::string(PRIMSCENE_SOURCE_DIR) + "/experiments/configs/tabletop_close.yaml", "tabletop_close10");
+  ASSERT_FALSE(HasFatalFailure());
+  double ms = 0;
+  const test::MatchCounts m = RunScene(dir_ / "tabletop_close10", "", &ms);
+  std::printf("[figure] default backend, tabletop at manipulation range (10 views): %d / %d surfaces matched (%.1f %%), "
+              "%.1f ms per frame\n",
+              m.matched, m.surfaces, 100 * m.Rate(), ms);
+  ASSERT_GT(m.surfaces, 150);
   EXPECT_GE(m.Rate(), kMinMatchedRate) << m.matched << " / " << m.surfaces;
 }
 

@@ -76,6 +76,8 @@ TEST(Registry, UnknownKeyAndOutOfRangeAreErrors) {
   const std::pair<const char*, const char*> bad_values[] = {
       {"perception: {fit: {ransac: {scoring: ransac}}}", "perception.fit.ransac.scoring"},
       {"perception: {fit: {ransac: {finish_share: 1.5}}}", "perception.fit.ransac.finish_share"},
+      {"perception: {fit: {ransac: {complexity_margin: -0.1}}}", "perception.fit.ransac.complexity_margin"},
+      {"perception: {fit: {ransac: {finish_complexity_margin: -0.1}}}", "perception.fit.ransac.finish_complexity_margin"},
       {"perception: {fit: {gravity_prior: {up: z}}}", "perception.fit.gravity_prior.up"},
       {"perception: {fit: {gravity_prior: {max_angle_deg: 0}}}", "perception.fit.gravity_prior.max_angle_deg"},
       {"perception: {fit: {gravity_prior: {max_angle_deg: 50}}}", "perception.fit.gravity_prior.max_angle_deg"},

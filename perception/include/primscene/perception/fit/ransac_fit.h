@@ -2,8 +2,8 @@
 // cylinder, sphere and cone inside our own seeded sampling loop, hypotheses scored on a seeded
 // subset by MSAC on the final inlier rule, or by PCL's normal-weighted inlier count), purely
 // geometric least-squares refit (normals are biased on small curved parts) with re-selected
-// inliers, model selection among the finished fits by MSAC value with a complexity margin,
-// rejection of degenerate, implausible or small fits.
+// inliers, model selection among the finished fits by MSAC value (support alone by default, the
+// second paper's rule; complexity_margin), rejection of degenerate, implausible or small fits.
 #pragma once
 
 #include <Eigen/Geometry>
@@ -65,8 +65,24 @@ struct FitConfig {
   double max_radius_m = 0.5;
   double min_cone_half_angle_deg = 5.0;   // cone half-angle limits [deg]
   double max_cone_half_angle_deg = 60.0;
-  double complexity_margin = 0.05;      // per extra degree of freedom, a model must beat a simpler
-                                        // one by this fraction of inlier support, >= 0
+  // Model selection: per extra degree of freedom (sphere 1, cylinder 2, cone 3 above a plane), a
+  // finished fit must beat a simpler one by this fraction of its MSAC value, >= 0. 0 = support
+  // alone, the second paper's rule ("the best fitting shape based on the relative number of points
+  // belonging to those primitives"); a more complex fit must still fit its inliers at least as
+  // closely as every simpler one (see PrimitiveFitter::Fit). Was 0.05 until 2026-12-25, which
+  // kept a cone's visible side a cylinder tilted by its half-angle: 0.05 -> 0, paired over seeds
+  // (scripts/bench_seeds.sh, kitchen 3 seeds, tabletops 5), tabletop_close.yaml +3.2 to +5.8 on
+  // every backend, ahead on every seed (organized 165.4 -> 169.6 of 176, 94.0 -> 96.4 %),
+  // tabletop.yaml organized +1.0, region growing +6.2, the kitchen within its noise (organized
+  // +0.7, LCCP +1.0, supports -2.3, perfect segments -0.7); see MEASUREMENTS.
+  double complexity_margin = 0.0;
+  // msac: the hypotheses are ranked for finishing (with finish_share) by score discounted by this
+  // per extra degree of freedom, >= 0: which are worth the refit, a budget, not the selection. At
+  // complexity_margin's old 0.05, so that the curved hypotheses finished stay those finished
+  // before (0 here too costs the organized path 1.6 % more instructions for the same selection).
+  // With scoring normal_weighted the first in that order to survive its finish is kept, so that
+  // order is the selection and takes complexity_margin.
+  double finish_complexity_margin = 0.05;
   int max_primitives_per_segment = 4;   // >= 1
   bool refit = true;                    // least-squares refit on the inliers: planes by PCA, curved
                                         // models by Levenberg-Marquardt on geometric point-to-surface
