@@ -1526,7 +1526,8 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
       // cylinder those are its flat-looking middle (the normal-less edge band holds the curvature)
       // and the cylinder's hypotheses carry the normals' noise. So every hypothesis is finished
       // (geometric refit over the segment and its band) and the finished fits are ranked by their
-      // MSAC value with complexity_margin per extra degree of freedom. A fit must also fit its inliers at least as
+      // MSAC value, discounted by complexity_margin per extra degree of freedom (0: support
+      // alone). A fit must also fit its inliers at least as
       // closely (mean weight) as every simpler finished fit fits its own: a cylinder or cone laid
       // round a box's corner takes two faces, more points than either face's plane, but far from
       // its surface; a wide cone over a cup's side and rim beats the side's cylinder the same way.
