@@ -825,7 +825,7 @@ TEST(GravityPrior, ManhattanTurnsAVerticalStripToTheFramesOwnWalls) {
   EXPECT_NEAR(frame[2].coefficients.head<3>().norm(), 1.0, 1e-12);
   EXPECT_NEAR(frame[2].coefficients[2], 0.0, 1e-12);
   EXPECT_NEAR(frame[2].coefficients.head<3>().dot(frame[2].visual_centroid) + frame[2].coefficients[3], 0.0, 1e-12);
-  // The walls move by no more than their own uncertainty.
+  // The walls take the directions they set, within 0.05 degrees of their own.
   EXPECT_NEAR(AzimuthDeg(frame[0]), 30.0, 0.05);
   EXPECT_NEAR(AzimuthDeg(frame[1]), 120.0, 0.05);
 }
