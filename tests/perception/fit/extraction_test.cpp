@@ -828,6 +828,24 @@ TEST(GravityPrior, ManhattanTurnsAVerticalStripToTheFramesOwnWalls) {
   // The walls take the directions they set, within 0.05 degrees of their own.
   EXPECT_NEAR(AzimuthDeg(frame[0]), 30.0, 0.05);
   EXPECT_NEAR(AzimuthDeg(frame[1]), 120.0, 0.05);
+
+  // The same room in a y-up world (z turned onto y): the horizontal directions are then in the
+  // x-z plane, and the door edge takes the turned room's direction all the same.
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  ASSERT_TRUE((R * Eigen::Vector3d::UnitZ()).isApprox(Eigen::Vector3d::UnitY()));
+  auto rotated = [&](Primitive p) {
+    p.inliers_world = R.cast<float>() * p.inliers_world;
+    p.coefficients.head<3>() = R * p.coefficients.head<3>();
+    FinalizeGeometry(&p);
+    return p;
+  };
+  std::vector<Primitive> y_up = {rotated(Wall(30.0, 11)), rotated(Wall(120.0, 12)), rotated(VerticalStrip(210.0, 5.0, 13))};
+  config.up = "+y";
+  EXPECT_EQ(ApplyGravityPrior(config, &y_up, &to_manhattan), 3);
+  EXPECT_EQ(to_manhattan, 3);
+  const double a = -150.0 * M_PI / 180.0;
+  const Eigen::Vector3d expected = R * Eigen::Vector3d(std::cos(a), std::sin(a), 0);
+  EXPECT_LT(std::acos(std::min(1.0, y_up[2].coefficients.head<3>().dot(expected))) * 180.0 / M_PI, 0.05);
 }
 
 TEST(GravityPrior, ManhattanLeavesWhatItsDirectionsCannotExplain) {
