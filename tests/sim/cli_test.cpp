@@ -455,8 +455,9 @@ TEST_F(PerceptionCli, ExtractOnAPcdFileAndOnATumFolder) {
   EXPECT_TRUE(fs::exists(dir_ / "x1" / "segments.pcd"));
   // The opt-in world priors name what they changed in the frame's line: the floor and the box's
   // top are levelled, and with manhattan the wall takes the frame's dominant direction (its own;
-  // the box, turned 30 degrees, keeps its sides). The frame is noise-free, so the statistical gate
-  // is off (sigmas 0): an exact fit's normal has no spread to be within.
+  // the box, turned 30 degrees, keeps its sides). The statistical gate is off here (sigmas 0):
+  // the wall and the floor hold 47k and 17k points, so their fits' tilts of 0.01-0.02 degrees lie
+  // beyond 3 of their normals' standard deviations and the default gate keeps them as they are.
   ASSERT_EQ(RunCli("extract " + pcd.string() + " --set perception.fit.gravity_prior.enabled=true" +
                        " --set perception.fit.gravity_prior.sigmas=0" +
                        " --set perception.fit.gravity_prior.manhattan=true --out " + (dir_ / "x1g").string(),
