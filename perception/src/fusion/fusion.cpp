@@ -606,6 +606,9 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
   // (a wall split by an occluder into two segments is then fused in its first frame already).
   FusionResult total;
   std::set<int> added, modified, merged;
+  // A stored id removed in this frame -> the id that took over its history (line 13: the new
+  // primitive that covered it; consolidation: the one it was merged into), for memory_id_of_new.
+  std::map<int, int> successor;
   for (size_t k = 0; k < frame.size(); ++k) {
     FusionResult r = FuseBatch(memory, std::vector<Primitive>(1, frame[k]), view, config, {siblings[k]});
     if (k == 0) {
@@ -619,11 +622,15 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
       e.new_index = static_cast<int>(k);
       total.events.push_back(e);
     }
-    total.memory_id_of_new.push_back(r.memory_id_of_new.empty() ? -1 : r.memory_id_of_new[0]);
+    const int holder = r.memory_id_of_new.empty() ? -1 : r.memory_id_of_new[0];
+    total.memory_id_of_new.push_back(holder);
     for (int id : r.added_ids) added.insert(id);
     for (int id : r.modified_ids) modified.insert(id);
-    for (const auto& e : r.events)
+    for (const auto& e : r.events) {
       if (e.action == FusionCase::kMerged || e.action == FusionCase::kConsolidated) merged.insert(e.memory_id);
+      if (e.action == FusionCase::kOldCovered && holder >= 0) successor[e.memory_id] = holder;
+      if (e.action == FusionCase::kConsolidated) successor[e.absorbed_id] = e.memory_id;
+    }
     for (int id : r.removed_ids) {
       // A primitive added earlier in this frame and now replaced was never there for the frame.
       if (added.erase(id) == 0) total.removed_ids.push_back(id);
@@ -631,10 +638,18 @@ FusionResult Fuse(PrimitiveMemory* memory, const std::vector<Primitive>& new_pri
       merged.erase(id);
     }
   }
-  // Stored ids that absorbed a later primitive of the same frame may since have been replaced.
+  // Stored ids that absorbed a new primitive may since have been replaced within the frame: the
+  // primitive lives in the replacement (as in the batch form's replaced_by chain). Each id is
+  // removed at most once, so the chain ends; -1 only where nothing took the history over.
   for (int& id : total.memory_id_of_new)
-    if (id >= 0 && !memory->Find(id)) id = -1;
-  for (int id : added) modified.erase(id);  // new this frame: counted as added only
+    while (id >= 0 && !memory->Find(id)) {
+      const auto next = successor.find(id);
+      id = next == successor.end() ? -1 : next->second;
+    }
+  for (int id : added) {  // new this frame: counted as added only, neither modified nor merged
+    modified.erase(id);
+    merged.erase(id);
+  }
   total.added_ids.assign(added.begin(), added.end());
   total.modified_ids.assign(modified.begin(), modified.end());
   total.stats.added = static_cast<int>(added.size());

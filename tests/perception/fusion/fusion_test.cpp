@@ -211,6 +211,44 @@ TEST(Fusion, WithinFramePrimitivesMeetEachOther) {
   }
 }
 
+TEST(Fusion, WithinFrameMergeIntoANewPrimitiveCountsAsAddedOnly) {
+  // Two mutually covering patches of one wall in one frame, fused one at a time: the first is
+  // added, the second merges into it. The merged count is "of the modified": a primitive new this
+  // frame is neither, so both stay 0, as in the batch form (where the two meet no stored one).
+  for (bool within : {true, false}) {
+    FusionConfig cfg;
+    cfg.within_frame = within;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const FusionResult r = Fuse(&mem, {WallPatch(0, 2), WallPatch(0.4, 2.4, 0.4, 2.0, 2)}, ViewAt(1.2), cfg);
+    Print(within ? "within frame" : "batch", r);
+    EXPECT_EQ(r.stats.added, within ? 1 : 2);
+    EXPECT_EQ(r.stats.modified, 0);
+    EXPECT_EQ(r.stats.merged, 0);
+  }
+}
+
+TEST(Fusion, NewPrimitiveAbsorbedByAReplacedOneLivesInItsSuccessor) {
+  // A stored patch psi; the frame's first primitive lies inside it (line 9: absorbed into psi), its
+  // second covers psi (line 13: psi removed, the new one takes over psi's history, the first
+  // primitive's observation included). Both new primitives then live in the second's stored id,
+  // whether the frame is fused one primitive at a time or as one batch.
+  for (bool within : {true, false}) {
+    FusionConfig cfg;
+    cfg.within_frame = within;
+    PrimitiveMemory mem(cfg.grid_cell_m);
+    const int psi = mem.Add(WallPatch(0.8, 1.4, 0.8, 1.3, 1, 0.0));
+    const FusionResult r =
+        Fuse(&mem, {WallPatch(0.9, 1.3, 0.9, 1.2, 2, 1.0), WallPatch(0, 2, 0.4, 2.0, 3, 1.0)}, ViewAt(1), cfg);
+    Print(within ? "within frame" : "batch", r);
+    ASSERT_EQ(mem.size(), 1u);
+    EXPECT_EQ(mem.Find(psi), nullptr);
+    const int holder = mem.primitives().begin()->first;
+    ASSERT_EQ(r.memory_id_of_new.size(), 2u);
+    EXPECT_EQ(r.memory_id_of_new[0], holder) << "absorbed into psi, which the second primitive replaced";
+    EXPECT_EQ(r.memory_id_of_new[1], holder);
+  }
+}
+
 TEST(Fusion, WallFromFourPosesBecomesOnePlane) {
   for (bool merge : {true, false}) {
     FusionConfig cfg;
