@@ -407,9 +407,13 @@ void Consolidate(PrimitiveMemory* memory, const FusionConfig& config, const std:
     seeds.erase(seeds.begin());
     const Primitive* pa = memory->Find(a);
     if (!pa) continue;
-    Eigen::AlignedBox3d box = PrimitiveMemory::Bounds(pa->obb);
-    box.min().array() -= eps;
-    box.max().array() += eps;
+    // Every stored box that Obb::Intersects can accept: that test grows both boxes by eps along
+    // their own axes, a's here, and b's growth widens its bounds by at most sqrt(3) eps per axis.
+    Obb grown = pa->obb;
+    grown.half_extents_m.array() += eps;
+    Eigen::AlignedBox3d box = PrimitiveMemory::Bounds(grown);
+    box.min().array() -= std::sqrt(3.0) * eps;
+    box.max().array() += std::sqrt(3.0) * eps;
     for (int b : memory->Near(box)) {
       if (b == a) continue;
       const Primitive* pb = memory->Find(b);

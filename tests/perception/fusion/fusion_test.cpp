@@ -372,6 +372,29 @@ TEST(Fusion, ConsolidateKeepsCoplanarNeighboursApart) {
   }
 }
 
+TEST(Fusion, ConsolidateFindsEveryPairItsBoxTestAccepts) {
+  // A stored piece y in [0, 0.4] grows to [0, 0.48] by a merge; the other stored piece starts at
+  // y = 0.55: a 7 cm gap, within the eps-extended boxes' reach (both grow by eps, 10 cm together),
+  // so with a radius that spans the gap the two are one surface. The neighbour query must reach
+  // as far as that box test does, not only eps beyond the grown piece's bounds.
+  FusionConfig cfg;
+  cfg.consolidate = true;
+  cfg.consolidate_radius_m = 0.6;
+  PrimitiveMemory mem(cfg.grid_cell_m);
+  const int a = mem.Add(FineWall(0, 0.4, 1, 0));
+  const int b = mem.Add(FineWall(0.55, 1.0, 2, 0));
+  const Primitive view = FineWall(0.0, 0.48, 3, 1);
+  ASSERT_TRUE(view.obb.Intersects(mem.Find(b)->obb, cfg.eps_m)) << "the box test accepts the pair";
+  const FusionResult r = Fuse(&mem, {view}, ViewAt(0.5), cfg);
+  Print("gap of 7 cm", r);
+  ASSERT_FALSE(r.events.empty());
+  EXPECT_EQ(r.events[0].memory_id, a);
+  EXPECT_EQ(r.events[0].action, FusionCase::kMerged);
+  EXPECT_EQ(r.stats.consolidated, 1);
+  EXPECT_EQ(mem.size(), 1u);
+  EXPECT_EQ(mem.Find(b), nullptr);
+}
+
 // The frame's primitives with their ids, each kept apart from the others whose index is listed
 // (what fit.coplanar records when an edge, a third plane or a recess separates them).
 std::vector<Primitive> Frame(std::vector<Primitive> ps, const std::vector<std::pair<int, int>>& apart) {
