@@ -35,7 +35,8 @@ bool Obb::Intersects(const Obb& other, double eps_m) const {
                       ea.z() * std::abs(A.col(2).dot(axis));
     const double rb = eb.x() * std::abs(B.col(0).dot(axis)) + eb.y() * std::abs(B.col(1).dot(axis)) +
                       eb.z() * std::abs(B.col(2).dot(axis));
-    return std::abs(t.dot(axis)) > ra + rb + kTouchTolM;
+    // Not "within reach" separates: a box with a NaN centre, extent or axis meets nothing.
+    return !(std::abs(t.dot(axis)) <= ra + rb + kTouchTolM);
   };
   for (int i = 0; i < 3; ++i) {
     if (separated(A.col(i))) return false;

@@ -154,8 +154,11 @@ SceneGraph SceneGraph::Build(const std::vector<Primitive>& primitives, const Sce
     lo[i] = primitives[i].obb.centre.x() - r;
     hi[i] = primitives[i].obb.centre.x() + r;
   }
-  std::vector<int> order(n);
-  std::iota(order.begin(), order.end(), 0);
+  // A box that is not finite (a primitive with a NaN inlier) meets nothing: it is left out of the
+  // sweep, whose order a NaN reach would break.
+  std::vector<int> order;
+  for (int i = 0; i < n; ++i)
+    if (std::isfinite(lo[i]) && std::isfinite(hi[i])) order.push_back(i);
   std::sort(order.begin(), order.end(), [&](int a, int b) { return lo[a] < lo[b] || (lo[a] == lo[b] && a < b); });
   std::vector<int> active;
   for (int i : order) {

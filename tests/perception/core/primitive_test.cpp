@@ -72,8 +72,9 @@ TEST(Obb, VertexTowardsFace) {
 }
 
 TEST(Obb, EdgeEdgeSeparation) {
-  // Two long thin boxes crossing like an X in different heights: only the edge-edge axis (z) or
-  // face axes separate them; and a skew pair separated only by a cross-product axis.
+  // Two long thin boxes crossing like an X in different heights: z separates them (a face axis of
+  // both); and a skew pair separated along the rods' common normal, which is also one of B's face
+  // axes (EdgeEdgeAxisAloneSeparates has a pair that only a cross-product axis separates).
   const Obb a = MakeBox({0, 0, 0}, Eigen::Matrix3d::Identity(), {1.0, 0.05, 0.05});
   const Eigen::Matrix3d Rz = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   EXPECT_TRUE(a.Intersects(MakeBox({0, 0, 0.09}, Rz, {1.0, 0.05, 0.05}), 0.0));
@@ -90,6 +91,38 @@ TEST(Obb, EdgeEdgeSeparation) {
   const double rb = 0.05 * std::abs(Rb.col(2).dot(n));
   EXPECT_TRUE(a.Intersects(MakeBox(n * (ra + rb - 0.001), Rb, {1.0, 0.05, 0.05}), 0.0));
   EXPECT_FALSE(a.Intersects(MakeBox(n * (ra + rb + 0.001), Rb, {1.0, 0.05, 0.05}), 0.0));
+}
+
+TEST(Obb, EdgeEdgeAxisAloneSeparates) {
+  // Rods along x and along y, each turned 45 degrees about its own length, one above the other:
+  // their nearest edges cross, and only x cross y = z separates them (each reaches
+  // 0.05 sqrt 2 along z), which none of the six face axes does: a test of the face axes alone
+  // would call them intersecting.
+  const Eigen::Matrix3d Ra = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX()).toRotationMatrix();
+  const Eigen::Matrix3d Rb = Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitY()).toRotationMatrix() *
+                             Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d h(1.0, 0.05, 0.05);  // long along each box's own first axis
+  const Obb a = MakeBox({0, 0, 0}, Ra, h);
+  auto b_at = [&](double dz) { return MakeBox({0, 0, dz}, Rb, h); };
+  const double reach = 2 * 0.05 * std::sqrt(2.0);  // both rods' half-reach along z
+  // The guard: no face axis separates the separated pair.
+  const Obb b = b_at(reach + 0.01);
+  auto face_separates = [&](const Eigen::Vector3d& axis) {
+    auto radius = [&](const Obb& o) {
+      return o.half_extents_m.x() * std::abs(o.rotation.col(0).dot(axis)) +
+             o.half_extents_m.y() * std::abs(o.rotation.col(1).dot(axis)) +
+             o.half_extents_m.z() * std::abs(o.rotation.col(2).dot(axis));
+    };
+    return std::abs((b.centre - a.centre).dot(axis)) > radius(a) + radius(b);
+  };
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_FALSE(face_separates(a.rotation.col(i))) << "a's face axis " << i;
+    EXPECT_FALSE(face_separates(b.rotation.col(i))) << "b's face axis " << i;
+  }
+  EXPECT_FALSE(a.Intersects(b, 0.0));
+  EXPECT_TRUE(a.Intersects(b_at(reach - 0.01), 0.0));
+  EXPECT_TRUE(a.Intersects(b, 0.006));   // eps grows each cross section's half-diagonal by eps sqrt 2
+  EXPECT_FALSE(a.Intersects(b, 0.003));
 }
 
 TEST(Primitive, GeometricCentroids) {

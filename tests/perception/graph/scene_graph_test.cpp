@@ -49,9 +49,13 @@ TEST(SceneGraph, RotatedBoxesTouchMissByLessThanEpsAndMore) {
   EXPECT_FALSE(Edge(c, d_at(0.02), 0.0));
   EXPECT_TRUE(Edge(c, d_at(0.04), 0.05));
   EXPECT_FALSE(Edge(c, d_at(0.15), 0.05));  // beyond eps + eps*sqrt(2) (the corner's growth)
-  // Separated only along an edge-edge cross axis: boxes crossed at 90 deg about x, offset diagonally.
-  const Obb e = MakeObb({0, 0, 0}, Eigen::Matrix3d::Identity(), {1.0, 0.05, 0.05});
-  const Obb f = MakeObb({0, 0.15, 0.15}, Eigen::Matrix3d::Identity(), {0.05, 1.0, 0.05});
+  // Separated only along an edge-edge cross axis: rods along x and along y, each turned 45 deg
+  // about its own length, one 0.15 m above the other; each reaches 0.05 sqrt 2 along z = x cross y,
+  // and no face axis separates them (Obb.EdgeEdgeAxisAloneSeparates checks that).
+  const Obb e = MakeObb({0, 0, 0}, Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitX()).toRotationMatrix(),
+                        {1.0, 0.05, 0.05});
+  const Obb f = MakeObb({0, 0, 0.15}, Eigen::AngleAxisd(M_PI / 4, Eigen::Vector3d::UnitY()).toRotationMatrix() * Rz(M_PI / 2),
+                        {1.0, 0.05, 0.05});
   EXPECT_FALSE(Edge(e, f, 0.0));
   EXPECT_TRUE(Edge(e, f, 0.03));
 }
@@ -136,6 +140,35 @@ TEST(SceneGraph, SweepMatchesAllPairs) {
         EXPECT_TRUE(std::count(g.Neighbours(a).begin(), g.Neighbours(a).end(), b));
       }
   std::printf("edges: %zu (all-pairs %zu)\n", g.Edges().size(), brute);
+  EXPECT_EQ(g.Edges().size(), brute);
+}
+
+TEST(SceneGraph, BoxesThatAreNotFiniteMeetNothing) {
+  // Every fourth box has a NaN in its centre, extent or rotation (a primitive with a NaN inlier):
+  // it gets no edge, the others get exactly the all-pairs edges, and nothing reads out of order.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> pos(0, 2), ext(0.05, 0.4), ang(0, M_PI);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<Primitive> ps;
+  for (int i = 0; i < 200; ++i) {
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(ang(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    Obb box = MakeObb({pos(rng), pos(rng), pos(rng)}, R, {ext(rng), ext(rng), ext(rng)});
+    if (i % 4 == 0) {
+      if (i % 12 == 0) box.centre.y() = nan;
+      else if (i % 12 == 4) box.half_extents_m.z() = nan;
+      else box.rotation(1, 0) = nan;
+    }
+    ps.push_back(BoxPrimitive(i, box));
+  }
+  EXPECT_FALSE(ps[0].obb.Intersects(ps[0].obb, 0.05)) << "not even itself";
+  const SceneGraph g = SceneGraph::Build(ps, SceneGraphConfig{});
+  size_t brute = 0;
+  for (int a = 0; a < 200; ++a) {
+    if (a % 4 == 0) EXPECT_TRUE(g.Neighbours(a).empty()) << "box " << a;
+    for (int b = a + 1; b < 200; ++b)
+      if (a % 4 != 0 && b % 4 != 0 && ps[a].obb.Intersects(ps[b].obb, 0.05)) ++brute;
+  }
+  EXPECT_GT(brute, 100u);
   EXPECT_EQ(g.Edges().size(), brute);
 }
 
