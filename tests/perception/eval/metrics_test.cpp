@@ -383,10 +383,71 @@ TEST(PointGrid, RadiusQueriesAgree) {
   }
 }
 
+// Eq. 11's eps-neighbourhood is closed: a point at exactly r counts, on a cell boundary too. The
+// coordinates are binary fractions, so every distance below is exact in float and in double.
+TEST(PointGrid, DistanceOfExactlyRIsWithin) {
+  const double r = 0.0625;  // 2^-4, also the cell size: the neighbour lies on the next cell's face
+  Eigen::Matrix3Xf pts(3, 3);
+  pts.col(0) = Eigen::Vector3f(0.5f, 0.25f, 0.125f);
+  pts.col(1) = Eigen::Vector3f(0.5625f, 0.25f, 0.125f);  // r along x
+  pts.col(2) = Eigen::Vector3f(0.5f, 0.3125f, 0.1875f);  // r sqrt 2: beyond
+  const std::vector<int> groups{0, 1, 2};
+  for (const double cell : {r, 0.05}) {
+    const PointGrid grid(pts, cell, &groups);
+    std::vector<int> near;
+    grid.ForEachWithin(pts.col(0).cast<double>(), r, [&](int i) { near.push_back(i); });
+    std::sort(near.begin(), near.end());
+    EXPECT_EQ(near, (std::vector<int>{0, 1})) << "cell " << cell;
+    near.clear();
+    grid.ForEachWithin(pts.col(0).cast<double>(), r - 1e-12, [&](int i) { near.push_back(i); });
+    EXPECT_EQ(near, std::vector<int>{0}) << "cell " << cell << ", a hair inside r";
+  }
+}
+
+// Cells 2^21 apart share a packed key (cell_key.h keeps 21 bits an axis): a cloud that far across
+// (105 km at 5 cm cells: a map frame's coordinates) still answers every query by exact cell,
+// each point once.
+TEST(PointGrid, CellsWhosePackedKeysCollideStayApart) {
+  const double cell = 0.05;
+  const float far = static_cast<float>(cell * (1 << 21));  // x of the cell 2^21 cells along
+  Eigen::Matrix3Xf pts(3, 4);
+  pts.col(0) = Eigen::Vector3f(0.01f, 0.01f, 0.01f);
+  pts.col(1) = Eigen::Vector3f(far + 0.01f, 0.01f, 0.01f);  // same packed key as point 0's cell
+  pts.col(2) = Eigen::Vector3f(far + 0.02f, 0.02f, 0.01f);
+  pts.col(3) = Eigen::Vector3f(0.02f, 0.03f, 0.01f);
+  const std::vector<int> groups{0, 1, 1, 0};
+  const PointGrid grid(pts, cell, &groups);
+  for (int q = 0; q < 4; ++q) {
+    std::vector<int> near;
+    grid.ForEachWithin(pts.col(q).cast<double>(), 0.03, [&](int i) { near.push_back(i); });
+    std::sort(near.begin(), near.end());
+    const std::vector<int> expected = q == 1 || q == 2 ? std::vector<int>{1, 2} : std::vector<int>{0, 3};
+    EXPECT_EQ(near, expected) << "radius query at point " << q;
+    std::set<int> hit;
+    grid.ForEachGroupWithin(
+        pts.col(q).cast<double>(), 0.03, [&](int g) { return hit.count(g) > 0; }, [&](int g) { hit.insert(g); });
+    EXPECT_EQ(hit, std::set<int>{groups[static_cast<size_t>(q)]}) << "group query at point " << q;
+    // A box around the point: the points of the cells it overlaps (the caller refines), which are
+    // those of the point's own cell, never the other end's; and one over the whole cloud (the scan
+    // of the occupied cells).
+    const Eigen::Vector3d c = pts.col(q).cast<double>();
+    std::vector<int> in_box;
+    grid.ForEachInBox(Eigen::AlignedBox3d(c.array() - 0.005, c.array() + 0.005), [&](int i) { in_box.push_back(i); });
+    std::sort(in_box.begin(), in_box.end());
+    EXPECT_EQ(in_box, expected) << "box at point " << q;
+  }
+  std::vector<int> all;
+  grid.ForEachInBox(Eigen::AlignedBox3d(Eigen::Vector3d(-1, -1, -1), Eigen::Vector3d(far + 1.0, 1, 1)),
+                    [&](int i) { all.push_back(i); });
+  std::sort(all.begin(), all.end());
+  EXPECT_EQ(all, (std::vector<int>{0, 1, 2, 3})) << "each point once";
+}
+
 // The batched queries (cells around the queries looked up once per cell) give exactly the
 // per-point answers, for radii below, at and above the cell size, on a compact cloud (dense
-// buckets) and on one spread over 500 m (hashed buckets). Half the points sit on multiples of the
-// cell size, so that distances of exactly r and points on cell boundaries are among them.
+// buckets) and on one spread over 500 m (hashed buckets). Half the points sit near multiples of
+// the cell size (in float, so a hair off them: PointGrid.DistanceOfExactlyRIsWithin has the exact
+// boundary), many of them near cell boundaries.
 TEST(PointGrid, BatchedQueriesEqualOneQueryPerPoint) {
   std::mt19937 rng(13);
   std::uniform_real_distribution<float> u(0.f, 0.4f);

@@ -66,7 +66,11 @@ class PointGrid {
   std::vector<int> order_;                                    // point indices grouped by cell
   std::vector<int> order_group_;                              // group of order_[k] (with groups)
   std::vector<int> run_end_;                                  // end of order_[k]'s group run in its cell
-  std::unordered_map<uint64_t, std::pair<int, int>> cells_;   // key -> [begin, end) in order_
+  // The cell's packed key (cell_key.h) as its hash; cells whose keys collide stay apart.
+  struct CellHash {
+    size_t operator()(const std::array<int64_t, 3>& c) const { return static_cast<size_t>(Key(c[0], c[1], c[2])); }
+  };
+  std::unordered_map<std::array<int64_t, 3>, std::pair<int, int>, CellHash> cells_;  // cell -> [begin, end) in order_
   // The same buckets in a dense array over the occupied cells' bounding box, when that box is
   // small (at most 64 cells per occupied one, 4M in all): a look-up is then an index, not a hash.
   // Queries give the same results either way.
@@ -82,7 +86,7 @@ class PointGrid {
       const auto& r = dense_[static_cast<size_t>((x * dim_[1] + y) * dim_[2] + z)];
       return r.first < r.second ? &r : nullptr;
     }
-    const auto it = cells_.find(Key(x, y, z));
+    const auto it = cells_.find({x, y, z});
     return it == cells_.end() ? nullptr : &it->second;
   }
   // Every occupied cell: its coordinates and bucket (huge box queries, whole-grid passes).
