@@ -158,8 +158,12 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
   };
   std::vector<std::pair<int, int>> apart;
   for (const auto& [i, j] : pairs) {
-    if (kept_apart(i, j)) apart.emplace_back(i, j);
-    else parent[find(j)] = find(i);
+    if (kept_apart(i, j)) {
+      apart.emplace_back(i, j);
+      continue;
+    }
+    const int a = find(i), b = find(j);
+    parent[std::max(a, b)] = std::min(a, b);  // every group's root is its lowest id, whose data it keeps
   }
   std::vector<int> new_id(n, -1);
   std::vector<Primitive> out;
