@@ -112,16 +112,17 @@ void MergeCoplanar(const CoplanarConfig& config, const PreprocessedCloud& pre, s
     const bool sensor_positive = side(sensor) > 0;
     const Eigen::Vector2d pa = pixel_mean[static_cast<size_t>(a)], pb = pixel_mean[static_cast<size_t>(b)];
     const int steps = static_cast<int>(std::ceil((pb - pa).cwiseAbs().maxCoeff()));
-    std::vector<size_t> line;
-    int last_a = 0, first_b = steps;
+    std::vector<size_t> line;  // line[t - 1]: the pixel at step t
+    int last_a = 0;
     for (int t = 1; t < steps; ++t) {
       const Eigen::Vector2d q = pa + (pb - pa) * (static_cast<double>(t) / steps);
       line.push_back(static_cast<size_t>(std::lround(q.y()) * w + std::lround(q.x())));
       const int k = (*pre_primitive)[line.back()];
       if (k == a) last_a = t;
-      if (k == b && first_b == steps) first_b = t;
       if (k >= 0 && k != a && k != b && coplanar(plane, (*primitives)[static_cast<size_t>(k)])) ++out.coplanar;
     }
+    int first_b = last_a + 1;  // the first pixel of b after a's last
+    while (first_b < steps && (*pre_primitive)[line[static_cast<size_t>(first_b - 1)]] != b) ++first_b;
     for (int t = last_a + 1; t < first_b; ++t) {
       const size_t idx = line[static_cast<size_t>(t - 1)];
       const int k = (*pre_primitive)[idx];
