@@ -1112,13 +1112,15 @@ struct PrimitiveFitter::Impl {
     if (!Supported(inliers, remaining, min_inliers)) return Rejected(Rejection::kSupport, why);
     if (!WidePlane(inliers)) return Rejected(Rejection::kShape, why);
     *why = Rejection::kNone;
-    Store(PrimitiveType::kPlane, kc, std::move(inliers), remaining.size(), out);
+    Store(PrimitiveType::kPlane, kc, std::move(inliers), candidates.size(), out);
     return true;
   }
 
   // finalize: FinalizeGeometry (box, centroids, rms); the msac ranking finishes every leading
   // hypothesis and finalizes only the one it keeps.
-  void Store(PrimitiveType type, const Eigen::VectorXd& kc, std::vector<int> inliers, size_t part_size,
+  // `pool_size`: the points the inliers were chosen from (the part and its border points), the
+  // inlier ratio's denominator.
+  void Store(PrimitiveType type, const Eigen::VectorXd& kc, std::vector<int> inliers, size_t pool_size,
              FitResult* out, bool finalize = true) const {
     out->indices = std::move(inliers);
     Primitive& p = out->primitive;
@@ -1127,7 +1129,7 @@ struct PrimitiveFitter::Impl {
     p.inliers_world.resize(3, static_cast<Eigen::Index>(out->indices.size()));
     for (size_t j = 0; j < out->indices.size(); ++j)
       p.inliers_world.col(static_cast<Eigen::Index>(j)) = (*xyz)[out->indices[j]].getVector3fMap();
-    p.inlier_ratio = static_cast<double>(out->indices.size()) / static_cast<double>(part_size);
+    p.inlier_ratio = static_cast<double>(out->indices.size()) / static_cast<double>(pool_size);
     if (finalize) FinalizeGeometry(&p);
   }
 
@@ -1226,7 +1228,7 @@ struct PrimitiveFitter::Impl {
     kc = Canonical(type, kc.cast<float>(), inliers);  // re-centre the cylinder on its inliers
     if (!kc.allFinite() || !PlausibleShape(type, kc, inliers)) return Rejected(Rejection::kShape, why);
     *why = Rejection::kNone;
-    Store(type, kc, std::move(inliers), remaining.size(), out, finalize);
+    Store(type, kc, std::move(inliers), candidates.size(), out, finalize);
     return true;
   }
 };

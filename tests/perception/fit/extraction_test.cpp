@@ -481,6 +481,10 @@ TEST(Coplanar, MergesAWallSeenAroundAPillar) {
     ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
     int walls = 0, pillars = 0;
     for (const auto& p : r.primitives) {
+      // A share of the points it was fitted to (with the pillar's edge bands, normal-less border
+      // points, among them): never more than all of them.
+      EXPECT_GT(p.inlier_ratio, 0) << "primitive " << p.id;
+      EXPECT_LE(p.inlier_ratio, 1) << "primitive " << p.id;
       if (p.type != PrimitiveType::kPlane || std::abs(p.PlaneNormal().normalized().z()) < 0.999) continue;
       const double depth = -p.coefficients(3) / p.PlaneNormal().norm();
       if (std::abs(std::abs(depth) - 2.0) < 0.01) ++walls;

@@ -52,7 +52,8 @@ struct Primitive {
   Obb obb;                                       // PCA box of the inliers
   Eigen::Vector3d visual_centroid = Eigen::Vector3d::Zero();     // mean of the inliers [m]
   Eigen::Vector3d geometric_centroid = Eigen::Vector3d::Zero();  // from the model, see GeometricCentroid
-  double inlier_ratio = 0;     // inliers / points of the segment part the primitive was fitted to, [0, 1]
+  double inlier_ratio = 0;     // inliers / points of the segment part it was fitted to, with the
+                               // part's normal-less border points that were candidates, [0, 1]
   double rms_error_m = 0;      // RMS geometric distance of the inliers to the model [m]
   double stamp_s = 0;          // stamp of the frame it was extracted from [s]
   int segment_id = -1;         // segment of that frame it came from
