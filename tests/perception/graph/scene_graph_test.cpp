@@ -164,7 +164,9 @@ TEST(SceneGraph, BoxesThatAreNotFiniteMeetNothing) {
   const SceneGraph g = SceneGraph::Build(ps, SceneGraphConfig{});
   size_t brute = 0;
   for (int a = 0; a < 200; ++a) {
-    if (a % 4 == 0) EXPECT_TRUE(g.Neighbours(a).empty()) << "box " << a;
+    if (a % 4 == 0) {
+      EXPECT_TRUE(g.Neighbours(a).empty()) << "box " << a;
+    }
     for (int b = a + 1; b < 200; ++b)
       if (a % 4 != 0 && b % 4 != 0 && ps[a].obb.Intersects(ps[b].obb, 0.05)) ++brute;
   }
