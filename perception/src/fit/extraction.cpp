@@ -284,8 +284,8 @@ int RefitForShifts(const ShiftRefitConfig& config, const LabelledCloud& cloud, c
   return refitted;
 }
 
-// An angle reduced to (-pi/4, pi/4]: a horizontal direction's offset from the nearest of four
-// directions at right angles.
+// An angle reduced to [-pi/4, pi/4] (an odd multiple of pi/4 may land on either end): a
+// horizontal direction's offset from the nearest of four directions at right angles.
 double WrapQuarter(double a) {
   const double q = M_PI / 2;
   return a - q * std::round(a / q);

@@ -358,8 +358,10 @@ struct PrimitiveFitter::Impl {
         best.coefficients = k;
         const double w = static_cast<double>(e.count) / static_cast<double>(subset.size());
         const double p_good = std::pow(w, s);
+        // log1p: with a large scoring subset and few inliers p_good can be below 1e-16, where
+        // log(1 - p_good) is 0 and the quotient -inf would stop the search at once.
         if (p_good >= 1.0) needed = 0;
-        else if (p_good > 0) needed = std::log(1 - config.probability) / std::log(1 - p_good);
+        else if (p_good > 0) needed = std::log1p(-config.probability) / std::log1p(-p_good);
       }
     }
     best.support = subset.empty() ? 0 : static_cast<double>(best_count) / static_cast<double>(subset.size());
@@ -369,8 +371,9 @@ struct PrimitiveFitter::Impl {
 
   // Purely geometric least squares (Levenberg-Marquardt on point-to-surface distances, no normals)
   // of a curved model on `indices`, starting from `k` (canonical). Smoothed normals are biased on
-  // small curved parts, so the final parameters must not depend on them. Uses at most
-  // config.max_refit_points points (an even stride, deterministic). False when it does not converge
+  // small curved parts, so the final parameters must not depend on them. Uses every stride-th
+  // point, the stride the count over config.max_refit_points rounded down (deterministic; so up to
+  // twice that many points). False when it does not converge
   // to a valid model; `k` is then unchanged.
   bool GeometricRefit(PrimitiveType type, const std::vector<int>& indices, Eigen::VectorXd* k) const {
     const int dof = LocalDof(type);
@@ -494,8 +497,9 @@ struct PrimitiveFitter::Impl {
   };
 
   // Geometric inliers: distance to the surface within the band and a loose normal check. PCL's
-  // weighted distance, used for scoring hypotheses, drops points whose estimated normals are poor
-  // (thin parts, borders) although they lie on the surface; these would bias the centroids.
+  // normal-weighted distance (scoring = normal_weighted; the cylinders' and cones' first inliers)
+  // drops points whose estimated normals are poor (thin parts, borders) although they lie on the
+  // surface; these would bias the centroids.
   // `plane_distances` (planes only): each inlier's distance to the plane, in the inliers' order
   // (the trimmed refit about this plane reads them instead of computing them again).
   std::vector<int> GeometricInliers(PrimitiveType type, const Eigen::VectorXd& k, const std::vector<int>& candidates,

@@ -242,7 +242,8 @@ const std::vector<StageDef>& Stages() {
          f.Double(&s.min_arc_deg, "min_arc_deg", "deg", 0, 360, "cylinder / cone inliers must cover this arc");
          f.Double(&s.plane_trim_sigmas, "plane_trim_sigmas", "", 0, 100,
                   "plane refit: only inliers within this many robust sigmas of the start plane (0 = all)");
-         f.Int(&s.max_refit_points, "max_refit_points", "", 10, kIntMax, "geometric refit uses at most this many points");
+         f.Int(&s.max_refit_points, "max_refit_points", "", 10, kIntMax,
+               "geometric refit: every k-th point, k = the count over this rounded down (under twice this many)");
          f.Double(&s.curved_normal_tol_deg, "curved_normal_tol_deg", "deg", 0, 90, "curved fits: normal agreement angle");
          f.Double(&s.min_curved_normal_agreement, "min_curved_normal_agreement", "", 0, 1,
                   "curved fits: fraction of inliers whose normals agree");

@@ -25,8 +25,9 @@ struct FitConfig {
   bool fit_cylinders = true;
   bool fit_spheres = true;
   bool fit_cones = true;
-  double distance_threshold_m = 0.006;  // inlier band [m], > 0: hypotheses are scored with PCL's
-                                        // normal-weighted distance, final inliers geometrically
+  double distance_threshold_m = 0.006;  // inlier band [m], > 0: hypotheses are scored on it (msac:
+                                        // the final inlier rule; normal_weighted: PCL's normal-
+                                        // weighted distance), final inliers geometrically
                                         // (3 sigma of the Xtion's axial noise at 1 m, Nguyen 2012)
   double distance_threshold_per_m2 = 0.001;  // final inliers: the band grows by this times the squared
                                         // range to the sensor [1/m], >= 0 (depth noise grows with z^2):
@@ -103,7 +104,8 @@ struct FitConfig {
                                         // 96.1 / 96.1 % (labels as segments 96.1 -> 98.7 %), fit
                                         // about +2 ms per kitchen frame; kitchen run 0.980 / 0.835 /
                                         // 827 -> (2.5) 0.979 / 0.829 / 837, (3) 0.981 / 0.830 / 849
-  int max_refit_points = 400;           // the curved refit uses an even stride of at most this many, >= 10
+  int max_refit_points = 400;           // the curved refit uses every k-th point, k = the count over
+                                        // this rounded down (so under twice this many), >= 10
   double curved_normal_tol_deg = 20.0;  // a curved fit needs min_curved_normal_agreement of its inliers
   double min_curved_normal_agreement = 0.6;  // that have normals within curved_normal_tol_deg [deg] of its
                                         // surface normal, [0, 1] (rejects cylinders round box edges)
