@@ -20,6 +20,57 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 }
 
+// Each preprocessed point in one primitive's inliers. A part's normal-less border points
+// (fit.ransac.border_px) are candidates of every part they touch, so two primitives' bands can
+// both take one (the fit of the first leaves them to the next part's candidates). Such a point
+// goes to the primitive whose model lies nearest to it (the later on a tie), its label
+// `pre_primitive` with it; the others drop it from their inliers (their models stand). Then every
+// primitive gets its box, centroids and RMS from its inliers (FinalizeGeometry; the fits left them
+// to this pass). One left with none of its points is dropped, and the primitives are renumbered
+// 0..n-1 in order. `held[k]`: primitive k's points as its fit returned them.
+void KeepEachPointInOnePrimitive(const PreprocessedCloud& pre, const std::vector<std::vector<int>>& held,
+                                 std::vector<Primitive>* primitives, std::vector<int>* pre_primitive) {
+  const size_t n = primitives->size();
+  std::vector<ModelDistance> distance;
+  distance.reserve(n);
+  for (const Primitive& p : *primitives) distance.emplace_back(p.type, p.coefficients);
+  std::vector<int>& owner = *pre_primitive;  // made anew from the claims
+  std::fill(owner.begin(), owner.end(), -1);
+  for (size_t k = 0; k < n; ++k)
+    for (int i : held[k]) {
+      int& o = owner[static_cast<size_t>(i)];
+      if (o >= 0) {  // claimed twice: the nearer model keeps it
+        const Eigen::Vector3d x = (*pre.cloud)[static_cast<size_t>(i)].getVector3fMap().cast<double>();
+        if (distance[k](x) > distance[static_cast<size_t>(o)](x)) continue;
+      }
+      o = static_cast<int>(k);
+    }
+  std::vector<int> new_id(n, -1);
+  std::vector<Primitive> out;
+  out.reserve(n);
+  for (size_t k = 0; k < n; ++k) {
+    const int id = static_cast<int>(k);
+    const std::vector<int>& points = held[k];
+    const auto own = std::count_if(points.begin(), points.end(), [&](int i) { return owner[static_cast<size_t>(i)] == id; });
+    if (own == 0) continue;
+    Primitive& p = (*primitives)[k];
+    if (static_cast<size_t>(own) < points.size()) {
+      p.inliers_world.resize(3, static_cast<Eigen::Index>(own));
+      Eigen::Index j = 0;
+      for (int i : points)
+        if (owner[static_cast<size_t>(i)] == id) p.inliers_world.col(j++) = (*pre.cloud)[static_cast<size_t>(i)].getVector3fMap();
+    }
+    FinalizeGeometry(&p);
+    new_id[k] = static_cast<int>(out.size());
+    p.id = new_id[k];
+    out.push_back(std::move(p));
+  }
+  if (out.size() < n)
+    for (int& j : owner)
+      if (j >= 0) j = new_id[static_cast<size_t>(j)];
+  primitives->swap(out);
+}
+
 // fit.coplanar (see CoplanarConfig): merges groups of plane primitives, renumbers the primitives
 // 0..n-1 in order and maps `pre_primitive` (per preprocessed point) to the new ids.
 // With colour edges (organized clouds), two coplanar planes stay apart when they are separate parts
@@ -463,14 +514,18 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
   std::vector<int> pre_segment(pre.cloud->size(), -1), pre_primitive(pre.cloud->size(), -1);
   {
     PrimitiveFitter fitter(pre, T_world_sensor.translation(), config.fit);
+    std::vector<std::vector<int>> held;  // per primitive: its points in `pre`, as its fit returned them
     // A point keeps the segmenter's segment; a residual part only labels the points no segment had.
     auto fit_segment = [&](const Segment& segment, int k, bool curved, int min_inliers, double curved_border_ratio) {
       for (int i : segment.indices) pre_segment[i] = pre_segment[i] < 0 ? k : pre_segment[i];
-      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers, &r.fit_counts, curved_border_ratio)) {
+      // Their boxes and centroids come once their inliers are final (KeepEachPointInOnePrimitive).
+      for (auto& fr : fitter.Fit(segment, k, config.seed, curved, min_inliers, &r.fit_counts, curved_border_ratio,
+                                 /*finalize=*/false)) {
         fr.primitive.id = static_cast<int>(r.primitives.size());
         fr.primitive.stamp_s = fr.primitive.first_seen_s = fr.primitive.last_seen_s = stamp_s;
         fr.primitive.observation_count = 1;
         for (int i : fr.indices) pre_primitive[i] = fr.primitive.id;
+        held.push_back(std::move(fr.indices));
         r.primitives.push_back(std::move(fr.primitive));
       }
     };
@@ -528,6 +583,7 @@ ExtractionResult Extract(const LabelledCloud& cloud_world, const Eigen::Isometry
       }
       r.segment_count += r.residual_segments;
     }
+    KeepEachPointInOnePrimitive(pre, held, &r.primitives, &pre_primitive);
     if (config.coplanar.enabled) MergeCoplanar(config.coplanar, pre, &r.primitives, &pre_primitive);
     r.shift_refitted = RefitForShifts(config.shift_refit, cloud_world, T_world_sensor, pre, pre_primitive, &r.primitives);
     r.gravity_aligned = ApplyGravityPrior(config.gravity_prior, &r.primitives, &r.manhattan_aligned);

@@ -1091,7 +1091,7 @@ struct PrimitiveFitter::Impl {
   // A plane the segmenter found: least squares on its points, geometric inliers, one refit.
   bool FinishHintedPlane(const Eigen::Vector4d& hint, const std::vector<int>& remaining, const std::vector<int>& candidates,
                          int min_inliers, Model* plane_model, std::mt19937_64& rng, FitResult* out,
-                         Rejection* why) const {
+                         Rejection* why, bool finalize) const {
     Eigen::Vector4d plane;
     if (!LeastSquaresPlane(remaining, &plane)) plane = hint;
     // A segmenter's plane region can hold a parallel surface a few cm off (a counter top's front
@@ -1116,7 +1116,7 @@ struct PrimitiveFitter::Impl {
     if (!Supported(inliers, remaining, min_inliers)) return Rejected(Rejection::kSupport, why);
     if (!WidePlane(inliers)) return Rejected(Rejection::kShape, why);
     *why = Rejection::kNone;
-    Store(PrimitiveType::kPlane, kc, std::move(inliers), candidates.size(), out);
+    Store(PrimitiveType::kPlane, kc, std::move(inliers), candidates.size(), out, finalize);
     return true;
   }
 
@@ -1367,7 +1367,8 @@ PrimitiveFitter::PrimitiveFitter(const PreprocessedCloud& cloud, const Eigen::Ve
 PrimitiveFitter::~PrimitiveFitter() = default;
 
 std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved,
-                                            int min_inliers, FitCounts* counts, double curved_border_ratio) const {
+                                            int min_inliers, FitCounts* counts, double curved_border_ratio,
+                                            bool finalize) const {
   const Impl& m = *impl_;
   using Rejection = Impl::Rejection;
   // One finished hypothesis of `type`, rejected for `why` (kNone: it passed its finish).
@@ -1451,10 +1452,10 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
     if (m.config.hinted_planes_final) {
       Rejection why = Rejection::kNone;
       ok = m.FinishHintedPlane(segment.plane, remaining, candidates(), min_inliers, model_of(PrimitiveType::kPlane), rng,
-                               &r, &why);
+                               &r, &why, finalize);
       count_finish(PrimitiveType::kPlane, why);
     } else {
-      ok = finish(PrimitiveType::kPlane, segment.plane.cast<float>(), remaining, candidates(), min_inliers, &r, true);
+      ok = finish(PrimitiveType::kPlane, segment.plane.cast<float>(), remaining, candidates(), min_inliers, &r, finalize);
     }
     if (ok) {
       count_kept(PrimitiveType::kPlane);
@@ -1601,11 +1602,11 @@ std::vector<FitResult> PrimitiveFitter::Fit(const Segment& segment, int segment_
           best = std::move(f.r);
         }
       }
-      if (best) FinalizeGeometry(&best->primitive);
+      if (best && finalize) FinalizeGeometry(&best->primitive);
     } else {
       for (const auto& c : hypotheses) {  // the first that survives its finish
         FitResult r;
-        if (!finish(c.type, c.coefficients, remaining, pool, min_inliers, &r, /*finalize=*/true)) continue;
+        if (!finish(c.type, c.coefficients, remaining, pool, min_inliers, &r, finalize)) continue;
         best = std::move(r);
         break;
       }

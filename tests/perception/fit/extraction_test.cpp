@@ -178,6 +178,32 @@ TEST(Extraction, SmallConeSeenFromOneSide) {
   }
 }
 
+// Every point in one primitive's inliers: a normal-less edge point is a border candidate of each
+// part it touches (fit.ransac.border_px), and two primitives' bands can both take one; it goes to
+// the nearer model, and its label with it. At subsample step 1 each input point is a processed
+// point, so a primitive's inliers are exactly the points labelled with it. The tabletop's box
+// edges and the cylinder's silhouette give such points (without the rule 2-6 points more in
+// several primitives than their labels).
+TEST(Extraction, EachPointIsInOnePrimitivesInliers) {
+  const auto cloud = test::RenderScene(test::SyntheticScene{}, test::DefaultCamera(), 320, 240, 0.002, 3);
+  for (const std::string segmenter : {"segment.organized", "segment.labels"}) {
+    ExtractionConfig config;
+    config.segmenter = segmenter;
+    config.preprocess.subsample.step_px = 1;
+    const ExtractionResult r = Extract(*cloud, test::DefaultCamera(), {}, config);
+    ASSERT_EQ(r.status, ExtractionStatus::kOk) << r.reason;
+    ASSERT_GE(r.primitives.size(), 5u) << segmenter;
+    std::vector<Eigen::Index> labelled(r.primitives.size(), 0);
+    for (int k : r.point_primitive)
+      if (k >= 0) ++labelled[static_cast<size_t>(k)];
+    for (const auto& p : r.primitives) {
+      EXPECT_EQ(p.id, &p - r.primitives.data());
+      EXPECT_EQ(p.inliers_world.cols(), labelled[static_cast<size_t>(p.id)])
+          << segmenter << ", primitive " << p.id << " (" << ToString(p.type) << ")";
+    }
+  }
+}
+
 // A die-sized box (2 x 2 x 1.4 cm) on the floor 1.5 m from the sensor: no segment keeps its 62
 // points (segment.organized drops components under min_cluster_points), so only the residual pass
 // can give it a primitive. At 2 px subsampling it is a part of 8-19 preprocessed points:

@@ -259,9 +259,11 @@ class PrimitiveFitter {
   // and the segment has at least that many border points (FitConfig::border_px) per point of its
   // own. `min_inliers` > 0 replaces the config's min_inliers for this call (fit.residual's parts
   // have a minimum of their own). `counts`, when given, adds this segment's hypotheses
-  // (FitCounts); the results do not depend on it.
+  // (FitCounts); the results do not depend on it. `finalize` false leaves the primitives' box,
+  // centroids and RMS to the caller (FinalizeGeometry), who may change their inliers first.
   std::vector<FitResult> Fit(const Segment& segment, int segment_id, uint64_t seed, bool curved = true,
-                             int min_inliers = 0, FitCounts* counts = nullptr, double curved_border_ratio = 0) const;
+                             int min_inliers = 0, FitCounts* counts = nullptr, double curved_border_ratio = 0,
+                             bool finalize = true) const;
 
  private:
   struct Impl;
