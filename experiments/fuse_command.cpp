@@ -52,6 +52,7 @@ int RunFuse(const FuseOptions& options) {
     perception::GroundTruthCloud G;
     try {
       seq = perception::TumSequence::Open(options.input, tum_config);
+      resolved["tum"]["depth_scale"] = seq.depth_scale();  // the one used: camera.yaml's when it gives one
       RequireLabelsForCeiling(settings.extraction.segmenter, options.input, seq.has_labels(), "labels.txt");
       NoteFramesWithoutColour("primscene fuse", seq, tum_config, settings.extraction.preprocess.colour_edges.enabled);
       if (!ground_truth.empty()) {

@@ -8,7 +8,9 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <stdexcept>
 
@@ -16,9 +18,14 @@ namespace fs = std::filesystem;
 
 namespace primscene::perception {
 
+namespace {
+constexpr double kMinDepthScale = 1e-6, kMaxDepthScale = 1e9;  // tum.depth_scale's range, camera.yaml's too
+}  // namespace
+
 void Read(ConfigReader& r, TumReaderConfig* c) {
   r.ReadPath("camera_file", &c->camera_file, "");  // relative to the working directory
-  r.Read("depth_scale", &c->depth_scale, 1e-6, 1e9);
+  c->depth_scale_given = r.Has("depth_scale");
+  r.Read("depth_scale", &c->depth_scale, kMinDepthScale, kMaxDepthScale);
   r.Read("pose_file", &c->pose_file);
   r.Read("max_time_difference_s", &c->max_time_difference_s, 0, 10);
   r.Read("arm_boxes_file", &c->arm_boxes_file);
@@ -30,6 +37,13 @@ Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale) {
     root = LoadYamlFile(path);
   } catch (const ConfigError& e) {
     throw std::runtime_error(e.what());
+  }
+  if (!root.IsMap()) throw std::runtime_error(path + ": expected a mapping of fx fy cx cy width height [depth_scale]");
+  for (const auto& entry : root) {
+    const std::string key = entry.first.as<std::string>();
+    static const char* const kKeys[] = {"fx", "fy", "cx", "cy", "width", "height", "depth_scale"};
+    if (std::none_of(std::begin(kKeys), std::end(kKeys), [&](const char* k) { return key == k; }))
+      throw std::runtime_error(path + ": unknown key '" + key + "' (fx fy cx cy width height depth_scale)");
   }
   auto num = [&](const char* key) {
     if (!root[key]) throw std::runtime_error(path + ": missing '" + key + "'");
@@ -56,9 +70,20 @@ Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale) {
   K.width_px = pixels("width");
   K.height_px = pixels("height");
   if (!K.Valid()) throw std::runtime_error(path + ": fx, fy, width and height must be > 0");
-  if (depth_scale && root["depth_scale"]) {
-    *depth_scale = num("depth_scale");
-    if (!(*depth_scale > 0)) throw std::runtime_error(path + ": depth_scale must be > 0");
+  // The principal point on the image (pixel centres 0 .. side - 1): a cx of 5000 on a 640 wide
+  // image was taken, and every ray turned.
+  if (K.cx_px < 0 || K.cx_px > K.width_px || K.cy_px < 0 || K.cy_px > K.height_px)
+    throw std::runtime_error(path + ": the principal point (cx, cy) = (" + std::to_string(K.cx_px) + ", " +
+                             std::to_string(K.cy_px) + ") lies off the " + std::to_string(K.width_px) + "x" +
+                             std::to_string(K.height_px) + " image");
+  if (root["depth_scale"]) {
+    const double scale = num("depth_scale");
+    if (!(scale >= kMinDepthScale && scale <= kMaxDepthScale)) {
+      std::ostringstream msg;
+      msg << path << ": depth_scale " << scale << " is out of range [" << kMinDepthScale << ", " << kMaxDepthScale << "]";
+      throw std::runtime_error(msg.str());
+    }
+    if (depth_scale) *depth_scale = scale;
   }
   return K;
 }
@@ -83,7 +108,10 @@ std::vector<Line> ReadIndex(const std::string& path, size_t min_fields, bool one
   std::vector<Line> lines;
   std::string text;
   for (int n = 1; std::getline(f, text); ++n) {
-    if (text.empty() || text[0] == '#') continue;
+    // Blank lines (spaces, or the \r of a CRLF file) and comments are skipped, as TUM's
+    // associate.py does.
+    const size_t first = text.find_first_not_of(" \t\r");
+    if (first == std::string::npos || text[first] == '#') continue;
     std::istringstream ss(text);
     Line line;
     line.number = n;
@@ -117,15 +145,19 @@ double Number(const std::string& path, const Line& line, size_t k, const char* f
   return v;
 }
 
-// Fields k .. k + 6 of `line` as tx ty tz qx qy qz qw; the quaternion must not be zero.
+constexpr double kQuaternionNormTolerance = 0.01;
+
+// Fields k .. k + 6 of `line` as tx ty tz qx qy qz qw; the quaternion must be a unit one.
 Eigen::Isometry3d PoseFields(const std::string& path, const Line& line, size_t k) {
   TumPose pose;
   pose.t = {Number(path, line, k, "tx"), Number(path, line, k + 1, "ty"), Number(path, line, k + 2, "tz")};
   pose.q = Eigen::Quaterniond(Number(path, line, k + 6, "qw"), Number(path, line, k + 3, "qx"),
                               Number(path, line, k + 4, "qy"), Number(path, line, k + 5, "qz"));
-  if (!(pose.q.norm() > 0.5))
+  // A unit quaternion to the file's printed precision (TUM's 4 decimals leave it within 1e-4 of
+  // 1); one of norm 0.6 was normalised and taken. TUM's order is qx qy qz qw.
+  if (!(std::abs(pose.q.norm() - 1) <= kQuaternionNormTolerance))
     throw std::runtime_error(path + ":" + std::to_string(line.number) + ": qx qy qz qw is not a rotation (norm " +
-                             std::to_string(pose.q.norm()) + ")");
+                             std::to_string(pose.q.norm()) + ", not 1; TUM's order is tx ty tz qx qy qz qw)");
   return pose.ToIsometry();
 }
 
@@ -163,7 +195,9 @@ template <typename Stamped>
 int Nearest(const std::vector<Stamped>& lines, double t, double tol) {
   auto it = std::lower_bound(lines.begin(), lines.end(), t, [](const Stamped& l, double s) { return l.stamp < s; });
   int best = -1;
-  double best_dt = tol;
+  // The tolerance as written, not as its binary sum: 3.02 - 3.0 is 0.0200000000000002, and at a
+  // recording's stamps (1.3e9 s) an ulp is 2.4e-7 s. A few ulps of the stamp are let through.
+  double best_dt = tol + 4 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(t));
   for (auto cand : {it, it == lines.begin() ? it : it - 1}) {
     if (cand == lines.end()) continue;
     const double dt = std::abs(cand->stamp - t);
@@ -222,7 +256,17 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   seq.folder_ = folder;
   seq.depth_scale_ = config.depth_scale;
   const std::string camera = config.camera_file.empty() ? (fs::path(folder) / "camera.yaml").string() : config.camera_file;
-  seq.K_ = ReadCameraYaml(camera, &seq.depth_scale_);
+  double camera_scale = 0;
+  seq.K_ = ReadCameraYaml(camera, &camera_scale);
+  if (camera_scale > 0) {  // the recording's own scale; a config that names another is an error
+    if (config.depth_scale_given && camera_scale != config.depth_scale) {
+      std::ostringstream msg;
+      msg << "tum.depth_scale " << config.depth_scale << " disagrees with " << camera << "'s depth_scale "
+          << camera_scale << ": give one of them";
+      throw std::runtime_error(msg.str());
+    }
+    seq.depth_scale_ = camera_scale;
+  }
 
   const auto depth = ReadIndex((fs::path(folder) / "depth.txt").string(), 1);
   std::vector<Line> rgb, labels;

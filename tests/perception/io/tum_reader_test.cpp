@@ -210,6 +210,51 @@ TEST_F(TumReader, CameraFileNumbersMustBeFiniteAndSidesWholePixels) {
   EXPECT_FLOAT_EQ(TumSequence::Open(dir_.string()).Load(0).depth_m.at<float>(0, 0), 5.f);
 }
 
+// camera.yaml: no key but its own (a misspelt depth_scale was ignored and 5000 taken), the principal
+// point on the image, depth_scale in tum.depth_scale's range; and a config that names a
+// depth_scale must agree with the folder's (the config's 1000 was overridden without a word).
+TEST_F(TumReader, CameraFileKeysRangesAndTheConfigsDepthScale) {
+  const std::string base = "fx: 2\nfy: 2\ncy: 1\nheight: 3\nwidth: 4\n";
+  for (const auto& [fields, message] : std::vector<std::pair<std::string, std::string>>{
+           {"cx: 1.5\ndepth_scal: 1000\n", "camera.yaml: unknown key 'depth_scal'"},
+           {"cx: 1.5\ndepth_scale: 1e-30\n", "camera.yaml: depth_scale 1e-30 is out of range [1e-06, 1e+09]"},
+           {"cx: 5000\n", "camera.yaml: the principal point (cx, cy) = (5000.000000, 1.000000) lies off the 4x3 image"},
+           {"cx: -0.5\n", "lies off the 4x3 image"}}) {
+    Write("camera.yaml", base + fields);
+    ExpectError({message});
+  }
+  Write("camera.yaml", base + "cx: 1.5\ndepth_scale: 1000\n");
+  TumReaderConfig config;
+  config.depth_scale = 2000;
+  EXPECT_FLOAT_EQ(TumSequence::Open(dir_.string(), config).Load(0).depth_m.at<float>(0, 0), 5.f) << "not given";
+  config.depth_scale_given = true;
+  ExpectError({"tum.depth_scale 2000 disagrees with", "camera.yaml's depth_scale 1000"}, config);
+  config.depth_scale = 1000;
+  const auto seq = TumSequence::Open(dir_.string(), config);
+  EXPECT_EQ(seq.depth_scale(), 1000);
+  Write("camera.yaml", base + "cx: 1.5\n");
+  config.depth_scale = 2000;
+  EXPECT_FLOAT_EQ(TumSequence::Open(dir_.string(), config).Load(0).depth_m.at<float>(0, 0), 2.5f) << "the config's";
+}
+
+// Index files: blank lines (spaces, a CRLF file's \r) are skipped as TUM's associate.py skips them;
+// a pose exactly max_time_difference_s away (3.02 - 3.0 is 0.0200000000000002 in binary) is
+// within it; a quaternion must be a unit one (norm 0.6 was normalised and taken).
+TEST_F(TumReader, BlankLinesToleranceAsWrittenAndUnitQuaternions) {
+  Write("depth.txt", "# depth\r\n0.000000 depth/0.000000.png\r\n1.000000 depth/1.000000.png\r\n\r\n   \n");
+  WritePoses("0.000000 1 2 3 0 0 0 1\n   \n1.000000 1 2 3 0 0 0 1\n\t\n");
+  EXPECT_EQ(TumSequence::Open(dir_.string()).size(), 2u);
+  Write("depth.txt", "# depth\n3.0 depth/0.000000.png\n");
+  WritePoses("3.02 1 2 3 0 0 0 1\n");
+  EXPECT_EQ(TumSequence::Open(dir_.string()).size(), 1u);
+  WritePoses("3.0201 1 2 3 0 0 0 1\n");
+  ExpectError({"no pose within"});
+  WritePoses("3.0 1 2 3 0.3 0.3 0.3 0.3\n");
+  ExpectError({"groundtruth.txt:3: qx qy qz qw is not a rotation (norm 0.600000, not 1"});
+  WritePoses("3.0 1 2 3 0 0 0 1.0001\n");  // printed to 4 decimals
+  EXPECT_EQ(TumSequence::Open(dir_.string()).size(), 1u);
+}
+
 TEST_F(TumReader, ArmBoxesArePlacedByEachFramesPose) {
   // Frame 0: two boxes (the second 1 m in front of the camera, turned 90 deg about the camera's
   // x); frame 1: one box, given 10 ms early (within the 20 ms tolerance). Comments after the

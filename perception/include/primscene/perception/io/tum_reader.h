@@ -25,7 +25,9 @@ namespace primscene::perception {
 struct TumReaderConfig {
   std::string camera_file;       // intrinsics YAML (fx fy cx cy width height [depth_scale]); default
                                  // <folder>/camera.yaml
-  double depth_scale = 5000.0;   // depth PNG units per metre (TUM: 5000); camera.yaml may set it
+  double depth_scale = 5000.0;   // depth PNG units per metre (TUM: 5000); camera.yaml may set it,
+                                 // and a config that sets it too must agree (an error otherwise)
+  bool depth_scale_given = false;  // set by Read when the config gives depth_scale
   std::string pose_file = "groundtruth.txt";  // relative to the folder
   double max_time_difference_s = 0.02;        // association tolerance (TUM's associate.py default)
   // Arm-link boxes, relative to the folder; "" = the folder's arm_boxes.txt when it has one (none
@@ -34,8 +36,10 @@ struct TumReaderConfig {
 };
 void Read(ConfigReader& reader, TumReaderConfig* config);
 
-// Reads fx fy cx cy width height (and depth_scale when present) from a camera YAML file.
-// Throws std::runtime_error naming the file and field.
+// Reads fx fy cx cy width height (and depth_scale when present) from a camera YAML file: every
+// number finite, the sides whole pixels, the principal point on the image, depth_scale in the
+// config's range; any other key is an error (a misspelt depth_scale was ignored). Throws
+// std::runtime_error naming the file and field.
 Intrinsics ReadCameraYaml(const std::string& path, double* depth_scale = nullptr);
 
 // The arm boxes of one recorded cloud from an arm-boxes file in the format above, whose lines all
