@@ -83,13 +83,16 @@ void CheckViewpoint(const std::string& path, const std::vector<std::string>& val
 
 // Reads the first `rows` non-empty lines of an ASCII body from `is` and checks each value: PCL's
 // readers turn a word where a number belongs into 0 (PCD) or drop the point (PLY) without a word.
-// `row_values(r)` gives the number of values row r must hold (0: any number, for PLY lists) and
-// `value_name(r, k)` the field a value belongs to, for the message. Throws naming the file, the
+// `row_values(r)` gives the number of values row r must hold (0: any number, for PLY lists),
+// `value_name(r, k)` the field a value belongs to, for the message, and `value_type(r, k)` its
+// type's kind: 'F' any number, 'I' a whole number, 'U' a whole number >= 0 (PCL's readers cut
+// "3.7" in an unsigned field to 3, and took -1 there as 4294967295). Throws naming the file, the
 // line (of the file: `header_lines` precede the body) and the field; a body with fewer rows than
 // `rows` is reported as `short_body`.
-template <typename RowValues, typename ValueName>
+template <typename RowValues, typename ValueName, typename ValueType>
 void CheckAsciiBody(const std::string& path, std::istream& is, uint64_t header_lines, uint64_t rows,
-                    RowValues&& row_values, ValueName&& value_name, const std::string& short_body) {
+                    RowValues&& row_values, ValueName&& value_name, ValueType&& value_type,
+                    const std::string& short_body) {
   // Each line is scanned in place with strtod (no words copied out): PCL's reader parses the body
   // again, and on a 640 x 480 ASCII cloud the check took as long again as tokenising every line.
   uint64_t row = 0, line_no = header_lines;
@@ -102,13 +105,18 @@ void CheckAsciiBody(const std::string& path, std::istream& is, uint64_t header_l
       while (blank(*p)) ++p;
       if (*p == '\0') break;
       char* end = nullptr;
-      std::strtod(p, &end);
-      if (end == p || (*end != '\0' && !blank(*end))) {
+      const double v = std::strtod(p, &end);
+      auto refuse = [&](const char* why) {
         const char* stop = p;
         while (*stop != '\0' && !blank(*stop)) ++stop;
         Malformed(path, "line " + std::to_string(line_no) + ": " + value_name(row, values) + " '" +
-                            std::string(p, stop) + "' is not a number");
-      }
+                            std::string(p, stop) + "' " + why);
+      };
+      if (end == p || (*end != '\0' && !blank(*end))) refuse("is not a number");
+      const char kind = value_type(row, values);
+      if (kind != 'F' && std::isfinite(v) && v != std::floor(v)) refuse("is not a whole number (an integer field)");
+      if (kind != 'F' && !std::isfinite(v)) refuse("is not a whole number (an integer field)");
+      if (kind == 'U' && v < 0) refuse("is negative (an unsigned field)");
       p = end;
       ++values;
     }
@@ -201,9 +209,13 @@ void CheckPcd(const std::string& path) {
     std::vector<std::string> names;
     for (size_t k = 0; k < fields.size(); ++k)
       for (uint64_t c = 0, n = std::stoull(counts[k]); c < n; ++c) names.push_back(fields[k]);
+    std::vector<char> kinds;  // per value of a line: its field's TYPE
+    for (size_t k = 0; k < fields.size(); ++k)
+      for (uint64_t c = 0, n = std::stoull(counts[k]); c < n; ++c) kinds.push_back(types[k][0]);
     CheckAsciiBody(
         path, is, header_lines, points, [&](uint64_t) { return names.size(); },
         [&](uint64_t, size_t k) { return k < names.size() ? "field '" + names[k] + "'" : std::string("value"); },
+        [&](uint64_t, size_t k) { return k < kinds.size() ? kinds[k] : 'F'; },
         "ASCII body has fewer lines than the header's " + std::to_string(points) + " points");
   }
 }
@@ -230,6 +242,7 @@ void CheckPly(const std::string& path) {
     uint64_t min_row_bytes = 0;  // lists count with their length field only
     std::vector<std::string> properties;
     std::vector<bool> byte_colour;  // per property: a uchar / uint8 red, green or blue (PCL's colour)
+    std::vector<char> kinds;        // per property: 'F' float, 'I' signed, 'U' unsigned integer
     bool has_list = false;  // rows of varying length
   };
   std::vector<Element> elements;
@@ -271,10 +284,12 @@ void CheckPly(const std::string& path) {
         e.min_row_bytes += kBytes.at(t[1]);
         e.properties.push_back(t[2]);
         e.byte_colour.push_back((t[1] == "uchar" || t[1] == "uint8") && ColourChannel(t[2]) >= 0);
+        e.kinds.push_back(t[1].rfind("float", 0) == 0 || t[1] == "double" ? 'F' : t[1][0] == 'u' ? 'U' : 'I');
       } else if (t.size() == 5 && t[1] == "list" && kBytes.count(t[2]) && kBytes.count(t[3])) {
         e.min_row_bytes += kBytes.at(t[2]);
         e.properties.push_back(t[4]);
         e.byte_colour.push_back(false);
+        e.kinds.push_back('F');  // a list's values are not checked one by one
         e.has_list = true;
       } else {
         Malformed(path, "malformed PLY header (property line '" + line + "')");
@@ -341,6 +356,10 @@ void CheckPly(const std::string& path) {
         const Element& e = element_of(row);
         return e.name + (!e.has_list && k < e.properties.size() ? " property '" + e.properties[k] + "'" : " value");
       },
+      [&](uint64_t row, size_t k) {
+        const Element& e = element_of(row);
+        return !e.has_list && k < e.kinds.size() ? e.kinds[k] : 'F';
+      },
       "ASCII body has fewer lines than the header's elements");
 }
 
@@ -357,6 +376,8 @@ double ValueAt(const uint8_t* at, uint8_t datatype) {
     case pcl::PCLPointField::UINT16: return read(uint16_t{});
     case pcl::PCLPointField::INT32: return read(int32_t{});
     case pcl::PCLPointField::UINT32: return read(uint32_t{});
+    case pcl::PCLPointField::INT64: return read(int64_t{});  // PCD's SIZE 8 TYPE I / U (PCL 1.13 reads them)
+    case pcl::PCLPointField::UINT64: return read(uint64_t{});
     case pcl::PCLPointField::FLOAT32: return read(float{});
     case pcl::PCLPointField::FLOAT64: return read(double{});
     default: return std::numeric_limits<double>::quiet_NaN();
@@ -439,6 +460,11 @@ void Rename(const std::string& tmp, const std::string& path) {
 }
 
 }  // namespace
+
+bool IsCloudFileName(const std::string& path) {
+  const std::string ext = Extension(path);
+  return ext == ".pcd" || ext == ".ply";
+}
 
 LabelledCloud::Ptr ReadCloud(const std::string& path, pcl::PointCloud<pcl::Normal>* normals, CloudFileInfo* info) {
   if (!std::filesystem::is_regular_file(path))

@@ -66,6 +66,12 @@ void ExpectSame(const LabelledCloud& a, const LabelledCloud& b) {
   }
 }
 
+// extract takes a .PCD or .Ply as ReadCloud does ("expected a .pcd/.ply file" for UP.PCD).
+TEST(CloudIo, CloudFileNamesInAnyCase) {
+  for (const char* name : {"a.pcd", "dir/UP.PCD", "b.Ply", "c.ply"}) EXPECT_TRUE(IsCloudFileName(name)) << name;
+  for (const char* name : {"a.pcd.gz", "b.yaml", "pcd", "dir.pcd/x", "x.pc"}) EXPECT_FALSE(IsCloudFileName(name)) << name;
+}
+
 TEST(CloudIo, PcdRoundTrip) {
   const auto c = Organized();
   for (bool binary : {true, false}) {
@@ -266,6 +272,39 @@ TEST(CloudIo, AsciiBodiesHoldNumbersOnly) {
   ASSERT_EQ(cloud->size(), 3u);
   EXPECT_TRUE(std::isnan((*cloud)[1].x));
   EXPECT_FLOAT_EQ((*cloud)[2].z, 2.f);
+  std::filesystem::remove(path);
+}
+
+// An integer field's ASCII values must be whole numbers, an unsigned one's >= 0: PCL's readers cut
+// a uint label of 3.7 to 3 (merging a plane into the wall labelled 3) and took -1 as 4294967295.
+// 64-bit integer fields (SIZE 8, TYPE I or U) are read as such (their coordinates came back NaN).
+TEST(CloudIo, IntegerFieldsHoldWholeNumbers) {
+  const std::string pcd_head = "VERSION 0.7\nFIELDS x y z label\nSIZE 4 4 4 4\nTYPE F F F U\nCOUNT 1 1 1 1\n"
+                               "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n";
+  const std::string ply_head = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+                               "property float z\nproperty uint label\nend_header\n";
+  const std::vector<std::tuple<std::string, std::string, std::string>> bad = {
+      {"fraction.pcd", pcd_head + "0 0 1 3\n0 0 2 3.7\n", "line 11: field 'label' '3.7' is not a whole number"},
+      {"negative.pcd", pcd_head + "0 0 1 -1\n0 0 2 3\n", "line 10: field 'label' '-1' is negative"},
+      {"fraction.ply", ply_head + "0 0 1 3.7\n0 0 2 3\n", "line 9: vertex property 'label' '3.7' is not a whole number"},
+      {"negative.ply", ply_head + "0 0 1 3\n0 0 2 -1\n", "line 10: vertex property 'label' '-1' is negative"},
+  };
+  for (const auto& [name, text, message] : bad) {
+    const std::string error = ReadError(name, text);
+    EXPECT_NE(error.find(Temp(name) + ": " + message), std::string::npos) << name << ": " << error;
+  }
+  const std::string path = Temp("int64.pcd");
+  {
+    std::ofstream(path) << "VERSION 0.7\nFIELDS x y z label\nSIZE 8 8 8 8\nTYPE I I I U\nCOUNT 1 1 1 1\n"
+                           "WIDTH 2\nHEIGHT 1\nPOINTS 2\nDATA ascii\n1 -2 3 4\n5 6 7 8\n";
+  }
+  CloudFileInfo info;
+  const auto cloud = ReadCloud(path, nullptr, &info);
+  ASSERT_EQ(cloud->size(), 2u);
+  EXPECT_TRUE(info.has_label);
+  EXPECT_EQ((*cloud)[0].y, -2.f);
+  EXPECT_EQ((*cloud)[1].z, 7.f);
+  EXPECT_EQ((*cloud)[1].label, 8u);
   std::filesystem::remove(path);
 }
 

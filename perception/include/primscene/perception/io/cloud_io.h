@@ -18,6 +18,9 @@ struct CloudFileInfo {
   bool organized = false;  // height > 1
 };
 
+// Whether `path` names a point cloud file ReadCloud reads: a .pcd or .ply extension, in any case.
+bool IsCloudFileName(const std::string& path);
+
 // Reads a .pcd or .ply file (chosen by extension, case-insensitive). Missing fields get defaults
 // (colour 0, label 0). `normals` (optional) receives the file's normals, or is cleared when it has
 // none. Throws std::runtime_error naming the file when it is missing, unreadable or of an unknown
