@@ -855,7 +855,7 @@ int RunBenchPerception(const BenchPerceptionOptions& options) {
     j["own_pixels"] = {{"planes_within_tolerance", planes}, {"round_within_tolerance", bins(r.round_own_ok, r.round)}};
   }
   try {
-    std::ofstream(out_dir->File("bench_perception.json")) << j.dump(1) << "\n";
+    WriteTextFile(out_dir->File("bench_perception.json"), j.dump(1) + "\n");
     WriteYamlFile(resolved, out_dir->File("config.yaml"));
     out_dir->Commit();
   } catch (const std::exception& e) {

@@ -92,7 +92,7 @@ int RunExtract(const ExtractOptions& options) {
   const fs::path input(options.input);
   const bool is_config = input.extension() == ".yaml" || input.extension() == ".yml";
   const bool is_tum = fs::is_directory(input);
-  const bool is_cloud = input.extension() == ".pcd" || input.extension() == ".ply";
+  const bool is_cloud = perception::IsCloudFileName(options.input);  // .pcd / .ply in any case
   perception::ExtractionConfig config;
   perception::TumReaderConfig tum_config;
   std::unique_ptr<sim::Simulator> simulator;
@@ -219,7 +219,7 @@ int RunExtract(const ExtractOptions& options) {
     out["input"] = options.input;
     out["segmenter"] = config.segmenter;
     out["frames"] = frames;
-    std::ofstream(dir.File("primitives.json")) << out.dump(1) << "\n";
+    WriteTextFile(dir.File("primitives.json"), out.dump(1) + "\n");
     WriteYamlFile(resolved, dir.File("config.yaml"));
     dir.Commit();
     std::printf("wrote %s\n", out_dir.c_str());

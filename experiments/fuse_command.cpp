@@ -113,7 +113,7 @@ int RunFuse(const FuseOptions& options) {
                   step.extraction.primitives.size(), fs.added, fs.removed, fs.modified, loop.memory().size(),
                   ground_truth.empty() ? "" : (", inlier " + std::to_string(metrics.inlier_index)).c_str());
     }
-    csv.close();
+    FinishFile(csv, dir.File("counts.csv"));
     loop.WriteModel(dir);
     WriteYamlFile(resolved, dir.File("config.yaml"));
     dir.Commit();

@@ -100,8 +100,8 @@ void PerceptionLoop::WriteModel(const StagingDir& dir) const {
     }
   if (!inliers.empty()) perception::WritePcd(dir.File("primitives_inliers.pcd"), inliers);
   const auto graph = perception::SceneGraph::Build(primitives, settings_.graph);
-  std::ofstream(dir.File("scene_graph.json")) << graph.ToJson().dump(1) << "\n";
-  std::ofstream(dir.File("scene_graph.dot")) << graph.ToDot();
+  WriteTextFile(dir.File("scene_graph.json"), graph.ToJson().dump(1) + "\n");
+  WriteTextFile(dir.File("scene_graph.dot"), graph.ToDot());
   std::vector<TriangleMesh> meshes;
   for (const auto& p : primitives) meshes.push_back(MeshOf(p));
   if (!WriteGlb(meshes, dir.File("primitives.glb"), &error)) throw std::runtime_error(error);

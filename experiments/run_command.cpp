@@ -397,7 +397,7 @@ int RunExperiment(const RunOptions& options) {
       if (r.scored) table.push_back({double(t), r.inlier, r.overlap, double(r.primitives)});
     }
     if (tty) std::printf("\n");
-    csv.close();
+    FinishFile(csv, dir.File("metrics.csv"));
     // fig6 / fig7: with experiment.pipeline the plotter (started before the first view) draws
     // them beside the model export.
     std::future<int> plotting;
@@ -426,6 +426,7 @@ int RunExperiment(const RunOptions& options) {
                 << (sc.overlap_primitive >= 0 ? perception::ToString(memory[sc.overlap_primitive].type) : "") << ","
                 << sc.OverlapCoverage() << "," << sc.OverlapPurity() << "\n";
       }
+      FinishFile(seg_csv, dir.File("segment_scores.csv"));
     }
     WriteYamlFile(resolved, dir.File("config.yaml"));
     if (plotting.valid() && plotting.get() != 0)

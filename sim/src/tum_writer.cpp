@@ -125,18 +125,21 @@ void TumWriter::Add(const SimFrame& f) {
 
 void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAML::Node& resolved_config) {
   const fs::path dir(dir_.path());
-  for (auto* f : {&rgb_txt_, &depth_txt_, &labels_txt_, &gt_txt_, &reported_txt_, &arm_txt_})
-    if (f->is_open()) f->close();
+  const std::pair<std::ofstream*, const char*> indices[] = {
+      {&rgb_txt_, "rgb.txt"},           {&depth_txt_, "depth.txt"},
+      {&labels_txt_, "labels.txt"},     {&gt_txt_, "groundtruth.txt"},
+      {&reported_txt_, "reported_poses.txt"}, {&arm_txt_, "arm_boxes.txt"}};
+  for (const auto& [f, name] : indices)
+    if (f->is_open()) FinishFile(*f, (dir / name).string());
   if (!has_rgb_) fs::remove(dir / "rgb.txt");
   const perception::Intrinsics K = scene.intrinsics();
   {
-    std::ofstream cam(dir / "camera.yaml");
     char buf[512];
     std::snprintf(buf, sizeof buf,
                   "# pinhole intrinsics of the depth/colour images (registered, no distortion)\n"
                   "fx: %.17g\nfy: %.17g\ncx: %.17g\ncy: %.17g\nwidth: %d\nheight: %d\ndepth_scale: %g\n",
                   K.fx_px, K.fy_px, K.cx_px, K.cy_px, K.width_px, K.height_px, kTumDepthScale);
-    cam << buf;
+    WriteTextFile((dir / "camera.yaml").string(), buf);
   }
   {
     nlohmann::json j;
@@ -144,7 +147,7 @@ void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAM
     j["no_label"] = kNoLabel;
     j["surfaces"] = nlohmann::json::array();
     for (const auto& s : scene.surfaces()) j["surfaces"].push_back(ToJson(s));
-    std::ofstream(dir / "surfaces.json") << j.dump(1) << "\n";
+    WriteTextFile((dir / "surfaces.json").string(), j.dump(1) + "\n");
   }
   {
     const auto cloud = gt.ToCloud();
@@ -161,6 +164,7 @@ void TumWriter::Commit(const Scene& scene, const GroundTruthCloud& gt, const YAM
       std::snprintf(buf, sizeof buf, "%zu,%zu,%.6f\n", i, h[i], h.back() ? double(h[i]) / h.back() : 0.0);
       cov << buf;
     }
+    FinishFile(cov, (dir / "coverage.csv").string());
   }
   WriteYamlFile(resolved_config, (dir / "config.yaml").string());
   try {

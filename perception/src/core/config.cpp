@@ -1,4 +1,5 @@
 #include "primscene/perception/core/config.h"
+#include "primscene/perception/core/staging_dir.h"
 
 #include <cctype>
 #include <cstdlib>
@@ -399,11 +400,8 @@ void WriteYamlFile(const YAML::Node& node, const std::string& path) {
   YAML::Emitter out;
   out << node;
   const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp);
-    if (!f) throw std::runtime_error("cannot write " + tmp);
-    f << "# resolved configuration written by primscene (every default filled in)\n" << out.c_str() << "\n";
-  }
+  WriteTextFile(tmp, std::string("# resolved configuration written by primscene (every default filled in)\n") +
+                         out.c_str() + "\n");
   std::filesystem::rename(tmp, path);
 }
 

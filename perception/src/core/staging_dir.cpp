@@ -111,4 +111,15 @@ void StagingDir::Commit() {
   committed_ = true;
 }
 
+void FinishFile(std::ofstream& stream, const std::string& path) {
+  stream.close();
+  if (!stream) throw std::runtime_error("cannot write " + path + " (write failed)");
+}
+
+void WriteTextFile(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+  FinishFile(f, path);
+}
+
 }  // namespace primscene

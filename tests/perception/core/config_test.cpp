@@ -1,4 +1,5 @@
 #include "primscene/perception/core/config.h"
+#include "primscene/perception/core/staging_dir.h"
 
 #include <gtest/gtest.h>
 
@@ -237,6 +238,29 @@ TEST(ConfigFile, RepeatedKeysNameTheFileLineAndKey) {
 
 // ParseNumber takes a whole word only: a reader that stops at the first bad character would take
 // "abc" as 0 and "1.5x" as 1.5.
+// A result file whose writes fail (here /dev/full: every write is "no space left") is an error
+// naming it, not a truncated file that the staging folder's Commit() would publish.
+TEST(ResultFiles, FailedWritesAreErrorsNamingTheFile) {
+  ASSERT_TRUE(std::filesystem::exists("/dev/full"));
+  const std::string big(1 << 16, 'x');  // beyond any stream buffer
+  try {
+    WriteTextFile("/dev/full", big);
+    ADD_FAILURE() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("cannot write /dev/full"), std::string::npos) << e.what();
+  }
+  std::ofstream csv("/dev/full");
+  csv << "a,b\n1,2\n";  // buffered: the failure shows when the stream is closed
+  EXPECT_THROW(FinishFile(csv, "/dev/full"), std::runtime_error);
+  const std::string ok = (std::filesystem::temp_directory_path() / "primscene_result_file.txt").string();
+  WriteTextFile(ok, "written whole\n");
+  std::ifstream in(ok);
+  std::string line;
+  EXPECT_TRUE(std::getline(in, line));
+  EXPECT_EQ(line, "written whole");
+  std::filesystem::remove(ok);
+}
+
 TEST(ParseNumber, TakesAWholeNumberOnly) {
   double v = -1;
   EXPECT_TRUE(ParseNumber("1.5", &v));

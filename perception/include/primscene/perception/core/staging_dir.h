@@ -5,6 +5,7 @@
 // refused when the staging folder is made, never replaced.
 #pragma once
 
+#include <fstream>
 #include <string>
 
 namespace primscene {
@@ -21,6 +22,13 @@ void RequireOutputFolder(const std::string& target);
 // True when `path` is `folder` or lies inside it (both made absolute and resolved as far as they
 // exist). A command refuses an --out folder that holds one of its inputs: the result would replace it.
 bool FolderHolds(const std::string& folder, const std::string& path);
+
+// Writes `text` to `path` whole, or throws std::runtime_error naming the file (a full disk, a
+// folder gone): an unchecked stream left a truncated file there, which Commit() then published.
+void WriteTextFile(const std::string& path, const std::string& text);
+// The same for a file written piece by piece: closes `stream` and throws when it could not be
+// opened or any write to it failed.
+void FinishFile(std::ofstream& stream, const std::string& path);
 
 class StagingDir {
  public:
