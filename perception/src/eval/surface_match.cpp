@@ -39,30 +39,48 @@ SurfaceMatchResult MatchSurfaces(const std::vector<uint32_t>& point_labels, cons
       m.iou = std::max(m.iou, static_cast<double>(c) / static_cast<double>(size + primitive_sizes[j] - c));
     }
     const SurfaceTruth& t = truth.at(label);
-    if (m.best_primitive >= 0 && m.best_primitive < static_cast<int>(primitives.size())) {
-      const Primitive& p = primitives[m.best_primitive];
-      m.right_type = p.type == t.type;
-      if (m.right_type) {
+    // Whether primitive j is of the surface's type (`type`) with parameters close to its truth.
+    auto judge = [&](int j, bool* type, bool* parameters) {
+      *type = *parameters = false;
+      if (j < 0 || j >= static_cast<int>(primitives.size())) return;
+      const Primitive& p = primitives[static_cast<size_t>(j)];
+      *type = p.type == t.type;
+      if (*type) {
         switch (t.type) {
           case PrimitiveType::kPlane: {
             const double c = std::abs(p.PlaneNormal().normalized().dot(t.normal.normalized()));
-            m.parameters_ok = std::acos(std::min(1.0, c)) <= config.max_normal_deg * M_PI / 180;
+            *parameters = std::acos(std::min(1.0, c)) <= config.max_normal_deg * M_PI / 180;
             break;
           }
           case PrimitiveType::kCylinder:
           case PrimitiveType::kSphere:
-            m.parameters_ok = std::abs(p.Radius() - t.radius_m) <= config.max_radius_m;
+            *parameters = std::abs(p.Radius() - t.radius_m) <= config.max_radius_m;
             break;
           case PrimitiveType::kCone:
-            m.parameters_ok = p.coefficients.size() == 7 &&
-                              std::abs(p.coefficients(6) - t.half_angle_rad) <= config.max_half_angle_deg * M_PI / 180;
+            *parameters = p.coefficients.size() == 7 &&
+                          std::abs(p.coefficients(6) - t.half_angle_rad) <= config.max_half_angle_deg * M_PI / 180;
             break;
           default:
             break;
         }
       }
-    }
-    m.matched = m.best_count >= config.min_fraction * m.points && m.right_type && m.parameters_ok;
+    };
+    judge(m.best_primitive, &m.right_type, &m.parameters_ok);
+    const bool held = m.best_count >= config.min_fraction * m.points;
+    m.matched = held && m.right_type && m.parameters_ok;
+    // Another primitive holding the share too (two at exactly half): the surface is matched when
+    // one of them is the right primitive, the lowest index among them reported.
+    if (held && !m.matched)
+      for (const auto& [j, c] : counts[label]) {
+        bool type = false, parameters = false;
+        if (j == m.best_primitive || c < config.min_fraction * m.points) continue;
+        judge(j, &type, &parameters);
+        if (type && parameters && (!m.matched || j < m.best_primitive)) {
+          m.matched = m.right_type = m.parameters_ok = true;
+          m.best_primitive = j;
+          m.best_count = c;
+        }
+      }
     ++result.judged;
     result.matched += m.matched ? 1 : 0;
     result.iou_sum += m.iou;

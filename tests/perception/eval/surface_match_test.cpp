@@ -75,6 +75,78 @@ TEST(MatchSurfaces, CountsTypeParametersAndSupport) {
   EXPECT_EQ(MatchSurfaces(labels, owner, prims, truth, loose).matched, 2);
 }
 
+Primitive Sphere(double r) {
+  Primitive p;
+  p.type = PrimitiveType::kSphere;
+  p.coefficients = Eigen::VectorXd::Zero(4);
+  p.coefficients(3) = r;
+  return p;
+}
+Primitive Cone(double half_angle_rad) {
+  Primitive p;
+  p.type = PrimitiveType::kCone;
+  p.coefficients = Eigen::VectorXd::Zero(7);
+  p.coefficients(5) = 1;
+  p.coefficients(6) = half_angle_rad;
+  return p;
+}
+
+// The rule at each of its edges: 500 points judged, 499 not; exactly half held is enough; a plane
+// 1.99 deg off matches, 2.01 deg not; a radius 4.9 mm off matches, 5.1 mm not (spheres as
+// cylinders); a cone's half-angle within 3 deg; a primitive of another type never; and of two
+// primitives holding half each, the surface is matched when either is right.
+TEST(MatchSurfaces, EachToleranceAtItsEdge) {
+  const double deg = M_PI / 180;
+  struct Case {
+    const char* what;
+    int points, held;
+    Primitive primitive;
+    SurfaceTruth truth;
+    bool judged, matched;
+  };
+  const SurfaceTruth plane{PrimitiveType::kPlane, {0, 0, 1}, 0, 0};
+  const SurfaceTruth sphere{PrimitiveType::kSphere, Eigen::Vector3d::Zero(), 0.05, 0};
+  const SurfaceTruth cylinder{PrimitiveType::kCylinder, Eigen::Vector3d::Zero(), 0.05, 0};
+  const SurfaceTruth cone{PrimitiveType::kCone, Eigen::Vector3d::Zero(), 0, 20 * deg};
+  const std::vector<Case> cases = {
+      {"499 points", 499, 499, Plane({0, 0, 1}), plane, false, false},
+      {"500 points", 500, 500, Plane({0, 0, 1}), plane, true, true},
+      {"exactly half", 1000, 500, Plane({0, 0, 1}), plane, true, true},
+      {"just under half", 1000, 499, Plane({0, 0, 1}), plane, true, false},
+      {"plane 1.99 deg", 1000, 900, Plane({std::sin(1.99 * deg), 0, std::cos(1.99 * deg)}), plane, true, true},
+      {"plane 2.01 deg", 1000, 900, Plane({std::sin(2.01 * deg), 0, std::cos(2.01 * deg)}), plane, true, false},
+      {"sphere 4.9 mm", 1000, 900, Sphere(0.0549), sphere, true, true},
+      {"sphere 5.1 mm", 1000, 900, Sphere(0.0449), sphere, true, false},
+      {"cylinder 4.9 mm", 1000, 900, Cylinder(0.0451), cylinder, true, true},
+      {"cone 2.9 deg", 1000, 900, Cone(22.9 * deg), cone, true, true},
+      {"cone 3.1 deg", 1000, 900, Cone(16.9 * deg), cone, true, false},
+      {"cylinder for a plane", 1000, 900, Cylinder(0.05), plane, true, false},
+      {"plane for a sphere", 1000, 900, Plane({0, 0, 1}), sphere, true, false},
+  };
+  for (const Case& c : cases) {
+    std::vector<uint32_t> labels(static_cast<size_t>(c.points), 7);
+    std::vector<int> owner(static_cast<size_t>(c.points), -1);
+    std::fill(owner.begin(), owner.begin() + c.held, 0);
+    const auto r = MatchSurfaces(labels, owner, {c.primitive}, {{7, c.truth}});
+    EXPECT_EQ(r.judged, c.judged ? 1 : 0) << c.what;
+    EXPECT_EQ(r.matched, c.matched ? 1 : 0) << c.what;
+    if (c.judged) EXPECT_EQ(r.surfaces[0].right_type, c.primitive.type == c.truth.type) << c.what;
+  }
+  // Half each: a cylinder (index 0) and the right plane (index 1), then the reverse.
+  for (const bool plane_first : {false, true}) {
+    std::vector<uint32_t> labels(1000, 7);
+    std::vector<int> owner(1000, plane_first ? 1 : 0);
+    std::fill(owner.begin(), owner.begin() + 500, plane_first ? 0 : 1);
+    const std::vector<Primitive> prims = plane_first ? std::vector<Primitive>{Plane({0, 0, 1}), Cylinder(0.05)}
+                                                     : std::vector<Primitive>{Cylinder(0.05), Plane({0, 0, 1})};
+    const auto r = MatchSurfaces(labels, owner, prims, {{7, plane}});
+    ASSERT_EQ(r.judged, 1);
+    EXPECT_EQ(r.matched, 1) << "plane first " << plane_first;
+    EXPECT_EQ(r.surfaces[0].best_primitive, plane_first ? 0 : 1);
+    EXPECT_EQ(r.surfaces[0].best_count, 500);
+  }
+}
+
 TEST(MatchSurfaces, IouSeesMergedSurfaces) {
   // Two coplanar fronts, 1000 points each. One plane over both matches both, at IoU 1/2 each; one
   // plane per front gives IoU 1.
