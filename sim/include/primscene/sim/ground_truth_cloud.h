@@ -21,7 +21,9 @@ namespace primscene::sim {
 
 class GroundTruthCloud {
  public:
-  // Only points with min_range_m <= z <= max_range_m count: what the sensor can measure at all.
+  // Only points with min_range_m <= z <= max_range_m count: the sensor's range. Points it cannot
+  // measure for other reasons (beyond its incidence limit, in the projector's shadow: about 0.4-1 %
+  // of a view's pixels on the test scene) are in the cloud all the same, from the noise-free view.
   explicit GroundTruthCloud(double voxel_m = 0.01, double min_range_m = 0,
                             double max_range_m = std::numeric_limits<double>::infinity());
 
