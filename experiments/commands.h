@@ -41,10 +41,16 @@ inline bool OutputFolderUsable(const char* command, const std::string& out_dir,
 // false; `missing` names what it lacks, e.g. "labels.txt") would fail every frame with "no valid
 // point has a label". Throws std::runtime_error, a setup error.
 inline void RequireLabelsForCeiling(const std::string& segmenter, const std::string& input, bool has_labels,
-                                    const char* missing) {
+                                    const std::string& missing) {
   if (perception::ReadsPointLabels(segmenter) && !has_labels)
     throw std::runtime_error("perception.segmenter: segment.labels reads the points' labels, and " + input +
                              " has no " + missing);
+}
+
+// What a TUM sequence without labels lacks, for RequireLabelsForCeiling.
+inline std::string LabelsMissing(const perception::TumSequence& seq) {
+  return seq.frame_without_labels().empty() ? "labels.txt"
+                                            : "label image for " + seq.frame_without_labels() + " in labels.txt";
 }
 
 // A note on stderr, after `command`, when some of a recorded sequence's depth frames have no

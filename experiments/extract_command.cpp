@@ -139,7 +139,7 @@ int RunExtract(const ExtractOptions& options) {
     if (is_tum) {
       tum = std::make_unique<perception::TumSequence>(perception::TumSequence::Open(options.input, tum_config));
       resolved["tum"]["depth_scale"] = tum->depth_scale();  // the one used: camera.yaml's when it gives one
-      RequireLabelsForCeiling(config.segmenter, options.input, tum->has_labels(), "labels.txt");
+      RequireLabelsForCeiling(config.segmenter, options.input, tum->has_labels(), LabelsMissing(*tum));
       NoteFramesWithoutColour("primscene extract", *tum, tum_config, config.preprocess.colour_edges.enabled);
     }
     if (is_cloud) {

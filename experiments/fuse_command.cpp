@@ -53,7 +53,7 @@ int RunFuse(const FuseOptions& options) {
     try {
       seq = perception::TumSequence::Open(options.input, tum_config);
       resolved["tum"]["depth_scale"] = seq.depth_scale();  // the one used: camera.yaml's when it gives one
-      RequireLabelsForCeiling(settings.extraction.segmenter, options.input, seq.has_labels(), "labels.txt");
+      RequireLabelsForCeiling(settings.extraction.segmenter, options.input, seq.has_labels(), LabelsMissing(seq));
       NoteFramesWithoutColour("primscene fuse", seq, tum_config, settings.extraction.preprocess.colour_edges.enabled);
       if (!ground_truth.empty()) {
         // The indices read each point's segment from its label: without the field every point

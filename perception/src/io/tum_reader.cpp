@@ -274,7 +274,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   if (fs::exists(fs::path(folder) / "labels.txt")) labels = ReadIndex((fs::path(folder) / "labels.txt").string(), 1);
   const std::string pose_path = (fs::path(folder) / config.pose_file).string();
   const auto poses = ReadIndex(pose_path, 7);
-  seq.has_labels_ = !labels.empty();
+  bool labelled = !labels.empty();
   seq.has_colour_ = !rgb.empty();
   std::string arm_path;
   if (!config.arm_boxes_file.empty()) {
@@ -338,14 +338,19 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
     const int c = Nearest(rgb, line.stamp, config.max_time_difference_s);
     if (c >= 0) e.rgb = image("rgb.txt", rgb[c], Samples::kColour);
     else if (!rgb.empty()) ++seq.frames_without_colour_;
-    if (seq.has_labels_) {
+    if (labelled) {
+      // A frame without one leaves the sequence unlabelled, which only segment.labels minds
+      // (RequireLabelsForCeiling names the frame): an incomplete labels.txt refused every run.
       const int l = Nearest(labels, line.stamp, config.max_time_difference_s);
-      if (l < 0) throw std::runtime_error(folder + "/labels.txt: no label image for depth frame " + line.fields[0]);
-      e.labels = image("labels.txt", labels[l], Samples::kLabels);
+      if (l >= 0) e.labels = image("labels.txt", labels[l], Samples::kLabels);
+      else seq.frame_without_labels_ = line.fields[0];
     }
     seq.entries_.push_back(e);
   }
   if (seq.entries_.empty()) throw std::runtime_error(folder + "/depth.txt: no frames");
+  seq.has_labels_ = labelled && seq.frame_without_labels_.empty();
+  if (!seq.has_labels_)
+    for (Entry& e : seq.entries_) e.labels.clear();  // all of them or none
   return seq;
 }
 

@@ -130,7 +130,9 @@ TEST(MatchSurfaces, EachToleranceAtItsEdge) {
     const auto r = MatchSurfaces(labels, owner, {c.primitive}, {{7, c.truth}});
     EXPECT_EQ(r.judged, c.judged ? 1 : 0) << c.what;
     EXPECT_EQ(r.matched, c.matched ? 1 : 0) << c.what;
-    if (c.judged) EXPECT_EQ(r.surfaces[0].right_type, c.primitive.type == c.truth.type) << c.what;
+    if (c.judged) {
+      EXPECT_EQ(r.surfaces[0].right_type, c.primitive.type == c.truth.type) << c.what;
+    }
   }
   // Half each: a cylinder (index 0) and the right plane (index 1), then the reverse.
   for (const bool plane_first : {false, true}) {

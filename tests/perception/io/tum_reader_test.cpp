@@ -195,6 +195,27 @@ TEST_F(TumReader, DepthAndLabelSampleFormatsAreFoundWhenOpening) {
   EXPECT_EQ(frame.bgr.at<cv::Vec3b>(1, 1), cv::Vec3b(10, 20, 30));
 }
 
+// A labels.txt without an image for some depth frame leaves the sequence unlabelled and names the
+// frame (segment.labels refuses it then); it no longer refuses every other use of the folder.
+TEST_F(TumReader, AnIncompleteLabelsFileLeavesTheSequenceUnlabelled) {
+  fs::create_directories(dir_ / "labels");
+  cv::imwrite((dir_ / "labels" / "0.000000.png").string(), cv::Mat(3, 4, CV_16UC1, cv::Scalar(7)));
+  Write("labels.txt", "# labels\n0.000000 labels/0.000000.png\n");
+  TumSequence seq = TumSequence::Open(dir_.string());
+  EXPECT_EQ(seq.size(), 2u);
+  EXPECT_FALSE(seq.has_labels());
+  EXPECT_EQ(seq.frame_without_labels(), "depth/1.000000.png");
+  cv::Mat labels;
+  seq.Load(0, &labels);
+  EXPECT_TRUE(labels.empty()) << "all frames' labels or none";
+  Write("labels.txt", "# labels\n0.000000 labels/0.000000.png\n1.000000 labels/0.000000.png\n");
+  seq = TumSequence::Open(dir_.string());
+  EXPECT_TRUE(seq.has_labels());
+  EXPECT_EQ(seq.frame_without_labels(), "");
+  seq.Load(1, &labels);
+  EXPECT_EQ(labels.at<uint16_t>(0, 0), 7);
+}
+
 // camera.yaml: every number finite and the image sides whole pixels (an infinite cx or depth_scale
 // was taken, and made every point invalid or every depth 0; a width of 4.5 was cut to 4).
 TEST_F(TumReader, CameraFileNumbersMustBeFiniteAndSidesWholePixels) {

@@ -60,7 +60,11 @@ class TumSequence {
   const Intrinsics& intrinsics() const { return K_; }
   double depth_scale() const { return depth_scale_; }
   const std::string& folder() const { return folder_; }
+  // A label image for every depth frame (labels.txt, within max_time_difference_s).
   bool has_labels() const { return has_labels_; }
+  // The first depth frame (its depth.txt file name) that labels.txt has no image for; "" when
+  // every frame has one or there is no labels.txt.
+  const std::string& frame_without_labels() const { return frame_without_labels_; }
   // An rgb.txt with at least one image (a depth-only recording has none).
   bool has_colour() const { return has_colour_; }
   bool has_arm_boxes() const { return has_arm_boxes_; }
@@ -85,6 +89,7 @@ class TumSequence {
   Intrinsics K_;
   double depth_scale_ = 5000;
   bool has_labels_ = false;
+  std::string frame_without_labels_;
   bool has_arm_boxes_ = false;
   size_t frames_without_colour_ = 0;
   bool has_colour_ = false;
