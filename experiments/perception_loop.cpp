@@ -28,6 +28,9 @@ void RequireComputedNormals(const PerceptionSettings& settings, const std::strin
 void Read(ConfigReader& root, uint64_t seed, PerceptionSettings* s) {
   s->extraction.seed = seed;
   Read(root, &s->extraction);  // reads the `perception` section itself
+  // Unless the config gives it, perception.seed follows the top-level seed in the written config
+  // too: written out, it pinned the fits' draws when a sweep set `seed` on a resolved config.
+  root.OmitFromResolved("perception.seed");
   {
     ConfigReader r = root.Child("fusion");
     Read(r, &s->fusion);

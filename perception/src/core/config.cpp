@@ -29,11 +29,13 @@ std::string Show(const YAML::Node& node) {
 
 // A key given twice in one mapping is an error naming both lines: yaml-cpp keeps both entries and
 // a lookup takes the first, so the second (often the value meant, in a config edited for a sweep)
-// would be dropped without a word. `where` names the file (or the --set value) for the message.
-void RejectRepeatedKeys(const YAML::Node& node, const std::string& where, const std::string& prefix) {
+// would be dropped without a word. So is a key holding '.', '[' or ']', which the dotted paths
+// ("a.b[2].c") give their meaning: "neck_yaw[x]" crashed the path walk, "a.b" read as a under b.
+// `where` names the file (or the --set value) for the message.
+void CheckKeys(const YAML::Node& node, const std::string& where, const std::string& prefix) {
   if (node.IsSequence()) {
     for (size_t i = 0; i < node.size(); ++i)
-      RejectRepeatedKeys(node[i], where, prefix + "[" + std::to_string(i) + "]");
+      CheckKeys(node[i], where, prefix + "[" + std::to_string(i) + "]");
     return;
   }
   if (!node.IsMap()) return;
@@ -41,11 +43,14 @@ void RejectRepeatedKeys(const YAML::Node& node, const std::string& where, const 
   for (const auto& entry : node) {
     const std::string key = entry.first.IsScalar() ? entry.first.Scalar() : Show(entry.first);
     const int line = entry.first.Mark().line + 1;
+    if (key.find_first_of(".[]") != std::string::npos)
+      throw ConfigError(where + ": line " + std::to_string(line) + ": key '" + Join(prefix, key) +
+                        "' holds '.', '[' or ']', which config paths reserve");
     const auto [it, added] = first_line.emplace(key, line);
     if (!added)
       throw ConfigError(where + ": line " + std::to_string(line) + ": key '" + Join(prefix, key) +
                         "' is given twice (first at line " + std::to_string(it->second) + ")");
-    RejectRepeatedKeys(entry.second, where, Join(prefix, key));
+    CheckKeys(entry.second, where, Join(prefix, key));
   }
 }
 
@@ -60,7 +65,7 @@ YAML::Node LoadYamlFile(const std::string& path) {
     YAML::Node node = YAML::LoadFile(path);
     if (node.IsNull()) return YAML::Node(YAML::NodeType::Map);
     if (!node.IsMap()) throw ConfigError(path + ": the top level must be a mapping of keys to values");
-    RejectRepeatedKeys(node, path, "");
+    CheckKeys(node, path, "");
     return node;
   } catch (const YAML::Exception& e) {
     throw ConfigError(path + ": malformed YAML at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
@@ -81,11 +86,16 @@ void ApplyOverride(YAML::Node& root, const std::string& assignment) {
   } catch (const YAML::Exception& e) {
     throw ConfigError("--set " + key + ": malformed value '" + text + "': " + e.msg);
   }
-  RejectRepeatedKeys(value, "--set " + key, key);
+  CheckKeys(value, "--set " + key, key);
   std::vector<std::string> parts;
   std::stringstream ss(key);
   for (std::string part; std::getline(ss, part, '.');) {
     if (part.empty()) throw ConfigError("--set '" + assignment + "': empty component in key");
+    // `a[0].b` made a mapping key "a[0]" beside the list a, which nothing read and nothing
+    // reported: the override was dropped without a word.
+    if (part.find_first_of("[]") != std::string::npos)
+      throw ConfigError("--set " + key +
+                        ": a list's item cannot be set with --set (set the whole list, or edit the file)");
     parts.push_back(part);
   }
   // yaml-cpp nodes are handles; walk down creating mappings as needed.
@@ -149,7 +159,7 @@ static YAML::Node Walk(YAML::Node node, const std::string& path) {
   size_t pos = 0;
   while (pos < path.size()) {
     if (!node) return YAML::Node(YAML::NodeType::Undefined);
-    if (path[pos] == '[') {
+    if (path[pos] == '[') {  // "[i]": keys hold no brackets (CheckKeys), so the reader's own paths
       const size_t close = path.find(']', pos);
       const size_t index = std::stoul(path.substr(pos + 1, close - pos - 1));
       if (!node.IsSequence() || index >= node.size()) return YAML::Node(YAML::NodeType::Undefined);
@@ -210,6 +220,14 @@ void ConfigReader::Store(const std::string& key, const YAML::Node& value) {
 }
 
 void ConfigReader::MarkUsed(const std::string& key) { state_->used.insert(Full(key)); }
+
+void ConfigReader::OmitFromResolved(const std::string& key) {
+  if (Lookup(key)) return;  // the input gave it: it stays
+  const std::string full = Full(key);
+  const auto split = full.find_last_of('.');
+  YAML::Node parent = Walk(state_->resolved, split == std::string::npos ? "" : full.substr(0, split));
+  if (parent && parent.IsMap()) parent.remove(split == std::string::npos ? full : full.substr(split + 1));
+}
 
 std::vector<std::string> ConfigReader::Keys(const std::string& key) const {
   std::vector<std::string> keys;

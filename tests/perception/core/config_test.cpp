@@ -7,6 +7,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <utility>
+#include <vector>
 
 namespace primscene {
 namespace {
@@ -259,6 +261,54 @@ TEST(ResultFiles, FailedWritesAreErrorsNamingTheFile) {
   EXPECT_TRUE(std::getline(in, line));
   EXPECT_EQ(line, "written whole");
   std::filesystem::remove(ok);
+}
+
+// Keys holding the paths' own characters are refused ("neck_yaw[x]" crashed the path walk, exit
+// 134; "a.b" read as a under b), and so is a --set of a list's item (`keyframes[0].neck=...` made
+// a key "keyframes[0]" that nothing read, and the override was dropped without a word).
+TEST(ConfigFile, KeysHoldNoPathCharactersAndSetTakesNoListItems) {
+  const auto path = std::filesystem::temp_directory_path() / "primscene_config_keys.yaml";
+  for (const auto& [text, message] : std::vector<std::pair<std::string, std::string>>{
+           {"trajectory:\n  fixed_joints_deg: {neck_yaw: 5, \"neck_yaw[x]\": 1}\n",
+            "line 2: key 'trajectory.fixed_joints_deg.neck_yaw[x]' holds '.', '[' or ']'"},
+           {"a.b: 1\n", "line 1: key 'a.b' holds '.', '[' or ']'"}}) {
+    std::ofstream(path) << text;
+    try {
+      OpenConfig(path.string(), {});
+      ADD_FAILURE() << text;
+    } catch (const ConfigError& e) {
+      EXPECT_NE(std::string(e.what()).find(message), std::string::npos) << e.what();
+    }
+  }
+  std::ofstream(path) << "trajectory:\n  keyframes:\n    - {view: 0, neck: [0, 0, 0]}\n";
+  try {
+    OpenConfig(path.string(), {"trajectory.keyframes[0].neck=[0,10,0]"});
+    ADD_FAILURE() << "no error";
+  } catch (const ConfigError& e) {
+    EXPECT_NE(std::string(e.what()).find("--set trajectory.keyframes[0].neck: a list's item cannot be set with --set"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_NO_THROW(OpenConfig(path.string(), {"trajectory.keyframes=[{view: 0, neck: [0, 10, 0]}]"}));
+  std::filesystem::remove(path);
+}
+
+// perception.seed follows the top-level seed unless given: the resolved config leaves it out, so
+// a written config.yaml run with --set seed=2 moves the fits' draws with the noise's.
+TEST(ConfigReader, OmitFromResolvedKeepsADerivedDefaultDerived) {
+  for (const bool given : {false, true}) {
+    ConfigReader r(YAML::Load(given ? "{seed: 3, perception: {seed: 7}}" : "{seed: 3, perception: {}}"), "c.yaml");
+    int seed = 1, perception_seed = 0;
+    r.Read("seed", &seed);
+    perception_seed = seed;
+    ConfigReader p = r.Child("perception");
+    p.Read("seed", &perception_seed);
+    r.OmitFromResolved("perception.seed");
+    r.Finish();
+    EXPECT_EQ(perception_seed, given ? 7 : 3);
+    EXPECT_EQ(static_cast<bool>(r.Resolved()["perception"]["seed"]), given);
+    EXPECT_EQ(r.Resolved()["seed"].as<int>(), 3);
+  }
 }
 
 TEST(ParseNumber, TakesAWholeNumberOnly) {

@@ -59,6 +59,9 @@ class ConfigReader {
 
   // True when the key is present in the input (useful for optional sections).
   bool Has(const std::string& key) const;
+  // Leaves `key` out of the resolved configuration unless the input gives it: a default derived
+  // from another key (perception.seed from seed), which a written config must keep deriving.
+  void OmitFromResolved(const std::string& key);
 
   // A reader for the sub-mapping at `key` (an empty mapping when absent). Keys are dotted paths.
   ConfigReader Child(const std::string& key);
