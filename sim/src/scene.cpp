@@ -318,8 +318,17 @@ std::unique_ptr<Scene> Scene::Load(const SceneConfig& config) {
   const int robot_body = mj_name2id(m, mjOBJ_BODY, c.robot_base_body.c_str());
   if (robot_body < 0)
     throw SimError(c.model_file + ": unknown body '" + c.robot_base_body + "' (scene.robot_base_body)");
-  scene->intrinsics_ = perception::Intrinsics::FromFovy(m->cam_fovy[scene->camera_id_] * M_PI / 180.0,
-                                                        c.width_px, c.height_px);
+  // A field of view in (0, 180) degrees: -10 ended the process in the sensor model's check (exit
+  // 134, naming no file), 0 gave infinite focal lengths and 180 an empty ground truth.
+  const double fovy = m->cam_fovy[scene->camera_id_];
+  if (!(fovy > 0 && fovy < 180))
+    throw SimError(c.model_file + ": camera '" + c.camera + "': fovy " + std::to_string(fovy) +
+                   " must lie in (0, 180) degrees");
+  // The clip planes below are divided by it: extent="0" gave an empty ground truth, reported as a
+  // failed run.
+  if (!(m->stat.extent > 0))
+    throw SimError(c.model_file + ": statistic extent " + std::to_string(m->stat.extent) + " must be > 0");
+  scene->intrinsics_ = perception::Intrinsics::FromFovy(fovy * M_PI / 180.0, c.width_px, c.height_px);
   // Metric clip planes, whatever the scene's statistic.extent.
   m->vis.map.znear = static_cast<float>(c.znear_m / m->stat.extent);
   m->vis.map.zfar = static_cast<float>(c.zfar_m / m->stat.extent);

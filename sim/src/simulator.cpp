@@ -48,6 +48,10 @@ Simulator::Simulator(const SimConfig& config) : config_(config) {
       if (!scene_->HasJoint(joint))
         throw SimError(config_.scene.model_file + ": the trajectory sets joint '" + joint +
                        "', which the model does not have");
+      // fixed_joints_deg and joints_deg give angles: a slide joint's 5 there (base_x) moved it 0.087 m.
+      if (config_.trajectory.degree_joints.count(joint) && !scene_->IsHinge(joint))
+        throw SimError(config_.scene.model_file + ": the trajectory sets joint '" + joint +
+                       "' in degrees, but it is not a hinge (fixed_joints_deg and joints_deg take hinges only)");
       // A limited joint outside its range is a pose the robot cannot take (MuJoCo sets qpos as
       // given): the tolerance covers the interpolation's rounding between two keyframes at a limit.
       double lo = 0, hi = 0;

@@ -22,6 +22,7 @@ void Read(ConfigReader& r, TrajectoryConfig* c) {
       double deg = 0;
       fixed.Read(name, &deg, -360, 360);
       c->fixed_joints[name] = deg * kDeg;
+      c->degree_joints.insert(name);
     }
   }
   if (c->type == "poses") {
@@ -83,6 +84,7 @@ void Read(ConfigReader& r, TrajectoryConfig* c) {
         double deg = 0;
         joints.Read(name, &deg, -360, 360);
         kf.joints[name] = deg * kDeg;
+        c->degree_joints.insert(name);
       }
     }
     c->keyframes.push_back(kf);

@@ -355,6 +355,52 @@ TEST_F(BadScene, TrajectoryOutsideAJointsRangeIsRefused) {
       << error("lift", -0.25);
 }
 
+// A camera's fovy in (0, 180) degrees and a positive statistic extent (the clip planes' scale):
+// fovy -10 ended the process (exit 134, no file named), 0 gave infinite focal lengths, 180 and an
+// extent of 0 an empty ground truth reported as a failed run.
+TEST_F(BadScene, CameraFieldOfViewAndExtentAreChecked) {
+  auto error_with = [&](const std::string& from, const std::string& to) {
+    std::string xml = kGoodXml;
+    xml.replace(xml.find(from), from.size(), to);
+    return ErrorOf(Write(xml, kGoodAnn));
+  };
+  for (const char* fovy : {"-10", "0", "180"}) {
+    const std::string e = error_with("<camera name=\"cam\"", std::string("<camera name=\"cam\" fovy=\"") + fovy + "\"");
+    EXPECT_NE(e.find("m.xml: camera 'cam': fovy"), std::string::npos) << fovy << ": " << e;
+    EXPECT_NE(e.find("must lie in (0, 180) degrees"), std::string::npos) << fovy << ": " << e;
+  }
+  EXPECT_EQ(error_with("<camera name=\"cam\"", "<camera name=\"cam\" fovy=\"60\""), "");
+  const std::string extent = error_with("<worldbody>", "<statistic extent=\"0\"/><worldbody>");
+  EXPECT_NE(extent.find("m.xml: statistic extent 0.000000 must be > 0"), std::string::npos) << extent;
+}
+
+// fixed_joints_deg and joints_deg give hinges' angles: a slide joint there (5 "degrees" of a base's
+// x moved it 0.087 m) is refused; the keyframes' base x and y, in metres, still drive slides.
+TEST_F(BadScene, DegreesForASlideJointAreRefused) {
+  const std::string xml = R"(<mujoco><worldbody>
+    <geom name="floor" type="plane" size="3 3 0.1"/>
+    <body name="bot"><joint name="lift" type="slide" axis="0 0 1" range="0 0.5" limited="true"/>
+      <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+      <body name="head"><joint name="pan" type="hinge" axis="0 0 1" range="-30 60" limited="true"/>
+        <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
+        <camera name="cam" pos="0 0 1" xyaxes="0 -1 0 0 0 1"/></body></body>
+  </worldbody></mujoco>)";
+  SimConfig c;
+  c.scene = Write(xml, "objects:\n  floor: {class: floor}\n");
+  c.trajectory.keyframes = {Keyframe{0, {{"pan", 10 * M_PI / 180}, {"lift", 0.2}}}};
+  EXPECT_NO_THROW(Simulator s(c)) << "a slide in metres";
+  c.trajectory.degree_joints = {"lift"};
+  try {
+    Simulator s(c);
+    ADD_FAILURE() << "no error";
+  } catch (const SimError& e) {
+    EXPECT_NE(std::string(e.what()).find("sets joint 'lift' in degrees, but it is not a hinge"), std::string::npos)
+        << e.what();
+  }
+  c.trajectory.degree_joints = {"pan"};
+  EXPECT_NO_THROW(Simulator s(c));
+}
+
 TEST_F(BadScene, UnsupportedGeomTypeIsNamed) {
   const std::string xml = R"(<mujoco><worldbody>
     <body name="thing"><geom name="pill" type="capsule" size="0.1 0.2"/></body>
@@ -381,6 +427,8 @@ TEST(Trajectory, KeyframesInterpolateAndHold) {
   EXPECT_DOUBLE_EQ(views[6].joints.at("base_x"), 2.0);
   EXPECT_DOUBLE_EQ(views[6].joints.at("arm_l_elbow"), 20 * kDeg);
   EXPECT_DOUBLE_EQ(views[3].stamp_s, 3.0);
+  // The joints given in degrees by name, for the simulator's hinge check.
+  EXPECT_EQ(c.degree_joints, std::set<std::string>{"arm_l_elbow"});
 }
 
 TEST(Trajectory, BadKeyframesAreConfigErrors) {

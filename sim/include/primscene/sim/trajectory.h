@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include <map>
+#include <set>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,7 @@ struct TrajectoryConfig {
   std::vector<Keyframe> keyframes;             // type keyframes
   std::vector<Eigen::Isometry3d> poses;        // type poses: optical frame in the world
   std::map<std::string, double> fixed_joints;  // joints set once for every view (e.g. arms), rad/m
+  std::set<std::string> degree_joints;         // the joints the config gave in degrees: hinges (Simulator checks)
 };
 
 // Reads the `trajectory` section. Keyframe fields (angles in degrees, positions in metres):
