@@ -181,6 +181,7 @@ int RunExperiment(const RunOptions& options) {
     // Perception reads colour only for its colour edges; without them the colour pass is skipped
     // per view (snapshots render their own colour image).
     sim_config.render.rgb = perception_settings.extraction.preprocess.colour_edges.enabled;
+    resolved["render"]["rgb"] = sim_config.render.rgb;  // the value used, whatever the config said
     simulator = std::make_unique<sim::Simulator>(sim_config);
     // Snapshot views: one given in the config must be on the trajectory; the defaults it lacks are
     // dropped, and the resolved config then lists the views drawn, so that it repeats the run.

@@ -73,6 +73,13 @@ TEST(KitchenRegression, DeterministicAndMatchesTheReference) {
     EXPECT_GT(in_a.size(), 1000u) << snapshot;
     EXPECT_EQ(in_a, bytes(dir / "b" / "snapshots" / snapshot)) << snapshot << " differs between the pipelined and the serial run";
   }
+  // The final model and its graph to the byte: metrics.csv's six decimals would let a small drift
+  // through.
+  for (const char* file : {"primitives.json", "scene_graph.json"}) {
+    const std::string in_a = bytes(dir / "a" / file);
+    EXPECT_GT(in_a.size(), 1000u) << file;
+    EXPECT_EQ(in_a, bytes(dir / "b" / file)) << file << " differs between the pipelined and the serial run";
+  }
   const auto a = ReadCsv(dir / "a" / "metrics.csv"), b = ReadCsv(dir / "b" / "metrics.csv");
   ASSERT_EQ(a.size(), 8u);
   ASSERT_EQ(a.size(), b.size());
