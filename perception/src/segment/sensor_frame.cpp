@@ -56,16 +56,15 @@ void ToSensorFrame(const LabelledCloud& cloud, const pcl::PointCloud<pcl::Normal
              pw = _mm_loadu_ps(&in[i + 3].x);
       _MM_TRANSPOSE4_PS(px, py, pz, pw);  // lanes: the four points
       __m128 nx = _mm_loadu_ps(in_n[i].data_n), ny = _mm_loadu_ps(in_n[i + 1].data_n),
-             nz = _mm_loadu_ps(in_n[i + 2].data_n), curvature = _mm_loadu_ps(in_n[i + 3].data_n);
-      _MM_TRANSPOSE4_PS(nx, ny, nz, curvature);
+             nz = _mm_loadu_ps(in_n[i + 2].data_n), pad = _mm_loadu_ps(in_n[i + 3].data_n);
+      _MM_TRANSPOSE4_PS(nx, ny, nz, pad);  // data_n's fourth float is padding; the curvature follows it
       const __m128 valid = _mm_and_ps(lanes::Finite(px), lanes::Finite(nx));  // std::isfinite of x and normal_x
       auto keep = [&](__m128 v) { return _mm_or_ps(_mm_and_ps(valid, v), _mm_andnot_ps(valid, nan)); };
       __m128 qx = keep(affine_row(0, px, py, pz)), qy = keep(affine_row(1, px, py, pz)),
              qz = keep(affine_row(2, px, py, pz)), qw = one;
-      __m128 sx = keep(row(0, nx, ny, nz)), sy = keep(row(1, nx, ny, nz)), sz = keep(row(2, nx, ny, nz)),
-             sc = curvature;
+      __m128 sx = keep(row(0, nx, ny, nz)), sy = keep(row(1, nx, ny, nz)), sz = keep(row(2, nx, ny, nz)), sp = pad;
       _MM_TRANSPOSE4_PS(qx, qy, qz, qw);  // back to one point per register: (x, y, z, 1)
-      _MM_TRANSPOSE4_PS(sx, sy, sz, sc);  // (normal, curvature)
+      _MM_TRANSPOSE4_PS(sx, sy, sz, sp);  // (normal, padding)
       _mm_storeu_ps(&out[i].x, qx);
       _mm_storeu_ps(&out[i + 1].x, qy);
       _mm_storeu_ps(&out[i + 2].x, qz);
@@ -73,7 +72,8 @@ void ToSensorFrame(const LabelledCloud& cloud, const pcl::PointCloud<pcl::Normal
       _mm_storeu_ps(out_n[i].data_n, sx);
       _mm_storeu_ps(out_n[i + 1].data_n, sy);
       _mm_storeu_ps(out_n[i + 2].data_n, sz);
-      _mm_storeu_ps(out_n[i + 3].data_n, sc);
+      _mm_storeu_ps(out_n[i + 3].data_n, sp);
+      for (size_t k = 0; k < 4; ++k) out_n[i + k].curvature = in_n[i + k].curvature;
     }
   }
 #endif

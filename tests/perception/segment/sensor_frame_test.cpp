@@ -68,6 +68,9 @@ TEST(SensorFrame, FourAtATimeIsEigensProduct) {
     for (size_t i = 0; i < n; ++i) {
       for (int c = 0; c < 4; ++c) ExpectSameFloat(lanes[i].data[c], one[i].data[c], "coordinate", i);
       for (int c = 0; c < 4; ++c) ExpectSameFloat(lanes_n[i].data_n[c], one_n[i].data_n[c], "normal", i);
+      // Every normal keeps its curvature (a float of its own after data_n's padding).
+      EXPECT_EQ(lanes_n[i].curvature, normals[i].curvature) << "point " << i;
+      EXPECT_EQ(one_n[i].curvature, normals[i].curvature) << "point " << i;
       ++compared;
       if (std::isfinite(cloud[i].x) && std::isfinite(normals[i].normal_x)) {
         ++valid;
