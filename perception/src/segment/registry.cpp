@@ -107,7 +107,8 @@ const std::vector<StageDef>& Stages() {
          auto& s = c.organized;
          f.Int(&s.min_plane_points, "min_plane_points", "", 3, kIntMax, "smallest plane (preprocessed points)");
          f.Double(&s.angular_threshold_deg, "angular_threshold_deg", "deg", 0.01, 90, "normal agreement within a plane");
-         f.Double(&s.distance_threshold_m, "distance_threshold_m", "m", 1e-4, 1, "point-to-plane agreement");
+         f.Double(&s.distance_threshold_m, "distance_threshold_m", "1/m", 1e-4, 1,
+                  "plane offset agreement, times the squared depth (PCL's rule: 0.02 = 8 cm at 2 m)");
          f.Bool(&s.refine_planes, "refine_planes", "grow planes to adjacent pixels on their model");
          f.Double(&s.refine_distance_m, "refine_distance_m", "m", 0, 1, "refinement: point-to-plane distance ...");
          f.Double(&s.refine_distance_per_m2, "refine_distance_per_m2", "1/m", 0, 1, "... plus this times the squared depth");

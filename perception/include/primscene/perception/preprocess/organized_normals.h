@@ -24,8 +24,9 @@ struct OrganizedNormalsParams {
   // Neighbouring pixels whose depths differ by more than 2 * factor * (depth + 1) [m] are a depth
   // edge (PCL's rule for max_depth_change_factor); the smoothing window never reaches over one.
   double max_depth_change_factor = 0.02;
-  // Window edge [px]; near an edge it shrinks to the (chamfer) distance to the edge, and a pixel
-  // whose window would be 2 px or less gets no normal (as in PCL).
+  // Window edge [px]; near an edge it shrinks to the (chamfer) distance to the edge. Which pixels
+  // near an edge get no normal at all: min_edge_distance_px and min_far_edge_distance_px below
+  // (with PCL's 2 / 2, a pixel whose window would be under 2 px).
   double smoothing_size_px = 10.0;
   // Pixels at most this far (chamfer distance, px) from an edge pixel get no normal (PCL: 2 for
   // every edge pixel). Two kinds of edge pixel: the nearer pixel of a depth jump, on the occluder's

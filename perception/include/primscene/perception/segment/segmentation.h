@@ -111,7 +111,8 @@ std::vector<std::vector<int>> ConnectedParts(const PreprocessedCloud& in, const 
 struct OrganizedConfig {
   int min_plane_points = 800;             // >= 3 (in the preprocessed, possibly subsampled, cloud)
   double angular_threshold_deg = 3.0;     // normal agreement within a plane [deg]
-  double distance_threshold_m = 0.02;     // point-to-plane agreement [m]
+  double distance_threshold_m = 0.02;     // plane offset agreement, times the squared depth (PCL's
+                                          // depth-dependent rule: 5 mm at 0.5 m, 8 cm at 2 m) [1/m]
   double maximum_curvature = 0.01;        // points with higher curvature cannot seed planes
   bool refine_planes = true;              // grow planes to adjacent pixels on their model (PCL refine)
   // Refinement rule (ours; PCL's is 0.02 / 0 / 90 / false): a pixel joins a neighbouring plane when
@@ -156,7 +157,8 @@ struct SupportsConfig {
   int max_iterations = 500;             // RANSAC iterations per support, >= 1
   int min_support_points = 500;         // smaller planes stop the recursion, >= 3
   int max_supports = 5;                 // >= 1
-  double min_height_m = 0.01;           // points closer to the support belong to it [m]
+  double min_height_m = 0.01;           // objects start this far above the support; points lower
+                                        // than that are in no cluster (nor in the support) [m]
   double max_height_m = 0.6;            // points higher above it are ignored [m]
   double footprint_margin_m = 0.02;     // points must lie over the support's xy box grown by this
   double cluster_tolerance_m = 0.02;    // Euclidean clustering of the objects [m]
