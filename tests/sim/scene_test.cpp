@@ -328,8 +328,8 @@ TEST_F(BadScene, PlacedObjectNamedLikeASceneObjectIsRefused) {
 // A trajectory that takes a limited joint outside its range (MuJoCo sets qpos as given, so the robot
 // was drawn in a pose it cannot take) is refused before anything is rendered, in degrees for a hinge
 // and metres for a slide.
-TEST_F(BadScene, TrajectoryOutsideAJointsRangeIsRefused) {
-  const std::string xml = R"(<mujoco><worldbody>
+// A robot with a slide joint (lift, metres) under a hinge (pan, degrees in the config).
+const char* kJointedXml = R"(<mujoco><worldbody>
     <geom name="floor" type="plane" size="3 3 0.1"/>
     <body name="bot"><joint name="lift" type="slide" axis="0 0 1" range="0 0.5" limited="true"/>
       <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
@@ -337,6 +337,9 @@ TEST_F(BadScene, TrajectoryOutsideAJointsRangeIsRefused) {
         <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
         <camera name="cam" pos="0 0 1" xyaxes="0 -1 0 0 0 1"/></body></body>
   </worldbody></mujoco>)";
+
+TEST_F(BadScene, TrajectoryOutsideAJointsRangeIsRefused) {
+  const std::string xml = kJointedXml;
   SimConfig c;
   c.scene = Write(xml, "objects:\n  floor: {class: floor}\n");
   auto error = [&](const std::string& joint, double value) {
@@ -377,14 +380,7 @@ TEST_F(BadScene, CameraFieldOfViewAndExtentAreChecked) {
 // fixed_joints_deg and joints_deg give hinges' angles: a slide joint there (5 "degrees" of a base's
 // x moved it 0.087 m) is refused; the keyframes' base x and y, in metres, still drive slides.
 TEST_F(BadScene, DegreesForASlideJointAreRefused) {
-  const std::string xml = R"(<mujoco><worldbody>
-    <geom name="floor" type="plane" size="3 3 0.1"/>
-    <body name="bot"><joint name="lift" type="slide" axis="0 0 1" range="0 0.5" limited="true"/>
-      <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
-      <body name="head"><joint name="pan" type="hinge" axis="0 0 1" range="-30 60" limited="true"/>
-        <inertial pos="0 0 0" mass="1" diaginertia="0.1 0.1 0.1"/>
-        <camera name="cam" pos="0 0 1" xyaxes="0 -1 0 0 0 1"/></body></body>
-  </worldbody></mujoco>)";
+  const std::string xml = kJointedXml;
   SimConfig c;
   c.scene = Write(xml, "objects:\n  floor: {class: floor}\n");
   c.trajectory.keyframes = {Keyframe{0, {{"pan", 10 * M_PI / 180}, {"lift", 0.2}}}};

@@ -5,25 +5,31 @@
 #include <cmath>
 #include <cstdio>
 #include <random>
+#include <utility>
 
 namespace primscene::perception {
 namespace {
 
+// A primitive of `type` with `coefficients` (the rest of its fields as default).
+Primitive Shape(PrimitiveType type, Eigen::VectorXd coefficients) {
+  Primitive p;
+  p.type = type;
+  p.coefficients = std::move(coefficients);
+  return p;
+}
 Primitive Plane(Eigen::Vector3d n) {
-  Primitive p;
-  p.type = PrimitiveType::kPlane;
-  p.coefficients = Eigen::VectorXd(4);
-  p.coefficients << n.normalized(), 0;
-  return p;
+  Eigen::VectorXd k(4);
+  k << n.normalized(), 0;
+  return Shape(PrimitiveType::kPlane, k);
 }
-Primitive Cylinder(double r) {
-  Primitive p;
-  p.type = PrimitiveType::kCylinder;
-  p.coefficients = Eigen::VectorXd::Zero(7);
-  p.coefficients(5) = 1;
-  p.coefficients(6) = r;
-  return p;
+// A cylinder or a cone along z through the origin: its radius or its half-angle last.
+Primitive Axial(PrimitiveType type, double last) {
+  Eigen::VectorXd k = Eigen::VectorXd::Zero(7);
+  k(5) = 1;
+  k(6) = last;
+  return Shape(type, k);
 }
+Primitive Cylinder(double r) { return Axial(PrimitiveType::kCylinder, r); }
 
 TEST(MatchSurfaces, CountsTypeParametersAndSupport) {
   // Surface 2: a plane, 1000 points, 600 on primitive 0 (a plane 1 deg off): matched.
@@ -76,20 +82,11 @@ TEST(MatchSurfaces, CountsTypeParametersAndSupport) {
 }
 
 Primitive Sphere(double r) {
-  Primitive p;
-  p.type = PrimitiveType::kSphere;
-  p.coefficients = Eigen::VectorXd::Zero(4);
-  p.coefficients(3) = r;
-  return p;
+  Eigen::VectorXd k = Eigen::VectorXd::Zero(4);
+  k(3) = r;
+  return Shape(PrimitiveType::kSphere, k);
 }
-Primitive Cone(double half_angle_rad) {
-  Primitive p;
-  p.type = PrimitiveType::kCone;
-  p.coefficients = Eigen::VectorXd::Zero(7);
-  p.coefficients(5) = 1;
-  p.coefficients(6) = half_angle_rad;
-  return p;
-}
+Primitive Cone(double half_angle_rad) { return Axial(PrimitiveType::kCone, half_angle_rad); }
 
 // The rule at each of its edges: 500 points judged, 499 not; exactly half held is enough; a plane
 // 1.99 deg off matches, 2.01 deg not; a radius 4.9 mm off matches, 5.1 mm not (spheres as
