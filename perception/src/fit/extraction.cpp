@@ -22,7 +22,7 @@ double MsSince(std::chrono::steady_clock::time_point t0) {
 
 // Each preprocessed point in one primitive's inliers. A part's normal-less border points
 // (fit.ransac.border_px) are candidates of every part they touch, so two primitives' bands can
-// both take one (the fit of the first leaves them to the next part's candidates). Such a point
+// both take one (a part's fit does not see what an earlier part's took). Such a point
 // goes to the primitive whose model lies nearest to it (the later on a tie), its label
 // `pre_primitive` with it; the others drop it from their inliers (their models stand). Then every
 // primitive gets its box, centroids and RMS from its inliers (FinalizeGeometry; the fits left them
