@@ -1,15 +1,18 @@
 #include "primscene/perception/core/staging_dir.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 
 #include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace fs = std::filesystem;
 
@@ -82,8 +85,24 @@ StagingDir::StagingDir(const std::string& target) {
   target_ = out.string();
   RequireOutputFolder(target_);
   const fs::path normal = Normal(target_);
-  staging_ = (normal.parent_path() / ("." + normal.filename().string() + ".partial-" + std::to_string(getpid()))).string();
+  const std::string prefix = "." + normal.filename().string() + ".partial-";
+  staging_ = (normal.parent_path() / (prefix + std::to_string(getpid()))).string();
   std::error_code ec;
+  // Staging folders of this target that a process no longer running left (one killed, or
+  // interrupted, before its destructor ran: a render stopped with Ctrl-C left 7.6 MB, another
+  // 105 MB) are removed; a running process's is left to it.
+  std::vector<fs::path> stale;
+  for (fs::directory_iterator it(normal.parent_path(), ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    std::error_code is_dir;
+    if (name.rfind(prefix, 0) != 0 || !it->is_directory(is_dir)) continue;
+    const std::string pid = name.substr(prefix.size());
+    if (pid.empty() || pid.size() > 9 || !std::all_of(pid.begin(), pid.end(), [](unsigned char c) { return std::isdigit(c); }))
+      continue;
+    if (kill(static_cast<pid_t>(std::stol(pid)), 0) != 0 && errno == ESRCH) stale.push_back(it->path());  // no such process
+  }
+  for (const fs::path& p : stale) fs::remove_all(p, ec);
+  ec.clear();
   fs::remove_all(staging_, ec);
   fs::create_directories(staging_, ec);
   if (ec) throw std::runtime_error("cannot create output folder " + staging_ + ": " + ec.message());

@@ -311,6 +311,26 @@ TEST(ConfigReader, OmitFromResolvedKeepsADerivedDefaultDerived) {
   }
 }
 
+// A staging folder that a process no longer running left beside the target (killed or interrupted
+// before its destructor ran) is removed when the next result for that target is staged; a running
+// process's (pid 1 here) is not touched.
+TEST(ResultFiles, StagingFoldersOfDeadProcessesAreRemoved) {
+  const auto parent = std::filesystem::temp_directory_path() / "primscene_staging_test";
+  std::filesystem::remove_all(parent);
+  std::filesystem::create_directories(parent / ".res.partial-999999999");  // beyond any pid_max
+  std::ofstream(parent / ".res.partial-999999999" / "frame.png") << "half a result";
+  std::filesystem::create_directories(parent / ".res.partial-1");
+  std::filesystem::create_directories(parent / ".other.partial-999999999");
+  {
+    StagingDir dir((parent / "res").string());
+    EXPECT_FALSE(std::filesystem::exists(parent / ".res.partial-999999999"));
+    EXPECT_TRUE(std::filesystem::exists(parent / ".res.partial-1")) << "a live process's";
+    EXPECT_TRUE(std::filesystem::exists(parent / ".other.partial-999999999")) << "another target's";
+    EXPECT_TRUE(std::filesystem::exists(dir.path()));
+  }
+  std::filesystem::remove_all(parent);
+}
+
 TEST(ParseNumber, TakesAWholeNumberOnly) {
   double v = -1;
   EXPECT_TRUE(ParseNumber("1.5", &v));
