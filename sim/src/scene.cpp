@@ -5,6 +5,8 @@
 
 #include <Eigen/Eigenvalues>
 #include <atomic>
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -187,6 +189,11 @@ void Read(ConfigReader& r, const std::string& base_dir, SceneConfig* c) {
     PlacedObject p;
     o.Read("name", &p.name);
     if (p.name.empty()) throw ConfigError(o.Where("name", "required"));
+    // The name goes into the MJCF the object is placed by (a body, a geom, a mesh): a quote in it
+    // broke that XML, reported at a line of a file the user never saw.
+    if (!std::all_of(p.name.begin(), p.name.end(),
+                     [](unsigned char c) { return std::isalnum(c) || c == '_' || c == '-'; }))
+      throw ConfigError(o.Where("name", "'" + p.name + "': letters, digits, '_' and '-' only"));
     if (!names.insert(p.name).second) throw ConfigError(o.Where("name", "duplicate object name '" + p.name + "'"));
     o.Read("class", &p.object_class);
     if (p.object_class.empty()) throw ConfigError(o.Where("class", "required"));

@@ -203,6 +203,9 @@ TEST(Scene, PlacedObjectFieldsAreChecked) {
   EXPECT_NE(error("{name: b, class: box, type: box, size: [0.1, -1, 0.1], pos: [1, 0, 0]}").find("objects[0].size"),
             std::string::npos);
   EXPECT_NE(error(box + "}, " + box + "}").find("objects[1].name: duplicate object name 'b'"), std::string::npos);
+  EXPECT_NE(error("{name: 'a\"b', class: box, type: box, size: [0.1, 0.1, 0.1], pos: [1, 0, 0]}")
+                .find("objects[0].name: 'a\"b': letters, digits, '_' and '-' only"),
+            std::string::npos);
   EXPECT_NE(error("{name: b, class: box, type: pill, size: [0.1], pos: [1, 0, 0]}").find("objects[0].type"),
             std::string::npos);
 }
