@@ -35,7 +35,7 @@ PointGrid::PointGrid(const Eigen::Matrix3Xf& points, double cell_m, const std::v
     while (e < keyed.size() && std::get<0>(keyed[e]) == std::get<0>(keyed[s])) ++e;
     // Cells 2^21 apart on an axis share a key (cell_key.h): a run of one key then holds several
     // cells, which are split apart here, each keeping its (group, point) order. Within 2^20 cells
-    // of the origin every run is one cell and this costs one comparison a point.
+    // of the origin every run is one cell, and this costs a point's cell computed again.
     const std::array<int64_t, 3> first = cell_of(std::get<2>(keyed[s]));
     bool one_cell = true;
     for (size_t k = s + 1; k < e && one_cell; ++k) one_cell = cell_of(std::get<2>(keyed[k])) == first;
