@@ -135,8 +135,13 @@ TEST(ScoreHypothesis, ExactPointsScoreOneEach) {
     const HypothesisScore score = ScoreHypothesis(PrimitiveType::kPlane, plane, s, ScoreRule{}, 0, vector);
     EXPECT_EQ(score.value, 10.0);
     EXPECT_EQ(score.count, 10u);
-    // A bar of 10 cannot be beaten: the score stops with at most 10.
-    EXPECT_LE(ScoreHypothesis(PrimitiveType::kPlane, plane, s, ScoreRule{}, 10, vector).value, 10.0);
+    // A bar of 10 cannot be beaten (a point adds at most 1): the score stops before its last
+    // point, below the full value.
+    const HypothesisScore stopped = ScoreHypothesis(PrimitiveType::kPlane, plane, s, ScoreRule{}, 10, vector);
+    EXPECT_LT(stopped.value, 10.0) << "vector " << vector;
+    EXPECT_LT(stopped.count, 10u) << "vector " << vector;
+    EXPECT_EQ(ScoreHypothesis(PrimitiveType::kPlane, plane, s, ScoreRule{}, 9.5, vector).value, 10.0)
+        << "a bar it can beat: scored whole";
   }
   plane[3] = -2.02f;  // every point 2 cm off: beyond the band
   EXPECT_EQ(ScoreHypothesis(PrimitiveType::kPlane, plane, s, ScoreRule{}, 0).count, 0u);
