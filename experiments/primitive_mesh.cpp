@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <filesystem>
+#include <utility>
 
 namespace primscene::cli {
 using perception::PrimitiveType;
@@ -80,8 +81,11 @@ TriangleMesh MeshOf(const perception::Primitive& p, int segments) {
       std::vector<int> axes;
       for (int k = 0; k < 3; ++k)
         if (k != thin) axes.push_back(k);
-      const Eigen::Vector3d a = p.obb.rotation.col(axes[0]) * p.obb.half_extents_m(axes[0]);
-      const Eigen::Vector3d b = p.obb.rotation.col(axes[1]) * p.obb.half_extents_m(axes[1]);
+      Eigen::Vector3d a = p.obb.rotation.col(axes[0]) * p.obb.half_extents_m(axes[0]);
+      Eigen::Vector3d b = p.obb.rotation.col(axes[1]) * p.obb.half_extents_m(axes[1]);
+      // The quad faces where the fitted normal points (towards the sensor): a PCA axis's sign is
+      // arbitrary, and half the planes faced away (a viewer that culls back faces hid them).
+      if (a.cross(b).dot(n) < 0) std::swap(a, b);
       const Eigen::Vector3d corners[4] = {centre - a - b, centre + a - b, centre + a + b, centre - a + b};
       for (const Eigen::Vector3d& corner : corners) m.vertices.push_back(corner.cast<float>());
       m.triangles = {{0, 1, 2}, {0, 2, 3}};
@@ -119,8 +123,9 @@ TriangleMesh MeshOf(const perception::Primitive& p, int segments) {
         for (int k = 0; k < segments; ++k) {
           const int k1 = (k + 1) % segments;
           const int a = i * segments + k, b = i * segments + k1, cc = (i + 1) * segments + k1, d = (i + 1) * segments + k;
-          m.triangles.emplace_back(a, b, cc);
-          m.triangles.emplace_back(a, cc, d);
+          // Counter-clockwise seen from outside (phi runs down from +z): the faces point outward.
+          m.triangles.emplace_back(a, cc, b);
+          m.triangles.emplace_back(a, d, cc);
         }
       break;
     }
@@ -136,13 +141,18 @@ bool WriteGlb(const std::vector<TriangleMesh>& meshes, const std::string& path, 
     if (!m.triangles.empty()) used.push_back(&m);
   aiScene scene;  // owns everything assigned below; its destructor frees it
   scene.mRootNode = new aiNode("primitives");
+  // glTF is y-up, the world z-up: the root turns z onto y (-90 degrees about x), so that viewers
+  // stand the scene on its floor. The vertices stay in world coordinates.
+  aiMatrix4x4::RotationX(static_cast<float>(-M_PI / 2), scene.mRootNode->mTransformation);
   const unsigned n = static_cast<unsigned>(std::max<size_t>(used.size(), 1));
   scene.mNumMaterials = n;
   scene.mMaterials = new aiMaterial*[n];
   scene.mNumMeshes = static_cast<unsigned>(used.size());
   scene.mMeshes = used.empty() ? nullptr : new aiMesh*[used.size()];
-  scene.mRootNode->mNumMeshes = scene.mNumMeshes;
-  scene.mRootNode->mMeshes = used.empty() ? nullptr : new unsigned[used.size()];
+  // One child node per primitive, named as it is ("plane_12"): the exporter merges the meshes of
+  // one node into one, and the primitives' names were lost.
+  scene.mRootNode->mNumChildren = static_cast<unsigned>(used.size());
+  scene.mRootNode->mChildren = used.empty() ? nullptr : new aiNode*[used.size()];
   if (used.empty()) scene.mMaterials[0] = new aiMaterial();
   for (unsigned i = 0; i < used.size(); ++i) {
     const TriangleMesh& src = *used[i];
@@ -168,7 +178,11 @@ bool WriteGlb(const std::vector<TriangleMesh>& meshes, const std::string& path, 
                                                  static_cast<unsigned>(src.triangles[k].z())};
     }
     scene.mMeshes[i] = mesh;
-    scene.mRootNode->mMeshes[i] = i;
+    auto* node = new aiNode(src.name);
+    node->mParent = scene.mRootNode;
+    node->mNumMeshes = 1;
+    node->mMeshes = new unsigned[1]{i};
+    scene.mRootNode->mChildren[i] = node;
   }
   Assimp::Exporter exporter;
   const std::string tmp = path + ".tmp";

@@ -94,3 +94,12 @@ if(PRIMSCENE_BUILD_SIM)
     COMMAND bash ${PROJECT_SOURCE_DIR}/tests/scripts/bench_seeds_test.sh $<TARGET_FILE:primscene>)
   set_tests_properties(bench_seeds_script PROPERTIES LABELS render ENVIRONMENT "EGL_PLATFORM=surfaceless")
 endif()
+
+# The .glb export (experiments/primitive_mesh.cpp, part of the primscene binary), read back with assimp.
+if(PRIMSCENE_BUILD_SIM)
+  find_package(assimp REQUIRED)
+  primscene_add_test(primitive_mesh_test experiments/primitive_mesh_test.cpp
+    LIBS primscene::perception assimp::assimp LABELS unit)
+  target_sources(primitive_mesh_test PRIVATE ${PROJECT_SOURCE_DIR}/experiments/primitive_mesh.cpp)
+  target_include_directories(primitive_mesh_test PRIVATE ${PROJECT_SOURCE_DIR}/experiments)
+endif()
