@@ -52,8 +52,13 @@ def main(argv):
     if not rows or any(k not in rows[0] for k in REQUIRED):
         print(f"plot_kitchen.py: {path}: expected columns {REQUIRED}", file=sys.stderr)
         return 2
-    view = [int(r["view"]) for r in rows]
-    col = lambda k: [float(r[k]) for r in rows]
+    try:
+        view = [int(r["view"]) for r in rows]
+        values = {k: [float(r[k]) for r in rows] for k in REQUIRED if k != "view"}
+    except (TypeError, ValueError) as e:  # a word where a number belongs, a short row (None)
+        print(f"plot_kitchen.py: {path}: malformed row: {e}", file=sys.stderr)
+        return 2
+    col = lambda k: values[k]
 
     fig, ax = plt.subplots(figsize=(6.4, 3.6))
     ax.plot(view, col("inlier_index"), "-o", ms=3, label="InlierIndex (eq. 8)")
