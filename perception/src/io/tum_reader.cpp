@@ -274,7 +274,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
   if (fs::exists(fs::path(folder) / "labels.txt")) labels = ReadIndex((fs::path(folder) / "labels.txt").string(), 1);
   const std::string pose_path = (fs::path(folder) / config.pose_file).string();
   const auto poses = ReadIndex(pose_path, 7);
-  bool labelled = !labels.empty();
+  const bool labelled = !labels.empty();
   seq.has_colour_ = !rgb.empty();
   std::string arm_path;
   if (!config.arm_boxes_file.empty()) {
@@ -343,7 +343,7 @@ TumSequence TumSequence::Open(const std::string& folder, const TumReaderConfig& 
       // (RequireLabelsForCeiling names the frame): an incomplete labels.txt refused every run.
       const int l = Nearest(labels, line.stamp, config.max_time_difference_s);
       if (l >= 0) e.labels = image("labels.txt", labels[l], Samples::kLabels);
-      else seq.frame_without_labels_ = line.fields[0];
+      else if (seq.frame_without_labels_.empty()) seq.frame_without_labels_ = line.fields[0];  // the first
     }
     seq.entries_.push_back(e);
   }

@@ -205,6 +205,9 @@ TEST_F(TumReader, AnIncompleteLabelsFileLeavesTheSequenceUnlabelled) {
   EXPECT_EQ(seq.size(), 2u);
   EXPECT_FALSE(seq.has_labels());
   EXPECT_EQ(seq.frame_without_labels(), "depth/1.000000.png");
+  Write("labels.txt", "# labels\n5.000000 labels/0.000000.png\n");  // neither frame has one
+  EXPECT_EQ(TumSequence::Open(dir_.string()).frame_without_labels(), "depth/0.000000.png") << "the first";
+  Write("labels.txt", "# labels\n0.000000 labels/0.000000.png\n");
   cv::Mat labels;
   seq.Load(0, &labels);
   EXPECT_TRUE(labels.empty()) << "all frames' labels or none";
